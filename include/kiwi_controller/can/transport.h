@@ -1,0 +1,128 @@
+// CAN transport interface shared by the node and its tests.
+//
+// One abstract Transport carries kiwi_can_frame_t (the struct the firmware uses)
+// over SocketCAN, over a UDP-multicast bus on loopback (for kernels without CAN),
+// or over in-process test doubles. Everything here is ROS-free C++17.
+//
+// send()/receive() never throw and never allocate for the real transports
+// (SocketCanTransport, UdpBusTransport, InProcessBus endpoints); failures are
+// reported as Status and counted in TransportStats.
+#ifndef KIWI_CONTROLLER_CAN_TRANSPORT_H
+#define KIWI_CONTROLLER_CAN_TRANSPORT_H
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "kiwi_protocol/can_frame.h"
+
+namespace kiwi_controller {
+namespace can {
+
+enum class Status {
+  kOk,            // frame sent / frame received into `out`
+  kTimeout,       // receive(): nothing arrived within a positive timeout
+  kWouldBlock,    // receive() with timeout 0 found nothing; send(): socket buffer full (EAGAIN)
+  kNoBufferSpace, // send(): the interface's transmit queue is full (ENOBUFS); retry later
+  kBusOff,        // send() failed while the controller reports bus-off
+  kError,         // any other OS / transport error (errno kept in stats().last_errno)
+  kInvalidFrame,  // send(): the frame fails validateFrame(); nothing was sent
+};
+
+const char* toString(Status status);
+
+// Counters since the transport was opened. Copied out by value, so reading them
+// never races with the sending / receiving threads.
+struct TransportStats {
+  uint64_t frames_sent = 0;
+  uint64_t frames_received = 0;
+  uint64_t invalid_frames_rejected = 0;   // send() refused before reaching the wire
+  uint64_t send_errors = 0;               // send() returned anything but kOk / kInvalidFrame
+  uint64_t send_no_buffer = 0;            // subset of send_errors: ENOBUFS
+  uint64_t send_would_block = 0;          // subset of send_errors: EAGAIN
+  uint64_t receive_errors = 0;            // OS errors while reading
+  uint64_t malformed_dropped = 0;         // datagrams / reads that did not decode to a valid frame
+  uint64_t own_frames_dropped = 0;        // UDP bus: our own looped-back datagrams
+  uint64_t sequence_gaps = 0;             // UDP bus: datagrams missing in a sender's sequence
+  uint64_t receive_overflow_dropped = 0;  // in-process bus: frames lost because our queue was full
+  uint64_t error_frames_received = 0;     // frames with KIWI_CAN_FLAG_ERROR
+  uint64_t bus_off_events = 0;            // SocketCAN: error frames carrying CAN_ERR_BUSOFF
+  bool bus_off = false;                   // bus-off seen and no CAN_ERR_RESTARTED since
+  int last_errno = 0;                     // errno of the most recent kError
+};
+
+// Returns kOk, or kInvalidFrame when: dlc > 8; unknown flag bits; an extended
+// (or error) frame id above 29 bits; a standard frame id above 11 bits; the
+// error flag combined with EXTENDED or RTR.
+// Error frames carry the error class bits in `id` (as Linux's CAN_ERR_MASK does).
+Status validateFrame(const kiwi_can_frame_t& frame);
+
+// Builds a frame; `data` may be null when dlc is 0. dlc above 8 is kept as given
+// so callers can construct invalid frames on purpose (validateFrame rejects them).
+kiwi_can_frame_t makeFrame(uint32_t id, uint8_t flags, uint8_t dlc, const uint8_t* data = nullptr);
+
+bool framesEqual(const kiwi_can_frame_t& a, const kiwi_can_frame_t& b);  // compares data[0..dlc) only
+
+// "0x123 [3] 01 02 03", "0x12345678 EXT RTR [0]" — for logs and test messages.
+std::string formatFrame(const kiwi_can_frame_t& frame);
+
+class Transport {
+ public:
+  virtual ~Transport();
+
+  // Non-blocking: queues one frame or returns why not.
+  virtual Status send(const kiwi_can_frame_t& frame) = 0;
+
+  // Waits up to `timeout` for one frame. timeout == 0 polls once (kWouldBlock if
+  // nothing is there); a negative timeout waits without limit.
+  virtual Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) = 0;
+
+  // A file descriptor that polls readable (POLLIN) while receive() may have a frame;
+  // for callers that multiplex several sources. -1 if there is none.
+  virtual int pollFd() const = 0;
+
+  // "socketcan:vcan0", "udp://239.255.0.1:30000 (sender 0x...)", ...
+  virtual std::string describe() const = 0;
+
+  virtual TransportStats stats() const;
+
+ protected:
+  // Lock-free counters updated from send/receive; stats() snapshots them.
+  struct Counters {
+    std::atomic<uint64_t> frames_sent{0};
+    std::atomic<uint64_t> frames_received{0};
+    std::atomic<uint64_t> invalid_frames_rejected{0};
+    std::atomic<uint64_t> send_errors{0};
+    std::atomic<uint64_t> send_no_buffer{0};
+    std::atomic<uint64_t> send_would_block{0};
+    std::atomic<uint64_t> receive_errors{0};
+    std::atomic<uint64_t> malformed_dropped{0};
+    std::atomic<uint64_t> own_frames_dropped{0};
+    std::atomic<uint64_t> sequence_gaps{0};
+    std::atomic<uint64_t> receive_overflow_dropped{0};
+    std::atomic<uint64_t> error_frames_received{0};
+    std::atomic<uint64_t> bus_off_events{0};
+    std::atomic<bool> bus_off{false};
+    std::atomic<int> last_errno{0};
+  };
+
+  static void bump(std::atomic<uint64_t>& counter) { counter.fetch_add(1, std::memory_order_relaxed); }
+  // Counts a failed send and returns the status that describes `errno_value`.
+  Status countSendErrno(int errno_value);
+  TransportStats snapshotCounters() const;
+
+  Counters counters_;
+};
+
+// Opens the transport named by the `can_interface` parameter:
+//   "udp://239.X.Y.Z:PORT"  userspace bus over loopback multicast (UdpBusTransport)
+//   anything else           a SocketCAN interface name such as "can0" or "vcan0"
+// Returns nullptr and a one-line reason in *error (if error is not null) on failure.
+std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error);
+
+}  // namespace can
+}  // namespace kiwi_controller
+
+#endif  // KIWI_CONTROLLER_CAN_TRANSPORT_H

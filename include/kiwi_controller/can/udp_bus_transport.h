@@ -1,0 +1,95 @@
+// Userspace CAN bus for machines whose kernel has no CAN: every endpoint joins
+// one IPv4 multicast group on the loopback interface, so a datagram sent by one
+// process reaches every other endpoint on the host and nothing leaves the host.
+#ifndef KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
+#define KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "kiwi_controller/can/transport.h"
+
+namespace kiwi_controller {
+namespace can {
+
+struct UdpBusAddress {
+  uint32_t group_host_order = 0;  // 239.0.0.0/8
+  uint16_t port = 0;              // 1..65535
+};
+
+// Parses "udp://239.X.Y.Z:PORT". On failure returns false and sets *error to
+// "can_interface '<url>': <reason>".
+bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string* error);
+
+// Fixed 32-byte datagram, all integers little-endian:
+//   off size field
+//     0   4  magic "KCAN" (0x4B 0x43 0x41 0x4E)
+//     4   1  version (kUdpWireVersion)
+//     5   1  flags (KIWI_CAN_FLAG_*)
+//     6   1  dlc (0..8)
+//     7   1  reserved, 0
+//     8   8  sender id (random per endpoint)
+//    16   4  sequence number (per sender, +1 per datagram, wraps)
+//    20   4  CAN id (without flag bits)
+//    24   8  data; bytes past dlc, and all 8 of an RTR frame, are 0
+namespace udp_wire {
+constexpr std::size_t kDatagramSize = 32;
+constexpr uint8_t kMagic[4] = {0x4B, 0x43, 0x41, 0x4E};
+constexpr uint8_t kVersion = 1;
+
+struct Datagram {
+  uint64_t sender_id = 0;
+  uint32_t sequence = 0;
+  kiwi_can_frame_t frame{};
+};
+
+void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]);
+
+enum class DecodeResult { kOk, kWrongSize, kBadMagic, kBadVersion, kBadReserved, kInvalidFrame };
+DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out);
+}  // namespace udp_wire
+
+class UdpBusTransport : public Transport {
+ public:
+  // Opens an endpoint on the bus; nullptr and *error on failure.
+  static std::unique_ptr<UdpBusTransport> open(const std::string& url, std::string* error);
+  ~UdpBusTransport() override;
+
+  UdpBusTransport(const UdpBusTransport&) = delete;
+  UdpBusTransport& operator=(const UdpBusTransport&) = delete;
+
+  Status send(const kiwi_can_frame_t& frame) override;
+  Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
+  int pollFd() const override { return socket_fd_; }
+  std::string describe() const override;
+
+  uint64_t senderId() const { return sender_id_; }
+
+ private:
+  UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
+  // Tracks the last sequence number per peer to count lost datagrams; a fixed
+  // table keeps receive() allocation-free (peers beyond it are simply not tracked).
+  void trackSequence(uint64_t sender_id, uint32_t sequence);
+
+  struct PeerSequence {
+    uint64_t sender_id = 0;
+    uint32_t last_sequence = 0;
+    bool used = false;
+  };
+  static constexpr std::size_t kTrackedPeers = 32;
+
+  int socket_fd_;
+  UdpBusAddress address_;
+  uint64_t sender_id_;
+  std::string url_;
+  std::atomic<uint32_t> next_sequence_{0};
+  std::array<PeerSequence, kTrackedPeers> peers_{};
+};
+
+}  // namespace can
+}  // namespace kiwi_controller
+
+#endif  // KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H

@@ -1,0 +1,185 @@
+#include "kiwi_controller/can/socketcan_transport.h"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if_arp.h>
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "fd_wait.h"
+
+namespace kiwi_controller {
+namespace can {
+
+namespace {
+
+std::string interfaceError(const std::string& name, const std::string& reason) {
+  return "can_interface '" + name + "': " + reason;
+}
+
+canid_t toLinuxId(const kiwi_can_frame_t& frame) {
+  if (frame.flags & KIWI_CAN_FLAG_ERROR) return CAN_ERR_FLAG | (frame.id & CAN_ERR_MASK);
+  canid_t id = frame.id;
+  if (frame.flags & KIWI_CAN_FLAG_EXTENDED) id |= CAN_EFF_FLAG;
+  if (frame.flags & KIWI_CAN_FLAG_RTR) id |= CAN_RTR_FLAG;
+  return id;
+}
+
+}  // namespace
+
+bool socketCanAvailable(std::string* reason) {
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    if (reason != nullptr) *reason = std::strerror(errno);
+    return false;
+  }
+  ::close(fd);
+  return true;
+}
+
+std::unique_ptr<SocketCanTransport> SocketCanTransport::open(const std::string& interface_name, std::string* error) {
+  if (interface_name.empty() || interface_name.size() >= IFNAMSIZ ||
+      interface_name.find_first_of("/: \t") != std::string::npos) {
+    *error = interfaceError(interface_name, "not a valid interface name (expected e.g. can0, vcan0, or udp://239.X.Y.Z:PORT)");
+    return nullptr;
+  }
+  const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int saved_errno = errno;
+    if (saved_errno == EAFNOSUPPORT || saved_errno == EPROTONOSUPPORT) {
+      *error = std::string("SocketCAN not available in this kernel (AF_CAN: ") + std::strerror(saved_errno) +
+               "); use a udp:// bus URL or run in a VM with vcan";
+    } else {
+      *error = interfaceError(interface_name, std::string("cannot open CAN_RAW socket (") + std::strerror(saved_errno) + ")");
+    }
+    return nullptr;
+  }
+  auto fail = [&](const std::string& reason) -> std::unique_ptr<SocketCanTransport> {
+    ::close(fd);
+    *error = interfaceError(interface_name, reason);
+    return nullptr;
+  };
+
+  ifreq request{};
+  std::memcpy(request.ifr_name, interface_name.c_str(), interface_name.size() + 1);
+  if (::ioctl(fd, SIOCGIFINDEX, &request) != 0) {
+    return fail(std::string("no such CAN interface (") + std::strerror(errno) + ")");
+  }
+  const int if_index = request.ifr_ifindex;
+  if (::ioctl(fd, SIOCGIFHWADDR, &request) != 0) {
+    return fail(std::string("cannot read link type (") + std::strerror(errno) + ")");
+  }
+  if (request.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+    return fail("not a CAN interface (link type " + std::to_string(request.ifr_hwaddr.sa_family) + ", CAN is " +
+                std::to_string(ARPHRD_CAN) + ")");
+  }
+  // Every error class: bus-off, controller state, ACK, protocol errors... arrive
+  // as frames with KIWI_CAN_FLAG_ERROR, and bus-off is also tracked in stats.
+  const can_err_mask_t error_mask = CAN_ERR_MASK;
+  if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &error_mask, sizeof(error_mask)) != 0) {
+    return fail(std::string("CAN_RAW_ERR_FILTER (") + std::strerror(errno) + ")");
+  }
+  sockaddr_can address{};
+  address.can_family = AF_CAN;
+  address.can_ifindex = if_index;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) {
+    return fail(std::string("bind (") + std::strerror(errno) + ")");
+  }
+  return std::unique_ptr<SocketCanTransport>(new SocketCanTransport(fd, interface_name));
+}
+
+SocketCanTransport::SocketCanTransport(int socket_fd, std::string interface_name)
+    : socket_fd_(socket_fd), interface_name_(std::move(interface_name)) {}
+
+SocketCanTransport::~SocketCanTransport() { ::close(socket_fd_); }
+
+Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
+  if (validateFrame(frame) != Status::kOk) {
+    bump(counters_.invalid_frames_rejected);
+    return Status::kInvalidFrame;
+  }
+  can_frame linux_frame{};
+  linux_frame.can_id = toLinuxId(frame);
+  linux_frame.len = frame.dlc;
+  if ((frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(linux_frame.data, frame.data, frame.dlc);
+  for (;;) {
+    const ssize_t written = ::write(socket_fd_, &linux_frame, sizeof(linux_frame));
+    if (written == static_cast<ssize_t>(sizeof(linux_frame))) {
+      bump(counters_.frames_sent);
+      return Status::kOk;
+    }
+    if (written < 0 && errno == EINTR) continue;
+    return countSendErrno(written < 0 ? errno : EIO);
+  }
+}
+
+Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  const detail::Deadline deadline = detail::Deadline::after(timeout);
+  for (;;) {
+    can_frame linux_frame{};
+    const ssize_t got = ::recv(socket_fd_, &linux_frame, sizeof(linux_frame), MSG_DONTWAIT);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        bump(counters_.receive_errors);
+        counters_.last_errno.store(errno, std::memory_order_relaxed);
+        return Status::kError;
+      }
+      const detail::WaitResult waited = detail::waitReadable(socket_fd_, deadline);
+      if (waited == detail::WaitResult::kReadable) continue;
+      if (waited == detail::WaitResult::kError) {
+        bump(counters_.receive_errors);
+        counters_.last_errno.store(errno, std::memory_order_relaxed);
+        return Status::kError;
+      }
+      return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+    }
+    if (got != static_cast<ssize_t>(sizeof(linux_frame)) || linux_frame.len > CAN_MAX_DLEN) {
+      bump(counters_.malformed_dropped);
+      continue;
+    }
+    kiwi_can_frame_t frame{};
+    frame.dlc = linux_frame.len;
+    if (linux_frame.can_id & CAN_ERR_FLAG) {
+      frame.flags = KIWI_CAN_FLAG_ERROR;
+      frame.id = linux_frame.can_id & CAN_ERR_MASK;
+      bump(counters_.error_frames_received);
+      if (frame.id & CAN_ERR_BUSOFF) {
+        bump(counters_.bus_off_events);
+        counters_.bus_off.store(true, std::memory_order_relaxed);
+      }
+      if (frame.id & CAN_ERR_RESTARTED) counters_.bus_off.store(false, std::memory_order_relaxed);
+    } else if (linux_frame.can_id & CAN_EFF_FLAG) {
+      frame.flags = KIWI_CAN_FLAG_EXTENDED;
+      frame.id = linux_frame.can_id & CAN_EFF_MASK;
+    } else {
+      frame.id = linux_frame.can_id & CAN_SFF_MASK;
+    }
+    if (linux_frame.can_id & CAN_RTR_FLAG && !(linux_frame.can_id & CAN_ERR_FLAG)) {
+      frame.flags |= KIWI_CAN_FLAG_RTR;
+    } else {
+      std::memcpy(frame.data, linux_frame.data, frame.dlc);
+    }
+    bump(counters_.frames_received);
+    out = frame;
+    return Status::kOk;
+  }
+}
+
+std::string SocketCanTransport::describe() const { return "socketcan:" + interface_name_; }
+
+uint32_t SocketCanTransport::errorFilterMask() const {
+  can_err_mask_t mask = 0;
+  socklen_t length = sizeof(mask);
+  if (::getsockopt(socket_fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &mask, &length) != 0) return 0;
+  return mask;
+}
+
+}  // namespace can
+}  // namespace kiwi_controller

@@ -1,0 +1,287 @@
+#include "kiwi_controller/can/udp_bus_transport.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/random.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "fd_wait.h"
+
+namespace kiwi_controller {
+namespace can {
+
+namespace {
+
+std::string urlError(const std::string& url, const std::string& reason) {
+  return "can_interface '" + url + "': " + reason;
+}
+
+void putLe32(uint8_t* out, uint32_t value) {
+  for (int i = 0; i < 4; ++i) out[i] = static_cast<uint8_t>(value >> (8 * i));
+}
+void putLe64(uint8_t* out, uint64_t value) {
+  for (int i = 0; i < 8; ++i) out[i] = static_cast<uint8_t>(value >> (8 * i));
+}
+uint32_t getLe32(const uint8_t* in) {
+  uint32_t value = 0;
+  for (int i = 3; i >= 0; --i) value = (value << 8) | in[i];
+  return value;
+}
+uint64_t getLe64(const uint8_t* in) {
+  uint64_t value = 0;
+  for (int i = 7; i >= 0; --i) value = (value << 8) | in[i];
+  return value;
+}
+
+bool randomSenderId(uint64_t* out) {
+  // getrandom, not the clock/pid: two endpoints in one process must never collide.
+  for (;;) {
+    uint64_t value = 0;
+    const ssize_t got = ::getrandom(&value, sizeof(value), 0);
+    if (got == static_cast<ssize_t>(sizeof(value))) {
+      if (value == 0) continue;  // 0 marks an unused peer slot
+      *out = value;
+      return true;
+    }
+    if (got < 0 && errno != EINTR) return false;
+  }
+}
+
+std::string errnoText(int errno_value) { return std::strerror(errno_value); }
+
+}  // namespace
+
+bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string* error) {
+  const std::string scheme = "udp://";
+  if (url.rfind(scheme, 0) != 0) {
+    *error = urlError(url, "expected udp://239.X.Y.Z:PORT");
+    return false;
+  }
+  const std::string rest = url.substr(scheme.size());
+  const std::size_t colon = rest.rfind(':');
+  if (colon == std::string::npos) {
+    *error = urlError(url, "missing :PORT (expected udp://239.X.Y.Z:PORT)");
+    return false;
+  }
+  const std::string host = rest.substr(0, colon);
+  const std::string port_text = rest.substr(colon + 1);
+  in_addr group{};
+  if (host.empty() || ::inet_pton(AF_INET, host.c_str(), &group) != 1) {
+    *error = urlError(url, "'" + host + "' is not a dotted IPv4 address");
+    return false;
+  }
+  const uint32_t group_host_order = ntohl(group.s_addr);
+  if ((group_host_order >> 24) != 239) {
+    *error = urlError(url, "not a multicast group in 239.0.0.0/8");
+    return false;
+  }
+  if (port_text.empty() || port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) {
+    *error = urlError(url, "port '" + port_text + "' is not a number in 1..65535");
+    return false;
+  }
+  const unsigned long port = std::stoul(port_text);
+  if (port < 1 || port > 65535) {
+    *error = urlError(url, "port '" + port_text + "' is not a number in 1..65535");
+    return false;
+  }
+  address->group_host_order = group_host_order;
+  address->port = static_cast<uint16_t>(port);
+  return true;
+}
+
+namespace udp_wire {
+
+void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]) {
+  std::memset(out, 0, kDatagramSize);
+  std::memcpy(out, kMagic, sizeof(kMagic));
+  out[4] = kVersion;
+  out[5] = datagram.frame.flags;
+  out[6] = datagram.frame.dlc;
+  out[7] = 0;
+  putLe64(out + 8, datagram.sender_id);
+  putLe32(out + 16, datagram.sequence);
+  putLe32(out + 20, datagram.frame.id);
+  // A remote request carries no data on a real bus either: its dlc is the length asked for.
+  if ((datagram.frame.flags & KIWI_CAN_FLAG_RTR) == 0) {
+    const std::size_t length = std::min<std::size_t>(datagram.frame.dlc, KIWI_CAN_MAX_DLC);
+    std::memcpy(out + 24, datagram.frame.data, length);
+  }
+}
+
+DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out) {
+  if (size != kDatagramSize) return DecodeResult::kWrongSize;
+  if (std::memcmp(bytes, kMagic, sizeof(kMagic)) != 0) return DecodeResult::kBadMagic;
+  if (bytes[4] != kVersion) return DecodeResult::kBadVersion;
+  if (bytes[7] != 0) return DecodeResult::kBadReserved;
+  Datagram datagram;
+  datagram.frame.flags = bytes[5];
+  datagram.frame.dlc = bytes[6];
+  datagram.sender_id = getLe64(bytes + 8);
+  datagram.sequence = getLe32(bytes + 16);
+  datagram.frame.id = getLe32(bytes + 20);
+  if (validateFrame(datagram.frame) != Status::kOk) return DecodeResult::kInvalidFrame;
+  if ((datagram.frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(datagram.frame.data, bytes + 24, datagram.frame.dlc);
+  *out = datagram;
+  return DecodeResult::kOk;
+}
+
+}  // namespace udp_wire
+
+std::unique_ptr<UdpBusTransport> UdpBusTransport::open(const std::string& url, std::string* error) {
+  UdpBusAddress address;
+  if (!parseUdpBusUrl(url, &address, error)) return nullptr;
+
+  auto fail = [&](int fd, const char* step) -> std::unique_ptr<UdpBusTransport> {
+    const int saved_errno = errno;
+    if (fd >= 0) ::close(fd);
+    *error = urlError(url, std::string(step) + ": " + errnoText(saved_errno));
+    return nullptr;
+  };
+
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) return fail(fd, "socket");
+  const int on = 1;
+  const int off = 0;
+  // Several processes (and several endpoints per process) share one group:port.
+  if (::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &on, sizeof(on)) != 0) return fail(fd, "SO_REUSEADDR");
+  if (::setsockopt(fd, SOL_SOCKET, SO_REUSEPORT, &on, sizeof(on)) != 0) return fail(fd, "SO_REUSEPORT");
+
+  in_addr loopback{};
+  loopback.s_addr = htonl(INADDR_LOOPBACK);
+  // Bound to the group address, not INADDR_ANY, so unicast traffic to the port and
+  // other groups on the same port never reach this bus.
+  sockaddr_in bind_address{};
+  bind_address.sin_family = AF_INET;
+  bind_address.sin_port = htons(address.port);
+  bind_address.sin_addr.s_addr = htonl(address.group_host_order);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&bind_address), sizeof(bind_address)) != 0) return fail(fd, "bind");
+
+  ip_mreqn membership{};
+  membership.imr_multiaddr.s_addr = htonl(address.group_host_order);
+  membership.imr_address = loopback;
+  membership.imr_ifindex = 0;
+  if (::setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &membership, sizeof(membership)) != 0) {
+    return fail(fd, "joining the group on 127.0.0.1");
+  }
+  if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &loopback, sizeof(loopback)) != 0) {
+    return fail(fd, "IP_MULTICAST_IF 127.0.0.1");
+  }
+  // Loop on: the other endpoints are on this host. TTL 0: the datagram is only
+  // looped back locally and never put on any wire (and not seen twice on lo).
+  const unsigned char loop_on = 1;
+  const unsigned char ttl = 0;
+  if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop_on, sizeof(loop_on)) != 0) return fail(fd, "IP_MULTICAST_LOOP");
+  if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) != 0) return fail(fd, "IP_MULTICAST_TTL");
+  // Only the group we joined, not every group some other socket on the host joined.
+  if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_ALL, &off, sizeof(off)) != 0) return fail(fd, "IP_MULTICAST_ALL");
+
+  uint64_t sender_id = 0;
+  if (!randomSenderId(&sender_id)) return fail(fd, "getrandom");
+  return std::unique_ptr<UdpBusTransport>(new UdpBusTransport(fd, address, sender_id, url));
+}
+
+UdpBusTransport::UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url)
+    : socket_fd_(socket_fd), address_(address), sender_id_(sender_id), url_(std::move(url)) {}
+
+UdpBusTransport::~UdpBusTransport() { ::close(socket_fd_); }
+
+Status UdpBusTransport::send(const kiwi_can_frame_t& frame) {
+  if (validateFrame(frame) != Status::kOk) {
+    bump(counters_.invalid_frames_rejected);
+    return Status::kInvalidFrame;
+  }
+  udp_wire::Datagram datagram;
+  datagram.sender_id = sender_id_;
+  datagram.sequence = next_sequence_.fetch_add(1, std::memory_order_relaxed);
+  datagram.frame = frame;
+  uint8_t bytes[udp_wire::kDatagramSize];
+  udp_wire::encode(datagram, bytes);
+
+  sockaddr_in destination{};
+  destination.sin_family = AF_INET;
+  destination.sin_port = htons(address_.port);
+  destination.sin_addr.s_addr = htonl(address_.group_host_order);
+  for (;;) {
+    const ssize_t sent = ::sendto(socket_fd_, bytes, sizeof(bytes), MSG_DONTWAIT | MSG_NOSIGNAL,
+                                  reinterpret_cast<sockaddr*>(&destination), sizeof(destination));
+    if (sent == static_cast<ssize_t>(sizeof(bytes))) {
+      bump(counters_.frames_sent);
+      return Status::kOk;
+    }
+    if (sent < 0 && errno == EINTR) continue;
+    return countSendErrno(sent < 0 ? errno : EMSGSIZE);
+  }
+}
+
+void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
+  PeerSequence* free_slot = nullptr;
+  for (PeerSequence& peer : peers_) {
+    if (peer.used && peer.sender_id == sender_id) {
+      const uint32_t missing = sequence - peer.last_sequence - 1;  // wraps like the counter
+      // A huge jump means reordering or a duplicate, not ~4e9 lost datagrams.
+      if (missing != 0 && missing < (1u << 31)) counters_.sequence_gaps.fetch_add(missing, std::memory_order_relaxed);
+      peer.last_sequence = sequence;
+      return;
+    }
+    if (!peer.used && free_slot == nullptr) free_slot = &peer;
+  }
+  if (free_slot != nullptr) {
+    free_slot->used = true;
+    free_slot->sender_id = sender_id;
+    free_slot->last_sequence = sequence;
+  }
+}
+
+Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  const detail::Deadline deadline = detail::Deadline::after(timeout);
+  // One byte more than a datagram so oversized datagrams show as wrong size, not truncated-valid.
+  uint8_t bytes[udp_wire::kDatagramSize + 1];
+  for (;;) {
+    const ssize_t got = ::recv(socket_fd_, bytes, sizeof(bytes), MSG_DONTWAIT | MSG_TRUNC);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        bump(counters_.receive_errors);
+        counters_.last_errno.store(errno, std::memory_order_relaxed);
+        return Status::kError;
+      }
+      const detail::WaitResult waited = detail::waitReadable(socket_fd_, deadline);
+      if (waited == detail::WaitResult::kReadable) continue;
+      if (waited == detail::WaitResult::kError) {
+        bump(counters_.receive_errors);
+        counters_.last_errno.store(errno, std::memory_order_relaxed);
+        return Status::kError;
+      }
+      return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+    }
+    udp_wire::Datagram datagram;
+    if (udp_wire::decode(bytes, static_cast<std::size_t>(got), &datagram) != udp_wire::DecodeResult::kOk) {
+      bump(counters_.malformed_dropped);
+      continue;
+    }
+    if (datagram.sender_id == sender_id_) {
+      bump(counters_.own_frames_dropped);
+      continue;
+    }
+    trackSequence(datagram.sender_id, datagram.sequence);
+    if (datagram.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
+    bump(counters_.frames_received);
+    out = datagram.frame;
+    return Status::kOk;
+  }
+}
+
+std::string UdpBusTransport::describe() const {
+  char sender[32];
+  std::snprintf(sender, sizeof(sender), "%016llx", static_cast<unsigned long long>(sender_id_));
+  return url_ + " (udp multicast bus on lo, sender " + sender + ")";
+}
+
+}  // namespace can
+}  // namespace kiwi_controller
