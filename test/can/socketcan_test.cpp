@@ -126,13 +126,22 @@ TEST_F(SocketCanTest, FlagsMapToLinuxCanIdBits) {
   standard.data[1] = 0xBB;
   standard.data[2] = 0xCC;
   ASSERT_TRUE(raw.write(standard));
+  // a_ did not see its own RTR frame, so the raw frame is the next thing it reads.
   kiwi_can_frame_t got{};
-  ASSERT_EQ(b_->receive(got, kArrivalTimeout_us), kc::Status::kOk);
+  ASSERT_EQ(a_->receive(got, kArrivalTimeout_us), kc::Status::kOk);
   EXPECT_EQ(got.id, 0x5A5u);
   EXPECT_EQ(got.flags, 0);
   EXPECT_EQ(got.dlc, 3);
   EXPECT_EQ(got.data[0], 0xAA);
   EXPECT_EQ(got.data[2], 0xCC);
+  // b_ saw both, in bus order.
+  ASSERT_EQ(b_->receive(got, kArrivalTimeout_us), kc::Status::kOk);
+  EXPECT_EQ(got.id, 0x1234567u);
+  EXPECT_EQ(got.flags, KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_RTR);
+  EXPECT_EQ(got.dlc, 2);
+  ASSERT_EQ(b_->receive(got, kArrivalTimeout_us), kc::Status::kOk);
+  EXPECT_EQ(got.id, 0x5A5u);
+  expectNothingPending(*b_);
 }
 
 TEST_F(SocketCanTest, ErrorFramesAreDeliveredAndBusOffIsTracked) {
