@@ -16,7 +16,6 @@ set_target_properties(kiwi_firmware PROPERTIES
   C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
   POSITION_INDEPENDENT_CODE ON)
 target_compile_options(kiwi_firmware PRIVATE -Wall -Wextra -Werror)
-target_link_libraries(kiwi_firmware PRIVATE m)
 
 set(KIWI_FIRMWARE_TEST_SOURCES
   test/test_protocol.cpp

@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.10)
+project(kiwi_controller LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra)
+
+find_package(catkin REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+
+catkin_package(
+  INCLUDE_DIRS include firmware/include
+  LIBRARIES kiwi_core
+)
+
+# ---- ROS-free core: Eigen only ---------------------------------------------------------
+add_library(kiwi_core
+  src/core/robot_params.cpp
+  src/core/robot_config.cpp
+  src/core/robot_model.cpp
+  src/core/halfspaces.cpp
+  src/core/limits.cpp
+  src/core/limiter.cpp
+  src/core/polytope.cpp
+  src/core/design_metrics.cpp
+)
+target_include_directories(kiwi_core PUBLIC include)
+target_link_libraries(kiwi_core PUBLIC Eigen3::Eigen)
+set_target_properties(kiwi_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ---- Command-line design tool ------------------------------------------------------------
+add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)
+target_include_directories(kiwi_tools_yaml PUBLIC include)
+target_link_libraries(kiwi_tools_yaml PUBLIC kiwi_core ${YAML_CPP_LIBRARIES})
+
+add_executable(kiwi_design src/tools/kiwi_design.cpp)
+target_link_libraries(kiwi_design kiwi_tools_yaml kiwi_core)
+
+# ---- Benchmarks (not part of the test verdict; see README "Benchmarks") -----------------
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(kiwi_core_bench bench/core_bench.cpp)
+  target_link_libraries(kiwi_core_bench kiwi_core benchmark::benchmark)
+endif()
+
+install(TARGETS kiwi_core kiwi_design
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/kiwi_controller/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---- Tests -------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(core_test
+    test/core/test_kinematics.cpp
+    test/core/test_dynamics.cpp
+    test/core/test_reserves.cpp
+    test/core/test_limiter.cpp
+    test/core/test_design_metrics.cpp
+    test/core/test_robot_config.cpp
+    test/core/test_properties.cpp
+  )
+  target_include_directories(core_test PRIVATE test)
+  target_link_libraries(core_test kiwi_core kiwi_tools_yaml)
+
+  # The malloc hook replaces malloc in its own process only.
+  catkin_add_gtest(core_no_alloc_test test/core/test_no_allocation.cpp)
+  target_link_libraries(core_no_alloc_test kiwi_core)
+
+  catkin_add_gtest(kiwi_design_cli_test test/tools/test_kiwi_design_cli.cpp)
+  target_compile_definitions(kiwi_design_cli_test PRIVATE
+    KIWI_DESIGN_BIN="$<TARGET_FILE:kiwi_design>"
+    KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(kiwi_design_cli_test kiwi_design)
+endif()

@@ -1,0 +1,69 @@
+// Google Benchmark of the hot path: the full limiter step (all reserves, three wheels)
+// and the pieces it is made of. Run: see README "Benchmarks".
+#include "kiwi_controller/core/limiter.hpp"
+
+#include <benchmark/benchmark.h>
+
+using namespace kiwi_controller;
+
+namespace {
+
+RobotModel ethon() {
+  RobotParams p;
+  p.wheels = kiwiLayout(0.30, 90.0, 0.05, 1.0);
+  p.mass_kg = 37.0;
+  p.inertia_z_kgm2 = 20.0;
+  p.cog_m = {-0.02, 0.02, 0.35};
+  p.friction_coefficient = 0.26;
+  p.friction_safety = 0.58;
+  p.motor = MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
+  return buildRobotModel(p).model;
+}
+
+void runSteps(benchmark::State& state, const Twist& requested, const Twist& measured) {
+  const RobotModel model = ethon();
+  LimiterWorkspace workspace(model);
+  LimiterInput in;
+  in.requested_twist = requested;
+  in.measured_twist = measured;
+  in.dt_s = 0.001;
+  LimiterOutput out;
+  for (auto _ : state) {
+    limiterStep(model, in, workspace, out);
+    benchmark::DoNotOptimize(out.limited_twist.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_LimiterStep_Scaled(benchmark::State& state) { runSteps(state, Twist(0.6, -0.3, 0.5), Twist(0.1, 0.1, 0.0)); }
+void BM_LimiterStep_Feasible(benchmark::State& state) { runSteps(state, Twist(0.2005, 0, 0), Twist(0.2, 0, 0)); }
+void BM_LimiterStep_Projected(benchmark::State& state) { runSteps(state, Twist(1.0, 0, 1.6), Twist(1.0, 0, 1.6)); }
+
+void BM_AccelerationSpace(benchmark::State& state) {
+  const RobotModel model = ethon();
+  HalfSpaceSet set;
+  for (auto _ : state) {
+    buildAccelerationSpace(model, Twist(0.3, 0.1, 0.2), model.params.usableFriction(), AccelerationSets{}, set);
+    benchmark::DoNotOptimize(set.offset.data());
+  }
+}
+
+void BM_Reserve(benchmark::State& state) {
+  const RobotModel model = ethon();
+  HalfSpaceSet set;
+  buildAccelerationSpace(model, Twist(0.3, 0.1, 0.2), model.params.usableFriction(), AccelerationSets{}, set);
+  const Twist rate(2.0, -1.0, 3.0);
+  for (auto _ : state) {
+    RayResult r = castRay(set, rate);
+    benchmark::DoNotOptimize(r);
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_LimiterStep_Feasible);
+BENCHMARK(BM_LimiterStep_Scaled);
+BENCHMARK(BM_LimiterStep_Projected);
+BENCHMARK(BM_AccelerationSpace);
+BENCHMARK(BM_Reserve);
+BENCHMARK_MAIN();

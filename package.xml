@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>kiwi_controller</name>
+  <version>0.1.0</version>
+  <description>
+    Kinematic and dynamic limits of a three-omniwheel (kiwi drive) robot, after G. Szayer,
+    "Kinematic and Dynamic Limits of Holonomic Mobile Robots" (2017): exact velocity,
+    friction, motor-torque and tip-over reserves, a command limiter, and a design tool.
+  </description>
+  <maintainer email="maintainers@kiwi-controller.dev">kiwi_controller maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <depend>eigen</depend>
+  <depend>yaml-cpp</depend>
+
+  <test_depend>gtest</test_depend>
+  <test_depend>rostest</test_depend>
+</package>

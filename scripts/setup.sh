@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Installs what the package needs (Debian 12's own ROS 1 packages), creates a catkin
+# workspace outside the source tree and builds the package into it. Idempotent: a second
+# run installs nothing and rebuilds incrementally. Sourced by demo.sh and test.sh.
+set -euo pipefail
+
+KIWI_SRC_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# The workspace lives outside the source tree (default ~/.cache/kiwi_controller_ws).
+KIWI_WS="${KIWI_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws}"
+export KIWI_SRC_DIR KIWI_WS
+
+# Debian packages: ROS 1 (Noetic-era, under /usr), Eigen, yaml-cpp, GoogleTest,
+# Google Benchmark, the ARM cross compiler for the amplifier firmware.
+KIWI_DEBIAN_PACKAGES=(
+  build-essential cmake catkin python3-catkin-pkg ros-core-dev ros-message-generation
+  libroscpp-dev librosbag-dev libtf2-ros-dev libtf2-geometry-msgs-dev liburdfdom-dev
+  libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libdiagnostic-updater-dev
+  python3-rostest python3-rosbag python3-roslaunch rosbash
+  python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-yaml python3-numpy
+  libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
+  gcc-arm-none-eabi libnewlib-arm-none-eabi
+)
+
+kiwi_missing_packages() {
+  local pkg
+  for pkg in "${KIWI_DEBIAN_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || echo "$pkg"
+  done
+}
+
+kiwi_install_packages() {
+  local missing
+  missing=$(kiwi_missing_packages)
+  [ -z "$missing" ] && return 0
+  echo "setup: installing Debian packages:" $missing >&2
+  local sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  $sudo apt-get update -qq
+  # shellcheck disable=SC2086
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends $missing >&2
+}
+
+kiwi_build() {
+  mkdir -p "$KIWI_WS/src"
+  local link="$KIWI_WS/src/kiwi_controller"
+  if [ "$(readlink -f "$link" 2>/dev/null)" != "$KIWI_SRC_DIR" ]; then
+    rm -rf "$link"
+    ln -s "$KIWI_SRC_DIR" "$link"
+  fi
+  [ -f "$KIWI_WS/src/CMakeLists.txt" ] || ln -sf /usr/share/catkin/cmake/toplevel.cmake "$KIWI_WS/src/CMakeLists.txt"
+  # The python3 first on PATH may lack the ROS modules: catkin must use Debian's.
+  (cd "$KIWI_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
+      -j"$(nproc)" "$@" >&2)
+}
+
+kiwi_source_workspace() {
+  set +u
+  # shellcheck disable=SC1091
+  source "$KIWI_WS/devel/setup.bash"
+  set -u
+}
+
+kiwi_setup() {
+  kiwi_install_packages
+  kiwi_build "$@"
+  kiwi_source_workspace
+}
+
+if [ "${BASH_SOURCE[0]}" = "$0" ]; then
+  kiwi_setup "$@"
+  echo "setup: workspace ready at $KIWI_WS (source $KIWI_WS/devel/setup.bash)"
+fi

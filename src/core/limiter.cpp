@@ -1,0 +1,182 @@
+#include "kiwi_controller/core/limiter.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+
+namespace kiwi_controller {
+
+namespace {
+
+constexpr double kInsideTolerance = 1e-9;
+
+// Worst violation of the set in length units (each row scaled by 1/|n|), so rows of
+// forces and of speeds share one tolerance.
+double normalizedViolation(const HalfSpaceSet& set, const Eigen::Vector3d& x) {
+  double worst = -kUnbounded;
+  for (int j = 0; j < set.size; ++j) {
+    const double norm = set.normal[j].norm();
+    if (norm == 0.0) {
+      worst = std::max(worst, -set.offset[j]);
+      continue;
+    }
+    worst = std::max(worst, (set.normal[j].dot(x) - set.offset[j]) / norm);
+  }
+  return worst;
+}
+
+bool feasible(const HalfSpaceSet& set, const Eigen::Vector3d& x) {
+  return normalizedViolation(set, x) <= kInsideTolerance * (1.0 + x.norm());
+}
+
+void appendRows(const HalfSpaceSet& from, int first, int last, HalfSpaceSet& to) {
+  for (int j = first; j < last; ++j) to.add(from.normal[j], from.offset[j], from.tag[j].kind, from.tag[j].wheel);
+}
+
+// Velocity rows ±J_i (measured + dt·a) ≤ v_max,i in rate coordinates a.
+void appendVelocityRowsAsRates(const HalfSpaceSet& velocity, const Twist& measured, double dt,
+                               HalfSpaceSet& to) {
+  for (int j = 0; j < velocity.size; ++j)
+    to.add(velocity.normal[j], (velocity.offset[j] - velocity.normal[j].dot(measured)) / dt,
+           velocity.tag[j].kind, velocity.tag[j].wheel);
+}
+
+double finiteOr(double value, double fallback) { return std::isfinite(value) ? value : fallback; }
+
+}  // namespace
+
+bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
+                         const Eigen::Vector3d& weights, Eigen::Vector3d& out) {
+  if (feasible(set, target)) {
+    out = target;
+    return true;
+  }
+  // In y = W x the metric is Euclidean and row j reads (n_j / W) · y ≤ b_j.
+  const Eigen::Vector3d inv_w = weights.cwiseInverse();
+  const Eigen::Vector3d t = weights.cwiseProduct(target);
+  double best = kUnbounded;
+  auto consider = [&](const Eigen::Vector3d& y) {
+    const Eigen::Vector3d x = inv_w.cwiseProduct(y);
+    const double distance = (y - t).squaredNorm();
+    if (distance < best && feasible(set, x)) {
+      best = distance;
+      out = x;
+    }
+  };
+  const int m = set.size;
+  for (int i = 0; i < m; ++i) {
+    const Eigen::Vector3d ni = inv_w.cwiseProduct(set.normal[i]);
+    const double nn = ni.squaredNorm();
+    if (nn == 0.0) continue;
+    consider(t - (ni.dot(t) - set.offset[i]) / nn * ni);
+  }
+  for (int i = 0; i < m; ++i) {
+    const Eigen::Vector3d ni = inv_w.cwiseProduct(set.normal[i]);
+    for (int j = i + 1; j < m; ++j) {
+      const Eigen::Vector3d nj = inv_w.cwiseProduct(set.normal[j]);
+      Eigen::Matrix2d gram;
+      gram << ni.dot(ni), ni.dot(nj), ni.dot(nj), nj.dot(nj);
+      const double det = gram.determinant();
+      if (std::abs(det) <= 1e-12 * gram(0, 0) * gram(1, 1)) continue;  // parallel planes
+      const Eigen::Vector2d residual(ni.dot(t) - set.offset[i], nj.dot(t) - set.offset[j]);
+      const Eigen::Vector2d mult = gram.inverse() * residual;
+      consider(t - mult(0) * ni - mult(1) * nj);
+    }
+  }
+  for (int i = 0; i < m; ++i) {
+    for (int j = i + 1; j < m; ++j) {
+      for (int k = j + 1; k < m; ++k) {
+        Eigen::Matrix3d rows;
+        rows.row(0) = inv_w.cwiseProduct(set.normal[i]).transpose();
+        rows.row(1) = inv_w.cwiseProduct(set.normal[j]).transpose();
+        rows.row(2) = inv_w.cwiseProduct(set.normal[k]).transpose();
+        const double det = rows.determinant();
+        const double scale = rows.row(0).norm() * rows.row(1).norm() * rows.row(2).norm();
+        if (std::abs(det) <= 1e-10 * scale) continue;
+        consider(rows.inverse() * Eigen::Vector3d(set.offset[i], set.offset[j], set.offset[k]));
+      }
+    }
+  }
+  return best < kUnbounded;
+}
+
+LimiterWorkspace::LimiterWorkspace(const RobotModel& model) { buildVelocitySpace(model, velocity_space); }
+
+void limiterStep(const RobotModel& model, const LimiterInput& input, LimiterWorkspace& ws,
+                 LimiterOutput& out) {
+  const Twist& measured = input.measured_twist;
+  // Preconditions the node checks; here they only keep the output finite and safe.
+  const double dt = (input.dt_s > 0.0 && std::isfinite(input.dt_s)) ? input.dt_s : 1e-3;
+  const Twist requested = input.requested_twist.allFinite() ? input.requested_twist : Twist::Zero();
+  out.projected = out.torque_relaxed = out.velocity_relaxed = false;
+  Reserves& r = out.reserves;
+
+  // 1. Velocity limiter on the request (eq. 4), keeping its direction.
+  const RayResult velocity_ray = castRay(ws.velocity_space, requested);
+  r.lambda = velocity_ray.scale;
+  r.velocity_binding = velocity_ray.binding_row >= 0 ? ws.velocity_space.tag[velocity_ray.binding_row]
+                                                     : ConstraintTag{};
+  const Twist target = requested * std::min(1.0, r.lambda);
+
+  // 2. Acceleration space at the measured twist, and the reserves of the requested rate.
+  const double friction = model.params.usableFriction();
+  ws.rows = buildAccelerationSpace(model, measured, friction, AccelerationSets{}, ws.acceleration_space);
+  const HalfSpaceSet& accel = ws.acceleration_space;
+  out.requested_accel = (target - measured) / dt;
+  const Twist& a_req = out.requested_accel;
+  const RayResult slip = castRay(accel, a_req, ws.rows.slip_begin, ws.rows.slip_end);
+  const RayResult tip = castRay(accel, a_req, ws.rows.tip_begin, ws.rows.tip_end);
+  const RayResult torque = castRay(accel, a_req, ws.rows.torque_begin, ws.rows.torque_end);
+  r.sigma_slip = slip.scale;
+  r.sigma_tip = tip.scale;
+  r.sigma_torque = torque.scale;
+  const RayResult* binding = &slip;
+  if (tip.scale < binding->scale) binding = &tip;
+  if (torque.scale < binding->scale) binding = &torque;
+  r.sigma = binding->scale;
+  r.acceleration_binding = binding->binding_row >= 0 ? accel.tag[binding->binding_row] : ConstraintTag{};
+  r.sigma_slip_thesis = thesisFrictionReserve(model, a_req, friction);
+
+  double worst_offset = kUnbounded;
+  for (int j = 0; j < accel.size; ++j) worst_offset = std::min(worst_offset, accel.offset[j]);
+  r.zero_accel_feasible = worst_offset >= -kInsideTolerance;
+  const bool measured_in_velocity_space = feasible(ws.velocity_space, measured);
+
+  if (r.zero_accel_feasible && measured_in_velocity_space && std::isfinite(a_req.squaredNorm())) {
+    // 3a. The thesis's way: scale the rate, keep its direction (Fig. 43a).
+    out.limited_accel = a_req * std::min(1.0, r.sigma);
+  } else {
+    // 3b. Closest feasible rate; angular rate weighted by the base radius (m/s² scale).
+    out.projected = true;
+    const Eigen::Vector3d weights(1.0, 1.0, std::max(model.base_radius_m, 1e-3));
+    HalfSpaceSet& combined = ws.combined;
+    combined.clear();
+    appendRows(accel, 0, accel.size, combined);
+    appendVelocityRowsAsRates(ws.velocity_space, measured, dt, combined);
+    bool found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+    if (!found) {
+      out.torque_relaxed = true;
+      combined.clear();
+      appendRows(accel, ws.rows.slip_begin, ws.rows.tip_end, combined);
+      appendVelocityRowsAsRates(ws.velocity_space, measured, dt, combined);
+      found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+    }
+    if (!found) {
+      out.velocity_relaxed = true;
+      combined.clear();
+      appendRows(accel, ws.rows.slip_begin, ws.rows.tip_end, combined);
+      found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+    }
+    if (!found) {
+      // Slip ∩ tip-over always holds the rate whose CoG acceleration is zero.
+      const Eigen::Vector3d k0 = cogAcceleration(model, measured, Twist::Zero());
+      out.limited_accel = Twist(-k0.x(), -k0.y(), 0.0);
+    }
+  }
+  for (int k = 0; k < 3; ++k) out.limited_accel(k) = finiteOr(out.limited_accel(k), 0.0);
+  out.limited_twist = measured + out.limited_accel * dt;
+  inverseKinematics(model, out.limited_twist, out.wheel_speeds_mps);
+}
+
+}  // namespace kiwi_controller
