@@ -66,15 +66,16 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_properties.cpp
   )
   target_include_directories(core_test PRIVATE test)
-  target_link_libraries(core_test kiwi_core kiwi_tools_yaml)
+  target_link_libraries(core_test kiwi_core kiwi_tools_yaml GTest::gtest_main)
 
   # The malloc hook replaces malloc in its own process only.
   catkin_add_gtest(core_no_alloc_test test/core/test_no_allocation.cpp)
-  target_link_libraries(core_no_alloc_test kiwi_core)
+  target_link_libraries(core_no_alloc_test kiwi_core GTest::gtest_main)
 
   catkin_add_gtest(kiwi_design_cli_test test/tools/test_kiwi_design_cli.cpp)
   target_compile_definitions(kiwi_design_cli_test PRIVATE
     KIWI_DESIGN_BIN="$<TARGET_FILE:kiwi_design>"
     KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(kiwi_design_cli_test GTest::gtest_main)
   add_dependencies(kiwi_design_cli_test kiwi_design)
 endif()

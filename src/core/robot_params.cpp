@@ -1,5 +1,7 @@
 #include "kiwi_controller/core/robot_params.hpp"
 
+#include <Eigen/Dense>
+
 #include <cmath>
 #include <sstream>
 

@@ -11,15 +11,15 @@
 
 namespace {
 
-struct Run {
+struct CliRun {
   int exit_code = -1;
   std::string out, err;
 };
 
-Run run(const std::string& args) {
+CliRun run(const std::string& args) {
   const std::string err_file = testing::TempDir() + "kiwi_design_stderr.txt";
   const std::string command = std::string(KIWI_DESIGN_BIN) + " " + args + " 2>" + err_file;
-  Run r;
+  CliRun r;
   FILE* pipe = popen(command.c_str(), "r");
   std::array<char, 4096> buffer{};
   std::size_t n;
@@ -62,7 +62,7 @@ std::string writeTemp(const std::string& name, const std::string& text) {
 }  // namespace
 
 TEST(KiwiDesignCli, ReservesOfEthon) {
-  const Run r = run("reserves --config " + kEthon + " --velocity 0.5 0 0 --accel 0.2 0 0");
+  const CliRun r = run("reserves --config " + kEthon + " --velocity 0.5 0 0 --accel 0.2 0 0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty());
   // 0.5 m/s along x: rim speeds (0.5, −0.25, −0.25), λ = 1 / 0.5.
@@ -83,7 +83,7 @@ TEST(KiwiDesignCli, ReservesOfEthon) {
 }
 
 TEST(KiwiDesignCli, ReservesScaleAnInfeasibleRequest) {
-  const Run r = run("reserves --config " + kEthon + " --velocity 0 0 0 --accel 5 0 0 --dt 0.01");
+  const CliRun r = run("reserves --config " + kEthon + " --velocity 0 0 0 --accel 5 0 0 --dt 0.01");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const double sigma = number(r.out, "sigma");
   EXPECT_LT(sigma, 1.0);
@@ -92,19 +92,21 @@ TEST(KiwiDesignCli, ReservesScaleAnInfeasibleRequest) {
 }
 
 TEST(KiwiDesignCli, ReportOfEthon) {
-  const Run r = run("report --config " + kEthon);
+  const CliRun r = run("report --config " + kEthon);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // Golden numbers of config/ethon.yaml (exact polytope geometry; see README).
   const double a_min = number(r.out, "accel_min");
+  EXPECT_NEAR(number(r.out, "accel_min_dir_deg"), 251.1505948, 1e-6);
+  EXPECT_NEAR(number(r.out, "accel_max_dir_deg"), 331.4724275, 1e-6);
   EXPECT_NEAR(number(r.out, "braking_distance"), 1.0 / (2 * a_min), 1e-6);
   EXPECT_NEAR(number(r.out, "circular_path_marginal_distance"), 6.343 * 0.30, 1e-3);
   EXPECT_NEAR(number(r.out, "travel_time_ratio_1m"), 0.893, 5e-4);
   EXPECT_NEAR(number(r.out, "psi_velocity"), 0.8059959770, 1e-8);  // a regular kiwi's φ_v is a cube
-  EXPECT_NEAR(number(r.out, "psi_acceleration_slip"), KIWI_GOLDEN_PSI_SLIP, 1e-6);
-  EXPECT_NEAR(a_min, KIWI_GOLDEN_ACCEL_MIN, 1e-6);
-  EXPECT_NEAR(number(r.out, "accel_max"), KIWI_GOLDEN_ACCEL_MAX, 1e-6);
-  EXPECT_NEAR(number(r.out, "climb_angle_deg"), KIWI_GOLDEN_CLIMB_DEG, 1e-5);
-  const Run v2 = run("report --config " + kEthon + " --v0 2");
+  EXPECT_NEAR(number(r.out, "psi_acceleration_slip"), 0.795375797, 1e-8);
+  EXPECT_NEAR(a_min, 0.6218473937, 1e-8);
+  EXPECT_NEAR(number(r.out, "accel_max"), 1.037584215, 1e-8);
+  EXPECT_NEAR(number(r.out, "climb_angle_deg"), 6.037613564, 1e-7);
+  const CliRun v2 = run("report --config " + kEthon + " --v0 2");
   EXPECT_NEAR(number(v2.out, "braking_distance"), 4.0 / (2 * a_min), 1e-6);
 }
 
@@ -117,7 +119,7 @@ struct BadInput {
 class KiwiDesignCliBad : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(KiwiDesignCliBad, ExitTwoWithOneLine) {
-  const Run r = run(GetParam().args);
+  const CliRun r = run(GetParam().args);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_NE(r.err.find(GetParam().expected), std::string::npos) << r.err;

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Runs every test: set-up (packages, workspace, build), the ARM cross-build of the
+# firmware, and all catkin tests; the verdict is catkin_test_results' (catkin_make
+# run_tests itself exits 0 when tests fail).
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
+kiwi_setup
+
+if [ -x "$KIWI_SRC_DIR/firmware/build_arm.sh" ]; then
+  echo "== firmware: Cortex-M4 cross-build =="
+  "$KIWI_SRC_DIR/firmware/build_arm.sh"
+fi
+
+echo "== catkin tests =="
+results="$KIWI_WS/build/test_results"
+rm -rf "$results"
+(cd "$KIWI_WS" && catkin_make run_tests -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" >"$KIWI_WS/run_tests.log" 2>&1) || {
+  tail -50 "$KIWI_WS/run_tests.log"; echo "test: building or running the tests failed (log: $KIWI_WS/run_tests.log)"; exit 1; }
+grep -E '^\[( +OK|  FAILED|  PASSED|==========)\]|tests? ran|FAILURE|Error' "$KIWI_WS/run_tests.log" | grep -vE '^\[ +OK' | tail -40 || true
+catkin_test_results --verbose "$results" | tail -40
