@@ -46,7 +46,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
 
   c->encoder_counts_per_rev = 4096u;
   c->encoder_max_step_inc = 1500u; /* 2300 rad/s at 1 kHz, 3x the no-load speed */
-  c->velocity_estimator_bandwidth_rad_s = 400.0f;
+  c->velocity_estimator_bandwidth_rad_s = 600.0f;
 
   /* kphi = 0.03 Nm/A, J = 3e-5 kg m^2: kp * kphi / J = 100 rad/s crossover. */
   c->velocity_gains.type = KIWI_SERVO_CTRL_PI;

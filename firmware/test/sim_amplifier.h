@@ -60,7 +60,8 @@ class SimAmplifier {
     motor.step(duty_a, duty_b, bridge_enabled, bus_voltage_V, dt);
     time_us_exact += dt * 1e6;
     time_us = time_base_us + static_cast<uint32_t>(time_us_exact + 0.5);
-    if (++pwm_count % pwm_per_control() == 0) kiwi_servo_control_tick(&servo);
+    if (++pwm_count % pwm_per_control() == 0 && control_ticks_enabled)
+      kiwi_servo_control_tick(&servo);
   }
 
   void run_s(double seconds) {
@@ -102,6 +103,16 @@ class SimAmplifier {
     receive(f);
   }
 
+  // The master's cyclic RPDO1 stream: one frame per control tick.
+  void stream(double seconds, uint16_t controlword, int32_t velocity_mrad_s = 0,
+              int8_t mode = KIWI_CO_MODE_CSV) {
+    const long ticks = static_cast<long>(seconds * config.control_rate_Hz + 0.5);
+    for (long k = 0; k < ticks; ++k) {
+      rpdo1(controlword, velocity_mrad_s, mode);
+      run_control_ticks(1);
+    }
+  }
+
   // NMT start and CiA 402 shutdown -> switch on -> enable operation.
   void enable(int8_t mode = KIWI_CO_MODE_CSV) {
     nmt(KIWI_CO_NMT_START, config.node_id);
@@ -138,6 +149,7 @@ class SimAmplifier {
   bool fault_line = false;
   bool encoder_ok = true;
   uint32_t encoder_offset = 0;     // added to the counts: jump injection
+  bool control_ticks_enabled = true;  // false: the current loop runs alone
   bool current_sensor_override = false;
   float current_override_A = 0;
   uint32_t time_base_us = 0;       // start of the time base (test wrap-around)

@@ -1,0 +1,353 @@
+// Every fault: detection, reaction (motor off, fault line, statusword, EMCY
+// content), reset refused while the cause persists and accepted after.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim_amplifier.h"
+
+using kiwi_test::SimAmplifier;
+
+namespace {
+
+struct EmcyCheck {
+  uint16_t code;
+  uint8_t error_register;
+  uint16_t fault_bits;
+};
+
+class FaultTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+    a.enable();
+    a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION, 10000);  // 10 rad/s
+    run_with_rpdo(0.1);
+    ASSERT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_OPERATION_ENABLED);
+    a.tx.clear();
+  }
+
+  // keep the master's RPDO stream going (1 kHz) so the watchdog stays quiet
+  void run_with_rpdo(double seconds, uint16_t controlword = KIWI_CW_CMD_ENABLE_OPERATION) {
+    a.stream(seconds, controlword, velocity_mrad_s, mode);
+  }
+
+  void expect_single_emcy(const EmcyCheck &e) {
+    const auto frames = a.frames_with_id(0x081);
+    ASSERT_EQ(frames.size(), 1u);
+    kiwi_co_emcy_t d{};
+    ASSERT_EQ(kiwi_co_emcy_decode(&frames[0], 1, &d), KIWI_CO_OK);
+    EXPECT_EQ(d.error_code, e.code);
+    EXPECT_EQ(d.error_register, e.error_register);
+    EXPECT_EQ(d.fault_bits, e.fault_bits);
+    EXPECT_EQ(frames[0].data[5], 0u);
+    EXPECT_EQ(frames[0].data[6], 0u);
+    EXPECT_EQ(frames[0].data[7], 0u);
+  }
+
+  void expect_faulted(uint16_t fault_bits) {
+    EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT);
+    EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), fault_bits);
+    EXPECT_TRUE(a.fault_line);
+    EXPECT_FALSE(a.bridge_enabled);
+    EXPECT_FLOAT_EQ(a.duty_a, 0.5f);
+    EXPECT_FLOAT_EQ(a.duty_b, 0.5f);
+    const uint16_t sw = a.statusword_via_can();
+    EXPECT_EQ(sw & 0x4F, 0x08);
+    EXPECT_EQ(sw & KIWI_SW_FAULT, KIWI_SW_FAULT);
+    const auto t2 = a.frames_with_id(0x281);
+    ASSERT_EQ(t2.size(), 1u);
+    kiwi_co_tpdo2_t d{};
+    ASSERT_EQ(kiwi_co_tpdo2_decode(&t2[0], 1, &d), KIWI_CO_OK);
+    EXPECT_EQ(d.fault_bits, fault_bits);
+  }
+
+  // rising edge of controlword bit 7 (the RPDO stream keeps running)
+  void fault_reset() {
+    a.rpdo1(0x0000, velocity_mrad_s, mode);
+    a.run_control_ticks(1);
+    a.rpdo1(KIWI_CW_CMD_FAULT_RESET, velocity_mrad_s, mode);
+    a.run_control_ticks(1);
+    a.rpdo1(KIWI_CW_CMD_FAULT_RESET, velocity_mrad_s, mode);
+  }
+
+  void expect_reset_accepted() {
+    EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_SWITCH_ON_DISABLED);
+    EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), 0u);
+    EXPECT_FALSE(a.fault_line);
+    const auto frames = a.frames_with_id(0x081);
+    ASSERT_EQ(frames.size(), 1u);  // "error reset" EMCY
+    kiwi_co_emcy_t d{};
+    ASSERT_EQ(kiwi_co_emcy_decode(&frames[0], 1, &d), KIWI_CO_OK);
+    EXPECT_EQ(d.error_code, 0x0000u);
+    EXPECT_EQ(d.error_register, 0u);
+    EXPECT_EQ(d.fault_bits, 0u);
+    // and the drive can be enabled again
+    a.rpdo1(KIWI_CW_CMD_SHUTDOWN, 0, mode);
+    a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION, 0, mode);
+    EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_OPERATION_ENABLED);
+    EXPECT_TRUE(a.bridge_enabled);
+  }
+
+  SimAmplifier a{1};
+  int32_t velocity_mrad_s = 10000;  // the master's reference, 10 rad/s
+  int8_t mode = KIWI_CO_MODE_CSV;
+};
+
+}  // namespace
+
+TEST_F(FaultTest, Overcurrent) {
+  a.current_sensor_override = true;
+  a.current_override_A = 9.0f;  // trip at 8 A
+  a.pwm_period();
+  // the PWM tick itself opens the bridge, before any control tick
+  EXPECT_FALSE(a.bridge_enabled);
+  a.run_control_ticks(1);
+  expect_single_emcy({0x2310, 0x03, KIWI_FAULT_OVERCURRENT});
+  a.tx.clear();
+  // fault reaction active is visible until the next control tick
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_EQ(a.statusword_via_can() & 0x4F, 0x0F);
+  a.run_control_ticks(1);
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_OVERCURRENT);
+
+  a.tx.clear();
+  fault_reset();  // sensor still reads 9 A
+  expect_faulted(KIWI_FAULT_OVERCURRENT);
+  EXPECT_TRUE(a.frames_with_id(0x081).empty());
+
+  a.current_sensor_override = false;
+  run_with_rpdo(0.005, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, ShortCircuitTripsWithinOnePwmPeriod) {
+  // the motor leads short (0.05 ohm, 10 uH) while the loop drives 5 A into a
+  // blocked rotor: the current escapes the loop within one PWM period
+  a.motor.params().rotor_locked = true;
+  velocity_mrad_s = 400000;
+  run_with_rpdo(0.02);
+  ASSERT_NEAR(a.motor.current_A, 5.0, 0.1);
+  a.motor.params().resistance_ohm = 0.05;
+  a.motor.params().inductance_H = 10e-6;
+  int first_over = -1, opened = -1;
+  for (int k = 0; k < 40; ++k) {
+    if (first_over < 0 && std::fabs(a.motor.current_A) >= 8.0) first_over = k;
+    a.pwm_period();  // samples the current at the start of the period
+    if (opened < 0 && !a.bridge_enabled) opened = k;
+  }
+  ASSERT_GE(first_over, 0);
+  EXPECT_EQ(opened, first_over);  // the very PWM tick that saw >= 8 A
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_OVERCURRENT);
+  expect_single_emcy({0x2310, 0x03, KIWI_FAULT_OVERCURRENT});
+  EXPECT_NEAR(a.motor.current_A, 0.0, 1e-9);  // freewheeled out through the diodes
+}
+
+TEST_F(FaultTest, FollowingError) {
+  mode = KIWI_CO_MODE_CSP;
+  run_with_rpdo(0.01);
+  a.tx.clear();
+  const int32_t pos = kiwi_servo_position_inc(&a.servo);
+  a.rpdo2(pos + 4096 + 200);  // more than one revolution away at once
+  a.run_control_ticks(1);
+  expect_single_emcy({0x8611, 0x21, KIWI_FAULT_FOLLOWING_ERROR});
+  run_with_rpdo(0.002);
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_FOLLOWING_ERROR);
+  EXPECT_EQ(a.statusword_via_can() & KIWI_SW_FOLLOWING_ERROR, KIWI_SW_FOLLOWING_ERROR);
+
+  a.tx.clear();
+  fault_reset();  // target still far away
+  expect_faulted(KIWI_FAULT_FOLLOWING_ERROR);
+
+  a.rpdo2(kiwi_servo_position_inc(&a.servo));  // master re-aligns its target
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, FollowingErrorWhenBlocked) {
+  mode = KIWI_CO_MODE_CSP;
+  run_with_rpdo(0.01);
+  a.motor.params().rotor_locked = true;
+  a.tx.clear();
+  const int32_t start = kiwi_servo_position_inc(&a.servo);
+  // target ramps at 20 rad/s (13 inc/ms) against a blocked rotor
+  int ticks = 0;
+  for (; ticks < 1000 && kiwi_servo_fault_bits(&a.servo) == 0; ++ticks) {
+    a.rpdo2(start + static_cast<int32_t>(13.04 * ticks));
+    a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION, 0, KIWI_CO_MODE_CSP);
+    a.run_control_ticks(1);
+  }
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_FOLLOWING_ERROR);
+  // 4096 inc limit / 13.04 inc per tick = 314 ticks
+  EXPECT_NEAR(ticks, 315, 3);
+}
+
+TEST_F(FaultTest, EncoderJump) {
+  a.encoder_offset += 5000;  // 5000 inc in 1 ms is impossible (limit 1500)
+  a.run_control_ticks(1);
+  expect_single_emcy({0x7305, 0x21, KIWI_FAULT_ENCODER});
+  EXPECT_LT(kiwi_servo_position_inc(&a.servo), 1000);  // the jump is not counted as motion
+  run_with_rpdo(0.002);
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_ENCODER);
+
+  // a chattering encoder: jumps keep coming, reset refused
+  a.tx.clear();
+  a.rpdo1(0x0000, velocity_mrad_s, mode);
+  a.encoder_offset += 5000;
+  a.run_control_ticks(1);
+  a.rpdo1(KIWI_CW_CMD_FAULT_RESET, velocity_mrad_s, mode);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_ENCODER);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT);
+
+  run_with_rpdo(0.005, 0x0000);  // the encoder is quiet again
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, EncoderInterfaceError) {
+  a.encoder_ok = false;
+  a.run_control_ticks(1);
+  expect_single_emcy({0x7305, 0x21, KIWI_FAULT_ENCODER});
+  run_with_rpdo(0.002, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_faulted(KIWI_FAULT_ENCODER);
+  a.encoder_ok = true;
+  run_with_rpdo(0.002, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, CanReferenceTimeoutWatchdog) {
+  // last RPDO was at the end of SetUp; the timeout is 100 ms
+  a.run_control_ticks(99);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), 0u);
+  a.run_control_ticks(2);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_CAN_TIMEOUT);
+  expect_single_emcy({0x8250, 0x11, KIWI_FAULT_CAN_TIMEOUT});
+  a.run_control_ticks(1);
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_CAN_TIMEOUT);
+
+  // one reset frame after the silence: the link is not proven alive yet
+  a.run_control_ticks(50);
+  a.rpdo1(KIWI_CW_CMD_FAULT_RESET, velocity_mrad_s, mode);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_CAN_TIMEOUT);
+  // the stream is back: the next rising edge is accepted
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, WatchdogAcrossTimeBaseWrap) {
+  SimAmplifier b(1);
+  b.set_time_base(0xFFFFFFFFu - 30000u);  // wraps 30 ms after init
+  ASSERT_EQ(b.init(), KIWI_SERVO_OK);
+  b.enable();
+  for (int k = 0; k < 80; ++k) {
+    b.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION);
+    b.run_control_ticks(1);
+  }
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.servo), 0u);  // no false trip at the wrap
+  b.run_control_ticks(99);
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.servo), 0u);
+  b.run_control_ticks(2);
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.servo), KIWI_FAULT_CAN_TIMEOUT);
+}
+
+TEST_F(FaultTest, WatchdogInactiveOutsideOperationEnabled) {
+  a.rpdo1(KIWI_CW_CMD_SWITCH_ON);  // disable operation
+  a.run_s(1.0);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), 0u);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_SWITCHED_ON);
+}
+
+TEST_F(FaultTest, BusUndervoltage) {
+  a.bus_voltage_V = 15.0;  // limit 17 V
+  run_with_rpdo(0.003);
+  expect_single_emcy({0x3220, 0x05, KIWI_FAULT_UNDERVOLTAGE});
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_UNDERVOLTAGE);
+  EXPECT_EQ(a.statusword_via_can() & KIWI_SW_VOLTAGE_ENABLED, 0);
+
+  a.bus_voltage_V = 17.3;  // above the limit but inside the 0.5 V hysteresis
+  run_with_rpdo(0.01, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_faulted(KIWI_FAULT_UNDERVOLTAGE);
+
+  a.bus_voltage_V = 19.0;
+  run_with_rpdo(0.01, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, BusOvervoltage) {
+  a.bus_voltage_V = 31.0;  // limit 30 V
+  run_with_rpdo(0.003);
+  expect_single_emcy({0x3210, 0x05, KIWI_FAULT_OVERVOLTAGE});
+  a.tx.clear();
+  expect_faulted(KIWI_FAULT_OVERVOLTAGE);
+
+  a.bus_voltage_V = 29.7;
+  run_with_rpdo(0.01, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_faulted(KIWI_FAULT_OVERVOLTAGE);
+
+  a.bus_voltage_V = 25.2;
+  run_with_rpdo(0.01, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, TwoFaultsPartialReset) {
+  a.bus_voltage_V = 31.0;
+  a.encoder_offset += 9000;
+  run_with_rpdo(0.003);
+  const auto frames = a.frames_with_id(0x081);
+  ASSERT_EQ(frames.size(), 2u);  // one EMCY per fault, in detection order
+  kiwi_co_emcy_t d{};
+  ASSERT_EQ(kiwi_co_emcy_decode(&frames[0], 1, &d), KIWI_CO_OK);
+  EXPECT_EQ(d.error_code, 0x7305u);
+  EXPECT_EQ(d.fault_bits, KIWI_FAULT_ENCODER);
+  ASSERT_EQ(kiwi_co_emcy_decode(&frames[1], 1, &d), KIWI_CO_OK);
+  EXPECT_EQ(d.error_code, 0x3210u);
+  EXPECT_EQ(d.error_register, 0x25u);  // generic | voltage | profile
+  EXPECT_EQ(d.fault_bits, KIWI_FAULT_ENCODER | KIWI_FAULT_OVERVOLTAGE);
+
+  // encoder cause gone, over-voltage not: only the encoder bit clears
+  a.tx.clear();
+  fault_reset();
+  expect_faulted(KIWI_FAULT_OVERVOLTAGE);
+  a.bus_voltage_V = 24.0;
+  run_with_rpdo(0.01, 0x0000);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
+
+TEST_F(FaultTest, FaultSurvivesNmtResetNode) {
+  a.bus_voltage_V = 31.0;
+  run_with_rpdo(0.003);
+  a.bus_voltage_V = 24.0;
+  a.nmt(KIWI_CO_NMT_RESET_NODE, 1);
+  a.nmt(KIWI_CO_NMT_START, 1);
+  a.run_control_ticks(5);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_OVERVOLTAGE);
+  EXPECT_TRUE(a.fault_line);
+  a.tx.clear();
+  fault_reset();
+  expect_reset_accepted();
+}
