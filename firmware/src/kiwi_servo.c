@@ -65,7 +65,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
 }
 
 static bool gains_valid(const kiwi_servo_pid_gains_t *g) {
-  return g->type >= KIWI_SERVO_CTRL_P && g->type <= KIWI_SERVO_CTRL_PID && g->kp >= 0.0f &&
+  return (unsigned)g->type <= (unsigned)KIWI_SERVO_CTRL_PID && g->kp >= 0.0f &&
          g->ki >= 0.0f && g->kd >= 0.0f;
 }
 
@@ -119,6 +119,8 @@ static void send_heartbeat(kiwi_servo_t *ctx, uint8_t state) {
 static void send_emcy(kiwi_servo_t *ctx, uint16_t code) {
   kiwi_can_frame_t f;
   kiwi_co_emcy_t e;
+  /* CiA 301: no EMCY in NMT Stopped; the fault stays latched and visible */
+  if (ctx->nmt_state == KIWI_CO_NMT_STATE_STOPPED) return;
   e.error_code = code;
   e.error_register = kiwi_servo_error_register(ctx->fault_bits);
   e.fault_bits = ctx->fault_bits;
