@@ -8,13 +8,20 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 
-find_package(catkin REQUIRED)
+# ROS pieces live in src/ros/ only; the core, the firmware and the transports are ROS-free.
+set(KIWI_ROS_COMPONENTS roscpp std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs
+  diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros)
+find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generation)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 
+add_message_files(FILES HalfSpace.msg Limits.msg WheelStates.msg WheelSlip.msg TipOver.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
 catkin_package(
   INCLUDE_DIRS include firmware/include
-  LIBRARIES kiwi_core
+  LIBRARIES kiwi_core kiwi_can
+  CATKIN_DEPENDS ${KIWI_ROS_COMPONENTS} message_runtime
 )
 
 # ---- ROS-free core: Eigen only ---------------------------------------------------------
@@ -32,6 +39,9 @@ target_include_directories(kiwi_core PUBLIC include)
 target_link_libraries(kiwi_core PUBLIC Eigen3::Eigen)
 set_target_properties(kiwi_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# ---- CAN transports (SocketCAN, userspace UDP bus, in-process test buses) -----------------
+include(${PROJECT_SOURCE_DIR}/src/can/can.cmake)
+
 # ---- Command-line design tool ------------------------------------------------------------
 add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)
 target_include_directories(kiwi_tools_yaml PUBLIC include)
@@ -39,6 +49,12 @@ target_link_libraries(kiwi_tools_yaml PUBLIC kiwi_core ${YAML_CPP_LIBRARIES})
 
 add_executable(kiwi_design src/tools/kiwi_design.cpp)
 target_link_libraries(kiwi_design kiwi_tools_yaml kiwi_core)
+
+# ---- ROS glue shared by the nodes ---------------------------------------------------------
+add_library(kiwi_ros_common src/ros/rosparam_config.cpp)
+target_include_directories(kiwi_ros_common PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(kiwi_ros_common PUBLIC kiwi_core ${catkin_LIBRARIES})
+add_dependencies(kiwi_ros_common ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---- Benchmarks (not part of the test verdict; see README "Benchmarks") -----------------
 find_package(benchmark QUIET)

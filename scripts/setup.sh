@@ -14,11 +14,16 @@ export KIWI_SRC_DIR KIWI_WS
 KIWI_DEBIAN_PACKAGES=(
   build-essential cmake catkin python3-catkin-pkg ros-core-dev ros-message-generation
   libroscpp-dev librosbag-dev libtf2-ros-dev libtf2-geometry-msgs-dev liburdfdom-dev
-  libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libdiagnostic-updater-dev
+  libstd-msgs-dev libgeometry-msgs-dev libnav-msgs-dev libsensor-msgs-dev
+  libvisualization-msgs-dev libdiagnostic-msgs-dev libdiagnostic-updater-dev
+  libros-rosgraph-msgs-dev libtf2-dev librostest-dev
   python3-rostest python3-rosbag python3-roslaunch rosbash
-  python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-yaml python3-numpy
+  python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-sensor-msgs
+  python3-visualization-msgs python3-diagnostic-msgs python3-rosgraph-msgs python3-tf2-ros
+  python3-yaml python3-numpy
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi
+  qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)
 )
 
 kiwi_missing_packages() {
