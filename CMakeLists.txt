@@ -42,6 +42,13 @@ set_target_properties(kiwi_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # ---- CAN transports (SocketCAN, userspace UDP bus, in-process test buses) -----------------
 include(${PROJECT_SOURCE_DIR}/src/can/can.cmake)
 
+# ---- Amplifier firmware (portable C99; host build and tests here, ARM in firmware/build_arm.sh)
+add_subdirectory(firmware)
+
+# ---- Simulator and controller node (their own fragments) ----------------------------------
+include(${PROJECT_SOURCE_DIR}/src/sim/sim.cmake OPTIONAL)
+include(${PROJECT_SOURCE_DIR}/src/master/master.cmake OPTIONAL)
+
 # ---- Command-line design tool ------------------------------------------------------------
 add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)
 target_include_directories(kiwi_tools_yaml PUBLIC include)
