@@ -533,6 +533,8 @@ static void run_loops(kiwi_servo_t *ctx) {
       latch_fault(ctx, KIWI_FAULT_FOLLOWING_ERROR);
       return;
     }
+    /* the "measurement" is minus the error, so D acts on the error: the
+     * target moves continuously in csp, and its rate is the wanted damping */
     reference = pid_step(&ctx->position_pid, &c->position_gains, counts_to_rad(ctx, error_inc),
                          -counts_to_rad(ctx, error_inc), ctx->velocity_offset_rad_s,
                          c->velocity_limit_rad_s, dt, &pos_saturated);

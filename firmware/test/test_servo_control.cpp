@@ -157,6 +157,26 @@ TEST(VelocityLoop, LoadTorqueRejected) {
   EXPECT_NEAR(a.motor.current_A, 0.05 / 0.03, 0.1);
 }
 
+// Controller structure of the velocity loop under a 0.03 N m load (1 A):
+// P and PD keep the error load_current / kp = 1 A / 0.1 = 10 rad/s, PI and
+// PID remove it.
+TEST(VelocityLoop, PPiPdPidSelectable) {
+  const kiwi_servo_controller_t types[] = {KIWI_SERVO_CTRL_P, KIWI_SERVO_CTRL_PI,
+                                           KIWI_SERVO_CTRL_PD, KIWI_SERVO_CTRL_PID};
+  const double expected_rad_s[] = {20.0, 30.0, 20.0, 30.0};
+  for (int t = 0; t < 4; ++t) {
+    SimAmplifier a(1);
+    a.config.velocity_gains.type = types[t];
+    a.config.velocity_gains.kd = 0.0002f;
+    a.motor.params().load_torque_Nm = 0.03;
+    a.motor.params().viscous_Nm_s_per_rad = 0.0;
+    ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+    a.enable();
+    a.stream(0.6, KIWI_CW_CMD_ENABLE_OPERATION, 30000);
+    EXPECT_NEAR(a.motor.omega_rad_s, expected_rad_s[t], 0.4) << "type " << t;
+  }
+}
+
 TEST(VelocityLoop, DirectionReversalThroughZero) {
   SimAmplifier a(1);
   ASSERT_EQ(a.init(), KIWI_SERVO_OK);
