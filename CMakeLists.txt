@@ -70,6 +70,9 @@ if(benchmark_FOUND)
   target_link_libraries(kiwi_core_bench kiwi_core benchmark::benchmark)
 endif()
 
+# ---- Design tool extensions and phase-space display (their own fragment) ---------------
+include(${PROJECT_SOURCE_DIR}/src/tools/tools.cmake OPTIONAL)
+
 install(TARGETS kiwi_core kiwi_design
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
