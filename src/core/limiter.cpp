@@ -117,10 +117,12 @@ void limiterStep(const RobotModel& model, const LimiterInput& input, LimiterWork
   r.lambda = velocity_ray.scale;
   r.velocity_binding = velocity_ray.binding_row >= 0 ? ws.velocity_space.tag[velocity_ray.binding_row]
                                                      : ConstraintTag{};
-  const Twist target = requested * std::min(1.0, r.lambda);
+  // 1b. …and into the twists the robot can hold while turning (beyond the thesis).
+  const double friction = model.params.usableFriction();
+  r.lambda_turn = turningReserve(model, requested, friction, &r.turning_binding);
+  const Twist target = requested * std::min({1.0, r.lambda, r.lambda_turn});
 
   // 2. Acceleration space at the measured twist, and the reserves of the requested rate.
-  const double friction = model.params.usableFriction();
   ws.rows = buildAccelerationSpace(model, measured, friction, AccelerationSets{}, ws.acceleration_space);
   const HalfSpaceSet& accel = ws.acceleration_space;
   out.requested_accel = (target - measured) / dt;

@@ -67,6 +67,66 @@ AccelerationRows buildAccelerationSpace(const RobotModel& model, const Twist& tw
   return rows;
 }
 
+namespace {
+
+// First s > 0 at which α + γ s + β s² turns negative (α ≥ 0); kUnbounded if never.
+double firstNegativeRoot(double alpha, double gamma, double beta) {
+  if (alpha < 0.0) return 0.0;
+  if (beta == 0.0) return gamma < 0.0 ? -alpha / gamma : kUnbounded;
+  const double discriminant = gamma * gamma - 4.0 * alpha * beta;
+  if (discriminant < 0.0) return kUnbounded;  // β > 0 and no real root: always positive
+  // Numerically stable roots: q = −(γ + sign(γ)√D)/2, roots q/β and α/q.
+  const double q = -0.5 * (gamma + std::copysign(std::sqrt(discriminant), gamma));
+  double r1 = q / beta, r2 = q != 0.0 ? alpha / q : kUnbounded;
+  if (r1 > r2) std::swap(r1, r2);
+  // The polynomial leaves α ≥ 0 at the first positive root where it decreases.
+  for (const double r : {r1, r2})
+    if (r > 0.0 && gamma + 2.0 * beta * r <= 0.0) return r;
+  if (alpha == 0.0 && gamma < 0.0) return 0.0;
+  return kUnbounded;
+}
+
+}  // namespace
+
+double turningReserve(const RobotModel& model, const Twist& twist, double friction, ConstraintTag* binding) {
+  const Eigen::Vector3d holding_accel = cogAcceleration(model, twist, Twist::Zero());  // homogeneous, degree 2
+  const Eigen::Vector3d drive = model.drive_force_per_cog_accel * holding_accel;
+  const Eigen::Vector3d load = model.load_per_cog_accel * holding_accel;
+  WheelVector rim_speeds;
+  inverseKinematics(model, twist, rim_speeds);
+  const MotorParams& motor = model.params.motor;
+  const double k_phi = motor.speed_constant_Vs_per_rad;
+  double best = kUnbounded;
+  ConstraintTag best_tag;
+  auto consider = [&](double alpha, double gamma, double beta, ConstraintKind kind, int wheel) {
+    const double s = firstNegativeRoot(alpha, gamma, beta);
+    if (s < best) {
+      best = s;
+      best_tag = ConstraintTag{kind, static_cast<std::int8_t>(wheel)};
+    }
+  };
+  for (int i = 0; i < 3; ++i) {
+    const double c0 = model.static_load_N(i);
+    consider(friction * c0, 0.0, friction * load(i) - drive(i), ConstraintKind::kSlipForward, i);
+    consider(friction * c0, 0.0, friction * load(i) + drive(i), ConstraintKind::kSlipBackward, i);
+    consider(c0, 0.0, load(i), ConstraintKind::kTipOver, i);
+    // Motor: F_max(v) = A − B v, F_min(v) = −A − B v (eq. 44), v = s·v_i; current cap C.
+    const double force_per_torque = model.force_per_motor_torque(i);
+    const double shaft_per_rim = motor.gear_ratio / model.params.wheels[i].radius_m;
+    const double a = motor.voltage_V * k_phi / motor.armature_resistance_ohm * force_per_torque;
+    const double b = k_phi * k_phi * shaft_per_rim / motor.armature_resistance_ohm * force_per_torque;
+    consider(a, -b * rim_speeds(i), -drive(i), ConstraintKind::kTorqueDrive, i);
+    consider(a, b * rim_speeds(i), drive(i), ConstraintKind::kTorqueBrake, i);
+    if (motor.current_limit_A > 0.0) {
+      const double c = k_phi * motor.current_limit_A * force_per_torque;
+      consider(c, 0.0, -drive(i), ConstraintKind::kTorqueDrive, i);
+      consider(c, 0.0, drive(i), ConstraintKind::kTorqueBrake, i);
+    }
+  }
+  if (binding) *binding = best_tag;
+  return best;
+}
+
 double thesisFrictionReserve(const RobotModel& model, const Twist& twist_rate, double friction) {
   Eigen::Vector3d drive, load;
   wheelForces(model, twist_rate, drive, load);

@@ -106,3 +106,18 @@ TEST(Limiter, NonFiniteInputsGiveAFiniteSafeOutput) {
   const LimiterOutput& zero_dt = f.step(Twist(0.5, 0.0, 0.0), Twist::Zero(), 0.0);
   EXPECT_TRUE(zero_dt.limited_twist.allFinite());
 }
+
+TEST(Limiter, UnsustainableTurnIsScaledToOneTheRobotCanHold) {
+  Fixture f;
+  // Ask for 1 m/s on a 0.63 m radius from rest: the limiter approaches s·request, s the
+  // turning reserve, and never leaves the set where holding the twist is feasible.
+  const Twist request(1.0, 0.0, 1.6);
+  Twist measured = Twist::Zero();
+  for (int k = 0; k < 3000; ++k) {
+    measured = f.step(request, measured).limited_twist;
+    ASSERT_FALSE(f.out.projected) << k;
+  }
+  const double s = turningReserve(f.model, request, f.model.params.usableFriction());
+  EXPECT_NEAR(f.out.reserves.lambda_turn, s, 1e-12);
+  EXPECT_LT((measured - s * request).norm(), 1e-9);
+}

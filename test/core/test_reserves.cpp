@@ -134,3 +134,46 @@ TEST(Reserves, ZeroRateOutsideWhenCorneringTooFast) {
   buildAccelerationSpace(model, Twist(0.3, 0.0, 0.0), model.params.usableFriction(), AccelerationSets{}, set);
   EXPECT_TRUE(set.contains(Twist::Zero()));
 }
+
+TEST(Reserves, TurningReserveEndsWhereTheZeroRateLeavesTheSet) {
+  std::mt19937_64 rng(17);
+  int bounded = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const RobotModel model = buildOrDie(randomThreeWheelRobot(rng));
+    const double mu = model.params.usableFriction();
+    const Twist twist = randomTwist(rng, 2.0, model.base_radius_m);
+    ConstraintTag tag;
+    const double s = turningReserve(model, twist, mu, &tag);
+    if (!std::isfinite(s)) continue;
+    ++bounded;
+    HalfSpaceSet set;
+    // Just inside: the zero rate is feasible; just outside: it is not.
+    buildAccelerationSpace(model, (1 - 1e-6) * s * twist, mu, AccelerationSets{}, set);
+    ASSERT_TRUE(set.contains(Twist::Zero())) << k;
+    buildAccelerationSpace(model, (1 + 1e-6) * s * twist, mu, AccelerationSets{}, set);
+    ASSERT_FALSE(set.contains(Twist::Zero())) << k;
+    // …and the binding limit is the row that fails.
+    buildAccelerationSpace(model, s * twist, mu, AccelerationSets{}, set);
+    double worst = kUnbounded;
+    ConstraintTag worst_tag;
+    for (int j = 0; j < set.size; ++j)
+      if (set.offset[j] < worst) {
+        worst = set.offset[j];
+        worst_tag = set.tag[j];
+      }
+    ASSERT_EQ(worst_tag.wheel, tag.wheel) << k;
+  }
+  EXPECT_GT(bounded, 2000);
+}
+
+TEST(Reserves, TurningReserveOfEthon) {
+  const RobotModel model = buildOrDie(ethonParams(true));
+  const double mu = model.params.usableFriction();
+  // Straight driving needs no turning force; only the motors' no-load speed (6 m/s) ends it.
+  EXPECT_NEAR(turningReserve(model, Twist(1.0, 0.0, 0.0), mu), 6.0 / 1.0, 1e-9);
+  // 1 m/s at 1.6 rad/s needs 1.6 m/s² sideways (CoG at the centre): more than friction
+  // gives, so the reserve is below 1; at the reserve the zero rate touches the boundary.
+  const double s = turningReserve(model, Twist(1.0, 0.0, 1.6), mu);
+  EXPECT_LT(s, 1.0);
+  EXPECT_GT(s, 0.5);
+}

@@ -37,7 +37,8 @@ struct LimiterWorkspace {
 };
 
 /// One control step. Order (a reordering of Fig. 43 that makes both limits exact):
-///  1. the requested twist is scaled by min(1, λ) into φ_v, keeping its direction;
+///  1. the requested twist is scaled by min(1, λ, λ_turn) into φ_v and into the twists
+///     that can be held while turning (turningReserve), keeping its direction;
 ///  2. the requested rate a = (target − measured)/dt is scaled by min(1, σ) into φ_a at the
 ///     measured twist (slip ∩ tip-over ∩ torque), keeping its direction; the new twist then
 ///     lies between two points of the convex φ_v, so it is inside φ_v too;

@@ -33,14 +33,25 @@ AccelerationRows buildAccelerationSpace(const RobotModel& model, const Twist& tw
                                         double friction, const AccelerationSets& sets,
                                         HalfSpaceSet& out);
 
+/// Turning reserve (beyond the thesis): the largest s such that every twist s'·twist with
+/// s' ≤ s can be held — its zero twist rate lies inside φ_a (slip, tip-over and torque).
+/// A twist that turns (ω ≠ 0 with v ≠ 0, or a CoG offset) needs a CoG acceleration
+/// ω ẑ × v − ω² c just to keep going; it is quadratic in the twist's scale, so each limit
+/// is a quadratic α + γ s + β s² ≥ 0 and s is the first root, in closed form.
+/// `binding` (optional) receives the limit that ends it.
+double turningReserve(const RobotModel& model, const Twist& twist, double friction,
+                      ConstraintTag* binding = nullptr);
+
 struct Reserves {
   double lambda = kUnbounded;        ///< velocity reserve (eq. 4), exact
+  double lambda_turn = kUnbounded;   ///< turning reserve of the request (turningReserve)
   double sigma_slip = kUnbounded;    ///< friction reserve σ_f, exact (with load transfer)
   double sigma_torque = kUnbounded;  ///< motor-torque reserve σ_t at the current speeds
   double sigma_tip = kUnbounded;     ///< tip-over reserve
   double sigma = kUnbounded;         ///< min(σ_f, σ_t, σ_tip)
   double sigma_slip_thesis = kUnbounded;  ///< eq. (39): min μ/μ_required, for comparison
   ConstraintTag velocity_binding;     ///< the row that bounds λ
+  ConstraintTag turning_binding;      ///< the limit that bounds λ_turn
   ConstraintTag acceleration_binding; ///< the row that bounds σ
   bool zero_accel_feasible = true;    ///< the twist rate 0 lies inside φ_a
 };
