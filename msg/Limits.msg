@@ -14,14 +14,17 @@ HalfSpace[] velocity_space       # constant
 HalfSpace[] acceleration_space   # at measured_twist: slip, tip-over, torque
 
 float64 lambda        # velocity reserve of requested_twist (eq. 4)
+float64 lambda_turn   # turning reserve: largest scale of requested_twist the robot can hold
+                      # while turning (friction, tip-over and motors supply omega x v - omega^2 c)
 float64 sigma_slip    # friction reserve of requested_accel, exact (with load transfer)
 float64 sigma_torque  # motor-torque reserve at the current rim speeds
 float64 sigma_tip     # tip-over reserve
 float64 sigma         # min(sigma_slip, sigma_torque, sigma_tip)
 
 HalfSpace velocity_binding       # the limit that bounds lambda
+HalfSpace turning_binding        # the limit that bounds lambda_turn (normal/offset unused)
 HalfSpace acceleration_binding   # the limit that bounds sigma
 
-float64 max_speed_in_commanded_direction  # lambda * |requested linear velocity| [m/s]
+float64 max_speed_in_commanded_direction  # min(lambda, lambda_turn) * |requested linear velocity| [m/s]
 bool zero_accel_feasible  # false: turning faster than friction allows at this twist
 bool projected            # the command was projected onto the limits, not scaled
