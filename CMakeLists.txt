@@ -48,6 +48,7 @@ add_subdirectory(firmware)
 # ---- Simulator and controller node (their own fragments) ----------------------------------
 include(${PROJECT_SOURCE_DIR}/src/sim/sim.cmake OPTIONAL)
 include(${PROJECT_SOURCE_DIR}/src/master/master.cmake OPTIONAL)
+include(${PROJECT_SOURCE_DIR}/src/planners/planners.cmake OPTIONAL)
 
 # ---- Command-line design tool ------------------------------------------------------------
 add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)

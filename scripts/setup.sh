@@ -20,7 +20,9 @@ KIWI_DEBIAN_PACKAGES=(
   python3-rostest python3-rosbag python3-roslaunch rosbash
   python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-sensor-msgs
   python3-visualization-msgs python3-diagnostic-msgs python3-rosgraph-msgs python3-tf2-ros
-  python3-yaml python3-numpy
+  python3-yaml python3-numpy python3-matplotlib
+  rviz python3-rviz xvfb imagemagick  # phase-space display and its screenshot test
+  libmrpt-nav-dev                     # the Nearness-Diagram navigator (MRPT 2.5)
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi
   qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)
