@@ -23,6 +23,7 @@ KIWI_DEBIAN_PACKAGES=(
   python3-yaml python3-numpy python3-matplotlib
   rviz python3-rviz xvfb imagemagick  # phase-space display and its screenshot test
   libmrpt-nav-dev                     # the Nearness-Diagram navigator (MRPT 2.5)
+  clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi
   qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)

@@ -17,4 +17,8 @@ rm -rf "$results"
 (cd "$KIWI_WS" && catkin_make run_tests -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" >"$KIWI_WS/run_tests.log" 2>&1) || {
   tail -50 "$KIWI_WS/run_tests.log"; echo "test: building or running the tests failed (log: $KIWI_WS/run_tests.log)"; exit 1; }
 grep -E '^\[( +OK|  FAILED|  PASSED|==========)\]|tests? ran|FAILURE|Error' "$KIWI_WS/run_tests.log" | grep -vE '^\[ +OK' | tail -40 || true
-catkin_test_results --verbose "$results" | tail -40
+echo "== fuzzing (libFuzzer, ${KIWI_FUZZ_SECONDS:-20} s per target) =="
+bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true  # its XML carries the verdict
+
+echo "== verdict =="
+catkin_test_results "$results" | tail -20
