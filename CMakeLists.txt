@@ -46,9 +46,20 @@ include(${PROJECT_SOURCE_DIR}/src/can/can.cmake)
 add_subdirectory(firmware)
 
 # ---- Simulator and controller node (their own fragments) ----------------------------------
-include(${PROJECT_SOURCE_DIR}/src/sim/sim.cmake OPTIONAL)
-include(${PROJECT_SOURCE_DIR}/src/master/master.cmake OPTIONAL)
-include(${PROJECT_SOURCE_DIR}/src/planners/planners.cmake OPTIONAL)
+# Each can be left out of a build (-DKIWI_WITH_SIM=OFF …) while it is being worked on.
+option(KIWI_WITH_SIM "build the simulator" ON)
+option(KIWI_WITH_NODE "build the controller node" ON)
+option(KIWI_WITH_PLANNERS "build the planners" ON)
+option(KIWI_WITH_TOOLS_EXTRA "build the design tool's plots and the phase-space display" ON)
+if(KIWI_WITH_SIM)
+  include(${PROJECT_SOURCE_DIR}/src/sim/sim.cmake OPTIONAL)
+endif()
+if(KIWI_WITH_NODE)
+  include(${PROJECT_SOURCE_DIR}/src/master/master.cmake OPTIONAL)
+endif()
+if(KIWI_WITH_PLANNERS)
+  include(${PROJECT_SOURCE_DIR}/src/planners/planners.cmake OPTIONAL)
+endif()
 
 # ---- Command-line design tool ------------------------------------------------------------
 add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)
@@ -72,7 +83,9 @@ if(benchmark_FOUND)
 endif()
 
 # ---- Design tool extensions and phase-space display (their own fragment) ---------------
-include(${PROJECT_SOURCE_DIR}/src/tools/tools.cmake OPTIONAL)
+if(KIWI_WITH_TOOLS_EXTRA)
+  include(${PROJECT_SOURCE_DIR}/src/tools/tools.cmake OPTIONAL)
+endif()
 
 install(TARGETS kiwi_core kiwi_design
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
