@@ -21,4 +21,18 @@ echo "== fuzzing (libFuzzer, ${KIWI_FUZZ_SECONDS:-20} s per target) =="
 bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true  # its XML carries the verdict
 
 echo "== verdict =="
-catkin_test_results "$results" | tail -20
+verdict=0
+catkin_test_results "$results" >"$KIWI_WS/verdict.log" 2>&1 || verdict=$?
+if [ "$verdict" -ne 0 ]; then
+  catkin_test_results --verbose "$results" 2>&1 | grep -E -A4 '<failure|<error' | head -80 || true
+fi
+grep -vE '^$' "$KIWI_WS/verdict.log" | tail -25
+# A plain closing line: "N passed, N failed".
+summary=$(grep -E '^Summary:' "$KIWI_WS/verdict.log" || true)
+if [[ "$summary" =~ ([0-9]+)\ tests,\ ([0-9]+)\ errors,\ ([0-9]+)\ failures,\ ([0-9]+)\ skipped ]]; then
+  total=${BASH_REMATCH[1]} errors=${BASH_REMATCH[2]} failures=${BASH_REMATCH[3]} skipped=${BASH_REMATCH[4]}
+  echo "$((total - errors - failures - skipped)) passed, $((errors + failures)) failed, $skipped skipped"
+else
+  echo "test: no test results found in $results"; exit 1
+fi
+exit "$verdict"
