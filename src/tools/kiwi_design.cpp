@@ -4,6 +4,8 @@
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/tools/cli_arguments.hpp"
+#include "kiwi_controller/tools/design_commands.hpp"
 #include "kiwi_controller/tools/json_writer.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
 
@@ -20,7 +22,10 @@ namespace kc = kiwi_controller;
 
 namespace {
 
-constexpr int kExitUsage = 2;
+using kc::cli::Arguments;
+using kc::cli::UsageError;
+using kc::cli::kExitUsage;
+using kc::cli::loadModel;
 
 const char* const kUsage =
     "usage: kiwi_design reserves --config FILE --velocity VX VY WZ --accel AX AY ALPHA [--dt S]\n"
@@ -31,79 +36,18 @@ const char* const kUsage =
     "  report:   Ψ of the velocity and slip spaces, extreme accelerations of the ξ = 0\n"
     "            section at rest, braking distance from V (default 1 m/s), climbing angle,\n"
     "            Thesis 1 marginal distance.\n"
+    "       kiwi_design plot     --config FILE --out DIR [--script PY] [--python EXE]\n"
+    "       kiwi_design mesh     --config FILE --out DIR [--units normalised|si] [--format stl|ply|both]\n"
+    "       kiwi_design sweep    --config FILE --param KEY --from A --to B --steps N [--v0 V]\n"
+    "  plot:     PNGs of the ξ = 0 sections (slip, tip-over, torque, all), the polar velocity\n"
+    "            limits at several ω, Ψ_f(h) for h = 0.1 r … 4.5 r, 3D views of the spaces\n"
+    "            (geometry from this tool, drawn by scripts/kiwi_design_plot.py).\n"
+    "  mesh:     STL/PLY of the velocity space and the slip, tip-over, torque and combined\n"
+    "            acceleration spaces at rest; JSON summary (volumes, files) on stdout.\n"
+    "  sweep:    CSV of the report's values for KEY (mass, inertia_z, cog.x, cog.y, cog.z,\n"
+    "            friction_coefficient, motor.voltage, …) from A to B in N steps; a progress\n"
+    "            bar on stderr when stderr is a terminal.\n"
     "  JSON numbers are SI; null means unbounded.\n";
-
-struct UsageError {
-  std::string message;
-};
-
-// Options: --name followed by its values.
-class Arguments {
- public:
-  Arguments(int argc, char** argv, int first) {
-    for (int i = first; i < argc; ++i) {
-      const std::string word = argv[i];
-      if (word.rfind("--", 0) != 0) throw UsageError{"unexpected argument '" + word + "'"};
-      std::vector<std::string>& values = options_[word];
-      while (i + 1 < argc && !isOption(argv[i + 1])) values.push_back(argv[++i]);
-    }
-  }
-  bool has(const std::string& name) const { return options_.count(name) != 0; }
-  std::string text(const std::string& name) {
-    const std::vector<std::string>& values = get(name, 1);
-    return values[0];
-  }
-  std::vector<double> numbers(const std::string& name, std::size_t count) {
-    const std::vector<std::string>& values = get(name, count);
-    std::vector<double> out;
-    for (const std::string& v : values) {
-      errno = 0;
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(x))
-        throw UsageError{name + ": '" + v + "' is not a finite number"};
-      out.push_back(x);
-    }
-    return out;
-  }
-  void rejectUnknown(const std::vector<std::string>& allowed) const {
-    for (const auto& kv : options_) {
-      bool known = false;
-      for (const auto& a : allowed) known |= kv.first == a;
-      if (!known) throw UsageError{"unknown option " + kv.first};
-    }
-  }
-
- private:
-  static bool isOption(const char* word) {
-    // "--x" is an option; "-1.5" is a number.
-    return word[0] == '-' && word[1] == '-';
-  }
-  const std::vector<std::string>& get(const std::string& name, std::size_t count) {
-    auto it = options_.find(name);
-    if (it == options_.end()) throw UsageError{"missing " + name};
-    if (it->second.size() != count)
-      throw UsageError{name + ": expected " + std::to_string(count) + " value" + (count > 1 ? "s" : "") +
-                       ", got " + std::to_string(it->second.size())};
-    return it->second;
-  }
-  std::map<std::string, std::vector<std::string>> options_;
-};
-
-kc::RobotModel loadModel(Arguments& args) {
-  const std::string path = args.text("--config");
-  kc::FlatConfig flat;
-  std::string error = kc::loadYamlFlatConfig(path, flat);
-  if (!error.empty()) throw UsageError{error};
-  const kc::RobotConfigResult config = kc::parseRobotConfig(flat);
-  if (!config.ok()) throw UsageError{path + ": " + config.error};
-  kc::RobotModelResult built = kc::buildRobotModel(config.params);
-  if (!built.ok()) throw UsageError{path + ": " + built.error};
-  if (!built.model.has_dynamics)
-    throw UsageError{path + ": acceleration limits need exactly three wheels (got " +
-                     std::to_string(built.model.wheel_count) + ")"};
-  return built.model;
-}
 
 std::vector<double> toVector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
@@ -170,26 +114,8 @@ int runReport(Arguments& args) {
   const kc::RobotModel model = loadModel(args);
   const double v0 = args.has("--v0") ? args.numbers("--v0", 1)[0] : 1.0;
   if (v0 < 0.0) throw UsageError{"--v0: must be >= 0"};
-  const kc::DesignReport r = kc::designReport(model, v0);
   kc::JsonObject out;
-  out.number("psi_velocity", r.psi_velocity)
-      .number("psi_acceleration_slip", r.psi_acceleration_slip)
-      .number("accel_min", r.accel.min_mps2)
-      .number("accel_min_dir_deg", r.accel.min_direction_deg)
-      .number("accel_max", r.accel.max_mps2)
-      .number("accel_max_dir_deg", r.accel.max_direction_deg)
-      .number("braking_distance", r.braking_distance_m)
-      .number("v0", v0)
-      .number("climb_angle_deg", r.climb_angle_deg)
-      .number("circular_path_marginal_distance", r.circular_path_marginal_distance_m)
-      .number("travel_time_ratio_1m", r.travel_time_ratio_1m > 0.0 ? r.travel_time_ratio_1m : NAN)
-      .number("velocity_angular_scale", r.velocity_angular_scale_m)
-      .number("acceleration_angular_scale", r.acceleration_angular_scale_m)
-      .number("velocity_space_volume", r.velocity_volume)
-      .number("velocity_space_area", r.velocity_area)
-      .number("slip_space_volume", r.slip_volume)
-      .number("slip_space_area", r.slip_area)
-      .number("usable_friction", model.params.usableFriction());
+  for (const auto& [key, value] : kc::reportValues(model, v0)) out.number(key, value);
   std::cout << out.str() << "\n";
   return 0;
 }
@@ -206,7 +132,10 @@ int main(int argc, char** argv) {
     Arguments args(argc, argv, 2);
     if (command == "reserves") return runReserves(args);
     if (command == "report") return runReport(args);
-    throw UsageError{"unknown command '" + command + "' (reserves, report)"};
+    if (command == "plot") return kc::cli::runPlot(args);
+    if (command == "mesh") return kc::cli::runMesh(args);
+    if (command == "sweep") return kc::cli::runSweep(args);
+    throw UsageError{"unknown command '" + command + "' (reserves, report, plot, mesh, sweep)"};
   } catch (const UsageError& e) {
     std::cerr << "kiwi_design: " << e.message << "\n";
     return kExitUsage;

@@ -29,6 +29,17 @@ class JsonObject {
     return raw(key, quoted + "\"");
   }
   JsonObject& object(const std::string& key, const JsonObject& value) { return raw(key, value.str(1)); }
+  /// A list of objects (one per line, for the plot data).
+  JsonObject& objects(const std::string& key, const std::vector<JsonObject>& values) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ",\n" : "\n") + values[i].str(1);
+    return raw(key, text + "]");
+  }
+  JsonObject& integers(const std::string& key, const std::vector<int>& values) {
+    std::string text = "[";
+    for (std::size_t i = 0; i < values.size(); ++i) text += (i ? ", " : "") + std::to_string(values[i]);
+    return raw(key, text + "]");
+  }
 
   std::string str(int indent_level = 0) const {
     const std::string pad(2 * (indent_level + 1), ' '), close_pad(2 * indent_level, ' ');
