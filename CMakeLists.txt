@@ -79,7 +79,8 @@ add_dependencies(kiwi_ros_common ${PROJECT_NAME}_generate_messages_cpp)
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(kiwi_core_bench bench/core_bench.cpp)
-  target_link_libraries(kiwi_core_bench kiwi_core benchmark::benchmark)
+  target_link_libraries(kiwi_core_bench kiwi_core kiwi_tools_yaml benchmark::benchmark)
+  target_compile_definitions(kiwi_core_bench PRIVATE KIWI_ETHON_YAML="${PROJECT_SOURCE_DIR}/config/ethon.yaml")
 endif()
 
 # ---- Design tool extensions and phase-space display (their own fragment) ---------------
@@ -110,6 +111,7 @@ if(CATKIN_ENABLE_TESTING)
 
   # The malloc hook replaces malloc in its own process only.
   catkin_add_gtest(core_no_alloc_test test/core/test_no_allocation.cpp)
+  target_include_directories(core_no_alloc_test PRIVATE test/core)
   target_link_libraries(core_no_alloc_test kiwi_core GTest::gtest_main)
 
   catkin_add_gtest(kiwi_design_cli_test test/tools/test_kiwi_design_cli.cpp)

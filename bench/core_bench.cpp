@@ -1,23 +1,28 @@
 // Google Benchmark of the hot path: the full limiter step (all reserves, three wheels)
 // and the pieces it is made of. Run: see README "Benchmarks".
 #include "kiwi_controller/core/limiter.hpp"
+#include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/tools/yaml_config.hpp"
 
 #include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
 
 using namespace kiwi_controller;
 
 namespace {
 
+// The robot of config/ethon.yaml, loaded the way kiwi_design loads it.
 RobotModel ethon() {
-  RobotParams p;
-  p.wheels = kiwiLayout(0.30, 90.0, 0.05, 1.0);
-  p.mass_kg = 37.0;
-  p.inertia_z_kgm2 = 20.0;
-  p.cog_m = {-0.02, 0.02, 0.35};
-  p.friction_coefficient = 0.26;
-  p.friction_safety = 0.58;
-  p.motor = MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
-  return buildRobotModel(p).model;
+  FlatConfig flat;
+  const std::string error = loadYamlFlatConfig(KIWI_ETHON_YAML, flat);
+  const RobotConfigResult config = parseRobotConfig(flat);
+  if (!error.empty() || !config.ok()) {
+    std::fprintf(stderr, "core_bench: %s%s\n", error.c_str(), config.error.c_str());
+    std::exit(2);
+  }
+  return buildRobotModel(config.params).model;
 }
 
 void runSteps(benchmark::State& state, const Twist& requested, const Twist& measured) {

@@ -1,6 +1,7 @@
 // The limiter step must not touch the heap. glibc lets a program replace malloc & co.;
 // these count every call made while `g_counting` is set, in this process and its libraries.
 #include "kiwi_controller/core/limiter.hpp"
+#include "test_robots.hpp"
 
 #include <gtest/gtest.h>
 
@@ -45,18 +46,6 @@ long allocationsDuring(const std::function<void()>& work) {
   return g_allocations.load();
 }
 
-RobotModel ethon() {
-  RobotParams p;
-  p.wheels = kiwiLayout(0.30, 90.0, 0.05, 1.0);
-  p.mass_kg = 37.0;
-  p.inertia_z_kgm2 = 20.0;
-  p.cog_m = {-0.02, 0.02, 0.35};
-  p.friction_coefficient = 0.26;
-  p.friction_safety = 0.58;
-  p.motor = MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
-  return buildRobotModel(p).model;
-}
-
 }  // namespace
 
 TEST(NoAllocation, TheHookSeesAllocations) {
@@ -69,7 +58,7 @@ TEST(NoAllocation, TheHookSeesAllocations) {
 }
 
 TEST(NoAllocation, LimiterStepAllocatesNothing) {
-  const RobotModel model = ethon();
+  const RobotModel model = kiwi_test::buildOrDie(kiwi_test::ethonParams());
   LimiterWorkspace workspace(model);
   LimiterOutput out;
   LimiterInput in;
