@@ -1,0 +1,193 @@
+// ROS-free CANopen master for the kiwi servo amplifiers (docs/can_protocol.md, docs/node.md).
+//
+// One CanMaster drives N amplifiers (one per wheel) over a can::Transport. It is called
+// from the control loop, twice per cycle:
+//   poll(now)           drains every received frame (TPDO1/2, heartbeat, EMCY), decodes it
+//                       with kiwi_canopen.h into WheelFeedback, supervises heartbeats;
+//   sendCycle(now, ...) runs NMT start and the CiA 402 enable / fault-reset sequence per
+//                       drive, sends one RPDO1 per wheel (controlword + target velocity)
+//                       and then one SYNC, so SYNC goes out at the control rate.
+// Time is passed in (steady-clock seconds), so tests run it on a simulated clock.
+// Neither call allocates, throws or blocks (the transport's receive is polled with 0 s).
+#pragma once
+
+#include "kiwi_controller/can/transport.h"
+#include "kiwi_protocol/kiwi_canopen.h"
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+namespace master {
+
+constexpr int kMaxDrives = 8;
+
+/// Encoder and gear scaling of one wheel: wire units (motor shaft) ↔ rim quantities.
+struct WheelScaling {
+  double wheel_radius_m = 0.05;        ///< rolling radius r_w [m]
+  double gear_ratio = 1.0;             ///< motor revolutions per wheel revolution
+  double encoder_counts_per_rev = 4096;///< quadrature increments per motor revolution
+  double direction = 1.0;              ///< +1, or −1 when the motor is mounted reversed
+
+  /// Rim speed [m/s] → target velocity at the motor shaft [mrad/s] (RPDO1 0x60FF).
+  double rimSpeedToMotorMradPerS(double rim_speed_mps) const {
+    return direction * rim_speed_mps / wheel_radius_m * gear_ratio * 1000.0;
+  }
+  /// Actual velocity [0.1 rad/s at the motor] (TPDO1 0x606C) → rim speed [m/s].
+  double motorDradPerSToRimSpeed(double velocity_drad_s) const {
+    return direction * velocity_drad_s * 0.1 / gear_ratio * wheel_radius_m;
+  }
+  /// Encoder increments → wheel angle [rad].
+  double incrementsToWheelRad(double increments) const {
+    return direction * increments * 2.0 * M_PI / encoder_counts_per_rev / gear_ratio;
+  }
+};
+
+struct MasterConfig {
+  std::vector<std::uint8_t> node_ids;  ///< CANopen node id of wheel i (1-based wheels → index i)
+  std::vector<WheelScaling> scaling;   ///< same size as node_ids
+  /// A drive whose heartbeat (or, before the first one, any frame) is older than this is
+  /// "missing" → fault. 3 × the amplifiers' 100 ms heartbeat period by default.
+  double heartbeat_timeout_s = 0.3;
+  /// Fault reset is retried at this period while a drive is in Fault; the amplifier
+  /// accepts it only when the cause is gone (docs/can_protocol.md "Faults").
+  double fault_reset_retry_s = 0.2;
+  /// NMT start is re-sent to a drive that reports a non-operational heartbeat, at most
+  /// this often.
+  double nmt_retry_s = 0.1;
+  /// A wheel's TPDO1 feedback older than this is stale (odometry and closed loop pause).
+  double feedback_timeout_s = 0.05;
+  /// Send SYNC with a counter byte (1..240) instead of DLC 0.
+  bool sync_counter = false;
+};
+
+/// Empty when usable, else one line naming the field ("node_ids[2]: 0 outside 1..127").
+std::string validate(const MasterConfig& config);
+
+/// Why a drive is not available for driving; bits, several may be set.
+enum DriveFault : std::uint32_t {
+  kFaultNone = 0,
+  kFaultHeartbeatLost = 1u << 0,  ///< no heartbeat within heartbeat_timeout_s
+  kFaultEmcy = 1u << 1,           ///< an EMCY with a non-zero error code, not yet reset
+  kFaultDriveState = 1u << 2,     ///< statusword says Fault / Fault reaction active
+  kFaultBits = 1u << 3,           ///< the amplifier reports latched fault bits (TPDO2/EMCY)
+};
+
+/// Everything known about one amplifier; plain data, copied to the ROS side.
+struct WheelFeedback {
+  std::uint8_t node_id = 0;
+  // TPDO1
+  bool has_tpdo1 = false;
+  double tpdo1_time_s = 0.0;
+  std::int32_t position_inc = 0;
+  double position_rad = 0.0;          ///< wheel angle, unwrapped from position_inc
+  double rim_speed_mps = 0.0;         ///< from the actual velocity 0x606C
+  std::uint16_t statusword = 0;
+  kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
+  std::uint32_t tpdo1_count = 0;
+  // TPDO2
+  bool has_tpdo2 = false;
+  double current_A = 0.0;
+  double bus_voltage_V = 0.0;
+  std::uint16_t fault_bits = 0;       ///< KIWI_FAULT_*, latest of TPDO2 and EMCY
+  // Heartbeat
+  bool has_heartbeat = false;
+  double heartbeat_time_s = 0.0;
+  std::uint8_t nmt_state = KIWI_CO_NMT_STATE_BOOTUP;
+  // EMCY
+  std::uint16_t last_emcy_code = 0;   ///< 0 after an "error reset" EMCY
+  std::uint32_t emcy_count = 0;
+  bool emcy_active = false;           ///< non-zero EMCY received, no reset EMCY since
+  // Master side
+  std::uint32_t faults = kFaultNone;  ///< DriveFault bits
+  std::uint16_t controlword_sent = 0;
+  std::int32_t target_mrad_s_sent = 0;
+  double reference_rim_speed_mps = 0.0;
+  std::uint32_t fault_resets_sent = 0;
+};
+
+/// Frames the master received but did not use, by reason.
+struct RxCounters {
+  std::uint64_t frames = 0;           ///< every frame received
+  std::uint64_t used = 0;             ///< decoded and applied
+  std::uint64_t bad_flags = 0;        ///< extended, RTR or error frames
+  std::uint64_t unknown_id = 0;       ///< function code or node id the master does not own
+  std::uint64_t bad_dlc = 0;          ///< a known id with the wrong length
+  std::uint64_t bad_value = 0;        ///< decoder rejected a field (e.g. heartbeat state)
+  std::uint64_t ignored() const { return bad_flags + unknown_id + bad_dlc + bad_value; }
+};
+
+struct TxCounters {
+  std::uint64_t nmt = 0, rpdo1 = 0, sync = 0;
+  std::uint64_t send_errors = 0;      ///< transport refused a frame
+};
+
+enum class BusState : std::uint8_t {
+  kStarting,     ///< not every drive is Operational and Operation enabled yet
+  kOperational,  ///< every drive Operation enabled, no fault
+  kFault,        ///< at least one drive has a fault (see WheelFeedback::faults)
+};
+const char* toString(BusState state);
+
+class CanMaster {
+ public:
+  /// `config` must pass validate(); the transport must outlive the master.
+  CanMaster(const MasterConfig& config, can::Transport& transport);
+
+  /// Drains received frames and updates feedback and supervision. Returns the number
+  /// of frames read.
+  int poll(double now_s);
+
+  /// Sends the cycle's frames: NMT when needed, RPDO1 for every wheel, then SYNC.
+  /// `rim_speed_refs_mps[i]` is wheel i's reference; it is sent only while that drive is
+  /// Operation enabled (0 otherwise). `drive_enabled` false parks every drive in Switched
+  /// on (motors unpowered) instead of Operation enabled.
+  void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true);
+
+  BusState busState() const { return bus_state_; }
+  /// True when no drive has a fault; becomes true again after recovery.
+  bool anyFault() const { return bus_state_ == BusState::kFault; }
+  bool allOperational() const { return bus_state_ == BusState::kOperational; }
+  /// Feedback of all wheels has a TPDO1 newer than feedback_timeout_s.
+  bool feedbackFresh(double now_s) const;
+  /// Seconds (master clock) of the last change into kOperational; −1 before the first.
+  double operationalSince_s() const { return operational_since_s_; }
+
+  int wheelCount() const { return static_cast<int>(config_.node_ids.size()); }
+  const WheelFeedback& wheel(int i) const { return wheels_[i]; }
+  const RxCounters& rxCounters() const { return rx_; }
+  const TxCounters& txCounters() const { return tx_; }
+  const MasterConfig& config() const { return config_; }
+
+  /// Description of the first faulted drive ("wheel 2 (node 2): EMCY 0x2310 fault bits 0x01"),
+  /// written into `out` (no allocation when out has capacity). Empty when no fault.
+  void describeFault(std::string& out) const;
+
+ private:
+  void handleFrame(const kiwi_can_frame_t& frame, double now_s);
+  int wheelIndexOfNode(std::uint8_t node_id) const;
+  std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
+  void updateSupervision(double now_s);
+  void send(const kiwi_can_frame_t& frame);
+
+  MasterConfig config_;
+  can::Transport& transport_;
+  std::array<WheelFeedback, kMaxDrives> wheels_{};
+  std::array<std::int8_t, 128> wheel_of_node_{};  ///< node id → wheel index, −1 = not ours
+  std::array<double, kMaxDrives> last_nmt_start_s_{};
+  std::array<double, kMaxDrives> last_fault_reset_s_{};
+  std::array<std::int64_t, kMaxDrives> position_unwrapped_inc_{};
+  std::array<bool, kMaxDrives> fault_reset_high_{};
+  double start_time_s_ = -1.0;
+  double operational_since_s_ = -1.0;
+  std::uint8_t sync_counter_ = 0;
+  BusState bus_state_ = BusState::kStarting;
+  RxCounters rx_;
+  TxCounters tx_;
+};
+
+}  // namespace master
+}  // namespace kiwi_controller

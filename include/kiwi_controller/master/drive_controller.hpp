@@ -1,0 +1,129 @@
+// One control cycle of the kiwi node, ROS-free: command gating (timeout, NaN/absurd
+// rejection, fault stop and fresh-command rule), measured twist from wheel feedback,
+// the core limiter, wheel references to the CAN master, wheel odometry.
+// The ROS node (src/ros/kiwi_controller_node.cpp) only moves data in and out.
+#pragma once
+
+#include "kiwi_controller/core/limiter.hpp"
+#include "kiwi_controller/core/robot_model.hpp"
+#include "kiwi_controller/master/can_master.hpp"
+
+#include <atomic>
+#include <cstdint>
+
+namespace kiwi_controller {
+namespace master {
+
+struct DriveControllerConfig {
+  double control_rate_hz = 100.0;
+  double cmd_vel_timeout_s = 0.5;
+  /// Commands beyond this multiple of the robot's own top speed are rejected as absurd:
+  /// |(v_x, v_y)| > factor · v_max,linear or |ω| > factor · ω_max (docs/node.md).
+  double absurd_command_factor = 10.0;
+  /// While the measured twist is within this rim speed of the last limited twist (every
+  /// wheel), the limiter continues from the last limited twist: the servo loops are
+  /// tracking, and their lag must not slow the ramp (starting each step from a lagging
+  /// measurement would cap the acceleration at what the velocity loops deliver from an
+  /// error of a·dt). Beyond it (slip, a coasting faulted wheel, a push) the limiter starts
+  /// from the measurement. 0 = always the measurement.
+  double tracking_tolerance_mps = 0.05;
+};
+
+std::string validate(const DriveControllerConfig& config);
+
+/// The latest cmd_vel, written by the ROS callback thread and read by the control loop
+/// without a lock (a sequence lock: one writer, one reader, retried on a torn read).
+class CommandSlot {
+ public:
+  struct Command {
+    Twist twist = Twist::Zero();
+    double receipt_time_s = -1.0;  ///< steady clock; < 0: none yet
+    std::uint64_t sequence = 0;    ///< 0: none yet
+  };
+  void write(const Twist& twist, double receipt_time_s);
+  Command read() const;
+
+ private:
+  std::atomic<std::uint64_t> version_{0};
+  std::atomic<double> vx_{0}, vy_{0}, wz_{0}, time_{-1.0};
+  std::atomic<std::uint64_t> sequence_{0};
+};
+
+enum class DriveMode : std::uint8_t {
+  kStarting,          ///< drives not yet all Operation enabled
+  kWaitingForCommand, ///< ready; no command received since the bus became operational
+  kDriving,
+  kTimeoutStop,       ///< last command older than cmd_vel_timeout_s: braking to zero
+  kFaultStop,         ///< a drive faulted: braking to zero, driving locked out
+};
+const char* toString(DriveMode mode);
+
+/// Planar pose of base_link in odom and the twist it moves with.
+struct Odometry {
+  double x_m = 0.0, y_m = 0.0, yaw_rad = 0.0;
+  Twist twist = Twist::Zero();       ///< body twist from encoder increments [m/s, m/s, rad/s]
+  std::uint64_t updates = 0;         ///< integration steps so far
+  double distance_m = 0.0;           ///< path length, for diagnostics
+};
+
+/// Results of one cycle, plain data (copied to the publisher thread).
+struct CycleResult {
+  double time_s = 0.0;
+  DriveMode mode = DriveMode::kStarting;
+  BusState bus_state = BusState::kStarting;
+  Twist requested_twist = Twist::Zero();  ///< after gating (0 while stopping)
+  Twist command_twist = Twist::Zero();    ///< the latest accepted cmd_vel
+  Twist measured_twist = Twist::Zero();
+  bool feedback_fresh = false;            ///< every wheel's TPDO1 is recent
+  /// The limiter started from the measurement (true) or from the last limited twist
+  /// (open loop: no fresh feedback, or the measurement is within tracking tolerance).
+  bool measured_from_feedback = false;
+  Twist feedback_twist = Twist::Zero();   ///< forward kinematics of the wheels' speeds
+  LimiterOutput limiter;
+  std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
+  double command_age_s = -1.0;
+};
+
+class DriveController {
+ public:
+  /// The model must have dynamics (three wheels) and outlive the controller, as must the
+  /// master; wheel i of the model is wheel i of the master.
+  DriveController(const RobotModel& model, const DriveControllerConfig& config, CanMaster& master);
+
+  /// nullptr when `twist` may be driven, else why not (a static string).
+  const char* rejectCommand(const Twist& twist) const;
+
+  /// The whole cycle: master.poll, gating, limiter, master.sendCycle, odometry.
+  void cycle(double now_s, const CommandSlot::Command& latest);
+
+  const CycleResult& result() const { return result_; }
+  const Odometry& odometry() const { return odom_; }
+  const LimiterWorkspace& workspace() const { return workspace_; }
+  double maxLinearSpeed_mps() const { return max_linear_speed_mps_; }
+  double maxAngularSpeed_radps() const { return max_angular_speed_radps_; }
+  double period_s() const { return period_s_; }
+
+ private:
+  void integrateOdometry();
+
+  const RobotModel& model_;
+  DriveControllerConfig config_;
+  CanMaster& master_;
+  double period_s_;
+  double max_linear_speed_mps_ = 0.0;
+  double max_angular_speed_radps_ = 0.0;
+  LimiterWorkspace workspace_;
+  LimiterInput input_;
+  CycleResult result_;
+  Odometry odom_;
+  Twist last_limited_twist_ = Twist::Zero();
+  bool fault_latched_ = false;
+  std::array<std::uint32_t, kMaxDrives> odom_tpdo1_count_{};
+  std::array<double, kMaxDrives> odom_position_rad_{};
+  bool odom_initialised_ = false;
+  double odom_last_time_s_ = 0.0;
+  std::array<double, kMaxDrives> refs_mps_{};
+};
+
+}  // namespace master
+}  // namespace kiwi_controller

@@ -1,0 +1,111 @@
+// Timing of the control loop, ROS-free: absolute-deadline periodic sleeping on
+// CLOCK_MONOTONIC and fixed-bin histograms (no allocation after construction) for the
+// loop's start lateness, its own work time and cmd_vel → CAN latency.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <ctime>
+
+namespace kiwi_controller {
+namespace master {
+
+/// Steady-clock seconds (CLOCK_MONOTONIC), the time base of the master and the node.
+inline double monotonicNow_s() {
+  timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// Counts samples in 1 µs bins up to kBins µs (the last bin collects everything above).
+/// add() is wait-free for one writer; percentiles are read from another thread.
+class MicrosecondHistogram {
+ public:
+  static constexpr int kBins = 20000;
+  void add(double seconds) {
+    long us = static_cast<long>(seconds * 1e6 + 0.5);
+    if (us < 0) us = 0;
+    if (us >= kBins) us = kBins - 1;
+    bins_[us].fetch_add(1, std::memory_order_relaxed);
+    count_.fetch_add(1, std::memory_order_relaxed);
+    if (us > max_us_.load(std::memory_order_relaxed)) max_us_.store(us, std::memory_order_relaxed);
+  }
+  std::uint64_t count() const { return count_.load(std::memory_order_relaxed); }
+  long max_us() const { return max_us_.load(std::memory_order_relaxed); }
+  /// Smallest x [µs] with at least fraction q of the samples ≤ x; −1 when empty.
+  long percentile_us(double q) const {
+    const std::uint64_t n = count();
+    if (n == 0) return -1;
+    const double target = q * static_cast<double>(n);
+    std::uint64_t seen = 0;
+    for (int i = 0; i < kBins; ++i) {
+      seen += bins_[i].load(std::memory_order_relaxed);
+      if (static_cast<double>(seen) >= target) return i;
+    }
+    return kBins - 1;
+  }
+  /// Fraction of samples ≤ limit_us.
+  double fractionAtMost(long limit_us) const {
+    const std::uint64_t n = count();
+    if (n == 0) return 0.0;
+    std::uint64_t seen = 0;
+    for (int i = 0; i <= limit_us && i < kBins; ++i) seen += bins_[i].load(std::memory_order_relaxed);
+    return static_cast<double>(seen) / static_cast<double>(n);
+  }
+  void reset() {
+    for (auto& b : bins_) b.store(0, std::memory_order_relaxed);
+    count_.store(0);
+    max_us_.store(0);
+  }
+
+ private:
+  std::array<std::atomic<std::uint32_t>, kBins> bins_{};
+  std::atomic<std::uint64_t> count_{0};
+  std::atomic<long> max_us_{0};
+};
+
+/// Absolute-deadline periodic wait. A cycle that ends after the next deadline is an
+/// overrun; the schedule then skips the missed deadlines instead of bursting.
+class PeriodicSchedule {
+ public:
+  explicit PeriodicSchedule(double period_s) : period_ns_(static_cast<std::int64_t>(period_s * 1e9 + 0.5)) {
+    clock_gettime(CLOCK_MONOTONIC, &next_);
+    add(next_, period_ns_);
+  }
+  /// Sleeps until the next deadline; returns that deadline in steady seconds.
+  double waitNext() {
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr) != 0) {
+    }
+    const double deadline = static_cast<double>(next_.tv_sec) + 1e-9 * static_cast<double>(next_.tv_nsec);
+    add(next_, period_ns_);
+    // Overrun: the following deadline is already past; skip to the next future one.
+    timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    while (less(next_, now)) {
+      add(next_, period_ns_);
+      overruns_.fetch_add(1, std::memory_order_relaxed);
+    }
+    return deadline;
+  }
+  std::uint64_t overruns() const { return overruns_.load(std::memory_order_relaxed); }
+
+ private:
+  static void add(timespec& t, std::int64_t ns) {
+    t.tv_nsec += ns % 1000000000;
+    t.tv_sec += ns / 1000000000;
+    if (t.tv_nsec >= 1000000000) {
+      t.tv_nsec -= 1000000000;
+      ++t.tv_sec;
+    }
+  }
+  static bool less(const timespec& a, const timespec& b) {
+    return a.tv_sec < b.tv_sec || (a.tv_sec == b.tv_sec && a.tv_nsec < b.tv_nsec);
+  }
+  std::int64_t period_ns_;
+  timespec next_;
+  std::atomic<std::uint64_t> overruns_{0};
+};
+
+}  // namespace master
+}  // namespace kiwi_controller

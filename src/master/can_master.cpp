@@ -1,0 +1,278 @@
+#include "kiwi_controller/master/can_master.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace kiwi_controller {
+namespace master {
+
+const char* toString(BusState state) {
+  switch (state) {
+    case BusState::kStarting: return "starting";
+    case BusState::kOperational: return "operational";
+    case BusState::kFault: return "fault";
+  }
+  return "?";
+}
+
+std::string validate(const MasterConfig& c) {
+  if (c.node_ids.empty()) return "node_ids: must list one node id per wheel";
+  if (c.node_ids.size() > static_cast<std::size_t>(kMaxDrives))
+    return "node_ids: at most " + std::to_string(kMaxDrives) + " drives";
+  if (c.scaling.size() != c.node_ids.size())
+    return "scaling: one entry per node id needed (" + std::to_string(c.node_ids.size()) + ")";
+  for (std::size_t i = 0; i < c.node_ids.size(); ++i) {
+    const std::string at = "node_ids[" + std::to_string(i) + "]";
+    if (!kiwi_co_node_id_valid(c.node_ids[i]))
+      return at + ": " + std::to_string(c.node_ids[i]) + " outside 1..127";
+    for (std::size_t j = 0; j < i; ++j)
+      if (c.node_ids[j] == c.node_ids[i]) return at + ": " + std::to_string(c.node_ids[i]) + " used twice";
+    const WheelScaling& s = c.scaling[i];
+    const std::string sat = "scaling[" + std::to_string(i) + "]";
+    if (!(s.wheel_radius_m > 0) || !std::isfinite(s.wheel_radius_m)) return sat + ".wheel_radius_m: must be > 0";
+    if (!(s.gear_ratio > 0) || !std::isfinite(s.gear_ratio)) return sat + ".gear_ratio: must be > 0";
+    if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev))
+      return sat + ".encoder_counts_per_rev: must be >= 1";
+    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1";
+  }
+  if (!(c.heartbeat_timeout_s > 0) || !std::isfinite(c.heartbeat_timeout_s)) return "heartbeat_timeout_s: must be > 0";
+  if (!(c.fault_reset_retry_s > 0) || !std::isfinite(c.fault_reset_retry_s)) return "fault_reset_retry_s: must be > 0";
+  if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
+  if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
+  return {};
+}
+
+CanMaster::CanMaster(const MasterConfig& config, can::Transport& transport)
+    : config_(config), transport_(transport) {
+  wheel_of_node_.fill(-1);
+  for (int i = 0; i < wheelCount(); ++i) {
+    wheels_[i].node_id = config_.node_ids[i];
+    wheel_of_node_[config_.node_ids[i]] = static_cast<std::int8_t>(i);
+    last_nmt_start_s_[i] = -1e9;
+    last_fault_reset_s_[i] = -1e9;
+  }
+}
+
+int CanMaster::wheelIndexOfNode(std::uint8_t node_id) const {
+  return node_id < wheel_of_node_.size() ? wheel_of_node_[node_id] : -1;
+}
+
+int CanMaster::poll(double now_s) {
+  if (start_time_s_ < 0) start_time_s_ = now_s;
+  int count = 0;
+  kiwi_can_frame_t frame;
+  while (transport_.receive(frame, std::chrono::microseconds(0)) == can::Status::kOk) {
+    handleFrame(frame, now_s);
+    ++count;
+  }
+  updateSupervision(now_s);
+  return count;
+}
+
+void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
+  ++rx_.frames;
+  if (frame.flags & (KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_RTR | KIWI_CAN_FLAG_ERROR)) {
+    ++rx_.bad_flags;
+    return;
+  }
+  const std::uint32_t function = kiwi_co_cob_function(frame.id);
+  const std::uint8_t node = kiwi_co_cob_node(frame.id);
+  const int index = (frame.id > KIWI_CAN_SFF_MASK) ? -1 : wheelIndexOfNode(node);
+  // Our own frame types (NMT, SYNC, RPDOs) from another master are not ours to use.
+  if (index < 0 || (function != KIWI_CO_COB_TPDO1 && function != KIWI_CO_COB_TPDO2 &&
+                    function != KIWI_CO_COB_HEARTBEAT && function != KIWI_CO_COB_EMCY)) {
+    ++rx_.unknown_id;
+    return;
+  }
+  WheelFeedback& w = wheels_[index];
+  const WheelScaling& s = config_.scaling[index];
+  int rc = KIWI_CO_ERR_ID;
+  switch (function) {
+    case KIWI_CO_COB_TPDO1: {
+      kiwi_co_tpdo1_t p;
+      rc = kiwi_co_tpdo1_decode(&frame, node, &p);
+      if (rc != KIWI_CO_OK) break;
+      if (w.has_tpdo1) {
+        // Wrap-safe: the 32-bit counter difference is the motion since the last TPDO1.
+        const std::int32_t delta = static_cast<std::int32_t>(
+            static_cast<std::uint32_t>(p.position_actual_inc) - static_cast<std::uint32_t>(w.position_inc));
+        position_unwrapped_inc_[index] += delta;
+      } else {
+        position_unwrapped_inc_[index] = p.position_actual_inc;
+      }
+      w.position_inc = p.position_actual_inc;
+      w.position_rad = s.incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
+      w.rim_speed_mps = s.motorDradPerSToRimSpeed(p.velocity_actual_drad_s);
+      w.statusword = p.statusword;
+      w.drive_state = kiwi_co402_state_from_statusword(p.statusword);
+      w.has_tpdo1 = true;
+      w.tpdo1_time_s = now_s;
+      ++w.tpdo1_count;
+      break;
+    }
+    case KIWI_CO_COB_TPDO2: {
+      kiwi_co_tpdo2_t p;
+      rc = kiwi_co_tpdo2_decode(&frame, node, &p);
+      if (rc != KIWI_CO_OK) break;
+      w.current_A = p.current_actual_mA * 1e-3;
+      w.bus_voltage_V = p.bus_voltage_mV * 1e-3;
+      w.fault_bits = p.fault_bits;
+      w.has_tpdo2 = true;
+      break;
+    }
+    case KIWI_CO_COB_HEARTBEAT: {
+      std::uint8_t state;
+      rc = kiwi_co_heartbeat_decode(&frame, node, &state);
+      if (rc != KIWI_CO_OK) break;
+      w.nmt_state = state;
+      w.has_heartbeat = true;
+      w.heartbeat_time_s = now_s;
+      break;
+    }
+    case KIWI_CO_COB_EMCY: {
+      kiwi_co_emcy_t e;
+      rc = kiwi_co_emcy_decode(&frame, node, &e);
+      if (rc != KIWI_CO_OK) break;
+      ++w.emcy_count;
+      w.last_emcy_code = e.error_code;
+      w.fault_bits = e.fault_bits;
+      // "Error reset / no error" (0x0000) is sent when the last fault has been cleared.
+      w.emcy_active = e.error_code != KIWI_CO_EMCY_NO_ERROR;
+      break;
+    }
+    default: break;
+  }
+  if (rc == KIWI_CO_OK) {
+    ++rx_.used;
+  } else if (rc == KIWI_CO_ERR_DLC) {
+    ++rx_.bad_dlc;
+  } else {
+    ++rx_.bad_value;
+  }
+}
+
+void CanMaster::updateSupervision(double now_s) {
+  bool any_fault = false, all_enabled = true;
+  for (int i = 0; i < wheelCount(); ++i) {
+    WheelFeedback& w = wheels_[i];
+    std::uint32_t faults = kFaultNone;
+    const double last_heard_s = w.has_heartbeat ? w.heartbeat_time_s : start_time_s_;
+    if (now_s - last_heard_s > config_.heartbeat_timeout_s) faults |= kFaultHeartbeatLost;
+    if (w.emcy_active) faults |= kFaultEmcy;
+    if (w.has_tpdo1 &&
+        (w.drive_state == KIWI_CO402_FAULT || w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE))
+      faults |= kFaultDriveState;
+    if (w.fault_bits != 0) faults |= kFaultBits;
+    w.faults = faults;
+    any_fault |= faults != kFaultNone;
+    all_enabled &= w.has_tpdo1 && w.drive_state == KIWI_CO402_OPERATION_ENABLED &&
+                   now_s - w.tpdo1_time_s <= config_.feedback_timeout_s;
+  }
+  const BusState next = any_fault ? BusState::kFault
+                        : all_enabled ? BusState::kOperational
+                                      : BusState::kStarting;
+  if (next == BusState::kOperational && bus_state_ != BusState::kOperational) operational_since_s_ = now_s;
+  bus_state_ = next;
+}
+
+bool CanMaster::feedbackFresh(double now_s) const {
+  for (int i = 0; i < wheelCount(); ++i)
+    if (!wheels_[i].has_tpdo1 || now_s - wheels_[i].tpdo1_time_s > config_.feedback_timeout_s) return false;
+  return true;
+}
+
+std::uint16_t CanMaster::nextControlword(WheelFeedback& w, int i, double now_s, bool drive_enabled) {
+  // The statusword lags the controlword by one SYNC; repeating a command is harmless,
+  // every transition below is idempotent in its target state.
+  switch (w.drive_state) {
+    case KIWI_CO402_FAULT: {
+      // Rising edge of bit 7, one cycle high, retried while the drive stays in Fault.
+      if (!fault_reset_high_[i] && now_s - last_fault_reset_s_[i] >= config_.fault_reset_retry_s) {
+        fault_reset_high_[i] = true;
+        last_fault_reset_s_[i] = now_s;
+        ++w.fault_resets_sent;
+        return KIWI_CW_CMD_FAULT_RESET;
+      }
+      fault_reset_high_[i] = false;
+      return KIWI_CW_CMD_DISABLE_VOLTAGE;
+    }
+    case KIWI_CO402_FAULT_REACTION_ACTIVE:
+      fault_reset_high_[i] = false;
+      return KIWI_CW_CMD_DISABLE_VOLTAGE;
+    case KIWI_CO402_SWITCH_ON_DISABLED:
+      return KIWI_CW_CMD_SHUTDOWN;
+    case KIWI_CO402_READY_TO_SWITCH_ON:
+      return KIWI_CW_CMD_SWITCH_ON;
+    case KIWI_CO402_SWITCHED_ON:
+      return drive_enabled ? KIWI_CW_CMD_ENABLE_OPERATION : KIWI_CW_CMD_SWITCH_ON;
+    case KIWI_CO402_OPERATION_ENABLED:
+    case KIWI_CO402_QUICK_STOP_ACTIVE:
+      return drive_enabled ? KIWI_CW_CMD_ENABLE_OPERATION : KIWI_CW_CMD_DISABLE_OPERATION;
+    case KIWI_CO402_NOT_READY_TO_SWITCH_ON:
+    default:
+      // No statusword yet (or booting): Shutdown is the first step of the sequence.
+      return KIWI_CW_CMD_SHUTDOWN;
+  }
+}
+
+void CanMaster::send(const kiwi_can_frame_t& frame) {
+  if (transport_.send(frame) != can::Status::kOk) ++tx_.send_errors;
+}
+
+void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled) {
+  if (start_time_s_ < 0) start_time_s_ = now_s;
+  kiwi_can_frame_t frame;
+  for (int i = 0; i < wheelCount(); ++i) {
+    WheelFeedback& w = wheels_[i];
+    // A drive is Operational once its heartbeat says so or a TPDO1 (sent only in
+    // Operational) arrived after its last heartbeat; otherwise start it.
+    const bool operational = (w.has_heartbeat && w.nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL) ||
+                             (w.has_tpdo1 && w.tpdo1_time_s >= w.heartbeat_time_s);
+    if (!operational && now_s - last_nmt_start_s_[i] >= config_.nmt_retry_s) {
+      kiwi_co_nmt_encode(&frame, KIWI_CO_NMT_START, w.node_id);
+      send(frame);
+      ++tx_.nmt;
+      last_nmt_start_s_[i] = now_s;
+    }
+  }
+  for (int i = 0; i < wheelCount(); ++i) {
+    WheelFeedback& w = wheels_[i];
+    const std::uint16_t controlword = nextControlword(w, i, now_s, drive_enabled);
+    const bool driving = w.drive_state == KIWI_CO402_OPERATION_ENABLED && drive_enabled;
+    const double ref = driving && std::isfinite(rim_speed_refs_mps[i]) ? rim_speed_refs_mps[i] : 0.0;
+    kiwi_co_rpdo1_t pdo;
+    pdo.controlword = controlword;
+    pdo.target_velocity_mrad_s =
+        kiwi_co_round_sat_i32(static_cast<float>(config_.scaling[i].rimSpeedToMotorMradPerS(ref)));
+    pdo.mode_of_operation = KIWI_CO_MODE_CSV;
+    kiwi_co_rpdo1_encode(&frame, w.node_id, &pdo);
+    send(frame);
+    ++tx_.rpdo1;
+    w.controlword_sent = controlword;
+    w.target_mrad_s_sent = pdo.target_velocity_mrad_s;
+    w.reference_rim_speed_mps = ref;
+  }
+  if (config_.sync_counter) sync_counter_ = sync_counter_ >= 240 ? 1 : sync_counter_ + 1;
+  kiwi_co_sync_encode(&frame, config_.sync_counter ? sync_counter_ : 0);
+  send(frame);
+  ++tx_.sync;
+}
+
+void CanMaster::describeFault(std::string& out) const {
+  out.clear();
+  for (int i = 0; i < wheelCount(); ++i) {
+    const WheelFeedback& w = wheels_[i];
+    if (w.faults == kFaultNone) continue;
+    char line[160];
+    std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,
+                  static_cast<unsigned>(w.node_id), (w.faults & kFaultHeartbeatLost) ? " heartbeat lost" : "",
+                  (w.faults & kFaultEmcy) ? " EMCY" : "", (w.faults & kFaultDriveState) ? " drive in Fault" : "",
+                  (w.faults & kFaultBits) ? " fault bits set" : "", static_cast<unsigned>(w.last_emcy_code),
+                  static_cast<unsigned>(w.fault_bits));
+    out.append(line);
+    return;
+  }
+}
+
+}  // namespace master
+}  // namespace kiwi_controller

@@ -1,0 +1,179 @@
+#include "kiwi_controller/master/drive_controller.hpp"
+
+#include <cmath>
+
+namespace kiwi_controller {
+namespace master {
+
+const char* toString(DriveMode mode) {
+  switch (mode) {
+    case DriveMode::kStarting: return "starting";
+    case DriveMode::kWaitingForCommand: return "waiting for a fresh command";
+    case DriveMode::kDriving: return "driving";
+    case DriveMode::kTimeoutStop: return "cmd_vel timeout stop";
+    case DriveMode::kFaultStop: return "fault stop";
+  }
+  return "?";
+}
+
+std::string validate(const DriveControllerConfig& c) {
+  if (!std::isfinite(c.control_rate_hz) || c.control_rate_hz < 1.0 || c.control_rate_hz > 2000.0)
+    return "control_rate: must be within 1..2000 Hz (got " + std::to_string(c.control_rate_hz) + ")";
+  if (!std::isfinite(c.cmd_vel_timeout_s) || c.cmd_vel_timeout_s <= 0.0)
+    return "cmd_vel_timeout: must be > 0 s (got " + std::to_string(c.cmd_vel_timeout_s) + ")";
+  if (c.cmd_vel_timeout_s < 2.0 / c.control_rate_hz)
+    return "cmd_vel_timeout: must be at least two control periods (" + std::to_string(2.0 / c.control_rate_hz) +
+           " s)";
+  if (!std::isfinite(c.tracking_tolerance_mps) || c.tracking_tolerance_mps < 0.0)
+    return "tracking_tolerance: must be >= 0 m/s (got " + std::to_string(c.tracking_tolerance_mps) + ")";
+  if (!std::isfinite(c.absurd_command_factor) || c.absurd_command_factor < 1.0)
+    return "absurd_command_factor: must be >= 1 (got " + std::to_string(c.absurd_command_factor) + ")";
+  return {};
+}
+
+void CommandSlot::write(const Twist& twist, double receipt_time_s) {
+  const std::uint64_t v = version_.load(std::memory_order_relaxed);
+  version_.store(v + 1, std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_release);
+  vx_.store(twist.x(), std::memory_order_relaxed);
+  vy_.store(twist.y(), std::memory_order_relaxed);
+  wz_.store(twist.z(), std::memory_order_relaxed);
+  time_.store(receipt_time_s, std::memory_order_relaxed);
+  sequence_.store(sequence_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  version_.store(v + 2, std::memory_order_release);
+}
+
+CommandSlot::Command CommandSlot::read() const {
+  Command c;
+  for (;;) {
+    const std::uint64_t v1 = version_.load(std::memory_order_acquire);
+    if (v1 & 1u) continue;  // a write is in progress; it takes nanoseconds
+    c.twist = {vx_.load(std::memory_order_relaxed), vy_.load(std::memory_order_relaxed),
+               wz_.load(std::memory_order_relaxed)};
+    c.receipt_time_s = time_.load(std::memory_order_relaxed);
+    c.sequence = sequence_.load(std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (version_.load(std::memory_order_relaxed) == v1) return c;
+  }
+}
+
+DriveController::DriveController(const RobotModel& model, const DriveControllerConfig& config, CanMaster& master)
+    : model_(model), config_(config), master_(master), period_s_(1.0 / config.control_rate_hz), workspace_(model) {
+  // The robot's own top speeds, for the absurd-command bound: ray casts through φ_v.
+  for (int deg = 0; deg < 360; ++deg) {
+    const double a = deg * M_PI / 180.0;
+    const RayResult r = castRay(workspace_.velocity_space, Eigen::Vector3d(std::cos(a), std::sin(a), 0.0));
+    if (std::isfinite(r.scale) && r.scale > max_linear_speed_mps_) max_linear_speed_mps_ = r.scale;
+  }
+  for (double sign : {1.0, -1.0}) {
+    const RayResult r = castRay(workspace_.velocity_space, Eigen::Vector3d(0.0, 0.0, sign));
+    if (std::isfinite(r.scale) && r.scale > max_angular_speed_radps_) max_angular_speed_radps_ = r.scale;
+  }
+  input_.dt_s = period_s_;
+  result_.limiter.wheel_speeds_mps = WheelVector::Zero(model.wheel_count);
+}
+
+const char* DriveController::rejectCommand(const Twist& twist) const {
+  if (!twist.allFinite()) return "not finite (NaN or Inf)";
+  if (std::hypot(twist.x(), twist.y()) > config_.absurd_command_factor * max_linear_speed_mps_)
+    return "linear speed beyond the absurd-command bound";
+  if (std::abs(twist.z()) > config_.absurd_command_factor * max_angular_speed_radps_)
+    return "angular speed beyond the absurd-command bound";
+  return nullptr;
+}
+
+void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
+  master_.poll(now_s);
+
+  DriveMode mode;
+  if (master_.anyFault()) {
+    fault_latched_ = true;
+    mode = DriveMode::kFaultStop;
+  } else if (!master_.allOperational()) {
+    mode = fault_latched_ ? DriveMode::kFaultStop : DriveMode::kStarting;
+  } else {
+    // Only a command received after the bus (re)became operational may drive: no
+    // surprise start from a command that was sent before a fault or before start-up.
+    const bool fresh = latest.sequence != 0 && latest.receipt_time_s >= master_.operationalSince_s();
+    if (fresh) fault_latched_ = false;
+    if (!fresh) {
+      mode = fault_latched_ ? DriveMode::kFaultStop : DriveMode::kWaitingForCommand;
+    } else if (now_s - latest.receipt_time_s > config_.cmd_vel_timeout_s) {
+      mode = DriveMode::kTimeoutStop;
+    } else {
+      mode = DriveMode::kDriving;
+    }
+  }
+
+  // A stop requests zero twist; the limiter brakes on the boundary of φ_a.
+  input_.requested_twist = mode == DriveMode::kDriving ? latest.twist : Twist::Zero();
+  const bool fresh = master_.feedbackFresh(now_s);
+  bool closed_loop = false;
+  if (fresh) {
+    WheelVector rim = WheelVector::Zero(model_.wheel_count);
+    WheelVector deviation = WheelVector::Zero(model_.wheel_count);
+    for (int i = 0; i < model_.wheel_count; ++i) rim[i] = master_.wheel(i).rim_speed_mps;
+    result_.feedback_twist = forwardKinematics(model_, rim);
+    inverseKinematics(model_, result_.feedback_twist - last_limited_twist_, deviation);
+    closed_loop = deviation.cwiseAbs().maxCoeff() > config_.tracking_tolerance_mps;
+  }
+  input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
+  limiterStep(model_, input_, workspace_, result_.limiter);
+  last_limited_twist_ = result_.limiter.limited_twist;
+  for (int i = 0; i < model_.wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
+  master_.sendCycle(now_s, refs_mps_.data(), true);
+
+  result_.time_s = now_s;
+  result_.mode = mode;
+  result_.bus_state = master_.busState();
+  result_.requested_twist = input_.requested_twist;
+  result_.command_twist = latest.twist;
+  result_.measured_twist = input_.measured_twist;
+  result_.measured_from_feedback = closed_loop;
+  result_.feedback_fresh = fresh;
+  result_.command_sequence = latest.sequence;
+  result_.command_age_s = latest.sequence ? now_s - latest.receipt_time_s : -1.0;
+
+  integrateOdometry();
+  odom_last_time_s_ = now_s;
+}
+
+void DriveController::integrateOdometry() {
+  const int n = model_.wheel_count;
+  for (int i = 0; i < n; ++i)
+    if (!master_.wheel(i).has_tpdo1) return;
+  if (!odom_initialised_) {
+    for (int i = 0; i < n; ++i) {
+      odom_tpdo1_count_[i] = master_.wheel(i).tpdo1_count;
+      odom_position_rad_[i] = master_.wheel(i).position_rad;
+    }
+    odom_initialised_ = true;
+    return;
+  }
+  // Integrate only when every wheel has a new sample: the positions are absolute, so a
+  // wheel whose TPDO1 was late is caught up on the next step without losing motion.
+  for (int i = 0; i < n; ++i)
+    if (master_.wheel(i).tpdo1_count == odom_tpdo1_count_[i]) return;
+  WheelVector ds = WheelVector::Zero(n), rim = WheelVector::Zero(n);
+  for (int i = 0; i < n; ++i) {
+    const WheelFeedback& w = master_.wheel(i);
+    ds[i] = (w.position_rad - odom_position_rad_[i]) * model_.params.wheels[i].radius_m;
+    rim[i] = w.rim_speed_mps;
+    odom_position_rad_[i] = w.position_rad;
+    odom_tpdo1_count_[i] = w.tpdo1_count;
+  }
+  const Twist dq = forwardKinematics(model_, ds);  // body displacement of this step
+  const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();
+  const double c = std::cos(mid_yaw), s = std::sin(mid_yaw);
+  odom_.x_m += c * dq.x() - s * dq.y();
+  odom_.y_m += s * dq.x() + c * dq.y();
+  odom_.yaw_rad = std::remainder(odom_.yaw_rad + dq.z(), 2.0 * M_PI);
+  odom_.distance_m += std::hypot(dq.x(), dq.y());
+  // The twist from the amplifiers' velocity estimate: one increment per period would be
+  // tens of mm/s of quantisation noise at 1 kHz.
+  odom_.twist = forwardKinematics(model_, rim);
+  ++odom_.updates;
+}
+
+}  // namespace master
+}  // namespace kiwi_controller

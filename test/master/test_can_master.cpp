@@ -1,0 +1,339 @@
+// CanMaster against three firmware amplifiers on an InProcessBus (lockstep, 1 kHz).
+#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/master/loop_timing.hpp"
+#include "master/amplifier_rig.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+using namespace kiwi_controller;
+using namespace kiwi_controller::master;
+using kiwi_test::AmplifierRig;
+
+namespace {
+
+struct SpiedFrame {
+  double time_s;
+  kiwi_can_frame_t frame;
+};
+
+// Master, spy and three amplifiers on one in-process bus.
+struct Bench {
+  can::InProcessBus bus;
+  std::unique_ptr<can::Transport> master_end = bus.connect();
+  std::unique_ptr<can::Transport> spy_end = bus.connect();
+  std::unique_ptr<can::Transport> injector_end = bus.connect();
+  std::unique_ptr<AmplifierRig> rig;
+  std::unique_ptr<CanMaster> master;
+  std::vector<SpiedFrame> spied;
+  double now_s = 0.0;
+  double refs[3] = {0, 0, 0};
+
+  explicit Bench(const MasterConfig& config = kiwi_test::rigMasterConfig()) {
+    std::vector<std::unique_ptr<can::Transport>> ends;
+    for (int i = 0; i < 3; ++i) ends.push_back(bus.connect());
+    rig = std::make_unique<AmplifierRig>(std::move(ends));
+    EXPECT_EQ(validate(config), "");
+    master = std::make_unique<CanMaster>(config, *master_end);
+  }
+  // One 1 ms cycle: master reads, sends; the amplifiers tick; the spy records.
+  void cycle() {
+    master->poll(now_s);
+    master->sendCycle(now_s, refs);
+    rig->step();
+    kiwi_can_frame_t f;
+    while (spy_end->receive(f, std::chrono::microseconds(0)) == can::Status::kOk) spied.push_back({now_s, f});
+    now_s += 0.001;
+  }
+  void run(double seconds) {
+    const int n = static_cast<int>(std::lround(seconds / 0.001));
+    for (int k = 0; k < n; ++k) cycle();
+  }
+  bool runUntil(double max_seconds, const std::function<bool()>& done) {
+    const int n = static_cast<int>(std::lround(max_seconds / 0.001));
+    for (int k = 0; k < n; ++k) {
+      cycle();
+      if (done()) return true;
+    }
+    return false;
+  }
+};
+
+std::vector<uint16_t> distinctControlwords(const std::vector<SpiedFrame>& frames, uint8_t node) {
+  std::vector<uint16_t> out;
+  for (const auto& s : frames) {
+    kiwi_co_rpdo1_t p;
+    if (kiwi_co_rpdo1_decode(&s.frame, node, &p) != KIWI_CO_OK) continue;
+    if (out.empty() || out.back() != p.controlword) out.push_back(p.controlword);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(WheelScaling, ConvertsRimSpeedAndEncoderToWireUnits) {
+  WheelScaling s;
+  s.wheel_radius_m = 0.05;
+  s.gear_ratio = 20.0;
+  s.encoder_counts_per_rev = 4096;
+  EXPECT_DOUBLE_EQ(s.rimSpeedToMotorMradPerS(0.5), 200000.0);   // 0.5/0.05·20 = 200 rad/s
+  EXPECT_DOUBLE_EQ(s.motorDradPerSToRimSpeed(2000), 0.5);       // 200.0 rad/s at the motor
+  EXPECT_NEAR(s.incrementsToWheelRad(4096 * 20), 2 * M_PI, 1e-12);  // one wheel turn
+  s.direction = -1.0;
+  EXPECT_DOUBLE_EQ(s.rimSpeedToMotorMradPerS(0.5), -200000.0);
+}
+
+TEST(MasterConfig, RejectsEachBadFieldWithItsOwnMessage) {
+  struct Case {
+    const char* name;
+    std::function<void(MasterConfig&)> edit;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {"no nodes", [](MasterConfig& c) { c.node_ids.clear(); c.scaling.clear(); },
+       "node_ids: must list one node id per wheel"},
+      {"node 0", [](MasterConfig& c) { c.node_ids[1] = 0; }, "node_ids[1]: 0 outside 1..127"},
+      {"node 128", [](MasterConfig& c) { c.node_ids[2] = 128; }, "node_ids[2]: 128 outside 1..127"},
+      {"duplicate", [](MasterConfig& c) { c.node_ids[2] = 1; }, "node_ids[2]: 1 used twice"},
+      {"radius", [](MasterConfig& c) { c.scaling[0].wheel_radius_m = 0; }, "scaling[0].wheel_radius_m: must be > 0"},
+      {"gear", [](MasterConfig& c) { c.scaling[1].gear_ratio = -2; }, "scaling[1].gear_ratio: must be > 0"},
+      {"counts", [](MasterConfig& c) { c.scaling[2].encoder_counts_per_rev = 0; },
+       "scaling[2].encoder_counts_per_rev: must be >= 1"},
+      {"heartbeat", [](MasterConfig& c) { c.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be > 0"},
+      {"reset retry", [](MasterConfig& c) { c.fault_reset_retry_s = NAN; }, "fault_reset_retry_s: must be > 0"},
+  };
+  for (const auto& c : cases) {
+    MasterConfig config = kiwi_test::rigMasterConfig();
+    c.edit(config);
+    EXPECT_EQ(validate(config), c.expected) << c.name;
+  }
+  EXPECT_EQ(validate(kiwi_test::rigMasterConfig()), "");
+}
+
+TEST(CanMaster, StartsEveryDriveWithNmtAndTheCia402EnableSequence) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  // Operational within a few SYNCs: NMT start, then Shutdown → Switch on → Enable.
+  EXPECT_LT(b.now_s, 0.010);
+  // The first frames: one NMT start per node, each "0x000 [2] 01 0n".
+  int nmt_seen = 0;
+  for (const auto& s : b.spied) {
+    kiwi_co_nmt_t nmt;
+    if (kiwi_co_nmt_decode(&s.frame, &nmt) != KIWI_CO_OK) continue;
+    EXPECT_EQ(nmt.command, KIWI_CO_NMT_START);
+    EXPECT_EQ(nmt.node_id, nmt_seen + 1);
+    EXPECT_EQ(s.time_s, 0.0);
+    ++nmt_seen;
+  }
+  EXPECT_EQ(nmt_seen, 3);  // and no NMT after the drives answered
+  for (uint8_t node = 1; node <= 3; ++node) {
+    const std::vector<uint16_t> sequence = distinctControlwords(b.spied, node);
+    const std::vector<uint16_t> expected = {KIWI_CW_CMD_SHUTDOWN, KIWI_CW_CMD_SWITCH_ON,
+                                            KIWI_CW_CMD_ENABLE_OPERATION};
+    EXPECT_EQ(sequence, expected) << "node " << int(node);
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(node - 1).servo), KIWI_CO402_OPERATION_ENABLED);
+    EXPECT_EQ(b.master->wheel(node - 1).statusword & KIWI_SW_STATE_MASK, 0x27);
+    EXPECT_EQ(b.master->wheel(node - 1).nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL ||
+                  b.master->wheel(node - 1).tpdo1_count > 0,
+              true);
+  }
+  EXPECT_GT(b.master->operationalSince_s(), 0.0);
+}
+
+TEST(CanMaster, SendsOneSyncPerCycleAfterTheWheelReferences) {
+  Bench b;
+  b.run(1.0);
+  int syncs = 0;
+  std::vector<double> sync_times;
+  // Within one cycle the three RPDO1s precede the SYNC.
+  for (std::size_t k = 0; k < b.spied.size(); ++k) {
+    const auto& f = b.spied[k].frame;
+    if (f.id != KIWI_CO_COB_SYNC) continue;
+    ++syncs;
+    sync_times.push_back(b.spied[k].time_s);
+    ASSERT_GE(k, 3u);
+    for (int j = 1; j <= 3; ++j) EXPECT_EQ(b.spied[k - j].frame.id, KIWI_CO_COB_RPDO1 + 4u - j);
+    EXPECT_EQ(f.dlc, 0);
+  }
+  EXPECT_EQ(syncs, 1000);
+  EXPECT_EQ(b.master->txCounters().sync, 1000u);
+  for (std::size_t k = 1; k < sync_times.size(); ++k) EXPECT_NEAR(sync_times[k] - sync_times[k - 1], 0.001, 1e-9);
+}
+
+TEST(CanMaster, SyncPeriodOnTheWallClockMatchesTheControlRate) {
+  // The master alone on a bus, paced by PeriodicSchedule at 100 Hz for 0.5 s; a
+  // listener thread timestamps the SYNC frames.
+  can::InProcessBus bus;
+  auto master_end = bus.connect();
+  auto spy = bus.connect();
+  CanMaster master(kiwi_test::rigMasterConfig(), *master_end);
+  std::vector<double> times;
+  std::atomic<bool> stop{false};
+  std::thread listener([&] {
+    kiwi_can_frame_t f;
+    while (!stop)
+      if (spy->receive(f, std::chrono::milliseconds(20)) == can::Status::kOk && f.id == KIWI_CO_COB_SYNC)
+        times.push_back(monotonicNow_s());
+  });
+  PeriodicSchedule schedule(0.01);
+  const double refs[3] = {0, 0, 0};
+  for (int k = 0; k < 50; ++k) {
+    const double t = schedule.waitNext();
+    master.poll(t);
+    master.sendCycle(t, refs);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the last SYNC is read
+  stop = true;
+  listener.join();
+  ASSERT_EQ(times.size(), 50u);
+  const double mean_period = (times.back() - times.front()) / 49.0;
+  EXPECT_NEAR(mean_period, 0.010, 0.0002);
+}
+
+TEST(CanMaster, SendsTheReferencesAndDecodesTheWheelsFeedback) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  b.refs[0] = 0.5;
+  b.refs[1] = -0.25;
+  b.refs[2] = 0.0;
+  b.run(0.5);
+  // RPDO1 target velocity: rim 0.5 m/s / 0.05 m · 20 = 200 rad/s = 200000 mrad/s.
+  EXPECT_EQ(b.master->wheel(0).target_mrad_s_sent, 200000);
+  EXPECT_EQ(b.master->wheel(1).target_mrad_s_sent, -100000);
+  EXPECT_EQ(b.master->wheel(2).target_mrad_s_sent, 0);
+  kiwi_co_rpdo1_t last{};
+  for (const auto& s : b.spied) kiwi_co_rpdo1_decode(&s.frame, 1, &last);
+  EXPECT_EQ(last.target_velocity_mrad_s, 200000);
+  EXPECT_EQ(last.controlword, KIWI_CW_CMD_ENABLE_OPERATION);
+  EXPECT_EQ(last.mode_of_operation, KIWI_CO_MODE_CSV);
+  // The firmware's velocity loop settles; TPDO1 says so (0.1 rad/s resolution = 0.25 mm/s).
+  EXPECT_NEAR(b.master->wheel(0).rim_speed_mps, 0.5, 0.01);
+  EXPECT_NEAR(b.master->wheel(1).rim_speed_mps, -0.25, 0.01);
+  EXPECT_NEAR(b.master->wheel(2).rim_speed_mps, 0.0, 0.01);
+  // Position: the wheel angle equals the motor angle / gear, less the feedback's age
+  // (TPDO1 carries the previous control tick; 2 ms at 10 rad/s = 0.02 rad).
+  const double motor_angle = b.rig->amp(0).motor.theta_rad;
+  EXPECT_NEAR(b.master->wheel(0).position_rad, motor_angle / kiwi_test::kRigGearRatio - 0.02, 0.003);
+  // TPDO2: bus voltage 24 V, no fault bits.
+  EXPECT_NEAR(b.master->wheel(0).bus_voltage_V, 24.0, 0.01);
+  EXPECT_EQ(b.master->wheel(0).fault_bits, 0);
+  EXPECT_EQ(b.master->rxCounters().ignored(), 0u);
+}
+
+TEST(CanMaster, MissingHeartbeatIsAFaultAndRecoversAfterFaultReset) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  b.run(0.2);
+  b.rig->setConnected(1, false);
+  const double cut_s = b.now_s;
+  const double last_heartbeat_s = b.master->wheel(1).heartbeat_time_s;
+  ASSERT_TRUE(b.runUntil(1.0, [&] { return b.master->anyFault(); }));
+  // Declared once the last heartbeat is older than 0.3 s — not earlier, and within a cycle.
+  EXPECT_GT(b.now_s - 0.001 - last_heartbeat_s, 0.3);
+  EXPECT_LE(b.now_s - 0.001 - last_heartbeat_s, 0.302);
+  EXPECT_LE(b.now_s - cut_s, 0.302 + 0.1);
+  EXPECT_EQ(b.master->wheel(1).faults & kFaultHeartbeatLost, kFaultHeartbeatLost);
+  EXPECT_EQ(b.master->wheel(0).faults, kFaultNone);
+  EXPECT_EQ(b.master->wheel(2).faults, kFaultNone);
+  std::string why;
+  b.master->describeFault(why);
+  EXPECT_NE(why.find("wheel 2 (node 2): heartbeat lost"), std::string::npos) << why;
+  // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms).
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(1).servo), KIWI_CO402_FAULT);
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amp(1).servo), KIWI_FAULT_CAN_TIMEOUT);
+  b.rig->setConnected(1, true);
+  ASSERT_TRUE(b.runUntil(2.0, [&] { return b.master->allOperational(); }));
+  EXPECT_GE(b.master->wheel(1).fault_resets_sent, 1u);
+  EXPECT_EQ(b.master->wheel(1).fault_bits, 0);
+  EXPECT_EQ(b.master->wheel(1).emcy_active, false);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(1).servo), KIWI_CO402_OPERATION_ENABLED);
+}
+
+TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  b.run(0.05);
+  // Over-current on amplifier 3: the sensor reads 10 A (trip at 8 A).
+  b.rig->amp(2).current_sensor_override = true;
+  b.rig->amp(2).current_override_A = 10.0f;
+  ASSERT_TRUE(b.runUntil(0.05, [&] { return b.master->anyFault(); }));
+  const WheelFeedback& w = b.master->wheel(2);
+  EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_OVERCURRENT);
+  EXPECT_EQ(w.fault_bits, KIWI_FAULT_OVERCURRENT);
+  EXPECT_TRUE(w.faults & kFaultEmcy);
+  // While the cause persists, the resets are refused and the fault stays.
+  b.run(0.5);
+  EXPECT_TRUE(b.master->anyFault());
+  EXPECT_GE(w.fault_resets_sent, 2u);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_FAULT);
+  // Each reset is a single cycle with bit 7 high between cycles with it low (an edge).
+  int highs = 0;
+  uint16_t previous = 0;
+  for (const auto& s : b.spied) {
+    kiwi_co_rpdo1_t p;
+    if (kiwi_co_rpdo1_decode(&s.frame, 3, &p) != KIWI_CO_OK) continue;
+    if (p.controlword == KIWI_CW_CMD_FAULT_RESET) {
+      ++highs;
+      EXPECT_NE(previous, KIWI_CW_CMD_FAULT_RESET);
+    }
+    previous = p.controlword;
+  }
+  EXPECT_EQ(highs, static_cast<int>(w.fault_resets_sent));
+  // Cause gone: the next reset is accepted, EMCY 0x0000 arrives, the drive re-enables.
+  b.rig->amp(2).current_sensor_override = false;
+  ASSERT_TRUE(b.runUntil(0.5, [&] { return b.master->allOperational(); }));
+  EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_NO_ERROR);
+  EXPECT_EQ(w.faults, kFaultNone);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_OPERATION_ENABLED);
+}
+
+TEST(CanMaster, IgnoresAndCountsBadFrames) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  b.run(0.02);
+  const RxCounters before = b.master->rxCounters();
+  const WheelFeedback wheel1 = b.master->wheel(0);
+  const uint8_t tpdo1_data[8] = {0xFF, 0xFF, 0xFF, 0x7F, 0x10, 0x27, 0x08, 0x00};  // Fault statusword
+  // Extended and RTR frames with a TPDO1 id, a TPDO1 of wrong length, a heartbeat with
+  // an invalid state, a TPDO1 from node 5 (not ours), a stranger id.
+  b.injector_end->send(can::makeFrame(0x181, KIWI_CAN_FLAG_EXTENDED, 8, tpdo1_data));
+  b.injector_end->send(can::makeFrame(0x181, KIWI_CAN_FLAG_RTR, 0));
+  b.injector_end->send(can::makeFrame(0x181, 0, 5, tpdo1_data));
+  const uint8_t bad_state = 0x42;
+  b.injector_end->send(can::makeFrame(0x701, 0, 1, &bad_state));
+  b.injector_end->send(can::makeFrame(0x185, 0, 8, tpdo1_data));
+  b.injector_end->send(can::makeFrame(0x123, 0, 8, tpdo1_data));
+  b.master->poll(b.now_s);
+  const RxCounters& after = b.master->rxCounters();
+  EXPECT_EQ(after.bad_flags - before.bad_flags, 2u);
+  EXPECT_EQ(after.bad_dlc - before.bad_dlc, 1u);
+  EXPECT_EQ(after.bad_value - before.bad_value, 1u);
+  EXPECT_EQ(after.unknown_id - before.unknown_id, 2u);
+  EXPECT_EQ(after.ignored() - before.ignored(), 6u);
+  // None of them changed the state: no fault, same position and statusword.
+  EXPECT_FALSE(b.master->anyFault());
+  EXPECT_EQ(b.master->wheel(0).statusword, wheel1.statusword);
+  EXPECT_EQ(b.master->wheel(0).nmt_state, wheel1.nmt_state);
+  b.run(0.05);
+  EXPECT_TRUE(b.master->allOperational());
+}
+
+TEST(CanMaster, ParksTheDrivesInSwitchedOnWhenDrivingIsDisabled) {
+  Bench b;
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  const double refs[3] = {0.3, 0.3, 0.3};
+  for (int k = 0; k < 20; ++k) {
+    b.master->poll(b.now_s);
+    b.master->sendCycle(b.now_s, refs, false);
+    b.rig->step();
+    b.now_s += 0.001;
+  }
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(i).servo), KIWI_CO402_SWITCHED_ON);
+    EXPECT_EQ(b.master->wheel(i).target_mrad_s_sent, 0);
+  }
+  EXPECT_EQ(b.master->busState(), BusState::kStarting);
+}

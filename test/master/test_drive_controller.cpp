@@ -1,0 +1,212 @@
+// DriveController (the node's cycle, ROS-free) with CanMaster and three firmware
+// amplifiers on an InProcessBus, lockstep at 1 kHz.
+#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/master/drive_controller.hpp"
+#include "master/amplifier_rig.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace kiwi_controller;
+using namespace kiwi_controller::master;
+
+namespace {
+
+struct Loop {
+  can::InProcessBus bus;
+  std::unique_ptr<can::Transport> master_end = bus.connect();
+  std::unique_ptr<kiwi_test::AmplifierRig> rig;
+  RobotModel model;
+  std::unique_ptr<CanMaster> master;
+  std::unique_ptr<DriveController> controller;
+  CommandSlot slot;
+  double now_s = 0.0;
+  std::vector<CycleResult> history;
+
+  explicit Loop(double rate_hz = 1000.0) {
+    std::vector<std::unique_ptr<can::Transport>> ends;
+    for (int i = 0; i < 3; ++i) ends.push_back(bus.connect());
+    rig = std::make_unique<kiwi_test::AmplifierRig>(std::move(ends));
+    auto built = buildRobotModel(kiwi_test::rigRobotParams());
+    EXPECT_TRUE(built.ok()) << built.error;
+    model = built.model;
+    master = std::make_unique<CanMaster>(kiwi_test::rigMasterConfig(), *master_end);
+    DriveControllerConfig c;
+    c.control_rate_hz = rate_hz;
+    controller = std::make_unique<DriveController>(model, c, *master);
+  }
+  void command(double vx, double vy, double wz) { slot.write(Twist(vx, vy, wz), now_s); }
+  void cycle() {
+    controller->cycle(now_s, slot.read());
+    history.push_back(controller->result());
+    rig->step(static_cast<int>(std::lround(controller->period_s() / 0.001)));
+    now_s += controller->period_s();
+  }
+  void run(double seconds) {
+    const long n = std::lround(seconds / controller->period_s());
+    for (long k = 0; k < n; ++k) cycle();
+  }
+  bool runUntil(double seconds, const std::function<bool()>& done) {
+    const long n = std::lround(seconds / controller->period_s());
+    for (long k = 0; k < n; ++k) {
+      cycle();
+      if (done()) return true;
+    }
+    return false;
+  }
+  // Keeps a command stream alive (as a planner at 1 kHz would) while running.
+  void drive(double vx, double vy, double wz, double seconds) {
+    const long n = std::lround(seconds / controller->period_s());
+    for (long k = 0; k < n; ++k) {
+      command(vx, vy, wz);
+      cycle();
+    }
+  }
+};
+
+double maxAbs(const WheelVector& v) { return v.cwiseAbs().maxCoeff(); }
+
+}  // namespace
+
+TEST(DriveController, AbsurdCommandBoundIsTenTimesTheRobotsTopSpeed) {
+  Loop l;
+  // Kiwi with 1 m/s rims at r = 0.3 m: top linear speed 2/√3 m/s (thesis eq. 13),
+  // top angular speed 1/0.3 rad/s.
+  EXPECT_NEAR(l.controller->maxLinearSpeed_mps(), 2.0 / std::sqrt(3.0), 1e-3);
+  EXPECT_NEAR(l.controller->maxAngularSpeed_radps(), 1.0 / 0.3, 1e-9);
+  EXPECT_EQ(l.controller->rejectCommand(Twist(1.0, 0.5, 1.0)), nullptr);
+  EXPECT_EQ(l.controller->rejectCommand(Twist(11.0, 0.0, 0.0)), nullptr);  // 11 < 11.547
+  EXPECT_STREQ(l.controller->rejectCommand(Twist(NAN, 0, 0)), "not finite (NaN or Inf)");
+  EXPECT_STREQ(l.controller->rejectCommand(Twist(0, 0, INFINITY)), "not finite (NaN or Inf)");
+  EXPECT_STREQ(l.controller->rejectCommand(Twist(8.2, 8.2, 0)), "linear speed beyond the absurd-command bound");
+  EXPECT_STREQ(l.controller->rejectCommand(Twist(0, 0, -33.4)), "angular speed beyond the absurd-command bound");
+}
+
+TEST(DriveController, WaitsForACommandSentAfterTheDrivesAreReady) {
+  Loop l;
+  l.command(0.3, 0, 0);  // before the bus is operational: must not drive
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.run(0.05);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kWaitingForCommand);
+  EXPECT_EQ(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+  l.drive(0.3, 0, 0, 0.01);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
+  EXPECT_GT(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+}
+
+TEST(DriveController, SendsTheLimitersWheelReferencesAndIntegratesOdometry) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.drive(0.4, 0.0, 0.0, 2.0);
+  const CycleResult& r = l.controller->result();
+  EXPECT_EQ(r.mode, DriveMode::kDriving);
+  EXPECT_TRUE(r.feedback_fresh);
+  EXPECT_FALSE(r.measured_from_feedback);  // tracking within tolerance
+  EXPECT_NEAR(r.feedback_twist.x(), 0.4, 0.005);
+  // Steady state: the limited twist is the request; wheel i's reference J_i·q̇, and the
+  // frame carries exactly that in mrad/s.
+  EXPECT_NEAR(r.limiter.limited_twist.x(), 0.4, 1e-9);
+  WheelVector expected(3);
+  inverseKinematics(l.model, r.limiter.limited_twist, expected);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(l.master->wheel(i).reference_rim_speed_mps, expected[i], 1e-12);
+    EXPECT_EQ(l.master->wheel(i).target_mrad_s_sent,
+              std::lround(expected[i] / kiwi_test::kRigWheelRadius_m * kiwi_test::kRigGearRatio * 1000.0));
+  }
+  // Wheel 1 at (0, 0.3) drives along +x: all of v_x; wheels 2, 3 −v_x/2.
+  EXPECT_NEAR(expected[0], 0.4, 1e-12);
+  EXPECT_NEAR(expected[1], -0.2, 1e-12);
+  // Odometry: the robot's path from the motor angles (the plant's truth): the wheels are
+  // unconstrained motors here, so the truth is FK of the motors' own displacements.
+  WheelVector ds(3);
+  for (int i = 0; i < 3; ++i)
+    ds[i] = l.rig->amp(i).motor.theta_rad / kiwi_test::kRigGearRatio * kiwi_test::kRigWheelRadius_m;
+  const Twist truth = forwardKinematics(l.model, ds);
+  const Odometry& odom = l.controller->odometry();
+  EXPECT_NEAR(odom.x_m, truth.x(), 0.002);
+  EXPECT_NEAR(odom.y_m, truth.y(), 0.002);
+  // … and the commanded path (the integral of the limited twist) less the servo lag.
+  double commanded_x_m = 0.0;
+  for (const auto& h : l.history) commanded_x_m += h.limiter.limited_twist.x() * l.controller->period_s();
+  EXPECT_NEAR(odom.x_m, commanded_x_m, 0.01);
+  EXPECT_LT(commanded_x_m, 0.8);  // the ramp: 2 s at 0.4 m/s less the acceleration phase
+  EXPECT_NEAR(odom.twist.x(), 0.4, 0.01);
+}
+
+TEST(DriveController, StaleCommandBrakesAtTheLimitersDecelerationToZero) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.drive(0.5, 0.0, 0.0, 1.5);
+  const double last_command_s = l.now_s - l.controller->period_s();
+  ASSERT_NEAR(l.controller->result().limiter.limited_twist.x(), 0.5, 1e-9);
+  const std::size_t before = l.history.size();
+  ASSERT_TRUE(l.runUntil(1.0, [&] { return l.controller->result().mode == DriveMode::kTimeoutStop; }));
+  // Not before 0.5 s without a command, and within one period after.
+  EXPECT_GT(l.controller->result().time_s - last_command_s, 0.5);
+  EXPECT_LE(l.controller->result().time_s - last_command_s, 0.5 + 0.0011);
+  for (std::size_t k = before; k + 1 < l.history.size(); ++k) EXPECT_EQ(l.history[k].mode, DriveMode::kDriving);
+  const std::size_t stop_begin = l.history.size() - 1;
+  l.run(1.0);
+  // Every stop cycle requested zero, and its deceleration is the limiter's, not a jump.
+  double max_decel = 0.0;
+  for (std::size_t k = stop_begin; k < l.history.size(); ++k) {
+    EXPECT_EQ(l.history[k].requested_twist, Twist::Zero());
+    max_decel = std::max(max_decel, -l.history[k].limiter.limited_accel.x());
+  }
+  EXPECT_GT(max_decel, 0.5);  // a real brake, m/s²
+  EXPECT_LT(max_decel, 0.26 * 0.58 * 9.81 * 1.5);  // within friction (with load transfer margin)
+  EXPECT_EQ(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+  EXPECT_NEAR(l.rig->amp(0).motor.omega_rad_s, 0.0, 1.0);
+}
+
+TEST(DriveController, FaultStopsAllWheelsAndResumesOnlyOnAFreshCommand) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.drive(0.0, 0.4, 0.0, 1.5);
+  const double speed_before = maxAbs(l.controller->result().limiter.wheel_speeds_mps);
+  ASSERT_GT(speed_before, 0.3);
+  l.rig->amp(0).current_sensor_override = true;  // over-current on wheel 1
+  l.rig->amp(0).current_override_A = 10.0f;
+  // The rig's motors are not coupled through a robot body; this damping stands in for the
+  // floor dragging the unpowered wheel along with the others (time constant 30 ms).
+  l.rig->amp(0).motor.params().viscous_Nm_s_per_rad = 1e-3;
+  const std::size_t fault_begin = l.history.size();
+  // Keep commanding during the fault: the commands must not drive.
+  bool stopped = false;
+  for (int k = 0; k < 1500; ++k) {
+    l.drive(0.0, 0.4, 0.0, 0.001);
+    if (maxAbs(l.controller->result().limiter.wheel_speeds_mps) == 0.0) stopped = true;
+  }
+  EXPECT_TRUE(stopped);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kFaultStop);
+  // Controlled: references fall by at most the friction-limited deceleration per cycle.
+  double max_step = 0.0;
+  for (std::size_t k = fault_begin + 1; k < l.history.size(); ++k)
+    max_step = std::max(max_step, (l.history[k].limiter.wheel_speeds_mps - l.history[k - 1].limiter.wheel_speeds_mps)
+                                      .cwiseAbs()
+                                      .maxCoeff());
+  EXPECT_LT(max_step, 0.005);  // < 5 m/s² at the rim
+  EXPECT_GT(max_step, 0.0);
+  // Cause gone: the master resets the amplifier, the bus is operational, the robot
+  // still holds until a command newer than the recovery arrives.
+  l.rig->amp(0).current_sensor_override = false;
+  ASSERT_TRUE(l.runUntil(1.0, [&] { return l.master->allOperational(); }));
+  l.run(0.2);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kFaultStop);
+  EXPECT_EQ(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+  l.drive(0.0, 0.4, 0.0, 0.05);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
+  EXPECT_GT(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+}
+
+TEST(CommandSlot, ReadsTheLatestWriteWithItsSequence) {
+  CommandSlot slot;
+  EXPECT_EQ(slot.read().sequence, 0u);
+  slot.write(Twist(0.1, 0.2, 0.3), 5.0);
+  slot.write(Twist(0.4, 0.5, 0.6), 6.0);
+  const CommandSlot::Command c = slot.read();
+  EXPECT_EQ(c.sequence, 2u);
+  EXPECT_EQ(c.twist, Twist(0.4, 0.5, 0.6));
+  EXPECT_EQ(c.receipt_time_s, 6.0);
+}
