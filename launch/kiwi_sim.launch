@@ -1,0 +1,21 @@
+<!-- The simulated kiwi robot on the CAN bus (docs/simulator.md).
+     roslaunch kiwi_controller kiwi_sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
+                                              [publish_clock:=true] [real_time_factor:=1.0] -->
+<launch>
+  <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
+  <arg name="sim_config" default="$(find kiwi_controller)/config/sim.yaml"/>
+  <arg name="can_interface" default="udp://239.255.0.1:30000"/>
+  <arg name="publish_clock" default="false"/>
+  <arg name="real_time_factor" default="1.0"/>
+
+  <!-- Other nodes follow the simulated clock when the simulator publishes it. -->
+  <param name="/use_sim_time" value="$(arg publish_clock)"/>
+
+  <node pkg="kiwi_controller" type="kiwi_sim" name="kiwi_sim" output="screen" required="true">
+    <rosparam command="load" file="$(arg config)"/>      <!-- ~robot -->
+    <rosparam command="load" file="$(arg sim_config)"/>  <!-- ~sim -->
+    <param name="can_interface" value="$(arg can_interface)"/>
+    <param name="publish_clock" value="$(arg publish_clock)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+  </node>
+</launch>

@@ -1,0 +1,122 @@
+// kiwi_slip_test: the thesis's wheel-slip test (§5.5.1) in the simulator, compared with
+// the core's acceleration space like thesis Tables I–II.
+//
+//   kiwi_slip_test [--config config/ethon.yaml] [--sim config/sim.yaml] [--step-deg 3]
+//                  [--angular-accel 0.4] [--csv slip_test.csv] [--threads 2]
+//
+// Prints the statistics as markdown and writes one CSV row per (plane, direction).
+#include "kiwi_controller/sim/slip_test.hpp"
+#include "kiwi_controller/tools/yaml_config.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+using namespace kiwi_controller;
+
+namespace {
+
+int usage(const char* why) {
+  std::fprintf(stderr,
+               "kiwi_slip_test: %s\nusage: kiwi_slip_test [--config ROBOT.yaml] [--sim SIM.yaml] "
+               "[--step-deg DEG] [--angular-accel RAD_S2] [--csv FILE] [--threads N]\n",
+               why);
+  return 2;
+}
+
+std::string formatStat(double v, int digits) {
+  if (std::isnan(v)) return "n.a.";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv";
+  double step_deg = 3.0, plane_xi = 0.4;
+  int threads = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (i + 1 >= argc) return usage(("missing value after " + arg).c_str());
+    const std::string value = argv[++i];
+    char* end = nullptr;
+    if (arg == "--config") config_path = value;
+    else if (arg == "--sim") sim_path = value;
+    else if (arg == "--csv") csv_path = value;
+    else if (arg == "--step-deg") { step_deg = std::strtod(value.c_str(), &end); if (*end || !(step_deg > 0.0 && step_deg <= 180.0)) return usage("--step-deg: must be in (0, 180]"); }
+    else if (arg == "--angular-accel") { plane_xi = std::strtod(value.c_str(), &end); if (*end || !std::isfinite(plane_xi)) return usage("--angular-accel: must be a number"); }
+    else if (arg == "--threads") { threads = std::atoi(value.c_str()); if (threads < 1 || threads > 64) return usage("--threads: must be in 1..64"); }
+    else return usage(("unknown option " + arg).c_str());
+  }
+  FlatConfig flat;
+  std::string error = loadYamlFlatConfig(config_path, flat);
+  if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
+  if (!sim_path.empty()) {
+    error = loadYamlFlatConfig(sim_path, flat);
+    if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
+  }
+  FlatConfig robot_only, sim_only;
+  for (const auto& kv : flat) (kv.first.rfind("sim.", 0) == 0 ? sim_only : robot_only).insert(kv);
+  const RobotConfigResult robot = parseRobotConfig(robot_only);
+  if (!robot.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", robot.error.c_str()); return 1; }
+  const RobotModelResult built = buildRobotModel(robot.params);
+  if (!built.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", built.error.c_str()); return 1; }
+  const sim::SimParamsResult sim_result = sim::parseSimParams(sim_only);
+  if (!sim_result.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", sim_result.error.c_str()); return 1; }
+  const RobotModel& model = built.model;
+  const sim::SimParams sim = sim::slipTestSimParams(model, sim_result.params);
+  const sim::SlipProtocol protocol;
+
+  const int directions = static_cast<int>(std::lround(360.0 / step_deg));
+  const double planes[2] = {0.0, plane_xi};
+  std::vector<sim::SlipRow> rows[2];
+  for (auto& r : rows) r.resize(directions);
+  std::atomic<int> next{0};
+  auto worker = [&]() {
+    for (int job; (job = next.fetch_add(1)) < 2 * directions;) {
+      const int plane = job / directions, k = job % directions;
+      const double deg = k * step_deg, rad = deg * M_PI / 180.0;
+      sim::SlipRow& row = rows[plane][k];
+      row.direction_deg = deg;
+      row.measured_mps2 = sim::measureSlipThreshold(model, sim, rad, planes[plane], protocol);
+      row.model_mps2 = sim::modelSlipThreshold(model, rad, planes[plane]);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+
+  std::ofstream csv(csv_path);
+  if (!csv) { std::fprintf(stderr, "kiwi_slip_test: %s: cannot write\n", csv_path.c_str()); return 1; }
+  csv << "angular_accel_rad_s2,direction_deg,measured_threshold_mps2,model_threshold_mps2\n";
+  for (int p = 0; p < 2; ++p)
+    for (const auto& r : rows[p])
+      csv << planes[p] << ',' << r.direction_deg << ',' << r.measured_mps2 << ',' << r.model_mps2 << '\n';
+
+  std::printf("Slip test (thesis §5.5.1) in the simulator: %s, %d directions (%.3g° apart), "
+              "true mu = %.3g, bisection resolution %.2g m/s^2, slip = stop error > %.3g m\n\n",
+              config_path.c_str(), directions, step_deg, model.params.friction_coefficient,
+              (protocol.accel_max_mps2 - protocol.accel_min_mps2) / std::pow(2.0, protocol.bisection_steps),
+              protocol.error_threshold_m);
+  std::printf("| angular accel. [rad/s²] | model | MAD [m/s²] | MAD [%%] | linear correlation [-] |\n");
+  std::printf("|---|---|---|---|---|\n");
+  for (int p = 0; p < 2; ++p) {
+    const sim::SlipStatistics s = sim::slipStatistics(rows[p]);
+    std::printf("| %g | direction-independent (%.3f m/s²) | %s | %s | %s |\n", planes[p], s.constant_mps2,
+                formatStat(s.constant_mad_mps2, 4).c_str(), formatStat(s.constant_mad_percent, 2).c_str(),
+                formatStat(s.constant_correlation, 4).c_str());
+    std::printf("| %g | core slip space (true mu, at rest) | %s | %s | %s |\n", planes[p],
+                formatStat(s.core_mad_mps2, 4).c_str(), formatStat(s.core_mad_percent, 2).c_str(),
+                formatStat(s.core_correlation, 4).c_str());
+  }
+  std::printf("\nCSV: %s\n", csv_path.c_str());
+  return 0;
+}

@@ -1,0 +1,123 @@
+// Three firmware instances (the real kiwi_servo.c) on an InProcessBus with a test master:
+// NMT start, CiA 402 enable, velocity steps; wheels reach the references; the TPDO
+// feedback matches the plant; the battery sags under load.
+#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/sim/bus_master.hpp"
+#include "kiwi_controller/sim/simulated_robot.hpp"
+#include "sim_test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace kiwi_controller {
+namespace {
+
+struct Rig {
+  can::InProcessBus bus;
+  std::unique_ptr<can::Transport> robot_end = bus.connect();
+  std::unique_ptr<can::Transport> master_end = bus.connect();
+  RobotModel model = sim_test::buildModel(sim_test::ethonParams());
+  sim::SimParams params;
+  std::unique_ptr<sim::SimulatedRobot> robot;
+  std::unique_ptr<sim::BusMaster> master;
+  Rig() {
+    std::string error;
+    robot = sim::SimulatedRobot::create(model, params, robot_end.get(), &error);
+    EXPECT_TRUE(robot) << error;
+    master = std::make_unique<sim::BusMaster>(*master_end, params.first_node_id);
+  }
+  void run(double seconds) {
+    const int n = static_cast<int>(std::lround(seconds / robot->stepS()));
+    for (int k = 0; k < n; ++k) {
+      master->cycle();
+      robot->step();
+    }
+  }
+};
+
+TEST(SimFirmwareInLoop, EnableThenVelocityStepsReachReferencesWithMatchingFeedback) {
+  Rig rig;
+  ASSERT_TRUE(rig.robot);
+  // Enable: NMT start, then Shutdown → Switch on → Enable operation, one state per SYNC.
+  int steps = 0;
+  while (!rig.master->enabled() && steps < 100) {
+    rig.master->cycle();
+    rig.robot->step();
+    ++steps;
+  }
+  ASSERT_TRUE(rig.master->enabled()) << "drive state " << rig.master->driveState(0);
+  EXPECT_LE(steps, 10);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(kiwi_servo_nmt_state(&rig.robot->amplifier(i)), KIWI_CO_NMT_STATE_OPERATIONAL);
+    EXPECT_TRUE(rig.robot->motor(i).bridge_enabled);
+  }
+  EXPECT_EQ(rig.master->emcyCount(), 0u);
+
+  // Velocity steps at the motor shaft [rad/s] (rim speeds 0.5, -0.25, 0.75 m/s).
+  const std::array<std::array<double, 3>, 2> steps_rad_s = {{{10.0, -5.0, 15.0}, {-8.0, 12.0, 0.0}}};
+  for (const auto& ref : steps_rad_s) {
+    rig.master->setTargetVelocities(ref);
+    rig.run(1.5);
+    const double gear = rig.model.params.motor.gear_ratio;
+    const double cpr = rig.params.encoder_counts_per_rev;
+    for (int i = 0; i < 3; ++i) {
+      SCOPED_TRACE(i);
+      const double plant_motor_rad_s = gear * rig.robot->plant().state().wheel_speed_rad_s(i);
+      EXPECT_NEAR(plant_motor_rad_s, ref[i], 0.02 * std::abs(ref[i]) + 0.05);
+      // TPDO1 carries the encoder of the last control tick: at most one period of motion
+      // plus one count behind the counter now.
+      const double counts_per_step = std::abs(plant_motor_rad_s) * rig.robot->stepS() * cpr / (2 * M_PI);
+      const std::int32_t now = static_cast<std::int32_t>(rig.robot->encoderCounts(i));
+      EXPECT_LE(std::abs(now - rig.master->positionInc(i)), counts_per_step + 1.0);
+      EXPECT_NEAR(rig.master->velocityRadS(i), plant_motor_rad_s, 0.3);
+      EXPECT_NEAR(rig.master->tpdo2(i).bus_voltage_mV * 1e-3, rig.robot->busVoltageV(), 0.05);
+      EXPECT_FALSE(rig.robot->plant().contacts().slipping[i]);
+    }
+  }
+  // Encoder quantisation: the count is floor(motor angle · cpr / 2π).
+  const double angle = rig.robot->plant().state().wheel_angle_rad(0) * rig.model.params.motor.gear_ratio;
+  EXPECT_EQ(static_cast<std::int32_t>(rig.robot->encoderCounts(0)),
+            static_cast<std::int32_t>(std::floor(angle * rig.params.encoder_counts_per_rev / (2 * M_PI))));
+}
+
+TEST(SimFirmwareInLoop, BatterySagsUnderLoadAndTheAmplifiersCompensate) {
+  Rig rig;
+  ASSERT_TRUE(rig.robot);
+  rig.run(0.05);
+  ASSERT_TRUE(rig.master->enabled());
+  EXPECT_NEAR(rig.robot->busVoltageV(), rig.params.battery_open_circuit_V, 1e-6);
+  // A hard step: the velocity loops saturate at the current limit, the bridges draw power.
+  rig.master->setTargetVelocities({40.0, 40.0, 40.0});  // pure rotation, 2 m/s rim
+  double lowest = rig.params.battery_open_circuit_V;
+  double highest_current = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    rig.run(1e-3);
+    lowest = std::min(lowest, rig.robot->busVoltageV());
+    for (int i = 0; i < 3; ++i) highest_current = std::max(highest_current, std::abs(rig.robot->motor(i).current_A));
+  }
+  const double limit = rig.model.params.motor.current_limit_A;
+  EXPECT_LE(highest_current, 1.05 * limit);
+  EXPECT_GE(highest_current, 0.9 * limit);
+  // Sag = R_int · I_supply; I_supply ≤ 3 · limit (duty difference ≤ 1).
+  EXPECT_LT(lowest, rig.params.battery_open_circuit_V - 0.01);
+  EXPECT_GT(lowest, rig.params.battery_open_circuit_V - rig.params.battery_internal_resistance_ohm * 3 * limit - 1e-6);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(kiwi_servo_fault_bits(&rig.robot->amplifier(i)), 0u);
+}
+
+TEST(SimFirmwareInLoop, WatchdogStopsTheRobotWhenTheMasterFallsSilent) {
+  Rig rig;
+  ASSERT_TRUE(rig.robot);
+  rig.run(0.05);
+  rig.master->setTargetVelocities({10.0, 10.0, 10.0});
+  rig.run(0.5);
+  ASSERT_TRUE(rig.master->enabled());
+  for (int k = 0; k < 1000; ++k) rig.robot->step();  // no SYNC, no RPDO for 1 s
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NE(kiwi_servo_fault_bits(&rig.robot->amplifier(i)) & KIWI_FAULT_CAN_TIMEOUT, 0u);
+    EXPECT_FALSE(rig.robot->motor(i).bridge_enabled);
+  }
+}
+
+}  // namespace
+}  // namespace kiwi_controller
