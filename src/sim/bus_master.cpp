@@ -1,9 +1,20 @@
 #include "kiwi_controller/sim/bus_master.hpp"
 
+#include <poll.h>
+
 #include <chrono>
 
 namespace kiwi_controller {
 namespace sim {
+
+bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out) {
+  const int fd = bus.pollFd();
+  if (fd >= 0) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 0) <= 0 || !(p.revents & POLLIN)) return false;
+  }
+  return bus.receive(out, std::chrono::microseconds(0)) == can::Status::kOk;
+}
 
 BusMaster::BusMaster(can::Transport& bus, std::uint8_t first_node_id)
     : bus_(bus), first_node_id_(first_node_id) {}
@@ -25,7 +36,7 @@ bool BusMaster::enabled() const {
 
 void BusMaster::cycle() {
   kiwi_can_frame_t frame;
-  while (bus_.receive(frame, std::chrono::microseconds(0)) == can::Status::kOk) {
+  while (tryReceive(bus_, frame)) {
     const std::uint32_t function = kiwi_co_cob_function(frame.id);
     const std::uint8_t node = kiwi_co_cob_node(frame.id);
     const int wheel = static_cast<int>(node) - first_node_id_;

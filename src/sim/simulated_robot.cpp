@@ -1,5 +1,7 @@
 #include "kiwi_controller/sim/simulated_robot.hpp"
 
+#include "kiwi_controller/sim/bus_master.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -171,7 +173,7 @@ void SimulatedRobot::electricalSubstep(double dt_s, std::array<double, kSimWheel
 void SimulatedRobot::step() {
   if (bus_ != nullptr) {
     kiwi_can_frame_t frame;
-    while (bus_->receive(frame, std::chrono::microseconds(0)) == can::Status::kOk) {
+    while (tryReceive(*bus_, frame)) {
       for (kiwi_servo_t& amp : amplifiers_) kiwi_servo_on_can_frame(&amp, &frame);
     }
   }

@@ -54,22 +54,25 @@ TEST(SimFirmwareInLoop, EnableThenVelocityStepsReachReferencesWithMatchingFeedba
   }
   EXPECT_EQ(rig.master->emcyCount(), 0u);
 
-  // Velocity steps at the motor shaft [rad/s] (rim speeds 0.5, -0.25, 0.75 m/s).
-  const std::array<std::array<double, 3>, 2> steps_rad_s = {{{10.0, -5.0, 15.0}, {-8.0, 12.0, 0.0}}};
+  // Velocity steps at the motor shaft [rad/s] (rim speeds 0.3, -0.15, 0.45 m/s). The
+  // robot's 20 kg m² and 37 kg behind a 6 A current limit need about 1.5 s to follow.
+  const std::array<std::array<double, 3>, 2> steps_rad_s = {{{6.0, -3.0, 9.0}, {-5.0, 7.0, 0.0}}};
   for (const auto& ref : steps_rad_s) {
     rig.master->setTargetVelocities(ref);
-    rig.run(1.5);
+    rig.run(2.5);
     const double gear = rig.model.params.motor.gear_ratio;
     const double cpr = rig.params.encoder_counts_per_rev;
     for (int i = 0; i < 3; ++i) {
       SCOPED_TRACE(i);
       const double plant_motor_rad_s = gear * rig.robot->plant().state().wheel_speed_rad_s(i);
-      EXPECT_NEAR(plant_motor_rad_s, ref[i], 0.02 * std::abs(ref[i]) + 0.05);
-      // TPDO1 carries the encoder of the last control tick: at most one period of motion
-      // plus one count behind the counter now.
+      // 2 % plus 0.2 rad/s (1 cm/s at the rim) for the encoder-quantisation ripple
+      EXPECT_NEAR(plant_motor_rad_s, ref[i], 0.02 * std::abs(ref[i]) + 0.2);
+      // TPDO1 carries the encoder read by the control tick before the SYNC arrived, and the
+      // master reads it one cycle later: at most three periods of motion plus one count
+      // behind the counter now.
       const double counts_per_step = std::abs(plant_motor_rad_s) * rig.robot->stepS() * cpr / (2 * M_PI);
       const std::int32_t now = static_cast<std::int32_t>(rig.robot->encoderCounts(i));
-      EXPECT_LE(std::abs(now - rig.master->positionInc(i)), counts_per_step + 1.0);
+      EXPECT_LE(std::abs(now - rig.master->positionInc(i)), 3.0 * counts_per_step + 1.0);
       EXPECT_NEAR(rig.master->velocityRadS(i), plant_motor_rad_s, 0.3);
       EXPECT_NEAR(rig.master->tpdo2(i).bus_voltage_mV * 1e-3, rig.robot->busVoltageV(), 0.05);
       EXPECT_FALSE(rig.robot->plant().contacts().slipping[i]);

@@ -134,29 +134,40 @@ TEST(SimPlant, CoastWithWheelInertiaNeverGainsEnergy) {
 }
 
 TEST(SimPlant, TipOverWhereTheCoreSaysTheLoadReachesZero) {
+  // A wheel whose load goes to zero while it still drives slips first (μ N → 0), so the
+  // tip-over is tested in the directions where the lifting wheel's drive force is zero
+  // (perpendicular to its row of D, away from it); μ = 5 keeps the other wheels sticking.
   RobotParams params = sim_test::ethonParams();
-  params.friction_coefficient = 5.0;  // no slip: let the loads reach zero
+  params.friction_coefficient = 5.0;
   const RobotModel model = sim_test::buildModel(params);
   const sim::PlantParams pp;
-  for (double deg : {0.0, 60.0, 135.0, 250.0}) {
-    SCOPED_TRACE(deg);
-    const Eigen::Vector3d dir(std::cos(deg * M_PI / 180), std::sin(deg * M_PI / 180), 0.0);
+  for (int lifting = 0; lifting < 3; ++lifting) {
+    SCOPED_TRACE(lifting);
+    const Eigen::Vector2d d_row = model.drive_force_per_cog_accel.row(lifting).head<2>();
+    Eigen::Vector3d dir(-d_row.y(), d_row.x(), 0.0);
+    dir.normalize();
+    if (model.load_per_cog_accel.row(lifting).dot(dir) > 0.0) dir = -dir;
     HalfSpaceSet set;
     AccelerationSets sets;
     sets.torque = false;
     sets.slip = false;
     const AccelerationRows rows = buildAccelerationSpace(model, Twist::Zero(), 5.0, sets, set);
     const RayResult ray = castRay(set, dir, rows.tip_begin, rows.tip_end);
-    const int wheel = set.tag[ray.binding_row].wheel;
+    ASSERT_EQ(set.tag[ray.binding_row].wheel, lifting);
 
     // Ramp the acceleration at 5 m/s³ (5 mm/s² per 1 ms step) until a load reaches zero.
     RigidBodyPlant plant(model, pp);
     const double jerk = 5.0, dt = 1e-3;
-    for (int k = 1; k < 20000 && !plant.tippedOver(); ++k)
+    bool slipped = false;
+    for (int k = 1; k < 20000 && !plant.tippedOver(); ++k) {
       plant.step(dt, torquesFor(model, pp.wheel_inertia_kgm2, plant.state().twist, jerk * k * dt * dir));
+      for (int i = 0; i < 3; ++i) slipped = slipped || plant.contacts().slipping[i];
+    }
     ASSERT_TRUE(plant.tippedOver());
-    EXPECT_EQ(plant.tipWheel(), wheel);
-    // Tolerance: one ramp step (5 mm/s²) plus 0.1 % for the first-order load update.
+    EXPECT_FALSE(slipped);
+    EXPECT_EQ(plant.tipWheel(), lifting);
+    // Tolerance: one ramp step (5 mm/s²) plus 0.1 % for the turning terms the ramp
+    // accumulates (the robot is moving at ~1.5 m/s when it tips).
     const double measured = plant.tipCogAcceleration().head<2>().norm();
     EXPECT_NEAR(measured, ray.scale, jerk * dt + 1e-3 * ray.scale) << "core boundary " << ray.scale;
   }

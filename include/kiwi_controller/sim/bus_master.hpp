@@ -13,6 +13,11 @@
 namespace kiwi_controller {
 namespace sim {
 
+/// Non-blocking read of one frame: checks pollFd() first (when the transport has one), so
+/// an empty bus costs one poll() and never a timed wait (whose timer slack would dominate a
+/// simulation stepped at 1 kHz). Returns true when `out` holds a frame.
+bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out);
+
 class BusMaster {
  public:
   static constexpr int kWheels = 3;
