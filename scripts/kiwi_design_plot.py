@@ -15,6 +15,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402,F401
 from matplotlib import cm  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
@@ -73,6 +74,11 @@ def plot_section(data, name, out_dir, figure_ref):
                     arrowprops=dict(arrowstyle="->", color=colour, lw=1.5))
         ax.plot([], [], color=colour, label="%s %.3f m/s\u00b2 at %.1f\u00b0" % (text, section[key], section[key + "_dir_deg"]))
     section_axes(ax, "\u03be = 0 section: %s (cf. thesis %s)" % (SPACE_TITLES[name], figure_ref))
+    if name == "accel_all":
+        # The tip-over limit is far out (several m/s²); keep the safe set readable.
+        reach = 1.6 * max(max(abs(v) for v in section["x"]), max(abs(v) for v in section["y"]))
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
     ax.legend(loc="lower left", fontsize=7, framealpha=0.9)
     fig.text(0.5, 0.01, robot_caption(data), ha="center", fontsize=6.5)
     path = os.path.join(out_dir, "section_%s.png" % name.replace("accel_", ""))
@@ -116,8 +122,7 @@ def plot_velocity_polar(data, out_dir):
             theta = [math.radians(t) for t in s["theta_deg"]]
             ax.plot(closed(theta), closed(s["speed"]), "--", color="0.4", lw=0.9)
     ax.plot([], [], "--", color="0.4", label="negative \u03c9 (25, 50, 75 %)")
-    ax.set_title("Largest linear speed [m/s] by direction and \u03c9 (cf. thesis Fig. 12)", fontsize=10)
-    ax.set_xlabel("direction of (v_x, v_y) in base_link")
+    ax.set_title("Largest linear speed [m/s] by direction of (v_x, v_y) in base_link\nand angular velocity \u03c9 (cf. thesis Fig. 12)", fontsize=10)
     ax.legend(loc="upper left", bbox_to_anchor=(-0.12, -0.06), fontsize=7, ncol=2)
     fig.subplots_adjust(bottom=0.25)
     path = os.path.join(out_dir, "velocity_polar.png")
@@ -171,6 +176,8 @@ def draw_mesh(ax, mesh, title, labels):
     ax.set_ylabel(labels[1], fontsize=7)
     ax.set_zlabel(labels[2], fontsize=7)
     ax.tick_params(labelsize=6)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
     ax.set_title(title, fontsize=9)
     ax.view_init(elev=25, azim=-60)
     mappable = cm.ScalarMappable(norm=norm, cmap=cm.viridis)
@@ -183,7 +190,8 @@ def plot_velocity_3d(data, out_dir):
     ax = fig.add_subplot(111, projection="3d")
     s = data["velocity_angular_scale"]
     mappable = draw_mesh(ax, data["meshes"]["velocity_space"], "Velocity space (cf. thesis Fig. 13)",
-                         ("$v_x$ [m/s]", "$v_y$ [m/s]", "$s\\,\\omega$ [m/s], s = %.3f m" % s))
+                         ("$v_x$ [m/s]", "$v_y$ [m/s]", "$s\\,\\omega$ [m/s]"))
+    ax.set_title("Velocity space (cf. thesis Fig. 13); angular axis s\u00b7\u03c9, s = %.3f m" % s, fontsize=9)
     fig.colorbar(mappable, ax=ax, shrink=0.6, label="distance from origin = largest |(v_x, v_y, s\u03c9)| [m/s]")
     path = os.path.join(out_dir, "velocity_space_3d.png")
     fig.savefig(path)
@@ -194,7 +202,7 @@ def plot_velocity_3d(data, out_dir):
 def plot_acceleration_3d(data, out_dir):
     fig = plt.figure(figsize=(9.6, 8.4), dpi=DPI)
     s = data["acceleration_angular_scale"]
-    labels = ("$\\dot v_x$ [m/s\u00b2]", "$\\dot v_y$ [m/s\u00b2]", "$s\\,\\xi$ [m/s\u00b2], s = %.3f m" % s)
+    labels = ("$\\dot v_x$ [m/s\u00b2]", "$\\dot v_y$ [m/s\u00b2]", "$s\\,\\xi$ [m/s\u00b2]")
     for index, name in enumerate(("accel_slip", "accel_torque", "accel_tip_over", "accel_all")):
         ax = fig.add_subplot(2, 2, index + 1, projection="3d")
         title = SPACE_TITLES[name] + (" (cf. Fig. 19)" if name == "accel_slip" else "")
@@ -202,7 +210,8 @@ def plot_acceleration_3d(data, out_dir):
             title += " (prism along \u03be, cut)"
         mappable = draw_mesh(ax, data["meshes"][name], title, labels)
         fig.colorbar(mappable, ax=ax, shrink=0.55, pad=0.12, label="distance from origin [m/s\u00b2]")
-    fig.suptitle("Acceleration spaces at rest, shaded by the distance from the origin", fontsize=11)
+    fig.suptitle("Acceleration spaces at rest, shaded by the distance from the origin\n"
+                 "angular axis s\u00b7\u03be with s = %.3f m (the h = 0 slip space is then closest to a cube)" % s, fontsize=11)
     fig.text(0.5, 0.01, robot_caption(data), ha="center", fontsize=7)
     path = os.path.join(out_dir, "acceleration_spaces_3d.png")
     fig.savefig(path)

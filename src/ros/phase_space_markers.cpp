@@ -23,7 +23,7 @@ namespace {
 
 enum SpaceSlot { kVelocitySlot = 0, kAllSlot, kSlipSlot, kTorqueSlot, kTipSlot, kSlotCount };
 
-constexpr double kTextHeight_m = 0.14;
+constexpr double kTextHeight_m = 0.18;
 
 std_msgs::ColorRGBA rgba(float r, float g, float b, float a) {
   std_msgs::ColorRGBA c;
@@ -149,11 +149,12 @@ void PhaseSpaceMarkerBuilder::build(const Twist& measured_twist, const Twist& re
   out.markers.clear();
   const std::string& frame = options_.frame_id;
   auto originOf = [&](int slot) {
-    return Eigen::Vector3d(options_.first_origin_m + Eigen::Vector3d(0.0, -options_.spacing_m * slot, 0.0));
+    return Eigen::Vector3d(options_.first_origin_m + Eigen::Vector3d(0.0, options_.spacing_m * slot, 0.0));
   };
   const double sv = velocity_angular_scale_m_, sa = acceleration_angular_scale_m_;
   const double kv = options_.velocity_display_m_per_mps, ka = options_.acceleration_display_m_per_mps2;
   std::array<double, kSlotCount> extent{};
+  double tip_display_factor = 1.0;
 
   // ---- Meshes: φ_v (constant) and φ_a at the measured twist --------------------------------
   out.markers.push_back(velocity_mesh_);
@@ -174,14 +175,24 @@ void PhaseSpaceMarkerBuilder::build(const Twist& measured_twist, const Twist& re
     // The tip-over space is a prism along ξ (Fig. 20); it is cut where the slip space ends.
     const Polytope slip_si = buildPolytope(slip);
     const double xi_cut = slip_si.bounded ? maxAbsAngular(slip_si) : 1.0 / sa;
-    const std::array<std::pair<int, HalfSpaceSet>, 4> spaces{{{kAllSlot, accelerationSet(true, true, true)},
-                                                              {kSlipSlot, slip},
+    const std::array<std::pair<int, HalfSpaceSet>, 4> spaces{{{kSlipSlot, slip},
+                                                              {kAllSlot, accelerationSet(true, true, true)},
                                                               {kTorqueSlot, accelerationSet(false, false, true)},
                                                               {kTipSlot, clipAngular(accelerationSet(false, true, false), xi_cut)}}};
     for (const auto& [slot, set] : spaces) {
+      const Polytope polytope = buildPolytope(set, normalise);
+      // The tip-over limits lie several times farther out than the others (load transfer
+      // tips the robot only at several m/s²): that space alone is drawn smaller, to the
+      // size of the slip space, and its title says by how much.
+      double scale = ka;
+      if (slot == kTipSlot && polytope.bounded && extent[kSlipSlot] > 0.0) {
+        double farthest = 0.0;
+        for (const auto& v : polytope.vertices) farthest = std::max(farthest, v.norm());
+        scale = std::min(ka, 1.3 * extent[kSlipSlot] / farthest);
+      }
+      tip_display_factor = slot == kTipSlot ? scale / ka : tip_display_factor;
       visualization_msgs::Marker m = baseMarker(frame, kNamespaces[slot], 0, visualization_msgs::Marker::TRIANGLE_LIST);
-      extent[slot] = fillMesh(buildPolytope(set, normalise), originOf(slot), ka, options_.shading_subdivisions,
-                              options_.mesh_alpha, m);
+      extent[slot] = fillMesh(polytope, originOf(slot), scale, options_.shading_subdivisions, options_.mesh_alpha, m);
       out.markers.push_back(m);
     }
   }
@@ -256,15 +267,17 @@ void PhaseSpaceMarkerBuilder::build(const Twist& measured_twist, const Twist& re
       lines.points.push_back(point(o + length * Eigen::Vector3d::Unit(axis)));
     }
     out.markers.push_back(lines);
+    const double shown = slot == kTipSlot ? tip_display_factor : 1.0;  // display metres per unit, relative
     const std::string labels[3] = {
         velocity ? "vx [m/s]" : "dvx/dt [m/s^2]", velocity ? "vy [m/s]" : "dvy/dt [m/s^2]",
         (velocity ? format("omega x %.3f m [m/s]", sv) : format("xi x %.3f m [m/s^2]", sa))};
+    const std::string scale_note = shown < 1.0 ? format(", drawn at %.2fx", shown) : std::string();
     for (int axis = 0; axis < 3; ++axis)
       out.markers.push_back(text(frame, "axes", 10 + 3 * slot + axis, o + (length + 0.12) * Eigen::Vector3d::Unit(axis),
                                  labels[axis], axis_colour));
     out.markers.push_back(text(frame, "axes", 100 + slot, o + Eigen::Vector3d(0, 0, length + 0.35),
                                std::string(titles[slot]) + (velocity ? " (lambda " : " (sigma ") +
-                                   reserveText(reserves[slot]) + ")",
+                                   reserveText(reserves[slot]) + scale_note + ")",
                                label_colour));
   }
   for (auto& m : out.markers) {

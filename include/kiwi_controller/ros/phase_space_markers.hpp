@@ -16,8 +16,9 @@
 namespace kiwi_controller {
 
 /// Where and how large the spaces are drawn. Each space is drawn around its own origin in
-/// `frame_id`; they stand in a row along −y, above the robot, in the order velocity,
-/// accel_all, accel_slip, accel_torque, accel_tip.
+/// `frame_id`; they stand in a row along +y, above the robot, in the order velocity,
+/// accel_all, accel_slip, accel_torque, accel_tip. The tip-over space (several times larger
+/// than the others) is drawn shrunk to the slip space's size; its title gives the factor.
 ///
 /// Display coordinates: a velocity (v_x, v_y, ω) is drawn at
 ///   origin + velocity_display_m_per_mps · (v_x, v_y, s_v·ω),
@@ -29,8 +30,8 @@ struct PhaseSpaceMarkerOptions {
   std::string frame_id = "base_link";
   double velocity_display_m_per_mps = 1.0;
   double acceleration_display_m_per_mps2 = 1.0;
-  Eigen::Vector3d first_origin_m{0.0, 5.0, 1.6};  ///< origin of the velocity space
-  double spacing_m = 2.5;                          ///< between neighbouring spaces, along −y
+  Eigen::Vector3d first_origin_m{0.0, -5.0, 1.6};  ///< origin of the velocity space
+  double spacing_m = 2.5;                          ///< between neighbouring spaces, along +y
   double wheel_force_display_m_per_N = 0.02;       ///< drive-force arrows at the wheels
   int shading_subdivisions = 6;                    ///< per face triangle, for smooth shading
   float mesh_alpha = 0.85f;
