@@ -1,0 +1,10 @@
+# Goal sequence through config/demo_world.yaml: [x, y, yaw_deg] in odom. Start at (1, 1, 0).
+start: [1.0, 1.0, 0.0]
+goals:
+  - [3.6, 3.4, 0]
+  - [6.6, 4.6, 0]
+  - [8.6, 4.4, 0]
+  - [6.2, 1.0, 0]
+  - [3.8, 3.0, 0]
+  - [1.4, 4.4, 0]
+  - [4.4, 7.2, 0]

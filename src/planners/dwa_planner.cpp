@@ -1,0 +1,182 @@
+#include "kiwi_controller/planners/dwa_planner.hpp"
+
+#include "kiwi_controller/core/limiter.hpp"
+#include "kiwi_controller/core/polytope.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace kiwi_controller {
+namespace planners {
+
+std::string validate(const DwaParams& p) {
+  std::ostringstream out;
+  if (!(p.control_period_s > 0.0)) out << "dwa.control_period: must be > 0";
+  else if (!(p.horizon_s >= p.control_period_s)) out << "dwa.horizon: must be >= control_period";
+  else if (!(p.sim_step_s > 0.0 && p.sim_step_s <= p.horizon_s)) out << "dwa.sim_step: must be in (0, horizon]";
+  else if (p.samples_vx < 2 || p.samples_vy < 2 || p.samples_w < 1) out << "dwa.samples: need vx, vy >= 2 and w >= 1";
+  else if (!(p.robot_radius_m > 0.0)) out << "dwa.robot_radius: must be > 0";
+  else if (!(p.safety_margin_m >= 0.0)) out << "dwa.safety_margin: must be >= 0";
+  else if (!(p.clearance_cap_m > 0.0)) out << "dwa.clearance_cap: must be > 0";
+  else if (!(p.braking_decel_mps2 > 0.0)) out << "dwa.braking_decel: must be > 0";
+  else if (!(p.goal_tolerance_m > 0.0)) out << "dwa.goal_tolerance: must be > 0";
+  return out.str();
+}
+
+DwaPlanner::DwaPlanner(const DwaParams& params) : params_(params) {}
+
+void DwaPlanner::buildWindow(const PlannerLimits& limits, double dt_s, HalfSpaceSet& window) {
+  window.clear();
+  // n·(q − q_m)/dt ≤ b  ⇔  n·q ≤ b·dt + n·q_m.
+  const HalfSpaceSet& a = limits.acceleration_space;
+  for (int i = 0; i < a.size && window.size < HalfSpaceSet::kMaxRows; ++i)
+    window.add(a.normal[i], a.offset[i] * dt_s + a.normal[i].dot(limits.measured_twist), a.tag[i].kind, a.tag[i].wheel);
+  const HalfSpaceSet& v = limits.velocity_space;
+  for (int i = 0; i < v.size && window.size < HalfSpaceSet::kMaxRows; ++i)
+    window.add(v.normal[i], v.offset[i], v.tag[i].kind, v.tag[i].wheel);
+}
+
+void DwaPlanner::scoreSample(const Twist& q, const Eigen::Vector2d& goal_base, double goal_distance_m,
+                             double current_clearance_m, DwaSample& out) const {
+  out.twist = q;
+  const double radius = params_.robot_radius_m;
+  // A sample may not go below the margin — or, when the robot is already inside it, below
+  // where it is now (so it can back out).
+  const double required = std::min(params_.safety_margin_m, current_clearance_m - 1e-3);
+  const int steps = static_cast<int>(std::ceil(params_.horizon_s / params_.sim_step_s - 1e-9));
+  double min_clearance = std::numeric_limits<double>::infinity();
+  double best_goal_distance = goal_distance_m;
+  double best_goal_time = params_.horizon_s;
+  Pose2 p = Pose2::Zero();
+  for (int k = 1; k <= steps; ++k) {
+    p = integrateTwist(Pose2::Zero(), q, k * params_.sim_step_s);
+    for (const Eigen::Vector2d& o : near_points_) {
+      const double c = (p.head<2>() - o).norm() - radius;
+      if (c < min_clearance) min_clearance = c;
+    }
+    if (min_clearance < required) {
+      out.admissible = false;
+      out.clearance_m = min_clearance;
+      out.score = -std::numeric_limits<double>::infinity();
+      return;
+    }
+    const double d = (goal_base - p.head<2>()).norm();
+    if (d < best_goal_distance - 1e-9) {
+      best_goal_distance = d;
+      best_goal_time = k * params_.sim_step_s;
+    }
+  }
+  out.admissible = true;
+  out.clearance_m = min_clearance;
+  const double speed = q.head<2>().norm();
+  // Approach speed: how fast the sample brings the robot to its closest point to the goal.
+  const double progress = (goal_distance_m - best_goal_distance) / best_goal_time;
+  const double stop_speed =
+      std::sqrt(2.0 * params_.braking_decel_mps2 * std::max(0.0, goal_distance_m - 0.5 * params_.goal_tolerance_m));
+  const double overspeed = std::max(0.0, speed - stop_speed);
+  out.score = params_.weight_progress * progress +
+              params_.weight_clearance * std::min(min_clearance, params_.clearance_cap_m) / params_.clearance_cap_m +
+              params_.weight_speed * std::min(speed, stop_speed) - params_.weight_overspeed * overspeed;
+}
+
+void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaSample>* samples) {
+  result = DwaResult{};
+  if (samples) samples->clear();
+  const PlannerLimits& limits = *input.limits;
+  const Twist& qm = limits.measured_twist;
+
+  HalfSpaceSet window;
+  buildWindow(limits, params_.control_period_s, window);
+  const Polytope poly = buildPolytope(window);
+
+  // Goal and obstacles in the current body frame.
+  const double c = std::cos(input.pose.z()), s = std::sin(input.pose.z());
+  const Eigen::Vector2d dg = input.goal_xy - input.pose.head<2>();
+  const Eigen::Vector2d goal_base(c * dg.x() + s * dg.y(), -s * dg.x() + c * dg.y());
+  const double goal_distance = goal_base.norm();
+
+  if (poly.vertices.empty()) {
+    // No twist satisfies both sets within one period: move as close to φ_v as φ_a allows
+    // (the smallest rate that reduces the violation), i.e. the projection of 0 onto φ_a.
+    result.window_empty = true;
+    Eigen::Vector3d rate;
+    const bool ok = projectOntoPolytope(limits.acceleration_space, -qm / params_.control_period_s,
+                                        Eigen::Vector3d::Ones(), rate);
+    result.command = ok ? Twist(qm + params_.control_period_s * rate) : qm;
+    return;
+  }
+
+  Eigen::Vector3d lo = poly.vertices.front(), hi = lo;
+  for (const Eigen::Vector3d& v : poly.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  result.window_min = lo;
+  result.window_max = hi;
+
+  candidates_.clear();
+  for (int i = 0; i < params_.samples_vx; ++i)
+    for (int j = 0; j < params_.samples_vy; ++j)
+      for (int k = 0; k < params_.samples_w; ++k) {
+        const double fx = static_cast<double>(i) / (params_.samples_vx - 1);
+        const double fy = static_cast<double>(j) / (params_.samples_vy - 1);
+        const double fw = params_.samples_w > 1 ? static_cast<double>(k) / (params_.samples_w - 1) : 0.5;
+        const Twist q(lo.x() + fx * (hi.x() - lo.x()), lo.y() + fy * (hi.y() - lo.y()), lo.z() + fw * (hi.z() - lo.z()));
+        if (window.contains(q, 1e-9)) candidates_.push_back(q);
+      }
+  for (const Eigen::Vector3d& v : poly.vertices)
+    if (window.contains(v, 1e-9)) candidates_.push_back(v);
+  // The slowest twist of the window (where a stop heads), for the goal and for emergencies.
+  Eigen::Vector3d slowest;
+  const bool have_slowest = projectOntoPolytope(window, Eigen::Vector3d::Zero(), Eigen::Vector3d(1.0, 1.0, 0.3), slowest);
+  if (have_slowest && window.contains(slowest, 1e-9)) candidates_.push_back(slowest);
+  result.samples_inside = static_cast<int>(candidates_.size());
+
+  if (goal_distance < params_.goal_tolerance_m && qm.head<2>().norm() < params_.stopped_speed_mps) {
+    result.goal_reached = true;
+    result.found = have_slowest;
+    result.command = have_slowest ? Twist(slowest) : qm;
+    return;
+  }
+
+  // Only points the footprint can reach within the horizon matter.
+  double v_reach = 0.0;
+  for (const Eigen::Vector3d& v : poly.vertices) v_reach = std::max(v_reach, v.head<2>().norm());
+  const double reach = v_reach * params_.horizon_s + params_.robot_radius_m + params_.clearance_cap_m;
+  near_points_.clear();
+  double current_clearance = std::numeric_limits<double>::infinity();
+  if (input.obstacles_base) {
+    for (const Eigen::Vector2d& o : *input.obstacles_base) {
+      const double d = o.norm();
+      current_clearance = std::min(current_clearance, d - params_.robot_radius_m);
+      if (d <= reach) near_points_.push_back(o);
+    }
+  }
+
+  DwaSample best;
+  best.score = -std::numeric_limits<double>::infinity();
+  DwaSample sample;
+  for (const Twist& q : candidates_) {
+    scoreSample(q, goal_base, goal_distance, current_clearance, sample);
+    if (samples) samples->push_back(sample);
+    if (!sample.admissible) continue;
+    ++result.samples_admissible;
+    if (sample.score > best.score) best = sample;
+  }
+
+  if (result.samples_admissible == 0) {
+    // Every motion runs into the margin: brake as hard as the window allows.
+    result.found = false;
+    result.command = have_slowest ? Twist(slowest) : qm;
+    return;
+  }
+  result.found = true;
+  result.command = best.twist;
+  const int steps = static_cast<int>(std::ceil(params_.horizon_s / params_.sim_step_s - 1e-9));
+  for (int k = 0; k <= steps; ++k) result.best_path.push_back(integrateTwist(input.pose, best.twist, k * params_.sim_step_s));
+}
+
+}  // namespace planners
+}  // namespace kiwi_controller
