@@ -56,15 +56,13 @@ int main(int argc, char** argv) {
     else if (arg == "--threads") { threads = std::atoi(value.c_str()); if (threads < 1 || threads > 64) return usage("--threads: must be in 1..64"); }
     else return usage(("unknown option " + arg).c_str());
   }
-  FlatConfig flat;
-  std::string error = loadYamlFlatConfig(config_path, flat);
+  FlatConfig robot_only, sim_only;
+  std::string error = loadYamlFlatConfig(config_path, robot_only);
   if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
   if (!sim_path.empty()) {
-    error = loadYamlFlatConfig(sim_path, flat);
+    error = loadYamlFlatConfig(sim_path, sim_only);
     if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
   }
-  FlatConfig robot_only, sim_only;
-  for (const auto& kv : flat) (kv.first.rfind("sim.", 0) == 0 ? sim_only : robot_only).insert(kv);
   const RobotConfigResult robot = parseRobotConfig(robot_only);
   if (!robot.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", robot.error.c_str()); return 1; }
   const RobotModelResult built = buildRobotModel(robot.params);

@@ -2,6 +2,7 @@
 // a test master on the node's UDP bus drives the robot forward by the expected distance.
 // Time-outs use wall time (ros::Time follows /clock here).
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/ros/rosparam_config.hpp"
 #include "kiwi_controller/sim/bus_master.hpp"
 
@@ -25,6 +26,19 @@ ros::Time g_first_clock, g_last_clock;
 int g_clock_count = 0;
 nav_msgs::Odometry g_odom;
 int g_odom_count = 0;
+
+void onClock(const rosgraph_msgs::ClockConstPtr& m) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_clock_count == 0) g_first_clock = m->clock;
+  g_last_clock = m->clock;
+  ++g_clock_count;
+}
+
+void onOdom(const nav_msgs::OdometryConstPtr& m) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_odom = *m;
+  ++g_odom_count;
+}
 
 bool waitFor(const std::function<bool()>& condition, double wall_timeout_s) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wall_timeout_s);
@@ -115,17 +129,8 @@ int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "kiwi_sim_rostest");
   ros::NodeHandle nh;
-  ros::Subscriber clock_sub = nh.subscribe<rosgraph_msgs::Clock>("/clock", 100, [](const rosgraph_msgs::ClockConstPtr& m) {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    if (g_clock_count == 0) g_first_clock = m->clock;
-    g_last_clock = m->clock;
-    ++g_clock_count;
-  });
-  ros::Subscriber odom_sub = nh.subscribe<nav_msgs::Odometry>("sim/ground_truth", 100, [](const nav_msgs::OdometryConstPtr& m) {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    g_odom = *m;
-    ++g_odom_count;
-  });
+  ros::Subscriber clock_sub = nh.subscribe("/clock", 100, onClock);
+  ros::Subscriber odom_sub = nh.subscribe("sim/ground_truth", 100, onOdom);
   ros::AsyncSpinner spinner(1);
   spinner.start();
   const int result = RUN_ALL_TESTS();
