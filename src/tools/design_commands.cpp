@@ -472,8 +472,12 @@ int runSweep(Arguments& args) {
       for (const auto& kv : row) table << "," << kv.first;
       table << "\n";
     }
+    // The swept value exactly (it round-trips), in as few digits as that takes.
     char buffer[32];
-    std::snprintf(buffer, sizeof buffer, "%.17g", values[i]);
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(buffer, sizeof buffer, "%.*g", digits, values[i]);
+      if (std::strtod(buffer, nullptr) == values[i]) break;
+    }
     table << buffer;
     for (const auto& kv : row) table << "," << (std::isfinite(kv.second) ? JsonObject::formatNumber(kv.second) : "");
     table << "\n";

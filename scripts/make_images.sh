@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Regenerates the README/docs images in docs/images/ from the built workspace:
+#   two design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
+#   the phase-space markers (the rviz test's own run: Xvfb, kiwi_phase_space_demo, rviz with
+#   config/kiwi.rviz). Usage: KIWI_WS=/path/to/ws scripts/make_images.sh
+# Needs the workspace built (scripts/setup.sh) and xvfb, rviz, python3-rviz, imagemagick.
+set -euo pipefail
+
+KIWI_SRC_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+KIWI_WS="${KIWI_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws}"
+bin="$KIWI_WS/devel/lib/kiwi_controller"
+out="$KIWI_SRC_DIR/docs/images"
+mkdir -p "$out"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+"$bin/kiwi_design" plot --config "$KIWI_SRC_DIR/config/ethon.yaml" --out "$work/plots" >/dev/null
+cp "$work/plots/section_all.png" "$out/ethon_section_all.png"
+cp "$work/plots/psi_vs_cog_height.png" "$out/ethon_psi_vs_cog_height.png"
+cp "$work/plots/acceleration_spaces_3d.png" "$out/ethon_acceleration_spaces_3d.png"
+
+set +u
+# shellcheck disable=SC1091
+source "$KIWI_WS/devel/setup.bash"
+set -u
+/usr/bin/python3 "$KIWI_SRC_DIR/test/rviz/rviz_markers_test.py" --junit "$work/rviz.xml" \
+  --demo "$bin/kiwi_phase_space_demo" --source-dir "$KIWI_SRC_DIR" --screenshot "$work/rviz.png" >/dev/null
+# 256 colours keep the screenshot small (the meshes are smooth gradients).
+/usr/bin/convert "$work/rviz.png" -colors 256 "PNG8:$out/rviz_phase_space.png"
+ls -l "$out"
