@@ -15,7 +15,7 @@ if(NOT PYTHON_EXECUTABLE)
   set(PYTHON_EXECUTABLE /usr/bin/python3)
 endif()
 # The plot script is looked up at run time: --script, $KIWI_DESIGN_PLOT_SCRIPT, then this
-# path in the source tree (installed copies are next to the binary, see below).
+# path in the source tree (the install below also copies it next to the binary).
 target_compile_definitions(kiwi_design PRIVATE
   KIWI_DESIGN_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py"
   KIWI_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}")
