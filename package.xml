@@ -28,6 +28,13 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
 
+  <exec_depend>rviz</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
   <test_depend>gtest</test_depend>
+  <test_depend>xvfb</test_depend>
+  <test_depend>imagemagick</test_depend>
+  <test_depend>python3-rviz</test_depend>
+  <test_depend>python3-pil</test_depend>
   <test_depend>rostest</test_depend>
 </package>

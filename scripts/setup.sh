@@ -20,7 +20,7 @@ KIWI_DEBIAN_PACKAGES=(
   python3-rostest python3-rosbag python3-roslaunch rosbash
   python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-sensor-msgs
   python3-visualization-msgs python3-diagnostic-msgs python3-rosgraph-msgs python3-tf2-ros
-  python3-yaml python3-numpy python3-matplotlib
+  python3-yaml python3-numpy python3-matplotlib python3-pil
   rviz python3-rviz xvfb imagemagick  # phase-space display and its screenshot test
   libmrpt-nav-dev                     # the Nearness-Diagram navigator (MRPT 2.5)
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
