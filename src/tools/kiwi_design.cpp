@@ -70,6 +70,8 @@ int runReserves(Arguments& args) {
 
   kc::LimiterWorkspace workspace(model);
   const kc::RayResult velocity = kc::castRay(workspace.velocity_space, twist);
+  kc::ConstraintTag turning_binding;
+  const double lambda_turn = kc::turningReserve(model, twist, model.params.usableFriction(), &turning_binding);
   const kc::AccelerationRows rows = kc::buildAccelerationSpace(
       model, twist, model.params.usableFriction(), kc::AccelerationSets{}, workspace.acceleration_space);
   const kc::HalfSpaceSet& accel = workspace.acceleration_space;
@@ -89,6 +91,7 @@ int runReserves(Arguments& args) {
 
   kc::JsonObject out;
   out.number("lambda", velocity.scale)
+      .number("lambda_turn", lambda_turn)
       .number("sigma_slip", slip.scale)
       .number("sigma_torque", torque.scale)
       .number("sigma_tip", tip.scale)
@@ -102,6 +105,7 @@ int runReserves(Arguments& args) {
       .object("velocity_binding",
               bindingJson(velocity.binding_row >= 0 ? workspace.velocity_space.tag[velocity.binding_row]
                                                     : kc::ConstraintTag{}))
+      .object("turning_binding", bindingJson(turning_binding))
       .object("acceleration_binding",
               bindingJson(all.binding_row >= 0 ? accel.tag[all.binding_row] : kc::ConstraintTag{}))
       .number("dt", dt);

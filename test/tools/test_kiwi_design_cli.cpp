@@ -82,6 +82,19 @@ TEST(KiwiDesignCli, ReservesOfEthon) {
   EXPECT_NEAR(a[0], 0.2, 1e-9);
 }
 
+TEST(KiwiDesignCli, TurningReserveOfATightTurn) {
+  // 1 m/s on a 0.63 m radius needs more friction than Ethon's safe μ: λ_turn < 1, while
+  // driving straight only the motors' no-load speed (6 m/s) ends it.
+  const CliRun turn = run("reserves --config " + kEthon + " --velocity 1.0 0 1.6 --accel 0 0 0");
+  ASSERT_EQ(turn.exit_code, 0) << turn.err;
+  const double s = number(turn.out, "lambda_turn");
+  EXPECT_GT(s, 0.5);
+  EXPECT_LT(s, 1.0);
+  EXPECT_NE(turn.out.find("\"constraint\": \"slip_"), std::string::npos);
+  const CliRun straight = run("reserves --config " + kEthon + " --velocity 1.0 0 0 --accel 0 0 0");
+  EXPECT_NEAR(number(straight.out, "lambda_turn"), 6.0, 1e-9);
+}
+
 TEST(KiwiDesignCli, ReservesScaleAnInfeasibleRequest) {
   const CliRun r = run("reserves --config " + kEthon + " --velocity 0 0 0 --accel 5 0 0 --dt 0.01");
   ASSERT_EQ(r.exit_code, 0) << r.err;
