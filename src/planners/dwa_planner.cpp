@@ -20,7 +20,8 @@ std::string validate(const DwaParams& p) {
   else if (!(p.robot_radius_m > 0.0)) out << "dwa.robot_radius: must be > 0";
   else if (!(p.safety_margin_m >= 0.0)) out << "dwa.safety_margin: must be >= 0";
   else if (!(p.clearance_cap_m > 0.0)) out << "dwa.clearance_cap: must be > 0";
-  else if (!(p.braking_decel_mps2 > 0.0)) out << "dwa.braking_decel: must be > 0";
+  else if (!(p.braking_fraction > 0.0 && p.braking_fraction <= 1.0)) out << "dwa.braking_fraction: must be in (0, 1]";
+  else if (!(p.braking_margin >= 1.0)) out << "dwa.braking_margin: must be >= 1";
   else if (!(p.goal_tolerance_m > 0.0)) out << "dwa.goal_tolerance: must be > 0";
   return out.str();
 }
@@ -38,20 +39,30 @@ void DwaPlanner::buildWindow(const PlannerLimits& limits, double dt_s, HalfSpace
     window.add(v.normal[i], v.offset[i], v.tag[i].kind, v.tag[i].wheel);
 }
 
-void DwaPlanner::scoreSample(const Twist& q, const Eigen::Vector2d& goal_base, double goal_distance_m,
-                             double current_clearance_m, DwaSample& out) const {
+void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const Eigen::Vector2d& goal_base,
+                             double goal_distance_m, double current_clearance_m, double stop_speed_mps,
+                             DwaSample& out) const {
   out.twist = q;
   const double radius = params_.robot_radius_m;
   // A sample may not go below the margin — or, when the robot is already inside it, below
   // where it is now (so it can back out).
   const double required = std::min(params_.safety_margin_m, current_clearance_m - 1e-3);
-  const int steps = static_cast<int>(std::ceil(params_.horizon_s / params_.sim_step_s - 1e-9));
+  // Proportional braking from q: rate −s·q with the largest s inside φ_a takes 1/s seconds
+  // and follows the same arc, covering the path of the constant twist for half that time.
+  double check_time = params_.horizon_s;
+  if (q.norm() > 1e-9) {
+    const RayResult brake = castRay(limits.acceleration_space, -q);
+    const double stop_time = brake.entered && brake.scale > 0.0 ? 1.0 / brake.scale : params_.max_check_time_s;
+    check_time = std::max(check_time, params_.control_period_s + 0.5 * params_.braking_margin * stop_time);
+  }
+  check_time = std::min(check_time, params_.max_check_time_s);
+  const int steps = static_cast<int>(std::ceil(check_time / params_.sim_step_s - 1e-9));
   double min_clearance = std::numeric_limits<double>::infinity();
   double best_goal_distance = goal_distance_m;
   double best_goal_time = params_.horizon_s;
-  Pose2 p = Pose2::Zero();
   for (int k = 1; k <= steps; ++k) {
-    p = integrateTwist(Pose2::Zero(), q, k * params_.sim_step_s);
+    const double t = k * params_.sim_step_s;
+    const Pose2 p = integrateTwist(Pose2::Zero(), q, t);
     for (const Eigen::Vector2d& o : near_points_) {
       const double c = (p.head<2>() - o).norm() - radius;
       if (c < min_clearance) min_clearance = c;
@@ -62,10 +73,12 @@ void DwaPlanner::scoreSample(const Twist& q, const Eigen::Vector2d& goal_base, d
       out.score = -std::numeric_limits<double>::infinity();
       return;
     }
-    const double d = (goal_base - p.head<2>()).norm();
-    if (d < best_goal_distance - 1e-9) {
-      best_goal_distance = d;
-      best_goal_time = k * params_.sim_step_s;
+    if (t <= params_.horizon_s + 1e-9) {
+      const double d = (goal_base - p.head<2>()).norm();
+      if (d < best_goal_distance - 1e-9) {
+        best_goal_distance = d;
+        best_goal_time = t;
+      }
     }
   }
   out.admissible = true;
@@ -73,12 +86,10 @@ void DwaPlanner::scoreSample(const Twist& q, const Eigen::Vector2d& goal_base, d
   const double speed = q.head<2>().norm();
   // Approach speed: how fast the sample brings the robot to its closest point to the goal.
   const double progress = (goal_distance_m - best_goal_distance) / best_goal_time;
-  const double stop_speed =
-      std::sqrt(2.0 * params_.braking_decel_mps2 * std::max(0.0, goal_distance_m - 0.5 * params_.goal_tolerance_m));
-  const double overspeed = std::max(0.0, speed - stop_speed);
+  const double overspeed = std::max(0.0, speed - stop_speed_mps);
   out.score = params_.weight_progress * progress +
               params_.weight_clearance * std::min(min_clearance, params_.clearance_cap_m) / params_.clearance_cap_m +
-              params_.weight_speed * std::min(speed, stop_speed) - params_.weight_overspeed * overspeed;
+              params_.weight_speed * std::min(speed, stop_speed_mps) - params_.weight_overspeed * overspeed;
 }
 
 void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaSample>* samples) {
@@ -98,13 +109,17 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   const double goal_distance = goal_base.norm();
 
   if (poly.vertices.empty()) {
-    // No twist satisfies both sets within one period: move as close to φ_v as φ_a allows
-    // (the smallest rate that reduces the violation), i.e. the projection of 0 onto φ_a.
+    // The vertex enumeration found no body (a sliver, or no twist satisfies both sets):
+    // the closest twist of the window to the measured one if there is any, else the
+    // measured twist scaled into φ_v (its direction kept; the rate limit then yields).
     result.window_empty = true;
-    Eigen::Vector3d rate;
-    const bool ok = projectOntoPolytope(limits.acceleration_space, -qm / params_.control_period_s,
-                                        Eigen::Vector3d::Ones(), rate);
-    result.command = ok ? Twist(qm + params_.control_period_s * rate) : qm;
+    Eigen::Vector3d closest;
+    if (projectOntoPolytope(window, qm, Eigen::Vector3d::Ones(), closest) && window.contains(closest, 1e-9)) {
+      result.command = closest;
+    } else {
+      const double lambda = castRay(limits.velocity_space, qm).scale;
+      result.command = qm * std::min(1.0, std::isfinite(lambda) ? lambda : 1.0);
+    }
     return;
   }
 
@@ -144,7 +159,7 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   // Only points the footprint can reach within the horizon matter.
   double v_reach = 0.0;
   for (const Eigen::Vector3d& v : poly.vertices) v_reach = std::max(v_reach, v.head<2>().norm());
-  const double reach = v_reach * params_.horizon_s + params_.robot_radius_m + params_.clearance_cap_m;
+  const double reach = v_reach * params_.max_check_time_s + params_.robot_radius_m + params_.clearance_cap_m;
   near_points_.clear();
   double current_clearance = std::numeric_limits<double>::infinity();
   if (input.obstacles_base) {
@@ -155,11 +170,21 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
     }
   }
 
+  // The deceleration the approach-speed cap assumes: the smallest linear reserve over
+  // directions at the measured twist (ξ = 0), times braking_fraction.
+  double decel = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 16; ++k)
+    decel = std::min(decel, linearReserveAtAngular(limits.acceleration_space, k * 3.14159265358979 / 8.0, 0.0));
+  if (!std::isfinite(decel) || decel <= 0.0) decel = 0.05;  // 0 ∉ φ_a: assume a crawl
+  result.braking_decel_mps2 = params_.braking_fraction * decel;
+  const double stop_speed = std::sqrt(2.0 * result.braking_decel_mps2 *
+                                      std::max(0.0, goal_distance - 0.5 * params_.goal_tolerance_m));
+
   DwaSample best;
   best.score = -std::numeric_limits<double>::infinity();
   DwaSample sample;
   for (const Twist& q : candidates_) {
-    scoreSample(q, goal_base, goal_distance, current_clearance, sample);
+    scoreSample(q, limits, goal_base, goal_distance, current_clearance, stop_speed, sample);
     if (samples) samples->push_back(sample);
     if (!sample.admissible) continue;
     ++result.samples_admissible;

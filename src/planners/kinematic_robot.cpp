@@ -68,7 +68,13 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       const double clearance = world.clearance(pose.head<2>()) - config.robot_radius_m;
       result.min_clearance_m = std::min(result.min_clearance_m, clearance);
       const bool colliding = clearance < 0.0;
-      if (colliding && !in_collision) ++result.collisions;
+      if (colliding && !in_collision) {
+        if (result.collisions == 0) {
+          result.first_collision_pose = pose;
+          result.first_collision_twist = cmd;
+        }
+        ++result.collisions;
+      }
       in_collision = colliding;
     }
     if (!reached) {

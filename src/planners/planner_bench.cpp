@@ -72,8 +72,8 @@ struct Sequence {
 std::vector<Sequence> makeSequences(const world::World& w, double radius, int count, int goals, unsigned seed) {
   std::mt19937 rng(seed);
   double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
-  for (const auto& s : w.segments()) {
-    for (const auto& p : {s.from, s.to}) {
+  for (const auto& shape : w.shapes()) {
+    for (const auto& p : shape.points) {
       x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y());
       x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y());
     }
@@ -239,9 +239,16 @@ int main(int argc, char** argv) {
     }
     for (int m = 0; m < 3; ++m)
       for (std::size_t s = 0; s < sequences.size(); ++s)
-        if (!results[m][s].failure.empty())
-          std::printf("  %s/%s sequence %zu: %s\n", planner.c_str(), limitModeName(modes[m]), s,
-                      results[m][s].failure.c_str());
+      {
+        const EpisodeResult& r = results[m][s];
+        if (!r.failure.empty())
+          std::printf("  %s/%s sequence %zu: %s\n", planner.c_str(), limitModeName(modes[m]), s, r.failure.c_str());
+        if (r.collisions > 0)
+          std::printf("  %s/%s sequence %zu: %d collision(s), first at (%.2f, %.2f) m with twist (%.2f, %.2f, %.2f)\n",
+                      planner.c_str(), limitModeName(modes[m]), s, r.collisions, r.first_collision_pose.x(),
+                      r.first_collision_pose.y(), r.first_collision_twist.x(), r.first_collision_twist.y(),
+                      r.first_collision_twist.z());
+      }
   }
   return 0;
 }

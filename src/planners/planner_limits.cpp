@@ -63,8 +63,8 @@ LimitsProvider::LimitsProvider(const RobotModel& model, const LimitsConfig& conf
   buildAccelerationSpace(model_, Twist::Zero(), config_.friction, config_.sets, accel);
   const double xi_max = std::min(castRay(accel, Eigen::Vector3d(0, 0, 1)).scale,
                                  castRay(accel, Eigen::Vector3d(0, 0, -1)).scale);
-  constant_.angular_speed_radps = config_.angular_fraction * omega_max;
-  constant_.angular_accel_radps2 = config_.angular_fraction * xi_max;
+  constant_.angular_speed_radps = config_.angular_speed_fraction * omega_max;
+  constant_.angular_accel_radps2 = config_.angular_accel_fraction * xi_max;
 
   if (config_.mode == LimitMode::kConstantAverage) {
     // Mean over directions at ω = 0 and, for rates, at rest with ξ = 0.

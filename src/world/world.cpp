@@ -32,9 +32,10 @@ double raySegment(const Eigen::Vector2d& origin, const Eigen::Vector2d& directio
   const Eigen::Vector2d e = s.to - s.from;
   const double denom = cross(direction, e);
   const Eigen::Vector2d w = s.from - origin;
-  if (std::abs(denom) < 1e-15) {
-    // Parallel: only a collinear overlap hits, at the nearest end ahead of the origin.
-    if (std::abs(cross(w, direction)) > 1e-12) return kInf;
+  const double length = e.norm();
+  if (std::abs(denom) <= 1e-12 * length) {
+    // Parallel (to rounding): only a collinear overlap hits, at the nearest end ahead.
+    if (std::abs(cross(w, direction)) > 1e-12 * (1.0 + w.norm())) return kInf;
     const double t0 = w.dot(direction);
     const double t1 = (s.to - origin).dot(direction);
     if (t0 >= 0.0 && t1 >= 0.0) return std::min(t0, t1);
@@ -78,23 +79,42 @@ void World::addCircle(const Eigen::Vector2d& center, double radius_m, const std:
   shapes_.push_back(d);
 }
 
-void World::addSegment(const Eigen::Vector2d& from, const Eigen::Vector2d& to, const std::string& name) {
-  segments_.push_back(Segment{from, to});
+void World::addStrip(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double thickness_m) {
+  if (!(thickness_m > 0.0)) {
+    segments_.push_back(Segment{from, to});
+    return;
+  }
+  const Eigen::Vector2d d = to - from;
+  const double len = d.norm();
+  const Eigen::Vector2d u = len > 0.0 ? Eigen::Vector2d(d / len) : Eigen::Vector2d(1.0, 0.0);
+  const Eigen::Vector2d n(-u.y(), u.x());
+  const double h = 0.5 * thickness_m;
+  SolidPolygon poly;  // counter-clockwise: along +u on the −n side, back on the +n side
+  poly.vertices = {from - h * u - h * n, to + h * u - h * n, to + h * u + h * n, from - h * u + h * n};
+  solids_.push_back(std::move(poly));
+}
+
+void World::addSegment(const Eigen::Vector2d& from, const Eigen::Vector2d& to, const std::string& name,
+                       double thickness_m) {
+  addStrip(from, to, thickness_m);
   ShapeDescription d;
   d.kind = ShapeDescription::Kind::kSegment;
   d.name = name;
   d.points = {from, to};
+  d.thickness_m = thickness_m;
   shapes_.push_back(d);
 }
 
-void World::addPolyline(const std::vector<Eigen::Vector2d>& points, bool closed, const std::string& name) {
-  for (std::size_t i = 0; i + 1 < points.size(); ++i) segments_.push_back(Segment{points[i], points[i + 1]});
-  if (closed && points.size() > 2) segments_.push_back(Segment{points.back(), points.front()});
+void World::addPolyline(const std::vector<Eigen::Vector2d>& points, bool closed, const std::string& name,
+                        double thickness_m) {
+  for (std::size_t i = 0; i + 1 < points.size(); ++i) addStrip(points[i], points[i + 1], thickness_m);
+  if (closed && points.size() > 2) addStrip(points.back(), points.front(), thickness_m);
   ShapeDescription d;
   d.kind = ShapeDescription::Kind::kPolyline;
   d.name = name;
   d.points = points;
   d.closed = closed;
+  d.thickness_m = thickness_m;
   shapes_.push_back(d);
 }
 

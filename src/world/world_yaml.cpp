@@ -24,6 +24,8 @@ std::string parseObstacle(const YAML::Node& node, std::size_t index, World& worl
   if (!node.IsMap() || !node["type"]) return where + ": needs a `type`";
   const std::string type = node["type"].as<std::string>();
   const std::string name = node["name"] ? node["name"].as<std::string>() : type + std::to_string(index);
+  const double thickness = node["thickness"] ? node["thickness"].as<double>() : 0.0;
+  if (!(thickness >= 0.0)) return where + ".thickness: must be >= 0";
   if (type == "circle") {
     Eigen::Vector2d c;
     if (!readPoint(node["center"], c)) return where + ".center: needs [x, y]";
@@ -33,7 +35,7 @@ std::string parseObstacle(const YAML::Node& node, std::size_t index, World& worl
   } else if (type == "segment") {
     Eigen::Vector2d a, b;
     if (!readPoint(node["from"], a) || !readPoint(node["to"], b)) return where + ": needs from: [x, y] and to: [x, y]";
-    world.addSegment(a, b, name);
+    world.addSegment(a, b, name, thickness);
   } else if (type == "polyline") {
     const YAML::Node pts = node["points"];
     if (!pts || !pts.IsSequence() || pts.size() < 2) return where + ".points: needs at least two [x, y]";
@@ -43,7 +45,7 @@ std::string parseObstacle(const YAML::Node& node, std::size_t index, World& worl
       if (!readPoint(pts[i], p)) return where + ".points." + std::to_string(i) + ": needs [x, y]";
       points.push_back(p);
     }
-    world.addPolyline(points, node["closed"] && node["closed"].as<bool>(), name);
+    world.addPolyline(points, node["closed"] && node["closed"].as<bool>(), name, thickness);
   } else if (type == "box") {
     Eigen::Vector2d c, size;
     if (!readPoint(node["center"], c)) return where + ".center: needs [x, y]";

@@ -197,3 +197,16 @@ TEST(WorldYaml, RejectsBadEntriesByName) {
   EXPECT_NEAR(goals[0].z(), kPi / 2, 1e-12);
   EXPECT_EQ(parseGoalYaml("goals: []", "g.yaml", goals), "g.yaml: goals: needs a non-empty list");
 }
+
+TEST(WorldRay, ThickSegmentIsSeenEndOn) {
+  World thin, thick;
+  thin.addSegment({1.0, 0.0}, {3.0, 0.0});
+  thick.addSegment({1.0, 0.0}, {3.0, 0.0}, "wall", 0.1);
+  // Along the line from behind its end: an ideal line is met end-on at its end point; a
+  // parallel ray 1 cm off passes it, while a 0.1 m wall stops it at its end cap.
+  EXPECT_NEAR(thin.castRay({4.0, 0.0}, 3.14159265358979, 10.0), 1.0, 1e-12);
+  EXPECT_EQ(thin.castRay({4.0, 0.01}, 3.14159265358979, 10.0), kInf);
+  EXPECT_NEAR(thick.castRay({4.0, 0.01}, 3.14159265358979, 10.0), 0.95, 1e-12);
+  EXPECT_NEAR(thick.castRay({2.0, 1.0}, -3.14159265358979 / 2, 10.0), 0.95, 1e-12);
+  EXPECT_NEAR(thick.clearance({2.0, 0.5}), 0.45, 1e-12);
+}

@@ -33,7 +33,14 @@ struct DwaParams {
   double weight_clearance = 0.3;   ///< per (clearance / cap)
   double weight_speed = 0.2;       ///< per m/s of linear speed
   double weight_overspeed = 3.0;   ///< per m/s above the speed that can still stop at the goal
-  double braking_decel_mps2 = 0.7; ///< deceleration assumed for the approach-speed cap
+  /// Fraction of the linear deceleration reserve (the smallest over directions at the
+  /// measured twist) the approach-speed cap assumes.
+  double braking_fraction = 0.7;
+  /// Braking-time margin: a sample is admissible when the footprint stays clear along its
+  /// path for one period plus braking_margin × its proportional braking time (the twist
+  /// scaled down along −q at the largest rate φ_a allows keeps the same arc).
+  double braking_margin = 1.3;
+  double max_check_time_s = 6.0;   ///< cap of the collision check along a sample [s]
   double goal_tolerance_m = 0.15;
   double stopped_speed_mps = 0.05; ///< the goal counts as reached below this speed
 };
@@ -60,6 +67,7 @@ struct DwaResult {
   bool found = false;         ///< an admissible sample was chosen
   bool goal_reached = false;  ///< within tolerance and (nearly) stopped: command = slowest
   bool window_empty = false;  ///< no twist satisfies both sets (the measured twist is far outside)
+  double braking_decel_mps2 = 0.0;  ///< what the approach-speed cap assumed this cycle
   int samples_inside = 0;     ///< samples inside the window
   int samples_admissible = 0;
   Eigen::Vector3d window_min = Eigen::Vector3d::Zero(), window_max = Eigen::Vector3d::Zero();
@@ -76,8 +84,9 @@ class DwaPlanner {
   static void buildWindow(const PlannerLimits& limits, double dt_s, HalfSpaceSet& window);
 
  private:
-  void scoreSample(const Twist& q, const Eigen::Vector2d& goal_base, double goal_distance_m,
-                   double current_clearance_m, DwaSample& out) const;
+  void scoreSample(const Twist& q, const PlannerLimits& limits, const Eigen::Vector2d& goal_base,
+                   double goal_distance_m, double current_clearance_m, double stop_speed_mps,
+                   DwaSample& out) const;
 
   DwaParams params_;
   std::vector<Eigen::Vector2d> near_points_;

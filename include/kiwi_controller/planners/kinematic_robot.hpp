@@ -55,6 +55,8 @@ struct EpisodeResult {
   double peak_rim_speed_mps = 0.0;
   double min_clearance_m = 1e9;
   std::vector<double> goal_times_s;
+  Pose2 first_collision_pose = Pose2::Zero();  ///< where the first collision began
+  Twist first_collision_twist = Twist::Zero();
   std::string failure;               ///< empty when every goal was reached
 };
 

@@ -58,9 +58,11 @@ struct LimitsConfig {
   /// Friction the limits use (usually params.usableFriction()).
   double friction = 0.0;
   AccelerationSets sets;
-  /// Constant modes: the angular speed / rate limits as a fraction of the pure-rotation
-  /// reserve at rest (the rest of the reserve is left to linear motion).
-  double angular_fraction = 0.35;
+  /// Constant modes: the angular speed limit as a fraction of the pure-rotation speed
+  /// reserve, and the angular rate limit as a fraction of the pure-rotation rate reserve at
+  /// rest (the rest is left to linear motion; turning at speed needs friction for ω × v).
+  double angular_speed_fraction = 0.06;
+  double angular_accel_fraction = 0.2;
   /// Directions sampled for the worst / average.
   int direction_samples = 360;
 };

@@ -38,14 +38,21 @@ struct ShapeDescription {
   std::vector<Eigen::Vector2d> points;  ///< circle: centre; segment/polyline: points; box: 4 corners
   double radius_m = 0.0;                ///< circle only
   bool closed = false;                  ///< polyline only
+  double thickness_m = 0.0;             ///< segment/polyline: 0 = an ideal line
 };
 
 class World {
  public:
   void addCircle(const Eigen::Vector2d& center, double radius_m, const std::string& name = "");
-  void addSegment(const Eigen::Vector2d& from, const Eigen::Vector2d& to, const std::string& name = "");
-  /// Open or closed chain of segments (a closed chain is a thin outline, not a solid).
-  void addPolyline(const std::vector<Eigen::Vector2d>& points, bool closed, const std::string& name = "");
+  /// A line of zero thickness, or with `thickness_m` > 0 a solid strip of that width around
+  /// it, extended by half the thickness past each end (a real wall: a laser beam that
+  /// meets an ideal line end-on passes it).
+  void addSegment(const Eigen::Vector2d& from, const Eigen::Vector2d& to, const std::string& name = "",
+                  double thickness_m = 0.0);
+  /// Open or closed chain of segments (a closed chain is an outline, not a solid), each
+  /// piece as addSegment.
+  void addPolyline(const std::vector<Eigen::Vector2d>& points, bool closed, const std::string& name = "",
+                   double thickness_m = 0.0);
   /// Solid box of full size (length_x, width_y) [m] centred at `center`, rotated by yaw.
   void addBox(const Eigen::Vector2d& center, const Eigen::Vector2d& size_m, double yaw_rad,
               const std::string& name = "");
@@ -72,6 +79,7 @@ class World {
   bool empty() const { return circles_.empty() && segments_.empty() && solids_.empty(); }
 
  private:
+  void addStrip(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double thickness_m);
   std::vector<Circle> circles_;
   std::vector<Segment> segments_;      ///< free segments (incl. polyline pieces)
   std::vector<SolidPolygon> solids_;   ///< boxes

@@ -4,8 +4,9 @@
 //   world:
 //     obstacles:
 //       - {type: circle, name: table, center: [x, y], radius: r}
-//       - {type: segment, from: [x, y], to: [x, y]}
-//       - {type: polyline, points: [[x, y], [x, y], ...], closed: true}
+//       - {type: segment, from: [x, y], to: [x, y], thickness: 0.1}
+//       - {type: polyline, points: [[x, y], [x, y], ...], closed: true, thickness: 0.1}
+//     (thickness [m], default 0: an ideal line)
 //       - {type: box, center: [x, y], size: [length_x, width_y], yaw_deg: 30}
 //   laser: {fov_deg: 360, beam_count: 360, range_min: 0.05, range_max: 8.0,
 //           noise_stddev: 0.005, seed: 1, mount: [x, y, yaw_deg]}
