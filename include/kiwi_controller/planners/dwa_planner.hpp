@@ -27,7 +27,7 @@ struct DwaParams {
   double sim_step_s = 0.1;         ///< collision-check step along a sample [s]
   int samples_vx = 11, samples_vy = 11, samples_w = 7;  ///< grid over the window's box
   double robot_radius_m = 0.40;    ///< footprint circle
-  double safety_margin_m = 0.05;   ///< extra clearance every sample must keep [m]
+  double safety_margin_m = 0.08;   ///< extra clearance every sample must keep [m]
   double clearance_cap_m = 0.60;   ///< clearances beyond this score the same [m]
   double weight_progress = 1.0;    ///< per m/s of approach speed to the goal
   double weight_clearance = 0.3;   ///< per (clearance / cap)
@@ -39,7 +39,7 @@ struct DwaParams {
   /// Braking-time margin: a sample is admissible when the footprint stays clear along its
   /// path for one period plus braking_margin × its proportional braking time (the twist
   /// scaled down along −q at the largest rate φ_a allows keeps the same arc).
-  double braking_margin = 1.3;
+  double braking_margin = 1.6;
   double max_check_time_s = 6.0;   ///< cap of the collision check along a sample [s]
   double goal_tolerance_m = 0.15;
   double stopped_speed_mps = 0.05; ///< the goal counts as reached below this speed
