@@ -1,0 +1,160 @@
+// MRPT 2.5 reactive navigation (CReactiveNavigationSystem + CHolonomicND over one
+// CPTG_Holo_Blend) driving a kiwi robot through plain callbacks (ROS-free).
+//
+// Live limits. Every navigation step the PTG's V_MAX, W_MAX and T_ramp_max (bound into its
+// expr_V / expr_W / expr_T_ramp by MRPT) are set from the robot's limits:
+//  * expr_V(dir) is the exact linear-speed reserve of the velocity polytope φ_v along the
+//    body directions the command sweeps — from `dir` (at issue) towards 0 (as the heading
+//    turns to face the motion) — with ω = sgn(dir)·W_MAX, capped by V_MAX. φ_v is constant,
+//    so its rows are compiled into the expression once;
+//  * W_MAX = angular_fraction × the pure-rotation reserve of φ_v;
+//  * T_ramp_max = the longest ramp any path direction needs so that its blend rate
+//    (q_target(dir) − q_measured)/T lies inside φ_a at the measured twist (MRPT compiles the
+//    expressions once and binds only dir, V_MAX, W_MAX, T_ramp_max, so the direction-
+//    dependent acceleration reserve enters as this per-step maximum). Never zero.
+//
+// Holonomic command → body twist (HoloCommandFollower, evaluated every control period):
+// a CVehicleVelCmd_Holo{vel, dir_local, ramp_time, rot_speed} issued at t0, heading θ0,
+// with the robot's velocity u0 (odom) and ω0, asks for the odom velocity
+// u_f = vel·(cos(θ0 + dir_local), sin(θ0 + dir_local)) reached by a linear blend over
+// ramp_time, u(t) = u0 + min(1, (t − t0)/ramp_time)·(u_f − u0), and for a turn towards the
+// heading θ0 + dir_local at up to |rot_speed|, ω(t) = ω0 + min(1, (t − t0)/ramp_time)·(ω_f − ω0)
+// with ω_f = sgn(e)·min(|rot_speed|, |e|/ramp_time), e the remaining heading error (it slows
+// down before aligning instead of stopping dead at 1° as MRPT's simulator does). The body
+// twist is (R(−θ(t))·u(t), ω(t)), scaled into φ_v if it is outside (a guard; with the
+// PTG limits above it is inside).
+#pragma once
+
+#include "kiwi_controller/planners/kinematic_robot.hpp"
+#include "kiwi_controller/planners/planner_limits.hpp"
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+namespace planners {
+
+struct NdParams {
+  double robot_radius_m = 0.35;
+  double ref_distance_m = 3.0;     ///< PTG range / ND's D_max [m]
+  int num_paths = 61;              ///< PTG directions
+  double speed_cap_mps = 1.5;      ///< V_MAX: the PTG's global linear speed cap
+  double angular_fraction = 0.15;  ///< W_MAX as a fraction of φ_v's pure-rotation reserve
+  double velocity_margin = 0.98;   ///< expr_V stays this fraction inside φ_v
+  double speed_floor_mps = 0.05;   ///< expr_V never below (limits are never zero)
+  double t_ramp_min_s = 0.2;
+  double t_ramp_cap_s = 4.0;
+  int sweep_samples = 4;           ///< body directions between dir and 0 checked by expr_V
+  double goal_tolerance_m = 0.15;
+  double obstacle_max_age_s = 0.5; ///< older scans stop the robot
+  double secure_distance_start = 0.05, secure_distance_end = 0.20;  ///< normalised, MRPT's
+};
+
+std::string validate(const NdParams& params);
+
+/// The robot as the navigator sees it (all times in seconds on one clock — sim or ROS).
+struct NdRobotCallbacks {
+  std::function<double()> now_s;
+  /// Pose in odom and body twist; false when unknown.
+  std::function<bool(Pose2& pose, Twist& body_twist, double& stamp_s)> pose_and_twist;
+  /// Obstacle points in base_link; false when none has arrived.
+  std::function<bool(std::vector<Eigen::Vector2d>& points_base, double& stamp_s)> obstacles;
+};
+
+/// A CVehicleVelCmd_Holo turned into body twists over time (see the file comment).
+class HoloCommandFollower {
+ public:
+  struct Command {
+    double vel_mps = 0.0, dir_local_rad = 0.0, ramp_time_s = 0.0, rot_speed_radps = 0.0;
+  };
+  void issue(const Command& cmd, double now_s, const Pose2& pose, const Twist& body_twist);
+  /// Body twist at `now_s` with the robot at `pose`; scaled into `velocity_space` if outside.
+  Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space);
+  bool active() const { return active_; }
+  const Command& command() const { return cmd_; }
+  int guardScalings() const { return guard_scalings_; }
+
+ private:
+  Command cmd_;
+  bool active_ = false;
+  double t0_ = 0.0;
+  Eigen::Vector2d u0_ = Eigen::Vector2d::Zero(), uf_ = Eigen::Vector2d::Zero();
+  double w0_ = 0.0, heading_target_ = 0.0;
+  int guard_scalings_ = 0;
+};
+
+/// Linear-speed reserve used by expr_V (the same formula, evaluated in C++).
+double ndVelocityAlongDirection(const HalfSpaceSet& velocity_space, double dir_rad, double w_max,
+                                double v_max, const NdParams& params);
+/// The expr_V text for `velocity_space` (symbols dir, V_MAX, W_MAX).
+std::string ndVelocityExpression(const HalfSpaceSet& velocity_space, const NdParams& params);
+
+class NdNavigator {
+ public:
+  /// `velocity_space` is the robot's constant φ_v; it is compiled into expr_V.
+  NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_space, const NdRobotCallbacks& robot);
+  ~NdNavigator();
+  NdNavigator(const NdNavigator&) = delete;
+  NdNavigator& operator=(const NdNavigator&) = delete;
+
+  /// The latest limits (φ_a at the measured twist); applied at the next step().
+  void setLimits(const PlannerLimits& limits);
+  void navigate(const Pose2& goal);
+  void cancel();
+  /// One navigation step (MRPT's navigationStep) at the navigator's rate.
+  void step();
+  /// The body twist to send now (every control period).
+  Twist command();
+
+  enum class State { kIdle, kNavigating, kReached, kStaleObstacles, kError };
+  State state() const { return state_; }
+  std::string status() const;
+  /// The PTG limits set at the last step: V_MAX [m/s], W_MAX [rad/s], T_ramp_max [s].
+  double vMax() const { return v_max_; }
+  double wMax() const { return w_max_; }
+  double tRampMax() const { return t_ramp_max_; }
+  const HoloCommandFollower& follower() const { return follower_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  NdParams params_;
+  HalfSpaceSet velocity_space_;
+  PlannerLimits limits_;
+  bool have_limits_ = false;
+  NdRobotCallbacks robot_;
+  HoloCommandFollower follower_;
+  State state_ = State::kIdle;
+  Pose2 goal_ = Pose2::Zero();
+  bool have_goal_ = false;
+  double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
+  std::string last_error_;
+  friend struct NdRobotInterface;
+};
+
+/// Adapter for runEpisode: one NdNavigator on the episode's clock, a navigation step
+/// every `nav_period_s`, the command follower every control period.
+class NdPlannerStep {
+ public:
+  NdPlannerStep(const RobotModel& model, const NdParams& params, double nav_period_s = 0.2);
+  PlannerStep step();
+  NdNavigator& navigator() { return *nav_; }
+
+ private:
+  NdParams params_;
+  double nav_period_s_;
+  HalfSpaceSet velocity_space_;
+  std::unique_ptr<NdNavigator> nav_;
+  // Latest inputs, read by the callbacks.
+  double now_s_ = 0.0;
+  Pose2 pose_ = Pose2::Zero();
+  Twist twist_ = Twist::Zero();
+  std::vector<Eigen::Vector2d> points_;
+  double points_stamp_s_ = -1e9;
+  double last_nav_s_ = -1e9;
+};
+
+}  // namespace planners
+}  // namespace kiwi_controller

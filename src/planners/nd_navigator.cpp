@@ -1,0 +1,425 @@
+#include "kiwi_controller/planners/nd_navigator.hpp"
+
+#include <mrpt/config/CConfigFileMemory.h>
+#include <mrpt/kinematics/CVehicleVelCmd_Holo.h>
+#include <mrpt/maps/CSimplePointsMap.h>
+#include <mrpt/nav/holonomic/CHolonomicND.h>
+#include <mrpt/nav/reactive/CReactiveNavigationSystem.h>
+#include <mrpt/nav/reactive/CRobot2NavInterface.h>
+#include <mrpt/nav/tpspace/CPTG_Holo_Blend.h>
+#include <mrpt/system/datetime.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace kiwi_controller {
+namespace planners {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+double wrapPi(double a) {
+  a = std::fmod(a + kPi, 2.0 * kPi);
+  if (a < 0.0) a += 2.0 * kPi;
+  return a - kPi;
+}
+double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+
+// MRPT keeps V_MAX, W_MAX, T_ramp_max protected and offers no setter; a pointer to a
+// protected member, formed inside a derived class, reaches them on any CPTG_Holo_Blend.
+struct HoloBlendAccess : mrpt::nav::CPTG_Holo_Blend {
+  static double& vMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::V_MAX); }
+  static double& wMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::W_MAX); }
+  static double& tRampMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::T_ramp_max); }
+};
+
+std::string num(double x) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+}  // namespace
+
+std::string validate(const NdParams& p) {
+  std::ostringstream out;
+  if (!(p.robot_radius_m > 0.0)) out << "nd.robot_radius: must be > 0";
+  else if (!(p.ref_distance_m > p.robot_radius_m)) out << "nd.ref_distance: must exceed robot_radius";
+  else if (p.num_paths < 9) out << "nd.num_paths: must be >= 9";
+  else if (!(p.speed_cap_mps > p.speed_floor_mps && p.speed_floor_mps > 0.0)) out << "nd.speed_cap/speed_floor: need cap > floor > 0";
+  else if (!(p.angular_fraction > 0.0 && p.angular_fraction < 1.0)) out << "nd.angular_fraction: must be in (0, 1)";
+  else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd.t_ramp: need cap > min > 0";
+  else if (!(p.obstacle_max_age_s > 0.0)) out << "nd.obstacle_max_age: must be > 0";
+  else if (p.sweep_samples < 1) out << "nd.sweep_samples: must be >= 1";
+  return out.str();
+}
+
+// ---- Command follower ------------------------------------------------------------------
+
+void HoloCommandFollower::issue(const Command& cmd, double now_s, const Pose2& pose, const Twist& body_twist) {
+  cmd_ = cmd;
+  active_ = true;
+  t0_ = now_s;
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  u0_ = Eigen::Vector2d(c * body_twist.x() - s * body_twist.y(), s * body_twist.x() + c * body_twist.y());
+  w0_ = body_twist.z();
+  heading_target_ = pose.z() + cmd.dir_local_rad;
+  uf_ = cmd.vel_mps * Eigen::Vector2d(std::cos(heading_target_), std::sin(heading_target_));
+}
+
+Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space) {
+  if (!active_) return Twist::Zero();
+  const double ramp = std::max(cmd_.ramp_time_s, 1e-3);
+  const double f = std::clamp((now_s - t0_) / ramp, 0.0, 1.0);
+  const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
+  const double err = wrapPi(heading_target_ - pose.z());
+  const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
+  const double w = w0_ + f * (wf - w0_);
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  Twist q(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
+  const RayResult r = castRay(velocity_space, q);
+  if (r.scale < 1.0) {
+    q *= r.scale;
+    ++guard_scalings_;
+  }
+  return q;
+}
+
+// ---- Limits → PTG ----------------------------------------------------------------------
+
+double ndVelocityAlongDirection(const HalfSpaceSet& vs, double dir, double w_max, double v_max, const NdParams& p) {
+  double v = v_max;
+  const double w = sgn(dir) * w_max;
+  for (int j = 0; j <= p.sweep_samples; ++j) {
+    const double d = dir * j / p.sweep_samples;
+    for (int i = 0; i < vs.size; ++i) {
+      const Eigen::Vector3d& n = vs.normal[i];
+      v = std::min(v, (vs.offset[i] - n.z() * w) / std::max(1e-6, n.x() * std::cos(d) + n.y() * std::sin(d)));
+    }
+  }
+  // Once aligned the turn stops: (v, 0, 0) too.
+  for (int i = 0; i < vs.size; ++i) v = std::min(v, vs.offset[i] / std::max(1e-6, vs.normal[i].x()));
+  return std::max(p.speed_floor_mps, p.velocity_margin * v);
+}
+
+std::string ndVelocityExpression(const HalfSpaceSet& vs, const NdParams& p) {
+  // Same formula as ndVelocityAlongDirection, with dir, V_MAX and W_MAX as symbols.
+  std::string terms = "V_MAX";
+  for (int j = 0; j <= p.sweep_samples; ++j) {
+    const std::string d = "(dir*" + num(static_cast<double>(j) / p.sweep_samples) + ")";
+    for (int i = 0; i < vs.size; ++i) {
+      const Eigen::Vector3d& n = vs.normal[i];
+      terms += ", (" + num(vs.offset[i]) + " - (" + num(n.z()) + ")*sgn(dir)*W_MAX)/max(0.000001, (" + num(n.x()) +
+               ")*cos" + d + " + (" + num(n.y()) + ")*sin" + d + ")";
+    }
+  }
+  for (int i = 0; i < vs.size; ++i)
+    terms += ", " + num(vs.offset[i]) + "/max(0.000001, " + num(vs.normal[i].x()) + ")";
+  return "max(" + num(p.speed_floor_mps) + ", " + num(p.velocity_margin) + "*min(" + terms + "))";
+}
+
+// ---- MRPT robot interface over the callbacks -------------------------------------------
+
+struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
+  explicit NdRobotInterface(NdNavigator& nav) : nav_(nav) {}
+
+  bool getCurrentPoseAndSpeeds(mrpt::math::TPose2D& pose, mrpt::math::TTwist2D& vel_global,
+                               mrpt::system::TTimeStamp& stamp, mrpt::math::TPose2D& odometry,
+                               std::string& frame_id) override {
+    Pose2 p;
+    Twist q;
+    double t;
+    if (!nav_.robot_.pose_and_twist(p, q, t)) return false;
+    pose = mrpt::math::TPose2D(p.x(), p.y(), p.z());
+    odometry = pose;
+    // MRPT wants the velocity in the world frame; the PTG rotates it back to local.
+    const double c = std::cos(p.z()), s = std::sin(p.z());
+    vel_global = mrpt::math::TTwist2D(c * q.x() - s * q.y(), s * q.x() + c * q.y(), q.z());
+    stamp = mrpt::Clock::fromDouble(t);
+    frame_id = "map";
+    last_pose_ = p;
+    last_twist_ = q;
+    return true;
+  }
+
+  bool changeSpeeds(const mrpt::kinematics::CVehicleVelCmd& cmd) override {
+    const auto* holo = dynamic_cast<const mrpt::kinematics::CVehicleVelCmd_Holo*>(&cmd);
+    if (!holo) return false;
+    HoloCommandFollower::Command c{holo->vel, holo->dir_local, holo->ramp_time, holo->rot_speed};
+    nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    return true;
+  }
+
+  bool stop(bool is_emergency) override {
+    // A stop is a blend to zero: at the acceleration-limited ramp, or the shortest one.
+    HoloCommandFollower::Command c{0.0, 0.0, is_emergency ? nav_.params_.t_ramp_min_s : std::max(nav_.t_ramp_max_, nav_.params_.t_ramp_min_s), 0.0};
+    nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    return true;
+  }
+
+  mrpt::kinematics::CVehicleVelCmd::Ptr getEmergencyStopCmd() override { return stopCmd(nav_.params_.t_ramp_min_s); }
+  mrpt::kinematics::CVehicleVelCmd::Ptr getStopCmd() override {
+    return stopCmd(std::max(nav_.t_ramp_max_, nav_.params_.t_ramp_min_s));
+  }
+
+  bool senseObstacles(mrpt::maps::CSimplePointsMap& obstacles, mrpt::system::TTimeStamp& stamp) override {
+    obstacles.clear();
+    double t;
+    if (!nav_.robot_.obstacles(points_, t)) {
+      stale_ = true;
+      return false;
+    }
+    // An old scan says nothing about where obstacles are now: refuse, and MRPT stops.
+    stale_ = nav_.robot_.now_s() - t > nav_.params_.obstacle_max_age_s;
+    if (stale_) return false;
+    for (const Eigen::Vector2d& o : points_) obstacles.insertPoint(static_cast<float>(o.x()), static_cast<float>(o.y()), 0.0f);
+    stamp = mrpt::Clock::fromDouble(t);
+    return true;
+  }
+
+  double getNavigationTime() override { return nav_.robot_.now_s() - time_origin_s_; }
+  void resetNavigationTimer() override { time_origin_s_ = nav_.robot_.now_s(); }
+
+  void sendNavigationEndEvent() override { ended_ = true; }
+  void sendNavigationEndDueToErrorEvent() override { error_event_ = true; }
+
+  static mrpt::kinematics::CVehicleVelCmd::Ptr stopCmd(double ramp) {
+    auto cmd = std::make_shared<mrpt::kinematics::CVehicleVelCmd_Holo>();
+    cmd->vel = 0.0;
+    cmd->dir_local = 0.0;
+    cmd->ramp_time = ramp;
+    cmd->rot_speed = 0.0;
+    return cmd;
+  }
+
+  NdNavigator& nav_;
+  Pose2 last_pose_ = Pose2::Zero();
+  Twist last_twist_ = Twist::Zero();
+  std::vector<Eigen::Vector2d> points_;
+  bool stale_ = false;
+  bool ended_ = false;
+  bool error_event_ = false;
+  double time_origin_s_ = 0.0;
+};
+
+struct NdNavigator::Impl {
+  explicit Impl(NdNavigator& nav) : robot(nav), rnav(robot, false, false) {}
+  NdRobotInterface robot;
+  mrpt::nav::CReactiveNavigationSystem rnav;
+  std::vector<mrpt::nav::CPTG_Holo_Blend*> ptgs;
+};
+
+NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_space, const NdRobotCallbacks& robot)
+    : params_(params), velocity_space_(velocity_space), robot_(robot) {
+  impl_ = std::make_unique<Impl>(*this);
+  const double omega_reserve = castRay(velocity_space_, Eigen::Vector3d(0, 0, 1)).scale;
+  w_max_ = params_.angular_fraction * omega_reserve;
+  v_max_ = params_.speed_cap_mps;
+  t_ramp_max_ = params_.t_ramp_cap_s;
+
+  mrpt::config::CConfigFileMemory cfg;
+  cfg.write("CAbstractNavigator", "dist_to_target_for_sending_event", 0.0);
+  cfg.write("CAbstractNavigator", "alarm_seems_not_approaching_target_timeout", 30.0);
+  const std::string ab = "CAbstractPTGBasedReactive";
+  cfg.write(ab, "robotMax_V_mps", params_.speed_cap_mps);
+  cfg.write(ab, "robotMax_W_degps", w_max_ * 180.0 / kPi * 1.01);
+  cfg.write(ab, "holonomic_method", std::string("CHolonomicND"));
+  cfg.write(ab, "motion_decider_method", std::string("CMultiObjMotionOpt_Scalarization"));
+  cfg.write(ab, "ref_distance", params_.ref_distance_m);
+  cfg.write(ab, "speedfilter_tau", 0.0);
+  cfg.write(ab, "secure_distance_start", params_.secure_distance_start);
+  cfg.write(ab, "secure_distance_end", params_.secure_distance_end);
+  cfg.write(ab, "use_delays_model", false);
+  cfg.write(ab, "max_distance_predicted_actual_path", 0.15);
+  // No "keep the last command" (NOP) continuations: every step issues a command computed
+  // with that step's limits.
+  cfg.write(ab, "min_normalized_free_space_for_ptg_continuation", 2.0);
+  cfg.write(ab, "enable_obstacle_filtering", false);
+  cfg.write(ab, "evaluate_clearance", false);
+  const std::string nd = "CHolonomicND";
+  cfg.write(nd, "WIDE_GAP_SIZE_PERCENT", 0.25);
+  cfg.write(nd, "MAX_SECTOR_DIST_FOR_D2_PERCENT", 0.25);
+  cfg.write(nd, "RISK_EVALUATION_SECTORS_PERCENT", 0.10);
+  cfg.write(nd, "RISK_EVALUATION_DISTANCE", 0.40);
+  cfg.write(nd, "TOO_CLOSE_OBSTACLE", 0.10);
+  cfg.write(nd, "TARGET_SLOW_APPROACHING_DISTANCE", 0.40);
+  cfg.write(nd, "factorWeights", std::string("1.0 0.5 2.0 0.4"));
+  const std::string mo = "CMultiObjectiveMotionOptimizerBase";
+  cfg.write(mo, "score1_name", std::string("collision_free_distance_score"));
+  cfg.write(mo, "score1_formula", std::string("collision_free_distance"));
+  cfg.write(mo, "score2_name", std::string("euclidean_nearness"));
+  cfg.write(mo, "score2_formula", std::string("1/(1+dist_eucl_min^2)"));
+  cfg.write(mo, "score3_name", std::string("ptg_priority_score"));
+  cfg.write(mo, "score3_formula", std::string("ptg_priority"));
+  cfg.write("CMultiObjMotionOpt_Scalarization", "scalar_score_formula",
+            std::string("ptg_priority_score*(0.5*collision_free_distance_score + euclidean_nearness)"));
+  const std::string rn = "CReactiveNavigationSystem";
+  cfg.write(rn, "min_obstacles_height", -1.0);
+  cfg.write(rn, "max_obstacles_height", 10.0);
+  cfg.write(rn, "PTG_COUNT", 1);
+  cfg.write(rn, "PTG0_Type", std::string("CPTG_Holo_Blend"));
+  cfg.write(rn, "PTG0_num_paths", params_.num_paths);
+  cfg.write(rn, "PTG0_refDistance", params_.ref_distance_m);
+  cfg.write(rn, "PTG0_T_ramp_max", t_ramp_max_);
+  cfg.write(rn, "PTG0_v_max_mps", v_max_);
+  cfg.write(rn, "PTG0_w_max_dps", w_max_ * 180.0 / kPi);
+  cfg.write(rn, "PTG0_turningRadiusReference", params_.robot_radius_m);
+  cfg.write(rn, "PTG0_expr_V", ndVelocityExpression(velocity_space_, params_));
+  cfg.write(rn, "PTG0_expr_W", std::string("W_MAX"));
+  cfg.write(rn, "PTG0_expr_T_ramp", std::string("T_ramp_max"));
+  cfg.write(rn, "PTG0_robot_radius", params_.robot_radius_m);
+  cfg.write(rn, "RobotModel_circular_shape_radius", params_.robot_radius_m);
+  cfg.write(rn, "PTG0_score_priority", 1.0);
+
+  impl_->rnav.setMinLoggingLevel(mrpt::system::LVL_ERROR);
+  impl_->robot.setMinLoggingLevel(mrpt::system::LVL_ERROR);
+  impl_->rnav.enableTimeLog(false);
+  impl_->rnav.loadConfigFile(cfg);
+  impl_->rnav.initialize();
+  for (size_t i = 0; i < impl_->rnav.getPTG_count(); ++i)
+    if (auto* p = dynamic_cast<mrpt::nav::CPTG_Holo_Blend*>(impl_->rnav.getPTG(i))) impl_->ptgs.push_back(p);
+}
+
+NdNavigator::~NdNavigator() = default;
+
+void NdNavigator::setLimits(const PlannerLimits& limits) {
+  limits_ = limits;
+  have_limits_ = true;
+}
+
+void NdNavigator::navigate(const Pose2& goal) {
+  goal_ = goal;
+  have_goal_ = true;
+  if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
+  mrpt::nav::CAbstractNavigator::TNavigationParams np;
+  np.target.target_coords = mrpt::math::TPose2D(goal.x(), goal.y(), goal.z());
+  np.target.targetAllowedDistance = static_cast<float>(params_.goal_tolerance_m);
+  np.target.targetIsRelative = false;
+  np.target.targetDesiredRelSpeed = 0.0;  // ND slows down approaching the target
+  impl_->robot.ended_ = false;
+  impl_->rnav.navigate(&np);
+  state_ = State::kNavigating;
+}
+
+void NdNavigator::cancel() {
+  impl_->rnav.cancel();
+  have_goal_ = false;
+  state_ = State::kIdle;
+}
+
+void NdNavigator::step() {
+  // Live limits → PTG (before the step, which calls onNewNavDynamicState).
+  if (have_limits_) {
+    const Twist& q0 = limits_.measured_twist;
+    const HalfSpaceSet& a = limits_.acceleration_space;
+    double t_need = params_.t_ramp_min_s;
+    for (int k = 0; k < params_.num_paths; ++k) {
+      const double dir = kPi * (-1.0 + 2.0 * (k + 0.5) / params_.num_paths);
+      const double v = ndVelocityAlongDirection(velocity_space_, dir, w_max_, v_max_, params_);
+      const Twist target(v * std::cos(dir), v * std::sin(dir), sgn(dir) * w_max_);
+      const Twist delta = target - q0;
+      for (int i = 0; i < a.size; ++i) {
+        const double need = a.normal[i].dot(delta);
+        if (need <= 0.0) continue;
+        // b ≤ 0: the zero rate is outside (cornering too fast) — the longest ramp.
+        t_need = std::max(t_need, a.offset[i] > 1e-9 ? need / a.offset[i] : params_.t_ramp_cap_s);
+      }
+    }
+    t_ramp_max_ = std::min(t_need, params_.t_ramp_cap_s);
+  }
+  for (auto* p : impl_->ptgs) {
+    HoloBlendAccess::vMax(*p) = v_max_;
+    HoloBlendAccess::wMax(*p) = w_max_;
+    HoloBlendAccess::tRampMax(*p) = t_ramp_max_;
+  }
+
+  const auto before = impl_->rnav.getCurrentState();
+  impl_->rnav.navigationStep();
+  const auto after = impl_->rnav.getCurrentState();
+  if (impl_->robot.stale_) {
+    state_ = State::kStaleObstacles;
+    if (after == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
+    // Stop now; navigation resumes with the next fresh scan.
+    impl_->robot.stop(true);
+    return;
+  }
+  if (state_ == State::kStaleObstacles && have_goal_) {
+    navigate(goal_);
+    return;
+  }
+  if (after == mrpt::nav::CAbstractNavigator::NAV_ERROR) {
+    state_ = State::kError;
+    last_error_ = impl_->rnav.getErrorReason().error_msg;
+    impl_->robot.stop(true);
+    return;
+  }
+  if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE)
+    state_ = State::kReached;
+}
+
+Twist NdNavigator::command() {
+  Pose2 p;
+  Twist q;
+  double t;
+  if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
+  return follower_.twist(robot_.now_s(), p, velocity_space_);
+}
+
+std::string NdNavigator::status() const {
+  std::ostringstream out;
+  switch (state_) {
+    case State::kIdle: out << "idle"; break;
+    case State::kNavigating: out << "navigating"; break;
+    case State::kReached: out << "reached"; break;
+    case State::kStaleObstacles: out << "stopped: obstacle data older than " << params_.obstacle_max_age_s << " s"; break;
+    case State::kError: out << "error: " << last_error_; break;
+  }
+  out << " V_MAX=" << v_max_ << " W_MAX=" << w_max_ << " T_ramp_max=" << t_ramp_max_;
+  return out.str();
+}
+
+// ---- Episode adapter -------------------------------------------------------------------
+
+NdPlannerStep::NdPlannerStep(const RobotModel& model, const NdParams& params, double nav_period_s)
+    : params_(params), nav_period_s_(nav_period_s) {
+  buildVelocitySpace(model, velocity_space_);
+  NdRobotCallbacks cb;
+  cb.now_s = [this] { return now_s_; };
+  cb.pose_and_twist = [this](Pose2& p, Twist& q, double& t) {
+    p = pose_;
+    q = twist_;
+    t = now_s_;
+    return true;
+  };
+  cb.obstacles = [this](std::vector<Eigen::Vector2d>& pts, double& t) {
+    pts = points_;
+    t = points_stamp_s_;
+    return points_stamp_s_ > -1e8;
+  };
+  nav_ = std::make_unique<NdNavigator>(params_, velocity_space_, cb);
+}
+
+PlannerStep NdPlannerStep::step() {
+  return [this](const PlannerStepInput& in, PlannerStepOutput& out) {
+    now_s_ = in.time_s;
+    pose_ = in.pose;
+    twist_ = in.twist;
+    points_ = *in.obstacles_base;
+    points_stamp_s_ = in.obstacles_stamp_s;
+    nav_->setLimits(*in.limits);
+    if (in.new_goal) {
+      nav_->navigate(in.goal);
+      last_nav_s_ = -1e9;
+    }
+    if (in.time_s - last_nav_s_ >= nav_period_s_ - 1e-9) {
+      nav_->step();
+      last_nav_s_ = in.time_s;
+    }
+    out.goal_reached = nav_->state() == NdNavigator::State::kReached;
+    out.command = out.goal_reached ? Twist::Zero() : nav_->command();
+  };
+}
+
+}  // namespace planners
+}  // namespace kiwi_controller
