@@ -24,7 +24,6 @@ target_include_directories(kiwi_master PUBLIC ${PROJECT_SOURCE_DIR}/include ${PR
 target_link_libraries(kiwi_master PUBLIC kiwi_core kiwi_can Threads::Threads)
 set_target_properties(kiwi_master PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-if(EXISTS ${PROJECT_SOURCE_DIR}/src/ros/kiwi_controller_node.cpp)
 # ---- ROS side -------------------------------------------------------------------------
 add_library(kiwi_node_params
   ${PROJECT_SOURCE_DIR}/src/ros/controller_params.cpp
@@ -52,7 +51,6 @@ install(TARGETS kiwi_controller_node kiwi_master kiwi_node_params
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
-endif()
 if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
   catkin_add_gtest(kiwi_master_test
     ${PROJECT_SOURCE_DIR}/test/master/test_can_master.cpp
@@ -80,10 +78,9 @@ if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
     endif()
   endif()
 
-  if(FALSE)
   # Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
   find_package(rostest QUIET)
-  if(rostest_FOUND)
+  if(rostest_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/test/node/params.test)
     add_rostest_gtest(kiwi_node_params_test ${PROJECT_SOURCE_DIR}/test/node/params.test
       ${PROJECT_SOURCE_DIR}/test/node/test_params.cpp)
     if(TARGET kiwi_node_params_test)
@@ -100,5 +97,4 @@ if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
       add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
     endif()
   endif()
-endif()
 endif()

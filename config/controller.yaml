@@ -1,0 +1,31 @@
+# kiwi_controller_node parameters (docs/node.md), loaded into the node's private namespace.
+control_rate: 100.0          # [Hz] control loop, SYNC and RPDO rate
+cmd_vel_timeout: 0.5         # [s] older cmd_vel -> stop at the largest safe deceleration
+absurd_command_factor: 10.0  # cmd_vel beyond this x the robot's top speed is rejected
+tracking_tolerance: 0.05     # [m/s rim] measured twist used by the limiter beyond this deviation
+node_ids: [1, 2, 3]          # CANopen node id of wheel 1, 2, 3
+heartbeat_timeout: 0.3       # [s] no heartbeat for longer -> fault (3 x the 100 ms period)
+fault_reset_retry: 0.2       # [s] fault reset edge retried at this period while in Fault
+encoder_counts_per_rev: 4096 # quadrature increments per motor revolution
+motor_direction: [1, 1, 1]   # -1 for a motor mounted reversed
+publish_rate: 50.0           # [Hz] odom, tf, wheel_states
+limits_publish_rate: 50.0    # [Hz] kiwi_controller/limits; 0 = every control cycle
+odom_frame: odom
+base_frame: base_link
+publish_tf: true
+# Diagonal of the odometry covariances (x, y, z, roll, pitch, yaw); planar robot: z, roll
+# and pitch are not estimated (1e6). See docs/node.md "Odometry".
+pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
+twist_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
+realtime_priority: 0         # SCHED_FIFO priority of the control loop (0 = normal)
+wheel_joints: [wheel_1_joint, wheel_2_joint, wheel_3_joint]
+
+# The robot values a URDF has no element for (used with robot_description from
+# config/ethon.urdf, which gives the wheel layout, wheel radius, mass, inertia and CoG).
+# Same values as config/ethon.yaml.
+robot:
+  max_wheel_speed: 1.0
+  friction_coefficient: 0.26
+  friction_safety: 0.58
+  gravity: 9.81
+  motor: {voltage: 24.0, speed_constant: 0.2, armature_resistance: 1.5, gear_ratio: 1.0, current_limit: 6.0}

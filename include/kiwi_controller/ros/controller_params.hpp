@@ -1,0 +1,70 @@
+// Parameters of kiwi_controller_node (docs/node.md): the node's own, each checked with its
+// own message, and the robot's, from the URDF (robot_description) and the robot YAML
+// (~robot), YAML overriding URDF, with a record of where each value came from.
+#pragma once
+
+#include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/master/drive_controller.hpp"
+
+#include <ros/node_handle.h>
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+
+struct NodeParams {
+  master::DriveControllerConfig drive;         ///< control_rate, cmd_vel_timeout, …
+  std::string can_interface = "can0";
+  std::vector<std::uint8_t> node_ids = {1, 2, 3};
+  double heartbeat_timeout_s = 0.3;
+  double fault_reset_retry_s = 0.2;
+  double encoder_counts_per_rev = 4096;
+  std::vector<double> motor_direction = {1, 1, 1};
+  double publish_rate_hz = 50.0;               ///< odom, tf, wheel_states
+  double limits_publish_rate_hz = 50.0;        ///< 0 = every control cycle
+  std::string odom_frame = "odom";
+  std::string base_frame = "base_link";
+  bool publish_tf = true;
+  std::array<double, 6> pose_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
+  std::array<double, 6> twist_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
+  int realtime_priority = 0;                   ///< SCHED_FIFO priority of the loop; 0 = none
+  std::vector<std::string> wheel_joints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
+  std::string timing_report_path;              ///< written at shutdown when set
+};
+
+struct NodeParamsResult {
+  NodeParams params;
+  std::vector<std::string> errors;     ///< one line per bad parameter
+  std::vector<std::string> log_lines;  ///< "control_rate = 100 Hz (default)", for the start-up log
+  bool ok() const { return errors.empty(); }
+};
+
+/// Reads every node parameter from the private handle `pnh`.
+NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh);
+
+struct RobotParamsResult {
+  RobotParams params;
+  std::string error;                   ///< one line naming the parameter, or empty
+  std::vector<std::string> log_lines;  ///< where each robot value came from
+  bool ok() const { return error.empty(); }
+};
+
+/// Robot parameters from `urdf_xml` (empty: none) and the robot YAML tree `yaml_flat`
+/// (keys "robot.…", empty: none). `yaml_param_name` is the resolved ~robot name for
+/// messages ("/kiwi_controller/robot"). Values in the YAML override the URDF's.
+RobotParamsResult mergeRobotParams(const std::string& urdf_xml, const FlatConfig& yaml_flat,
+                                   const std::string& yaml_param_name, const std::vector<std::string>& wheel_joints,
+                                   const std::string& base_link);
+
+/// Reads robot_description (through `nh`) and ~robot (through `pnh`) and merges them.
+RobotParamsResult loadRobotParams(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,
+                                  const std::vector<std::string>& wheel_joints, const std::string& base_link);
+
+/// The master's configuration from the node's and the robot's parameters.
+master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams& robot);
+
+}  // namespace kiwi_controller

@@ -1,0 +1,21 @@
+<!-- kiwi_controller_node on a robot (docs/node.md).
+     roslaunch kiwi_controller kiwi_controller.launch [config:=ROBOT.yaml] [can_interface:=can0]
+                                                      [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
+     With urdf:= set, robot_description is loaded from it and gives the wheel layout, mass,
+     inertia and CoG; values in `config` override it. -->
+<launch>
+  <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
+  <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
+  <arg name="can_interface" default="can0"/>
+  <arg name="urdf" default=""/>
+  <arg name="control_rate" default="100.0"/>
+
+  <param if="$(eval urdf != '')" name="robot_description" textfile="$(arg urdf)"/>
+
+  <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">
+    <rosparam command="load" file="$(arg node_config)"/>
+    <rosparam command="load" file="$(arg config)"/>  <!-- ~robot, overrides node_config's -->
+    <param name="can_interface" value="$(arg can_interface)"/>
+    <param name="control_rate" value="$(arg control_rate)"/>
+  </node>
+</launch>

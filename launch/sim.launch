@@ -1,0 +1,29 @@
+<!-- The simulated Ethon and kiwi_controller_node on the userspace CAN bus (docs/node.md).
+     roslaunch kiwi_controller sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
+                                          [rviz:=false] [control_rate:=100]
+     robot_description comes from config/ethon.urdf, so the node takes the wheel layout,
+     wheel radius, mass, inertia and CoG from the URDF and the rest from node_config's
+     `robot:` section; the simulator uses `config` (the same robot, config/ethon.yaml). -->
+<launch>
+  <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
+  <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
+  <arg name="urdf" default="$(find kiwi_controller)/config/ethon.urdf"/>
+  <arg name="can_interface" default="udp://239.255.0.1:30000"/>
+  <arg name="control_rate" default="100.0"/>
+  <arg name="rviz" default="false"/>
+
+  <param name="robot_description" textfile="$(arg urdf)"/>
+
+  <include file="$(find kiwi_controller)/launch/kiwi_sim.launch">
+    <arg name="config" value="$(arg config)"/>
+    <arg name="can_interface" value="$(arg can_interface)"/>
+  </include>
+
+  <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">
+    <rosparam command="load" file="$(arg node_config)"/>
+    <param name="can_interface" value="$(arg can_interface)"/>
+    <param name="control_rate" value="$(arg control_rate)"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/kiwi.rviz"/>
+</launch>

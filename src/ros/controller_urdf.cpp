@@ -1,0 +1,122 @@
+#include "kiwi_controller/ros/controller_urdf.hpp"
+
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <cstdio>
+
+namespace kiwi_controller {
+
+namespace {
+
+std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+void setScalar(UrdfRobotKeys& out, const std::string& key, double value, const std::string& where) {
+  ConfigValue c;
+  c.text = number(value);
+  out.keys[key] = c;
+  out.origin[key] = where;
+}
+
+Eigen::Matrix3d rotation(const urdf::Rotation& r) {
+  return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+
+}  // namespace
+
+UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<std::string>& wheel_joints,
+                                const std::string& base_link) {
+  UrdfRobotKeys out;
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(urdf_xml);
+  if (!model) {
+    out.error = "robot_description: not a valid URDF (urdfdom could not parse it)";
+    return out;
+  }
+  const urdf::LinkConstSharedPtr base = model->getLink(base_link);
+  if (!base) {
+    out.error = "robot_description: no link '" + base_link + "'";
+    return out;
+  }
+  if (base->inertial) {
+    const urdf::Inertial& in = *base->inertial;
+    const std::string where = "robot_description: link " + base_link + " <inertial>";
+    setScalar(out, "robot.mass", in.mass, where + " mass");
+    Eigen::Matrix3d inertia;
+    inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    const Eigen::Matrix3d R = rotation(in.origin.rotation);
+    setScalar(out, "robot.inertia_z", (R * inertia * R.transpose())(2, 2), where + " inertia izz");
+    ConfigValue cog;
+    cog.kind = ConfigValue::Kind::kList;
+    cog.items = {number(in.origin.position.x), number(in.origin.position.y), number(in.origin.position.z)};
+    out.keys["robot.cog"] = cog;
+    out.origin["robot.cog"] = where + " origin xyz";
+  }
+  if (wheel_joints.empty()) return out;
+  ConfigValue layout;
+  layout.text = "custom";
+  out.keys["robot.layout"] = layout;
+  out.origin["robot.layout"] = "robot_description: wheel joints";
+  double radius = -1.0;
+  std::string radius_link;
+  for (std::size_t i = 0; i < wheel_joints.size(); ++i) {
+    const std::string& name = wheel_joints[i];
+    const urdf::JointConstSharedPtr joint = model->getJoint(name);
+    const std::string where = "robot_description: joint " + name;
+    if (!joint) {
+      out.error = where + ": missing (set ~wheel_joints to the URDF's wheel joint names)";
+      return out;
+    }
+    if (joint->type != urdf::Joint::CONTINUOUS && joint->type != urdf::Joint::REVOLUTE) {
+      out.error = where + ": must be continuous (a wheel)";
+      return out;
+    }
+    if (joint->parent_link_name != base_link) {
+      out.error = where + ": parent must be " + base_link + " (got " + joint->parent_link_name + ")";
+      return out;
+    }
+    const urdf::Pose& pose = joint->parent_to_joint_origin_transform;
+    if (std::abs(pose.position.z) > 1e-9) {
+      out.error = where + ": origin z must be 0 (the origin is the contact point on the floor), got " +
+                  number(pose.position.z);
+      return out;
+    }
+    const Eigen::Vector3d axis =
+        rotation(pose.rotation) * Eigen::Vector3d(joint->axis.x, joint->axis.y, joint->axis.z);
+    const Eigen::Vector3d drive = axis.cross(Eigen::Vector3d::UnitZ());
+    if (drive.head<2>().norm() < 1e-6) {
+      out.error = where + ": axis must be horizontal (a vertical axis drives nothing)";
+      return out;
+    }
+    const std::string base_key = "robot.wheels." + std::to_string(i) + ".";
+    setScalar(out, base_key + "x", pose.position.x, where + " origin x");
+    setScalar(out, base_key + "y", pose.position.y, where + " origin y");
+    setScalar(out, base_key + "drive_angle_deg", std::atan2(drive.y(), drive.x()) * 180.0 / M_PI,
+              where + " axis x z");
+    // Wheel radius from the child link's cylinder.
+    const urdf::LinkConstSharedPtr child = model->getLink(joint->child_link_name);
+    const urdf::Geometry* geometry = nullptr;
+    if (child && child->collision && child->collision->geometry) geometry = child->collision->geometry.get();
+    else if (child && child->visual && child->visual->geometry) geometry = child->visual->geometry.get();
+    if (geometry && geometry->type == urdf::Geometry::CYLINDER) {
+      const double r = static_cast<const urdf::Cylinder*>(geometry)->radius;
+      if (radius < 0) {
+        radius = r;
+        radius_link = joint->child_link_name;
+      } else if (std::abs(r - radius) > 1e-9) {
+        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius " + number(r) +
+                    " differs from " + radius_link + "'s " + number(radius) + " (one wheel radius)";
+        return out;
+      }
+    }
+  }
+  if (radius > 0) setScalar(out, "robot.wheel_radius", radius, "robot_description: link " + radius_link + " cylinder radius");
+  return out;
+}
+
+}  // namespace kiwi_controller
