@@ -80,11 +80,11 @@ if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
 
   # Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
   find_package(rostest QUIET)
-  if(rostest_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/test/node/params.test)
+  if(rostest_FOUND)
     add_rostest_gtest(kiwi_node_params_test ${PROJECT_SOURCE_DIR}/test/node/params.test
       ${PROJECT_SOURCE_DIR}/test/node/test_params.cpp)
     if(TARGET kiwi_node_params_test)
-      target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_tools_yaml GTest::gtest_main)
+      target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_tools_yaml)
       target_compile_definitions(kiwi_node_params_test PRIVATE
         KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
@@ -93,7 +93,8 @@ if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
     add_rostest_gtest(kiwi_node_bus_test ${PROJECT_SOURCE_DIR}/test/node/node_bus.test
       ${PROJECT_SOURCE_DIR}/test/node/test_node_bus.cpp)
     if(TARGET kiwi_node_bus_test)
-      target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master GTest::gtest_main)
+      target_include_directories(kiwi_node_bus_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/test)
+      target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master kiwi_firmware)
       add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
     endif()
   endif()

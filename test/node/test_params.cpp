@@ -1,0 +1,271 @@
+// Robot parameters from URDF + YAML (precedence, equivalence with config/ethon.yaml,
+// one-line errors) and the node binary refusing to start on each bad parameter.
+#include "kiwi_controller/ros/controller_params.hpp"
+#include "kiwi_controller/ros/rosparam_config.hpp"
+#include "kiwi_controller/tools/yaml_config.hpp"
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+using namespace kiwi_controller;
+
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+const std::string kSource = KIWI_SOURCE_DIR;
+const std::vector<std::string> kJoints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
+
+FlatConfig yaml(const std::string& path) {
+  FlatConfig flat;
+  EXPECT_EQ(loadYamlFlatConfig(path, flat), "");
+  // Only the robot section (controller.yaml also holds the node's parameters).
+  FlatConfig robot;
+  for (const auto& kv : flat)
+    if (kv.first.compare(0, 6, "robot.") == 0) robot.insert(kv);
+  return robot;
+}
+
+}  // namespace
+
+TEST(RobotParams, UrdfPlusControllerYamlIsTheSameRobotAsEthonYaml) {
+  const RobotParamsResult from_urdf = mergeRobotParams(readFile(kSource + "/config/ethon.urdf"),
+                                                       yaml(kSource + "/config/controller.yaml"), "/n/robot", kJoints,
+                                                       "base_link");
+  ASSERT_TRUE(from_urdf.ok()) << from_urdf.error;
+  const RobotConfigResult from_yaml = parseRobotConfig(yaml(kSource + "/config/ethon.yaml"));
+  ASSERT_TRUE(from_yaml.ok()) << from_yaml.error;
+  const RobotParams& a = from_urdf.params;
+  const RobotParams& b = from_yaml.params;
+  ASSERT_EQ(a.wheels.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR((a.wheels[i].contact_m - b.wheels[i].contact_m).norm(), 0.0, 1e-12) << "wheel " << i + 1;
+    EXPECT_NEAR((a.wheels[i].drive_direction - b.wheels[i].drive_direction).norm(), 0.0, 1e-12) << "wheel " << i + 1;
+    EXPECT_DOUBLE_EQ(a.wheels[i].radius_m, 0.05);
+    EXPECT_DOUBLE_EQ(a.wheels[i].max_rim_speed_mps, 1.0);
+  }
+  EXPECT_DOUBLE_EQ(a.mass_kg, 37.0);
+  EXPECT_DOUBLE_EQ(a.inertia_z_kgm2, 20.0);
+  EXPECT_NEAR((a.cog_m - Eigen::Vector3d(-0.02, 0.02, 0.35)).norm(), 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(a.usableFriction(), b.usableFriction());
+  // The log says where each value came from.
+  auto logged = [&](const std::string& text) {
+    for (const auto& l : from_urdf.log_lines)
+      if (l == text) return true;
+    return false;
+  };
+  EXPECT_TRUE(logged("mass from robot_description: link base_link <inertial> mass"));
+  EXPECT_TRUE(logged("wheels.1.x from robot_description: joint wheel_2_joint origin x"));
+  EXPECT_TRUE(logged("friction_coefficient from /n/robot/friction_coefficient"));
+}
+
+TEST(RobotParams, YamlValuesOverrideTheUrdf) {
+  FlatConfig flat = yaml(kSource + "/config/controller.yaml");
+  flat["robot.mass"].text = "40";
+  ConfigValue cog;
+  cog.kind = ConfigValue::Kind::kList;
+  cog.items = {"0", "0", "0.2"};
+  flat["robot.cog"] = cog;
+  const RobotParamsResult r =
+      mergeRobotParams(readFile(kSource + "/config/ethon.urdf"), flat, "/n/robot", kJoints, "base_link");
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_DOUBLE_EQ(r.params.mass_kg, 40.0);
+  EXPECT_DOUBLE_EQ(r.params.cog_m.z(), 0.2);
+  EXPECT_DOUBLE_EQ(r.params.inertia_z_kgm2, 20.0);  // still the URDF's
+  bool said = false;
+  for (const auto& l : r.log_lines) said |= l == "/n/robot/mass overrides robot_description: link base_link <inertial> mass";
+  EXPECT_TRUE(said);
+  // A YAML wheel layout replaces the URDF's joints as a whole.
+  FlatConfig full = yaml(kSource + "/config/ethon.yaml");
+  full["robot.base_radius"].text = "0.25";
+  const RobotParamsResult g =
+      mergeRobotParams(readFile(kSource + "/config/ethon.urdf"), full, "/n/robot", kJoints, "base_link");
+  ASSERT_TRUE(g.ok()) << g.error;
+  EXPECT_NEAR(g.params.wheels[0].contact_m.y(), 0.25, 1e-12);
+}
+
+TEST(RobotParams, UrdfErrorsNameTheUrdfElement) {
+  const std::string urdf = readFile(kSource + "/config/ethon.urdf");
+  const FlatConfig flat = yaml(kSource + "/config/controller.yaml");
+  struct Case {
+    std::string from, to, expected;
+  };
+  const std::vector<Case> cases = {
+      {"<mass value=\"37.0\"/>", "<mass value=\"-1\"/>",
+       "robot_description: link base_link <inertial> mass: must be a finite number > 0 (got -1)"},
+      {"izz=\"20.0\"", "izz=\"0\"",
+       "robot_description: link base_link <inertial> inertia izz: must be a finite number > 0 (got 0)"},
+      {"name=\"wheel_2_joint\"", "name=\"wheel_two\"",
+       "robot_description: joint wheel_2_joint: missing (set ~wheel_joints to the URDF's wheel joint names)"},
+      {"<origin xyz=\"-0.02 0.02 0.35\"", "<origin xyz=\"-0.02 0.02 -0.1\"",
+       "robot_description: link base_link <inertial> origin xyz: height z must be >= 0 (got -0.1)"},
+  };
+  for (const auto& c : cases) {
+    std::string edited = urdf;
+    const std::size_t at = edited.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    edited.replace(at, c.from.size(), c.to);
+    const RobotParamsResult r = mergeRobotParams(edited, flat, "/n/robot", kJoints, "base_link");
+    EXPECT_EQ(r.error, c.expected);
+  }
+  EXPECT_EQ(mergeRobotParams("<robot", flat, "/n/robot", kJoints, "base_link").error,
+            "robot_description: not a valid URDF (urdfdom could not parse it)");
+}
+
+namespace {
+
+struct NodeRun {
+  int exit_code;
+  std::vector<std::string> stderr_lines;
+};
+
+// Runs the node binary as `name` (its private parameters already set) until it exits.
+NodeRun runNode(const std::string& name) {
+  const std::string err = "/tmp/kiwi_node_params_" + name + ".err";
+  const std::string command = std::string(KIWI_NODE_BIN) + " __name:=" + name + " > /dev/null 2> " + err;
+  const int status = std::system(("timeout 20 " + command).c_str());
+  NodeRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, {}};
+  std::ifstream in(err);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) r.stderr_lines.push_back(line);
+  return r;
+}
+
+void loadEthon(const std::string& ns) {
+  XmlRpc::XmlRpcValue robot;
+  FlatConfig flat;
+  ASSERT_EQ(loadYamlFlatConfig(kSource + "/config/ethon.yaml", flat), "");
+  ros::param::del(ns);
+  for (const auto& kv : flat) {
+    std::string key = kv.first;
+    for (char& c : key)
+      if (c == '.') c = '/';
+    if (kv.second.kind == ConfigValue::Kind::kList) {
+      std::vector<double> v;
+      for (const auto& item : kv.second.items) v.push_back(std::stod(item));
+      ros::param::set(ns + "/" + key, v);
+    } else {
+      char* end = nullptr;
+      const double d = std::strtod(kv.second.text.c_str(), &end);
+      if (*end == '\0') ros::param::set(ns + "/" + key, d);
+      else ros::param::set(ns + "/" + key, kv.second.text);
+    }
+  }
+  ros::param::set(ns + "/can_interface", std::string("udp://239.255.0.1:30977"));
+}
+
+}  // namespace
+
+TEST(NodeStartup, EachBadRobotParameterRefusesStartWithOneLineNamingIt) {
+  ros::param::del("/robot_description");
+  struct Case {
+    std::string key;
+    double value;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {"robot/wheel_radius", 0, "robot/wheel_radius: must be a finite number > 0 (got 0)"},
+      {"robot/max_wheel_speed", -1, "robot/max_wheel_speed: must be a finite number > 0 (got -1)"},
+      {"robot/mass", -37, "robot/mass: must be a finite number > 0 (got -37)"},
+      {"robot/inertia_z", 0, "robot/inertia_z: must be a finite number > 0 (got 0)"},
+      {"robot/friction_coefficient", -0.26, "robot/friction_coefficient: must be a finite number > 0 (got -0.26)"},
+      {"robot/friction_safety", 1.5, "robot/friction_safety: must be in (0, 1] (got 1.5)"},
+      {"robot/gravity", 0, "robot/gravity: must be a finite number > 0 (got 0)"},
+      {"robot/motor/voltage", 0, "robot/motor/voltage: must be a finite number > 0 (got 0)"},
+      {"robot/motor/speed_constant", -0.2, "robot/motor/speed_constant: must be a finite number > 0 (got -0.2)"},
+      {"robot/motor/armature_resistance", 0, "robot/motor/armature_resistance: must be a finite number > 0 (got 0)"},
+      {"robot/motor/gear_ratio", 0, "robot/motor/gear_ratio: must be a finite number > 0 (got 0)"},
+      {"robot/motor/current_limit", -6, "robot/motor/current_limit: must be >= 0, 0 = none (got -6)"},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    const std::string name = "bad_robot_" + std::to_string(k++);
+    loadEthon("/" + name);
+    ros::param::set("/" + name + "/" + c.key, c.value);
+    const NodeRun r = runNode(name);
+    EXPECT_EQ(r.exit_code, 2) << c.key;
+    ASSERT_EQ(r.stderr_lines.size(), 1u) << c.key;
+    EXPECT_NE(r.stderr_lines[0].find("kiwi_controller_node: /" + name + "/" + c.expected), std::string::npos)
+        << r.stderr_lines[0];
+  }
+  // A wrong type and a typo.
+  loadEthon("/bad_robot_text");
+  ros::param::set("/bad_robot_text/robot/mass", std::string("heavy"));
+  NodeRun r = runNode("bad_robot_text");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.stderr_lines.size(), 1u);
+  EXPECT_EQ(r.stderr_lines[0], "kiwi_controller_node: /bad_robot_text/robot/mass: expected a number, got 'heavy'");
+  loadEthon("/bad_robot_typo");
+  ros::param::set("/bad_robot_typo/robot/mas", 37.0);
+  r = runNode("bad_robot_typo");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.stderr_lines.size(), 1u);
+  EXPECT_EQ(r.stderr_lines[0], "kiwi_controller_node: /bad_robot_typo/robot/mas: unknown key");
+}
+
+TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
+  ros::param::del("/robot_description");
+  struct Case {
+    std::string key;
+    XmlRpc::XmlRpcValue value;
+    std::string expected;
+  };
+  XmlRpc::XmlRpcValue dup;
+  dup[0] = 1;
+  dup[1] = 1;
+  dup[2] = 3;
+  XmlRpc::XmlRpcValue two;
+  two[0] = 1;
+  two[1] = 2;
+  const std::vector<Case> cases = {
+      {"control_rate", XmlRpc::XmlRpcValue(0.0), "control_rate: must be within 1..2000 (got 0)"},
+      {"control_rate", XmlRpc::XmlRpcValue(std::string("fast")), "control_rate: expected a number"},
+      {"cmd_vel_timeout", XmlRpc::XmlRpcValue(-0.5), "cmd_vel_timeout: must be > 0 (got -0.5)"},
+      {"cmd_vel_timeout", XmlRpc::XmlRpcValue(0.001),
+       "cmd_vel_timeout: must be at least two control periods (0.02 s at control_rate 100 Hz)"},
+      {"node_ids", dup, "node_ids: must be distinct"},
+      {"node_ids", two, "node_ids: expected 3 entries (got 2)"},
+      {"heartbeat_timeout", XmlRpc::XmlRpcValue(0.0), "heartbeat_timeout: must be within 0.01..10 (got 0)"},
+      {"encoder_counts_per_rev", XmlRpc::XmlRpcValue(0.5), "encoder_counts_per_rev: must be an integer >= 1 (got 0.5)"},
+      {"publish_rate", XmlRpc::XmlRpcValue(0.0), "publish_rate: must be within 0.1..1000 (got 0)"},
+      {"absurd_command_factor", XmlRpc::XmlRpcValue(0.5), "absurd_command_factor: must be >= 1 (got 0.5)"},
+      {"can_interface", XmlRpc::XmlRpcValue(std::string("can0")), "can_interface: "},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    const std::string name = "bad_node_" + std::to_string(k++);
+    loadEthon("/" + name);
+    ros::param::set("/" + name + "/" + c.key, c.value);
+    const NodeRun r = runNode(name);
+    EXPECT_EQ(r.exit_code, 2) << c.key;
+    ASSERT_EQ(r.stderr_lines.size(), 1u) << c.key;
+    EXPECT_NE(r.stderr_lines[0].find("kiwi_controller_node: /" + name + "/" + c.expected), std::string::npos)
+        << r.stderr_lines[0];
+  }
+  // Two bad parameters: two lines, one each.
+  loadEthon("/bad_node_two");
+  ros::param::set("/bad_node_two/control_rate", -5.0);
+  ros::param::set("/bad_node_two/publish_rate", -5.0);
+  const NodeRun r = runNode("bad_node_two");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.stderr_lines.size(), 2u);
+  EXPECT_EQ(r.stderr_lines[0], "kiwi_controller_node: /bad_node_two/control_rate: must be within 1..2000 (got -5)");
+  EXPECT_EQ(r.stderr_lines[1], "kiwi_controller_node: /bad_node_two/publish_rate: must be within 0.1..1000 (got -5)");
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "kiwi_node_params_test");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
