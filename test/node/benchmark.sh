@@ -1,0 +1,36 @@
+#!/bin/bash
+# Latency benchmark of kiwi_controller_node (docs/node.md "Benchmark").
+#   test/node/benchmark.sh [RATE_HZ] [SECONDS] [RT_PRIORITY]   (defaults 1000 60 80)
+# Runs roscore, three firmware amplifiers (kiwi_amplifier_stack) and the node on a private
+# UDP bus, publishes cmd_vel at 50 Hz, and prints the node's timing report (start
+# lateness vs deadline, the cycle's own work, cmd_vel receipt → its CAN frames written)
+# and its resident memory. Needs a built workspace sourced (KIWI_WS/devel/setup.bash).
+set -eu
+rate=${1:-1000}; seconds=${2:-60}; prio=${3:-80}
+port=$((31000 + RANDOM % 1000)); ros_port=$((12000 + RANDOM % 1000))
+bus="udp://239.255.0.1:$port"
+here=$(cd "$(dirname "$0")/../.." && pwd)
+bin=$(dirname "$(catkin_find kiwi_controller kiwi_controller_node 2>/dev/null | head -1)")
+[ -x "$bin/kiwi_controller_node" ] || { echo "benchmark: build and source the workspace first" >&2; exit 2; }
+export ROS_MASTER_URI=http://localhost:$ros_port
+out=$(mktemp -d)
+roscore -p "$ros_port" > "$out/roscore.log" 2>&1 & core=$!
+trap 'kill $core $amps 2>/dev/null; wait 2>/dev/null' EXIT
+sleep 3
+"$bin/kiwi_amplifier_stack" "$bus" $((seconds + 10)) 2> "$out/amps.log" & amps=$!
+rosparam load "$here/config/controller.yaml" /kiwi_controller
+rosparam load "$here/config/ethon.yaml" /kiwi_controller
+rosparam set /kiwi_controller/robot/motor/gear_ratio 20.0       # the stack's reference motor
+rosparam set /kiwi_controller/robot/motor/speed_constant 0.01
+rosparam set /kiwi_controller/can_interface "$bus"
+rosparam set /kiwi_controller/control_rate "$rate"
+rosparam set /kiwi_controller/realtime_priority "$prio"
+rosparam set /kiwi_controller/timing_report_path "$out/timing.json"
+"$bin/kiwi_controller_node" > "$out/node.log" 2>&1 & node=$!
+sleep 2
+rostopic pub -r 50 /cmd_vel geometry_msgs/Twist '{linear: {x: 0.3, y: 0.1}, angular: {z: 0.2}}' > /dev/null 2>&1 & pub=$!
+sleep "$seconds"
+rss_kB=$(awk '/VmRSS/ {print $2}' /proc/$node/status)
+kill $pub; kill -INT $node; wait $node || true
+echo "rate ${rate} Hz, ${seconds} s, realtime_priority ${prio}, RSS at the end ${rss_kB} kB"
+cat "$out/timing.json"
