@@ -151,16 +151,27 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
     return true;
   }
 
+  /// Shortest blend to zero inside φ_a: the twist scaled down along −q at the largest
+  /// rate the acceleration space allows (proportional braking keeps the path).
+  double brakingTime() const {
+    const Twist& q = nav_.limits_.measured_twist;
+    if (!nav_.have_limits_ || q.norm() < 1e-6) return nav_.params_.t_ramp_min_s;
+    const RayResult r = castRay(nav_.limits_.acceleration_space, -q);
+    const double t = r.entered && r.scale > 0.0 ? 1.0 / r.scale : nav_.params_.t_ramp_cap_s;
+    return std::clamp(t, nav_.params_.t_ramp_min_s, nav_.params_.t_ramp_cap_s);
+  }
+
   bool stop(bool is_emergency) override {
-    // A stop is a blend to zero: at the acceleration-limited ramp, or the shortest one.
-    HoloCommandFollower::Command c{0.0, 0.0, is_emergency ? nav_.params_.t_ramp_min_s : std::max(nav_.t_ramp_max_, nav_.params_.t_ramp_min_s), 0.0};
+    // A stop is a blend to zero: as fast as φ_a allows (emergency), or at the usual ramp.
+    const double ramp = is_emergency ? brakingTime() : std::max(nav_.t_ramp_max_, brakingTime());
+    HoloCommandFollower::Command c{0.0, 0.0, ramp, 0.0};
     nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
     return true;
   }
 
-  mrpt::kinematics::CVehicleVelCmd::Ptr getEmergencyStopCmd() override { return stopCmd(nav_.params_.t_ramp_min_s); }
+  mrpt::kinematics::CVehicleVelCmd::Ptr getEmergencyStopCmd() override { return stopCmd(brakingTime()); }
   mrpt::kinematics::CVehicleVelCmd::Ptr getStopCmd() override {
-    return stopCmd(std::max(nav_.t_ramp_max_, nav_.params_.t_ramp_min_s));
+    return stopCmd(std::max(nav_.t_ramp_max_, brakingTime()));
   }
 
   bool senseObstacles(mrpt::maps::CSimplePointsMap& obstacles, mrpt::system::TTimeStamp& stamp) override {
@@ -268,8 +279,8 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   cfg.write(rn, "PTG0_expr_V", ndVelocityExpression(velocity_space_, params_));
   cfg.write(rn, "PTG0_expr_W", std::string("W_MAX"));
   cfg.write(rn, "PTG0_expr_T_ramp", std::string("T_ramp_max"));
-  cfg.write(rn, "PTG0_robot_radius", params_.robot_radius_m);
-  cfg.write(rn, "RobotModel_circular_shape_radius", params_.robot_radius_m);
+  cfg.write(rn, "PTG0_robot_radius", params_.robot_radius_m + params_.safety_margin_m);
+  cfg.write(rn, "RobotModel_circular_shape_radius", params_.robot_radius_m + params_.safety_margin_m);
   cfg.write(rn, "PTG0_score_priority", 1.0);
 
   impl_->rnav.setMinLoggingLevel(mrpt::system::LVL_ERROR);

@@ -38,6 +38,7 @@ namespace planners {
 
 struct NdParams {
   double robot_radius_m = 0.35;
+  double safety_margin_m = 0.08;   ///< added to the footprint radius the PTG checks against
   double ref_distance_m = 3.0;     ///< PTG range / ND's D_max [m]
   int num_paths = 61;              ///< PTG directions
   double speed_cap_mps = 1.5;      ///< V_MAX: the PTG's global linear speed cap

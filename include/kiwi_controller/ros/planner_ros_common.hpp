@@ -1,0 +1,103 @@
+// ROS glue shared by the planner nodes: kiwi_controller/Limits → PlannerLimits,
+// LaserScan → points in base_link, odometry → pose and twist.
+#pragma once
+
+#include "kiwi_controller/planners/planner_limits.hpp"
+
+#include <kiwi_controller/HalfSpace.h>
+#include <kiwi_controller/Limits.h>
+#include <nav_msgs/Odometry.h>
+#include <sensor_msgs/LaserScan.h>
+
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+
+/// Copies the message's velocity_space and acceleration_space (at measured_twist). Returns
+/// an error line when a set is empty or holds more rows than HalfSpaceSet can.
+std::string limitsFromMessage(const kiwi_controller::Limits& msg, planners::PlannerLimits& out);
+
+/// Scan ranges → points in the scan's frame, which must be base_link or a frame at
+/// `mount_xy`/`mount_yaw` in it (the world simulator's `laser`).
+void scanToBasePoints(const sensor_msgs::LaserScan& scan, double mount_x, double mount_y, double mount_yaw,
+                      std::vector<Eigen::Vector2d>& points);
+
+/// Pose (x, y, yaw) and body twist (the message's twist is in child_frame_id = base_link).
+void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose, Twist& twist);
+
+}  // namespace kiwi_controller
+
+#include <geometry_msgs/PoseStamped.h>
+#include <ros/ros.h>
+
+#include <functional>
+#include <memory>
+
+namespace kiwi_controller {
+
+/// Inputs, goals and outputs shared by kiwi_dwa_planner and kiwi_nd_navigator.
+///  subscribes: odom (nav_msgs/Odometry: pose and the measured body twist), scan,
+///              kiwi_controller/limits, move_base_simple/goal (replaces the sequence)
+///  publishes:  cmd_vel (geometry_msgs/Twist: linear.x, linear.y, angular.z) every control
+///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path
+///  params:     ~control_rate [Hz] (10), ~scan_max_age [s] (0.5), ~limits_max_age [s] (0.5),
+///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance [m],
+///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0)
+/// Without fresh odometry, scan and limits it commands zero and says why on ~status.
+class PlannerNodeIo {
+ public:
+  struct Inputs {
+    ros::Time now;
+    planners::Pose2 pose;
+    Twist twist;
+    const planners::PlannerLimits* limits;
+    const std::vector<Eigen::Vector2d>* points;  ///< base_link
+    double scan_stamp_s;
+    planners::Pose2 goal;
+    bool new_goal;
+  };
+  struct Outputs {
+    Twist command = Twist::Zero();
+    bool goal_reached = false;
+    std::string detail;                 ///< appended to ~status
+    std::vector<planners::Pose2> path;  ///< odom, for ~path
+  };
+  using Planner = std::function<void(const Inputs&, Outputs&)>;
+  /// Called instead of the planner when inputs are missing or stale (to reset state).
+  using Halt = std::function<void(const std::string& why)>;
+
+  PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name);
+  /// Error line, or empty: reads the params (goals, rates, ages).
+  std::string configure();
+  void run(const Planner& planner, const Halt& halt);
+  double goalTolerance() const { return goal_tolerance_m_; }
+  double controlPeriod() const { return 1.0 / control_rate_hz_; }
+
+ private:
+  void publishStatus(const std::string& s);
+  void publishGoal();
+
+  ros::NodeHandle& nh_;
+  ros::NodeHandle& pnh_;
+  std::string name_;
+  double control_rate_hz_ = 10.0, scan_max_age_s_ = 0.5, limits_max_age_s_ = 0.5, goal_tolerance_m_ = 0.15;
+  double mount_x_ = 0.0, mount_y_ = 0.0, mount_yaw_ = 0.0;
+  std::vector<planners::Pose2> goals_;
+  std::size_t goal_index_ = 0;
+  bool goal_changed_ = true;
+  nav_msgs::Odometry odom_;
+  bool have_odom_ = false;
+  ros::Time odom_rx_, scan_rx_, limits_rx_;
+  sensor_msgs::LaserScan scan_;
+  bool have_scan_ = false;
+  planners::PlannerLimits limits_;
+  bool have_limits_ = false;
+  std::string limits_error_;
+  std::vector<Eigen::Vector2d> points_;
+  ros::Publisher cmd_pub_, status_pub_, goal_pub_, path_pub_;
+  ros::Subscriber odom_sub_, scan_sub_, limits_sub_, goal_sub_;
+  std::string last_status_;
+};
+
+}  // namespace kiwi_controller

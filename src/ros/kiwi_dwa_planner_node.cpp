@@ -1,0 +1,70 @@
+// kiwi_dwa_planner: the dynamic window approach inside the limits the controller publishes
+// (kiwi_controller/limits: velocity_space, acceleration_space at the measured twist).
+// Topics and common params: PlannerNodeIo (planner_ros_common.hpp). DWA params under
+// ~dwa/ (names of DwaParams without the unit suffix): horizon, sim_step, samples_vx,
+// samples_vy, samples_w, robot_radius, safety_margin, clearance_cap, weight_progress,
+// weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
+#include "kiwi_controller/planners/dwa_planner.hpp"
+#include "kiwi_controller/ros/planner_ros_common.hpp"
+
+#include <ros/ros.h>
+
+using namespace kiwi_controller;
+using namespace kiwi_controller::planners;
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "kiwi_dwa_planner");
+  ros::NodeHandle nh, pnh("~");
+  PlannerNodeIo io(nh, pnh, "kiwi_dwa_planner");
+  std::string error = io.configure();
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_dwa_planner: %s", error.c_str());
+    return 1;
+  }
+  DwaParams p;
+  p.control_period_s = io.controlPeriod();
+  p.goal_tolerance_m = io.goalTolerance();
+  ros::NodeHandle d(pnh, "dwa");
+  d.param("horizon", p.horizon_s, p.horizon_s);
+  d.param("sim_step", p.sim_step_s, p.sim_step_s);
+  d.param("samples_vx", p.samples_vx, p.samples_vx);
+  d.param("samples_vy", p.samples_vy, p.samples_vy);
+  d.param("samples_w", p.samples_w, p.samples_w);
+  d.param("robot_radius", p.robot_radius_m, p.robot_radius_m);
+  d.param("safety_margin", p.safety_margin_m, p.safety_margin_m);
+  d.param("clearance_cap", p.clearance_cap_m, p.clearance_cap_m);
+  d.param("weight_progress", p.weight_progress, p.weight_progress);
+  d.param("weight_clearance", p.weight_clearance, p.weight_clearance);
+  d.param("weight_speed", p.weight_speed, p.weight_speed);
+  d.param("weight_overspeed", p.weight_overspeed, p.weight_overspeed);
+  d.param("braking_fraction", p.braking_fraction, p.braking_fraction);
+  d.param("braking_margin", p.braking_margin, p.braking_margin);
+  error = validate(p);
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_dwa_planner: ~%s", error.c_str());
+    return 1;
+  }
+  ROS_INFO("kiwi_dwa_planner: horizon %.2f s, %dx%dx%d samples, radius %.2f m + %.2f m margin", p.horizon_s,
+           p.samples_vx, p.samples_vy, p.samples_w, p.robot_radius_m, p.safety_margin_m);
+  DwaPlanner dwa(p);
+  io.run(
+      [&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) {
+        DwaInput di;
+        di.pose = in.pose;
+        di.goal_xy = in.goal.head<2>();
+        di.limits = in.limits;
+        di.obstacles_base = in.points;
+        DwaResult r;
+        dwa.plan(di, r);
+        out.command = r.command;
+        out.goal_reached = r.goal_reached;
+        out.path = r.best_path;
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "%s, %d/%d samples admissible, cmd (%.2f, %.2f, %.2f)",
+                      r.found ? "moving" : (r.window_empty ? "window empty" : "braking"), r.samples_admissible,
+                      r.samples_inside, r.command.x(), r.command.y(), r.command.z());
+        out.detail = buf;
+      },
+      [](const std::string&) {});
+  return 0;
+}

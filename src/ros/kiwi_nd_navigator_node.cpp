@@ -1,0 +1,86 @@
+// kiwi_nd_navigator: MRPT 2.5 reactive navigation (CHolonomicND over CPTG_Holo_Blend) for
+// the kiwi robot, holonomic commands on cmd_vel, the PTG's limits updated every step from
+// kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
+// ND params under ~nd/: robot_radius, safety_margin, ref_distance, num_paths, speed_cap,
+// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2).
+// The velocity space compiled into expr_V is the one in the first limits message.
+#include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/ros/planner_ros_common.hpp"
+
+#include <ros/ros.h>
+
+#include <memory>
+
+using namespace kiwi_controller;
+using namespace kiwi_controller::planners;
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "kiwi_nd_navigator");
+  ros::NodeHandle nh, pnh("~");
+  PlannerNodeIo io(nh, pnh, "kiwi_nd_navigator");
+  std::string error = io.configure();
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_nd_navigator: %s", error.c_str());
+    return 1;
+  }
+  NdParams p;
+  p.goal_tolerance_m = io.goalTolerance();
+  double nav_period_s = 0.2;
+  ros::NodeHandle n(pnh, "nd");
+  n.param("robot_radius", p.robot_radius_m, p.robot_radius_m);
+  n.param("safety_margin", p.safety_margin_m, p.safety_margin_m);
+  n.param("ref_distance", p.ref_distance_m, p.ref_distance_m);
+  n.param("num_paths", p.num_paths, p.num_paths);
+  n.param("speed_cap", p.speed_cap_mps, p.speed_cap_mps);
+  n.param("angular_fraction", p.angular_fraction, p.angular_fraction);
+  n.param("t_ramp_min", p.t_ramp_min_s, p.t_ramp_min_s);
+  n.param("t_ramp_cap", p.t_ramp_cap_s, p.t_ramp_cap_s);
+  n.param("obstacle_max_age", p.obstacle_max_age_s, 0.5);
+  n.param("nav_period", nav_period_s, nav_period_s);
+  error = validate(p);
+  if (error.empty() && !(nav_period_s > 0.0)) error = "nd.nav_period: must be > 0";
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_nd_navigator: ~%s", error.c_str());
+    return 1;
+  }
+
+  // The callbacks read the inputs of the current control period.
+  double now_s = 0.0, scan_stamp_s = -1e9, last_nav_s = -1e9;
+  Pose2 pose = Pose2::Zero();
+  Twist twist = Twist::Zero();
+  std::vector<Eigen::Vector2d> points;
+  NdRobotCallbacks cb;
+  cb.now_s = [&] { return now_s; };
+  cb.pose_and_twist = [&](Pose2& p_out, Twist& q_out, double& t) { p_out = pose; q_out = twist; t = now_s; return true; };
+  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& t) { pts = points; t = scan_stamp_s; return scan_stamp_s > -1e8; };
+  std::unique_ptr<NdNavigator> nav;
+
+  io.run(
+      [&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) {
+        now_s = in.now.toSec();
+        pose = in.pose;
+        twist = in.twist;
+        points = *in.points;
+        scan_stamp_s = in.scan_stamp_s;
+        if (!nav) {
+          nav = std::make_unique<NdNavigator>(p, in.limits->velocity_space, cb);
+          ROS_INFO("kiwi_nd_navigator: MRPT navigator ready (W_MAX %.3f rad/s)", nav->wMax());
+        }
+        nav->setLimits(*in.limits);
+        if (in.new_goal) {
+          nav->navigate(in.goal);
+          last_nav_s = -1e9;
+        }
+        if (now_s - last_nav_s >= nav_period_s - 1e-9) {
+          nav->step();
+          last_nav_s = now_s;
+        }
+        out.goal_reached = nav->state() == NdNavigator::State::kReached;
+        out.command = out.goal_reached ? Twist::Zero() : nav->command();
+        out.detail = nav->status();
+      },
+      [&](const std::string&) {
+        if (nav && nav->state() == NdNavigator::State::kNavigating) nav->cancel();
+      });
+  return 0;
+}

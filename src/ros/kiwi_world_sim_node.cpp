@@ -1,0 +1,151 @@
+// kiwi_world_sim: the 2D world around the simulated robot. Subscribes sim/ground_truth
+// (the true pose), publishes `scan` (LaserScan, frame `laser`, stamped with the pose's
+// time), `sim/collision` (std_msgs/Bool, true while the footprint overlaps an obstacle,
+// published with every scan), a latched `world/obstacles` MarkerArray, and the tf
+// base_link → laser (static mount, re-stamped with each scan).
+//
+// Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate [Hz] (default 10; scans are
+// simulated on the newest pose at that rate), ~frame_id (default "laser").
+#include "kiwi_controller/world/world_yaml.hpp"
+
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Bool.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+
+using namespace kiwi_controller;
+
+namespace {
+
+visualization_msgs::MarkerArray obstacleMarkers(const world::World& w) {
+  visualization_msgs::MarkerArray out;
+  int id = 0;
+  for (const auto& s : w.shapes()) {
+    visualization_msgs::Marker m;
+    m.header.frame_id = "odom";
+    m.ns = "obstacles";
+    m.id = id++;
+    m.action = visualization_msgs::Marker::ADD;
+    m.pose.orientation.w = 1.0;
+    m.color.r = 0.55f; m.color.g = 0.45f; m.color.b = 0.35f; m.color.a = 0.9f;
+    if (s.kind == world::ShapeDescription::Kind::kCircle) {
+      m.type = visualization_msgs::Marker::CYLINDER;
+      m.pose.position.x = s.points[0].x();
+      m.pose.position.y = s.points[0].y();
+      m.pose.position.z = 0.25;
+      m.scale.x = m.scale.y = 2.0 * s.radius_m;
+      m.scale.z = 0.5;
+    } else {
+      m.type = visualization_msgs::Marker::LINE_STRIP;
+      m.scale.x = std::max(0.03, s.thickness_m);
+      std::vector<Eigen::Vector2d> pts = s.points;
+      if (s.kind == world::ShapeDescription::Kind::kBox || s.closed) pts.push_back(s.points.front());
+      for (const auto& p : pts) {
+        geometry_msgs::Point gp;
+        gp.x = p.x();
+        gp.y = p.y();
+        gp.z = 0.02;
+        m.points.push_back(gp);
+      }
+    }
+    out.markers.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "kiwi_world_sim");
+  ros::NodeHandle nh, pnh("~");
+  std::string world_file, frame_id;
+  double scan_rate_hz = 10.0;
+  pnh.param<std::string>("world_file", world_file, "");
+  pnh.param<std::string>("frame_id", frame_id, "laser");
+  pnh.param("scan_rate", scan_rate_hz, 10.0);
+  if (world_file.empty()) {
+    ROS_FATAL("~world_file: required (a world YAML, e.g. config/demo_world.yaml)");
+    return 1;
+  }
+  if (!(scan_rate_hz > 0.0)) {
+    ROS_FATAL("~scan_rate: must be > 0 (got %g)", scan_rate_hz);
+    return 1;
+  }
+  world::WorldFile wf;
+  const std::string error = world::loadWorldFile(world_file, wf);
+  if (!error.empty()) {
+    ROS_FATAL("%s", error.c_str());
+    return 1;
+  }
+  ROS_INFO("kiwi_world_sim: %zu obstacles from %s, laser %d beams %.0f deg, range %.2f-%.2f m, noise %.3f m (seed %u), %g Hz",
+           wf.world.shapes().size(), world_file.c_str(), wf.laser.beam_count,
+           (wf.laser.angle_max_rad - wf.laser.angle_min_rad + wf.laser.angleIncrement()) * 180.0 / M_PI,
+           wf.laser.range_min_m, wf.laser.range_max_m, wf.laser.noise_stddev_m, wf.laser.seed, scan_rate_hz);
+
+  world::LaserSimulator laser(wf.laser);
+  ros::Publisher scan_pub = nh.advertise<sensor_msgs::LaserScan>("scan", 5);
+  ros::Publisher collision_pub = nh.advertise<std_msgs::Bool>("sim/collision", 5);
+  ros::Publisher marker_pub = nh.advertise<visualization_msgs::MarkerArray>("world/obstacles", 1, true);
+  marker_pub.publish(obstacleMarkers(wf.world));
+  tf2_ros::TransformBroadcaster tf_pub;
+
+  nav_msgs::Odometry latest;
+  bool have_pose = false;
+  ros::Time last_scan_stamp;
+  int collisions = 0;
+  bool in_collision = false;
+  ros::Subscriber sub = nh.subscribe<nav_msgs::Odometry>("sim/ground_truth", 5,
+      [&](const nav_msgs::Odometry::ConstPtr& m) { latest = *m; have_pose = true; });
+
+  sensor_msgs::LaserScan scan;
+  scan.header.frame_id = frame_id;
+  scan.angle_min = static_cast<float>(wf.laser.angle_min_rad);
+  scan.angle_max = static_cast<float>(wf.laser.angle_max_rad);
+  scan.angle_increment = static_cast<float>(wf.laser.angleIncrement());
+  scan.scan_time = static_cast<float>(1.0 / scan_rate_hz);
+  scan.time_increment = 0.0f;
+  scan.range_min = static_cast<float>(wf.laser.range_min_m);
+  scan.range_max = static_cast<float>(wf.laser.range_max_m);
+  std::vector<float> ranges;
+
+  ros::Rate rate(scan_rate_hz);
+  while (ros::ok()) {
+    ros::spinOnce();
+    if (have_pose && latest.header.stamp != last_scan_stamp) {
+      last_scan_stamp = latest.header.stamp;
+      const auto& q = latest.pose.pose.orientation;
+      const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+      const Eigen::Vector3d pose(latest.pose.pose.position.x, latest.pose.pose.position.y, yaw);
+      laser.scan(wf.world, pose, ranges);
+      scan.header.stamp = latest.header.stamp;
+      scan.ranges = ranges;
+      scan_pub.publish(scan);
+
+      geometry_msgs::TransformStamped mount;
+      mount.header.stamp = latest.header.stamp;
+      mount.header.frame_id = "base_link";
+      mount.child_frame_id = frame_id;
+      mount.transform.translation.x = wf.laser.mount_xy_m.x();
+      mount.transform.translation.y = wf.laser.mount_xy_m.y();
+      mount.transform.rotation.z = std::sin(0.5 * wf.laser.mount_yaw_rad);
+      mount.transform.rotation.w = std::cos(0.5 * wf.laser.mount_yaw_rad);
+      tf_pub.sendTransform(mount);
+
+      std_msgs::Bool hit;
+      hit.data = wf.world.collides(pose.head<2>(), wf.robot_radius_m);
+      if (hit.data && !in_collision) {
+        ++collisions;
+        ROS_WARN("kiwi_world_sim: collision %d at (%.2f, %.2f)", collisions, pose.x(), pose.y());
+      }
+      in_collision = hit.data;
+      collision_pub.publish(hit);
+    }
+    rate.sleep();
+  }
+  return 0;
+}

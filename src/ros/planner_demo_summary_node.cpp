@@ -1,0 +1,79 @@
+// kiwi_demo_summary: progress and a final summary of a planner demo run, for headless use.
+// Listens to sim/ground_truth (time, distance), sim/wheel_slip (slip time: any wheel
+// slipping), sim/collision (collision count, rising edges), kiwi_controller/wheel_states
+// (peak measured rim speed) and the planner's status topic (~status_topic, default
+// /kiwi_planner/status). Prints progress every ~report_period seconds and the summary when
+// the status says "done" (then exits) or at shutdown.
+#include <kiwi_controller/WheelSlip.h>
+#include <kiwi_controller/WheelStates.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <std_msgs/Bool.h>
+#include <std_msgs/String.h>
+
+#include <cmath>
+#include <cstdio>
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "kiwi_demo_summary");
+  ros::NodeHandle nh, pnh("~");
+  std::string status_topic;
+  double report_period_s = 5.0;
+  pnh.param<std::string>("status_topic", status_topic, "/kiwi_planner/status");
+  pnh.param("report_period", report_period_s, 5.0);
+
+  double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
+  int collisions = 0;
+  bool in_collision = false, have_pose = false, done = false;
+  double last_x = 0, last_y = 0;
+  ros::Time start, last_pose_stamp, last_slip_stamp;
+  std::string status;
+
+  auto sub_pose = nh.subscribe<nav_msgs::Odometry>("sim/ground_truth", 20, [&](const nav_msgs::Odometry::ConstPtr& m) {
+    const double x = m->pose.pose.position.x, y = m->pose.pose.position.y;
+    if (have_pose) distance_m += std::hypot(x - last_x, y - last_y);
+    else start = m->header.stamp;
+    have_pose = true;
+    last_x = x;
+    last_y = y;
+    last_pose_stamp = m->header.stamp;
+  });
+  auto sub_slip = nh.subscribe<kiwi_controller::WheelSlip>("sim/wheel_slip", 50, [&](const kiwi_controller::WheelSlip::ConstPtr& m) {
+    bool any = false;
+    for (bool s : m->slipping) any = any || s;
+    if (any && !last_slip_stamp.isZero()) slip_time_s += (m->header.stamp - last_slip_stamp).toSec();
+    last_slip_stamp = m->header.stamp;
+  });
+  auto sub_col = nh.subscribe<std_msgs::Bool>("sim/collision", 20, [&](const std_msgs::Bool::ConstPtr& m) {
+    if (m->data && !in_collision) ++collisions;
+    in_collision = m->data;
+  });
+  auto sub_wheels = nh.subscribe<kiwi_controller::WheelStates>("kiwi_controller/wheel_states", 20,
+      [&](const kiwi_controller::WheelStates::ConstPtr& m) {
+        for (double v : m->measured_velocity_mps) peak_rim_mps = std::max(peak_rim_mps, std::abs(v));
+      });
+  auto sub_status = nh.subscribe<std_msgs::String>(status_topic, 5, [&](const std_msgs::String::ConstPtr& m) {
+    if (m->data != status) ROS_INFO("planner: %s", m->data.c_str());
+    status = m->data;
+    if (status.rfind("done", 0) == 0) done = true;
+  });
+
+  auto summary = [&](const char* title) {
+    const double t = have_pose ? (last_pose_stamp - start).toSec() : 0.0;
+    std::printf("%s: time %.1f s, distance %.2f m, slip time %.2f s, collisions %d, peak rim speed %.3f m/s, status \"%s\"\n",
+                title, t, distance_m, slip_time_s, collisions, peak_rim_mps, status.c_str());
+    std::fflush(stdout);
+  };
+  ros::WallTime last_report = ros::WallTime::now();
+  ros::Rate rate(20.0);
+  while (ros::ok() && !done) {
+    ros::spinOnce();
+    if ((ros::WallTime::now() - last_report).toSec() >= report_period_s) {
+      summary("progress");
+      last_report = ros::WallTime::now();
+    }
+    rate.sleep();
+  }
+  summary("SUMMARY");
+  return 0;
+}
