@@ -14,7 +14,7 @@ target_include_directories(kiwi_planners PUBLIC include)
 target_link_libraries(kiwi_planners PUBLIC kiwi_core kiwi_world)
 
 find_package(mrpt-nav QUIET)
-if(mrpt-nav_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/src/planners/nd_navigator.cpp)
+if(mrpt-nav_FOUND)
   add_library(kiwi_nd_core src/planners/nd_navigator.cpp)
   target_include_directories(kiwi_nd_core PUBLIC include)
   target_link_libraries(kiwi_nd_core PUBLIC kiwi_planners mrpt::nav)
@@ -31,7 +31,6 @@ if(TARGET kiwi_nd_core)
 endif()
 
 # ---- ROS nodes -----------------------------------------------------------------------
-if(EXISTS ${PROJECT_SOURCE_DIR}/src/ros/planner_ros_common.cpp)
 add_executable(kiwi_world_sim src/ros/kiwi_world_sim_node.cpp)
 target_link_libraries(kiwi_world_sim kiwi_world ${catkin_LIBRARIES})
 target_include_directories(kiwi_world_sim PRIVATE ${catkin_INCLUDE_DIRS})
@@ -53,10 +52,8 @@ endif()
 add_executable(kiwi_demo_summary src/ros/planner_demo_summary_node.cpp)
 target_link_libraries(kiwi_demo_summary kiwi_planner_ros)
 
-install(TARGETS kiwi_world_sim kiwi_dwa_planner kiwi_demo_summary
+install(TARGETS kiwi_world_sim kiwi_dwa_planner kiwi_demo_summary kiwi_planner_bench
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
-install(TARGETS kiwi_planner_bench RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---- Tests ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)

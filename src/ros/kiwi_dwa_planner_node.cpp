@@ -5,7 +5,7 @@
 // samples_vy, samples_w, robot_radius, safety_margin, clearance_cap, weight_progress,
 // weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
-#include "kiwi_controller/ros/planner_ros_common.hpp"
+#include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
 

@@ -5,7 +5,7 @@
 // angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
-#include "kiwi_controller/ros/planner_ros_common.hpp"
+#include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
 

@@ -1,4 +1,4 @@
-#include "kiwi_controller/ros/planner_ros_common.hpp"
+#include "planner_ros_common.hpp"
 
 #include <cmath>
 
