@@ -172,6 +172,9 @@ TEST_F(Fixture, AmplifierFaultStopsAndDrivingResumesAfterRecoveryAndAFreshComman
   amps->with(0, [](kiwi_test::SimAmplifier& a) {
     a.current_sensor_override = true;
     a.current_override_A = 10.0f;
+    // No robot body couples these motors; the damping stands in for the floor dragging
+    // the unpowered wheel along (30 ms), else it would coast for half a minute.
+    a.motor.params().viscous_Nm_s_per_rad = 1e-3;
   });
   std::thread keep([] { publish(0.3, 0.0, 0.0, 2.0); });  // commands keep coming
   const bool error = waitFor(2.0, [] {
