@@ -27,6 +27,8 @@
   <depend>rosgraph_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
+  <depend>urdfdom</depend>
+  <depend>libmrpt-dev</depend>  <!-- MRPT 2.5 nav (Debian: libmrpt-nav-dev) -->
 
   <exec_depend>rviz</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -6,7 +6,7 @@ tracking_tolerance: 0.05     # [m/s rim] measured twist used by the limiter beyo
 node_ids: [1, 2, 3]          # CANopen node id of wheel 1, 2, 3
 heartbeat_timeout: 0.3       # [s] no heartbeat for longer -> fault (3 x the 100 ms period)
 fault_reset_retry: 0.2       # [s] fault reset edge retried at this period while in Fault
-encoder_counts_per_rev: 4096 # quadrature increments per motor revolution
+encoder_counts_per_rev: 16384 # quadrature increments per motor revolution (a 4096-line encoder); must match the amplifiers (config/sim.yaml in simulation)
 motor_direction: [1, 1, 1]   # -1 for a motor mounted reversed
 publish_rate: 50.0           # [Hz] odom, tf, wheel_states
 limits_publish_rate: 50.0    # [Hz] kiwi_controller/limits; 0 = every control cycle

@@ -1,6 +1,7 @@
 <!-- The simulated Ethon and kiwi_controller_node on the userspace CAN bus (docs/node.md).
      roslaunch kiwi_controller sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
                                           [rviz:=false] [control_rate:=100]
+                                          [publish_clock:=false] [real_time_factor:=1.0]
      robot_description comes from config/ethon.urdf, so the node takes the wheel layout,
      wheel radius, mass, inertia and CoG from the URDF and the rest from node_config's
      `robot:` section; the simulator uses `config` (the same robot, config/ethon.yaml). -->
@@ -11,12 +12,16 @@
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
   <arg name="control_rate" default="100.0"/>
   <arg name="rviz" default="false"/>
+  <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
+  <arg name="real_time_factor" default="1.0"/>
 
   <param name="robot_description" textfile="$(arg urdf)"/>
 
   <include file="$(find kiwi_controller)/launch/kiwi_sim.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
+    <arg name="publish_clock" value="$(arg publish_clock)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
   </include>
 
   <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">

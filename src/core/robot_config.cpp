@@ -130,6 +130,8 @@ RobotConfigResult parseRobotConfig(const FlatConfig& config) {
   const std::string layout = in.text("layout", "kiwi");
   if (layout == "kiwi") {
     const double base_radius = in.number("base_radius");
+    if (!in.failed() && !(base_radius > 0.0))
+      in.fail("robot.base_radius: must be a finite number > 0 (got " + std::to_string(base_radius) + ")");
     const double default_first_angle = 90.0;
     const double first_angle = in.number("first_wheel_angle_deg", &default_first_angle);
     if (in.has("wheels")) in.fail("robot.wheels: not allowed with layout 'kiwi' (use layout: custom)");
