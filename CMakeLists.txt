@@ -60,6 +60,11 @@ endif()
 if(KIWI_WITH_PLANNERS)
   include(${PROJECT_SOURCE_DIR}/src/planners/planners.cmake OPTIONAL)
 endif()
+# Whole-stack rostests (node + simulator) and the fault / recorded-bag tests.
+if(KIWI_WITH_SIM AND KIWI_WITH_NODE)
+  include(${PROJECT_SOURCE_DIR}/test/node/fullstack.cmake OPTIONAL)
+  include(${PROJECT_SOURCE_DIR}/test/faults/faults.cmake OPTIONAL)
+endif()
 
 # ---- Command-line design tool ------------------------------------------------------------
 add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)

@@ -6,7 +6,7 @@
 # Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_SECONDS (default 20 per target)
 set -euo pipefail
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ws="${KIWI_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws}"
+ws="${KIWI_WS:?run through scripts/test.sh, or set KIWI_WS to the catkin workspace}"
 results="${1:-$ws/build/test_results/kiwi_controller}"
 seconds="${KIWI_FUZZ_SECONDS:-20}"
 out="$ws/fuzz"

@@ -2,12 +2,11 @@
 # Regenerates the README/docs images in docs/images/ from the built workspace:
 #   two design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
 #   the phase-space markers (the rviz test's own run: Xvfb, kiwi_phase_space_demo, rviz with
-#   config/kiwi.rviz). Usage: KIWI_WS=/path/to/ws scripts/make_images.sh
-# Needs the workspace built (scripts/setup.sh) and xvfb, rviz, python3-rviz, imagemagick.
+#   config/kiwi.rviz). Usage: bash scripts/make_images.sh
 set -euo pipefail
 
-KIWI_SRC_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-KIWI_WS="${KIWI_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws}"
+source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
+kiwi_setup   # packages, workspace ($KIWI_WS), build
 bin="$KIWI_WS/devel/lib/kiwi_controller"
 out="$KIWI_SRC_DIR/docs/images"
 mkdir -p "$out"

@@ -5,8 +5,10 @@
 set -euo pipefail
 
 KIWI_SRC_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-# The workspace lives outside the source tree (default ~/.cache/kiwi_controller_ws).
-KIWI_WS="${KIWI_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws}"
+# The workspace lives outside the source tree, one per clone (default
+# ~/.cache/kiwi_controller_ws/<clone path's checksum>), so two clones never share a build.
+kiwi_ws_default="${XDG_CACHE_HOME:-$HOME/.cache}/kiwi_controller_ws/$(printf '%s' "$KIWI_SRC_DIR" | cksum | cut -d' ' -f1)"
+KIWI_WS="${KIWI_WS:-$kiwi_ws_default}"
 export KIWI_SRC_DIR KIWI_WS
 
 # Debian packages: ROS 1 (Noetic-era, under /usr), Eigen, yaml-cpp, GoogleTest,
