@@ -2,7 +2,12 @@
      local planner driving a goal sequence through the cluttered room.
      roslaunch kiwi_controller demo.launch [planner:=nd|dwa] [rviz:=false]
                                            [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
-     Headless, kiwi_demo_summary prints progress and a final summary. -->
+                                           [can_interface:=udp://239.255.0.1:30000]
+                                           [publish_clock:=false] [real_time_factor:=1.0] [timeout:=400]
+     Frames: the world and the goals are in `map`; the simulator and the controller's
+     odometry start at 0 in `odom`, which kiwi_world_sim places at the goal file's `start:`
+     (static tf map → odom). Headless, kiwi_demo_summary prints progress and the final
+     SUMMARY line, then exits, which ends the launch (required). -->
 <launch>
   <arg name="planner" default="dwa"/>
   <arg name="rviz" default="false"/>
@@ -10,14 +15,21 @@
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
   <arg name="world" default="$(find kiwi_controller)/config/demo_world.yaml"/>
   <arg name="goals" default="$(find kiwi_controller)/config/demo_goals.yaml"/>
+  <arg name="publish_clock" default="false"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="timeout" default="400"/>
+  <arg name="summary" default="true"/>  <!-- false: no kiwi_demo_summary (the rostests check on their own) -->   <!-- [s of ROS time] the summary gives up (result timeout) -->
 
   <include file="$(find kiwi_controller)/launch/sim.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
     <arg name="rviz" value="false"/>
+    <arg name="publish_clock" value="$(arg publish_clock)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
   </include>
 
   <node pkg="kiwi_controller" type="kiwi_world_sim" name="kiwi_world_sim" output="screen" required="true">
+    <rosparam command="load" file="$(arg goals)"/>   <!-- ~start: odom's origin in map -->
     <param name="world_file" value="$(arg world)"/>
     <param name="scan_rate" value="10.0"/>
   </node>
@@ -26,8 +38,9 @@
     <arg name="goal_file" value="$(arg goals)"/>
   </include>
 
-  <node pkg="kiwi_controller" type="kiwi_demo_summary" name="kiwi_demo_summary" output="screen">
+  <node if="$(arg summary)" pkg="kiwi_controller" type="kiwi_demo_summary" name="kiwi_demo_summary" output="screen" required="true">
     <param name="status_topic" value="/kiwi_planner/status"/>
+    <param name="timeout" value="$(arg timeout)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/demo.rviz"/>

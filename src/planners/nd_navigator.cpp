@@ -68,7 +68,8 @@ void HoloCommandFollower::issue(const Command& cmd, double now_s, const Pose2& p
   uf_ = cmd.vel_mps * Eigen::Vector2d(std::cos(heading_target_), std::sin(heading_target_));
 }
 
-Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space) {
+Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
+                                 const PlannerLimits* limits, double period_s) {
   if (!active_) return Twist::Zero();
   const double ramp = std::max(cmd_.ramp_time_s, 1e-3);
   const double f = std::clamp((now_s - t0_) / ramp, 0.0, 1.0);
@@ -82,6 +83,29 @@ Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpac
   if (r.scale < 1.0) {
     q *= r.scale;
     ++guard_scalings_;
+  }
+  if (limits && period_s > 0.0) {
+    // The step from the measured twist, as a rate over one period, into φ_a(q_m).
+    const Twist& qm = limits->measured_twist;
+    const Eigen::Vector3d rate = (q - qm) / period_s;
+    if (rate.norm() > 1e-12) {
+      const HalfSpaceSet& a = limits->acceleration_space;
+      const RayResult ra = castRay(a, rate);
+      double lower = 0.0;  // the ray is inside φ_a for t in [lower, ra.scale]
+      for (int i = 0; i < a.size; ++i) {
+        const double nr = a.normal[i].dot(rate);
+        if (nr < 0.0) lower = std::max(lower, a.offset[i] / nr);
+      }
+      if (!ra.entered) {
+        ++rate_infeasible_;  // no scale of this step fits: leave it (the controller limits)
+      } else {
+        const double s_rate = std::clamp(1.0, lower, ra.scale);
+        if (s_rate != 1.0) {
+          q = qm + s_rate * (q - qm);
+          ++rate_scalings_;
+        }
+      }
+    }
   }
   return q;
 }
@@ -374,7 +398,8 @@ Twist NdNavigator::command() {
   Twist q;
   double t;
   if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
-  return follower_.twist(robot_.now_s(), p, velocity_space_);
+  return follower_.twist(robot_.now_s(), p, velocity_space_, have_limits_ ? &limits_ : nullptr,
+                         params_.control_period_s);
 }
 
 std::string NdNavigator::status() const {

@@ -70,3 +70,19 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(nd_test kiwi_nd_core GTest::gtest_main)
   endif()
 endif()
+
+# ---- rostests: each planner on the real stack (simulator + controller node) -----------
+if(CATKIN_ENABLE_TESTING AND KIWI_WITH_SIM AND KIWI_WITH_NODE)
+  find_package(rostest REQUIRED)
+  add_executable(kiwi_planner_stack_test EXCLUDE_FROM_ALL test/planners/test_planner_stack.cpp)
+  target_include_directories(kiwi_planner_stack_test PRIVATE ${catkin_INCLUDE_DIRS} ${GTEST_INCLUDE_DIRS})
+  target_link_libraries(kiwi_planner_stack_test ${catkin_LIBRARIES} GTest::gtest)
+  add_dependencies(kiwi_planner_stack_test ${PROJECT_NAME}_generate_messages_cpp)
+  add_dependencies(tests kiwi_planner_stack_test)
+  add_rostest(test/planners/planner_dwa_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa_planner
+    kiwi_world_sim kiwi_sim kiwi_controller_node)
+  if(TARGET kiwi_nd_navigator)
+    add_rostest(test/planners/planner_nd_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
+      kiwi_world_sim kiwi_sim kiwi_controller_node)
+  endif()
+endif()

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   }
   NdParams p;
   p.goal_tolerance_m = io.goalTolerance();
+  p.control_period_s = io.controlPeriod();
   double nav_period_s = 0.2;
   ros::NodeHandle n(pnh, "nd");
   n.param("robot_radius", p.robot_radius_m, p.robot_radius_m);

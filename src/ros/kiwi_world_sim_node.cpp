@@ -5,7 +5,12 @@
 // base_link → laser (static mount, re-stamped with each scan).
 //
 // Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate [Hz] (default 10; scans are
-// simulated on the newest pose at that rate), ~frame_id (default "laser").
+// simulated on the newest pose at that rate), ~frame_id (default "laser"), ~start
+// ([x, y, yaw_deg], default 0: where the simulator's origin — odom, where the robot starts —
+// lies in the world's frame `map`; demo.launch loads the goal file's `start:` here).
+// The world is in `map`; the simulator's ground truth is in odom (it starts at 0), so the
+// laser and the collision check use start ∘ ground truth, and a static tf map → odom = start
+// is published (with the odometry's drift, the robot in rviz is where odom thinks it is).
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
@@ -13,6 +18,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_msgs/Bool.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
@@ -27,7 +33,7 @@ visualization_msgs::MarkerArray obstacleMarkers(const world::World& w) {
   int id = 0;
   for (const auto& s : w.shapes()) {
     visualization_msgs::Marker m;
-    m.header.frame_id = "odom";
+    m.header.frame_id = "map";
     m.ns = "obstacles";
     m.id = id++;
     m.action = visualization_msgs::Marker::ADD;
@@ -76,6 +82,15 @@ int main(int argc, char** argv) {
     ROS_FATAL("~scan_rate: must be > 0 (got %g)", scan_rate_hz);
     return 1;
   }
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  std::vector<double> start_param;
+  if (pnh.getParam("start", start_param)) {
+    if (start_param.size() != 3) {
+      ROS_FATAL("~start: needs [x, y, yaw_deg]");
+      return 1;
+    }
+    start = Eigen::Vector3d(start_param[0], start_param[1], start_param[2] * M_PI / 180.0);
+  }
   world::WorldFile wf;
   const std::string error = world::loadWorldFile(world_file, wf);
   if (!error.empty()) {
@@ -93,6 +108,21 @@ int main(int argc, char** argv) {
   ros::Publisher marker_pub = nh.advertise<visualization_msgs::MarkerArray>("world/obstacles", 1, true);
   marker_pub.publish(obstacleMarkers(wf.world));
   tf2_ros::TransformBroadcaster tf_pub;
+  tf2_ros::StaticTransformBroadcaster static_tf_pub;
+  {
+    geometry_msgs::TransformStamped map_odom;
+    map_odom.header.stamp = ros::Time::now();
+    map_odom.header.frame_id = "map";
+    map_odom.child_frame_id = "odom";
+    map_odom.transform.translation.x = start.x();
+    map_odom.transform.translation.y = start.y();
+    map_odom.transform.rotation.z = std::sin(0.5 * start.z());
+    map_odom.transform.rotation.w = std::cos(0.5 * start.z());
+    static_tf_pub.sendTransform(map_odom);
+  }
+  ROS_INFO("kiwi_world_sim: the robot starts at (%.2f, %.2f, %.1f deg) in map", start.x(), start.y(),
+           start.z() * 180.0 / M_PI);
+  const double cs = std::cos(start.z()), ss = std::sin(start.z());
 
   nav_msgs::Odometry latest;
   bool have_pose = false;
@@ -120,7 +150,8 @@ int main(int argc, char** argv) {
       last_scan_stamp = latest.header.stamp;
       const auto& q = latest.pose.pose.orientation;
       const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-      const Eigen::Vector3d pose(latest.pose.pose.position.x, latest.pose.pose.position.y, yaw);
+      const double ox = latest.pose.pose.position.x, oy = latest.pose.pose.position.y;
+      const Eigen::Vector3d pose(start.x() + cs * ox - ss * oy, start.y() + ss * ox + cs * oy, start.z() + yaw);
       laser.scan(wf.world, pose, ranges);
       scan.header.stamp = latest.header.stamp;
       scan.ranges = ranges;

@@ -2,8 +2,13 @@
 // Listens to sim/ground_truth (time, distance), sim/wheel_slip (slip time: any wheel
 // slipping), sim/collision (collision count, rising edges), kiwi_controller/wheel_states
 // (peak measured rim speed) and the planner's status topic (~status_topic, default
-// /kiwi_planner/status). Prints progress every ~report_period seconds and the summary when
-// the status says "done" (then exits) or at shutdown.
+// /kiwi_planner/status). Prints each new goal the status names, progress every
+// ~report_period wall seconds, and the summary when the status says "done" (result
+// "completed", exit 0), when ~timeout seconds of ROS time (simulated time with
+// use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
+// or at shutdown (result "interrupted", exit 1). The summary line is
+//   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
+// Run as a required node, its exit ends the launch (scripts/demo.sh reads the result).
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
@@ -21,13 +26,15 @@ int main(int argc, char** argv) {
   double report_period_s = 5.0;
   pnh.param<std::string>("status_topic", status_topic, "/kiwi_planner/status");
   pnh.param("report_period", report_period_s, 5.0);
+  double timeout_s = 0.0;
+  pnh.param("timeout", timeout_s, 0.0);
 
   double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
   int collisions = 0;
   bool in_collision = false, have_pose = false, done = false;
   double last_x = 0, last_y = 0;
   ros::Time start, last_pose_stamp, last_slip_stamp;
-  std::string status;
+  std::string status, goal_label;
 
   auto sub_pose = nh.subscribe<nav_msgs::Odometry>("sim/ground_truth", 20, [&](const nav_msgs::Odometry::ConstPtr& m) {
     const double x = m->pose.pose.position.x, y = m->pose.pose.position.y;
@@ -53,27 +60,36 @@ int main(int argc, char** argv) {
         for (double v : m->measured_velocity_mps) peak_rim_mps = std::max(peak_rim_mps, std::abs(v));
       });
   auto sub_status = nh.subscribe<std_msgs::String>(status_topic, 5, [&](const std_msgs::String::ConstPtr& m) {
-    if (m->data != status) ROS_INFO("planner: %s", m->data.c_str());
+    // Only the "goal k/n" part: the detail changes every control period.
+    const std::string label = m->data.substr(0, m->data.find(':'));
+    if (label != goal_label) {
+      std::printf("planner: %s\n", m->data.c_str());
+      std::fflush(stdout);
+      goal_label = label;
+    }
     status = m->data;
     if (status.rfind("done", 0) == 0) done = true;
   });
 
-  auto summary = [&](const char* title) {
-    const double t = have_pose ? (last_pose_stamp - start).toSec() : 0.0;
-    std::printf("%s: time %.1f s, distance %.2f m, slip time %.2f s, collisions %d, peak rim speed %.3f m/s, status \"%s\"\n",
-                title, t, distance_m, slip_time_s, collisions, peak_rim_mps, status.c_str());
+  auto elapsed = [&] { return have_pose ? (last_pose_stamp - start).toSec() : 0.0; };
+  auto summary = [&](const char* title, const char* result) {
+    std::printf("%s: time %.1f s, distance %.2f m, slip time %.2f s, collisions %d, peak rim speed %.3f m/s, result %s, status \"%s\"\n",
+                title, elapsed(), distance_m, slip_time_s, collisions, peak_rim_mps, result, status.c_str());
     std::fflush(stdout);
   };
   ros::WallTime last_report = ros::WallTime::now();
-  ros::Rate rate(20.0);
-  while (ros::ok() && !done) {
+  ros::WallRate rate(20.0);  // wall: keeps spinning while /clock has not started
+  bool timed_out = false;
+  while (ros::ok() && !done && !timed_out) {
     ros::spinOnce();
     if ((ros::WallTime::now() - last_report).toSec() >= report_period_s) {
-      summary("progress");
+      summary("progress", "running");
       last_report = ros::WallTime::now();
     }
+    timed_out = timeout_s > 0.0 && elapsed() > timeout_s;
     rate.sleep();
   }
-  summary("SUMMARY");
-  return 0;
+  const char* result = done ? "completed" : (timed_out ? "timeout" : "interrupted");
+  summary("SUMMARY", result);
+  return done ? 0 : 1;
 }

@@ -80,9 +80,10 @@ std::string PlannerNodeIo::configure() {
   }
   std::string goal_file;
   XmlRpc::XmlRpcValue list;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
   if (pnh_.getParam("goal_file", goal_file) && !goal_file.empty()) {
     std::vector<Eigen::Vector3d> goals;
-    const std::string e = world::loadGoalFile(goal_file, goals);
+    const std::string e = world::loadGoalFile(goal_file, goals, &start);
     if (!e.empty()) return "~goal_file: " + e;
     goals_.assign(goals.begin(), goals.end());
   } else if (pnh_.getParam("goals", list)) {
@@ -100,6 +101,13 @@ std::string PlannerNodeIo::configure() {
       goals_.emplace_back(v[0], v[1], v[2] * M_PI / 180.0);
     }
   }
+  std::vector<double> start_param;
+  if (pnh_.getParam("start", start_param)) {
+    if (start_param.size() != 3) return "~start: needs [x, y, yaw_deg]";
+    start = Eigen::Vector3d(start_param[0], start_param[1], start_param[2] * M_PI / 180.0);
+  }
+  map_to_odom_ = start;
+  for (auto& g : goals_) g = mapToOdom(g);
 
   cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 1);
   status_pub_ = pnh_.advertise<std_msgs::String>("status", 5, true);
@@ -125,15 +133,24 @@ std::string PlannerNodeIo::configure() {
       [this](const geometry_msgs::PoseStamped::ConstPtr& m) {
         const auto& q = m->pose.orientation;
         const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-        goals_ = {planners::Pose2(m->pose.position.x, m->pose.position.y, yaw)};
+        const planners::Pose2 g(m->pose.position.x, m->pose.position.y, yaw);
+        goals_ = {m->header.frame_id == "map" ? mapToOdom(g) : g};
         goal_index_ = 0;
         goal_changed_ = true;
         publishGoal();
       });
+  ROS_INFO("%s: odom's origin at (%.2f, %.2f, %.1f deg) in map", name_.c_str(), map_to_odom_.x(),
+           map_to_odom_.y(), map_to_odom_.z() * 180.0 / M_PI);
   ROS_INFO("%s: %zu goals, control %.1f Hz, scan max age %.2f s, limits max age %.2f s, tolerance %.2f m",
            name_.c_str(), goals_.size(), control_rate_hz_, scan_max_age_s_, limits_max_age_s_, goal_tolerance_m_);
   publishGoal();
   return {};
+}
+
+planners::Pose2 PlannerNodeIo::mapToOdom(const planners::Pose2& g) const {
+  const double c = std::cos(map_to_odom_.z()), s = std::sin(map_to_odom_.z());
+  const double dx = g.x() - map_to_odom_.x(), dy = g.y() - map_to_odom_.y();
+  return planners::Pose2(c * dx + s * dy, -s * dx + c * dy, g.z() - map_to_odom_.z());
 }
 
 void PlannerNodeIo::publishStatus(const std::string& s) {

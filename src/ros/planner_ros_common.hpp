@@ -43,7 +43,10 @@ namespace kiwi_controller {
 ///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path
 ///  params:     ~control_rate [Hz] (10), ~scan_max_age [s] (0.5), ~limits_max_age [s] (0.5),
 ///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance [m],
-///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0)
+///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0),
+///              ~start ([x, y, yaw_deg], the robot's start in `map`, default the goal file's
+///              `start:`, else 0): odom's origin in map. Goals (file, ~goals and a
+///              move_base_simple/goal stamped in `map`) are in map and converted to odom.
 /// Without fresh odometry, scan and limits it commands zero and says why on ~status.
 class PlannerNodeIo {
  public:
@@ -83,6 +86,8 @@ class PlannerNodeIo {
   std::string name_;
   double control_rate_hz_ = 10.0, scan_max_age_s_ = 0.5, limits_max_age_s_ = 0.5, goal_tolerance_m_ = 0.15;
   double mount_x_ = 0.0, mount_y_ = 0.0, mount_yaw_ = 0.0;
+  planners::Pose2 map_to_odom_ = planners::Pose2::Zero();  ///< odom's origin in map
+  planners::Pose2 mapToOdom(const planners::Pose2& in_map) const;
   std::vector<planners::Pose2> goals_;
   std::size_t goal_index_ = 0;
   bool goal_changed_ = true;

@@ -22,7 +22,12 @@
 // with ω_f = sgn(e)·min(|rot_speed|, |e|/ramp_time), e the remaining heading error (it slows
 // down before aligning instead of stopping dead at 1° as MRPT's simulator does). The body
 // twist is (R(−θ(t))·u(t), ω(t)), scaled into φ_v if it is outside (a guard; with the
-// PTG limits above it is inside).
+// PTG limits above it is inside). Then the step from the measured twist q_m (the limits'
+// measured_twist) is scaled into the acceleration space: q = q_m + s·(q − q_m) with the
+// largest s ≤ 1 such that (q − q_m)/period ∈ φ_a(q_m) — as the DWA's window — so the
+// per-period rate never leaves φ_a whatever the blend, the turn or the rotating body frame
+// ask for (counted in rateScalings()). When the zero rate itself is outside φ_a (turning
+// too fast for the friction), s is the nearest scale of that step inside φ_a, if any.
 #pragma once
 
 #include "kiwi_controller/planners/kinematic_robot.hpp"
@@ -49,6 +54,7 @@ struct NdParams {
   double t_ramp_cap_s = 4.0;
   int sweep_samples = 4;           ///< body directions between dir and 0 checked by expr_V
   double goal_tolerance_m = 0.15;
+  double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
   double obstacle_max_age_s = 0.5; ///< older scans stop the robot
   double secure_distance_start = 0.05, secure_distance_end = 0.20;  ///< normalised, MRPT's
 };
@@ -71,11 +77,16 @@ class HoloCommandFollower {
     double vel_mps = 0.0, dir_local_rad = 0.0, ramp_time_s = 0.0, rot_speed_radps = 0.0;
   };
   void issue(const Command& cmd, double now_s, const Pose2& pose, const Twist& body_twist);
-  /// Body twist at `now_s` with the robot at `pose`; scaled into `velocity_space` if outside.
-  Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space);
+  /// Body twist at `now_s` with the robot at `pose`; scaled into `velocity_space` if outside,
+  /// then (when `limits` is given) its step from limits->measured_twist into
+  /// period_s·φ_a(limits->measured_twist).
+  Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
+              const PlannerLimits* limits = nullptr, double period_s = 0.1);
   bool active() const { return active_; }
   const Command& command() const { return cmd_; }
   int guardScalings() const { return guard_scalings_; }
+  int rateScalings() const { return rate_scalings_; }
+  int rateInfeasible() const { return rate_infeasible_; }
 
  private:
   Command cmd_;
@@ -84,6 +95,8 @@ class HoloCommandFollower {
   Eigen::Vector2d u0_ = Eigen::Vector2d::Zero(), uf_ = Eigen::Vector2d::Zero();
   double w0_ = 0.0, heading_target_ = 0.0;
   int guard_scalings_ = 0;
+  int rate_scalings_ = 0;
+  int rate_infeasible_ = 0;
 };
 
 /// Linear-speed reserve used by expr_V (the same formula, evaluated in C++).

@@ -1,0 +1,124 @@
+// rostest: a planner (kiwi_dwa_planner or kiwi_nd_navigator, as /kiwi_planner) drives the
+// simulated robot (kiwi_sim + kiwi_controller_node, sim.launch) through a goal sequence in
+// the demo world (kiwi_world_sim). Asserts, with the numbers printed:
+//  * the planner's status reaches "done" within ~timeout wall seconds;
+//  * sim/collision was published (> 50 messages) and never true;
+//  * sim/wheel_slip was published (> 500 messages) and no wheel ever slipped;
+//  * every cmd_vel lies inside the velocity half-spaces of the latest kiwi_controller/limits
+//    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance (default 0.005 m/s);
+//  * its step from that message's measured twist q_m, as a rate over one planner period
+//    dt (~period), lies inside that message's acceleration half-spaces:
+//    max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance (m/s², default 0.15) — the tolerance
+//    covers the limits message being up to 20 ms newer (the controller moves q_m in
+//    between) than the one the planner planned with.
+#include <kiwi_controller/Limits.h>
+#include <kiwi_controller/WheelSlip.h>
+
+#include <geometry_msgs/Twist.h>
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <std_msgs/Bool.h>
+#include <std_msgs/String.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+namespace {
+
+double maxViolation(const std::vector<kiwi_controller::HalfSpace>& rows, double x, double y, double z, double scale_b) {
+  double v = -std::numeric_limits<double>::infinity();
+  for (const auto& r : rows) v = std::max(v, r.normal[0] * x + r.normal[1] * y + r.normal[2] * z - scale_b * r.offset);
+  return v;
+}
+
+TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
+  ros::NodeHandle nh, pnh("~");
+  double timeout_s = 80.0, period_s = 0.1, vel_tol = 0.005, acc_tol = 0.15;
+  std::string status_topic = "/kiwi_planner/status";
+  pnh.param("timeout", timeout_s, timeout_s);
+  pnh.param("period", period_s, period_s);
+  pnh.param("velocity_tolerance", vel_tol, vel_tol);
+  pnh.param("accel_tolerance", acc_tol, acc_tol);
+  pnh.param("status_topic", status_topic, status_topic);
+
+  kiwi_controller::Limits limits;
+  bool have_limits = false;
+  int commands = 0, moving_commands = 0, commands_checked = 0, vel_violations = 0, acc_violations = 0;
+  double worst_vel = -1e9, worst_acc = -1e9;
+  int collision_msgs = 0, collisions = 0, slip_msgs = 0, slip_msgs_slipping = 0;
+  bool done = false;
+  std::string status;
+
+  auto lsub = nh.subscribe<kiwi_controller::Limits>("kiwi_controller/limits", 20,
+      [&](const kiwi_controller::Limits::ConstPtr& m) { limits = *m; have_limits = true; });
+  auto csub = nh.subscribe<geometry_msgs::Twist>("cmd_vel", 20, [&](const geometry_msgs::Twist::ConstPtr& m) {
+    ++commands;
+    const double x = m->linear.x, y = m->linear.y, z = m->angular.z;
+    if (std::abs(x) + std::abs(y) + std::abs(z) > 1e-9) ++moving_commands;
+    if (!have_limits) return;
+    ++commands_checked;
+    const double v = maxViolation(limits.velocity_space, x, y, z, 1.0);
+    const auto& qm = limits.measured_twist;
+    const double a = maxViolation(limits.acceleration_space, (x - qm.x) / period_s, (y - qm.y) / period_s,
+                                  (z - qm.z) / period_s, 1.0);
+    worst_vel = std::max(worst_vel, v);
+    worst_acc = std::max(worst_acc, a);
+    if (v > vel_tol) {
+      ++vel_violations;
+      std::printf("cmd (%.3f, %.3f, %.3f) outside phi_v by %.4f\n", x, y, z, v);
+    }
+    if (a > acc_tol) {
+      ++acc_violations;
+      std::printf("cmd (%.3f, %.3f, %.3f) from q_m (%.3f, %.3f, %.3f): rate outside phi_a by %.3f\n", x, y, z, qm.x,
+                  qm.y, qm.z, a);
+    }
+  });
+  auto colsub = nh.subscribe<std_msgs::Bool>("sim/collision", 20, [&](const std_msgs::Bool::ConstPtr& m) {
+    ++collision_msgs;
+    collisions += m->data ? 1 : 0;
+  });
+  auto slipsub = nh.subscribe<kiwi_controller::WheelSlip>("sim/wheel_slip", 200,
+      [&](const kiwi_controller::WheelSlip::ConstPtr& m) {
+        ++slip_msgs;
+        bool any = false;
+        for (bool s : m->slipping) any = any || s;
+        slip_msgs_slipping += any ? 1 : 0;
+      });
+  auto ssub = nh.subscribe<std_msgs::String>(status_topic, 10, [&](const std_msgs::String::ConstPtr& m) {
+    const std::string label = m->data.substr(0, m->data.find(':'));
+    if (label != status.substr(0, status.find(':'))) std::printf("status: %s\n", m->data.c_str());
+    status = m->data;
+    if (status.rfind("done", 0) == 0) done = true;
+  });
+
+  const ros::WallTime start = ros::WallTime::now();
+  ros::WallRate rate(50.0);
+  while (ros::ok() && !done && (ros::WallTime::now() - start).toSec() < timeout_s) {
+    ros::spinOnce();
+    rate.sleep();
+  }
+  std::printf("after %.1f s wall: status \"%s\"; %d commands (%d moving, %d checked), worst phi_v excess %.4f m/s "
+              "(%d > %.3f), worst rate excess %.3f (%d > %.3f); %d collision msgs (%d true); %d slip msgs (%d slipping)\n",
+              (ros::WallTime::now() - start).toSec(), status.c_str(), commands, moving_commands, commands_checked,
+              worst_vel, vel_violations, vel_tol, worst_acc, acc_violations, acc_tol, collision_msgs, collisions,
+              slip_msgs, slip_msgs_slipping);
+  EXPECT_TRUE(done) << "status: " << status;
+  EXPECT_GT(moving_commands, 50);
+  EXPECT_GT(commands_checked, 50);
+  EXPECT_EQ(vel_violations, 0) << "worst " << worst_vel;
+  EXPECT_EQ(acc_violations, 0) << "worst " << worst_acc;
+  EXPECT_GT(collision_msgs, 50);
+  EXPECT_EQ(collisions, 0);
+  EXPECT_GT(slip_msgs, 500);
+  EXPECT_EQ(slip_msgs_slipping, 0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "planner_stack_test");
+  return RUN_ALL_TESTS();
+}
