@@ -2,6 +2,8 @@
      roslaunch kiwi_controller sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
                                           [rviz:=false] [control_rate:=100]
                                           [publish_clock:=false] [real_time_factor:=1.0]
+     Also starts robot_state_publisher (Debian: ros-robot-state-publisher) for the wheels' TF,
+     and with rviz:=true rviz on config/kiwi.rviz (robot, odom, ground truth, phase spaces).
      robot_description comes from config/ethon.urdf, so the node takes the wheel layout,
      wheel radius, mass, inertia and CoG from the URDF and the rest from node_config's
      `robot:` section; the simulator uses `config` (the same robot, config/ethon.yaml). -->
@@ -29,6 +31,9 @@
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="control_rate" value="$(arg control_rate)"/>
   </node>
+
+  <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/kiwi.rviz"/>
 </launch>

@@ -5,6 +5,8 @@
 
 #include <xmlrpcpp/XmlRpcValue.h>
 
+#include <sched.h>
+
 #include <cctype>
 #include <cmath>
 #include <functional>
@@ -205,6 +207,18 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
     return v == std::floor(v) && v >= 0 && v <= 99 ? std::string() : std::string("must be an integer 0..99");
   });
   p.realtime_priority = static_cast<int>(priority);
+  in.boolean("lock_memory", p.lock_memory);
+  double cpu = p.loop_cpu;
+  in.number("loop_cpu", cpu, " (-1 = any CPU)", [](double v) {
+    return v == std::floor(v) && v >= -1 && v < CPU_SETSIZE ? std::string() : std::string("must be an integer -1..1023");
+  });
+  p.loop_cpu = static_cast<int>(cpu);
+  double busy_wait_us = p.busy_wait_s * 1e6;
+  in.number("busy_wait_us", busy_wait_us, " us", within(0.0, 1000.0));
+  p.busy_wait_s = busy_wait_us * 1e-6;
+  if (result.ok() && p.busy_wait_s >= 1.0 / p.drive.control_rate_hz)
+    in.fail("busy_wait_us", "must be shorter than one control period (" + format(1e6 / p.drive.control_rate_hz) + " us)");
+  in.number("phase_space_rate", p.phase_space_rate_hz, " Hz (0 = off)", within(0.0, 100.0));
   in.strings("wheel_joints", p.wheel_joints);
   if (p.wheel_joints.size() != 3) in.fail("wheel_joints", "expected 3 names (a kiwi robot)");
   in.text("timing_report_path", p.timing_report_path, true);

@@ -6,7 +6,10 @@
 //    (CAN master poll → limiter → RPDO1s + SYNC), then a try-lock copy of its results into
 //    a preallocated snapshot. No allocation, no ROS call, no blocking lock.
 //  - publisher: at publish_rate, copies the snapshot and publishes odom, tf, wheel_states,
-//    limits (at limits_publish_rate) and runs the diagnostic updater.
+//    joint_states, limits (at limits_publish_rate) and runs the diagnostic updater.
+//  - phase space: at phase_space_rate, only while kiwi_controller/phase_space has a
+//    subscriber, copies the snapshot and builds the rviz markers (meshes: milliseconds and
+//    allocations, so neither in the loop nor in the odometry publisher).
 //  - ROS spinner: the cmd_vel callback validates and writes a lock-free CommandSlot.
 #include "kiwi_controller/HalfSpace.h"
 #include "kiwi_controller/Limits.h"
@@ -15,12 +18,17 @@
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/master/loop_timing.hpp"
 #include "kiwi_controller/ros/controller_params.hpp"
+#include "kiwi_controller/ros/controller_realtime.hpp"
+#ifdef KIWI_NODE_PHASE_SPACE
+#include "kiwi_controller/ros/phase_space_markers.hpp"
+#endif
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <pthread.h>
@@ -72,6 +80,15 @@ class ControllerNode {
     odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 10);
     limits_pub_ = nh_.advertise<kiwi_controller::Limits>("kiwi_controller/limits", 10);
     wheels_pub_ = nh_.advertise<kiwi_controller::WheelStates>("kiwi_controller/wheel_states", 10);
+    joints_pub_ = nh_.advertise<sensor_msgs::JointState>("joint_states", 10);
+#ifdef KIWI_NODE_PHASE_SPACE
+    if (params_.phase_space_rate_hz > 0)
+      phase_space_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("kiwi_controller/phase_space", 1);
+#else
+    if (params_.phase_space_rate_hz > 0)
+      ROS_WARN("phase_space_rate %g Hz: this build has no phase-space display (kiwi_phase_space_markers not linked); "
+               "kiwi_controller/phase_space is not published", params_.phase_space_rate_hz);
+#endif
     cmd_sub_ = nh_.subscribe("cmd_vel", 1, &ControllerNode::onCommand, this, ros::TransportHints().tcpNoDelay());
     (void)pnh;
     updater_.setHardwareID(transport_->describe());
@@ -85,14 +102,25 @@ class ControllerNode {
   }
 
   void start() {
+    // Before the loop thread exists, so its stack and everything it touches is locked as it
+    // is faulted in (MCL_FUTURE); a refusal (RLIMIT_MEMLOCK) is logged, the node runs on.
+    if (params_.lock_memory) {
+      const std::string why = realtime::lockMemory();
+      memory_locked_ = why.empty();
+      if (!why.empty()) ROS_WARN("lock_memory: mlockall refused (%s); pages may fault in the loop", why.c_str());
+    }
     loop_thread_ = std::thread([this] { controlLoop(); });
     publisher_thread_ = std::thread([this] { publisherLoop(); });
+#ifdef KIWI_NODE_PHASE_SPACE
+    if (params_.phase_space_rate_hz > 0) phase_space_thread_ = std::thread([this] { phaseSpaceLoop(); });
+#endif
   }
 
   void stop() {
     running_ = false;
     if (loop_thread_.joinable()) loop_thread_.join();
     if (publisher_thread_.joinable()) publisher_thread_.join();
+    if (phase_space_thread_.joinable()) phase_space_thread_.join();
     reportTiming();
   }
 
@@ -120,7 +148,14 @@ class ControllerNode {
       if (rc != 0) ROS_WARN("realtime_priority %d: SCHED_FIFO refused (%s); running with normal scheduling",
                             params_.realtime_priority, std::strerror(rc));
     }
-    master::PeriodicSchedule schedule(controller_.period_s());
+    if (params_.loop_cpu >= 0) {
+      const std::string why = realtime::pinToCpu(params_.loop_cpu);
+      pinned_ok_ = why.empty();
+      if (!why.empty()) ROS_WARN("loop_cpu %d: pinning refused (%s); the loop runs on any CPU", params_.loop_cpu, why.c_str());
+    }
+    // With mlockall these pages then stay present: the loop's deepest calls do not fault.
+    realtime::prefaultStack();
+    realtime::SpinningSchedule schedule(controller_.period_s(), params_.busy_wait_s);
     std::uint64_t last_sequence = 0;
     while (running_) {
       const double deadline = schedule.waitNext();
@@ -169,6 +204,9 @@ class ControllerNode {
     wheels_msg_.statusword.resize(n);
     wheels_msg_.fault_bits.resize(n);
     wheels_msg_.nmt_state.resize(n);
+    joints_msg_.name.assign(params_.wheel_joints.begin(), params_.wheel_joints.begin() + n);
+    joints_msg_.position.resize(n);
+    joints_msg_.velocity.resize(n);
     odom_msg_.header.frame_id = params_.odom_frame;
     odom_msg_.child_frame_id = params_.base_frame;
     for (int i = 0; i < 6; ++i) {
@@ -219,6 +257,7 @@ class ControllerNode {
       const ros::Time stamp = ros::Time::now() - ros::Duration(master::monotonicNow_s() - s.result.time_s);
       publishOdometry(s, stamp);
       publishWheels(s, stamp);
+      publishJoints(s, stamp);
       if (limits_pub_.getNumSubscribers() > 0 && s.result.time_s - last_limits_s >= limits_period - 1e-6) {
         publishLimits(s, stamp);
         last_limits_s = s.result.time_s;
@@ -264,6 +303,46 @@ class ControllerNode {
     }
     wheels_pub_.publish(wheels_msg_);
   }
+
+  // For robot_state_publisher: the wheel joints' angles (encoders) and speeds.
+  void publishJoints(const Snapshot& s, const ros::Time& stamp) {
+    joints_msg_.header.stamp = stamp;
+    for (int i = 0; i < model_.wheel_count; ++i) {
+      joints_msg_.position[i] = s.wheels[i].position_rad;
+      joints_msg_.velocity[i] = s.wheels[i].rim_speed_mps / model_.params.wheels[i].radius_m;
+    }
+    joints_pub_.publish(joints_msg_);
+  }
+
+#ifdef KIWI_NODE_PHASE_SPACE
+  // The phase-space markers at the latest cycle's state. Builds only while someone
+  // subscribes; a blocking lock is fine here (the loop only try-locks).
+  void phaseSpaceLoop() {
+    master::PeriodicSchedule schedule(1.0 / params_.phase_space_rate_hz);
+    PhaseSpaceMarkerBuilder builder(model_);
+    visualization_msgs::MarkerArray markers;
+    Snapshot s;
+    std::uint64_t last_cycles = 0;
+    while (running_ && ros::ok()) {
+      schedule.waitNext();
+      if (phase_space_pub_.getNumSubscribers() == 0) continue;
+      {
+        std::lock_guard<std::mutex> lock(snapshot_mutex_);
+        s = snapshot_;
+      }
+      if (!s.valid || s.cycles == last_cycles) continue;  // nothing new since the last build
+      last_cycles = s.cycles;
+      const LimiterOutput& out = s.result.limiter;
+      // The wheels' forces for the rate the limiter commanded, at the twist it started from.
+      Eigen::Vector3d drive_N, load_N;
+      wheelForces(model_, cogAcceleration(model_, s.result.measured_twist, out.limited_accel), drive_N, load_N);
+      const ros::Time stamp = ros::Time::now() - ros::Duration(master::monotonicNow_s() - s.result.time_s);
+      builder.build(s.result.measured_twist, s.result.requested_twist, out, drive_N, load_N, stamp, markers);
+      phase_space_pub_.publish(markers);
+      phase_space_published_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+#endif
 
   void publishLimits(const Snapshot& s, const ros::Time& stamp) {
     kiwi_controller::Limits& m = limits_msg_;
@@ -323,6 +402,10 @@ class ControllerNode {
     st.add("cmd_vel to CAN p50/p99 [us]", std::to_string(stats_.cmd_latency.percentile_us(0.5)) + " / " +
                                               std::to_string(stats_.cmd_latency.percentile_us(0.99)));
     st.add("SCHED_FIFO", realtime_ok_ ? "yes" : "no");
+    st.add("memory locked (mlockall)", memory_locked_ ? "yes" : "no");
+    st.add("pinned to CPU", pinned_ok_ ? std::to_string(params_.loop_cpu) : std::string("no"));
+    st.add("busy wait [us]", params_.busy_wait_s * 1e6);
+    st.add("phase-space messages published", phase_space_published_.load());
   }
 
   void diagnoseBus(diagnostic_updater::DiagnosticStatusWrapper& st) {
@@ -440,14 +523,16 @@ class ControllerNode {
                      "\"lateness_p999_us\": %ld, \"lateness_max_us\": %ld, \"fraction_within_250us\": %.6f, "
                      "\"work_p50_us\": %ld, \"work_p99_us\": %ld, \"work_max_us\": %ld, \"cmd_latency_count\": %llu, "
                      "\"cmd_latency_p50_us\": %ld, \"cmd_latency_p99_us\": %ld, \"cmd_latency_max_us\": %ld, "
-                     "\"max_rss_kB\": %ld, \"sched_fifo\": %s}\n",
+                     "\"max_rss_kB\": %ld, \"sched_fifo\": %s, \"memory_locked\": %s, \"loop_cpu\": %d, "
+                     "\"busy_wait_us\": %g}\n",
                      params_.drive.control_rate_hz, static_cast<unsigned long long>(stats_.cycles.load()),
                      stats_.lateness.percentile_us(0.5), stats_.lateness.percentile_us(0.99),
                      stats_.lateness.percentile_us(0.999), stats_.lateness.max_us(), stats_.lateness.fractionAtMost(250),
                      stats_.work.percentile_us(0.5), stats_.work.percentile_us(0.99), stats_.work.max_us(),
                      static_cast<unsigned long long>(stats_.cmd_latency.count()), stats_.cmd_latency.percentile_us(0.5),
                      stats_.cmd_latency.percentile_us(0.99), stats_.cmd_latency.max_us(), usage.ru_maxrss,
-                     realtime_ok_ ? "true" : "false");
+                     realtime_ok_ ? "true" : "false", memory_locked_ ? "true" : "false",
+                     pinned_ok_ ? params_.loop_cpu : -1, params_.busy_wait_s * 1e6);
         std::fclose(f);
       }
     }
@@ -465,16 +550,20 @@ class ControllerNode {
   std::atomic<std::uint64_t> rejected_commands_{0};
   std::atomic<std::uint64_t> overruns_{0};
   bool realtime_ok_ = false;
-  std::thread loop_thread_, publisher_thread_;
+  bool memory_locked_ = false;
+  std::atomic<bool> pinned_ok_{false};
+  std::atomic<std::uint64_t> phase_space_published_{0};
+  std::thread loop_thread_, publisher_thread_, phase_space_thread_;
   std::mutex snapshot_mutex_, diag_mutex_;
   Snapshot snapshot_, diag_;
-  ros::Publisher odom_pub_, limits_pub_, wheels_pub_;
+  ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_;
   ros::Subscriber cmd_sub_;
   tf2_ros::TransformBroadcaster tf_;
   diagnostic_updater::Updater updater_;
   nav_msgs::Odometry odom_msg_;
   geometry_msgs::TransformStamped tf_msg_;
   kiwi_controller::WheelStates wheels_msg_;
+  sensor_msgs::JointState joints_msg_;
   kiwi_controller::Limits limits_msg_;
   std::uint64_t last_diag_cycles_ = 0;
   double last_diag_time_ = -1.0;

@@ -32,6 +32,10 @@ struct NodeParams {
   std::array<double, 6> pose_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   std::array<double, 6> twist_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   int realtime_priority = 0;                   ///< SCHED_FIFO priority of the loop; 0 = none
+  bool lock_memory = true;                     ///< mlockall(MCL_CURRENT | MCL_FUTURE) at start-up
+  int loop_cpu = -1;                           ///< pin the control loop to this CPU; -1 = any
+  double busy_wait_s = 0.0;                    ///< spin this long before each deadline (busy_wait_us)
+  double phase_space_rate_hz = 5.0;            ///< kiwi_controller/phase_space (only while subscribed); 0 = off
   std::vector<std::string> wheel_joints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
   std::string timing_report_path;              ///< written at shutdown when set
 };
