@@ -13,6 +13,7 @@ add_library(kiwi_can
   ${PROJECT_SOURCE_DIR}/src/can/udp_bus_transport.cpp
   ${PROJECT_SOURCE_DIR}/src/can/socketcan_transport.cpp
   ${PROJECT_SOURCE_DIR}/src/can/test_transports.cpp
+  ${PROJECT_SOURCE_DIR}/src/can/fault_injecting_transport.cpp
 )
 target_include_directories(kiwi_can PUBLIC
   ${PROJECT_SOURCE_DIR}/include

@@ -39,6 +39,7 @@ std::string validate(const MasterConfig& c) {
   if (!(c.fault_reset_retry_s > 0) || !std::isfinite(c.fault_reset_retry_s)) return "fault_reset_retry_s: must be > 0";
   if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
   if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
+  if (c.send_error_cycles < 1) return "send_error_cycles: must be >= 1";
   return {};
 }
 
@@ -105,6 +106,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       w.rim_speed_mps = s.motorDradPerSToRimSpeed(p.velocity_actual_drad_s);
       w.statusword = p.statusword;
       w.drive_state = kiwi_co402_state_from_statusword(p.statusword);
+      if (w.drive_state == KIWI_CO402_OPERATION_ENABLED) restart_pending_[index] = false;
       w.has_tpdo1 = true;
       w.tpdo1_time_s = now_s;
       ++w.tpdo1_count;
@@ -124,6 +126,8 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       std::uint8_t state;
       rc = kiwi_co_heartbeat_decode(&frame, node, &state);
       if (rc != KIWI_CO_OK) break;
+      // A boot-up after this drive has sent feedback: it restarted under us.
+      if (state == KIWI_CO_NMT_STATE_BOOTUP && w.has_tpdo1) restart_pending_[index] = true;
       w.nmt_state = state;
       w.has_heartbeat = true;
       w.heartbeat_time_s = now_s;
@@ -163,11 +167,17 @@ void CanMaster::updateSupervision(double now_s) {
         (w.drive_state == KIWI_CO402_FAULT || w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE))
       faults |= kFaultDriveState;
     if (w.fault_bits != 0) faults |= kFaultBits;
+    if (restart_pending_[i]) faults |= kFaultRestarted;
     w.faults = faults;
     any_fault |= faults != kFaultNone;
     all_enabled &= w.has_tpdo1 && w.drive_state == KIWI_CO402_OPERATION_ENABLED &&
                    now_s - w.tpdo1_time_s <= config_.feedback_timeout_s;
   }
+  // The transport: bus-off as the controller reports it, or frames refused cycle after cycle.
+  transport_fault_ = kTransportOk;
+  if (transport_.stats().bus_off) transport_fault_ |= kTransportBusOff;
+  if (tx_.consecutive_error_cycles >= config_.send_error_cycles) transport_fault_ |= kTransportSendErrors;
+  any_fault |= transport_fault_ != kTransportOk;
   const BusState next = any_fault ? BusState::kFault
                         : all_enabled ? BusState::kOperational
                                       : BusState::kStarting;
@@ -216,11 +226,15 @@ std::uint16_t CanMaster::nextControlword(WheelFeedback& w, int i, double now_s, 
 }
 
 void CanMaster::send(const kiwi_can_frame_t& frame) {
-  if (transport_.send(frame) != can::Status::kOk) ++tx_.send_errors;
+  if (transport_.send(frame) != can::Status::kOk) {
+    ++tx_.send_errors;
+    cycle_send_failed_ = true;
+  }
 }
 
 void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled) {
   if (start_time_s_ < 0) start_time_s_ = now_s;
+  cycle_send_failed_ = false;
   kiwi_can_frame_t frame;
   for (int i = 0; i < wheelCount(); ++i) {
     WheelFeedback& w = wheels_[i];
@@ -256,16 +270,24 @@ void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool d
   kiwi_co_sync_encode(&frame, config_.sync_counter ? sync_counter_ : 0);
   send(frame);
   ++tx_.sync;
+  tx_.consecutive_error_cycles = cycle_send_failed_ ? tx_.consecutive_error_cycles + 1 : 0;
 }
 
 void CanMaster::describeFault(std::string& out) const {
   out.clear();
+  if (transport_fault_ != kTransportOk) {
+    out.append("CAN transport:");
+    if (transport_fault_ & kTransportBusOff) out.append(" bus-off");
+    if (transport_fault_ & kTransportSendErrors) out.append(" frames refused in consecutive cycles");
+    return;
+  }
   for (int i = 0; i < wheelCount(); ++i) {
     const WheelFeedback& w = wheels_[i];
     if (w.faults == kFaultNone) continue;
     char line[160];
-    std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,
+    std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,
                   static_cast<unsigned>(w.node_id), (w.faults & kFaultHeartbeatLost) ? " heartbeat lost" : "",
+                  (w.faults & kFaultRestarted) ? " restarted" : "",
                   (w.faults & kFaultEmcy) ? " EMCY" : "", (w.faults & kFaultDriveState) ? " drive in Fault" : "",
                   (w.faults & kFaultBits) ? " fault bits set" : "", static_cast<unsigned>(w.last_emcy_code),
                   static_cast<unsigned>(w.fault_bits));

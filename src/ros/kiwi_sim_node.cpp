@@ -13,6 +13,10 @@
 // Publishes sim/ground_truth (nav_msgs/Odometry, odom → base_link; NOT on tf),
 // sim/wheel_slip (kiwi_controller/WheelSlip), sim/tip_over (kiwi_controller/TipOver, latched),
 // /clock (rosgraph_msgs/Clock) when publish_clock is true.
+// Fault injection (docs/faults.md): std_msgs/String commands on sim/inject_fault
+// ("silence wheel=2 duration=1", syntax in include/kiwi_controller/sim/fault_injection.hpp);
+// each applied command is echoed on sim/fault_applied in its canonical form, a refused one
+// is logged as an error with the reason and not echoed.
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/ros/rosparam_config.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
@@ -22,6 +26,7 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <std_msgs/String.h>
 
 #include <chrono>
 #include <cmath>
@@ -87,6 +92,24 @@ int main(int argc, char** argv) {
   ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>("sim/ground_truth", 10);
   ros::Publisher slip_pub = nh.advertise<kiwi_controller::WheelSlip>("sim/wheel_slip", 10);
   ros::Publisher tip_pub = nh.advertise<kiwi_controller::TipOver>("sim/tip_over", 1, true);
+  ros::Publisher fault_applied_pub = nh.advertise<std_msgs::String>("sim/fault_applied", 10);
+  // Callbacks run in the spinOnce() of the stepping loop below, so an injection starts
+  // between two physics steps, at most 10 steps after its arrival.
+  sim::SimulatedRobot* const robot_ptr = robot_sim.get();
+  ros::Subscriber fault_sub = nh.subscribe<std_msgs::String>(
+      "sim/inject_fault", 20, [robot_ptr, &fault_applied_pub](const std_msgs::String::ConstPtr& msg) {
+        sim::FaultCommand command;
+        const std::string error = sim::parseFaultCommand(msg->data, command);
+        if (!error.empty()) {
+          ROS_ERROR_STREAM("kiwi_sim: sim/inject_fault '" << msg->data << "' refused: " << error);
+          return;
+        }
+        robot_ptr->injectFault(command);
+        std_msgs::String applied;
+        applied.data = sim::formatFaultCommand(command);
+        fault_applied_pub.publish(applied);
+        ROS_WARN_STREAM("kiwi_sim: fault injected at t = " << robot_ptr->timeS() << " s: " << applied.data);
+      });
   ROS_INFO_STREAM("kiwi_sim: " << bus->describe() << ", " << sim_params.params.physics_rate_Hz
                   << " Hz physics, " << (publish_clock ? "simulated time on /clock" : "wall-clock time")
                   << ", node ids " << int(sim_params.params.first_node_id) << ".."
@@ -165,7 +188,8 @@ int main(int argc, char** argv) {
                                         static_cast<double>(robot_sim->timeNs()) / pace));
       std::this_thread::sleep_until(due);
     }
-    if (step_count % 100 == 0) ros::spinOnce();
+    // Every 10 steps (10 ms at 1 kHz): fault injections start within 10 ms.
+    if (step_count % 10 == 0) ros::spinOnce();
   }
   return 0;
 }

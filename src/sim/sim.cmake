@@ -15,6 +15,7 @@ add_library(kiwi_sim_core
   ${PROJECT_SOURCE_DIR}/src/sim/simulated_robot.cpp
   ${PROJECT_SOURCE_DIR}/src/sim/bus_master.cpp
   ${PROJECT_SOURCE_DIR}/src/sim/slip_test.cpp
+  ${PROJECT_SOURCE_DIR}/src/sim/fault_injection.cpp
 )
 target_include_directories(kiwi_sim_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(kiwi_sim_core PUBLIC kiwi_core kiwi_can kiwi_firmware)

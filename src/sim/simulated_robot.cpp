@@ -72,23 +72,28 @@ std::unique_ptr<SimulatedRobot> SimulatedRobot::create(const RobotModel& model,
       hal(u)->robot->motors_[hal(u)->wheel].bridge_enabled = on;
     };
     h.read_current_A = [](void* u) {
-      return static_cast<float>(hal(u)->robot->motors_[hal(u)->wheel].current_A);
+      SimulatedRobot* r = hal(u)->robot;
+      const int w = hal(u)->wheel;
+      double i = r->motors_[w].current_A;
+      // Injected over-current: the sensor reads twice the trip level (sign of the current).
+      if (r->active(r->overcurrent_until_ns_[w])) i += (i < 0.0 ? -2.0 : 2.0) * r->configs_[w].overcurrent_trip_A;
+      return static_cast<float>(i);
     };
     h.read_bus_voltage_V = [](void* u) { return static_cast<float>(hal(u)->robot->bus_voltage_V_); };
     h.read_encoder = [](void* u, std::uint32_t* counts) {
-      *counts = hal(u)->robot->encoderCounts(hal(u)->wheel);
-      return true;
+      SimulatedRobot* r = hal(u)->robot;
+      *counts = r->encoderCounts(hal(u)->wheel);
+      return !r->active(r->encoder_fault_until_ns_[hal(u)->wheel]);  // injected: broken encoder line
     };
     h.can_transmit = [](void* u, const kiwi_can_frame_t* frame) {
       SimulatedRobot* r = hal(u)->robot;
       if (r->bus_ == nullptr) return true;  // no bus: the frame goes nowhere
-      const can::Status s = r->bus_->send(*frame);
-      if (s == can::Status::kOk) {
-        ++r->frames_sent_;
+      if (r->active(r->silence_until_ns_[hal(u)->wheel])) {
+        // Injected: a dead transceiver. The firmware believes the frame went out.
+        ++r->fault_counters_.frames_silenced;
         return true;
       }
-      ++r->frames_dropped_;
-      return false;
+      return r->transmit(*frame);
     };
     h.set_fault_line = [](void* u, bool asserted) {
       hal(u)->robot->motors_[hal(u)->wheel].fault_line = asserted;
@@ -96,6 +101,8 @@ std::unique_ptr<SimulatedRobot> SimulatedRobot::create(const RobotModel& model,
     h.now_us = [](void* u) {
       return static_cast<std::uint32_t>(static_cast<std::uint64_t>(hal(u)->robot->time_ns_ / 1000));
     };
+    robot->configs_[i] = config;
+    robot->hals_[i] = h;
     const kiwi_servo_status_t status = kiwi_servo_init(&robot->amplifiers_[i], &config, &h);
     if (status != KIWI_SERVO_OK)
       return fail("sim.amplifier: the firmware rejected the configuration of wheel " +
@@ -170,14 +177,130 @@ void SimulatedRobot::electricalSubstep(double dt_s, std::array<double, kSimWheel
   bus_voltage_V_ = v_bus;
 }
 
+bool SimulatedRobot::transmit(const kiwi_can_frame_t& frame) {
+  if (active(drop_until_ns_) && chance(drop_probability_)) {
+    ++fault_counters_.frames_dropped;
+    return true;  // lost on the wire: the sender's controller saw no error
+  }
+  const int copies = active(duplicate_until_ns_) && chance(duplicate_probability_) ? 2 : 1;
+  for (int k = 0; k < copies; ++k) {
+    if (bus_->send(frame) != can::Status::kOk) {
+      ++frames_dropped_;
+      return false;
+    }
+    ++frames_sent_;
+  }
+  if (copies == 2) ++fault_counters_.frames_duplicated;
+  return true;
+}
+
+void SimulatedRobot::sendGarbage() {
+  // Junk a misbehaving device puts on the bus. Every kind must be ignored (and counted)
+  // by the master: ids nobody owns, our TPDO/heartbeat/EMCY ids with a DLC the protocol
+  // never uses, remote and extended frames. (A frame corrupted on the wire never arrives:
+  // CAN's CRC discards it, which the `drop` injection models.)
+  std::uniform_int_distribution<int> kind(0, 2), byte(0, 255), node(0, kSimWheels - 1);
+  kiwi_can_frame_t f{};
+  for (int b = 0; b < 8; ++b) f.data[b] = static_cast<std::uint8_t>(byte(rng_));
+  const std::uint8_t id = static_cast<std::uint8_t>(params_.first_node_id + node(rng_));
+  switch (kind(rng_)) {
+    case 0:  // unknown ids: node ids 64..127 of every function code
+      f.id = static_cast<std::uint32_t>((byte(rng_) & 0xF) << 7) | (64u + (byte(rng_) & 0x3F));
+      f.dlc = static_cast<std::uint8_t>(byte(rng_) % 9);
+      break;
+    case 1: {  // our ids, wrong length (TPDO1 8, TPDO2 8, heartbeat 1, EMCY 8 are right)
+      static const std::uint32_t functions[] = {KIWI_CO_COB_TPDO1, KIWI_CO_COB_TPDO2, KIWI_CO_COB_HEARTBEAT,
+                                                KIWI_CO_COB_EMCY};
+      const std::uint32_t function = functions[byte(rng_) % 4];
+      f.id = function + id;
+      f.dlc = function == KIWI_CO_COB_HEARTBEAT ? static_cast<std::uint8_t>(2 + byte(rng_) % 7)
+                                                : static_cast<std::uint8_t>(byte(rng_) % 8);
+      break;
+    }
+    default:  // remote / extended frames
+      if (byte(rng_) & 1) {
+        f.id = KIWI_CO_COB_TPDO1 + id;
+        f.flags = KIWI_CAN_FLAG_RTR;
+        f.dlc = 0;
+      } else {
+        f.id = (static_cast<std::uint32_t>(byte(rng_)) << 21) | (KIWI_CO_COB_TPDO1 + id);
+        f.flags = KIWI_CAN_FLAG_EXTENDED;
+        f.dlc = 8;
+      }
+  }
+  if (bus_->send(f) == can::Status::kOk) ++fault_counters_.garbage_sent;
+}
+
+void SimulatedRobot::updatePower() {
+  for (int i = 0; i < kSimWheels; ++i) {
+    if (!powered_off_[i] || active(power_off_until_ns_[i])) continue;
+    // Power back: the firmware boots as after reset (boot-up heartbeat, Pre-operational).
+    powered_off_[i] = false;
+    kiwi_servo_init(&amplifiers_[i], &configs_[i], &hals_[i]);
+    ++fault_counters_.restarts;
+  }
+}
+
+void SimulatedRobot::injectFault(const FaultCommand& c) {
+  const std::int64_t until = time_ns_ + static_cast<std::int64_t>(c.duration_s * 1e9);
+  using Kind = FaultCommand::Kind;
+  switch (c.kind) {
+    case Kind::kSilence: silence_until_ns_[c.wheel] = until; break;
+    case Kind::kEncoder: encoder_fault_until_ns_[c.wheel] = until; break;
+    case Kind::kOvercurrent: overcurrent_until_ns_[c.wheel] = until; break;
+    case Kind::kRestart: {
+      powered_off_[c.wheel] = true;
+      power_off_until_ns_[c.wheel] = until;
+      MotorState& m = motors_[c.wheel];
+      m.bridge_enabled = false;  // no supply: the gate drivers are off, the motor coasts
+      m.duty_a = m.duty_b = 0.5;
+      break;
+    }
+    case Kind::kDrop:
+      drop_until_ns_ = until;
+      drop_probability_ = c.probability;
+      break;
+    case Kind::kDuplicate:
+      duplicate_until_ns_ = until;
+      duplicate_probability_ = c.probability;
+      break;
+    case Kind::kGarbage:
+      garbage_until_ns_ = until;
+      garbage_rate_Hz_ = c.rate_Hz;
+      garbage_due_ = 0.0;
+      break;
+    case Kind::kClear:
+      silence_until_ns_.fill(0);
+      encoder_fault_until_ns_.fill(0);
+      overcurrent_until_ns_.fill(0);
+      for (auto& t : power_off_until_ns_) t = std::min(t, time_ns_);  // powered ones boot now
+      drop_until_ns_ = duplicate_until_ns_ = garbage_until_ns_ = 0;
+      break;
+  }
+}
+
 void SimulatedRobot::step() {
+  updatePower();
   if (bus_ != nullptr) {
     kiwi_can_frame_t frame;
     while (tryReceive(*bus_, frame)) {
-      for (kiwi_servo_t& amp : amplifiers_) kiwi_servo_on_can_frame(&amp, &frame);
+      if (active(drop_until_ns_) && chance(drop_probability_)) {
+        ++fault_counters_.frames_dropped;
+        continue;
+      }
+      const int copies = active(duplicate_until_ns_) && chance(duplicate_probability_) ? 2 : 1;
+      if (copies == 2) ++fault_counters_.frames_duplicated;
+      for (int k = 0; k < copies; ++k)
+        for (int i = 0; i < kSimWheels; ++i)
+          if (!powered_off_[i]) kiwi_servo_on_can_frame(&amplifiers_[i], &frame);
+    }
+    if (active(garbage_until_ns_)) {
+      garbage_due_ += garbage_rate_Hz_ * stepS();
+      for (; garbage_due_ >= 1.0; garbage_due_ -= 1.0) sendGarbage();
     }
   }
-  for (kiwi_servo_t& amp : amplifiers_) kiwi_servo_control_tick(&amp);
+  for (int i = 0; i < kSimWheels; ++i)
+    if (!powered_off_[i]) kiwi_servo_control_tick(&amplifiers_[i]);
 
   std::array<double, kSimWheels> torque_sum_Nm{};
   const std::int64_t pwm_ns = step_ns_ / pwm_per_step_;
@@ -185,7 +308,8 @@ void SimulatedRobot::step() {
   const std::int64_t start_ns = time_ns_;
   for (int k = 0; k < pwm_per_step_; ++k) {
     time_ns_ = start_ns + k * pwm_ns;
-    for (kiwi_servo_t& amp : amplifiers_) kiwi_servo_pwm_tick(&amp);
+    for (int i = 0; i < kSimWheels; ++i)
+      if (!powered_off_[i]) kiwi_servo_pwm_tick(&amplifiers_[i]);
     electricalSubstep(pwm_s, torque_sum_Nm);
   }
   Eigen::Vector3d torque_Nm;

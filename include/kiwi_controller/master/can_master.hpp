@@ -62,6 +62,11 @@ struct MasterConfig {
   double feedback_timeout_s = 0.05;
   /// Send SYNC with a counter byte (1..240) instead of DLC 0.
   bool sync_counter = false;
+  /// This many consecutive cycles in which the transport refused a frame → transport fault
+  /// (docs/faults.md). One full TX queue (ENOBUFS) is transient; three cycles (30 ms at
+  /// 100 Hz) stay below the amplifiers' 100 ms RPDO watchdog, so the fault is reported
+  /// before the amplifiers trip on their own.
+  int send_error_cycles = 3;
 };
 
 /// Empty when usable, else one line naming the field ("node_ids[2]: 0 outside 1..127").
@@ -74,6 +79,17 @@ enum DriveFault : std::uint32_t {
   kFaultEmcy = 1u << 1,           ///< an EMCY with a non-zero error code, not yet reset
   kFaultDriveState = 1u << 2,     ///< statusword says Fault / Fault reaction active
   kFaultBits = 1u << 3,           ///< the amplifier reports latched fault bits (TPDO2/EMCY)
+  /// A boot-up heartbeat from a drive that had been running (power loss, watchdog reset,
+  /// NMT reset): its power stage was off for an unknown time. Cleared when the drive
+  /// reports Operation enabled again.
+  kFaultRestarted = 1u << 4,
+};
+
+/// Why the bus as a whole is unusable; bits.
+enum TransportFault : std::uint32_t {
+  kTransportOk = 0,
+  kTransportBusOff = 1u << 0,      ///< the controller reports bus-off (TransportStats::bus_off)
+  kTransportSendErrors = 1u << 1,  ///< send_error_cycles consecutive cycles with refused frames
 };
 
 /// Everything known about one amplifier; plain data, copied to the ROS side.
@@ -123,6 +139,7 @@ struct RxCounters {
 struct TxCounters {
   std::uint64_t nmt = 0, rpdo1 = 0, sync = 0;
   std::uint64_t send_errors = 0;      ///< transport refused a frame
+  int consecutive_error_cycles = 0;   ///< cycles in a row with at least one refused frame
 };
 
 enum class BusState : std::uint8_t {
@@ -153,6 +170,8 @@ class CanMaster {
   bool allOperational() const { return bus_state_ == BusState::kOperational; }
   /// Feedback of all wheels has a TPDO1 newer than feedback_timeout_s.
   bool feedbackFresh(double now_s) const;
+  /// TransportFault bits; non-zero makes the bus state kFault.
+  std::uint32_t transportFault() const { return transport_fault_; }
   /// Seconds (master clock) of the last change into kOperational; −1 before the first.
   double operationalSince_s() const { return operational_since_s_; }
 
@@ -181,6 +200,9 @@ class CanMaster {
   std::array<double, kMaxDrives> last_fault_reset_s_{};
   std::array<std::int64_t, kMaxDrives> position_unwrapped_inc_{};
   std::array<bool, kMaxDrives> fault_reset_high_{};
+  std::array<bool, kMaxDrives> restart_pending_{};  ///< boot-up seen, not Operation enabled since
+  std::uint32_t transport_fault_ = kTransportOk;
+  bool cycle_send_failed_ = false;
   double start_time_s_ = -1.0;
   double operational_since_s_ = -1.0;
   std::uint8_t sync_counter_ = 0;

@@ -14,6 +14,7 @@
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/core/robot_model.hpp"
+#include "kiwi_controller/sim/fault_injection.hpp"
 #include "kiwi_controller/sim/plant.hpp"
 #include "kiwi_controller/sim/sim_params.hpp"
 #include "kiwi_servo/kiwi_servo.h"
@@ -21,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <random>
 #include <string>
 
 namespace kiwi_controller {
@@ -64,6 +66,22 @@ class SimulatedRobot {
   std::uint64_t framesSent() const { return frames_sent_; }
   std::uint64_t framesDropped() const { return frames_dropped_; }
 
+  /// Starts a fault injection (fault_injection.hpp) at the current simulated time; it
+  /// ends by itself after its duration, or at a `clear`. A second injection of the same
+  /// kind replaces the first.
+  void injectFault(const FaultCommand& command);
+  /// What the injections did so far (for tests and the node's log).
+  struct FaultCounters {
+    std::uint64_t frames_silenced = 0;    ///< frames a silenced amplifier did not send
+    std::uint64_t frames_dropped = 0;     ///< lost by `drop`, either direction
+    std::uint64_t frames_duplicated = 0;  ///< delivered twice by `duplicate`
+    std::uint64_t garbage_sent = 0;       ///< junk frames sent by `garbage`
+    std::uint64_t restarts = 0;           ///< amplifier boots after a `restart`
+  };
+  const FaultCounters& faultCounters() const { return fault_counters_; }
+  /// True while wheel's amplifier is powered off by a `restart`.
+  bool amplifierPoweredOff(int wheel) const { return powered_off_[wheel]; }
+
   /// The amplifier configuration the simulator derives from the robot and sim parameters.
   static kiwi_servo_config_t amplifierConfigFor(const RobotModel& model, const SimParams& params,
                                                 int wheel);
@@ -77,6 +95,12 @@ class SimulatedRobot {
  private:
   SimulatedRobot(const RobotModel& model, const SimParams& params, can::Transport* bus);
   void electricalSubstep(double dt_s, std::array<double, kSimWheels>& torque_sum_Nm);
+  bool active(std::int64_t until_ns) const { return time_ns_ < until_ns; }
+  bool chance(double probability) { return probability > 0.0 && uniform_(rng_) < probability; }
+  /// The bus as the faults see it: drop and duplicate, then the transport.
+  bool transmit(const kiwi_can_frame_t& frame);
+  void sendGarbage();
+  void updatePower();
 
   SimParams params_;
   RigidBodyPlant plant_;
@@ -90,6 +114,18 @@ class SimulatedRobot {
   int pwm_per_step_;
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_dropped_ = 0;
+
+  // Fault injection; times are simulated ns, "until" in the past = inactive.
+  std::array<kiwi_servo_config_t, kSimWheels> configs_{};
+  std::array<kiwi_servo_hal_t, kSimWheels> hals_{};
+  std::array<std::int64_t, kSimWheels> silence_until_ns_{}, encoder_fault_until_ns_{}, overcurrent_until_ns_{},
+      power_off_until_ns_{};
+  std::array<bool, kSimWheels> powered_off_{};
+  std::int64_t drop_until_ns_ = 0, duplicate_until_ns_ = 0, garbage_until_ns_ = 0;
+  double drop_probability_ = 0.0, duplicate_probability_ = 0.0, garbage_rate_Hz_ = 0.0, garbage_due_ = 0.0;
+  std::mt19937_64 rng_{0x6b69776946ULL};  // fixed seed: an injection run is reproducible
+  std::uniform_real_distribution<double> uniform_{0.0, 1.0};
+  FaultCounters fault_counters_;
 };
 
 }  // namespace sim

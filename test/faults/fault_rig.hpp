@@ -1,0 +1,164 @@
+// The simulated Ethon (SimulatedRobot: three firmware amplifiers, motors, rigid body with
+// slip) and the node's ROS-free master + DriveController on an InProcessBus, in lockstep
+// on the simulator's clock: one physics step per millisecond, one control cycle every
+// 10 ms (100 Hz, the node's default). The master's endpoint is wrapped in a
+// FaultInjectingTransport (bus-off, send errors); the simulator injects the rest.
+#pragma once
+
+#include "kiwi_controller/can/fault_injecting_transport.h"
+#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/core/design_metrics.hpp"
+#include "kiwi_controller/master/drive_controller.hpp"
+#include "kiwi_controller/sim/simulated_robot.hpp"
+#include "kiwi_controller/tools/yaml_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+
+namespace kiwi_faults {
+
+using namespace kiwi_controller;
+
+inline RobotModel ethonModel() {
+  FlatConfig flat;
+  EXPECT_EQ(loadYamlFlatConfig(std::string(KIWI_SOURCE_DIR) + "/config/ethon.yaml", flat), "");
+  const RobotConfigResult parsed = parseRobotConfig(flat);
+  EXPECT_TRUE(parsed.ok()) << parsed.error;
+  const RobotModelResult built = buildRobotModel(parsed.params);
+  EXPECT_TRUE(built.ok()) << built.error;
+  return built.model;
+}
+
+inline sim::SimParams simParams() {
+  FlatConfig flat;
+  EXPECT_EQ(loadYamlFlatConfig(std::string(KIWI_SOURCE_DIR) + "/config/sim.yaml", flat), "");
+  const sim::SimParamsResult p = sim::parseSimParams(flat);
+  EXPECT_TRUE(p.ok()) << p.error;
+  return p.params;
+}
+
+class FaultRig {
+ public:
+  static constexpr double kControlRateHz = 100.0;
+  static constexpr double kPeriod_s = 1.0 / kControlRateHz;
+
+  FaultRig()
+      : model_(ethonModel()),
+        sim_end_(bus_.connect()),
+        master_end_(bus_.connect()),
+        faulty_(*master_end_),
+        master_(masterConfig(), faulty_),
+        controller_(model_, driveConfig(), master_) {
+    std::string error;
+    robot_ = sim::SimulatedRobot::create(model_, simParams(), sim_end_.get(), &error);
+    EXPECT_TRUE(robot_) << error;
+  }
+
+  static master::MasterConfig masterConfig() {
+    master::MasterConfig c;
+    c.node_ids = {1, 2, 3};
+    master::WheelScaling s;
+    s.wheel_radius_m = 0.05;
+    s.gear_ratio = 1.0;
+    s.encoder_counts_per_rev = 16384;  // config/sim.yaml
+    c.scaling = {s, s, s};
+    c.feedback_timeout_s = 5.0 * kPeriod_s;  // as the node: five periods
+    return c;
+  }
+  static master::DriveControllerConfig driveConfig() {
+    master::DriveControllerConfig c;
+    c.control_rate_hz = kControlRateHz;
+    return c;
+  }
+
+  double now() const { return robot_->timeS(); }
+
+  /// Sets the command the rig publishes at 50 Hz (as a teleop would); `publishing` false
+  /// stops publishing (the slot keeps the last command, which then ages out).
+  void command(const Twist& twist, bool publishing = true) {
+    cmd_ = twist;
+    publishing_ = publishing;
+    next_cmd_s_ = now();
+  }
+
+  /// One millisecond of physics; every tenth step a control cycle first.
+  void step() {
+    if (robot_->timeNs() % 10000000 == 0) {
+      if (publishing_ && now() >= next_cmd_s_ - 1e-9) {
+        slot_.write(cmd_, now());
+        next_cmd_s_ += 0.02;
+      }
+      controller_.cycle(now(), slot_.read());
+      onCycle();
+    }
+    robot_->step();
+  }
+
+  /// Steps until `done` is true (checked after each control cycle) or `timeout_s` passed;
+  /// returns the simulated time at which it became true, or −1.
+  double runUntil(const std::function<bool()>& done, double timeout_s) {
+    const double end = now() + timeout_s;
+    while (now() < end) {
+      const bool cycle = robot_->timeNs() % 10000000 == 0;
+      step();
+      if (cycle && done()) return controller_.result().time_s;
+    }
+    return -1.0;
+  }
+  void run(double seconds) { runUntil([] { return false; }, seconds); }
+
+  master::DriveMode mode() const { return controller_.result().mode; }
+  double speed() const { return robot_->plant().state().twist.head<2>().norm(); }
+  double angularSpeed() const { return std::abs(robot_->plant().state().twist.z()); }
+  Eigen::Vector2d position() const { return robot_->plant().state().pose.head<2>(); }
+  bool atRest() const { return speed() < 1e-3 && angularSpeed() < 1e-3; }
+
+  /// Brings the drives up and drives `twist` for `seconds`.
+  void startDriving(const Twist& twist, double seconds) {
+    ASSERT_GT(runUntil([this] { return master_.allOperational(); }, 2.0), 0.0) << "drives never became operational";
+    command(twist);
+    ASSERT_GT(runUntil([this] { return mode() == master::DriveMode::kDriving; }, 0.1), 0.0);
+    run(seconds);
+  }
+
+  /// The core's braking distance from `speed_mps` (eq. 56: v0² / (2 a_min)), a_min the
+  /// shortest vector of the ξ = 0 acceleration section at rest.
+  double brakingDistance(double speed_mps) const { return designReport(model_, speed_mps).braking_distance_m; }
+
+  /// Largest |rim reference| sent so far and how many cycles were in each mode.
+  double max_reference_mps = 0.0;
+  int cycles_driving = 0, cycles_total = 0;
+
+  RobotModel model_;
+  can::InProcessBus bus_;
+  std::unique_ptr<can::Transport> sim_end_, master_end_;
+  can::FaultInjectingTransport faulty_;
+  master::CanMaster master_;
+  master::DriveController controller_;
+  master::CommandSlot slot_;
+  std::unique_ptr<sim::SimulatedRobot> robot_;
+  Twist cmd_ = Twist::Zero();
+  bool publishing_ = false;
+  double next_cmd_s_ = 0.0;
+
+ private:
+  void onCycle() {
+    ++cycles_total;
+    if (mode() == master::DriveMode::kDriving) ++cycles_driving;
+    for (int i = 0; i < master_.wheelCount(); ++i)
+      max_reference_mps = std::max(max_reference_mps, std::abs(master_.wheel(i).reference_rim_speed_mps));
+  }
+};
+
+inline sim::FaultCommand fault(const std::string& text) {
+  sim::FaultCommand c;
+  const std::string error = sim::parseFaultCommand(text, c);
+  EXPECT_EQ(error, "") << text;
+  return c;
+}
+
+}  // namespace kiwi_faults

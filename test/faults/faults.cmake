@@ -1,0 +1,17 @@
+# Issue 7: fault injection, recorded-bag rostests, bad input (docs/faults.md). Included by
+# the top-level CMakeLists.txt when the simulator and the node are built:
+#   include(${PROJECT_SOURCE_DIR}/test/faults/faults.cmake OPTIONAL)
+# Tests:
+#   kiwi_fault_reactions_test  gtest: master + DriveController against the simulated robot
+#                              (lockstep, simulated time), every fault's detection, stop, recovery
+#   (rostests, when rostest is found) see below.
+if(NOT CATKIN_ENABLE_TESTING OR NOT COMMAND catkin_add_gtest)
+  return()
+endif()
+set(_kiwi_faults_dir ${PROJECT_SOURCE_DIR}/test/faults)
+
+catkin_add_gtest(kiwi_fault_reactions_test ${_kiwi_faults_dir}/test_fault_reactions.cpp TIMEOUT 120)
+if(TARGET kiwi_fault_reactions_test)
+  target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_tools_yaml GTest::gtest_main)
+  target_compile_definitions(kiwi_fault_reactions_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

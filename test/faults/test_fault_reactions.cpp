@@ -1,0 +1,291 @@
+// Fault reactions of the node's master + DriveController against the simulated robot
+// (three firmware amplifiers, rigid body with slip), in lockstep on simulated time.
+// Every fault of docs/faults.md: its detection time, the stop, diagnostics state (the
+// master's bus state and fault bits, which the node publishes), and the recovery.
+#include "fault_rig.hpp"
+
+using namespace kiwi_faults;
+using kiwi_controller::master::BusState;
+using kiwi_controller::master::DriveMode;
+
+namespace {
+
+const Twist kCruise(0.5, 0.0, 0.0);  // 0.5 m/s forward
+// Stop margin over the core's braking distance v0²/(2 a_min): the velocity loops lag the
+// braking references by ≈ 30 ms (0.5 m/s · 0.03 s = 15 mm) and the stop is detected at the
+// next cycle (≤ 10 ms, 5 mm); 3 cm covers both with room.
+constexpr double kStopMargin_m = 0.03;
+// With a faulted amplifier (bridge open) only two wheels brake, but the limiter's
+// acceleration space assumes three: the measured stops took up to 2.46 × the core's
+// distance (encoder fault on wheel 3 while translating and turning). Bound: 3 ×.
+constexpr double kFaultStopFactor = 3.0;
+
+// Drives at kCruise, then waits until the robot is at rest after `trigger` (which
+// starts the fault); returns the distance travelled from the trigger to rest.
+double stopDistanceAfter(FaultRig& rig, const std::function<void()>& trigger, double* speed_at_trigger) {
+  *speed_at_trigger = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  trigger();
+  EXPECT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0) << "never came to rest";
+  return (rig.position() - from).norm();
+}
+
+// After a fault has cleared: not driving without a fresh command (0.5 s of silence, at
+// rest), then driving within one period of the first fresh command.
+void expectFreshCommandRule(FaultRig& rig) {
+  rig.command(kCruise, false);  // stop publishing; the last command stays in the slot
+  rig.run(0.5);
+  EXPECT_NE(rig.mode(), DriveMode::kDriving);
+  EXPECT_EQ(rig.controller_.result().requested_twist.norm(), 0.0) << "the stale command was driven";
+  rig.command(kCruise);
+  const double t0 = rig.now();
+  const double t = rig.runUntil([&] { return rig.mode() == DriveMode::kDriving; }, 0.1);
+  ASSERT_GT(t, 0.0) << "no drive after a fresh command";
+  EXPECT_LE(t - t0, FaultRig::kPeriod_s + 1e-6);
+  rig.run(1.0);
+  EXPECT_GT(rig.speed(), 0.4);
+}
+
+}  // namespace
+
+TEST(FaultReactions, CmdVelTimeoutStopsWithinTheBrakingDistance) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  double v0 = 0.0;
+  double t_last = 0.0;
+  const double d = stopDistanceAfter(rig, [&] {
+    t_last = rig.now();
+    rig.command(kCruise, false);
+  }, &v0);
+  // (the stop itself started at the timeout; the distance is from there)
+  SCOPED_TRACE("v0 " + std::to_string(v0));
+  EXPECT_GT(v0, 0.45);
+  // Coasting at v0 for the 0.5 s timeout, then the braking distance + margin.
+  EXPECT_LE(d, v0 * 0.5 + rig.brakingDistance(v0) + kStopMargin_m);
+  EXPECT_EQ(rig.mode(), DriveMode::kTimeoutStop);
+  EXPECT_LE(rig.max_reference_mps, 1.0 + 1e-9);
+}
+
+TEST(FaultReactions, HeartbeatLossStopsFaultsAndRecovers) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  const double t0 = rig.now();
+  const double v0 = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.robot_->injectFault(fault("silence wheel=2 duration=1.0"));
+  // The TPDO1s stop with the heartbeats: feedback is stale after 5 periods, the master
+  // leaves Operational and the controller brakes (mode not driving) before the timeout.
+  const double t_stop = rig.runUntil([&] { return rig.mode() != DriveMode::kDriving; }, 1.0);
+  ASSERT_GT(t_stop, 0.0);
+  // (+ one period for the injection's phase within a cycle, + one to see it)
+  EXPECT_LE(t_stop - t0, 7 * FaultRig::kPeriod_s + 1e-6);
+  // Heartbeat timeout 0.3 s after the last heartbeat (period 0.1 s) → fault.
+  const double t_fault = rig.runUntil([&] { return rig.master_.wheel(1).faults & master::kFaultHeartbeatLost; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  EXPECT_GE(t_fault - t0, 0.2 - 1e-6);
+  EXPECT_LE(t_fault - t0, 0.3 + 0.1 + FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);
+  EXPECT_EQ(rig.master_.busState(), BusState::kFault);
+  ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 3.0), 0.0);
+  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  // Heartbeats return at t0 + 1 s; the drive never left Operation enabled.
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_LE(t_ok - (t0 + 1.0), 0.1 + 2 * FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);  // latched until a fresh command
+  expectFreshCommandRule(rig);
+  EXPECT_GT(rig.robot_->faultCounters().frames_silenced, 0u);
+}
+
+TEST(FaultReactions, OvercurrentEmcyStopsAndRecoversAfterFaultReset) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  const double t0 = rig.now();
+  const double v0 = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.robot_->injectFault(fault("overcurrent wheel=1 duration=0.05"));
+  const double t_fault = rig.runUntil([&] { return rig.mode() == DriveMode::kFaultStop; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  // Trip in the next PWM period, EMCY at once, read by the next cycle.
+  EXPECT_LE(t_fault - t0, FaultRig::kPeriod_s + 2e-3);
+  EXPECT_TRUE(rig.master_.wheel(0).faults & master::kFaultEmcy);
+  EXPECT_EQ(rig.master_.wheel(0).last_emcy_code, KIWI_CO_EMCY_OVERCURRENT);
+  // The cause ends at t0 + 0.05 s; the master's resets (every 0.2 s) are accepted once
+  // it has, then the enable sequence (≤ 5 SYNCs). The robot keeps braking meanwhile:
+  // the fault stop holds until a fresh command.
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_LE(t_ok - t0, 0.05 + 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
+  ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 3.0), 0.0);
+  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  EXPECT_GE(rig.master_.wheel(0).fault_resets_sent, 1u);
+  expectFreshCommandRule(rig);
+}
+
+TEST(FaultReactions, EncoderFaultStopsAndRecovers) {
+  FaultRig rig;
+  const Twist turning(0.3, 0.3, 0.5);  // the worst stop measured: translating and turning
+  rig.startDriving(turning, 2.0);
+  const double t0 = rig.now();
+  const double v0 = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.robot_->injectFault(fault("encoder wheel=3 duration=0.3"));
+  const double t_fault = rig.runUntil([&] { return rig.mode() == DriveMode::kFaultStop; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  EXPECT_LE(t_fault - t0, FaultRig::kPeriod_s + 2e-3);
+  EXPECT_TRUE(rig.master_.wheel(2).fault_bits & KIWI_FAULT_ENCODER);
+  EXPECT_EQ(rig.master_.wheel(2).last_emcy_code, KIWI_CO_EMCY_ENCODER);
+  // Resets are refused while the line is broken (0.3 s), accepted at the next retry after.
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_GE(t_ok - t0, 0.3 - 1e-6);
+  EXPECT_LE(t_ok - t0, 0.3 + 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
+  ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
+  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  expectFreshCommandRule(rig);
+}
+
+TEST(FaultReactions, AmplifierRestartMidRunIsAFaultAndReEnables) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  const double t0 = rig.now();
+  const double v0 = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.robot_->injectFault(fault("restart wheel=3 off=0.2"));
+  // Power gone: no TPDO1 → braking after the feedback timeout; boot-up at 0.2 s → fault.
+  const double t_stop = rig.runUntil([&] { return rig.mode() != DriveMode::kDriving; }, 1.0);
+  ASSERT_GT(t_stop, 0.0);
+  EXPECT_LE(t_stop - t0, 7 * FaultRig::kPeriod_s + 1e-6);
+  const double t_fault = rig.runUntil([&] { return rig.master_.wheel(2).faults & master::kFaultRestarted; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  EXPECT_GE(t_fault - t0, 0.2 - 1e-6);
+  EXPECT_LE(t_fault - t0, 0.2 + FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);
+  std::string why;
+  rig.master_.describeFault(why);
+  EXPECT_NE(why.find("wheel 3 (node 3): restarted"), std::string::npos) << why;
+  // NMT start (retry 0.1 s), then Shutdown → Switch on → Enable (≤ 5 SYNCs).
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_LE(t_ok - t0, 0.2 + 0.1 + 8 * FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.robot_->faultCounters().restarts, 1u);
+  ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
+  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  expectFreshCommandRule(rig);
+}
+
+TEST(FaultReactions, BusOffIsAFaultTheWatchdogStopsTheDrivesAndTheyRecover) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  const double t0 = rig.now();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.faulty_.setBusOff(true);
+  const double t_fault = rig.runUntil([&] { return rig.master_.transportFault() & master::kTransportBusOff; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  EXPECT_LE(t_fault - t0, FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);
+  std::string why;
+  rig.master_.describeFault(why);
+  EXPECT_EQ(why, "CAN transport: bus-off");
+  // The master cannot reach the drives: their RPDO watchdog (100 ms) opens the bridges.
+  rig.run(0.1 + 2e-3);
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(rig.robot_->motor(i).bridge_enabled) << "wheel " << i + 1;
+  // Nothing brakes now: the robot coasts (no rolling resistance in the simulator; the
+  // firmware's watchdog reaction is "bridges open", docs/faults.md). It never speeds up.
+  const double coast_speed = rig.speed();
+  rig.run(0.2);
+  EXPECT_LE(rig.speed(), coast_speed + 1e-3);
+  rig.faulty_.setBusOff(false);  // CAN_ERR_RESTARTED
+  const double t1 = rig.now();
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
+  ASSERT_GT(t_ok, 0.0);
+  // Fault reset (first edge at once), then the enable sequence.
+  EXPECT_LE(t_ok - t1, 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
+  expectFreshCommandRule(rig);
+}
+
+TEST(FaultReactions, SendErrorsInConsecutiveCyclesAreAFault) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 2.0);
+  const double t0 = rig.now();
+  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  rig.faulty_.setSendErrors(true);
+  const double t_fault = rig.runUntil([&] { return rig.master_.transportFault() & master::kTransportSendErrors; }, 1.0);
+  ASSERT_GT(t_fault, 0.0);
+  // Three failing cycles; the third's error is seen by the poll of the fourth.
+  EXPECT_LE(t_fault - t0, 4 * FaultRig::kPeriod_s + 1e-6);
+  EXPECT_GE(t_fault - t0, 2 * FaultRig::kPeriod_s - 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);
+  rig.run(0.02);  // 50 ms of refused frames in all: below the amplifiers' 100 ms watchdog
+  rig.faulty_.setSendErrors(false);
+  const double t1 = rig.now();
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational() && rig.master_.transportFault() == 0; }, 1.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_LE(t_ok - t1, 2 * FaultRig::kPeriod_s + 1e-6);
+  EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);  // latched
+  expectFreshCommandRule(rig);
+}
+
+// A lossy, duplicating or noisy bus within what CAN allows must not stop the robot:
+// drive 3 s at 0.5 m/s through it, every cycle driving, speed held, odometry intact.
+class LossyBus : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LossyBus, KeepsDrivingAndCountsWhatItIgnores) {
+  FaultRig rig;
+  rig.startDriving(kCruise, 1.5);
+  const master::RxCounters rx0 = rig.master_.rxCounters();
+  const int cycles0 = rig.cycles_total, driving0 = rig.cycles_driving;
+  const Eigen::Vector2d from = rig.position();
+  const double odom_x0 = rig.controller_.odometry().x_m;
+  rig.robot_->injectFault(fault(GetParam()));
+  double min_speed = 1e9, max_speed = 0.0;
+  const double end = rig.now() + 3.0;
+  rig.runUntil([&] {
+    min_speed = std::min(min_speed, rig.speed());
+    max_speed = std::max(max_speed, rig.speed());
+    return rig.now() >= end;
+  }, 3.1);
+  rig.run(0.02);  // the last junk frames in flight are read
+  EXPECT_EQ(rig.cycles_driving - driving0, rig.cycles_total - cycles0) << "a cycle was not driving";
+  EXPECT_EQ(rig.master_.busState(), BusState::kOperational);
+  EXPECT_GT(min_speed, 0.45);
+  EXPECT_LT(max_speed, 0.55);
+  EXPECT_LE(rig.max_reference_mps, 1.0 + 1e-9);
+  // Odometry (absolute encoder positions) is not fooled by lost or repeated TPDO1s.
+  const double travelled = (rig.position() - from).norm();
+  EXPECT_NEAR(rig.controller_.odometry().x_m - odom_x0, travelled, 0.02);
+  const sim::SimulatedRobot::FaultCounters& f = rig.robot_->faultCounters();
+  const master::RxCounters& rx = rig.master_.rxCounters();
+  if (f.garbage_sent > 0) {
+    EXPECT_EQ(rx.ignored() - rx0.ignored(), f.garbage_sent) << "every junk frame ignored and counted";
+  } else {
+    EXPECT_EQ(rx.ignored(), rx0.ignored());
+  }
+  EXPECT_GT(f.frames_dropped + f.frames_duplicated + f.garbage_sent, 100u) << "the injection did nothing";
+}
+
+INSTANTIATE_TEST_SUITE_P(Bus, LossyBus,
+                         ::testing::Values("drop probability=0.05 duration=3", "duplicate probability=0.5 duration=3",
+                                           "garbage rate=1000 duration=3"));
+
+TEST(FaultCommandSyntax, ParsesAndRefusesWithOneLine) {
+  sim::FaultCommand c;
+  EXPECT_EQ(sim::parseFaultCommand("silence wheel=2 duration=1.5", c), "");
+  EXPECT_EQ(c.wheel, 1);
+  EXPECT_DOUBLE_EQ(c.duration_s, 1.5);
+  EXPECT_EQ(sim::formatFaultCommand(c), "silence wheel=2 duration=1.5");
+  EXPECT_EQ(sim::parseFaultCommand("restart wheel=1", c), "");
+  EXPECT_DOUBLE_EQ(c.duration_s, 0.2);
+  EXPECT_EQ(sim::parseFaultCommand("clear", c), "");
+  EXPECT_EQ(sim::parseFaultCommand("silence wheel=4 duration=1", c), "wheel=4.000000: must be 1..3");
+  EXPECT_EQ(sim::parseFaultCommand("silence wheel=1", c), "silence: missing duration=");
+  EXPECT_EQ(sim::parseFaultCommand("drop probability=2 duration=1", c), "probability=2.000000: must be in [0, 1]");
+  EXPECT_EQ(sim::parseFaultCommand("drop probability=nan duration=1", c), "probability=nan: not a finite number");
+  EXPECT_EQ(sim::parseFaultCommand("melt wheel=1", c).substr(0, 20), "unknown fault 'melt'");
+  EXPECT_EQ(sim::parseFaultCommand("garbage rate=10 duration=1 wheel=1", c), "garbage: unknown key 'wheel'");
+  EXPECT_EQ(sim::parseFaultCommand("", c), "empty fault command");
+}
