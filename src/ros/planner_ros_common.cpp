@@ -173,9 +173,28 @@ void PlannerNodeIo::publishGoal() {
   goal_pub_.publish(g);
 }
 
+Twist brakingCommand(const planners::PlannerLimits& limits, double period_s) {
+  const Twist& qm = limits.measured_twist;
+  if (qm.norm() < 1e-9) return Twist::Zero();
+  const RayResult r = castRay(limits.acceleration_space, -qm / period_s);
+  const double s = r.entered ? std::min(1.0, r.scale) : 1.0;
+  return (1.0 - s) * qm;
+}
+
 void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
   ros::Rate rate(control_rate_hz_);
-  geometry_msgs::Twist zero;
+  // The stop command: braking inside φ_a while the limits are fresh, else zero (the
+  // controller then brakes on its own at the largest safe deceleration).
+  auto stop = [&](const ros::Time& now) {
+    geometry_msgs::Twist cmd;
+    if (have_limits_ && (now - limits_rx_).toSec() <= limits_max_age_s_) {
+      const Twist q = brakingCommand(limits_, 1.0 / control_rate_hz_);
+      cmd.linear.x = q.x();
+      cmd.linear.y = q.y();
+      cmd.angular.z = q.z();
+    }
+    return cmd;
+  };
   while (ros::ok()) {
     ros::spinOnce();
     const ros::Time now = ros::Time::now();
@@ -191,7 +210,7 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
     if (!why.empty()) {
       halt(why);
       goal_changed_ = true;  // the planner starts the goal afresh when the inputs return
-      cmd_pub_.publish(zero);
+      cmd_pub_.publish(stop(now));
       publishStatus(why);
       rate.sleep();
       continue;
@@ -212,7 +231,7 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
     cmd.linear.x = out.command.x();
     cmd.linear.y = out.command.y();
     cmd.angular.z = out.command.z();
-    cmd_pub_.publish(out.goal_reached ? zero : cmd);
+    cmd_pub_.publish(out.goal_reached ? stop(now) : cmd);
     if (!out.path.empty()) {
       nav_msgs::Path path;
       path.header.frame_id = "odom";
@@ -234,7 +253,8 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
       goal_changed_ = true;
       publishGoal();
     }
-    publishStatus("goal " + std::to_string(goal_index_ + 1) + "/" + std::to_string(goals_.size()) + ": " + out.detail);
+    if (goal_index_ < goals_.size())
+      publishStatus("goal " + std::to_string(goal_index_ + 1) + "/" + std::to_string(goals_.size()) + ": " + out.detail);
     rate.sleep();
   }
 }

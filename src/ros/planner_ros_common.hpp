@@ -23,6 +23,10 @@ std::string limitsFromMessage(const kiwi_controller::Limits& msg, planners::Plan
 void scanToBasePoints(const sensor_msgs::LaserScan& scan, double mount_x, double mount_y, double mount_yaw,
                       std::vector<Eigen::Vector2d>& points);
 
+/// The twist one period `period_s` from the limits' measured twist towards zero along −q_m
+/// at the largest rate φ_a allows (zero when that is reachable): what the nodes send to stop.
+Twist brakingCommand(const planners::PlannerLimits& limits, double period_s);
+
 /// Pose (x, y, yaw) and body twist (the message's twist is in child_frame_id = base_link).
 void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose, Twist& twist);
 
