@@ -336,7 +336,10 @@ class ControllerNode {
       // The wheels' forces for the rate the limiter commanded, at the twist it started from.
       Eigen::Vector3d drive_N, load_N;
       wheelForces(model_, cogAcceleration(model_, s.result.measured_twist, out.limited_accel), drive_N, load_N);
-      const ros::Time stamp = ros::Time::now() - ros::Duration(master::monotonicNow_s() - s.result.time_s);
+      // Stamp 0: rviz draws the markers at the latest odom → base_link it has. With the
+      // cycle's own stamp they arrive before the tf of that cycle (tf goes out at
+      // publish_rate) and rviz reports the transform as an error until it catches up.
+      const ros::Time stamp(0, 0);
       builder.build(s.result.measured_twist, s.result.requested_twist, out, drive_N, load_N, stamp, markers);
       phase_space_pub_.publish(markers);
       phase_space_published_.fetch_add(1, std::memory_order_relaxed);

@@ -26,3 +26,12 @@ if(CATKIN_ENABLE_TESTING AND TARGET kiwi_controller_node AND TARGET kiwi_sim)
     endif()
   endif()
 endif()
+
+# rviz on the live stack (test/rviz/sim_rviz_test.py): sim.launch rviz:=true under its own
+# Xvfb and ROS master; JUnit XML like the phase-space rviz test in src/tools/tools.cmake.
+if(CATKIN_ENABLE_TESTING AND TARGET kiwi_controller_node AND TARGET kiwi_sim AND COMMAND catkin_run_tests_target)
+  set(KIWI_SIM_RVIZ_TEST_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/rviz-sim_launch.xml)
+  catkin_run_tests_target(rviz sim_launch rviz-sim_launch.xml
+    COMMAND "${CATKIN_ENV} /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/rviz/sim_rviz_test.py --junit ${KIWI_SIM_RVIZ_TEST_XML}"
+    DEPENDENCIES kiwi_controller_node kiwi_sim)
+endif()

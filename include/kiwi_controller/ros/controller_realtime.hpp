@@ -17,11 +17,19 @@
 namespace kiwi_controller {
 namespace realtime {
 
-/// mlockall(MCL_CURRENT | MCL_FUTURE): no page of the process (present or future) is paged
-/// out or faulted in lazily again, so the loop never waits for the disk or the page
-/// allocator. Empty on success, else why not (e.g. RLIMIT_MEMLOCK for a non-root user).
+/// mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): every page of the process, present or
+/// future, stays resident once touched, so the loop never waits for a page to come back.
+/// MCL_ONFAULT (Linux ≥ 4.4) locks pages as they are first touched instead of populating
+/// every mapping at once: without it every thread's 8 MB stack reservation (roscpp starts
+/// about a dozen threads) became resident — measured 118 MB RSS instead of 14 MB. The loop's
+/// own pages are touched before it runs (prefaultStack, the preallocated workspaces).
+/// Empty on success, else why not (e.g. RLIMIT_MEMLOCK for a non-root user).
 inline std::string lockMemory() {
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};
+#ifdef MCL_ONFAULT
+  if (mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) == 0) return {};
+  if (errno != EINVAL) return std::strerror(errno);
+#endif
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};  // kernels before 4.4
   return std::strerror(errno);
 }
 
