@@ -65,6 +65,38 @@ TEST(NdNavigatorSim, ReachesAGoalInAFreeWorldInsideTheVelocitySpace) {
   EXPECT_LE(r.peak_rim_speed_mps, 1.0 + 1e-9);
   EXPECT_LT(r.time_s, 15.0);
   EXPECT_GT(nd.navigator().tRampMax(), p.t_ramp_min_s - 1e-12);
+  // The follower keeps each period's rate inside φ_a (safe μ): no slip, not even at safe μ.
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  EXPECT_EQ(r.unsafe_time_s, 0.0);
+}
+
+TEST(NdFollower, ScalesEachPeriodsRateIntoTheAccelerationSpace) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  // From rest, 0.8 m/s sideways-forward with a 0.05 s ramp and a fast turn: 16 m/s² asked.
+  HoloCommandFollower f;
+  HoloCommandFollower::Command c{0.8, 0.7, 0.05, 0.5};
+  Pose2 pose(0, 0, 0.3);
+  Twist q = Twist::Zero();
+  f.issue(c, 0.0, pose, q);
+  const double dt = 0.1;
+  PlannerLimits lim;
+  double speed = 0.0;
+  for (int k = 1; k <= 40; ++k) {
+    provider.update(q, lim);
+    const Twist next = f.twist(k * dt, pose, vs, &lim, dt);
+    // (next − q)/dt inside φ_a(q), and next inside φ_v.
+    EXPECT_LE(lim.acceleration_space.violation((next - q) / dt), 1e-9) << "period " << k;
+    EXPECT_LE(vs.violation(next), 1e-9) << "period " << k;
+    pose = integrateTwist(pose, next, dt);
+    q = next;
+    speed = q.head<2>().norm();
+  }
+  EXPECT_GT(f.rateScalings(), 2);    // the first periods were scaled
+  EXPECT_EQ(f.rateInfeasible(), 0);
+  EXPECT_NEAR(speed, 0.8, 0.02);     // and the command is still reached
 }
 
 TEST(NdNavigatorSim, GoesAroundAnObstacle) {
