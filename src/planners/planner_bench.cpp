@@ -37,6 +37,7 @@ struct Options {
   int goals = 3;
   unsigned seed = 1;
   std::string planner = "all";
+  double nd_margin = -1.0;  // < 0: NdParams' default
 };
 
 bool parseArgs(int argc, char** argv, Options& o) {
@@ -54,9 +55,10 @@ bool parseArgs(int argc, char** argv, Options& o) {
     else if (a == "--goals" && next(v)) o.goals = std::atoi(v.c_str());
     else if (a == "--seed" && next(v)) o.seed = static_cast<unsigned>(std::atoi(v.c_str()));
     else if (a == "--planner" && next(v)) o.planner = v;
+    else if (a == "--nd-margin" && next(v)) o.nd_margin = std::atof(v.c_str());
     else {
       std::fprintf(stderr, "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] "
-                           "[--seed S] [--planner dwa|nd|all]\n");
+                           "[--seed S] [--planner dwa|nd|all] [--nd-margin M]\n");
       return false;
     }
   }
@@ -196,6 +198,7 @@ int main(int argc, char** argv) {
         else {
           NdParams np;
           np.robot_radius_m = wf.robot_radius_m;
+          if (opt.nd_margin >= 0.0) np.safety_margin_m = opt.nd_margin;
           NdPlannerStep nd(model, np);
           results[m].push_back(runEpisode(model, provider, wf.world, laser, ecfg, sequences[s].start,
                                           sequences[s].goals, nd.step(), np.goal_tolerance_m));
