@@ -15,3 +15,11 @@ if(TARGET kiwi_fault_reactions_test)
   target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_tools_yaml GTest::gtest_main)
   target_compile_definitions(kiwi_fault_reactions_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+find_package(rostest QUIET)
+if(rostest_FOUND)
+  # Recorded bags (test/bags/, scripts/record_bags.sh) replayed into the node + simulator.
+  foreach(_bag drive bad_input servo_fault)
+    add_rostest(${_kiwi_faults_dir}/bag_${_bag}.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_design)
+  endforeach()
+endif()
