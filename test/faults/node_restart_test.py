@@ -1,0 +1,207 @@
+#!/usr/bin/python3
+"""kiwi_controller_node restarting while the simulator runs, then a cmd_vel flood.
+
+1. Start the node, drive at 0.5 m/s (cmd_vel at 50 Hz, kept up throughout, as a planner
+   that does not know), SIGKILL the node: the amplifiers' RPDO watchdog (100 ms) opens
+   their bridges, so the robot is no longer driven (it coasts; no rolling resistance in the
+   simulator). Restart the node: it finds every drive in Fault and resets it (its
+   per-amplifier diagnostics count the resets), is operational within RESTART_BOUND_S of its start and drives again.
+2. Flood: 20000 cmd_vel at 10 kHz (kiwi_cmd_vel_flood, bounded at 4 s) while the node
+   runs at 100 Hz: the loop's cycle count over the flood gives its rate within 2 %, no
+   deadline is skipped, wheel_states keep coming, the robot drives the flooded command.
+"""
+import math
+import signal
+import subprocess
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from catkin.find_in_workspaces import find_in_workspaces
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Twist
+from kiwi_controller.msg import WheelSlip, WheelStates
+from nav_msgs.msg import Odometry
+
+RATE_HZ = 100.0
+# Process start and parameter loading (~0.3 s measured), fault reset edge + enable sequence
+# (<= 0.2 s + 5 SYNCs), one diagnostics period; 3 s leaves room for a loaded CI machine.
+RESTART_BOUND_S = 3.0
+FLOOD_RATE_HZ, FLOOD_COUNT, FLOOD_MAX_S = 10000, 20000, 4.0
+RATE_TOLERANCE = 0.02
+
+
+def binary(name):
+    return find_in_workspaces(['libexec'], 'kiwi_controller', name, first_matching_workspace_only=True)[0]
+
+
+class State:
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.bus = []    # (t, level, message)
+        self.loop = []   # (t, values)
+        self.gt = []     # (t, speed)
+        self.wheels = []
+        self.amps = {}    # name: (t, values), latest
+        self.forces = []  # (t, max |drive force| [N])
+        rospy.Subscriber('/diagnostics', DiagnosticArray, self.on_diag, queue_size=100)
+        rospy.Subscriber('sim/ground_truth', Odometry, self.on_gt, queue_size=100)
+        rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=100)
+        rospy.Subscriber('sim/wheel_slip', WheelSlip, self.on_slip, queue_size=100)
+
+    def on_slip(self, m):
+        with self.lock:
+            self.forces.append((time.monotonic(), max(abs(f) for f in m.drive_force_N)))
+
+    def on_diag(self, m):
+        t = time.monotonic()
+        with self.lock:
+            for s in m.status:
+                if s.name.endswith('CAN bus'):
+                    self.bus.append((t, s.level, s.message))
+                elif s.name.endswith('control loop'):
+                    self.loop.append((t, {kv.key: kv.value for kv in s.values}))
+                elif 'amplifier (node' in s.name:
+                    self.amps[s.name] = (t, {kv.key: kv.value for kv in s.values})
+
+    def on_gt(self, m):
+        with self.lock:
+            self.gt.append((time.monotonic(), math.hypot(m.twist.twist.linear.x, m.twist.twist.linear.y),
+                           m.twist.twist.linear.x, m.twist.twist.linear.y))
+
+    def on_wheels(self, m):
+        with self.lock:
+            self.wheels.append(time.monotonic())
+
+
+def wait_for(cond, timeout_s, what):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.005)  # polling a condition that the subscriber threads update
+    raise AssertionError('timed out after %.1f s waiting for %s' % (timeout_s, what))
+
+
+class NodeRestart(unittest.TestCase):
+    def setUp(self):
+        rospy.init_node('node_restart_test', anonymous=True)
+        self.state = State()
+        self.pub = rospy.Publisher('cmd_vel', Twist, queue_size=10)
+        self.cmd = Twist()
+        self.publishing = True
+        self.thread = threading.Thread(target=self.teleop, daemon=True)
+        self.thread.start()
+
+    def teleop(self):
+        rate = rospy.Rate(50)
+        while not rospy.is_shutdown() and self.publishing:
+            self.pub.publish(self.cmd)
+            rate.sleep()
+
+    def start_node(self):
+        return subprocess.Popen([binary('kiwi_controller_node'), '__name:=kiwi_controller'])
+
+    def first_bus(self, after, level):
+        with self.state.lock:
+            for b in self.state.bus:
+                if b[0] > after and b[1] == level:
+                    return b
+        return None
+
+    def speed(self):
+        with self.state.lock:
+            return self.state.gt[-1][1] if self.state.gt else 0.0
+
+    def test_restart_then_flood(self):
+        s = self.state
+        node = self.start_node()
+        try:
+            t0 = time.monotonic()
+            wait_for(lambda: self.first_bus(t0, DiagnosticStatus.OK), 10.0, 'first start operational')
+            self.cmd.linear.x = 0.5
+            wait_for(lambda: self.speed() > 0.49, 5.0, 'driving at 0.5 m/s (steady)')
+            # --- crash --------------------------------------------------------------
+            node.send_signal(signal.SIGKILL)
+            node.wait()
+            t_kill = time.monotonic()
+            v_kill = self.speed()
+            time.sleep(1.0)  # the node stays dead for 1 s while the simulator runs
+            with s.lock:
+                forces = [f[1] for f in s.forces if f[0] > t_kill + 0.2]
+            self.assertTrue(forces, 'no wheel forces while the node was dead')
+            # Not driven any more: 100 ms after the last RPDO the amplifiers' watchdog opens the
+            # bridges, so no wheel pushes (|drive force| below 1 N, a free wheel's spin-up
+            # J_w alpha / r; driving at 0.5 m/s takes tens of N to start).
+            print('crash: at %.3f m/s; from 0.2 s after the kill, max |drive force| %.3f N' % (v_kill, max(forces)))
+            self.assertLess(max(forces), 1.0)
+            # --- restart ------------------------------------------------------------
+            t_start = time.monotonic()
+            node = self.start_node()
+            ok = wait_for(lambda: self.first_bus(t_start, DiagnosticStatus.OK), RESTART_BOUND_S + 2.0,
+                          'operational after the restart')
+            # The watchdog had put every drive in Fault: the new master reset each (its first
+            # reset edge goes out in its first cycle and is accepted, the cause being gone).
+            with s.lock:
+                resets = {n: int(v[1]['fault resets sent']) for n, v in s.amps.items() if v[0] >= ok[0]}
+            self.assertEqual(len(resets), 3, resets)
+            self.assertTrue(all(r >= 1 for r in resets.values()), 'a drive was not in Fault: %s' % resets)
+            print('restart: operational after %.3f s (bound %.1f), fault resets %s' % (
+                ok[0] - t_start, RESTART_BOUND_S, sorted(resets.values())))
+            self.assertLessEqual(ok[0] - t_start, RESTART_BOUND_S)
+            # The robot still coasts at ~0.5 m/s along x; a new command (0.4 m/s along y) shows
+            # the restarted node driving it: x braked away, y reached.
+            self.cmd = Twist()
+            self.cmd.linear.y = 0.4
+            t_cmd = time.monotonic()
+
+            def sideways():
+                with s.lock:
+                    g = s.gt[-1]
+                return abs(g[2]) < 0.02 and abs(g[3] - 0.4) < 0.02 and time.monotonic()
+            t_drive = wait_for(sideways, 5.0, 'the restarted node driving 0.4 m/s along y')
+            print('restart: coasting x braked and 0.4 m/s along y reached %.3f s after the new command' % (t_drive - t_cmd))
+
+            # --- flood ----------------------------------------------------------------
+            self.publishing = False
+            self.thread.join()
+            with s.lock:
+                loop_before = s.loop[-1]
+            flood = subprocess.run([binary('kiwi_cmd_vel_flood'), str(FLOOD_RATE_HZ), str(FLOOD_COUNT),
+                                    str(FLOOD_MAX_S), '0.3', '0.0', '0.0'],
+                                   stdout=subprocess.PIPE, universal_newlines=True, timeout=30)
+            self.assertEqual(flood.returncode, 0)
+            t_flood_end = time.monotonic()
+            words = flood.stdout.split()  # published N in T s (R Hz)
+            sent, seconds = int(words[1]), float(words[3])
+            self.assertEqual(sent, FLOOD_COUNT, flood.stdout)
+            self.assertGreater(sent / seconds, 0.8 * FLOOD_RATE_HZ, 'the flood was not a flood: ' + flood.stdout)
+            with s.lock:
+                loop_after = [l for l in s.loop if l[0] <= t_flood_end][-1]
+                wheel_times = [w for w in s.wheels if loop_before[0] <= w <= t_flood_end]
+            cycles = int(loop_after[1]['cycles']) - int(loop_before[1]['cycles'])
+            dt = loop_after[0] - loop_before[0]
+            rate = cycles / dt
+            overruns = int(loop_after[1]['overruns (deadlines skipped)']) - int(loop_before[1]['overruns (deadlines skipped)'])
+            print('flood: %s; loop %d cycles in %.3f s = %.2f Hz (target %.0f), %d deadlines skipped, '
+                  'lateness p50/p99/max %s us' % (flood.stdout.strip(), cycles, dt, rate, RATE_HZ, overruns,
+                                                 loop_after[1]['lateness p50/p99/max [us]']))
+            # The diagnostics' timestamps are their receipt here (±10 ms each end): over >= 2 s
+            # that is within 1 %, so a 2 % bound on the rate measures the loop, not the probe.
+            self.assertGreater(dt, 1.9)
+            self.assertLessEqual(abs(rate - RATE_HZ) / RATE_HZ, RATE_TOLERANCE)
+            self.assertLessEqual(overruns, 0)
+            self.assertLess(max(b - a for a, b in zip(wheel_times, wheel_times[1:])), 0.1, 'wheel_states gap')
+            self.assertGreater(self.speed(), 0.25, 'not driving the flooded command')
+            self.assertIsNone(node.poll(), 'the node died')
+        finally:
+            if node.poll() is None:
+                node.send_signal(signal.SIGINT)
+                self.assertEqual(node.wait(timeout=10), 0, 'the node did not shut down cleanly')
+
+
+if __name__ == '__main__':
+    rostest.rosrun('kiwi_controller', 'node_restart', NodeRestart)
