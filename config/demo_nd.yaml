@@ -6,7 +6,7 @@ goal_tolerance: 0.15     # [m]
 laser_mount: [0.0, 0.0, 0.0]
 nd:
   robot_radius: 0.35     # [m]
-  safety_margin: 0.08    # [m] added to the PTG's robot radius
+  safety_margin: 0.15    # [m] added to the PTG's robot radius (0.08 grazed obstacles)
   ref_distance: 3.0      # [m]
   num_paths: 61
   speed_cap: 1.5         # [m/s] V_MAX cap; expr_V gives the direction-dependent limit below it

@@ -6,11 +6,12 @@
 //  * sim/wheel_slip was published (> 500 messages) and no wheel ever slipped;
 //  * every cmd_vel lies inside the velocity half-spaces of the latest kiwi_controller/limits
 //    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance (default 0.005 m/s);
-//  * its step from that message's measured twist q_m, as a rate over one planner period
-//    dt (~period), lies inside that message's acceleration half-spaces:
-//    max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance (m/s², default 0.15) — the tolerance
-//    covers the limits message being up to 20 ms newer (the controller moves q_m in
-//    between) than the one the planner planned with.
+//  * its step from the measured twist q_m, as a rate over one planner period dt (~period),
+//    lies inside the acceleration half-spaces of at least one of the limits messages
+//    received during the last period before it (the planner planned with one of them, not
+//    necessarily the newest; the controller moves q_m at 50 Hz in between):
+//    min over those messages of max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance
+//    (m/s², default 0.15).
 #include <kiwi_controller/Limits.h>
 #include <kiwi_controller/WheelSlip.h>
 
@@ -21,6 +22,7 @@
 #include <std_msgs/String.h>
 
 #include <algorithm>
+#include <deque>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -45,6 +47,7 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
 
   kiwi_controller::Limits limits;
   bool have_limits = false;
+  std::deque<std::pair<ros::WallTime, kiwi_controller::Limits>> recent;  // the last period's
   int commands = 0, moving_commands = 0, commands_checked = 0, vel_violations = 0, acc_violations = 0;
   double worst_vel = -1e9, worst_acc = -1e9;
   int collision_msgs = 0, collisions = 0, slip_msgs = 0, slip_msgs_slipping = 0;
@@ -52,7 +55,13 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
   std::string status;
 
   auto lsub = nh.subscribe<kiwi_controller::Limits>("kiwi_controller/limits", 20,
-      [&](const kiwi_controller::Limits::ConstPtr& m) { limits = *m; have_limits = true; });
+      [&](const kiwi_controller::Limits::ConstPtr& m) {
+        limits = *m;
+        have_limits = true;
+        const ros::WallTime now = ros::WallTime::now();
+        recent.emplace_back(now, *m);
+        while (recent.size() > 1 && (now - recent.front().first).toSec() > period_s + 0.02) recent.pop_front();
+      });
   auto csub = nh.subscribe<geometry_msgs::Twist>("cmd_vel", 20, [&](const geometry_msgs::Twist::ConstPtr& m) {
     ++commands;
     const double x = m->linear.x, y = m->linear.y, z = m->angular.z;
@@ -60,9 +69,17 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
     if (!have_limits) return;
     ++commands_checked;
     const double v = maxViolation(limits.velocity_space, x, y, z, 1.0);
-    const auto& qm = limits.measured_twist;
-    const double a = maxViolation(limits.acceleration_space, (x - qm.x) / period_s, (y - qm.y) / period_s,
-                                  (z - qm.z) / period_s, 1.0);
+    double a = std::numeric_limits<double>::infinity();
+    geometry_msgs::Vector3 qm;
+    for (const auto& r : recent) {
+      const auto& q0 = r.second.measured_twist;
+      const double ai = maxViolation(r.second.acceleration_space, (x - q0.x) / period_s, (y - q0.y) / period_s,
+                                     (z - q0.z) / period_s, 1.0);
+      if (ai < a) {
+        a = ai;
+        qm = q0;
+      }
+    }
     worst_vel = std::max(worst_vel, v);
     worst_acc = std::max(worst_acc, a);
     if (v > vel_tol) {

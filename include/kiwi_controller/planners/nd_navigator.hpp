@@ -43,7 +43,7 @@ namespace planners {
 
 struct NdParams {
   double robot_radius_m = 0.35;
-  double safety_margin_m = 0.08;   ///< added to the footprint radius the PTG checks against
+  double safety_margin_m = 0.15;   ///< added to the footprint radius the PTG checks against (0.08 grazed: docs/planners.md)
   double ref_distance_m = 3.0;     ///< PTG range / ND's D_max [m]
   int num_paths = 61;              ///< PTG directions
   double speed_cap_mps = 1.5;      ///< V_MAX: the PTG's global linear speed cap
