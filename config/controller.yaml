@@ -18,6 +18,10 @@ publish_tf: true
 pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
 twist_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
 realtime_priority: 0         # SCHED_FIFO priority of the control loop (0 = normal)
+lock_memory: true            # mlockall: the loop's pages stay resident (docs/node.md "Timing")
+loop_cpu: -1                 # pin the control loop to this CPU (-1 = any; no gain measured on the 2-core VM)
+busy_wait_us: 100            # [us] spin before each deadline: absorbs the wake-up latency; costs 100 us of CPU per period
+phase_space_rate: 5.0        # [Hz] kiwi_controller/phase_space markers, only while subscribed (0 = off)
 wheel_joints: [wheel_1_joint, wheel_2_joint, wheel_3_joint]
 
 # The robot values a URDF has no element for (used with robot_description from

@@ -2,7 +2,7 @@
      roslaunch kiwi_controller kiwi_controller.launch [config:=ROBOT.yaml] [can_interface:=can0]
                                                       [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
      With urdf:= set, robot_description is loaded from it and gives the wheel layout, mass,
-     inertia and CoG; values in `config` override it. -->
+     inertia and CoG; values in `config` override it, and robot_state_publisher draws the wheels. -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
@@ -18,4 +18,6 @@
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="control_rate" value="$(arg control_rate)"/>
   </node>
+  <!-- With a URDF: the wheels' frames from the node's joint_states (Debian: ros-robot-state-publisher). -->
+  <node if="$(eval urdf != '')" pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
 </launch>
