@@ -34,3 +34,14 @@ endif()
 if(rostest_FOUND)
   add_rostest(${_kiwi_faults_dir}/node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_cmd_vel_flood)
 endif()
+
+# Bad parameters: every robot YAML / URDF field × {negative, zero, NaN, wrong type, missing}.
+if(rostest_FOUND AND TARGET kiwi_node_params)
+  add_rostest_gtest(kiwi_bad_params_test ${_kiwi_faults_dir}/bad_params.test ${_kiwi_faults_dir}/test_bad_params.cpp)
+  if(TARGET kiwi_bad_params_test)
+    target_link_libraries(kiwi_bad_params_test kiwi_node_params kiwi_tools_yaml)
+    target_compile_definitions(kiwi_bad_params_test PRIVATE
+      KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
+    add_dependencies(kiwi_bad_params_test kiwi_controller_node)
+  endif()
+endif()
