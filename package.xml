@@ -31,6 +31,7 @@
   <depend>libmrpt-dev</depend>  <!-- MRPT 2.5 nav (Debian: libmrpt-nav-dev) -->
 
   <exec_depend>rviz</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>gtest</test_depend>

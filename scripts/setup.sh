@@ -24,6 +24,7 @@ KIWI_DEBIAN_PACKAGES=(
   python3-visualization-msgs python3-diagnostic-msgs python3-rosgraph-msgs python3-tf2-ros
   python3-yaml python3-numpy python3-matplotlib python3-pil
   rviz python3-rviz xvfb imagemagick  # phase-space display and its screenshot test
+  ros-robot-state-publisher           # the wheels' TF from the node's joint_states
   libmrpt-nav-dev                     # the Nearness-Diagram navigator (MRPT 2.5)
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
