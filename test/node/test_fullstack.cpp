@@ -175,7 +175,6 @@ struct Fixture : ::testing::Test {
     std::string error;
     bus = can::openTransport(interface, &error).release();
     ASSERT_NE(bus, nullptr) << error;
-    reader = new std::thread(readBus);
     cmd_pub = new ros::Publisher(nh.advertise<geometry_msgs::Twist>("cmd_vel", 10));
     stream = new CommandStream(*cmd_pub);
     subs.push_back(nh.subscribe("kiwi_controller/limits", 1000, onLimits));
@@ -197,13 +196,14 @@ struct Fixture : ::testing::Test {
     model = new RobotModel(buildRobotModel(robot.params).model);
     master_config = new master::MasterConfig(makeMasterConfig(node.params, model->params));
     cmd_vel_timeout_s = node.params.drive.cmd_vel_timeout_s;
+    reader = new std::thread(readBus);  // decodes with master_config's node ids
     // Up: the drives enabled and a first command driven.
     ASSERT_TRUE(waitFor(20.0, [] { return cmd_pub->getNumSubscribers() > 0 && !limits().empty(); }));
   }
   static void TearDownTestSuite() {
     delete stream;
     stop_reader = true;
-    reader->join();
+    if (reader) reader->join();
   }
 
   static void readBus() {
