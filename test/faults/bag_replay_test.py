@@ -90,6 +90,7 @@ class Recorder:
         self.bus_diag = []   # (t, level, message)
         self.loop_diag = []  # (t, {key: value})
         self.applied = []    # (t, text)
+        self.modes = []      # (t, drive mode) from the "command" diagnostics
         self.max_ref = 0.0
         rospy.Subscriber('sim/ground_truth', Odometry, self.on_gt, queue_size=200)
         rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=200)
@@ -148,6 +149,8 @@ class Recorder:
                     self.bus_diag.append((t, s.level, s.message))
                 elif s.name.endswith('control loop'):
                     self.loop_diag.append((t, {kv.key: kv.value for kv in s.values}))
+                elif s.name.endswith(': command'):
+                    self.modes.append((t, s.message))
 
     def on_applied(self, m):
         with self.lock:
@@ -217,11 +220,15 @@ class BagReplay(unittest.TestCase):
         wait_for(lambda: all(p.get_num_connections() > 0 for p in pubs.values()), 10.0, 'subscribers')
 
         start = time.monotonic()
+        late_s = 0.0
         for t, topic, msg in items:
             delay = start + t - time.monotonic()
             if delay > 0:
                 time.sleep(delay)  # playback pacing, as rosbag play
+            late_s = max(late_s, time.monotonic() - (start + t))
             pubs[topic].publish(msg)
+        # A stalled player is not the bag: a gap of 0.5 s would be a time-out of its own.
+        self.assertLess(late_s, 0.1, 'playback fell %.3f s behind the bag' % late_s)
         end_of_bag = time.monotonic()
         # The bag ends with a stop: wait for rest (ground truth), then 0.5 s more of messages.
         def at_rest():
@@ -234,6 +241,7 @@ class BagReplay(unittest.TestCase):
         with rec.lock:
             gt, wheels, bus, loop = list(rec.gt), list(rec.wheels), list(rec.bus_diag), list(rec.loop_diag)
             applied = list(rec.applied)
+            modes = list(rec.modes)
             self.report = dict(limits=rec.limits, limit_violations=len(rec.limit_violations),
                                slip_messages=rec.slip_messages, slipping=rec.slips)
             violations = rec.limit_violations[:5]
@@ -279,8 +287,12 @@ class BagReplay(unittest.TestCase):
             t_ev = start + t_bag
             if kind in ('timeout', 'stop'):
                 d, v0, bound = self.stop_distance(gt, t_ev, 1.0)
-                checked.append('%s at %.2f s: v0 %.3f m/s, %.3f m (bound %.3f)' % (kind, t_bag, v0, d, bound))
+                mode = [m for m in modes if m[0] <= t_ev]
+                checked.append('%s at %.2f s: v0 %.3f m/s, %.3f m (bound %.3f), mode before: %s' % (
+                    kind, t_bag, v0, d, bound, mode[-1][1] if mode else '?'))
                 self.assertLessEqual(d, bound, checked[-1])
+                # The event must find the robot driving what the bag commanded before it.
+                self.assertTrue(mode and mode[-1][1] == 'driving', checked[-1])
             elif fault_kind(detail) in FAULT_BOUNDS:
                 f = fault_kind(detail)
                 args = fault_args(detail)
