@@ -92,6 +92,12 @@ endif()
 if(KIWI_WITH_TOOLS_EXTRA)
   include(${PROJECT_SOURCE_DIR}/src/tools/tools.cmake OPTIONAL)
 endif()
+# The node's phase-space display (kiwi_controller/phase_space) uses the marker builder of the
+# tools fragment; without it the node warns at start-up that phase_space_rate has no effect.
+if(TARGET kiwi_controller_node AND TARGET kiwi_phase_space_markers)
+  target_link_libraries(kiwi_controller_node kiwi_phase_space_markers)
+  target_compile_definitions(kiwi_controller_node PRIVATE KIWI_NODE_PHASE_SPACE=1)
+endif()
 
 install(TARGETS kiwi_core kiwi_design
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

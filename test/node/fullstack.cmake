@@ -2,16 +2,6 @@
 # Included by the top-level CMakeLists.txt when both the simulator and the node are built:
 #   include(${PROJECT_SOURCE_DIR}/test/node/fullstack.cmake OPTIONAL)
 #
-# The node's phase-space display (kiwi_controller/phase_space) needs kiwi_phase_space_markers
-# (src/tools/tools.cmake, KIWI_WITH_TOOLS_EXTRA). src/master/master.cmake does not link it
-# yet, so it is linked here; the node compiles the display only with KIWI_NODE_PHASE_SPACE
-# (without it, it warns at start-up that phase_space_rate has no effect).
-# The library's target is defined later (tools.cmake); CMake resolves the name at generate time.
-if(TARGET kiwi_controller_node AND KIWI_WITH_TOOLS_EXTRA)
-  target_link_libraries(kiwi_controller_node kiwi_phase_space_markers)
-  target_compile_definitions(kiwi_controller_node PRIVATE KIWI_NODE_PHASE_SPACE=1)
-endif()
-
 # Tests: kiwi_fullstack_test (rostest test/node/fullstack.test: roscore, sim.launch = kiwi_sim +
 # kiwi_controller_node + robot_state_publisher on udp://239.255.0.1:31417; the test reads
 # the RPDO1 frames on its own bus endpoint).
