@@ -56,6 +56,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   c->velocity_ff_A_per_rad_s = 0.0f;
   c->velocity_limit_rad_s = 800.0f;
   c->quick_stop_decel_rad_s2 = 2000.0f;
+  c->interpolate_velocity_target = true;
 
   c->position_gains.type = KIWI_SERVO_CTRL_P;
   c->position_gains.kp = 40.0f; /* rad/s per rad */
@@ -282,6 +283,10 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->last_controlword = 0u;
   ctx->mode_of_operation = KIWI_CO_MODE_CSV;
   ctx->target_velocity_rad_s = 0.0f;
+  ctx->target_start_rad_s = 0.0f;
+  ctx->target_received_us = now_us(ctx);
+  ctx->target_period_s = 0.0f;
+  ctx->target_ticks = 0u;
   ctx->target_position_inc = 0;
   ctx->velocity_offset_rad_s = 0.0f;
   ctx->velocity_reference_rad_s = 0.0f;
@@ -366,13 +371,28 @@ static void note_rpdo(kiwi_servo_t *ctx) {
   ctx->last_rpdo_us = now;
 }
 
+/* csv interpolation: learn the master's period from successive RPDO1s (0.5..50 ms; a gap
+ * outside that range means "unknown" and the next target is taken as a step). */
+static void note_target(kiwi_servo_t *ctx, float target_rad_s) {
+  const uint32_t now = now_us(ctx);
+  const float gap_s = (float)(uint32_t)(now - ctx->target_received_us) * 1e-6f;
+  if (gap_s >= 0.0005f && gap_s <= 0.05f)
+    ctx->target_period_s = ctx->target_period_s > 0.0f ? 0.8f * ctx->target_period_s + 0.2f * gap_s : gap_s;
+  else
+    ctx->target_period_s = 0.0f;
+  ctx->target_start_rad_s = ctx->velocity_reference_rad_s;
+  ctx->target_received_us = now;
+  ctx->target_ticks = 0u;
+  ctx->target_velocity_rad_s = target_rad_s;
+}
+
 static void handle_rpdo1(kiwi_servo_t *ctx, const kiwi_co_rpdo1_t *p) {
   const bool reset_edge = (p->controlword & KIWI_CW_FAULT_RESET) &&
                           !(ctx->last_controlword & KIWI_CW_FAULT_RESET);
   kiwi_co402_command_t cmd;
   note_rpdo(ctx);
   ctx->last_controlword = p->controlword;
-  ctx->target_velocity_rad_s = (float)p->target_velocity_mrad_s * 0.001f;
+  note_target(ctx, (float)p->target_velocity_mrad_s * 0.001f);
   if ((p->mode_of_operation == KIWI_CO_MODE_CSV || p->mode_of_operation == KIWI_CO_MODE_CSP) &&
       p->mode_of_operation != ctx->mode_of_operation) {
     ctx->mode_of_operation = p->mode_of_operation;
@@ -538,6 +558,14 @@ static void run_loops(kiwi_servo_t *ctx) {
     reference = pid_step(&ctx->position_pid, &c->position_gains, counts_to_rad(ctx, error_inc),
                          -counts_to_rad(ctx, error_inc), ctx->velocity_offset_rad_s,
                          c->velocity_limit_rad_s, dt, &pos_saturated);
+  } else if (c->interpolate_velocity_target && ctx->target_period_s > 0.0f) {
+    /* counted in ticks since the target came, whatever the interrupt's phase: a 1 kHz
+     * master to a 1 kHz loop steps as before, a 100 Hz one ramps over ten ticks */
+    float elapsed_s;
+    if (ctx->target_ticks < 0xFFFFu) ctx->target_ticks++;
+    elapsed_s = (float)ctx->target_ticks * dt;
+    const float fraction = elapsed_s >= ctx->target_period_s ? 1.0f : elapsed_s / ctx->target_period_s;
+    reference = ctx->target_start_rad_s + (ctx->target_velocity_rad_s - ctx->target_start_rad_s) * fraction;
   } else {
     reference = ctx->target_velocity_rad_s;
   }

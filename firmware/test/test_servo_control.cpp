@@ -292,3 +292,36 @@ TEST(BusCompensation, ClosedLoopRiseTimeConstantOverBattery) {
   // uncompensated, the loop at 19 V is clearly slower (gain x 0.754)
   EXPECT_GT(ul.rise_time_s / uf.rise_time_s, 1.15);
 }
+
+// csv targets from a 100 Hz master: the reference ramps over the 10 ms between RPDOs
+// instead of stepping, and reaches each target at the end of its period.
+TEST(VelocityLoop, TargetsFromASlowerMasterAreInterpolated) {
+  SimAmplifier a(1, DcMotorParams{});
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  a.enable();
+  for (int target_mrad_s : {0, 0, 10000, 20000}) {  // two periods to learn the rate, then a ramp
+    a.rpdo1(0x000F, target_mrad_s);
+    a.sync();
+    if (target_mrad_s == 10000) {
+      a.run_control_ticks(5);  // half of the 10 ms period
+      EXPECT_NEAR(a.servo.velocity_reference_rad_s, 5.0, 0.01);
+      a.run_control_ticks(5);
+      EXPECT_NEAR(a.servo.velocity_reference_rad_s, 10.0, 1e-4);
+    } else {
+      a.run_control_ticks(10);
+    }
+  }
+  EXPECT_NEAR(a.servo.velocity_reference_rad_s, 20.0, 1e-4);
+  EXPECT_NEAR(a.servo.target_period_s, 0.010f, 1e-4);
+  // Off: a step.
+  a.config.interpolate_velocity_target = false;
+  SimAmplifier b(1, DcMotorParams{});
+  b.config.interpolate_velocity_target = false;
+  ASSERT_EQ(b.init(), KIWI_SERVO_OK);
+  b.enable();
+  b.rpdo1(0x000F, 0);
+  b.run_control_ticks(10);
+  b.rpdo1(0x000F, 10000);
+  b.run_control_ticks(1);
+  EXPECT_NEAR(b.servo.velocity_reference_rad_s, 10.0, 1e-4);
+}

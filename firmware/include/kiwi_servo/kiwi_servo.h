@@ -110,6 +110,11 @@ typedef struct kiwi_servo_config {
   float velocity_ff_A_per_rad_s;   /* feed-forward of the velocity reference */
   float velocity_limit_rad_s;      /* reference clamp */
   float quick_stop_decel_rad_s2;   /* ramp used in Quick stop active */
+  /* csv: ramp from the present reference to each new target over the measured RPDO
+   * period instead of stepping. A master that sends targets at 100 Hz to a 1 kHz loop
+   * otherwise makes a staircase whose steps the PI answers with acceleration peaks of
+   * several times the commanded mean (enough to slip a wheel). */
+  bool interpolate_velocity_target;
 
   /* Position loop (rad -> rad/s), csp only */
   kiwi_servo_pid_gains_t position_gains;
@@ -145,6 +150,10 @@ typedef struct kiwi_servo {
   int32_t target_position_inc;     /* from RPDO2 */
   float velocity_offset_rad_s;     /* from RPDO2 */
   float velocity_reference_rad_s;  /* after clamps / quick-stop ramp */
+  float target_start_rad_s;        /* csv interpolation: reference when the target came */
+  uint32_t target_received_us;     /* ... and when */
+  uint16_t target_ticks;           /* control ticks since then */
+  float target_period_s;           /* filtered RPDO1 period; 0 = unknown (no ramp) */
 
   /* Faults */
   uint16_t fault_bits;             /* latched KIWI_FAULT_* */
