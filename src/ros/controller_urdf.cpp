@@ -64,6 +64,8 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
   out.origin["robot.layout"] = "robot_description: wheel joints";
   double radius = -1.0;
   std::string radius_link;
+  bool first_has_cylinder = false;
+  std::string first_link;
   for (std::size_t i = 0; i < wheel_joints.size(); ++i) {
     const std::string& name = wheel_joints[i];
     const urdf::JointConstSharedPtr joint = model->getJoint(name);
@@ -98,13 +100,30 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
     setScalar(out, base_key + "y", pose.position.y, where + " origin y");
     setScalar(out, base_key + "drive_angle_deg", std::atan2(drive.y(), drive.x()) * 180.0 / M_PI,
               where + " axis x z");
-    // Wheel radius from the child link's cylinder.
+    // Wheel radius from the child link's cylinder. Every wheel link gives it, or none does
+    // (then the YAML's wheel_radius counts): urdfdom drops a cylinder whose radius it cannot
+    // parse, and a wheel without one must not pass silently.
     const urdf::LinkConstSharedPtr child = model->getLink(joint->child_link_name);
     const urdf::Geometry* geometry = nullptr;
     if (child && child->collision && child->collision->geometry) geometry = child->collision->geometry.get();
     else if (child && child->visual && child->visual->geometry) geometry = child->visual->geometry.get();
-    if (geometry && geometry->type == urdf::Geometry::CYLINDER) {
+    const bool has_cylinder = geometry && geometry->type == urdf::Geometry::CYLINDER;
+    if (i == 0) {
+      first_has_cylinder = has_cylinder;
+      first_link = joint->child_link_name;
+    } else if (has_cylinder != first_has_cylinder) {
+      out.error = "robot_description: link " + (has_cylinder ? first_link : joint->child_link_name) +
+                  ": no valid cylinder radius, while link " + (has_cylinder ? joint->child_link_name : first_link) +
+                  " has one (every wheel link needs <cylinder radius=\"R\"> with R > 0, or none)";
+      return out;
+    }
+    if (has_cylinder) {
       const double r = static_cast<const urdf::Cylinder*>(geometry)->radius;
+      if (!std::isfinite(r) || r <= 0.0) {
+        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius: must be a finite number > 0 (got " +
+                    number(r) + ")";
+        return out;
+      }
       if (radius < 0) {
         radius = r;
         radius_link = joint->child_link_name;

@@ -85,17 +85,11 @@ const std::map<std::pair<std::string, std::string>, const char*> kLegal = {
     {{"urdf inertia iyz", "zero"}, "as in the file"},
 };
 
-// Defects found by this test, in the URDF reading (src/ros/controller_urdf.cpp, not this
-// test's code): a wheel link's cylinder radius that urdfdom cannot parse (NaN, a word,
-// missing) is accepted — urdfdom drops the geometry and the radius comes from elsewhere —
-// and wheel 1's negative radius too. Listed so that the table stays complete and a fix shows
-// up here as "refused but listed as a defect" (then delete the entry).
-const std::set<std::pair<std::string, std::string>> kKnownDefects = {
-    {"urdf wheel_1 radius", "negative"}, {"urdf wheel_1 radius", "nan"},     {"urdf wheel_1 radius", "wrong type"},
-    {"urdf wheel_1 radius", "missing"},  {"urdf wheel_2 radius", "nan"},     {"urdf wheel_2 radius", "wrong type"},
-    {"urdf wheel_2 radius", "missing"},  {"urdf wheel_3 radius", "nan"},     {"urdf wheel_3 radius", "wrong type"},
-    {"urdf wheel_3 radius", "missing"},
-};
+// Defects found by this test are listed here until fixed, so that the table stays complete
+// and a fix shows up as "refused but listed as a defect" (then delete the entry). The ten
+// wheel-radius cases it found (a cylinder radius urdfdom cannot parse, wheel 1's negative
+// radius) are fixed in src/ros/controller_urdf.cpp.
+const std::set<std::pair<std::string, std::string>> kKnownDefects = {};
 
 // A wheel's contact point x, y and its spin axis x, y, z are coordinates: a negative or zero
 // one is another wheel position or direction, legal unless the layout degenerates (coincident
