@@ -15,6 +15,7 @@ find_package(Threads REQUIRED)
 find_package(urdfdom QUIET)
 find_path(KIWI_URDF_PARSER_INCLUDE_DIR urdf_parser/urdf_parser.h PATHS /usr/include)
 find_library(KIWI_URDFDOM_MODEL_LIBRARY NAMES urdfdom_model)
+find_library(KIWI_CONSOLE_BRIDGE_LIBRARY NAMES console_bridge)  # urdfdom's logger: its reasons go into our line
 
 add_library(kiwi_master
   ${PROJECT_SOURCE_DIR}/src/master/can_master.cpp
@@ -32,7 +33,7 @@ add_library(kiwi_node_params
 target_include_directories(kiwi_node_params PUBLIC ${PROJECT_SOURCE_DIR}/include ${catkin_INCLUDE_DIRS}
   ${KIWI_URDF_PARSER_INCLUDE_DIR})
 target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master ${KIWI_URDFDOM_MODEL_LIBRARY}
-  ${catkin_LIBRARIES})
+  ${KIWI_CONSOLE_BRIDGE_LIBRARY} ${catkin_LIBRARIES})
 add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 
 add_executable(kiwi_controller_node ${PROJECT_SOURCE_DIR}/src/ros/kiwi_controller_node.cpp)

@@ -358,13 +358,12 @@ TEST(BadParameters, EveryFieldEveryBadValueRefusedWithOneLineOrLegal) {
     ASSERT_EQ(own.size(), 1u) << c.field << " = " << c.bad;
     std::string note;
     if (own[0].find("robot_description: not a valid URDF") != std::string::npos) {
-      // DEFECT (src/ros/controller_urdf.cpp): when urdfdom cannot parse a value, the node's
-      // line does not name the field; only urdfdom's own lines before it do. Asserted: they
-      // name the link or joint, so the operator can still find it.
-      EXPECT_NE(parser_text.find("[" + c.element + "]"), std::string::npos)
-          << c.field << " = " << c.bad << ": urdfdom's lines do not name " << c.element << ": " << parser_text;
+      // A value urdfdom cannot parse: the node's one line carries urdfdom's reason, which
+      // names the link or joint (urdfdom's own lines are captured, not printed).
+      EXPECT_NE(own[0].find("[" + c.element + "]"), std::string::npos)
+          << c.field << " = " << c.bad << ": the line does not name " << c.element << ": " << own[0];
       ++unnamed;
-      note = " **DEFECT: the field is named only by urdfdom's lines**";
+      note = " (urdfdom's reason)";
     } else if (either) {
       // Another layout that degenerates: the line names the consequence (coincident
       // wheels, singular kinematics, the CoG outside the support polygon) in robot_description.
@@ -395,10 +394,11 @@ TEST(BadParameters, EveryFieldEveryBadValueRefusedWithOneLineOrLegal) {
   std::sort(table.begin(), table.end());
   std::printf("| field | bad value | result |\n|---|---|---|\n");
   for (const auto& row : table) std::printf("%s\n", row.c_str());
-  std::printf("%zu cases: %d refused with one line (%d of them not naming the field: urdfdom), %d legal, %d accepted "
+  std::printf("%zu cases: %d refused with one line (%d of them with urdfdom's reason), %d legal, %d accepted "
               "(defects); %d extra stderr lines from urdfdom\n",
               cases.size(), refused, unnamed, legal, defects, urdf_parser_lines);
   EXPECT_EQ(refused + legal + defects, static_cast<int>(cases.size()));
+  EXPECT_EQ(urdf_parser_lines, 0) << "urdfdom printed lines of its own besides the node's one line";
   for (const auto& kv : kLegal) {
     bool used = false;
     for (const Case& c : cases) used |= c.field == kv.first.first && c.bad == kv.first.second;
