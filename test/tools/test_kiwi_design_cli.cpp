@@ -1,4 +1,6 @@
 // kiwi_design as a user runs it: exit codes, JSON keys and values, one-line errors.
+#include "cli_test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -9,37 +11,9 @@
 #include <string>
 #include <sys/wait.h>
 
+using namespace kiwi_cli_test;
+
 namespace {
-
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-CliRun run(const std::string& args) {
-  const std::string err_file = testing::TempDir() + "kiwi_design_stderr.txt";
-  const std::string command = std::string(KIWI_DESIGN_BIN) + " " + args + " 2>" + err_file;
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  return r;
-}
-
-double number(const std::string& json, const std::string& key) {
-  const std::regex pattern("\"" + key + "\": (-?[0-9.eE+-]+|null)");
-  std::smatch m;
-  if (!std::regex_search(json, m, pattern)) {
-    ADD_FAILURE() << "no key " << key << " in\n" << json;
-    return NAN;
-  }
-  return m[1] == "null" ? INFINITY : std::stod(m[1]);
-}
 
 std::array<double, 3> triple(const std::string& json, const std::string& key) {
   const std::regex pattern("\"" + key + "\": \\[([^,]+), ([^,]+), ([^\\]]+)\\]");
@@ -51,7 +25,6 @@ std::array<double, 3> triple(const std::string& json, const std::string& key) {
   return {std::stod(m[1]), std::stod(m[2]), std::stod(m[3])};
 }
 
-const std::string kEthon = std::string(KIWI_SOURCE_DIR) + "/config/ethon.yaml";
 
 std::string writeTemp(const std::string& name, const std::string& text) {
   const std::string path = testing::TempDir() + name;
@@ -123,21 +96,9 @@ TEST(KiwiDesignCli, ReportOfEthon) {
   EXPECT_NEAR(number(v2.out, "braking_distance"), 4.0 / (2 * a_min), 1e-6);
 }
 
-struct BadInput {
-  const char* name;
-  std::string args;
-  std::string expected;
-};
-
 class KiwiDesignCliBad : public ::testing::TestWithParam<BadInput> {};
 
-TEST_P(KiwiDesignCliBad, ExitTwoWithOneLine) {
-  const CliRun r = run(GetParam().args);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_NE(r.err.find(GetParam().expected), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-}
+TEST_P(KiwiDesignCliBad, ExitTwoWithOneLine) { expectRefusedWithOneLine(GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, KiwiDesignCliBad,

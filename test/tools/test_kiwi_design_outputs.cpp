@@ -1,6 +1,8 @@
 // kiwi_design plot / mesh / sweep as a user runs them: the files exist and are what they
 // claim (valid, non-blank PNGs; closed meshes whose volume is the report's), the sweep's
 // table has the requested rows, and bad input exits 2 with one line.
+#include "cli_test_support.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -16,41 +18,9 @@
 #include <sys/wait.h>
 #include <vector>
 
+using namespace kiwi_cli_test;
+
 namespace {
-
-struct CliRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-CliRun runCommand(const std::string& command_line) {
-  const std::string err_file = testing::TempDir() + "kiwi_design_outputs_stderr.txt";
-  const std::string command = command_line + " 2>" + err_file;
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  return r;
-}
-
-CliRun run(const std::string& args) { return runCommand(std::string(KIWI_DESIGN_BIN) + " " + args); }
-
-const std::string kEthon = std::string(KIWI_SOURCE_DIR) + "/config/ethon.yaml";
-
-double number(const std::string& json, const std::string& key) {
-  const std::regex pattern("\"" + key + "\": (-?[0-9.eE+-]+|null)");
-  std::smatch m;
-  if (!std::regex_search(json, m, pattern)) {
-    ADD_FAILURE() << "no key " << key;
-    return NAN;
-  }
-  return m[1] == "null" ? INFINITY : std::stod(m[1]);
-}
 
 // The JSON object of `name` in the mesh command's summary.
 std::string section(const std::string& json, const std::string& name) {
@@ -261,21 +231,9 @@ TEST(KiwiDesignSweep, AnyNumericKey) {
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 3);
 }
 
-struct BadInput {
-  const char* name;
-  std::string args;
-  std::string expected;
-};
-
 class KiwiDesignOutputsBad : public ::testing::TestWithParam<BadInput> {};
 
-TEST_P(KiwiDesignOutputsBad, ExitTwoWithOneLine) {
-  const CliRun r = run(GetParam().args);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(r.out.empty()) << r.out;
-  EXPECT_NE(r.err.find(GetParam().expected), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-}
+TEST_P(KiwiDesignOutputsBad, ExitTwoWithOneLine) { expectRefusedWithOneLine(GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, KiwiDesignOutputsBad,
