@@ -117,8 +117,9 @@ TEST(RobotParams, UrdfErrorsNameTheUrdfElement) {
     const RobotParamsResult r = mergeRobotParams(edited, flat, "/n/robot", kJoints, "base_link");
     EXPECT_EQ(r.error, c.expected);
   }
-  EXPECT_EQ(mergeRobotParams("<robot", flat, "/n/robot", kJoints, "base_link").error,
-            "robot_description: not a valid URDF (urdfdom could not parse it)");
+  // urdfdom's own reason, captured into the one line.
+  const std::string not_xml = mergeRobotParams("<robot", flat, "/n/robot", kJoints, "base_link").error;
+  EXPECT_EQ(not_xml, "robot_description: not a valid URDF (urdfdom: Failed to read Element name)");
 }
 
 namespace {
