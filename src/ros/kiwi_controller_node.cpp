@@ -155,7 +155,7 @@ class ControllerNode {
     }
     // With mlockall these pages then stay present: the loop's deepest calls do not fault.
     realtime::prefaultStack();
-    realtime::SpinningSchedule schedule(controller_.period_s(), params_.busy_wait_s);
+    master::PeriodicSchedule schedule(controller_.period_s(), params_.busy_wait_s);
     std::uint64_t last_sequence = 0;
     while (running_) {
       const double deadline = schedule.waitNext();

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cstdint>
 #include <ctime>
 
@@ -65,21 +66,38 @@ class MicrosecondHistogram {
   std::atomic<long> max_us_{0};
 };
 
-/// Absolute-deadline periodic wait. A cycle that ends after the next deadline is an
-/// overrun; the schedule then skips the missed deadlines instead of bursting.
+/// Absolute-deadline periodic wait on CLOCK_MONOTONIC. With spin_s > 0 it sleeps until
+/// `spin_s` before the deadline and then polls the clock until the deadline: the kernel's
+/// wake-up latency (timer slack, a busy core finishing its time slice) is absorbed by the
+/// spin instead of making the cycle late, at the price of that much CPU per period
+/// (100 µs at 1 kHz = 10 % of one core). A cycle that ends after the next deadline is an
+/// overrun; the missed deadlines are skipped, not made up in a burst.
 class PeriodicSchedule {
  public:
-  explicit PeriodicSchedule(double period_s) : period_ns_(static_cast<std::int64_t>(period_s * 1e9 + 0.5)) {
+  explicit PeriodicSchedule(double period_s, double spin_s = 0.0)
+      : period_ns_(static_cast<std::int64_t>(period_s * 1e9 + 0.5)),
+        spin_ns_(static_cast<std::int64_t>(spin_s * 1e9 + 0.5)) {
     clock_gettime(CLOCK_MONOTONIC, &next_);
     add(next_, period_ns_);
   }
-  /// Sleeps until the next deadline; returns that deadline in steady seconds.
+
+  /// Waits for the next deadline; returns it in steady seconds.
   double waitNext() {
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr) != 0) {
+    if (spin_ns_ > 0) {
+      timespec wake = next_;
+      add(wake, -spin_ns_);
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, nullptr) == EINTR) {
+      }
+      timespec now;
+      do {
+        clock_gettime(CLOCK_MONOTONIC, &now);
+      } while (less(now, next_));
+    } else {
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr) == EINTR) {
+      }
     }
     const double deadline = static_cast<double>(next_.tv_sec) + 1e-9 * static_cast<double>(next_.tv_nsec);
     add(next_, period_ns_);
-    // Overrun: the following deadline is already past; skip to the next future one.
     timespec now;
     clock_gettime(CLOCK_MONOTONIC, &now);
     while (less(next_, now)) {
@@ -92,17 +110,21 @@ class PeriodicSchedule {
 
  private:
   static void add(timespec& t, std::int64_t ns) {
-    t.tv_nsec += ns % 1000000000;
-    t.tv_sec += ns / 1000000000;
-    if (t.tv_nsec >= 1000000000) {
-      t.tv_nsec -= 1000000000;
-      ++t.tv_sec;
+    std::int64_t total = static_cast<std::int64_t>(t.tv_nsec) + ns;
+    std::int64_t sec = total / 1000000000;
+    total %= 1000000000;
+    if (total < 0) {
+      total += 1000000000;
+      --sec;
     }
+    t.tv_sec += sec;
+    t.tv_nsec = static_cast<long>(total);
   }
   static bool less(const timespec& a, const timespec& b) {
     return a.tv_sec < b.tv_sec || (a.tv_sec == b.tv_sec && a.tv_nsec < b.tv_nsec);
   }
   std::int64_t period_ns_;
+  std::int64_t spin_ns_;
   timespec next_;
   std::atomic<std::uint64_t> overruns_{0};
 };
