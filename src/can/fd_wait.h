@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "kiwi_controller/can/transport.h"
+
 namespace kiwi_controller {
 namespace can {
 namespace detail {
@@ -24,6 +26,12 @@ struct Deadline {
 // Waits until `fd` is readable or the deadline passes; retries on EINTR with the
 // remaining time. A deadline already passed still polls once.
 WaitResult waitReadable(int fd, const Deadline& deadline);
+
+// What a non-blocking receive() does after recv() failed with `recv_errno`: kOk = try the
+// recv again (interrupted, or the socket became readable); kWouldBlock / kTimeout = nothing
+// came in time; kError = the socket failed (*error_errno says why).
+Status afterFailedRecv(int recv_errno, int fd, const Deadline& deadline, std::chrono::microseconds timeout,
+                       int* error_errno);
 
 }  // namespace detail
 }  // namespace can

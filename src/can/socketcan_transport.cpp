@@ -125,20 +125,10 @@ Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseco
     can_frame linux_frame{};
     const ssize_t got = ::recv(socket_fd_, &linux_frame, sizeof(linux_frame), MSG_DONTWAIT);
     if (got < 0) {
-      if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK) {
-        bump(counters_.receive_errors);
-        counters_.last_errno.store(errno, std::memory_order_relaxed);
-        return Status::kError;
-      }
-      const detail::WaitResult waited = detail::waitReadable(socket_fd_, deadline);
-      if (waited == detail::WaitResult::kReadable) continue;
-      if (waited == detail::WaitResult::kError) {
-        bump(counters_.receive_errors);
-        counters_.last_errno.store(errno, std::memory_order_relaxed);
-        return Status::kError;
-      }
-      return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+      int error_errno = 0;
+      const Status status = detail::afterFailedRecv(errno, socket_fd_, deadline, timeout, &error_errno);
+      if (status == Status::kOk) continue;
+      return status == Status::kError ? countReceiveErrno(error_errno) : status;
     }
     if (got != static_cast<ssize_t>(sizeof(linux_frame)) || linux_frame.len > CAN_MAX_DLEN) {
       bump(counters_.malformed_dropped);

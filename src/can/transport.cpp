@@ -74,6 +74,12 @@ Transport::~Transport() = default;
 
 TransportStats Transport::stats() const { return snapshotCounters(); }
 
+Status Transport::countReceiveErrno(int errno_value) {
+  bump(counters_.receive_errors);
+  counters_.last_errno.store(errno_value, std::memory_order_relaxed);
+  return Status::kError;
+}
+
 Status Transport::countSendErrno(int errno_value) {
   bump(counters_.send_errors);
   if (errno_value == ENOBUFS) {
@@ -123,6 +129,22 @@ std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::
 }
 
 namespace detail {
+
+Status afterFailedRecv(int recv_errno, int fd, const Deadline& deadline, std::chrono::microseconds timeout,
+                       int* error_errno) {
+  if (recv_errno == EINTR) return Status::kOk;
+  if (recv_errno != EAGAIN && recv_errno != EWOULDBLOCK) {
+    *error_errno = recv_errno;
+    return Status::kError;
+  }
+  const WaitResult waited = waitReadable(fd, deadline);
+  if (waited == WaitResult::kReadable) return Status::kOk;
+  if (waited == WaitResult::kError) {
+    *error_errno = errno;
+    return Status::kError;
+  }
+  return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+}
 
 WaitResult waitReadable(int fd, const Deadline& deadline) {
   pollfd descriptor{fd, POLLIN, 0};

@@ -245,20 +245,10 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
   for (;;) {
     const ssize_t got = ::recv(socket_fd_, bytes, sizeof(bytes), MSG_DONTWAIT | MSG_TRUNC);
     if (got < 0) {
-      if (errno == EINTR) continue;
-      if (errno != EAGAIN && errno != EWOULDBLOCK) {
-        bump(counters_.receive_errors);
-        counters_.last_errno.store(errno, std::memory_order_relaxed);
-        return Status::kError;
-      }
-      const detail::WaitResult waited = detail::waitReadable(socket_fd_, deadline);
-      if (waited == detail::WaitResult::kReadable) continue;
-      if (waited == detail::WaitResult::kError) {
-        bump(counters_.receive_errors);
-        counters_.last_errno.store(errno, std::memory_order_relaxed);
-        return Status::kError;
-      }
-      return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+      int error_errno = 0;
+      const Status status = detail::afterFailedRecv(errno, socket_fd_, deadline, timeout, &error_errno);
+      if (status == Status::kOk) continue;
+      return status == Status::kError ? countReceiveErrno(error_errno) : status;
     }
     udp_wire::Datagram datagram;
     if (udp_wire::decode(bytes, static_cast<std::size_t>(got), &datagram) != udp_wire::DecodeResult::kOk) {

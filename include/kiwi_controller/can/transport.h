@@ -111,6 +111,8 @@ class Transport {
   static void bump(std::atomic<uint64_t>& counter) { counter.fetch_add(1, std::memory_order_relaxed); }
   // Counts a failed send and returns the status that describes `errno_value`.
   Status countSendErrno(int errno_value);
+  // Counts a failed receive (errno_value kept for stats()) and returns kError.
+  Status countReceiveErrno(int errno_value);
   TransportStats snapshotCounters() const;
 
   Counters counters_;
