@@ -12,6 +12,9 @@
 
 /* The current loop divides by the bus voltage; never by less than this. */
 #define KIWI_MIN_COMPENSATION_BUS_V 1.0f
+/* Back-EMF speed low-pass: long against the current loop's transients (L/R ~ 1 ms),
+ * short against the quick-stop ramp. */
+#define KIWI_EMF_FILTER_TAU_S 0.005f
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 static float absf(float x) { return x < 0.0f ? -x : x; }
@@ -58,6 +61,13 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   c->quick_stop_decel_rad_s2 = 2000.0f;
   c->interpolate_velocity_target = true;
 
+  /* The loop can still stop the motor after these; not after over-current or a bus
+   * voltage fault, where the power stage itself is in doubt. */
+  c->quick_stop_fault_mask = KIWI_FAULT_ENCODER | KIWI_FAULT_CAN_TIMEOUT | KIWI_FAULT_FOLLOWING_ERROR;
+  c->motor_resistance_ohm = 1.0f;
+  c->motor_kphi_V_s_per_rad = 0.03f;
+  c->fault_reaction_hold_ms = 200u;
+
   c->position_gains.type = KIWI_SERVO_CTRL_P;
   c->position_gains.kp = 40.0f; /* rad/s per rad */
   c->position_gains.ki = 0.0f;
@@ -101,12 +111,24 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
       !(c->quick_stop_decel_rad_s2 > 0.0f) || c->following_error_limit_inc == 0u ||
       c->following_error_limit_inc > 0x7FFFFFFFu)
     return KIWI_SERVO_ERR_CONFIG;
+  /* over-current opens the bridge in the PWM tick, before any reaction could run */
+  if ((c->quick_stop_fault_mask & ~KIWI_FAULT_ALL) != 0u ||
+      (c->quick_stop_fault_mask & KIWI_FAULT_OVERCURRENT) != 0u ||
+      !(c->motor_resistance_ohm >= 0.0f) || !(c->motor_kphi_V_s_per_rad >= 0.0f) ||
+      c->fault_reaction_hold_ms > 60000u)
+    return KIWI_SERVO_ERR_CONFIG;
   return KIWI_SERVO_OK;
 }
 
 /* ---- Small helpers ------------------------------------------------------- */
 
 static uint32_t now_us(const kiwi_servo_t *ctx) { return ctx->hal.now_us(ctx->hal.user); }
+
+/* The speed the loops act on and TPDO1 reports: the encoder's, or the back-EMF's once the
+ * encoder failed. */
+static float measured_velocity_rad_s(const kiwi_servo_t *ctx) {
+  return (ctx->fault_bits & KIWI_FAULT_ENCODER) ? ctx->emf_velocity_rad_s : ctx->velocity_estimate_rad_s;
+}
 
 static void transmit(kiwi_servo_t *ctx, const kiwi_can_frame_t *f) {
   if (!ctx->hal.can_transmit(ctx->hal.user, f)) ctx->tx_dropped++;
@@ -228,11 +250,30 @@ uint8_t kiwi_servo_error_register(uint16_t fault_bits) {
   return reg;
 }
 
+static bool emf_estimate_available(const kiwi_servo_t *ctx) {
+  return ctx->config.motor_resistance_ohm > 0.0f && ctx->config.motor_kphi_V_s_per_rad > 0.0f;
+}
+
+/* Can the loop still bring the motor to standstill after this fault? */
+static bool fault_allows_ramp(const kiwi_servo_t *ctx, uint16_t bit) {
+  if ((ctx->config.quick_stop_fault_mask & bit) == 0u) return false;
+  return bit != KIWI_FAULT_ENCODER || emf_estimate_available(ctx);
+}
+
+/* Transition 13 (-> Fault reaction active). The reaction is the quick-stop ramp while the
+ * power stage drives and every latched fault allows it; otherwise the bridge opens now. */
 static void latch_fault(kiwi_servo_t *ctx, uint16_t bit) {
+  const bool ramping = ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && ctx->power_enabled;
+  const bool may_ramp = ctx->power_enabled && fault_allows_ramp(ctx, bit) &&
+                        (ramping || state_drives_motor(ctx->drive_state));
   if (ctx->fault_bits & bit) return;
   ctx->fault_bits = (uint16_t)(ctx->fault_bits | bit);
-  power_off(ctx);
   ctx->hal.set_fault_line(ctx->hal.user, true);
+  if (!may_ramp) {
+    power_off(ctx);
+  } else if (!ramping) {
+    ctx->reaction_hold_ticks = 0u;
+  }
   if (ctx->drive_state != KIWI_CO402_FAULT) ctx->drive_state = KIWI_CO402_FAULT_REACTION_ACTIVE;
   send_emcy(ctx, kiwi_servo_emcy_code(bit));
 }
@@ -295,6 +336,8 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->position_inc = 0u;
   ctx->estimator_offset_rad = 0.0f;
   ctx->velocity_estimate_rad_s = 0.0f;
+  ctx->emf_velocity_rad_s = 0.0f;
+  ctx->reaction_hold_ticks = 0u;
   pid_reset(&ctx->velocity_pid, 0.0f);
   pid_reset(&ctx->position_pid, 0.0f);
   ctx->current_integral_V = 0.0f;
@@ -421,7 +464,7 @@ static void handle_sync(kiwi_servo_t *ctx) {
   kiwi_can_frame_t f;
   kiwi_co_tpdo1_t t1;
   t1.position_actual_inc = kiwi_co_u32_to_i32(ctx->position_inc);
-  t1.velocity_actual_drad_s = kiwi_co_round_sat_i16(ctx->velocity_estimate_rad_s * 10.0f);
+  t1.velocity_actual_drad_s = kiwi_co_round_sat_i16(measured_velocity_rad_s(ctx) * 10.0f);
   t1.statusword = kiwi_servo_statusword(ctx);
   if (kiwi_co_tpdo1_encode(&f, ctx->config.node_id, &t1) == KIWI_CO_OK) transmit(ctx, &f);
 
@@ -535,17 +578,36 @@ static void update_encoder(kiwi_servo_t *ctx) {
   ctx->velocity_estimate_rad_s += bw * bw * error_rad * dt;
 }
 
+/* Back-EMF speed (V - R*I) / kphi from the last PWM period's voltage and current,
+ * low-passed: the motor's speed without the encoder. */
+static void update_emf_velocity(kiwi_servo_t *ctx) {
+  const kiwi_servo_config_t *c = &ctx->config;
+  float raw_rad_s, alpha;
+  if (!emf_estimate_available(ctx)) return;
+  if (!ctx->power_enabled) {
+    ctx->emf_velocity_rad_s = ctx->velocity_estimate_rad_s;  /* no voltage to read */
+    return;
+  }
+  raw_rad_s = (ctx->motor_voltage_command_V - c->motor_resistance_ohm * ctx->current_measured_A) /
+              c->motor_kphi_V_s_per_rad;
+  alpha = clampf(ctx->control_dt_s / KIWI_EMF_FILTER_TAU_S, 0.0f, 1.0f);
+  ctx->emf_velocity_rad_s += alpha * (raw_rad_s - ctx->emf_velocity_rad_s);
+}
+
+static float ramp_to_zero(float reference, float step) {
+  return reference > step ? reference - step : (reference < -step ? reference + step : 0.0f);
+}
+
 static void run_loops(kiwi_servo_t *ctx) {
   const kiwi_servo_config_t *c = &ctx->config;
   const float dt = ctx->control_dt_s;
-  const float omega = ctx->velocity_estimate_rad_s;
+  const float omega = measured_velocity_rad_s(ctx);
   float reference, current_A;
   bool saturated = false;
 
-  if (ctx->drive_state == KIWI_CO402_QUICK_STOP_ACTIVE) {
-    const float step = c->quick_stop_decel_rad_s2 * dt;
-    reference = ctx->velocity_reference_rad_s;
-    reference = reference > step ? reference - step : (reference < -step ? reference + step : 0.0f);
+  if (ctx->drive_state == KIWI_CO402_QUICK_STOP_ACTIVE ||
+      ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) {
+    reference = ramp_to_zero(ctx->velocity_reference_rad_s, c->quick_stop_decel_rad_s2 * dt);
   } else if (ctx->mode_of_operation == KIWI_CO_MODE_CSP) {
     const int32_t error_inc = position_error_inc(ctx);
     bool pos_saturated;
@@ -585,10 +647,12 @@ void kiwi_servo_control_tick(kiwi_servo_t *ctx) {
   c = &ctx->config;
   now = now_us(ctx);
 
-  /* transition 14: the reaction (power off) was done when the fault latched */
-  if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) ctx->drive_state = KIWI_CO402_FAULT;
+  /* transition 14 once the reaction is done: at once when it was "bridge off" */
+  if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && !ctx->power_enabled)
+    ctx->drive_state = KIWI_CO402_FAULT;
 
   update_encoder(ctx);
+  update_emf_velocity(ctx);
   if (ctx->overcurrent_tripped) latch_fault(ctx, KIWI_FAULT_OVERCURRENT);
   if (ctx->encoder_cause_present) latch_fault(ctx, KIWI_FAULT_ENCODER);
   if (ctx->bus_voltage_filtered_V < c->undervoltage_V) latch_fault(ctx, KIWI_FAULT_UNDERVOLTAGE);
@@ -600,12 +664,17 @@ void kiwi_servo_control_tick(kiwi_servo_t *ctx) {
     latch_fault(ctx, KIWI_FAULT_CAN_TIMEOUT);
   }
 
-  if (state_drives_motor(ctx->drive_state) && ctx->power_enabled) {
+  if ((state_drives_motor(ctx->drive_state) || ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) &&
+      ctx->power_enabled) {
     run_loops(ctx);
+    if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && ctx->velocity_reference_rad_s == 0.0f &&
+        ++ctx->reaction_hold_ticks >= c->fault_reaction_hold_ms * c->control_rate_Hz / 1000u) {
+      power_off(ctx);  /* the reaction is done: transition 14 in the next tick */
+    }
   } else {
     ctx->current_reference_A = 0.0f;
     ctx->current_limit_active = false;
-    ctx->velocity_reference_rad_s = ctx->velocity_estimate_rad_s;
+    ctx->velocity_reference_rad_s = measured_velocity_rad_s(ctx);
   }
 
   if (c->heartbeat_period_ms != 0u &&
@@ -647,7 +716,7 @@ int32_t kiwi_servo_position_inc(const kiwi_servo_t *ctx) {
 }
 
 float kiwi_servo_velocity_rad_s(const kiwi_servo_t *ctx) {
-  return ctx ? ctx->velocity_estimate_rad_s : 0.0f;
+  return ctx ? measured_velocity_rad_s(ctx) : 0.0f;
 }
 
 float kiwi_servo_current_reference_A(const kiwi_servo_t *ctx) {

@@ -2,6 +2,7 @@
 // content), reset refused while the cause persists and accepted after.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim_amplifier.h"
@@ -19,6 +20,9 @@ struct EmcyCheck {
 class FaultTest : public ::testing::Test {
  protected:
   void SetUp() override {
+    // These tests check detection, EMCY and reset with the immediate reaction (bridge off);
+    // the quick-stop reaction of the default configuration is tested further down.
+    a.config.quick_stop_fault_mask = 0u;
     ASSERT_EQ(a.init(), KIWI_SERVO_OK);
     a.enable();
     a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION, 10000);  // 10 rad/s
@@ -350,4 +354,136 @@ TEST_F(FaultTest, FaultSurvivesNmtResetNode) {
   a.tx.clear();
   fault_reset();
   expect_reset_accepted();
+}
+
+// ---- The fault reaction of the default configuration: quick-stop ramp, hold, bridge off ----
+
+namespace {
+
+class FaultReactionTest : public ::testing::Test {
+ protected:
+  static constexpr float kDecel_rad_s2 = 2000.0f;  // the default quick-stop ramp
+  static constexpr double kSpeed_rad_s = 200.0;
+  static constexpr int32_t kSpeed_mrad_s = 200000;
+
+  void SetUp() override {
+    ASSERT_EQ(a.config.quick_stop_decel_rad_s2, kDecel_rad_s2);
+    ASSERT_EQ(a.config.fault_reaction_hold_ms, 200u);
+    ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+    a.enable();
+    a.stream(0.5, KIWI_CW_CMD_ENABLE_OPERATION, kSpeed_mrad_s);
+    ASSERT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s, 2.0);
+    a.tx.clear();
+  }
+
+  // Runs control ticks until the drive is in Fault (at most `limit_s`); returns the time.
+  double run_until_fault(double limit_s) {
+    const int n = static_cast<int>(limit_s * a.config.control_rate_Hz);
+    for (int k = 0; k < n; ++k) {
+      if (kiwi_servo_drive_state(&a.servo) == KIWI_CO402_FAULT) return k / double(a.config.control_rate_Hz);
+      a.run_control_ticks(1);
+    }
+    return -1.0;
+  }
+
+  SimAmplifier a{1};
+};
+
+}  // namespace
+
+TEST_F(FaultReactionTest, ReferenceTimeoutRampsToStandstillHoldsThenOpens) {
+  a.run_control_ticks(101);  // watchdog 100 ms after the last RPDO
+  ASSERT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_CAN_TIMEOUT);
+  EXPECT_EQ(a.frames_with_id(0x081).size(), 1u);  // the EMCY at once, not after the ramp
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_TRUE(a.bridge_enabled);
+  EXPECT_TRUE(a.fault_line);
+  EXPECT_EQ(a.statusword_via_can() & 0x4F, 0x0F);
+  // The ramp: 200 rad/s at 2000 rad/s^2 = 0.1 s; halfway the motor is near 100 rad/s
+  // (the PI without acceleration feed-forward lags by ~5 ms).
+  a.run_control_ticks(50);
+  EXPECT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.05, 15.0);
+  // Held at standstill: the integrator's braking current undershoots a little (< 10 % of
+  // the start speed) and settles well inside the 200 ms hold.
+  double reverse_peak = 0.0;
+  for (int k = 0; k < 50 + 150; ++k) {
+    a.run_control_ticks(1);
+    reverse_peak = std::max(reverse_peak, -a.motor.omega_rad_s);
+  }
+  EXPECT_LT(reverse_peak, 0.1 * kSpeed_rad_s);
+  EXPECT_LT(std::fabs(a.motor.omega_rad_s), 2.0);
+  EXPECT_TRUE(a.bridge_enabled);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  // Fault (bridge off) once the ramp has been at zero for the 200 ms hold.
+  const double t = run_until_fault(1.0);
+  ASSERT_GE(t, 0.0);
+  EXPECT_NEAR(0.25 + t, 0.1 + 0.2, 0.003);
+  EXPECT_FALSE(a.bridge_enabled);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_CAN_TIMEOUT);
+}
+
+TEST_F(FaultReactionTest, EncoderFaultRampsOnTheBackEmfSpeed) {
+  a.encoder_ok = false;
+  a.run_control_ticks(1);
+  ASSERT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_ENCODER);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_TRUE(a.bridge_enabled);
+  // The reported speed is now (V - R I) / kphi through its 5 ms low-pass: it trails the
+  // motor by the ramp times ~5 ms (10 rad/s here).
+  a.run_control_ticks(40);
+  EXPECT_NEAR(kiwi_servo_velocity_rad_s(&a.servo), a.motor.omega_rad_s, 12.0);
+  EXPECT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.041, 15.0);
+  double reverse_peak = 0.0;
+  for (int k = 0; k < 60 + 150; ++k) {
+    a.run_control_ticks(1);
+    reverse_peak = std::max(reverse_peak, -a.motor.omega_rad_s);
+  }
+  EXPECT_LT(reverse_peak, 0.1 * kSpeed_rad_s);
+  EXPECT_LT(std::fabs(a.motor.omega_rad_s), 3.0);  // standstill without an encoder
+  const double t = run_until_fault(1.0);
+  ASSERT_GE(t, 0.0);
+  EXPECT_NEAR(0.251 + t, 0.1 + 0.2, 0.005);
+  EXPECT_FALSE(a.bridge_enabled);
+}
+
+TEST(FaultReaction, EncoderFaultWithoutMotorDataOpensAtOnce) {
+  SimAmplifier a(1);
+  a.config.motor_resistance_ohm = 0.0f;  // no back-EMF estimate
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  a.enable();
+  a.stream(0.2, KIWI_CW_CMD_ENABLE_OPERATION, 100000);
+  a.encoder_ok = false;
+  a.run_control_ticks(1);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_ENCODER);
+  EXPECT_FALSE(a.bridge_enabled);
+  a.run_control_ticks(1);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT);
+}
+
+TEST_F(FaultReactionTest, OvercurrentDuringTheRampOpensAtOnce) {
+  a.run_control_ticks(101);
+  ASSERT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  a.current_sensor_override = true;
+  a.current_override_A = 9.0f;  // trip at 8 A
+  a.pwm_period();
+  EXPECT_FALSE(a.bridge_enabled);
+  a.run_control_ticks(2);
+  EXPECT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_CAN_TIMEOUT | KIWI_FAULT_OVERCURRENT);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT);
+  EXPECT_FALSE(a.bridge_enabled);
+}
+
+TEST(FaultReaction, ConfigRefusesAReactionThePowerStageCannotRun) {
+  const uint16_t bad_masks[] = {KIWI_FAULT_OVERCURRENT, 0x40u};
+  for (uint16_t mask : bad_masks) {
+    SimAmplifier a(1);
+    a.config.quick_stop_fault_mask = mask;
+    EXPECT_EQ(a.init(), KIWI_SERVO_ERR_CONFIG) << "mask " << mask;
+  }
+  SimAmplifier b(1);
+  b.config.motor_kphi_V_s_per_rad = -0.03f;
+  EXPECT_EQ(b.init(), KIWI_SERVO_ERR_CONFIG);
+  SimAmplifier c(1);
+  c.config.quick_stop_fault_mask = KIWI_FAULT_UNDERVOLTAGE;  // a legal choice
+  EXPECT_EQ(c.init(), KIWI_SERVO_OK);
 }

@@ -46,6 +46,11 @@ add_executable(kiwi_amplifier_stack ${PROJECT_SOURCE_DIR}/test/node/amplifier_st
 target_include_directories(kiwi_amplifier_stack PRIVATE ${PROJECT_SOURCE_DIR}/firmware/test)
 target_link_libraries(kiwi_amplifier_stack kiwi_firmware kiwi_can Threads::Threads)
 
+# The platform's floor for the loop's start jitter: the node's schedule with no work
+# (test/node/loop_floor.cpp; benchmark.sh --floor runs it beside the same bus traffic).
+add_executable(kiwi_loop_floor ${PROJECT_SOURCE_DIR}/test/node/loop_floor.cpp)
+target_link_libraries(kiwi_loop_floor kiwi_master)
+
 install(TARGETS kiwi_controller_node kiwi_master kiwi_node_params
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

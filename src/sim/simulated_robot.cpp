@@ -1,6 +1,7 @@
 #include "kiwi_controller/sim/simulated_robot.hpp"
 
 #include "kiwi_controller/sim/bus_master.hpp"
+#include "kiwi_controller/core/design_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -44,6 +45,21 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   c.velocity_gains.kd = 0.0f;
   c.velocity_limit_rad_s = static_cast<float>(1.2 * no_load_rad_s);
   c.following_error_limit_inc = params.encoder_counts_per_rev;
+  // Commissioned fault reaction (docs/faults.md): each wheel ramps its rim at the robot's
+  // smallest braking deceleration a_min (the ξ = 0 section's shortest ray, eq. 56), the
+  // most any direction of the floor allows, and holds standstill for as long as the robot
+  // needs to stop from its top rim speed at a_min before the bridge opens. The back-EMF
+  // estimate uses the motor's own R and kφ.
+  const double a_min_mps2 = extremeAccelerations(model).min_mps2;
+  const WheelParams& w = model.params.wheels[wheel];
+  double top_rim_speed_mps = 0.0;
+  for (const WheelParams& each : model.params.wheels) top_rim_speed_mps = std::max(top_rim_speed_mps, each.max_rim_speed_mps);
+  if (a_min_mps2 > 0.0) {
+    c.quick_stop_decel_rad_s2 = static_cast<float>(a_min_mps2 / w.radius_m * motor.gear_ratio);
+    c.fault_reaction_hold_ms = static_cast<std::uint32_t>(std::ceil(1000.0 * top_rim_speed_mps / a_min_mps2)) + 100u;
+  }
+  c.motor_resistance_ohm = static_cast<float>(motor.armature_resistance_ohm);
+  c.motor_kphi_V_s_per_rad = static_cast<float>(motor.speed_constant_Vs_per_rad);
   return c;
 }
 

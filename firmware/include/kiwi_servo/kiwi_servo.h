@@ -109,12 +109,25 @@ typedef struct kiwi_servo_config {
   kiwi_servo_pid_gains_t velocity_gains;
   float velocity_ff_A_per_rad_s;   /* feed-forward of the velocity reference */
   float velocity_limit_rad_s;      /* reference clamp */
-  float quick_stop_decel_rad_s2;   /* ramp used in Quick stop active */
+  float quick_stop_decel_rad_s2;   /* ramp of Quick stop active and of the fault reaction */
   /* csv: ramp from the present reference to each new target over the measured RPDO
    * period instead of stepping. A master that sends targets at 100 Hz to a 1 kHz loop
    * otherwise makes a staircase whose steps the PI answers with acceleration peaks of
    * several times the commanded mean (enough to slip a wheel). */
   bool interpolate_velocity_target;
+
+  /* Fault reaction (CiA 402 Fault reaction active; 0x605E = 2, quick-stop ramp): a fault
+   * in quick_stop_fault_mask keeps the power stage and ramps the wheel to standstill
+   * before the bridge opens, so a robot whose other wheels brake is not left rolling on
+   * this one. Any other fault (over-current, bus voltage) opens the bridge at once. */
+  uint16_t quick_stop_fault_mask;  /* KIWI_FAULT_* bits; 0 = always open at once */
+  /* Standstill is held this long after the ramp reaches zero, then the bridge opens: the
+   * other wheels may still be braking, and their forces would otherwise roll this one. */
+  uint32_t fault_reaction_hold_ms;
+  /* After an encoder fault the ramp runs on the back-EMF speed w = (V - R*I) / kphi.
+   * 0 for either = no such estimate: an encoder fault then opens the bridge at once. */
+  float motor_resistance_ohm;
+  float motor_kphi_V_s_per_rad;
 
   /* Position loop (rad -> rad/s), csp only */
   kiwi_servo_pid_gains_t position_gains;
@@ -159,6 +172,8 @@ typedef struct kiwi_servo {
   uint16_t fault_bits;             /* latched KIWI_FAULT_* */
   bool encoder_cause_present;      /* jump or HAL error in the last control tick */
   bool rpdo_link_alive;            /* two RPDOs within the timeout */
+  uint32_t reaction_hold_ticks;    /* Fault reaction active: ticks with the ramp at zero */
+  float emf_velocity_rad_s;        /* back-EMF speed estimate, low-passed */
 
   /* Measurements */
   uint32_t encoder_last_counts;
