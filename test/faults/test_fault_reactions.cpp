@@ -4,6 +4,9 @@
 // master's bus state and fault bits, which the node publishes), and the recovery.
 #include "fault_rig.hpp"
 
+#include <algorithm>
+#include <cstdio>
+
 using namespace kiwi_faults;
 using kiwi_controller::master::BusState;
 using kiwi_controller::master::DriveMode;
@@ -17,8 +20,18 @@ const Twist kCruise(0.5, 0.0, 0.0);  // 0.5 m/s forward
 constexpr double kStopMargin_m = 0.03;
 // With a faulted amplifier (bridge open) only two wheels brake, but the limiter's
 // acceleration space assumes three: the measured stops took up to 2.46 × the core's
-// distance (encoder fault on wheel 3 while translating and turning). Bound: 3 ×.
+// distance (encoder fault on wheel 3 while translating and turning). Bound: 3 ×. The RPDO
+// watchdog's reaction is the firmware's quick-stop ramp on every wheel: held to 1 ×.
 constexpr double kFaultStopFactor = 3.0;
+
+// The firmware's commissioned fault reaction on `wheel` (SimulatedRobot::amplifierConfigFor):
+// ramp from `rim_speed_mps` at a_min, then the hold. Seconds.
+double reactionDuration_s(const FaultRig& rig, int wheel, double rim_speed_mps) {
+  const kiwi_servo_config_t& c = rig.robot_->amplifierConfig(wheel);
+  const WheelParams& w = rig.model_.params.wheels[wheel];
+  const double decel_mps2 = c.quick_stop_decel_rad_s2 * w.radius_m / rig.model_.params.motor.gear_ratio;
+  return std::abs(rim_speed_mps) / decel_mps2 + 1e-3 * c.fault_reaction_hold_ms;
+}
 
 // Drives at kCruise, then waits until the robot is at rest after `trigger` (which
 // starts the fault); returns the distance travelled from the trigger to rest.
@@ -182,6 +195,10 @@ TEST(FaultReactions, BusOffIsAFaultTheWatchdogStopsTheDrivesAndTheyRecover) {
   FaultRig rig;
   rig.startDriving(kCruise, 2.0);
   const double t0 = rig.now();
+  const double v0 = rig.speed();
+  const Eigen::Vector2d from = rig.position();
+  double reaction_s = 0.0;
+  for (int i = 0; i < 3; ++i) reaction_s = std::max(reaction_s, reactionDuration_s(rig, i, rig.master_.wheel(i).rim_speed_mps));
   rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
   rig.faulty_.setBusOff(true);
   const double t_fault = rig.runUntil([&] { return rig.master_.transportFault() & master::kTransportBusOff; }, 1.0);
@@ -191,14 +208,27 @@ TEST(FaultReactions, BusOffIsAFaultTheWatchdogStopsTheDrivesAndTheyRecover) {
   std::string why;
   rig.master_.describeFault(why);
   EXPECT_EQ(why, "CAN transport: bus-off");
-  // The master cannot reach the drives: their RPDO watchdog (100 ms) opens the bridges.
+  // The master cannot reach the drives: their RPDO watchdog (100 ms) starts the fault
+  // reaction, each wheel ramps to standstill at a_min and holds, and the robot stops
+  // (before the reaction it kept the last references for the 100 ms).
   rig.run(0.1 + 2e-3);
-  for (int i = 0; i < 3; ++i) EXPECT_FALSE(rig.robot_->motor(i).bridge_enabled) << "wheel " << i + 1;
-  // Nothing brakes now: the robot coasts (no rolling resistance in the simulator; the
-  // firmware's watchdog reaction is "bridges open", docs/faults.md). It never speeds up.
-  const double coast_speed = rig.speed();
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(kiwi_servo_drive_state(&rig.robot_->amplifier(i)), KIWI_CO402_FAULT_REACTION_ACTIVE) << "wheel " << i + 1;
+    EXPECT_TRUE(rig.robot_->motor(i).bridge_enabled) << "wheel " << i + 1;
+  }
+  ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
+  const double d = (rig.position() - from).norm();
+  EXPECT_LE(d, v0 * (0.1 + FaultRig::kPeriod_s) + rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  std::printf("bus-off: v0 %.3f m/s, stop %.3f m (braking distance %.3f m)\n", v0, d, rig.brakingDistance(v0));
+  // After the hold every bridge opens (Fault); the robot stays at rest.
+  const double t_open = rig.runUntil([&] {
+    for (int i = 0; i < 3; ++i) if (rig.robot_->motor(i).bridge_enabled) return false;
+    return true;
+  }, reaction_s + 1.0);
+  ASSERT_GT(t_open, 0.0);
+  EXPECT_LE(t_open - t0, FaultRig::kPeriod_s + 0.1 + reaction_s + 2e-3);
   rig.run(0.2);
-  EXPECT_LE(rig.speed(), coast_speed + 1e-3);
+  EXPECT_TRUE(rig.atRest());
   rig.faulty_.setBusOff(false);  // CAN_ERR_RESTARTED
   const double t1 = rig.now();
   const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
