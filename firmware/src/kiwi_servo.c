@@ -12,9 +12,9 @@
 
 /* The current loop divides by the bus voltage; never by less than this. */
 #define KIWI_MIN_COMPENSATION_BUS_V 1.0f
-/* Back-EMF speed low-pass: long against the current loop's transients (L/R ~ 1 ms),
- * short against the quick-stop ramp. */
-#define KIWI_EMF_FILTER_TAU_S 0.005f
+/* Back-EMF speed low-pass: it smooths the PWM-rate samples; with the L*dI/dt term in the
+ * estimate it can stay short against the velocity loop (its lag is decel * tau). */
+#define KIWI_EMF_FILTER_TAU_S 0.002f
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 static float absf(float x) { return x < 0.0f ? -x : x; }
@@ -66,6 +66,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   c->quick_stop_fault_mask = KIWI_FAULT_ENCODER | KIWI_FAULT_CAN_TIMEOUT | KIWI_FAULT_FOLLOWING_ERROR;
   c->motor_resistance_ohm = 1.0f;
   c->motor_kphi_V_s_per_rad = 0.03f;
+  c->motor_inductance_H = 0.2e-3f;
   c->fault_reaction_hold_ms = 200u;
 
   c->position_gains.type = KIWI_SERVO_CTRL_P;
@@ -115,6 +116,7 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
   if ((c->quick_stop_fault_mask & ~KIWI_FAULT_ALL) != 0u ||
       (c->quick_stop_fault_mask & KIWI_FAULT_OVERCURRENT) != 0u ||
       !(c->motor_resistance_ohm >= 0.0f) || !(c->motor_kphi_V_s_per_rad >= 0.0f) ||
+      !(c->motor_inductance_H >= 0.0f) ||
       c->fault_reaction_hold_ms > 60000u)
     return KIWI_SERVO_ERR_CONFIG;
   return KIWI_SERVO_OK;
@@ -337,6 +339,7 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->estimator_offset_rad = 0.0f;
   ctx->velocity_estimate_rad_s = 0.0f;
   ctx->emf_velocity_rad_s = 0.0f;
+  ctx->emf_previous_current_A = 0.0f;
   ctx->reaction_hold_ticks = 0u;
   pid_reset(&ctx->velocity_pid, 0.0f);
   pid_reset(&ctx->position_pid, 0.0f);
@@ -504,6 +507,27 @@ void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame) {
 
 /* ---- Current loop (PWM rate) ---------------------------------------------- */
 
+/* Back-EMF speed w = (V - R*I - L*dI/dt) / kphi at the PWM rate: the voltage the bridge
+ * applied over the last period, that period's mean current and its change. Without the
+ * L*dI/dt term every step of the current reference shows as a speed step (6 V/A of current
+ * gain / kphi), which the velocity PI answers with a larger step: a limit cycle. */
+static void update_emf_velocity(kiwi_servo_t *ctx, float current_A) {
+  const kiwi_servo_config_t *c = &ctx->config;
+  const float previous_A = ctx->emf_previous_current_A;
+  float raw_rad_s;
+  ctx->emf_previous_current_A = current_A;
+  if (!emf_estimate_available(ctx)) return;
+  if (!ctx->power_enabled || ctx->overcurrent_tripped) {
+    ctx->emf_velocity_rad_s = ctx->velocity_estimate_rad_s; /* no voltage to read */
+    return;
+  }
+  raw_rad_s = (ctx->motor_voltage_command_V - c->motor_resistance_ohm * 0.5f * (current_A + previous_A) -
+               c->motor_inductance_H * (current_A - previous_A) / ctx->pwm_dt_s) /
+              c->motor_kphi_V_s_per_rad;
+  ctx->emf_velocity_rad_s +=
+      clampf(ctx->pwm_dt_s / KIWI_EMF_FILTER_TAU_S, 0.0f, 1.0f) * (raw_rad_s - ctx->emf_velocity_rad_s);
+}
+
 void kiwi_servo_pwm_tick(kiwi_servo_t *ctx) {
   const kiwi_servo_config_t *c;
   float current_A, bus_V, alpha, bus_used_V, voltage_limit_V, error_A, voltage_V, duty_diff;
@@ -522,6 +546,7 @@ void kiwi_servo_pwm_tick(kiwi_servo_t *ctx) {
     ctx->overcurrent_tripped = true;
     ctx->hal.set_bridge_enabled(ctx->hal.user, false);
   }
+  update_emf_velocity(ctx, current_A);
   if (!ctx->power_enabled || ctx->overcurrent_tripped) {
     ctx->current_integral_V = 0.0f;
     ctx->motor_voltage_command_V = 0.0f;
@@ -578,24 +603,32 @@ static void update_encoder(kiwi_servo_t *ctx) {
   ctx->velocity_estimate_rad_s += bw * bw * error_rad * dt;
 }
 
-/* Back-EMF speed (V - R*I) / kphi from the last PWM period's voltage and current,
- * low-passed: the motor's speed without the encoder. */
-static void update_emf_velocity(kiwi_servo_t *ctx) {
-  const kiwi_servo_config_t *c = &ctx->config;
-  float raw_rad_s, alpha;
-  if (!emf_estimate_available(ctx)) return;
-  if (!ctx->power_enabled) {
-    ctx->emf_velocity_rad_s = ctx->velocity_estimate_rad_s;  /* no voltage to read */
-    return;
-  }
-  raw_rad_s = (ctx->motor_voltage_command_V - c->motor_resistance_ohm * ctx->current_measured_A) /
-              c->motor_kphi_V_s_per_rad;
-  alpha = clampf(ctx->control_dt_s / KIWI_EMF_FILTER_TAU_S, 0.0f, 1.0f);
-  ctx->emf_velocity_rad_s += alpha * (raw_rad_s - ctx->emf_velocity_rad_s);
-}
-
 static float ramp_to_zero(float reference, float step) {
   return reference > step ? reference - step : (reference < -step ? reference + step : 0.0f);
+}
+
+/* csv: the master's target, ramped over the measured RPDO period when configured. Counted
+ * in ticks since the target came, whatever the interrupt's phase: a 1 kHz master to a
+ * 1 kHz loop steps as before, a 100 Hz one ramps over ten ticks. */
+static float csv_target_reference(kiwi_servo_t *ctx) {
+  float elapsed_s, fraction;
+  if (!ctx->config.interpolate_velocity_target || !(ctx->target_period_s > 0.0f)) return ctx->target_velocity_rad_s;
+  if (ctx->target_ticks < 0xFFFFu) ctx->target_ticks++;
+  elapsed_s = (float)ctx->target_ticks * ctx->control_dt_s;
+  fraction = elapsed_s >= ctx->target_period_s ? 1.0f : elapsed_s / ctx->target_period_s;
+  return ctx->target_start_rad_s + (ctx->target_velocity_rad_s - ctx->target_start_rad_s) * fraction;
+}
+
+/* Fault reaction active: the quick-stop ramp, or the master's csv target where that is
+ * nearer standstill on the same side (a master that still runs brakes all wheels along
+ * one path; the drive never takes a target that stops it later or reverses it). */
+static float fault_reaction_reference(kiwi_servo_t *ctx) {
+  const float ramped = ramp_to_zero(ctx->velocity_reference_rad_s, ctx->config.quick_stop_decel_rad_s2 * ctx->control_dt_s);
+  float target;
+  if (ctx->mode_of_operation != KIWI_CO_MODE_CSV || (ctx->fault_bits & KIWI_FAULT_CAN_TIMEOUT)) return ramped;
+  target = csv_target_reference(ctx);
+  if (ramped >= 0.0f ? (target >= 0.0f && target < ramped) : (target <= 0.0f && target > ramped)) return target;
+  return ramped;
 }
 
 static void run_loops(kiwi_servo_t *ctx) {
@@ -605,9 +638,10 @@ static void run_loops(kiwi_servo_t *ctx) {
   float reference, current_A;
   bool saturated = false;
 
-  if (ctx->drive_state == KIWI_CO402_QUICK_STOP_ACTIVE ||
-      ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) {
+  if (ctx->drive_state == KIWI_CO402_QUICK_STOP_ACTIVE) {
     reference = ramp_to_zero(ctx->velocity_reference_rad_s, c->quick_stop_decel_rad_s2 * dt);
+  } else if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) {
+    reference = fault_reaction_reference(ctx);
   } else if (ctx->mode_of_operation == KIWI_CO_MODE_CSP) {
     const int32_t error_inc = position_error_inc(ctx);
     bool pos_saturated;
@@ -620,16 +654,8 @@ static void run_loops(kiwi_servo_t *ctx) {
     reference = pid_step(&ctx->position_pid, &c->position_gains, counts_to_rad(ctx, error_inc),
                          -counts_to_rad(ctx, error_inc), ctx->velocity_offset_rad_s,
                          c->velocity_limit_rad_s, dt, &pos_saturated);
-  } else if (c->interpolate_velocity_target && ctx->target_period_s > 0.0f) {
-    /* counted in ticks since the target came, whatever the interrupt's phase: a 1 kHz
-     * master to a 1 kHz loop steps as before, a 100 Hz one ramps over ten ticks */
-    float elapsed_s;
-    if (ctx->target_ticks < 0xFFFFu) ctx->target_ticks++;
-    elapsed_s = (float)ctx->target_ticks * dt;
-    const float fraction = elapsed_s >= ctx->target_period_s ? 1.0f : elapsed_s / ctx->target_period_s;
-    reference = ctx->target_start_rad_s + (ctx->target_velocity_rad_s - ctx->target_start_rad_s) * fraction;
   } else {
-    reference = ctx->target_velocity_rad_s;
+    reference = csv_target_reference(ctx);
   }
   reference = clampf(reference, -c->velocity_limit_rad_s, c->velocity_limit_rad_s);
   ctx->velocity_reference_rad_s = reference;
@@ -652,7 +678,6 @@ void kiwi_servo_control_tick(kiwi_servo_t *ctx) {
     ctx->drive_state = KIWI_CO402_FAULT;
 
   update_encoder(ctx);
-  update_emf_velocity(ctx);
   if (ctx->overcurrent_tripped) latch_fault(ctx, KIWI_FAULT_OVERCURRENT);
   if (ctx->encoder_cause_present) latch_fault(ctx, KIWI_FAULT_ENCODER);
   if (ctx->bus_voltage_filtered_V < c->undervoltage_V) latch_fault(ctx, KIWI_FAULT_UNDERVOLTAGE);

@@ -367,7 +367,7 @@ class FaultReactionTest : public ::testing::Test {
   static constexpr int32_t kSpeed_mrad_s = 200000;
 
   void SetUp() override {
-    ASSERT_EQ(a.config.quick_stop_decel_rad_s2, kDecel_rad_s2);
+    ASSERT_EQ(a.config.quick_stop_decel_rad_s2, 2000.0f);  // kDecel_rad_s2
     ASSERT_EQ(a.config.fault_reaction_hold_ms, 200u);
     ASSERT_EQ(a.init(), KIWI_SERVO_OK);
     a.enable();
@@ -428,10 +428,10 @@ TEST_F(FaultReactionTest, EncoderFaultRampsOnTheBackEmfSpeed) {
   ASSERT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_ENCODER);
   EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
   EXPECT_TRUE(a.bridge_enabled);
-  // The reported speed is now (V - R I) / kphi through its 5 ms low-pass: it trails the
-  // motor by the ramp times ~5 ms (10 rad/s here).
+  // The reported speed is now (V - R I - L dI/dt) / kphi through its 2 ms low-pass: it
+  // trails the motor by about the ramp times 2 ms (4 rad/s here).
   a.run_control_ticks(40);
-  EXPECT_NEAR(kiwi_servo_velocity_rad_s(&a.servo), a.motor.omega_rad_s, 12.0);
+  EXPECT_NEAR(kiwi_servo_velocity_rad_s(&a.servo), a.motor.omega_rad_s, 6.0);
   EXPECT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.041, 15.0);
   double reverse_peak = 0.0;
   for (int k = 0; k < 60 + 150; ++k) {
@@ -486,4 +486,24 @@ TEST(FaultReaction, ConfigRefusesAReactionThePowerStageCannotRun) {
   SimAmplifier c(1);
   c.config.quick_stop_fault_mask = KIWI_FAULT_UNDERVOLTAGE;  // a legal choice
   EXPECT_EQ(c.init(), KIWI_SERVO_OK);
+}
+
+TEST_F(FaultReactionTest, TakesOnlyTargetsNearerStandstillThanItsRamp) {
+  a.encoder_ok = false;  // the reaction runs; the master's RPDOs keep coming
+  a.stream(0.001, KIWI_CW_CMD_ENABLE_OPERATION, kSpeed_mrad_s);
+  ASSERT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  // A target above the ramp (the master's old speed) is not taken: the ramp goes on.
+  a.stream(0.02, KIWI_CW_CMD_ENABLE_OPERATION, kSpeed_mrad_s);
+  EXPECT_NEAR(a.servo.velocity_reference_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.021, 1.0);
+  // A reversed target is not taken either.
+  a.stream(0.01, KIWI_CW_CMD_ENABLE_OPERATION, -50000);
+  EXPECT_NEAR(a.servo.velocity_reference_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.031, 1.0);
+  // A target nearer standstill on the same side is taken (the master's braking path), and
+  // the ramp goes on from there: the drive never stops later than either would.
+  a.stream(0.001, KIWI_CW_CMD_ENABLE_OPERATION, 50000);
+  EXPECT_NEAR(a.servo.velocity_reference_rad_s, 50.0, 0.01);
+  a.stream(0.01, KIWI_CW_CMD_ENABLE_OPERATION, 50000);
+  EXPECT_NEAR(a.servo.velocity_reference_rad_s, 50.0 - kDecel_rad_s2 * 0.01, 0.01);
+  a.stream(0.001, KIWI_CW_CMD_ENABLE_OPERATION, 0);
+  EXPECT_EQ(a.servo.velocity_reference_rad_s, 0.0f);
 }

@@ -252,7 +252,11 @@ void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool d
   for (int i = 0; i < wheelCount(); ++i) {
     WheelFeedback& w = wheels_[i];
     const std::uint16_t controlword = nextControlword(w, i, now_s, drive_enabled);
-    const bool driving = w.drive_state == KIWI_CO402_OPERATION_ENABLED && drive_enabled;
+    // A drive in Fault reaction active ramps itself to standstill, and takes the target
+    // when it is nearer standstill (firmware): the limiter's braking reference keeps the
+    // faulted wheel on the same braking path as the others.
+    const bool driving = (w.drive_state == KIWI_CO402_OPERATION_ENABLED ||
+                          w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) && drive_enabled;
     const double ref = driving && std::isfinite(rim_speed_refs_mps[i]) ? rim_speed_refs_mps[i] : 0.0;
     kiwi_co_rpdo1_t pdo;
     pdo.controlword = controlword;

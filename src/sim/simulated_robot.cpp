@@ -48,10 +48,8 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   // Commissioned fault reaction (docs/faults.md): each wheel ramps its rim at the robot's
   // smallest braking deceleration a_min (the ξ = 0 section's shortest ray, eq. 56), the
   // most any direction of the floor allows, and holds standstill for as long as the robot
-  // needs to stop from its top rim speed at a_min before the bridge opens. Not on an
-  // encoder fault: the firmware's back-EMF speed, right on the host motor model
-  // (firmware/test), is off by up to 2× against this simulator's motors during the ramp
-  // (not understood yet, docs/faults.md), so here an encoder fault opens the bridge at once.
+  // needs to stop from its top rim speed at a_min before the bridge opens. After an encoder
+  // fault the ramp runs on the back-EMF speed from the motor's own R, kφ and L.
   const double a_min_mps2 = extremeAccelerations(model).min_mps2;
   const WheelParams& w = model.params.wheels[wheel];
   double top_rim_speed_mps = 0.0;
@@ -60,7 +58,9 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
     c.quick_stop_decel_rad_s2 = static_cast<float>(a_min_mps2 / w.radius_m * motor.gear_ratio);
     c.fault_reaction_hold_ms = static_cast<std::uint32_t>(std::ceil(1000.0 * top_rim_speed_mps / a_min_mps2)) + 100u;
   }
-  c.quick_stop_fault_mask = KIWI_FAULT_CAN_TIMEOUT | KIWI_FAULT_FOLLOWING_ERROR;
+  c.motor_resistance_ohm = static_cast<float>(motor.armature_resistance_ohm);
+  c.motor_kphi_V_s_per_rad = static_cast<float>(motor.speed_constant_Vs_per_rad);
+  c.motor_inductance_H = static_cast<float>(params.motor_inductance_H);
   return c;
 }
 

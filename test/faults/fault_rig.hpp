@@ -8,12 +8,14 @@
 #include "kiwi_controller/can/fault_injecting_transport.h"
 #include "kiwi_controller/can/test_transports.h"
 #include "kiwi_controller/core/design_metrics.hpp"
+#include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -128,6 +130,28 @@ class FaultRig {
   /// The core's braking distance from `speed_mps` (eq. 56: v0² / (2 a_min)), a_min the
   /// shortest vector of the ξ = 0 acceleration section at rest.
   double brakingDistance(double speed_mps) const { return designReport(model_, speed_mps).braking_distance_m; }
+  /// The braking distance of a stop from `twist` as bag_replay_test.py computes it: eq. (56)
+  /// when not turning; while turning the stop decelerates v and ω together along −(v, ω),
+  /// whose linear part is smaller, so v0²/(2 a_ray) with a_ray the smaller linear
+  /// deceleration of that ray at the twist and at rest (the limiter's answer to a request
+  /// far outside φ_a, as `kiwi_design reserves`).
+  double brakingDistanceAlongRay(const Twist& twist) const {
+    const double v0 = twist.head<2>().norm();
+    double a = extremeAccelerations(model_).min_mps2;
+    if (std::abs(twist.z()) > 1e-3) {
+      LimiterWorkspace workspace(model_);
+      for (const Twist& from : {twist, Twist(Twist::Zero())}) {
+        LimiterInput input;
+        input.measured_twist = from;
+        input.dt_s = kPeriod_s;
+        input.requested_twist = from - 100.0 * twist * input.dt_s;
+        LimiterOutput out;
+        limiterStep(model_, input, workspace, out);
+        a = std::min(a, out.limited_accel.head<2>().norm());
+      }
+    }
+    return v0 * v0 / (2.0 * a);
+  }
 
   /// Largest |rim reference| sent so far and how many cycles were in each mode.
   double max_reference_mps = 0.0;

@@ -20,8 +20,10 @@ const Twist kCruise(0.5, 0.0, 0.0);  // 0.5 m/s forward
 constexpr double kStopMargin_m = 0.03;
 // With a faulted amplifier (bridge open) only two wheels brake, but the limiter's
 // acceleration space assumes three: the measured stops took up to 2.46 × the core's
-// distance (encoder fault on wheel 3 while translating and turning). Bound: 3 ×. The RPDO
-// watchdog's reaction is the firmware's quick-stop ramp on every wheel: held to 1 ×.
+// distance (encoder fault on wheel 3 while translating and turning, before the firmware
+// ramped the faulted wheel). Bound: 3 ×, for faults that open a bridge at once (power loss).
+// Faults whose reaction is the firmware's quick-stop ramp (encoder fault, RPDO watchdog)
+// are held to 1 ×.
 constexpr double kFaultStopFactor = 3.0;
 
 // The firmware's commissioned fault reaction on `wheel` (SimulatedRobot::amplifierConfigFor):
@@ -137,12 +139,13 @@ TEST(FaultReactions, OvercurrentEmcyStopsAndRecoversAfterFaultReset) {
   expectFreshCommandRule(rig);
 }
 
-TEST(FaultReactions, EncoderFaultStopsAndRecovers) {
+TEST(FaultReactions, EncoderFaultRampsTheWheelOnBackEmfAndTheRobotStops) {
   FaultRig rig;
   const Twist turning(0.3, 0.3, 0.5);  // the worst stop measured: translating and turning
   rig.startDriving(turning, 2.0);
   const double t0 = rig.now();
   const double v0 = rig.speed();
+  const double rim_speed = rig.master_.wheel(2).rim_speed_mps;
   const Eigen::Vector2d from = rig.position();
   rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
   rig.robot_->injectFault(fault("encoder wheel=3 duration=0.3"));
@@ -151,13 +154,25 @@ TEST(FaultReactions, EncoderFaultStopsAndRecovers) {
   EXPECT_LE(t_fault - t0, FaultRig::kPeriod_s + 2e-3);
   EXPECT_TRUE(rig.master_.wheel(2).fault_bits & KIWI_FAULT_ENCODER);
   EXPECT_EQ(rig.master_.wheel(2).last_emcy_code, KIWI_CO_EMCY_ENCODER);
-  // Resets are refused while the line is broken (0.3 s), accepted at the next retry after.
-  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
-  ASSERT_GT(t_ok, 0.0);
-  EXPECT_GE(t_ok - t0, 0.3 - 1e-6);
-  EXPECT_LE(t_ok - t0, 0.3 + 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
+  // Fault reaction active: the faulted wheel keeps its power stage and ramps at a_min on
+  // its back-EMF speed while the limiter brakes the other two: all three brake.
+  EXPECT_EQ(kiwi_servo_drive_state(&rig.robot_->amplifier(2)), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_TRUE(rig.robot_->motor(2).bridge_enabled);
   ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
-  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  const double d = (rig.position() - from).norm();
+  // Turning at 0.5 rad/s: the stop along −(v, ω) is the bound (the bag tests' braking_distance).
+  const double braking_m = rig.brakingDistanceAlongRay(turning);
+  EXPECT_LE(d, braking_m + kStopMargin_m) << "v0 " << v0;
+  std::printf("encoder fault: v0 %.3f m/s, stop %.3f m (braking distance along the ray %.3f m, eq. 56 %.3f m)\n", v0, d,
+              braking_m, rig.brakingDistance(v0));
+  // Standstill is held for the commissioned time, then the bridge opens (Fault); the
+  // master's resets (every 0.2 s) are accepted from then on.
+  const double reaction_s = reactionDuration_s(rig, 2, rim_speed);
+  const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, reaction_s + 1.0);
+  ASSERT_GT(t_ok, 0.0);
+  EXPECT_GE(t_ok - t0, 1e-3 * rig.robot_->amplifierConfig(2).fault_reaction_hold_ms);
+  EXPECT_LE(t_ok - t0, reaction_s + 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
+  EXPECT_TRUE(rig.atRest());  // nothing rolled while the bridge opened
   expectFreshCommandRule(rig);
 }
 

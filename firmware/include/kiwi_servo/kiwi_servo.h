@@ -124,10 +124,11 @@ typedef struct kiwi_servo_config {
   /* Standstill is held this long after the ramp reaches zero, then the bridge opens: the
    * other wheels may still be braking, and their forces would otherwise roll this one. */
   uint32_t fault_reaction_hold_ms;
-  /* After an encoder fault the ramp runs on the back-EMF speed w = (V - R*I) / kphi.
-   * 0 for either = no such estimate: an encoder fault then opens the bridge at once. */
+  /* After an encoder fault the ramp runs on the back-EMF speed w = (V - R*I - L*dI/dt) / kphi.
+   * 0 for R or kphi = no such estimate: an encoder fault then opens the bridge at once. */
   float motor_resistance_ohm;
   float motor_kphi_V_s_per_rad;
+  float motor_inductance_H;
 
   /* Position loop (rad -> rad/s), csp only */
   kiwi_servo_pid_gains_t position_gains;
@@ -173,7 +174,6 @@ typedef struct kiwi_servo {
   bool encoder_cause_present;      /* jump or HAL error in the last control tick */
   bool rpdo_link_alive;            /* two RPDOs within the timeout */
   uint32_t reaction_hold_ticks;    /* Fault reaction active: ticks with the ramp at zero */
-  float emf_velocity_rad_s;        /* back-EMF speed estimate, low-passed */
 
   /* Measurements */
   uint32_t encoder_last_counts;
@@ -195,6 +195,8 @@ typedef struct kiwi_servo {
   volatile float bus_voltage_filtered_V; /* 1 ms low-pass, used for faults and TPDO2 */
   float current_integral_V;        /* current PI integrator, PWM tick only */
   float motor_voltage_command_V;   /* last commanded (a - b) * V_bus */
+  float emf_previous_current_A;    /* PWM tick only */
+  volatile float emf_velocity_rad_s; /* back-EMF speed, low-passed; written by the PWM tick */
 } kiwi_servo_t;
 
 /* Defaults for the reference motor of firmware/README.md. */
