@@ -241,8 +241,11 @@ TEST(CanMaster, MissingHeartbeatIsAFaultAndRecoversAfterFaultReset) {
   std::string why;
   b.master->describeFault(why);
   EXPECT_NE(why.find("wheel 2 (node 2): heartbeat lost"), std::string::npos) << why;
-  // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms).
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(1).servo), KIWI_CO402_FAULT);
+  // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms):
+  // its fault reaction ramps the wheel to standstill and holds it 200 ms (Fault reaction
+  // active), then opens the bridge (Fault).
+  const kiwi_co402_state_t amp_state = kiwi_servo_drive_state(&b.rig->amp(1).servo);
+  EXPECT_TRUE(amp_state == KIWI_CO402_FAULT_REACTION_ACTIVE || amp_state == KIWI_CO402_FAULT) << amp_state;
   EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amp(1).servo), KIWI_FAULT_CAN_TIMEOUT);
   b.rig->setConnected(1, true);
   ASSERT_TRUE(b.runUntil(2.0, [&] { return b.master->allOperational(); }));

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace kiwi_controller {
@@ -115,7 +116,34 @@ TEST(SimFirmwareInLoop, WatchdogStopsTheRobotWhenTheMasterFallsSilent) {
   rig.master->setTargetVelocities({10.0, 10.0, 10.0});
   rig.run(0.5);
   ASSERT_TRUE(rig.master->enabled());
-  for (int k = 0; k < 1000; ++k) rig.robot->step();  // no SYNC, no RPDO for 1 s
+  // No SYNC, no RPDO from now on. After 100 ms each amplifier's watchdog starts its fault
+  // reaction: ramp to standstill at the commissioned deceleration, hold, open the bridge.
+  double longest_reaction_s = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const kiwi_servo_config_t& c = rig.robot->amplifierConfig(i);
+    // the ramp starts from the reference the drive holds when the watchdog fires
+    const double ramp_s = std::abs(rig.robot->amplifier(i).velocity_reference_rad_s) / c.quick_stop_decel_rad_s2;
+    longest_reaction_s = std::max(longest_reaction_s, ramp_s + 1e-3 * c.fault_reaction_hold_ms);
+  }
+  int steps = 0;
+  bool stopped_before_open = true;
+  auto bridges_open = [&] {
+    for (int i = 0; i < 3; ++i)
+      if (rig.robot->motor(i).bridge_enabled) return false;
+    return true;
+  };
+  for (; steps < 5000 && !bridges_open(); ++steps) {
+    rig.robot->step();
+    if (steps == 110) {
+      for (int i = 0; i < 3; ++i)
+        EXPECT_EQ(kiwi_servo_drive_state(&rig.robot->amplifier(i)), KIWI_CO402_FAULT_REACTION_ACTIVE) << i;
+    }
+  }
+  stopped_before_open = rig.robot->plant().state().twist.norm() < 1e-3;
+  const double open_s = steps * rig.robot->stepS();
+  EXPECT_GE(open_s, 0.1 + 1e-3 * rig.robot->amplifierConfig(0).fault_reaction_hold_ms);
+  EXPECT_LE(open_s, 0.1 + longest_reaction_s + 0.005);
+  EXPECT_TRUE(stopped_before_open) << "twist " << rig.robot->plant().state().twist.transpose();
   for (int i = 0; i < 3; ++i) {
     EXPECT_NE(kiwi_servo_fault_bits(&rig.robot->amplifier(i)) & KIWI_FAULT_CAN_TIMEOUT, 0u);
     EXPECT_FALSE(rig.robot->motor(i).bridge_enabled);
