@@ -388,7 +388,7 @@ class ControllerNode {
     last_diag_cycles_ = cycles;
     last_diag_time_ = now;
     const std::uint64_t late = stats_.late_250us.load();
-    const double late_fraction = cycles ? static_cast<double>(late) / cycles : 0.0;
+    const double late_fraction = lateFraction();
     if (late_fraction > 0.001) st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "cycles start late");
     else st.summary(diagnostic_msgs::DiagnosticStatus::OK, "running");
     st.add("target rate [Hz]", params_.drive.control_rate_hz);
@@ -503,6 +503,13 @@ class ControllerNode {
     st.add("bus voltage [V]", w.bus_voltage_V);
   }
 
+  // Deadlines missed: cycles that started > 250 µs late plus deadlines skipped in a stall
+  // (no cycle started for them at all), over every deadline that passed.
+  double lateFraction() const {
+    const std::uint64_t deadlines = stats_.cycles.load() + overruns_.load();
+    return deadlines ? static_cast<double>(stats_.late_250us.load() + overruns_.load()) / deadlines : 0.0;
+  }
+
   void reportTiming() {
     char line[512];
     std::snprintf(line, sizeof line,
@@ -512,7 +519,7 @@ class ControllerNode {
                   params_.drive.control_rate_hz, static_cast<unsigned long long>(stats_.cycles.load()),
                   stats_.lateness.percentile_us(0.5), stats_.lateness.percentile_us(0.99),
                   stats_.lateness.percentile_us(0.999), stats_.lateness.max_us(),
-                  100.0 * stats_.lateness.fractionAtMost(250), stats_.work.percentile_us(0.5),
+                  100.0 * (1.0 - lateFraction()), stats_.work.percentile_us(0.5),
                   stats_.work.percentile_us(0.99), stats_.work.max_us(),
                   static_cast<unsigned long long>(stats_.cmd_latency.count()), stats_.cmd_latency.percentile_us(0.5),
                   stats_.cmd_latency.percentile_us(0.99), stats_.cmd_latency.max_us());
@@ -527,15 +534,16 @@ class ControllerNode {
                      "\"work_p50_us\": %ld, \"work_p99_us\": %ld, \"work_max_us\": %ld, \"cmd_latency_count\": %llu, "
                      "\"cmd_latency_p50_us\": %ld, \"cmd_latency_p99_us\": %ld, \"cmd_latency_max_us\": %ld, "
                      "\"max_rss_kB\": %ld, \"sched_fifo\": %s, \"memory_locked\": %s, \"loop_cpu\": %d, "
-                     "\"busy_wait_us\": %g}\n",
+                     "\"busy_wait_us\": %g, \"deadlines_skipped\": %llu}\n",
                      params_.drive.control_rate_hz, static_cast<unsigned long long>(stats_.cycles.load()),
                      stats_.lateness.percentile_us(0.5), stats_.lateness.percentile_us(0.99),
-                     stats_.lateness.percentile_us(0.999), stats_.lateness.max_us(), stats_.lateness.fractionAtMost(250),
+                     stats_.lateness.percentile_us(0.999), stats_.lateness.max_us(), 1.0 - lateFraction(),
                      stats_.work.percentile_us(0.5), stats_.work.percentile_us(0.99), stats_.work.max_us(),
                      static_cast<unsigned long long>(stats_.cmd_latency.count()), stats_.cmd_latency.percentile_us(0.5),
                      stats_.cmd_latency.percentile_us(0.99), stats_.cmd_latency.max_us(), usage.ru_maxrss,
                      realtime_ok_ ? "true" : "false", memory_locked_ ? "true" : "false",
-                     pinned_ok_ ? params_.loop_cpu : -1, params_.busy_wait_s * 1e6);
+                     pinned_ok_ ? params_.loop_cpu : -1, params_.busy_wait_s * 1e6,
+                     static_cast<unsigned long long>(overruns_.load()));
         std::fclose(f);
       }
     }

@@ -5,6 +5,8 @@
 # UDP bus, publishes cmd_vel at 50 Hz, and prints the node's timing report (start
 # lateness vs deadline, the cycle's own work, cmd_vel receipt → its CAN frames written)
 # and its resident memory. Needs a built workspace sourced (KIWI_WS/devel/setup.bash).
+# FLOOR=1: the same surroundings (roscore, amplifiers, cmd_vel) with kiwi_loop_floor in the
+# node's place — the node's schedule doing no work: the platform's floor for the jitter.
 set -eu
 rate=${1:-1000}; seconds=${2:-60}; prio=${3:-80}
 port=$((31000 + RANDOM % 1000)); ros_port=$((12000 + RANDOM % 1000))
@@ -28,6 +30,14 @@ rosparam set /kiwi_controller/realtime_priority "$prio"
 rosparam set /kiwi_controller/timing_report_path "$out/timing.json"
 "$bin/kiwi_controller_node" > "$out/node.log" 2>&1 & node=$!
 sleep 2
+if [ "${FLOOR:-0}" = 1 ]; then
+  kill -INT $node; wait $node || true
+  rostopic pub -r 50 /cmd_vel geometry_msgs/Twist '{linear: {x: 0.3, y: 0.1}, angular: {z: 0.2}}' > /dev/null 2>&1 & pub=$!
+  echo "floor: kiwi_loop_floor $rate $seconds $prio $(rosparam get /kiwi_controller/busy_wait_us) beside the amplifiers and cmd_vel"
+  "$bin/kiwi_loop_floor" "$rate" "$seconds" "$prio" "$(rosparam get /kiwi_controller/busy_wait_us)"
+  kill $pub
+  exit 0
+fi
 rostopic pub -r 50 /cmd_vel geometry_msgs/Twist '{linear: {x: 0.3, y: 0.1}, angular: {z: 0.2}}' > /dev/null 2>&1 & pub=$!
 sleep "$seconds"
 rss_kB=$(awk '/VmRSS/ {print $2}' /proc/$node/status)
