@@ -19,9 +19,16 @@ Checked on every message:
 Per bag event (derived from the bag's own messages):
   commanded stop, cmd_vel time-out     at rest within the core's braking distance + 3 cm
   servo fault                          CAN bus diagnostics ERROR within its bound; every
-                                       reference zero and the healthy wheels at rest within
-                                       3 x the core's distance + 3 cm (one wheel unpowered);
-                                       recovery within its bound, then resumption
+                                       reference zero before the recovery, and
+                                       - encoder fault (the drive's statusword: Fault reaction
+                                         active, for no longer than ramp + hold, then Fault) and
+                                         heartbeat loss (the drive still receives): the robot
+                                         (ground truth) at rest within the core's distance
+                                         + 3 cm, and still there at the recovery;
+                                       - restart (one wheel unpowered): the healthy wheels at
+                                         rest within 3 x the core's distance + 3 cm;
+                                       recovery within its bound (encoder: after the drive's
+                                       ramp + hold), then resumption
   lossy / noisy bus                    the robot keeps its speed
 """
 import json
@@ -49,17 +56,37 @@ STOP_MARGIN_M = 0.03       # velocity-loop lag (~30 ms) + one control period at 
 FAULT_STOP_FACTOR = 3.0    # one wheel unpowered: measured up to 2.46 x the core's distance (test_fault_reactions)
 REST_SPEED_MPS = 5e-3      # "at rest" on ground truth
 REST_ANGULAR_RADPS = 1e-2
+FAULT_REST_SPEED_MPS = 0.02     # "at rest" after a fault reaction (ground truth)
+FAULT_REST_ANGULAR_RADPS = 0.05  # |omega|: 1.5 cm/s at the rims (base radius 0.3 m)
 # Bounds of the fault reactions seen through ROS (diagnostic_period 0.1 s in the .test):
 # detection (docs/faults.md) + one diagnostics period + 50 ms of ROS and simulator latency
 # (the simulator applies an injection within 10 ms).
 DIAG_PERIOD_S = 0.1
 ROS_LATENCY_S = 0.05
 FAULT_BOUNDS = {  # kind: (seconds to ERROR after injection, seconds to recovery after the cause ends)
+    # encoder: after the cause ends, a refused reset is retried (0.2 s), then enable (6
+    # periods); the amplifier's fault reaction can outlast the cause: see encoder_recovery_bound.
     'encoder': (0.01 + DIAG_PERIOD_S + ROS_LATENCY_S, 0.2 + 0.06 + DIAG_PERIOD_S + ROS_LATENCY_S),
     'overcurrent': (0.01 + DIAG_PERIOD_S + ROS_LATENCY_S, 0.2 + 0.06 + DIAG_PERIOD_S + ROS_LATENCY_S),
     'silence': (0.3 + 0.1 + 0.01 + DIAG_PERIOD_S + ROS_LATENCY_S, 0.1 + 0.02 + DIAG_PERIOD_S + ROS_LATENCY_S),
     'restart': (0.0 + 0.01 + DIAG_PERIOD_S + ROS_LATENCY_S, 0.1 + 0.08 + DIAG_PERIOD_S + ROS_LATENCY_S),
 }
+
+# The amplifiers' fault reaction (firmware/src/kiwi_servo.c, CiA 402 "Fault reaction active"):
+# for a fault in quick_stop_fault_mask the drive keeps its power stage on, ramps its rim to
+# zero at a_min, holds standstill for ceil(1000 top rim speed / a_min) + 100 ms (1709 ms for
+# Ethon), and only then opens its bridge and enters Fault; other faults open it at once. The
+# master sends no reset in Fault reaction active (src/master/can_master.cpp), so its first
+# reset goes out as soon as TPDO1 shows Fault. The simulator commissions it
+# (SimulatedRobot::amplifierConfigFor) with the firmware's default mask: encoder fault (the
+# ramp then runs on the back-EMF speed, and takes the master's braking target where that is
+# nearer standstill), RPDO watchdog, following error.
+REACTION_SLACK_S = 0.01 + 0.02  # injection applied (<= 10 ms); TPDO1 one SYNC behind + one period
+SW_STATE_MASK, SW_FAULT, SW_FAULT_REACTION_ACTIVE = 0x4F, 0x08, 0x0F  # kiwi_canopen.h
+
+
+def fault_reaction_hold_s(top_rim_speed_mps, a_min):
+    return (math.ceil(1000.0 * top_rim_speed_mps / a_min) + 100.0) / 1000.0
 
 
 def fault_kind(text):
@@ -201,6 +228,8 @@ class BagReplay(unittest.TestCase):
         report = json.loads(subprocess.check_output([kiwi_design(), 'report', '--config', cls.robot_yaml]))
         cls.a_min = report['accel_min']
         cls.v_max = rospy.get_param(NODE + '/robot/max_wheel_speed')
+        # The simulator commissions the amplifiers' hold from its own robot's top rim speed.
+        cls.hold_s = fault_reaction_hold_s(rospy.get_param('/kiwi_sim/robot/max_wheel_speed'), cls.a_min)
 
     def test_replay(self):
         bag_path = rospy.get_param('~bag')
@@ -298,34 +327,90 @@ class BagReplay(unittest.TestCase):
                 args = fault_args(detail)
                 cause_s = args.get('duration', args.get('off', 0.2))
                 to_error, to_recovery = FAULT_BOUNDS[f]
+                wheel = int(args['wheel'])
                 t_err = first(bus, lambda b: b[0] >= t_ev and b[1] == DiagnosticStatus.ERROR)
                 self.assertIsNotNone(t_err, 'no CAN bus ERROR after ' + detail)
                 self.assertLessEqual(t_err[0] - t_ev, (cause_s if f == 'restart' else 0.0) + to_error,
                                      'ERROR too late after %s: %s' % (detail, t_err[2]))
-                wheel = int(args['wheel'])
                 self.assertIn('wheel %d' % wheel, t_err[2])
                 t_ok = first(bus, lambda b: b[0] > t_err[0] and b[1] == DiagnosticStatus.OK)
                 self.assertIsNotNone(t_ok, 'no recovery after ' + detail)
-                self.assertLessEqual(t_ok[0] - t_ev, cause_s + to_recovery, 'recovery too late after ' + detail)
-                line = '%s at %.2f s: ERROR after %.3f s ("%s"), OK after %.3f s' % (
-                    detail, t_bag, t_err[0] - t_ev, t_err[2], t_ok[0] - t_ev)
+                recovery_bound = cause_s + to_recovery
+                line = '%s at %.2f s: ERROR after %.3f s ("%s")' % (detail, t_bag, t_err[0] - t_ev, t_err[2])
+                if f == 'encoder':
+                    # The drive's reaction, from its statusword: Fault reaction active first (the
+                    # power stage braking), Fault once the ramp and the hold are over.
+                    sw = lambda w: w[2][wheel - 1] & SW_STATE_MASK
+                    faulted = first(wheels, lambda w: w[0] > t_ev and w[2][wheel - 1] & SW_FAULT)
+                    self.assertIsNotNone(faulted, 'wheel %d never reported the fault' % wheel)
+                    self.assertEqual(sw(faulted), SW_FAULT_REACTION_ACTIVE,
+                                     'wheel %d statusword 0x%04x after %s: no quick-stop fault reaction '
+                                     '(bridge opened at once?)' % (wheel, faulted[2][wheel - 1], detail))
+                    # The ramp starts from the wheel's reference at the fault (the largest in the
+                    # last 50 ms: the amplifier's interpolated target lags by <= one period).
+                    rim0 = max(abs(w[1][wheel - 1]) for w in wheels if t_ev - 0.05 <= w[0] <= t_ev)
+                    ramp_s = rim0 / self.a_min
+                    in_fault = first(wheels, lambda w: w[0] > faulted[0] and sw(w) == SW_FAULT)
+                    self.assertIsNotNone(in_fault, 'wheel %d never left Fault reaction active' % wheel)
+                    reaction_s = in_fault[0] - t_ev
+                    line += ', Fault reaction active for %.3f s (ramp %.3f s from %.3f m/s + hold %.3f s)' % (
+                        reaction_s, ramp_s, rim0, self.hold_s)
+                    # Not before the hold is over; not after ramp + hold + slack + one wheel_states
+                    # period (10 ms) + the ROS latency (the injection's and wheel_states').
+                    self.assertGreaterEqual(reaction_s, self.hold_s, line)
+                    self.assertLessEqual(reaction_s, REACTION_SLACK_S + ramp_s + self.hold_s + 0.01 + ROS_LATENCY_S, line)
+                    recovery_bound = encoder_recovery_bound(cause_s, ramp_s, self.hold_s)
+                line += ', OK after %.3f s (bound %.3f)' % (t_ok[0] - t_ev, recovery_bound)
+                self.assertLessEqual(t_ok[0] - t_ev, recovery_bound, 'recovery too late: ' + line)
                 if cause_s >= 1.0:  # long enough to stop before the recovery
-                    # With one amplifier's bridge open, two wheels cannot brake the body's
-                    # motion that rolls only the faulted wheel (and the simulator has no
-                    # rolling resistance), so "stopped" = every reference zero and the healthy
-                    # wheels' rims at rest; the distance until then is bounded (docs/faults.md).
                     g0 = [g for g in gt if g[0] <= t_ev][-1]
                     v0 = g0[3]
-                    healthy = [i for i in range(3) if i != wheel - 1]
-                    stopped = first(wheels, lambda w: w[0] > t_ev and max(abs(r) for r in w[1]) < 1e-9 and
-                                    max(abs(w[3][i]) for i in healthy) < 0.02)
-                    self.assertIsNotNone(stopped, 'the healthy wheels never stopped after ' + detail)
-                    g1 = [g for g in gt if g[0] <= stopped[0]][-1]
-                    d = math.hypot(g1[1] - g0[1], g1[2] - g0[2])
-                    bound = FAULT_STOP_FACTOR * braking_distance(g0[5], g0[6], g0[7]) + STOP_MARGIN_M
-                    line += (', v0 %.3f m/s, healthy wheels stopped after %.3f s and %.3f m (bound %.3f), '
-                             'residual %.3f m/s' % (v0, stopped[0] - t_ev, d, bound, g1[3]))
-                    self.assertLessEqual(d, bound, line)
+                    d_core = braking_distance(g0[5], g0[6], g0[7])
+                    line += ', v0 %.3f m/s' % v0
+                    # The master was not operational before OK - one diagnostics period - latency.
+                    t_recovered = t_ok[0] - DIAG_PERIOD_S - ROS_LATENCY_S
+                    self.assertIsNotNone(first(wheels, lambda w: t_ev < w[0] <= t_recovered and
+                                               max(abs(r) for r in w[1]) < 1e-9),
+                                         'the references never went to zero after ' + detail)
+                    if f in ('encoder', 'silence'):
+                        # Every power stage stays on and brakes: the faulted wheel in its fault
+                        # reaction (its ramp at a_min, or the master's braking target where that
+                        # is nearer standstill), or (silence: its transceiver is dead, it still
+                        # receives) on the master's references. So the robot itself stops within
+                        # the core's distance (measured: encoder fault 0.82-0.84 x, heartbeat loss
+                        # 0.98-1.05 x, from 0.5 m/s at 0.2 rad/s).
+                        rest = first(gt, lambda g: g[0] > t_ev and g[3] < FAULT_REST_SPEED_MPS and
+                                     g[4] < FAULT_REST_ANGULAR_RADPS)
+                        self.assertIsNotNone(rest, 'the robot never came to rest after ' + detail)
+                        d = math.hypot(rest[1] - g0[1], rest[2] - g0[2])
+                        bound = d_core + STOP_MARGIN_M
+                        # It stays there (no roll-on when the bridge opens after the hold) until
+                        # the recovery.
+                        still = [g for g in gt if rest[0] <= g[0] <= t_recovered]
+                        self.assertTrue(still, line)
+                        drift = max(math.hypot(g[1] - rest[1], g[2] - rest[2]) for g in still)
+                        line += (', robot at rest after %.3f s and %.3f m = %.2f x the core\'s distance (bound %.3f), '
+                                 'then within %.3f m of it until the recovery (max %.3f m/s)' % (
+                                     rest[0] - t_ev, d, d / d_core, bound, drift, max(g[3] for g in still)))
+                        self.assertLessEqual(d, bound, line)
+                        self.assertLessEqual(drift, STOP_MARGIN_M, line)
+                    else:
+                        # Restart: the restarted wheel is unpowered (its amplifier lost power, so
+                        # no fault reaction can brake it) and two wheels cannot brake the body's
+                        # motion that rolls only that wheel (the simulator has no rolling
+                        # resistance): "stopped" = every reference zero and the healthy wheels'
+                        # rims at rest; the distance until then is bounded (docs/faults.md).
+                        healthy = [i for i in range(3) if i != wheel - 1]
+                        stopped = first(wheels, lambda w: w[0] > t_ev and max(abs(r) for r in w[1]) < 1e-9 and
+                                        max(abs(w[3][i]) for i in healthy) < 0.02)
+                        self.assertIsNotNone(stopped, 'the healthy wheels never stopped after ' + detail)
+                        g1 = [g for g in gt if g[0] <= stopped[0]][-1]
+                        d = math.hypot(g1[1] - g0[1], g1[2] - g0[2])
+                        bound = FAULT_STOP_FACTOR * d_core + STOP_MARGIN_M
+                        line += (', healthy wheels stopped after %.3f s and %.3f m = %.2f x the core\'s distance '
+                                 '(bound %.3f), robot rolling on at %.3f m/s' % (
+                                     stopped[0] - t_ev, d, d / d_core, bound, g1[3]))
+                        self.assertLessEqual(d, bound, line)
                 # cmd_vel kept coming: the robot drives again after the recovery.
                 resumed = first(gt, lambda g: g[0] > t_ok[0] and g[3] > 0.3)
                 self.assertIsNotNone(resumed, 'no resumption after ' + detail)
@@ -358,6 +443,16 @@ class BagReplay(unittest.TestCase):
         self.assertIsNotNone(rest, 'never at rest after the event at %.2f' % t_ev)
         return (math.hypot(rest[1] - g0[1], rest[2] - g0[2]), g0[3],
                 factor * braking_distance(g0[5], g0[6], g0[7]) + STOP_MARGIN_M)
+
+
+def encoder_recovery_bound(cause_s, ramp_s, hold_s):
+    """Seconds from an encoder-fault injection to CAN bus OK. Resets are accepted once the
+    drive is in Fault and the cause is gone: in Fault, the master's first reset goes out at
+    once (none was sent during the reaction) and a refused one is retried every 0.2 s, so
+    the later of (the cause's end + one retry) and (the reaction's end: ramp + hold + slack),
+    then the enable sequence (6 periods), one diagnostics period and the ROS latency."""
+    return (max(cause_s + 0.2, REACTION_SLACK_S + ramp_s + hold_s) +
+            0.06 + DIAG_PERIOD_S + ROS_LATENCY_S)
 
 
 def first(seq, pred):

@@ -2,20 +2,30 @@
 """kiwi_controller_node restarting while the simulator runs, then a cmd_vel flood.
 
 1. Start the node, drive at 0.5 m/s (cmd_vel at 50 Hz, kept up throughout, as a planner
-   that does not know), SIGKILL the node: the amplifiers' RPDO watchdog (100 ms) opens
-   their bridges, so the robot is no longer driven (it coasts; no rolling resistance in the
-   simulator). Restart the node: it finds every drive in Fault and resets it (its
-   per-amplifier diagnostics count the resets), is operational within RESTART_BOUND_S of its start and drives again.
+   that does not know), SIGKILL the node: 100 ms after the last RPDO each amplifier's
+   watchdog starts its fault reaction (firmware/src/kiwi_servo.c: "Fault reaction active",
+   power stage on, its rim ramped to zero at a_min, standstill held for ceil(1000 top rim
+   speed / a_min) + 100 ms, then the bridge opens: Fault). So the robot stops (ground
+   truth) within 0.1 s x v0 + v0^2 / (2 a_min) + 3 cm, its wheels brake it (force > 1 N), and
+   no drive force is left once the reaction is over (from 0.1 s + ramp + hold + 0.1 s after
+   the kill, ramp <= v0 / a_min). Then restart the node: it finds every drive in Fault and
+   resets it (its per-amplifier diagnostics count the resets), is operational within
+   RESTART_BOUND_S of its start and drives again.
 2. Flood: 20000 cmd_vel at 10 kHz (kiwi_cmd_vel_flood, bounded at 4 s) while the node
    runs at 100 Hz: the loop's cycle count over the flood gives its rate within 2 %, no
    deadline is skipped, wheel_states keep coming, the robot drives the flooded command.
 """
+import json
 import math
+import os
 import signal
 import subprocess
+import tempfile
 import threading
 import time
 import unittest
+
+import yaml
 
 import rospy
 import rostest
@@ -28,7 +38,16 @@ from nav_msgs.msg import Odometry
 RATE_HZ = 100.0
 # Process start and parameter loading (~0.3 s measured), fault reset edge + enable sequence
 # (<= 0.2 s + 5 SYNCs), one diagnostics period; 3 s leaves room for a loaded CI machine.
+# No fault-reaction hold in it: the node is restarted only after every drive's reaction is
+# over (the force check below needs that quiet stretch), so the drives are already in Fault
+# and take the first reset edge. A node restarted during the hold would wait for the drives
+# to reach Fault (the master sends no reset in Fault reaction active): up to ramp + hold more.
 RESTART_BOUND_S = 3.0
+WATCHDOG_S = 0.1             # the amplifiers' RPDO watchdog (docs/faults.md)
+STOP_MARGIN_M = 0.03         # velocity-loop lag (~30 ms) + one control period at <= 1 m/s, as the gtests
+REST_SPEED_MPS = 0.02        # "at rest" on ground truth after the reaction
+QUIET_WINDOW_S = 0.3         # drive forces observed for this long after the reaction, node still dead
+FORCE_N = 1.0                # a free wheel's spin-up J_w alpha / r; driving at 0.5 m/s takes tens of N
 FLOOD_RATE_HZ, FLOOD_COUNT, FLOOD_MAX_S = 10000, 20000, 4.0
 RATE_TOLERANCE = 0.02
 
@@ -37,12 +56,26 @@ def binary(name):
     return find_in_workspaces(['libexec'], 'kiwi_controller', name, first_matching_workspace_only=True)[0]
 
 
+def simulated_robot():
+    """a_min [m/s^2] (kiwi_design report: the core's smallest braking deceleration, the
+    amplifiers' commissioned quick-stop ramp) and the top rim speed [m/s] of the robot the
+    simulator runs (its ~robot parameters)."""
+    robot = rospy.get_param('/kiwi_sim/robot')
+    with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as f:
+        yaml.safe_dump({'robot': robot}, f)
+    try:
+        report = json.loads(subprocess.check_output([binary('kiwi_design'), 'report', '--config', f.name]))
+    finally:
+        os.unlink(f.name)
+    return report['accel_min'], float(robot['max_wheel_speed'])
+
+
 class State:
     def __init__(self):
         self.lock = threading.Lock()
         self.bus = []    # (t, level, message)
         self.loop = []   # (t, values)
-        self.gt = []     # (t, speed)
+        self.gt = []     # (t, speed, vx, vy, x, y)
         self.wheels = []
         self.amps = {}    # name: (t, values), latest
         self.forces = []  # (t, max |drive force| [N])
@@ -69,7 +102,8 @@ class State:
     def on_gt(self, m):
         with self.lock:
             self.gt.append((time.monotonic(), math.hypot(m.twist.twist.linear.x, m.twist.twist.linear.y),
-                           m.twist.twist.linear.x, m.twist.twist.linear.y))
+                           m.twist.twist.linear.x, m.twist.twist.linear.y,
+                           m.pose.pose.position.x, m.pose.pose.position.y))
 
     def on_wheels(self, m):
         with self.lock:
@@ -125,19 +159,55 @@ class NodeRestart(unittest.TestCase):
             self.cmd.linear.x = 0.5
             wait_for(lambda: self.speed() > 0.49, 5.0, 'driving at 0.5 m/s (steady)')
             # --- crash --------------------------------------------------------------
+            a_min, top_rim_mps = simulated_robot()
+            # The simulator commissions the reaction (SimulatedRobot::amplifierConfigFor): ramp at
+            # a_min at the rim, hold ceil(1000 top rim speed / a_min) + 100 ms.
+            hold_s = (math.ceil(1000.0 * top_rim_mps / a_min) + 100.0) / 1000.0
             node.send_signal(signal.SIGKILL)
             node.wait()
             t_kill = time.monotonic()
-            v_kill = self.speed()
-            time.sleep(1.0)  # the node stays dead for 1 s while the simulator runs
             with s.lock:
-                forces = [f[1] for f in s.forces if f[0] > t_kill + 0.2]
-            self.assertTrue(forces, 'no wheel forces while the node was dead')
-            # Not driven any more: 100 ms after the last RPDO the amplifiers' watchdog opens the
-            # bridges, so no wheel pushes (|drive force| below 1 N, a free wheel's spin-up
-            # J_w alpha / r; driving at 0.5 m/s takes tens of N to start).
-            print('crash: at %.3f m/s; from 0.2 s after the kill, max |drive force| %.3f N' % (v_kill, max(forces)))
-            self.assertLess(max(forces), 1.0)
+                g0 = s.gt[-1]
+            v_kill = g0[1]
+            # Translating (omega = 0): every rim speed is at most |v|, so each ramp <= v0 / a_min.
+            ramp_s = v_kill / a_min
+            reaction_end = t_kill + WATCHDOG_S + ramp_s + hold_s  # every bridge open by then
+            t_quiet = reaction_end + 0.1
+            # The robot stops: the last references for the watchdog's 100 ms, then every wheel's ramp.
+            def rest():
+                with s.lock:
+                    return next((g for g in s.gt if g[0] > t_kill and g[1] < REST_SPEED_MPS), None)
+            g1 = wait_for(rest, WATCHDOG_S + ramp_s + 2.0, 'the robot at rest after the kill')
+            d = math.hypot(g1[4] - g0[4], g1[5] - g0[5])
+            bound = WATCHDOG_S * v_kill + v_kill ** 2 / (2.0 * a_min) + STOP_MARGIN_M
+            print('crash: at %.3f m/s; at rest after %.3f s and %.3f m (bound %.3f = %.1f s x v0 + braking '
+                  'distance %.3f m + %.2f m)' % (v_kill, g1[0] - t_kill, d, bound, WATCHDOG_S,
+                                                 v_kill ** 2 / (2.0 * a_min), STOP_MARGIN_M))
+            self.assertLessEqual(d, bound, 'stop distance after the kill')
+            # The node stays dead until the reaction is over and for QUIET_WINDOW_S more.
+            def quiet_window_seen():
+                with s.lock:
+                    return bool(s.forces) and s.forces[-1][0] >= t_quiet + QUIET_WINDOW_S
+            wait_for(quiet_window_seen, t_quiet + QUIET_WINDOW_S - time.monotonic() + 2.0,
+                     'wheel forces until %.1f s after the kill' % (t_quiet + QUIET_WINDOW_S - t_kill))
+            with s.lock:
+                braking = [f[1] for f in s.forces if t_kill + WATCHDOG_S <= f[0] <= t_kill + WATCHDOG_S + ramp_s]
+                quiet = [f[1] for f in s.forces if t_quiet <= f[0]]
+                pushing = [f[0] for f in s.forces if f[0] > t_kill and f[1] > FORCE_N]
+                after_rest = [g for g in s.gt if g1[0] <= g[0]]
+            self.assertTrue(braking and quiet, 'no wheel forces while the node was dead')
+            drift = max(math.hypot(g[4] - g1[4], g[5] - g1[5]) for g in after_rest)
+            print('crash: reaction ramp <= %.3f s + hold %.3f s; max |drive force| %.3f N while ramping, %.3f N '
+                  'from %.3f s after the kill; last force > %.1f N %.3f s after the kill; robot within %.4f m of '
+                  'its rest point since, max %.3f m/s' % (
+                      ramp_s, hold_s, max(braking), max(quiet), t_quiet - t_kill, FORCE_N,
+                      (pushing[-1] - t_kill) if pushing else float('nan'), drift, max(g[1] for g in after_rest)))
+            # The drives brake (power stages on during the ramp) ...
+            self.assertGreater(max(braking), FORCE_N, 'no wheel brakes after the kill')
+            # ... and once every bridge is open nothing pushes (|drive force| below 1 N).
+            self.assertLess(max(quiet), FORCE_N, 'a wheel still driven after the fault reaction')
+            # It stays at rest when the bridges open (nothing rolls it on).
+            self.assertLessEqual(drift, STOP_MARGIN_M, 'the robot moved after it had stopped')
             # --- restart ------------------------------------------------------------
             t_start = time.monotonic()
             node = self.start_node()
@@ -152,8 +222,8 @@ class NodeRestart(unittest.TestCase):
             print('restart: operational after %.3f s (bound %.1f), fault resets %s' % (
                 ok[0] - t_start, RESTART_BOUND_S, sorted(resets.values())))
             self.assertLessEqual(ok[0] - t_start, RESTART_BOUND_S)
-            # The robot still coasts at ~0.5 m/s along x; a new command (0.4 m/s along y) shows
-            # the restarted node driving it: x braked away, y reached.
+            # The robot is at rest; the restarted node takes up the 0.5 m/s along x still being
+            # published, then a new command (0.4 m/s along y) shows it driving: x braked away, y reached.
             self.cmd = Twist()
             self.cmd.linear.y = 0.4
             t_cmd = time.monotonic()
@@ -163,7 +233,7 @@ class NodeRestart(unittest.TestCase):
                     g = s.gt[-1]
                 return abs(g[2]) < 0.02 and abs(g[3] - 0.4) < 0.02 and time.monotonic()
             t_drive = wait_for(sideways, 5.0, 'the restarted node driving 0.4 m/s along y')
-            print('restart: coasting x braked and 0.4 m/s along y reached %.3f s after the new command' % (t_drive - t_cmd))
+            print('restart: 0.4 m/s along y reached (x braked) %.3f s after the new command' % (t_drive - t_cmd))
 
             # --- flood ----------------------------------------------------------------
             self.publishing = False
