@@ -1,6 +1,7 @@
 #include "kiwi_controller/can/udp_bus_transport.h"
 
 #include <arpa/inet.h>
+#include <linux/filter.h>
 #include <netinet/in.h>
 #include <sys/random.h>
 #include <sys/socket.h>
@@ -183,7 +184,35 @@ std::unique_ptr<UdpBusTransport> UdpBusTransport::open(const std::string& url, s
 
   uint64_t sender_id = 0;
   if (!randomSenderId(&sender_id)) return fail(fd, "getrandom");
-  return std::unique_ptr<UdpBusTransport>(new UdpBusTransport(fd, address, sender_id, url));
+  std::unique_ptr<UdpBusTransport> transport(new UdpBusTransport(fd, address, sender_id, url));
+  transport->own_filter_in_kernel_ = attachOwnSenderFilter(fd, sender_id);
+  return transport;
+}
+
+// Our own datagrams come back through the multicast loop. A classic socket filter drops
+// them in the kernel (before they are queued), so a control cycle does not read back its
+// own frames: it sees the datagram from the UDP header on, the sender id at header (8) +
+// offset 8, loaded as two big-endian words of the little-endian id's bytes. Best effort:
+// without it receive() drops them.
+bool UdpBusTransport::attachOwnSenderFilter(int fd, uint64_t sender_id) {
+  uint8_t id[8];
+  for (int i = 0; i < 8; ++i) id[i] = static_cast<uint8_t>(sender_id >> (8 * i));
+  const uint32_t first = (uint32_t(id[0]) << 24) | (uint32_t(id[1]) << 16) | (uint32_t(id[2]) << 8) | id[3];
+  const uint32_t second = (uint32_t(id[4]) << 24) | (uint32_t(id[5]) << 16) | (uint32_t(id[6]) << 8) | id[7];
+  constexpr uint32_t kUdpHeader = 8, kSenderOffset = 8;
+  sock_filter code[] = {
+      // A load past the end would drop the datagram: keep short ones for decode() to count.
+      BPF_STMT(BPF_LD | BPF_W | BPF_LEN, 0),
+      BPF_JUMP(BPF_JMP | BPF_JGE | BPF_K, kUdpHeader + kSenderOffset + 8, 0, 4),
+      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, kUdpHeader + kSenderOffset),
+      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, first, 0, 2),
+      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, kUdpHeader + kSenderOffset + 4),
+      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, second, 1, 0),
+      BPF_STMT(BPF_RET | BPF_K, 0xFFFFFFFFu),  // keep the whole datagram
+      BPF_STMT(BPF_RET | BPF_K, 0u),           // ours: drop
+  };
+  sock_fprog program{static_cast<unsigned short>(sizeof(code) / sizeof(code[0])), code};
+  return ::setsockopt(fd, SOL_SOCKET, SO_ATTACH_FILTER, &program, sizeof(program)) == 0;
 }
 
 UdpBusTransport::UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url)
@@ -240,18 +269,31 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
 
 Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
   const detail::Deadline deadline = detail::Deadline::after(timeout);
-  // One byte more than a datagram so oversized datagrams show as wrong size, not truncated-valid.
-  uint8_t bytes[udp_wire::kDatagramSize + 1];
   for (;;) {
-    const ssize_t got = ::recv(socket_fd_, bytes, sizeof(bytes), MSG_DONTWAIT | MSG_TRUNC);
-    if (got < 0) {
-      int error_errno = 0;
-      const Status status = detail::afterFailedRecv(errno, socket_fd_, deadline, timeout, &error_errno);
-      if (status == Status::kOk) continue;
-      return status == Status::kError ? countReceiveErrno(error_errno) : status;
+    if (rx_next_ == rx_count_) {
+      mmsghdr messages[kBatch];
+      iovec vectors[kBatch];
+      for (std::size_t k = 0; k < kBatch; ++k) {
+        vectors[k] = {rx_buffers_[k].data(), rx_buffers_[k].size()};
+        messages[k] = mmsghdr{};
+        messages[k].msg_hdr.msg_iov = &vectors[k];
+        messages[k].msg_hdr.msg_iovlen = 1;
+      }
+      const int got = ::recvmmsg(socket_fd_, messages, kBatch, MSG_DONTWAIT, nullptr);
+      if (got <= 0) {
+        int error_errno = 0;
+        const Status status = detail::afterFailedRecv(got < 0 ? errno : EAGAIN, socket_fd_, deadline, timeout, &error_errno);
+        if (status == Status::kOk) continue;
+        return status == Status::kError ? countReceiveErrno(error_errno) : status;
+      }
+      for (int k = 0; k < got; ++k)  // a truncated datagram was longer than the buffer: wrong size
+        rx_sizes_[k] = (messages[k].msg_hdr.msg_flags & MSG_TRUNC) ? rx_buffers_[k].size() + 1 : messages[k].msg_len;
+      rx_count_ = static_cast<std::size_t>(got);
+      rx_next_ = 0;
     }
+    const std::size_t k = rx_next_++;
     udp_wire::Datagram datagram;
-    if (udp_wire::decode(bytes, static_cast<std::size_t>(got), &datagram) != udp_wire::DecodeResult::kOk) {
+    if (udp_wire::decode(rx_buffers_[k].data(), rx_sizes_[k], &datagram) != udp_wire::DecodeResult::kOk) {
       bump(counters_.malformed_dropped);
       continue;
     }

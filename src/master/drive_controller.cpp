@@ -1,4 +1,5 @@
 #include "kiwi_controller/master/drive_controller.hpp"
+#include "kiwi_controller/master/loop_timing.hpp"
 
 #include <cmath>
 
@@ -83,7 +84,9 @@ const char* DriveController::rejectCommand(const Twist& twist) const {
 }
 
 void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
+  const double poll_start_s = monotonicNow_s();
   master_.poll(now_s);
+  const double compute_start_s = monotonicNow_s();
 
   DriveMode mode;
   if (master_.anyFault()) {
@@ -121,7 +124,12 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   limiterStep(model_, input_, workspace_, result_.limiter);
   last_limited_twist_ = result_.limiter.limited_twist;
   for (int i = 0; i < model_.wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
+  const double send_start_s = monotonicNow_s();
   master_.sendCycle(now_s, refs_mps_.data(), true);
+  const double send_end_s = monotonicNow_s();
+  result_.poll_s = compute_start_s - poll_start_s;
+  result_.compute_s = send_start_s - compute_start_s;
+  result_.send_s = send_end_s - send_start_s;
 
   result_.time_s = now_s;
   result_.mode = mode;

@@ -63,6 +63,7 @@ struct LoopStats {
   master::MicrosecondHistogram lateness;     // cycle start − deadline
   master::MicrosecondHistogram work;         // the cycle's own duration
   master::MicrosecondHistogram cmd_latency;  // cmd_vel receipt → its frames written
+  master::MicrosecondHistogram poll, compute, send;  // the work's parts (CycleResult)
   std::atomic<std::uint64_t> cycles{0};
   std::atomic<std::uint64_t> late_250us{0};  // cycles starting > 250 µs after their deadline
 };
@@ -166,6 +167,9 @@ class ControllerNode {
       stats_.lateness.add(start - deadline);
       overruns_.store(schedule.overruns(), std::memory_order_relaxed);
       stats_.work.add(end - start);
+      stats_.poll.add(controller_.result().poll_s);
+      stats_.compute.add(controller_.result().compute_s);
+      stats_.send.add(controller_.result().send_s);
       if (start - deadline > 250e-6) stats_.late_250us.fetch_add(1, std::memory_order_relaxed);
       // A new command's frames are written now: cmd_vel receipt → CAN.
       if (cmd.sequence != last_sequence && cmd.sequence != 0) {
@@ -534,7 +538,8 @@ class ControllerNode {
                      "\"work_p50_us\": %ld, \"work_p99_us\": %ld, \"work_max_us\": %ld, \"cmd_latency_count\": %llu, "
                      "\"cmd_latency_p50_us\": %ld, \"cmd_latency_p99_us\": %ld, \"cmd_latency_max_us\": %ld, "
                      "\"max_rss_kB\": %ld, \"sched_fifo\": %s, \"memory_locked\": %s, \"loop_cpu\": %d, "
-                     "\"busy_wait_us\": %g, \"deadlines_skipped\": %llu}\n",
+                     "\"busy_wait_us\": %g, \"deadlines_skipped\": %llu, \"poll_p50_us\": %ld, \"poll_p99_us\": %ld, "
+                     "\"compute_p50_us\": %ld, \"compute_p99_us\": %ld, \"send_p50_us\": %ld, \"send_p99_us\": %ld}\n",
                      params_.drive.control_rate_hz, static_cast<unsigned long long>(stats_.cycles.load()),
                      stats_.lateness.percentile_us(0.5), stats_.lateness.percentile_us(0.99),
                      stats_.lateness.percentile_us(0.999), stats_.lateness.max_us(), 1.0 - lateFraction(),
@@ -543,7 +548,9 @@ class ControllerNode {
                      stats_.cmd_latency.percentile_us(0.99), stats_.cmd_latency.max_us(), usage.ru_maxrss,
                      realtime_ok_ ? "true" : "false", memory_locked_ ? "true" : "false",
                      pinned_ok_ ? params_.loop_cpu : -1, params_.busy_wait_s * 1e6,
-                     static_cast<unsigned long long>(overruns_.load()));
+                     static_cast<unsigned long long>(overruns_.load()), stats_.poll.percentile_us(0.5),
+                     stats_.poll.percentile_us(0.99), stats_.compute.percentile_us(0.5),
+                     stats_.compute.percentile_us(0.99), stats_.send.percentile_us(0.5), stats_.send.percentile_us(0.99));
         std::fclose(f);
       }
     }

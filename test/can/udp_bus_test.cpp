@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <string>
@@ -185,16 +186,19 @@ TEST(UdpBus, TwoEndpointsCarryEveryFrameKindAndDoNotEchoOwnFrames) {
   EXPECT_EQ(rtr.dlc, 4);
   EXPECT_EQ(rtr.data[0], 0);
 
-  // a's own datagrams were looped back to its socket and dropped there.
+  // a's own datagrams were looped back and dropped by its socket filter in the kernel:
+  // receive() never saw them.
+  EXPECT_TRUE(a->ownFramesFilteredInKernel());
+  EXPECT_TRUE(b->ownFramesFilteredInKernel());
   expectNothingPending(*a);
   expectNothingPending(*b);
   const kc::TransportStats a_stats = a->stats();
   const kc::TransportStats b_stats = b->stats();
   EXPECT_EQ(a_stats.frames_sent, frames.size());
-  EXPECT_EQ(a_stats.own_frames_dropped, frames.size());
+  EXPECT_EQ(a_stats.own_frames_dropped, 0u);
   EXPECT_EQ(a_stats.frames_received, 1u);
   EXPECT_EQ(b_stats.frames_received, frames.size());
-  EXPECT_EQ(b_stats.own_frames_dropped, 1u);
+  EXPECT_EQ(b_stats.own_frames_dropped, 0u);
   EXPECT_EQ(b_stats.error_frames_received, 1u);
   EXPECT_EQ(b_stats.sequence_gaps, 0u);
   EXPECT_EQ(b_stats.malformed_dropped, 0u);
@@ -227,8 +231,36 @@ TEST(UdpBus, ThreeEndpointsEachFrameReachesBothOthersOnce) {
   EXPECT_EQ(a->stats().frames_received, 2u);
   EXPECT_EQ(b->stats().frames_received, 3u);
   EXPECT_EQ(c->stats().frames_received, 3u);
-  EXPECT_EQ(a->stats().own_frames_dropped, 2u);
-  EXPECT_EQ(c->stats().own_frames_dropped, 1u);
+  EXPECT_EQ(a->stats().own_frames_dropped, 0u);  // the kernel filter
+  EXPECT_EQ(c->stats().own_frames_dropped, 0u);
+  // Without the filter (a kernel that refused it) receive() drops and counts them.
+  const int unused = 0;
+  ASSERT_EQ(::setsockopt(a->pollFd(), SOL_SOCKET, SO_DETACH_FILTER, &unused, sizeof(unused)), 0) << std::strerror(errno);
+  ASSERT_EQ(a->send(sentinel), kc::Status::kOk);
+  ASSERT_EQ(c->send(sentinel), kc::Status::kOk);
+  expectReceives(*a, sentinel);  // c's, after a's own one was dropped
+  EXPECT_EQ(a->stats().own_frames_dropped, 1u);
+  expectNothingPending(*a);
+}
+
+TEST(UdpBus, OneReceiveCallPerDatagramFromBatchedReads) {
+  // More datagrams than one recvmmsg batch (16) are waiting: each comes out once, in order.
+  const std::string url = uniqueBusUrl();
+  auto a = openOrFail(url);
+  auto b = openOrFail(url);
+  ASSERT_TRUE(a && b);
+  constexpr int kFrames = 40;
+  for (int k = 0; k < kFrames; ++k) {
+    const uint8_t payload[1] = {static_cast<uint8_t>(k)};
+    ASSERT_EQ(a->send(kc::makeFrame(0x100 + k, 0, 1, payload)), kc::Status::kOk);
+  }
+  for (int k = 0; k < kFrames; ++k) {
+    const uint8_t payload[1] = {static_cast<uint8_t>(k)};
+    expectReceives(*b, kc::makeFrame(0x100 + k, 0, 1, payload));
+  }
+  expectNothingPending(*b);
+  EXPECT_EQ(b->stats().frames_received, static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(b->stats().sequence_gaps, 0u);
 }
 
 TEST(UdpBus, InvalidFramesAreRejectedOnSendAndNeverReachTheBus) {

@@ -6,7 +6,8 @@
 # lateness vs deadline, the cycle's own work, cmd_vel receipt → its CAN frames written)
 # and its resident memory. Needs a built workspace sourced (KIWI_WS/devel/setup.bash).
 # FLOOR=1: the same surroundings (roscore, amplifiers, cmd_vel) with kiwi_loop_floor in the
-# node's place — the node's schedule doing no work: the platform's floor for the jitter.
+# node's place — the node's schedule with a fixed 15 µs of arithmetic as its work: the
+# platform's floor for the jitter and for the spread of a cycle's work.
 set -eu
 rate=${1:-1000}; seconds=${2:-60}; prio=${3:-80}
 port=$((31000 + RANDOM % 1000)); ros_port=$((12000 + RANDOM % 1000))

@@ -62,17 +62,22 @@ class UdpBusTransport : public Transport {
   UdpBusTransport& operator=(const UdpBusTransport&) = delete;
 
   Status send(const kiwi_can_frame_t& frame) override;
+  // One thread receives: the datagrams of one recvmmsg are handed out one per call.
   Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
   int pollFd() const override { return socket_fd_; }
   std::string describe() const override;
 
   uint64_t senderId() const { return sender_id_; }
+  // True when the kernel drops our own looped-back datagrams (a socket filter on the
+  // sender id); otherwise receive() drops them and counts own_frames_dropped.
+  bool ownFramesFilteredInKernel() const { return own_filter_in_kernel_; }
 
  private:
   UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
   // Tracks the last sequence number per peer to count lost datagrams; a fixed
   // table keeps receive() allocation-free (peers beyond it are simply not tracked).
   void trackSequence(uint64_t sender_id, uint32_t sequence);
+  static bool attachOwnSenderFilter(int fd, uint64_t sender_id);
 
   struct PeerSequence {
     uint64_t sender_id = 0;
@@ -81,10 +86,20 @@ class UdpBusTransport : public Transport {
   };
   static constexpr std::size_t kTrackedPeers = 32;
 
+  // Up to kBatch datagrams per recvmmsg: a control cycle reads its bus in one system call.
+  static constexpr std::size_t kBatch = 16;
+  // Receive buffers one byte longer than a datagram, so an oversized one shows as the
+  // wrong size rather than a truncated valid one.
+  using RxBuffer = std::array<uint8_t, udp_wire::kDatagramSize + 1>;
+
   int socket_fd_;
   UdpBusAddress address_;
   uint64_t sender_id_;
   std::string url_;
+  bool own_filter_in_kernel_ = false;
+  std::array<RxBuffer, kBatch> rx_buffers_{};
+  std::array<std::size_t, kBatch> rx_sizes_{};
+  std::size_t rx_count_ = 0, rx_next_ = 0;
   std::atomic<uint32_t> next_sequence_{0};
   std::array<PeerSequence, kTrackedPeers> peers_{};
 };

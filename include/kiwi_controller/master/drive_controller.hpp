@@ -82,6 +82,9 @@ struct CycleResult {
   LimiterOutput limiter;
   std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
   double command_age_s = -1.0;
+  /// Steady-clock durations of the cycle's parts: reading the bus (CanMaster::poll), the
+  /// limiter and its bookkeeping, writing the frames (sendCycle). For the timing report.
+  double poll_s = 0.0, compute_s = 0.0, send_s = 0.0;
 };
 
 class DriveController {
