@@ -52,6 +52,95 @@ bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
     out = target;
     return true;
   }
+  // Dual active set (Goldfarb–Idnani) for the Euclidean projection of u = W·target onto
+  // {y : a_j·y ≤ b_j}, a_j = n_j / W, in y = W x. Invariant: y is the projection of u onto
+  // the planes of the active rows (linearly independent, at most three), with multipliers
+  // λ ≥ 0 and y = u − Σ λ_i a_i. Each round takes the most violated row p and raises λ_p
+  // along the step that keeps the active rows tight: y moves along z, the part of a_p off
+  // their span, and their multipliers by −t·r (a_p = z + Σ r_i a_i). A multiplier reaching
+  // zero drops its row (a partial step); the full step makes p tight and active. The
+  // first y with no violated row is the projection. z = 0 with no r_i > 0: the set is empty.
+  const Eigen::Vector3d inv_w = weights.cwiseInverse();
+  const Eigen::Vector3d u = weights.cwiseProduct(target);
+  int active[3];
+  double lambda[3];
+  int count = 0;
+  Eigen::Vector3d y = u;
+  const int m = set.size;
+  for (int round = 0; round < 8 * m + 16; ++round) {
+    int p = -1;
+    double worst = 0.0;
+    for (int j = 0; j < m; ++j) {
+      const Eigen::Vector3d a = inv_w.cwiseProduct(set.normal[j]);
+      const double norm = a.norm();
+      const double violation = norm > 0.0 ? (a.dot(y) - set.offset[j]) / norm : -set.offset[j];
+      if (violation > worst) {
+        worst = violation;
+        p = j;
+      }
+    }
+    if (p < 0 || worst <= kInsideTolerance * (1.0 + y.norm())) {
+      out = inv_w.cwiseProduct(y);
+      return true;
+    }
+    const Eigen::Vector3d a_p = inv_w.cwiseProduct(set.normal[p]);
+    if (a_p.squaredNorm() == 0.0) return false;  // 0 ≤ b with b < 0
+    double lambda_p = 0.0;
+    for (;;) {
+      // r: coefficients of a_p's projection onto the active rows' span; z: the rest.
+      Eigen::Vector3d r = Eigen::Vector3d::Zero();
+      Eigen::Vector3d z = a_p;
+      if (count > 0) {
+        Eigen::Matrix3d gram = Eigen::Matrix3d::Identity();
+        Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+        for (int i = 0; i < count; ++i) {
+          const Eigen::Vector3d a_i = inv_w.cwiseProduct(set.normal[active[i]]);
+          rhs(i) = a_i.dot(a_p);
+          for (int k = 0; k < count; ++k) gram(i, k) = a_i.dot(inv_w.cwiseProduct(set.normal[active[k]]));
+        }
+        r.head(count) = gram.topLeftCorner(count, count).ldlt().solve(rhs.head(count));
+        for (int i = 0; i < count; ++i) z -= r(i) * inv_w.cwiseProduct(set.normal[active[i]]);
+      }
+      const bool independent = z.squaredNorm() > 1e-12 * a_p.squaredNorm();
+      // Partial step: the first active multiplier that reaches zero.
+      double t_partial = kUnbounded;
+      int drop = -1;
+      for (int i = 0; i < count; ++i) {
+        if (r(i) > 1e-12 && lambda[i] / r(i) < t_partial) {
+          t_partial = lambda[i] / r(i);
+          drop = i;
+        }
+      }
+      if (!independent && drop < 0) return false;  // p cannot be met with the active rows: empty
+      const double t_full = independent ? (a_p.dot(y) - set.offset[p]) / z.squaredNorm() : kUnbounded;
+      const double t = std::min(t_full, t_partial);
+      y -= t * z;
+      for (int i = 0; i < count; ++i) lambda[i] -= t * r(i);
+      lambda_p += t;
+      if (t_full <= t_partial) {
+        active[count] = p;
+        lambda[count] = lambda_p;
+        ++count;
+        break;
+      }
+      // Drop the row whose multiplier reached zero and go on raising λ_p.
+      for (int i = drop; i + 1 < count; ++i) {
+        active[i] = active[i + 1];
+        lambda[i] = lambda[i + 1];
+      }
+      --count;
+    }
+  }
+  // Not settled within the bound (numerically degenerate input): the exhaustive search.
+  return projectOntoPolytopeByEnumeration(set, target, weights, out);
+}
+
+bool projectOntoPolytopeByEnumeration(const HalfSpaceSet& set, const Eigen::Vector3d& target,
+                                      const Eigen::Vector3d& weights, Eigen::Vector3d& out) {
+  if (feasible(set, target)) {
+    out = target;
+    return true;
+  }
   // In y = W x the metric is Euclidean and row j reads (n_j / W) · y ≤ b_j.
   const Eigen::Vector3d inv_w = weights.cwiseInverse();
   const Eigen::Vector3d t = weights.cwiseProduct(target);

@@ -84,3 +84,54 @@ TEST(Properties, LimiterOutputStaysInsideEverySet) {
   std::printf("limiter paths over %d cases: scaled %d, projected %d (torque relaxed %d, velocity relaxed %d)\n",
               kCases, scaled, projected, torque_relaxed, velocity_relaxed);
 }
+
+// The dual active-set projection against the exhaustive enumeration: the same point (the
+// projection is unique) and the same verdict on empty sets, over random polytopes around
+// random targets and over the limiter's own combined sets (acceleration + velocity rows).
+TEST(Properties, ActiveSetProjectionEqualsEnumeration) {
+  std::mt19937_64 rng(303);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int projections = 0, empty = 0;
+  auto compare = [&](const HalfSpaceSet& set, const Eigen::Vector3d& target, const Eigen::Vector3d& weights, int k) {
+    Eigen::Vector3d fast, reference;
+    const bool found_fast = projectOntoPolytope(set, target, weights, fast);
+    const bool found_reference = projectOntoPolytopeByEnumeration(set, target, weights, reference);
+    ASSERT_EQ(found_fast, found_reference) << k;
+    if (!found_reference) {
+      ++empty;
+      return;
+    }
+    ++projections;
+    const double scale = 1.0 + target.norm() + reference.norm();
+    ASSERT_LT((fast - reference).norm(), 1e-7 * scale) << k << " fast " << fast.transpose() << " reference "
+                                                      << reference.transpose();
+    ASSERT_LE(set.violation(fast), 1e-8 * scale) << k;  // |n| ≤ √3 here
+  };
+  for (int k = 0; k < 20000; ++k) {
+    HalfSpaceSet set;
+    const int rows = 1 + static_cast<int>((u(rng) + 1.0) * 10.0);  // 1..21
+    for (int j = 0; j < rows && j < HalfSpaceSet::kMaxRows; ++j) {
+      Eigen::Vector3d n(u(rng), u(rng), u(rng));
+      if (j % 7 == 6) n.z() = 0.0;  // rows parallel to an axis, as the velocity rows are
+      set.add(n, 0.2 + u(rng), ConstraintKind::kNone, -1);  // mostly around the origin; some empty
+    }
+    const Eigen::Vector3d target = 3.0 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d weights(1.0, 1.0, 0.05 + std::abs(u(rng)));
+    compare(set, target, weights, k);
+  }
+  for (int k = 0; k < 5000; ++k) {
+    const RobotModel model = buildOrDie(randomThreeWheelRobot(rng));
+    LimiterWorkspace ws(model);
+    const Twist measured = randomTwist(rng, model.rim_speed_limit_mps.minCoeff(), model.base_radius_m);
+    HalfSpaceSet set;
+    buildAccelerationSpace(model, measured, model.params.usableFriction(), AccelerationSets{}, set);
+    for (int j = 0; j < ws.velocity_space.size; ++j)
+      set.add(ws.velocity_space.normal[j], (ws.velocity_space.offset[j] - ws.velocity_space.normal[j].dot(measured)) / 0.01,
+              ConstraintKind::kNone, -1);
+    const Twist request = randomTwist(rng, 50.0, model.base_radius_m);
+    compare(set, request, Eigen::Vector3d(1.0, 1.0, model.base_radius_m), k);
+  }
+  std::printf("projection vs enumeration: %d projections, %d empty sets, all equal\n", projections, empty);
+  EXPECT_GT(projections, 5000);
+  EXPECT_GT(empty, 100);
+}

@@ -53,9 +53,13 @@ void limiterStep(const RobotModel& model, const LimiterInput& input, LimiterWork
                  LimiterOutput& output);
 
 /// Closest point to `target` inside rows [0, set.size) of `set` in the metric
-/// |diag(weights)·(x − target)|, by enumerating active sets of up to three rows.
-/// Returns false when the set is empty (no candidate satisfies every row).
+/// |diag(weights)·(x − target)|: a dual active-set method (Goldfarb–Idnani), exact, a few
+/// rounds of O(rows) each. Returns false when the set is empty.
 bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
                          const Eigen::Vector3d& weights, Eigen::Vector3d& out);
+/// The same by enumerating every active set of up to three rows (O(rows^4)): the
+/// reference for the tests, and the fallback for degenerate input.
+bool projectOntoPolytopeByEnumeration(const HalfSpaceSet& set, const Eigen::Vector3d& target,
+                                      const Eigen::Vector3d& weights, Eigen::Vector3d& out);
 
 }  // namespace kiwi_controller
