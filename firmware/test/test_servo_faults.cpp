@@ -386,6 +386,16 @@ class FaultReactionTest : public ::testing::Test {
     return -1.0;
   }
 
+  // Runs `ticks` control ticks; returns the largest speed against the start direction.
+  double run_tracking_reverse_peak(int ticks) {
+    double reverse_peak = 0.0;
+    for (int k = 0; k < ticks; ++k) {
+      a.run_control_ticks(1);
+      reverse_peak = std::max(reverse_peak, -a.motor.omega_rad_s);
+    }
+    return reverse_peak;
+  }
+
   SimAmplifier a{1};
 };
 
@@ -405,12 +415,7 @@ TEST_F(FaultReactionTest, ReferenceTimeoutRampsToStandstillHoldsThenOpens) {
   EXPECT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.05, 15.0);
   // Held at standstill: the integrator's braking current undershoots a little (< 10 % of
   // the start speed) and settles well inside the 200 ms hold.
-  double reverse_peak = 0.0;
-  for (int k = 0; k < 50 + 150; ++k) {
-    a.run_control_ticks(1);
-    reverse_peak = std::max(reverse_peak, -a.motor.omega_rad_s);
-  }
-  EXPECT_LT(reverse_peak, 0.1 * kSpeed_rad_s);
+  EXPECT_LT(run_tracking_reverse_peak(50 + 150), 0.1 * kSpeed_rad_s);
   EXPECT_LT(std::fabs(a.motor.omega_rad_s), 2.0);
   EXPECT_TRUE(a.bridge_enabled);
   EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
@@ -433,12 +438,7 @@ TEST_F(FaultReactionTest, EncoderFaultRampsOnTheBackEmfSpeed) {
   a.run_control_ticks(40);
   EXPECT_NEAR(kiwi_servo_velocity_rad_s(&a.servo), a.motor.omega_rad_s, 6.0);
   EXPECT_NEAR(a.motor.omega_rad_s, kSpeed_rad_s - kDecel_rad_s2 * 0.041, 15.0);
-  double reverse_peak = 0.0;
-  for (int k = 0; k < 60 + 150; ++k) {
-    a.run_control_ticks(1);
-    reverse_peak = std::max(reverse_peak, -a.motor.omega_rad_s);
-  }
-  EXPECT_LT(reverse_peak, 0.1 * kSpeed_rad_s);
+  EXPECT_LT(run_tracking_reverse_peak(60 + 150), 0.1 * kSpeed_rad_s);
   EXPECT_LT(std::fabs(a.motor.omega_rad_s), 3.0);  // standstill without an encoder
   const double t = run_until_fault(1.0);
   ASSERT_GE(t, 0.0);
