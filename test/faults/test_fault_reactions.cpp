@@ -18,13 +18,10 @@ const Twist kCruise(0.5, 0.0, 0.0);  // 0.5 m/s forward
 // braking references by ≈ 30 ms (0.5 m/s · 0.03 s = 15 mm) and the stop is detected at the
 // next cycle (≤ 10 ms, 5 mm); 3 cm covers both with room.
 constexpr double kStopMargin_m = 0.03;
-// With a faulted amplifier (bridge open) only two wheels brake, but the limiter's
-// acceleration space assumes three: the measured stops took up to 2.46 × the core's
-// distance (encoder fault on wheel 3 while translating and turning, before the firmware
-// ramped the faulted wheel). Bound: 3 ×, for faults that open a bridge at once (power loss).
-// Faults whose reaction is the firmware's quick-stop ramp (encoder fault, RPDO watchdog)
-// are held to 1 ×.
-constexpr double kFaultStopFactor = 3.0;
+// Every fault stop is held to the core's braking distance + kStopMargin_m: the silenced
+// drive (heartbeat loss) still receives and brakes; an encoder fault or the RPDO watchdog
+// start the firmware's ramp; an over-current (bridge open until re-enabled) and a
+// restarting amplifier add what the unpowered wheel rolls while it is off (≤ v0 · time).
 
 // The firmware's commissioned fault reaction on `wheel` (SimulatedRobot::amplifierConfigFor):
 // ramp from `rim_speed_mps` at a_min, then the hold. Seconds.
@@ -103,7 +100,7 @@ TEST(FaultReactions, HeartbeatLossStopsFaultsAndRecovers) {
   EXPECT_EQ(rig.mode(), DriveMode::kFaultStop);
   EXPECT_EQ(rig.master_.busState(), BusState::kFault);
   ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 3.0), 0.0);
-  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  EXPECT_LE((rig.position() - from).norm(), rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
   // Heartbeats return at t0 + 1 s; the drive never left Operation enabled.
   const double t_ok = rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0);
   ASSERT_GT(t_ok, 0.0);
@@ -134,7 +131,12 @@ TEST(FaultReactions, OvercurrentEmcyStopsAndRecoversAfterFaultReset) {
   ASSERT_GT(t_ok, 0.0);
   EXPECT_LE(t_ok - t0, 0.05 + 0.2 + 6 * FaultRig::kPeriod_s + 1e-6);
   ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 3.0), 0.0);
-  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  // Over-current opens the bridge at once (the power stage is in doubt): until the drive
+  // is enabled again at t_ok its wheel's own motion goes unbraked (at most v0).
+  const double d = (rig.position() - from).norm();
+  EXPECT_LE(d, v0 * (t_ok - t0) + rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  std::printf("over-current: v0 %.3f m/s, stop %.3f m (braking distance %.3f m, bridge open %.3f s)\n", v0, d,
+              rig.brakingDistance(v0), t_ok - t0);
   EXPECT_GE(rig.master_.wheel(0).fault_resets_sent, 1u);
   expectFreshCommandRule(rig);
 }
@@ -202,7 +204,12 @@ TEST(FaultReactions, AmplifierRestartMidRunIsAFaultAndReEnables) {
   EXPECT_LE(t_ok - t0, 0.2 + 0.1 + 8 * FaultRig::kPeriod_s + 1e-6);
   EXPECT_EQ(rig.robot_->faultCounters().restarts, 1u);
   ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
-  EXPECT_LE((rig.position() - from).norm(), kFaultStopFactor * rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  // While the amplifier is off nothing brakes the motion that turns only its wheel (at most
+  // v0 for the 0.2 s); once it is enabled again all three brake: the braking distance.
+  const double d = (rig.position() - from).norm();
+  EXPECT_LE(d, v0 * 0.2 + rig.brakingDistance(v0) + kStopMargin_m) << "v0 " << v0;
+  std::printf("restart: v0 %.3f m/s, stop %.3f m (braking distance %.3f m + %.3f m unpowered)\n", v0, d,
+              rig.brakingDistance(v0), v0 * 0.2);
   expectFreshCommandRule(rig);
 }
 
