@@ -10,6 +10,8 @@
 #   loop lateness / work       the node's own timing report) at 100 Hz and 1 kHz
 #   node CPU [% of one core]   /proc/PID/stat utime+stime of that node over the cmd_vel phase
 #   kiwi_design report [ms]    wall time of `kiwi_design report --config config/ethon.yaml`, median of 5
+#   the platform's floor       kiwi_loop_floor 1000 SECONDS 80 100 15: the node's schedule with a
+#                              fixed 15 µs of arithmetic as the work (jitter any loop gets here)
 set -euo pipefail
 seconds=${1:-20}
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -47,6 +49,10 @@ for rate in 100 1000; do
   echo "$t0 $c0 $t1 $c1 $(getconf CLK_TCK)" > "$work/cpu$rate"
   wait "$bench"
 done
+
+echo "perf_report: platform floor (kiwi_loop_floor), $seconds s" >&2
+machine > "$work/floor.when"
+"$bindir/kiwi_loop_floor" 1000 "$seconds" 80 100 15 > "$work/floor.json"
 
 echo "perf_report: kiwi_design report" >&2
 machine > "$work/design.when"
@@ -108,18 +114,29 @@ row('cmd_vel → CAN p50 / p99 / max [µs]', lambda r: '%d / **%d** / %d (n = %d
 row('start lateness (jitter) p50 / p99 / p99.9 / max [µs]', lambda r: '%d / %d / %d / %d' % (r['lateness_p50_us'], r['lateness_p99_us'], r['lateness_p999_us'], r['lateness_max_us']))
 row('cycles starting within 250 µs of the deadline', lambda r: '%.3f %%' % (100 * r['fraction_within_250us']))
 row('cycle work p50 / p99 / max [µs]', lambda r: '%d / %d / %d' % (r['work_p50_us'], r['work_p99_us'], r['work_max_us']))
+row('work parts p50 / p99 [µs]: bus read, limiter, frames written', lambda r: '%d / %d, %d / %d, %d / %d' % (r['poll_p50_us'], r['poll_p99_us'], r['compute_p50_us'], r['compute_p99_us'], r['send_p50_us'], r['send_p99_us']))
+row('deadlines skipped (stalls longer than a period)', lambda r: '%d' % r['deadlines_skipped'])
 row('node CPU [% of one core]', lambda r: '**%.1f %%**' % r['cpu'])
 row('max RSS [kB]', lambda r: '%d' % r['max_rss_kB'])
 row('SCHED_FIFO', lambda r: 'yes' if r['sched_fifo'] else 'no')
 w('')
 w('At 100 Hz the latency sits near half to one period: cmd_vel arrives at a random phase of the 10 ms loop and waits for the next cycle; the bound is one period. At 1 kHz it is a fraction of the 1 ms period plus the wake-up. The CPU includes the 100 µs busy-wait before each deadline (10 % of a core at 1 kHz, 1 % at 100 Hz).')
 w('')
+w('## The platform\'s floor for the loop')
+w('')
+f = json.loads(read('floor.json'))
+w('`kiwi_loop_floor 1000 %d 80 100 15` — %s: the node\'s own schedule (SCHED_FIFO 80, mlockall, 100 µs busy-wait) with a fixed 15 µs of arithmetic as each cycle\'s work and nothing else running of the project. '
+  '%d deadlines, %d skipped; cycles starting within 250 µs: **%.3f %%**; lateness p50 / p99 / p99.9 / max %d / %d / %d / %d µs; the fixed work took p50 / p99 / max %d / %d / %d µs. '
+  'What any loop gets on this machine: the node\'s figures above are to be read against it.' % (
+      seconds, read('floor.when'), f['deadlines'], f['skipped'], 100 * f['fraction_within_250us'], f['lateness_p50_us'],
+      f['lateness_p99_us'], f['lateness_p999_us'], f['lateness_max_us'], f['work_p50_us'], f['work_p99_us'], f['work_max_us']))
+w('')
 w('## kiwi_design report')
 w('')
 med, lo, hi = read('design.ms').split()
 w('`kiwi_design report --config config/ethon.yaml`, 5 runs — %s: median **%s ms** (min %s, max %s), wall time including process start.' % (read('design.when'), med, lo, hi))
 w('')
-w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (2 * (seconds + 6) + 15))
+w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (3 * seconds + 2 * 6 + 15))
 print('\n'.join(out))
 PY
 echo "perf_report: wrote docs/performance.md" >&2
