@@ -278,15 +278,20 @@ void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool d
 }
 
 void CanMaster::describeFault(std::string& out) const {
+  describeFault(wheels_.data(), wheelCount(), transport_fault_, out);
+}
+
+void CanMaster::describeFault(const WheelFeedback* wheels, int count, std::uint32_t transport_fault,
+                              std::string& out) {
   out.clear();
-  if (transport_fault_ != kTransportOk) {
+  if (transport_fault != kTransportOk) {
     out.append("CAN transport:");
-    if (transport_fault_ & kTransportBusOff) out.append(" bus-off");
-    if (transport_fault_ & kTransportSendErrors) out.append(" frames refused in consecutive cycles");
+    if (transport_fault & kTransportBusOff) out.append(" bus-off");
+    if (transport_fault & kTransportSendErrors) out.append(" frames refused in consecutive cycles");
     return;
   }
-  for (int i = 0; i < wheelCount(); ++i) {
-    const WheelFeedback& w = wheels_[i];
+  for (int i = 0; i < count; ++i) {
+    const WheelFeedback& w = wheels[i];
     if (w.faults == kFaultNone) continue;
     char line[160];
     std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,

@@ -55,6 +55,7 @@ struct Snapshot {
   HalfSpaceSet acceleration_space;
   master::RxCounters rx;
   master::TxCounters tx;
+  std::uint32_t transport_fault = 0;  // CanMaster::transportFault()
   std::uint64_t cycles = 0;
   bool valid = false;
 };
@@ -185,6 +186,7 @@ class ControllerNode {
         snapshot_.acceleration_space = controller_.workspace().acceleration_space;
         snapshot_.rx = master_.rxCounters();
         snapshot_.tx = master_.txCounters();
+        snapshot_.transport_fault = master_.transportFault();
         snapshot_.cycles = cycles;
         snapshot_.valid = true;
       }
@@ -424,7 +426,7 @@ class ControllerNode {
     }
     std::string why;
     if (s.result.bus_state == master::BusState::kFault) {
-      master_describe(s, why);
+      master::CanMaster::describeFault(s.wheels.data(), master_.wheelCount(), s.transport_fault, why);
       st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "fault: " + why);
     } else if (s.result.bus_state == master::BusState::kStarting) {
       st.summary(diagnostic_msgs::DiagnosticStatus::WARN, "starting: drives not all Operation enabled");
@@ -442,22 +444,6 @@ class ControllerNode {
     st.add("NMT sent", s.tx.nmt);
     st.add("send errors", s.tx.send_errors);
     st.add("transport bus-off", t.bus_off ? "yes" : "no");
-  }
-
-  static void master_describe(const Snapshot& s, std::string& out) {
-    out.clear();
-    for (int i = 0; i < master::kMaxDrives; ++i) {
-      const master::WheelFeedback& w = s.wheels[i];
-      if (w.node_id == 0 || w.faults == master::kFaultNone) continue;
-      char line[160];
-      std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,
-                    static_cast<unsigned>(w.node_id), (w.faults & master::kFaultHeartbeatLost) ? " heartbeat lost" : "",
-                    (w.faults & master::kFaultEmcy) ? " EMCY" : "",
-                    (w.faults & master::kFaultDriveState) ? " drive in Fault" : "",
-                    (w.faults & master::kFaultBits) ? " fault bits set" : "", static_cast<unsigned>(w.last_emcy_code),
-                    static_cast<unsigned>(w.fault_bits));
-      out += (out.empty() ? "" : "; ") + std::string(line);
-    }
   }
 
   void diagnoseCommand(diagnostic_updater::DiagnosticStatusWrapper& st) {

@@ -32,6 +32,28 @@ double reactionDuration_s(const FaultRig& rig, int wheel, double rim_speed_mps) 
   return std::abs(rim_speed_mps) / decel_mps2 + 1e-3 * c.fault_reaction_hold_ms;
 }
 
+// The start of each fault test: driving `twist` for 2 s, then no more commands (driving
+// may only resume on a fresh one), and the robot's state at that moment.
+struct FaultStart {
+  double t0;
+  double v0;
+  Eigen::Vector2d from;
+};
+FaultStart driveThenStopCommanding(FaultRig& rig, const Twist& twist = kCruise) {
+  rig.startDriving(twist, 2.0);
+  const FaultStart start{rig.now(), rig.speed(), rig.position()};
+  rig.command(kCruise, false);
+  return start;
+}
+
+// Lost feedback (TPDO1s stale after 5 periods) brakes: the mode leaves driving within
+// 7 periods of t0 (+ one for the injection's phase within a cycle, + one to see it).
+void expectBrakingAfterStaleFeedback(FaultRig& rig, double t0) {
+  const double t_stop = rig.runUntil([&] { return rig.mode() != DriveMode::kDriving; }, 1.0);
+  ASSERT_GT(t_stop, 0.0);
+  EXPECT_LE(t_stop - t0, 7 * FaultRig::kPeriod_s + 1e-6);
+}
+
 // Drives at kCruise, then waits until the robot is at rest after `trigger` (which
 // starts the fault); returns the distance travelled from the trigger to rest.
 double stopDistanceAfter(FaultRig& rig, const std::function<void()>& trigger, double* speed_at_trigger) {
@@ -80,18 +102,12 @@ TEST(FaultReactions, CmdVelTimeoutStopsWithinTheBrakingDistance) {
 
 TEST(FaultReactions, HeartbeatLossStopsFaultsAndRecovers) {
   FaultRig rig;
-  rig.startDriving(kCruise, 2.0);
-  const double t0 = rig.now();
-  const double v0 = rig.speed();
-  const Eigen::Vector2d from = rig.position();
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  const FaultStart start = driveThenStopCommanding(rig);
+  const double t0 = start.t0, v0 = start.v0;
+  const Eigen::Vector2d from = start.from;
   rig.robot_->injectFault(fault("silence wheel=2 duration=1.0"));
-  // The TPDO1s stop with the heartbeats: feedback is stale after 5 periods, the master
-  // leaves Operational and the controller brakes (mode not driving) before the timeout.
-  const double t_stop = rig.runUntil([&] { return rig.mode() != DriveMode::kDriving; }, 1.0);
-  ASSERT_GT(t_stop, 0.0);
-  // (+ one period for the injection's phase within a cycle, + one to see it)
-  EXPECT_LE(t_stop - t0, 7 * FaultRig::kPeriod_s + 1e-6);
+  // The TPDO1s stop with the heartbeats: the controller brakes before the heartbeat timeout.
+  expectBrakingAfterStaleFeedback(rig, t0);
   // Heartbeat timeout 0.3 s after the last heartbeat (period 0.1 s) → fault.
   const double t_fault = rig.runUntil([&] { return rig.master_.wheel(1).faults & master::kFaultHeartbeatLost; }, 1.0);
   ASSERT_GT(t_fault, 0.0);
@@ -112,11 +128,9 @@ TEST(FaultReactions, HeartbeatLossStopsFaultsAndRecovers) {
 
 TEST(FaultReactions, OvercurrentEmcyStopsAndRecoversAfterFaultReset) {
   FaultRig rig;
-  rig.startDriving(kCruise, 2.0);
-  const double t0 = rig.now();
-  const double v0 = rig.speed();
-  const Eigen::Vector2d from = rig.position();
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  const FaultStart start = driveThenStopCommanding(rig);
+  const double t0 = start.t0, v0 = start.v0;
+  const Eigen::Vector2d from = start.from;
   rig.robot_->injectFault(fault("overcurrent wheel=1 duration=0.05"));
   const double t_fault = rig.runUntil([&] { return rig.mode() == DriveMode::kFaultStop; }, 1.0);
   ASSERT_GT(t_fault, 0.0);
@@ -144,12 +158,10 @@ TEST(FaultReactions, OvercurrentEmcyStopsAndRecoversAfterFaultReset) {
 TEST(FaultReactions, EncoderFaultRampsTheWheelOnBackEmfAndTheRobotStops) {
   FaultRig rig;
   const Twist turning(0.3, 0.3, 0.5);  // the worst stop measured: translating and turning
-  rig.startDriving(turning, 2.0);
-  const double t0 = rig.now();
-  const double v0 = rig.speed();
+  const FaultStart start = driveThenStopCommanding(rig, turning);
+  const double t0 = start.t0, v0 = start.v0;
+  const Eigen::Vector2d from = start.from;
   const double rim_speed = rig.master_.wheel(2).rim_speed_mps;
-  const Eigen::Vector2d from = rig.position();
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
   rig.robot_->injectFault(fault("encoder wheel=3 duration=0.3"));
   const double t_fault = rig.runUntil([&] { return rig.mode() == DriveMode::kFaultStop; }, 1.0);
   ASSERT_GT(t_fault, 0.0);
@@ -180,16 +192,12 @@ TEST(FaultReactions, EncoderFaultRampsTheWheelOnBackEmfAndTheRobotStops) {
 
 TEST(FaultReactions, AmplifierRestartMidRunIsAFaultAndReEnables) {
   FaultRig rig;
-  rig.startDriving(kCruise, 2.0);
-  const double t0 = rig.now();
-  const double v0 = rig.speed();
-  const Eigen::Vector2d from = rig.position();
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  const FaultStart start = driveThenStopCommanding(rig);
+  const double t0 = start.t0, v0 = start.v0;
+  const Eigen::Vector2d from = start.from;
   rig.robot_->injectFault(fault("restart wheel=3 off=0.2"));
   // Power gone: no TPDO1 → braking after the feedback timeout; boot-up at 0.2 s → fault.
-  const double t_stop = rig.runUntil([&] { return rig.mode() != DriveMode::kDriving; }, 1.0);
-  ASSERT_GT(t_stop, 0.0);
-  EXPECT_LE(t_stop - t0, 7 * FaultRig::kPeriod_s + 1e-6);
+  expectBrakingAfterStaleFeedback(rig, t0);
   const double t_fault = rig.runUntil([&] { return rig.master_.wheel(2).faults & master::kFaultRestarted; }, 1.0);
   ASSERT_GT(t_fault, 0.0);
   EXPECT_GE(t_fault - t0, 0.2 - 1e-6);
@@ -215,13 +223,11 @@ TEST(FaultReactions, AmplifierRestartMidRunIsAFaultAndReEnables) {
 
 TEST(FaultReactions, BusOffIsAFaultTheWatchdogStopsTheDrivesAndTheyRecover) {
   FaultRig rig;
-  rig.startDriving(kCruise, 2.0);
-  const double t0 = rig.now();
-  const double v0 = rig.speed();
-  const Eigen::Vector2d from = rig.position();
+  const FaultStart start = driveThenStopCommanding(rig);
+  const double t0 = start.t0, v0 = start.v0;
+  const Eigen::Vector2d from = start.from;
   double reaction_s = 0.0;
   for (int i = 0; i < 3; ++i) reaction_s = std::max(reaction_s, reactionDuration_s(rig, i, rig.master_.wheel(i).rim_speed_mps));
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
   rig.faulty_.setBusOff(true);
   const double t_fault = rig.runUntil([&] { return rig.master_.transportFault() & master::kTransportBusOff; }, 1.0);
   ASSERT_GT(t_fault, 0.0);
@@ -262,9 +268,7 @@ TEST(FaultReactions, BusOffIsAFaultTheWatchdogStopsTheDrivesAndTheyRecover) {
 
 TEST(FaultReactions, SendErrorsInConsecutiveCyclesAreAFault) {
   FaultRig rig;
-  rig.startDriving(kCruise, 2.0);
-  const double t0 = rig.now();
-  rig.command(kCruise, false);  // no command during the fault: resumption needs a fresh one
+  const double t0 = driveThenStopCommanding(rig).t0;
   rig.faulty_.setSendErrors(true);
   const double t_fault = rig.runUntil([&] { return rig.master_.transportFault() & master::kTransportSendErrors; }, 1.0);
   ASSERT_GT(t_fault, 0.0);

@@ -184,6 +184,9 @@ class CanMaster {
   /// Description of the first faulted drive ("wheel 2 (node 2): EMCY 0x2310 fault bits 0x01"),
   /// written into `out` (no allocation when out has capacity). Empty when no fault.
   void describeFault(std::string& out) const;
+  /// The same from copies of the wheels' feedback and transportFault() (the node's
+  /// diagnostics thread describes a snapshot, not the live master).
+  static void describeFault(const WheelFeedback* wheels, int count, std::uint32_t transport_fault, std::string& out);
 
  private:
   void handleFrame(const kiwi_can_frame_t& frame, double now_s);
