@@ -1,10 +1,21 @@
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 
+#include "kiwi_controller/planners/dwa_planner.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 namespace kiwi_controller {
 namespace planners {
+
+PlannerStep dwaPlannerStep(DwaPlanner& dwa) {
+  return [&dwa](const PlannerStepInput& in, PlannerStepOutput& out) {
+    DwaResult r;
+    dwa.plan(DwaInput{in.pose, in.goal.head<2>(), in.limits, in.obstacles_base}, r);
+    out.command = r.command;
+    out.goal_reached = r.goal_reached;
+  };
+}
 
 EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_provider,
                          const world::World& world, world::LaserSimulator& laser,

@@ -180,19 +180,8 @@ int main(int argc, char** argv) {
           DwaParams dp;
           dp.robot_radius_m = wf.robot_radius_m;
           DwaPlanner dwa(dp);
-          PlannerStep step = [&dwa](const PlannerStepInput& in, PlannerStepOutput& out) {
-            DwaInput d;
-            d.pose = in.pose;
-            d.goal_xy = in.goal.head<2>();
-            d.limits = in.limits;
-            d.obstacles_base = in.obstacles_base;
-            DwaResult r;
-            dwa.plan(d, r);
-            out.command = r.command;
-            out.goal_reached = r.goal_reached;
-          };
           results[m].push_back(runEpisode(model, provider, wf.world, laser, ecfg, sequences[s].start,
-                                          sequences[s].goals, step, dp.goal_tolerance_m));
+                                          sequences[s].goals, dwaPlannerStep(dwa), dp.goal_tolerance_m));
         }
 #ifdef KIWI_HAVE_ND
         else {

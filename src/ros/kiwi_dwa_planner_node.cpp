@@ -49,13 +49,8 @@ int main(int argc, char** argv) {
   DwaPlanner dwa(p);
   io.run(
       [&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) {
-        DwaInput di;
-        di.pose = in.pose;
-        di.goal_xy = in.goal.head<2>();
-        di.limits = in.limits;
-        di.obstacles_base = in.points;
         DwaResult r;
-        dwa.plan(di, r);
+        dwa.plan(DwaInput{in.pose, in.goal.head<2>(), in.limits, in.points}, r);
         out.command = r.command;
         out.goal_reached = r.goal_reached;
         out.path = r.best_path;

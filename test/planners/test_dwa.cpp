@@ -23,20 +23,6 @@ LimitsConfig phaseConfig(const RobotModel& model) {
   return c;
 }
 
-PlannerStep dwaStep(DwaPlanner& dwa) {
-  return [&dwa](const PlannerStepInput& in, PlannerStepOutput& out) {
-    DwaInput d;
-    d.pose = in.pose;
-    d.goal_xy = in.goal.head<2>();
-    d.limits = in.limits;
-    d.obstacles_base = in.obstacles_base;
-    DwaResult r;
-    dwa.plan(d, r);
-    out.command = r.command;
-    out.goal_reached = r.goal_reached;
-  };
-}
-
 world::LaserParams exactLaser() {
   world::LaserParams p;
   p.beam_count = 180;
@@ -127,7 +113,7 @@ TEST(DwaEpisode, ReachesAGoalInAFreeWorldWithoutSlip) {
   DwaPlanner dwa(params);
   EpisodeConfig cfg;
   const EpisodeResult r = runEpisode(model, provider, empty, laser, cfg, Pose2(0, 0, 0),
-                                     {Pose2(3.0, 1.0, 0.0)}, dwaStep(dwa), params.goal_tolerance_m);
+                                     {Pose2(3.0, 1.0, 0.0)}, dwaPlannerStep(dwa), params.goal_tolerance_m);
   EXPECT_EQ(r.goals_reached, 1) << r.failure;
   EXPECT_EQ(r.collisions, 0);
   EXPECT_EQ(r.slip_time_s, 0.0);
@@ -149,7 +135,7 @@ TEST(DwaEpisode, GoesAroundAnObstacle) {
   DwaPlanner dwa(params);
   EpisodeConfig cfg;
   const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, Pose2(0, 0, 0),
-                                     {Pose2(4.0, 0.0, 0.0)}, dwaStep(dwa), params.goal_tolerance_m);
+                                     {Pose2(4.0, 0.0, 0.0)}, dwaPlannerStep(dwa), params.goal_tolerance_m);
   EXPECT_EQ(r.goals_reached, 1) << r.failure;
   EXPECT_EQ(r.collisions, 0);
   EXPECT_GT(r.min_clearance_m, 0.0);

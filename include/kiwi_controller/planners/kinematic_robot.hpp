@@ -35,6 +35,10 @@ struct PlannerStepOutput {
 /// A planner under test: one call per control period.
 using PlannerStep = std::function<void(const PlannerStepInput&, PlannerStepOutput&)>;
 
+class DwaPlanner;
+/// `dwa` as a PlannerStep (it must outlive the step).
+PlannerStep dwaPlannerStep(DwaPlanner& dwa);
+
 struct EpisodeConfig {
   double control_period_s = 0.1;
   double goal_timeout_s = 40.0;      ///< per goal
