@@ -165,6 +165,20 @@ void loadEthon(const std::string& ns) {
   ros::param::set(ns + "/can_interface", std::string("udp://239.255.0.1:30977"));
 }
 
+// The node in namespace `name` with the Ethon parameters and `key` set to `value` must exit
+// with status 2 and exactly one line naming the parameter: "…: /<name>/<expected>…".
+template <typename Value>
+void expectRefusedWithOneLine(const std::string& name, const std::string& key, const Value& value,
+                              const std::string& expected) {
+  loadEthon("/" + name);
+  ros::param::set("/" + name + "/" + key, value);
+  const NodeRun r = runNode(name);
+  EXPECT_EQ(r.exit_code, 2) << key;
+  ASSERT_EQ(r.stderr_lines.size(), 1u) << key;
+  EXPECT_NE(r.stderr_lines[0].find("kiwi_controller_node: /" + name + "/" + expected), std::string::npos)
+      << r.stderr_lines[0];
+}
+
 }  // namespace
 
 TEST(NodeStartup, EachBadRobotParameterRefusesStartWithOneLineNamingIt) {
@@ -189,16 +203,7 @@ TEST(NodeStartup, EachBadRobotParameterRefusesStartWithOneLineNamingIt) {
       {"robot/motor/current_limit", -6, "robot/motor/current_limit: must be >= 0, 0 = none (got -6)"},
   };
   int k = 0;
-  for (const auto& c : cases) {
-    const std::string name = "bad_robot_" + std::to_string(k++);
-    loadEthon("/" + name);
-    ros::param::set("/" + name + "/" + c.key, c.value);
-    const NodeRun r = runNode(name);
-    EXPECT_EQ(r.exit_code, 2) << c.key;
-    ASSERT_EQ(r.stderr_lines.size(), 1u) << c.key;
-    EXPECT_NE(r.stderr_lines[0].find("kiwi_controller_node: /" + name + "/" + c.expected), std::string::npos)
-        << r.stderr_lines[0];
-  }
+  for (const auto& c : cases) expectRefusedWithOneLine("bad_robot_" + std::to_string(k++), c.key, c.value, c.expected);
   // A wrong type and a typo.
   loadEthon("/bad_robot_text");
   ros::param::set("/bad_robot_text/robot/mass", std::string("heavy"));
@@ -243,16 +248,7 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
       {"can_interface", XmlRpc::XmlRpcValue(std::string("can0")), "can_interface: "},
   };
   int k = 0;
-  for (const auto& c : cases) {
-    const std::string name = "bad_node_" + std::to_string(k++);
-    loadEthon("/" + name);
-    ros::param::set("/" + name + "/" + c.key, c.value);
-    const NodeRun r = runNode(name);
-    EXPECT_EQ(r.exit_code, 2) << c.key;
-    ASSERT_EQ(r.stderr_lines.size(), 1u) << c.key;
-    EXPECT_NE(r.stderr_lines[0].find("kiwi_controller_node: /" + name + "/" + c.expected), std::string::npos)
-        << r.stderr_lines[0];
-  }
+  for (const auto& c : cases) expectRefusedWithOneLine("bad_node_" + std::to_string(k++), c.key, c.value, c.expected);
   // Two bad parameters: two lines, one each.
   loadEthon("/bad_node_two");
   ros::param::set("/bad_node_two/control_rate", -5.0);
