@@ -75,13 +75,13 @@ def saturated_pixels(png_path):
     return sum(1 for h, s, v in image.getdata() if s > 100 and v > 60)
 
 
-def write_junit(path, results, total_s):
+def write_junit(path, results, total_s, suite="rviz_phase_space_markers"):
     failures = sum(1 for _, message, _ in results if message)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
-             '<testsuite name="rviz_phase_space_markers" tests="%d" failures="%d" errors="0" time="%.2f">'
-             % (len(results), failures, total_s)]
+             '<testsuite name="%s" tests="%d" failures="%d" errors="0" time="%.2f">'
+             % (suite, len(results), failures, total_s)]
     for name, message, seconds in results:
-        lines.append('  <testcase classname="rviz_phase_space_markers" name="%s" time="%.2f">' % (name, seconds))
+        lines.append('  <testcase classname="%s" name="%s" time="%.2f">' % (suite, name, seconds))
         if message:
             lines.append('    <failure message=%s/>' % xml.sax.saxutils.quoteattr(message))
         lines.append("  </testcase>")
@@ -195,23 +195,28 @@ def run(args, results):
         print("logs in %s" % work)
 
 
+def run_and_report(run_test, args, suite):
+    """Runs run_test(args, results), writes args.junit and prints each result; the exit status
+    (0 only when there are results and none failed)."""
+    results = []
+    start = time.time()
+    try:
+        run_test(args, results)
+    except Exception as error:  # any set-up failure is a test failure, never a skip
+        results.append(("setup", "%s: %s" % (type(error).__name__, error), 0.0))
+    write_junit(args.junit, results, time.time() - start, suite)
+    for name, message, _ in results:
+        print("%s: %s" % (name, message or "ok"))
+    return 0 if results and not any(m for _, m, _ in results) else 1
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--junit", required=True)
     parser.add_argument("--demo", required=True)
     parser.add_argument("--source-dir", required=True)
     parser.add_argument("--screenshot", help="also copy the screenshot here")
-    args = parser.parse_args()
-    results = []
-    start = time.time()
-    try:
-        run(args, results)
-    except Exception as error:  # any set-up failure is a test failure, never a skip
-        results.append(("setup", "%s: %s" % (type(error).__name__, error), 0.0))
-    write_junit(args.junit, results, time.time() - start)
-    for name, message, _ in results:
-        print("%s: %s" % (name, message or "ok"))
-    return 0 if results and not any(m for _, m, _ in results) else 1
+    return run_and_report(run, parser.parse_args(), "rviz_phase_space_markers")
 
 
 if __name__ == "__main__":

@@ -38,14 +38,6 @@ TOPIC = "/kiwi_controller/phase_space"
 TIMEOUT_S = 40.0
 
 
-def write_junit(path, results, total_s):
-    rviz_markers_test.write_junit(path, results, total_s)
-    with open(path) as f:  # the shared writer names the suite after the demo test
-        text = f.read().replace("rviz_phase_space_markers", "rviz_sim_launch")
-    with open(path, "w") as f:
-        f.write(text)
-
-
 def wait(condition, timeout_s, what):
     deadline = time.time() + timeout_s
     while time.time() < deadline:
@@ -232,17 +224,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--junit", required=True)
     parser.add_argument("--screenshot", help="also copy the screenshot here")
-    args = parser.parse_args()
-    results = []
-    start = time.time()
-    try:
-        run(args, results)
-    except Exception as error:  # any set-up failure is a test failure, never a skip
-        results.append(("setup", "%s: %s" % (type(error).__name__, error), 0.0))
-    write_junit(args.junit, results, time.time() - start)
-    for name, message, _ in results:
-        print("%s: %s" % (name, message or "ok"))
-    return 0 if results and not any(m for _, m, _ in results) else 1
+    return rviz_markers_test.run_and_report(run, parser.parse_args(), "rviz_sim_launch")
 
 
 if __name__ == "__main__":
