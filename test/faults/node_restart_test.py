@@ -79,6 +79,7 @@ class State:
         self.wheels = []
         self.amps = {}    # name: (t, values), latest
         self.forces = []  # (t, max |drive force| [N])
+        self.slips = []   # t of every sim/wheel_slip message with a wheel slipping
         rospy.Subscriber('/diagnostics', DiagnosticArray, self.on_diag, queue_size=100)
         rospy.Subscriber('sim/ground_truth', Odometry, self.on_gt, queue_size=100)
         rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=100)
@@ -86,7 +87,10 @@ class State:
 
     def on_slip(self, m):
         with self.lock:
-            self.forces.append((time.monotonic(), max(abs(f) for f in m.drive_force_N)))
+            t = time.monotonic()
+            self.forces.append((t, max(abs(f) for f in m.drive_force_N)))
+            if any(m.slipping):
+                self.slips.append(t)
 
     def on_diag(self, m):
         t = time.monotonic()
@@ -195,7 +199,11 @@ class NodeRestart(unittest.TestCase):
                 quiet = [f[1] for f in s.forces if t_quiet <= f[0]]
                 pushing = [f[0] for f in s.forces if f[0] > t_kill and f[1] > FORCE_N]
                 after_rest = [g for g in s.gt if g1[0] <= g[0]]
+                slipped = [t for t in s.slips if t_kill <= t <= t_quiet + QUIET_WINDOW_S]
             self.assertTrue(braking and quiet, 'no wheel forces while the node was dead')
+            # The amplifiers' own stop (each ramps its rim at a_min) never slips a wheel.
+            self.assertEqual(slipped, [], 'a wheel slipped during the fault reaction, %.3f s after the kill'
+                             % ((slipped[0] - t_kill) if slipped else 0.0))
             drift = max(math.hypot(g[4] - g1[4], g[5] - g1[5]) for g in after_rest)
             print('crash: reaction ramp <= %.3f s + hold %.3f s; max |drive force| %.3f N while ramping, %.3f N '
                   'from %.3f s after the kill; last force > %.1f N %.3f s after the kill; robot within %.4f m of '
