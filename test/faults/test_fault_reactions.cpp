@@ -172,6 +172,11 @@ TEST(FaultReactions, EncoderFaultRampsTheWheelOnBackEmfAndTheRobotStops) {
   // its back-EMF speed while the limiter brakes the other two: all three brake.
   EXPECT_EQ(kiwi_servo_drive_state(&rig.robot_->amplifier(2)), KIWI_CO402_FAULT_REACTION_ACTIVE);
   EXPECT_TRUE(rig.robot_->motor(2).bridge_enabled);
+  // The master still sends that drive the limiter's braking reference (not zero).
+  rig.run(FaultRig::kPeriod_s);
+  EXPECT_EQ(rig.master_.wheel(2).drive_state, KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_GT(std::abs(rig.master_.wheel(2).reference_rim_speed_mps), 0.05);
+  EXPECT_DOUBLE_EQ(rig.master_.wheel(2).reference_rim_speed_mps, rig.controller_.result().limiter.wheel_speeds_mps[2]);
   ASSERT_GT(rig.runUntil([&] { return rig.atRest(); }, 4.0), 0.0);
   const double d = (rig.position() - from).norm();
   // Turning at 0.5 rad/s: the stop along −(v, ω) is the bound (the bag tests' braking_distance).
