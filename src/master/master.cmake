@@ -50,6 +50,14 @@ target_link_libraries(kiwi_amplifier_stack kiwi_firmware kiwi_can Threads::Threa
 # (test/node/loop_floor.cpp; benchmark.sh --floor runs it beside the same bus traffic).
 add_executable(kiwi_loop_floor ${PROJECT_SOURCE_DIR}/test/node/loop_floor.cpp)
 target_link_libraries(kiwi_loop_floor kiwi_master)
+if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)
+  catkin_add_gtest(kiwi_loop_floor_test ${PROJECT_SOURCE_DIR}/test/node/test_loop_floor.cpp)
+  if(TARGET kiwi_loop_floor_test)
+    target_link_libraries(kiwi_loop_floor_test GTest::gtest_main)
+    target_compile_definitions(kiwi_loop_floor_test PRIVATE KIWI_LOOP_FLOOR_BIN="$<TARGET_FILE:kiwi_loop_floor>")
+    add_dependencies(kiwi_loop_floor_test kiwi_loop_floor)
+  endif()
+endif()
 
 install(TARGETS kiwi_controller_node kiwi_master kiwi_node_params
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
