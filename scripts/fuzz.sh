@@ -28,8 +28,9 @@ for target in fuzz_canopen_decode fuzz_udp_datagram fuzz_servo_frames; do
   mkdir -p "$corpus"
   log="$out/$target.log"
   start=$(date +%s)
+  # A crashing input goes next to the log (-artifact_prefix), not into the current directory.
   if "$out/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-       "$corpus" >"$log" 2>&1; then
+       -artifact_prefix="$out/$target-" "$corpus" >"$log" 2>&1; then
     status=0
   else
     status=$?

@@ -1,7 +1,8 @@
 // libFuzzer target: the amplifier firmware's frame handling. One amplifier with a fake HAL
 // whose measurements come from the input; the input is a program of frames, PWM ticks,
 // control ticks and time steps. Invariants: duties stay in [0, 1]; while a fault is latched
-// after a control tick, the fault line is asserted and the motor gets no voltage.
+// after a control tick, the fault line is asserted and the motor gets voltage only in Fault
+// reaction active (the quick-stop ramp) and only for faults in the quick-stop mask.
 #include "kiwi_servo/kiwi_servo.h"
 
 #include <cmath>
@@ -81,9 +82,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
     } else if (op == 2) {
       kiwi_servo_control_tick(&servo);
       hw.now_us += 1000;
-      if (kiwi_servo_fault_bits(&servo) != 0) {
+      const uint16_t faults = kiwi_servo_fault_bits(&servo);
+      if (faults != 0) {
         if (!hw.fault_line) __builtin_trap();
-        if (hw.bridge_enabled && hw.duty_a != hw.duty_b) __builtin_trap();
+        // Voltage on the motor only while the fault reaction ramps it to standstill, and
+        // never with a fault that must open the bridge at once (over-current, or any fault
+        // outside the quick-stop mask).
+        const bool driving = hw.bridge_enabled && hw.duty_a != hw.duty_b;
+        if (driving && kiwi_servo_drive_state(&servo) != KIWI_CO402_FAULT_REACTION_ACTIVE) __builtin_trap();
+        if (driving && (faults & ~config.quick_stop_fault_mask) != 0) __builtin_trap();
       }
     } else if (op == 3 && size >= 6) {  // new measurements
       hw.current_A = boundedFloat(data, -60.0f, 60.0f);
