@@ -216,7 +216,13 @@ bool UdpBusTransport::attachOwnSenderFilter(int fd, uint64_t sender_id) {
 }
 
 UdpBusTransport::UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url)
-    : socket_fd_(socket_fd), address_(address), sender_id_(sender_id), url_(std::move(url)) {}
+    : socket_fd_(socket_fd), address_(address), sender_id_(sender_id), url_(std::move(url)) {
+  for (std::size_t k = 0; k < kBatch; ++k) {
+    rx_vectors_[k] = {rx_buffers_[k].data(), rx_buffers_[k].size()};
+    rx_messages_[k].msg_hdr.msg_iov = &rx_vectors_[k];
+    rx_messages_[k].msg_hdr.msg_iovlen = 1;
+  }
+}
 
 UdpBusTransport::~UdpBusTransport() { ::close(socket_fd_); }
 
@@ -271,15 +277,7 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
   const detail::Deadline deadline = detail::Deadline::after(timeout);
   for (;;) {
     if (rx_next_ == rx_count_) {
-      mmsghdr messages[kBatch];
-      iovec vectors[kBatch];
-      for (std::size_t k = 0; k < kBatch; ++k) {
-        vectors[k] = {rx_buffers_[k].data(), rx_buffers_[k].size()};
-        messages[k] = mmsghdr{};
-        messages[k].msg_hdr.msg_iov = &vectors[k];
-        messages[k].msg_hdr.msg_iovlen = 1;
-      }
-      const int got = ::recvmmsg(socket_fd_, messages, kBatch, MSG_DONTWAIT, nullptr);
+      const int got = ::recvmmsg(socket_fd_, rx_messages_.data(), kBatch, MSG_DONTWAIT, nullptr);
       if (got <= 0) {
         int error_errno = 0;
         const Status status = detail::afterFailedRecv(got < 0 ? errno : EAGAIN, socket_fd_, deadline, timeout, &error_errno);
@@ -287,7 +285,7 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
         return status == Status::kError ? countReceiveErrno(error_errno) : status;
       }
       for (int k = 0; k < got; ++k)  // a truncated datagram was longer than the buffer: wrong size
-        rx_sizes_[k] = (messages[k].msg_hdr.msg_flags & MSG_TRUNC) ? rx_buffers_[k].size() + 1 : messages[k].msg_len;
+        rx_sizes_[k] = (rx_messages_[k].msg_hdr.msg_flags & MSG_TRUNC) ? rx_buffers_[k].size() + 1 : rx_messages_[k].msg_len;
       rx_count_ = static_cast<std::size_t>(got);
       rx_next_ = 0;
     }

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace kiwi_controller {
@@ -62,18 +63,22 @@ bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
   // first y with no violated row is the projection. z = 0 with no r_i > 0: the set is empty.
   const Eigen::Vector3d inv_w = weights.cwiseInverse();
   const Eigen::Vector3d u = weights.cwiseProduct(target);
+  const int m = set.size;
+  std::array<Eigen::Vector3d, HalfSpaceSet::kMaxRows> a;  // the rows in y coordinates, once
+  std::array<double, HalfSpaceSet::kMaxRows> a_norm;
+  for (int j = 0; j < m; ++j) {
+    a[j] = inv_w.cwiseProduct(set.normal[j]);
+    a_norm[j] = a[j].norm();
+  }
   int active[3];
   double lambda[3];
   int count = 0;
   Eigen::Vector3d y = u;
-  const int m = set.size;
   for (int round = 0; round < 8 * m + 16; ++round) {
     int p = -1;
     double worst = 0.0;
     for (int j = 0; j < m; ++j) {
-      const Eigen::Vector3d a = inv_w.cwiseProduct(set.normal[j]);
-      const double norm = a.norm();
-      const double violation = norm > 0.0 ? (a.dot(y) - set.offset[j]) / norm : -set.offset[j];
+      const double violation = a_norm[j] > 0.0 ? (a[j].dot(y) - set.offset[j]) / a_norm[j] : -set.offset[j];
       if (violation > worst) {
         worst = violation;
         p = j;
@@ -83,8 +88,8 @@ bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
       out = inv_w.cwiseProduct(y);
       return true;
     }
-    const Eigen::Vector3d a_p = inv_w.cwiseProduct(set.normal[p]);
-    if (a_p.squaredNorm() == 0.0) return false;  // 0 ≤ b with b < 0
+    const Eigen::Vector3d& a_p = a[p];
+    if (a_norm[p] == 0.0) return false;  // 0 ≤ b with b < 0
     double lambda_p = 0.0;
     for (;;) {
       // r: coefficients of a_p's projection onto the active rows' span; z: the rest.
@@ -94,12 +99,11 @@ bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
         Eigen::Matrix3d gram = Eigen::Matrix3d::Identity();
         Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
         for (int i = 0; i < count; ++i) {
-          const Eigen::Vector3d a_i = inv_w.cwiseProduct(set.normal[active[i]]);
-          rhs(i) = a_i.dot(a_p);
-          for (int k = 0; k < count; ++k) gram(i, k) = a_i.dot(inv_w.cwiseProduct(set.normal[active[k]]));
+          rhs(i) = a[active[i]].dot(a_p);
+          for (int k = 0; k < count; ++k) gram(i, k) = a[active[i]].dot(a[active[k]]);
         }
         r.head(count) = gram.topLeftCorner(count, count).ldlt().solve(rhs.head(count));
-        for (int i = 0; i < count; ++i) z -= r(i) * inv_w.cwiseProduct(set.normal[active[i]]);
+        for (int i = 0; i < count; ++i) z -= r(i) * a[active[i]];
       }
       const bool independent = z.squaredNorm() > 1e-12 * a_p.squaredNorm();
       // Partial step: the first active multiplier that reaches zero.

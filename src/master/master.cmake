@@ -46,8 +46,9 @@ add_executable(kiwi_amplifier_stack ${PROJECT_SOURCE_DIR}/test/node/amplifier_st
 target_include_directories(kiwi_amplifier_stack PRIVATE ${PROJECT_SOURCE_DIR}/firmware/test)
 target_link_libraries(kiwi_amplifier_stack kiwi_firmware kiwi_can Threads::Threads)
 
-# The platform's floor for the loop's start jitter: the node's schedule with no work
-# (test/node/loop_floor.cpp; benchmark.sh --floor runs it beside the same bus traffic).
+# The platform's floor for the loop's start jitter: the node's schedule with a fixed piece of
+# arithmetic as the work (test/node/loop_floor.cpp; `FLOOR=1 test/node/benchmark.sh` runs it
+# beside the same bus traffic).
 add_executable(kiwi_loop_floor ${PROJECT_SOURCE_DIR}/test/node/loop_floor.cpp)
 target_link_libraries(kiwi_loop_floor kiwi_master)
 if(CATKIN_ENABLE_TESTING AND COMMAND catkin_add_gtest)

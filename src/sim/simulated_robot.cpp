@@ -52,8 +52,7 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   // fault the ramp runs on the back-EMF speed from the motor's own R, kφ and L.
   const double a_min_mps2 = extremeAccelerations(model).min_mps2;
   const WheelParams& w = model.params.wheels[wheel];
-  double top_rim_speed_mps = 0.0;
-  for (const WheelParams& each : model.params.wheels) top_rim_speed_mps = std::max(top_rim_speed_mps, each.max_rim_speed_mps);
+  const double top_rim_speed_mps = model.rim_speed_limit_mps.maxCoeff();
   if (a_min_mps2 > 0.0) {
     c.quick_stop_decel_rad_s2 = static_cast<float>(a_min_mps2 / w.radius_m * motor.gear_ratio);
     c.fault_reaction_hold_ms = static_cast<std::uint32_t>(std::ceil(1000.0 * top_rim_speed_mps / a_min_mps2)) + 100u;

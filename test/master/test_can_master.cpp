@@ -244,8 +244,10 @@ TEST(CanMaster, MissingHeartbeatIsAFaultAndRecoversAfterFaultReset) {
   // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms):
   // its fault reaction ramps the wheel to standstill and holds it 200 ms (Fault reaction
   // active), then opens the bridge (Fault).
-  const kiwi_co402_state_t amp_state = kiwi_servo_drive_state(&b.rig->amp(1).servo);
-  EXPECT_TRUE(amp_state == KIWI_CO402_FAULT_REACTION_ACTIVE || amp_state == KIWI_CO402_FAULT) << amp_state;
+  ASSERT_TRUE(b.runUntil(0.5, [&] { return kiwi_servo_drive_state(&b.rig->amp(1).servo) == KIWI_CO402_FAULT; }));
+  // Not before the watchdog (0.1 s) and the hold (0.2 s); the ramp from 0 rad/s is empty.
+  EXPECT_GE(b.now_s - cut_s, 0.1 + 0.2);
+  EXPECT_LE(b.now_s - cut_s, 0.1 + 0.2 + 0.005);
   EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amp(1).servo), KIWI_FAULT_CAN_TIMEOUT);
   b.rig->setConnected(1, true);
   ASSERT_TRUE(b.runUntil(2.0, [&] { return b.master->allOperational(); }));

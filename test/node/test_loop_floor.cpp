@@ -25,9 +25,11 @@ TEST(LoopFloor, ShortRunReportsEveryDeadlineAndTheFixedWork) {
   EXPECT_NEAR(number(r.out, "deadlines"), 500.0, 1.0);  // 0.5 s at 1 kHz: every one counted, run or skipped
   EXPECT_EQ(number(r.out, "rate_hz"), 1000.0);
   EXPECT_EQ(number(r.out, "work_us"), 20.0);
-  const double within = number(r.out, "fraction_within_250us");
-  EXPECT_GE(within, 0.0);
-  EXPECT_LE(within, 1.0);
+  // A skipped deadline counts as late: the on-time fraction is at most the share of
+  // deadlines a cycle started for.
+  const double deadlines = number(r.out, "deadlines"), skipped = number(r.out, "skipped");
+  EXPECT_LE(skipped, deadlines);
+  EXPECT_LE(number(r.out, "fraction_within_250us"), (deadlines - skipped) / deadlines + 1e-6);
   EXPECT_GE(number(r.out, "work_p50_us"), 1.0);  // the calibrated arithmetic really runs
   EXPECT_LE(number(r.out, "work_p50_us"), number(r.out, "work_p99_us"));
   EXPECT_NE(r.out.find("\"sched_fifo\": false"), std::string::npos) << r.out;

@@ -4,6 +4,9 @@
 #ifndef KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
 #define KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
 
+#include <sys/socket.h>
+#include <sys/uio.h>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -98,6 +101,8 @@ class UdpBusTransport : public Transport {
   std::string url_;
   bool own_filter_in_kernel_ = false;
   std::array<RxBuffer, kBatch> rx_buffers_{};
+  std::array<iovec, kBatch> rx_vectors_{};     // one per buffer, set up once
+  std::array<mmsghdr, kBatch> rx_messages_{};  // recvmmsg's headers over rx_vectors_
   std::array<std::size_t, kBatch> rx_sizes_{};
   std::size_t rx_count_ = 0, rx_next_ = 0;
   std::atomic<uint32_t> next_sequence_{0};

@@ -46,14 +46,6 @@ class MicrosecondHistogram {
     }
     return kBins - 1;
   }
-  /// Fraction of samples ≤ limit_us.
-  double fractionAtMost(long limit_us) const {
-    const std::uint64_t n = count();
-    if (n == 0) return 0.0;
-    std::uint64_t seen = 0;
-    for (int i = 0; i <= limit_us && i < kBins; ++i) seen += bins_[i].load(std::memory_order_relaxed);
-    return static_cast<double>(seen) / static_cast<double>(n);
-  }
   void reset() {
     for (auto& b : bins_) b.store(0, std::memory_order_relaxed);
     count_.store(0);
