@@ -5,6 +5,8 @@
 # UDP bus, publishes cmd_vel at 50 Hz, and prints the node's timing report (start
 # lateness vs deadline, the cycle's own work, cmd_vel receipt → its CAN frames written)
 # and its resident memory. Needs a built workspace sourced (KIWI_WS/devel/setup.bash).
+# ISOLATE=1: the control loop alone on CPU 1 (`loop_cpu 1`), the node's other threads and the
+# amplifiers on CPU 0 (taskset).
 # FLOOR=1: the same surroundings (roscore, amplifiers, cmd_vel) with kiwi_loop_floor in the
 # node's place — the node's schedule with a fixed 15 µs of arithmetic as its work: the
 # platform's floor for the jitter and for the spread of a cycle's work.
@@ -20,7 +22,8 @@ out=$(mktemp -d)
 roscore -p "$ros_port" > "$out/roscore.log" 2>&1 & core=$!
 trap 'kill $core $amps 2>/dev/null; wait 2>/dev/null' EXIT
 sleep 3
-"$bin/kiwi_amplifier_stack" "$bus" $((seconds + 10)) 2> "$out/amps.log" & amps=$!
+on_cpu0=(); [ "${ISOLATE:-0}" = 1 ] && on_cpu0=(taskset -c 0)
+"${on_cpu0[@]}" "$bin/kiwi_amplifier_stack" "$bus" $((seconds + 10)) 2> "$out/amps.log" & amps=$!
 rosparam load "$here/config/controller.yaml" /kiwi_controller
 rosparam load "$here/config/ethon.yaml" /kiwi_controller
 rosparam set /kiwi_controller/robot/motor/gear_ratio 20.0       # the stack's reference motor
@@ -29,7 +32,8 @@ rosparam set /kiwi_controller/can_interface "$bus"
 rosparam set /kiwi_controller/control_rate "$rate"
 rosparam set /kiwi_controller/realtime_priority "$prio"
 rosparam set /kiwi_controller/timing_report_path "$out/timing.json"
-"$bin/kiwi_controller_node" > "$out/node.log" 2>&1 & node=$!
+[ "${ISOLATE:-0}" = 1 ] && rosparam set /kiwi_controller/loop_cpu 1
+"${on_cpu0[@]}" "$bin/kiwi_controller_node" > "$out/node.log" 2>&1 & node=$!
 sleep 2
 if [ "${FLOOR:-0}" = 1 ]; then
   kill -INT $node; wait $node || true
