@@ -7,13 +7,17 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include_directories(include firmware/include)
 
-# ROS pieces live in src/ros/ only; the core, the firmware and the transports are ROS-free.
+# ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
+# ros_common); core, can, master, loop, firmware and the tools below are ROS-free.
 set(KIWI_ROS_COMPONENTS roscpp std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs
   diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros)
 find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generation)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
 
 add_message_files(FILES HalfSpace.msg Limits.msg WheelStates.msg WheelSlip.msg TipOver.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -24,111 +28,26 @@ catkin_package(
   CATKIN_DEPENDS ${KIWI_ROS_COMPONENTS} message_runtime
 )
 
-# ---- ROS-free core: Eigen only ---------------------------------------------------------
-add_library(kiwi_core
-  src/core/robot_params.cpp
-  src/core/robot_config.cpp
-  src/core/robot_model.cpp
-  src/core/halfspaces.cpp
-  src/core/limits.cpp
-  src/core/limiter.cpp
-  src/core/polytope.cpp
-  src/core/design_metrics.cpp
-)
-target_include_directories(kiwi_core PUBLIC include)
-target_link_libraries(kiwi_core PUBLIC Eigen3::Eigen)
-set_target_properties(kiwi_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# One folder per concern; each CMakeLists.txt defines exactly that folder's targets.
+add_subdirectory(firmware)        # servo-amplifier firmware (C99) + its host tests
+add_subdirectory(src/core)        # limits core: model, half-spaces, reserves, limiter (Eigen only)
+add_subdirectory(src/robot_yaml)  # robot YAML files → the core's flat config (yaml-cpp)
+add_subdirectory(src/can)         # CAN transports: SocketCAN, userspace UDP bus, in-process bus
+add_subdirectory(src/testing)     # test doubles: scripted and fault-injecting transports
+add_subdirectory(src/master)      # CANopen master and the drive controller (limiter → wheels)
+add_subdirectory(src/loop)        # the real-time control loop: schedule, statistics, timing report
+add_subdirectory(src/ros_common)  # rosparam → robot parameters, shared by the nodes
+add_subdirectory(src/phase_space) # phase-space markers for rviz, demo publisher
+add_subdirectory(src/node)        # kiwi_controller_node
+add_subdirectory(src/sim)         # simulator: plant, simulated amplifiers, kiwi_sim node
+add_subdirectory(src/world)       # the simulated world (walls, laser), kiwi_world_sim node
+add_subdirectory(src/planners)    # DWA and MRPT ND local planners, their nodes and benchmark
+add_subdirectory(src/design)      # kiwi_design, the robot-design tool
+add_subdirectory(bench)           # Google Benchmark of the core (not part of the test verdict)
 
-# ---- CAN transports (SocketCAN, userspace UDP bus, in-process test buses) -----------------
-include(${PROJECT_SOURCE_DIR}/src/can/can.cmake)
-
-# ---- Amplifier firmware (portable C99; host build and tests here, ARM in firmware/build_arm.sh)
-add_subdirectory(firmware)
-
-# ---- Simulator and controller node (their own fragments) ----------------------------------
-# Each can be left out of a build (-DKIWI_WITH_SIM=OFF …) while it is being worked on.
-option(KIWI_WITH_SIM "build the simulator" ON)
-option(KIWI_WITH_NODE "build the controller node" ON)
-option(KIWI_WITH_PLANNERS "build the planners" ON)
-option(KIWI_WITH_TOOLS_EXTRA "build the design tool's plots and the phase-space display" ON)
-if(KIWI_WITH_SIM)
-  include(${PROJECT_SOURCE_DIR}/src/sim/sim.cmake OPTIONAL)
-endif()
-if(KIWI_WITH_NODE)
-  include(${PROJECT_SOURCE_DIR}/src/master/master.cmake OPTIONAL)
-endif()
-if(KIWI_WITH_PLANNERS)
-  include(${PROJECT_SOURCE_DIR}/src/planners/planners.cmake OPTIONAL)
-endif()
-# Whole-stack rostests (node + simulator) and the fault / recorded-bag tests.
-if(KIWI_WITH_SIM AND KIWI_WITH_NODE)
-  include(${PROJECT_SOURCE_DIR}/test/node/fullstack.cmake OPTIONAL)
-  include(${PROJECT_SOURCE_DIR}/test/faults/faults.cmake OPTIONAL)
-endif()
-
-# ---- Command-line design tool ------------------------------------------------------------
-add_library(kiwi_tools_yaml src/tools/yaml_config.cpp)
-target_include_directories(kiwi_tools_yaml PUBLIC include)
-target_link_libraries(kiwi_tools_yaml PUBLIC kiwi_core ${YAML_CPP_LIBRARIES})
-
-add_executable(kiwi_design src/tools/kiwi_design.cpp)
-target_link_libraries(kiwi_design kiwi_tools_yaml kiwi_core)
-
-# ---- ROS glue shared by the nodes ---------------------------------------------------------
-add_library(kiwi_ros_common src/ros/rosparam_config.cpp)
-target_include_directories(kiwi_ros_common PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(kiwi_ros_common PUBLIC kiwi_core ${catkin_LIBRARIES})
-add_dependencies(kiwi_ros_common ${PROJECT_NAME}_generate_messages_cpp)
-
-# ---- Benchmarks (not part of the test verdict; see README "Benchmarks") -----------------
-find_package(benchmark QUIET)
-if(benchmark_FOUND)
-  add_executable(kiwi_core_bench bench/core_bench.cpp)
-  target_link_libraries(kiwi_core_bench kiwi_core kiwi_tools_yaml benchmark::benchmark)
-  target_compile_definitions(kiwi_core_bench PRIVATE KIWI_ETHON_YAML="${PROJECT_SOURCE_DIR}/config/ethon.yaml")
-endif()
-
-# ---- Design tool extensions and phase-space display (their own fragment) ---------------
-if(KIWI_WITH_TOOLS_EXTRA)
-  include(${PROJECT_SOURCE_DIR}/src/tools/tools.cmake OPTIONAL)
-endif()
-# The node's phase-space display (kiwi_controller/phase_space) uses the marker builder of the
-# tools fragment; without it the node warns at start-up that phase_space_rate has no effect.
-if(TARGET kiwi_controller_node AND TARGET kiwi_phase_space_markers)
-  target_link_libraries(kiwi_controller_node kiwi_phase_space_markers)
-  target_compile_definitions(kiwi_controller_node PRIVATE KIWI_NODE_PHASE_SPACE=1)
-endif()
-
-install(TARGETS kiwi_core kiwi_design
-  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
-  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/kiwi_controller/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
-# ---- Tests -------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(core_test
-    test/core/test_kinematics.cpp
-    test/core/test_dynamics.cpp
-    test/core/test_reserves.cpp
-    test/core/test_limiter.cpp
-    test/core/test_design_metrics.cpp
-    test/core/test_robot_config.cpp
-    test/core/test_properties.cpp
-  )
-  target_include_directories(core_test PRIVATE test)
-  target_link_libraries(core_test kiwi_core kiwi_tools_yaml GTest::gtest_main)
-
-  # The malloc hook replaces malloc in its own process only.
-  catkin_add_gtest(core_no_alloc_test test/core/test_no_allocation.cpp)
-  target_include_directories(core_no_alloc_test PRIVATE test/core)
-  target_link_libraries(core_no_alloc_test kiwi_core GTest::gtest_main)
-
-  catkin_add_gtest(kiwi_design_cli_test test/tools/test_kiwi_design_cli.cpp)
-  target_compile_definitions(kiwi_design_cli_test PRIVATE
-    KIWI_DESIGN_BIN="$<TARGET_FILE:kiwi_design>"
-    KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(kiwi_design_cli_test GTest::gtest_main)
-  add_dependencies(kiwi_design_cli_test kiwi_design)
+  add_subdirectory(test)
 endif()

@@ -2,7 +2,7 @@
 // and the pieces it is made of. Run: see README "Benchmarks".
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <benchmark/benchmark.h>
 

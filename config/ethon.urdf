@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- The Ethon robot (thesis §5.5.3) for kiwi_controller_node (docs/node.md "URDF").
-     Conventions the node reads (src/ros/controller_urdf.cpp):
+     Conventions the node reads (src/node/controller_urdf.cpp):
      - base_link: REP-103 (x forward, y left, z up), origin at the geometric centre ON THE
        FLOOR. Its <inertial> is the whole robot as one rigid body: mass 37 kg, I_z 20 kg m^2
        about the vertical through the CoG, CoG at the inertial origin (-0.02, 0.02, 0.35) m.

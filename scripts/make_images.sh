@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the README/docs images in docs/images/ from the built workspace:
 #   the design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
-#   the live stack (test/rviz/sim_rviz_test.py's own run: Xvfb, sim.launch rviz:=true —
+#   the live stack (test/phase_space/sim_rviz_test.py's own run: Xvfb, sim.launch rviz:=true —
 #   kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with config/kiwi.rviz — with
 #   the robot driving a circle under cmd_vel). Usage: bash scripts/make_images.sh
 set -euo pipefail
@@ -23,7 +23,7 @@ set +u
 # shellcheck disable=SC1091
 source "$KIWI_WS/devel/setup.bash"
 set -u
-/usr/bin/python3 "$KIWI_SRC_DIR/test/rviz/sim_rviz_test.py" --junit "$work/rviz.xml" \
+/usr/bin/python3 "$KIWI_SRC_DIR/test/phase_space/sim_rviz_test.py" --junit "$work/rviz.xml" \
   --screenshot "$work/rviz.png" >/dev/null
 # 256 colours keep the screenshot small (the meshes are smooth gradients).
 /usr/bin/convert "$work/rviz.png" -colors 256 "PNG8:$out/rviz_phase_space.png"

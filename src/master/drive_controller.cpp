@@ -1,5 +1,5 @@
 #include "kiwi_controller/master/drive_controller.hpp"
-#include "kiwi_controller/master/loop_timing.hpp"
+#include "kiwi_controller/loop/loop_timing.hpp"
 
 #include <cmath>
 

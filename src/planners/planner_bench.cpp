@@ -11,11 +11,9 @@
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/planners/dwa_planner.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
-#ifdef KIWI_HAVE_ND
 #include "kiwi_controller/planners/nd_navigator.hpp"
-#endif
 
 #include <cmath>
 #include <cstdio>
@@ -145,11 +143,7 @@ int main(int argc, char** argv) {
 
   std::vector<std::string> planners;
   if (opt.planner == "all" || opt.planner == "dwa") planners.push_back("dwa");
-#ifdef KIWI_HAVE_ND
   if (opt.planner == "all" || opt.planner == "nd") planners.push_back("nd");
-#else
-  if (opt.planner == "nd") { std::fprintf(stderr, "built without mrpt-nav: no ND planner\n"); return 1; }
-#endif
   const LimitMode modes[3] = {LimitMode::kPhaseSpace, LimitMode::kConstantWorst, LimitMode::kConstantAverage};
 
   EpisodeConfig ecfg;
@@ -183,7 +177,6 @@ int main(int argc, char** argv) {
           results[m].push_back(runEpisode(model, provider, wf.world, laser, ecfg, sequences[s].start,
                                           sequences[s].goals, dwaPlannerStep(dwa), dp.goal_tolerance_m));
         }
-#ifdef KIWI_HAVE_ND
         else {
           NdParams np;
           np.robot_radius_m = wf.robot_radius_m;
@@ -192,7 +185,6 @@ int main(int argc, char** argv) {
           results[m].push_back(runEpisode(model, provider, wf.world, laser, ecfg, sequences[s].start,
                                           sequences[s].goals, nd.step(), np.goal_tolerance_m));
         }
-#endif
       }
     }
     // Times are compared over the sequences that every mode completed.

@@ -6,7 +6,7 @@
 //
 // Prints the statistics as markdown and writes one CSV row per (plane, direction).
 #include "kiwi_controller/sim/slip_test.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <atomic>
 #include <cmath>

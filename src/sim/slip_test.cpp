@@ -1,6 +1,6 @@
 #include "kiwi_controller/sim/slip_test.hpp"
 
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/sim/bus_master.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"

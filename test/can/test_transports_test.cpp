@@ -6,7 +6,8 @@
 #include <chrono>
 #include <thread>
 
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/can/in_process_bus.h"
+#include "kiwi_controller/testing/scripted_transport.h"
 
 namespace kc = kiwi_controller::can;
 using std::chrono::microseconds;

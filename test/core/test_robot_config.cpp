@@ -1,5 +1,5 @@
 #include "kiwi_controller/core/robot_config.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 

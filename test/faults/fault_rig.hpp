@@ -5,13 +5,13 @@
 // FaultInjectingTransport (bus-off, send errors); the simulator injects the rest.
 #pragma once
 
-#include "kiwi_controller/can/fault_injecting_transport.h"
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/testing/fault_injecting_transport.h"
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/core/design_metrics.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 

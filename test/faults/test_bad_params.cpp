@@ -6,8 +6,8 @@
 // the field; the few legal ones (kLegal, with the reason) must be accepted by the same
 // parsing the node uses. The table is printed.
 #include "kiwi_controller/core/robot_model.hpp"
-#include "kiwi_controller/ros/controller_params.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/node/controller_params.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 #include <ros/ros.h>
@@ -88,7 +88,7 @@ const std::map<std::pair<std::string, std::string>, const char*> kLegal = {
 // Defects found by this test are listed here until fixed, so that the table stays complete
 // and a fix shows up as "refused but listed as a defect" (then delete the entry). The ten
 // wheel-radius cases it found (a cylinder radius urdfdom cannot parse, wheel 1's negative
-// radius) are fixed in src/ros/controller_urdf.cpp.
+// radius) are fixed in src/node/controller_urdf.cpp.
 const std::set<std::pair<std::string, std::string>> kKnownDefects = {};
 
 // A wheel's contact point x, y and its spin axis x, y, z are coordinates: a negative or zero

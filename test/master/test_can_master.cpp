@@ -1,8 +1,8 @@
 // CanMaster against three firmware amplifiers on an InProcessBus (lockstep, 1 kHz).
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/master/can_master.hpp"
-#include "kiwi_controller/master/loop_timing.hpp"
-#include "master/amplifier_rig.hpp"
+#include "kiwi_controller/loop/loop_timing.hpp"
+#include "support/amplifier_rig.hpp"
 
 #include <gtest/gtest.h>
 

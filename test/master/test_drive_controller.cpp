@@ -1,8 +1,8 @@
 // DriveController (the node's cycle, ROS-free) with CanMaster and three firmware
 // amplifiers on an InProcessBus, lockstep at 1 kHz.
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/master/drive_controller.hpp"
-#include "master/amplifier_rig.hpp"
+#include "support/amplifier_rig.hpp"
 
 #include <gtest/gtest.h>
 

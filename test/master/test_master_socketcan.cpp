@@ -2,9 +2,9 @@
 // amplifiers, each on its own CAN socket, in real time at 1 kHz. ROS-free; run by
 // test/can/run_socketcan_test.sh on the host's vcan0 or inside the qemu VM (it prints which).
 #include "kiwi_controller/master/can_master.hpp"
-#include "kiwi_controller/master/loop_timing.hpp"
-#include "master/amplifier_rig.hpp"
-#include "node/realtime_amplifiers.hpp"
+#include "kiwi_controller/loop/loop_timing.hpp"
+#include "support/amplifier_rig.hpp"
+#include "support/realtime_amplifiers.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,7 +10,7 @@
 // Every wait is on a condition with a wall-clock time-out (ros::WallTime).
 #include "kiwi_controller/Limits.h"
 #include "kiwi_controller/core/limiter.hpp"
-#include "kiwi_controller/ros/controller_params.hpp"
+#include "kiwi_controller/node/controller_params.hpp"
 #include "kiwi_protocol/kiwi_canopen.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>

@@ -3,8 +3,8 @@
 // and recovery. Time-outs use the wall clock.
 #include "kiwi_controller/Limits.h"
 #include "kiwi_controller/core/limiter.hpp"
-#include "kiwi_controller/ros/controller_params.hpp"
-#include "realtime_amplifiers.hpp"
+#include "kiwi_controller/node/controller_params.hpp"
+#include "support/realtime_amplifiers.hpp"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/Twist.h>

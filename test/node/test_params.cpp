@@ -1,8 +1,8 @@
 // Robot parameters from URDF + YAML (precedence, equivalence with config/ethon.yaml,
 // one-line errors) and the node binary refusing to start on each bad parameter.
-#include "kiwi_controller/ros/controller_params.hpp"
-#include "kiwi_controller/ros/rosparam_config.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/node/controller_params.hpp"
+#include "kiwi_controller/ros_common/rosparam_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 #include <ros/ros.h>

@@ -3,7 +3,7 @@
 // Time-outs use wall time (ros::Time follows /clock here).
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/core/robot_model.hpp"
-#include "kiwi_controller/ros/rosparam_config.hpp"
+#include "kiwi_controller/ros_common/rosparam_config.hpp"
 #include "kiwi_controller/sim/bus_master.hpp"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 #pragma once
 
 #include "kiwi_controller/core/robot_model.hpp"
-#include "kiwi_controller/tools/yaml_config.hpp"
+#include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <gtest/gtest.h>
 

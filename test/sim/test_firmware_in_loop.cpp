@@ -1,7 +1,7 @@
 // Three firmware instances (the real kiwi_servo.c) on an InProcessBus with a test master:
 // NMT start, CiA 402 enable, velocity steps; wheels reach the references; the TPDO
 // feedback matches the plant; the battery sags under load.
-#include "kiwi_controller/can/test_transports.h"
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/sim/bus_master.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "sim_test_util.hpp"

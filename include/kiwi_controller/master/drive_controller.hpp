@@ -1,7 +1,7 @@
 // One control cycle of the kiwi node, ROS-free: command gating (timeout, NaN/absurd
 // rejection, fault stop and fresh-command rule), measured twist from wheel feedback,
 // the core limiter, wheel references to the CAN master, wheel odometry.
-// The ROS node (src/ros/kiwi_controller_node.cpp) only moves data in and out.
+// The ROS node (src/node/kiwi_controller_node.cpp) only moves data in and out.
 #pragma once
 
 #include "kiwi_controller/core/limiter.hpp"

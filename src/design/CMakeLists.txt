@@ -1,0 +1,15 @@
+# kiwi_design, the robot-design tool (reserves, report, plot, mesh, sweep); its plots are
+# drawn by scripts/kiwi_design_plot.py.
+if(NOT PYTHON_EXECUTABLE)
+  set(PYTHON_EXECUTABLE /usr/bin/python3)
+endif()
+add_executable(kiwi_design kiwi_design.cpp design_commands.cpp)
+target_link_libraries(kiwi_design kiwi_robot_yaml kiwi_core)
+# The plot script is looked up at run time: --script, $KIWI_DESIGN_PLOT_SCRIPT, then this
+# path in the source tree (the install also copies it next to the binary).
+target_compile_definitions(kiwi_design PRIVATE
+  KIWI_DESIGN_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py"
+  KIWI_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}")
+
+install(TARGETS kiwi_design RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,0 +1,169 @@
+#include "kiwi_controller/node/controller_urdf.hpp"
+
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+
+#include <console_bridge/console.h>
+
+#include <cmath>
+#include <mutex>
+#include <cstdio>
+
+namespace kiwi_controller {
+
+namespace {
+
+std::string number(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+void setScalar(UrdfRobotKeys& out, const std::string& key, double value, const std::string& where) {
+  ConfigValue c;
+  c.text = number(value);
+  out.keys[key] = c;
+  out.origin[key] = where;
+}
+
+Eigen::Matrix3d rotation(const urdf::Rotation& r) {
+  return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+
+// Joins urdfdom's error and warning messages into one line.
+class UrdfParserMessages : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& message, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
+    std::string flat = message;
+    for (char& c : flat)
+      if (c == '\n' || c == '\r') c = ' ';
+    text += (text.empty() ? "" : "; ") + flat;
+  }
+  std::string text;
+};
+
+}  // namespace
+
+UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<std::string>& wheel_joints,
+                                const std::string& base_link) {
+  UrdfRobotKeys out;
+  // urdfdom explains a value it cannot parse through console_bridge, on lines of its own;
+  // collect them instead, so the refusal stays one line and names the element.
+  // console_bridge's handler is process-global: one parse at a time.
+  static std::mutex parse_mutex;
+  UrdfParserMessages messages;
+  urdf::ModelInterfaceSharedPtr model;
+  {
+    std::lock_guard<std::mutex> lock(parse_mutex);
+    console_bridge::useOutputHandler(&messages);
+    model = urdf::parseURDF(urdf_xml);
+    console_bridge::restorePreviousOutputHandler();
+  }
+  if (!model) {
+    out.error = "robot_description: not a valid URDF (urdfdom: " +
+                (messages.text.empty() ? std::string("could not parse it") : messages.text) + ")";
+    return out;
+  }
+  const urdf::LinkConstSharedPtr base = model->getLink(base_link);
+  if (!base) {
+    out.error = "robot_description: no link '" + base_link + "'";
+    return out;
+  }
+  if (base->inertial) {
+    const urdf::Inertial& in = *base->inertial;
+    const std::string where = "robot_description: link " + base_link + " <inertial>";
+    setScalar(out, "robot.mass", in.mass, where + " mass");
+    Eigen::Matrix3d inertia;
+    inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+    const Eigen::Matrix3d R = rotation(in.origin.rotation);
+    setScalar(out, "robot.inertia_z", (R * inertia * R.transpose())(2, 2), where + " inertia izz");
+    ConfigValue cog;
+    cog.kind = ConfigValue::Kind::kList;
+    cog.items = {number(in.origin.position.x), number(in.origin.position.y), number(in.origin.position.z)};
+    out.keys["robot.cog"] = cog;
+    out.origin["robot.cog"] = where + " origin xyz";
+  }
+  if (wheel_joints.empty()) return out;
+  ConfigValue layout;
+  layout.text = "custom";
+  out.keys["robot.layout"] = layout;
+  out.origin["robot.layout"] = "robot_description: wheel joints";
+  double radius = -1.0;
+  std::string radius_link;
+  bool first_has_cylinder = false;
+  std::string first_link;
+  for (std::size_t i = 0; i < wheel_joints.size(); ++i) {
+    const std::string& name = wheel_joints[i];
+    const urdf::JointConstSharedPtr joint = model->getJoint(name);
+    const std::string where = "robot_description: joint " + name;
+    if (!joint) {
+      out.error = where + ": missing (set ~wheel_joints to the URDF's wheel joint names)";
+      return out;
+    }
+    if (joint->type != urdf::Joint::CONTINUOUS && joint->type != urdf::Joint::REVOLUTE) {
+      out.error = where + ": must be continuous (a wheel)";
+      return out;
+    }
+    if (joint->parent_link_name != base_link) {
+      out.error = where + ": parent must be " + base_link + " (got " + joint->parent_link_name + ")";
+      return out;
+    }
+    const urdf::Pose& pose = joint->parent_to_joint_origin_transform;
+    if (std::abs(pose.position.z) > 1e-9) {
+      out.error = where + ": origin z must be 0 (the origin is the contact point on the floor), got " +
+                  number(pose.position.z);
+      return out;
+    }
+    const Eigen::Vector3d axis =
+        rotation(pose.rotation) * Eigen::Vector3d(joint->axis.x, joint->axis.y, joint->axis.z);
+    const Eigen::Vector3d drive = axis.cross(Eigen::Vector3d::UnitZ());
+    if (drive.head<2>().norm() < 1e-6) {
+      out.error = where + ": axis must be horizontal (a vertical axis drives nothing)";
+      return out;
+    }
+    const std::string base_key = "robot.wheels." + std::to_string(i) + ".";
+    setScalar(out, base_key + "x", pose.position.x, where + " origin x");
+    setScalar(out, base_key + "y", pose.position.y, where + " origin y");
+    setScalar(out, base_key + "drive_angle_deg", std::atan2(drive.y(), drive.x()) * 180.0 / M_PI,
+              where + " axis x z");
+    // Wheel radius from the child link's cylinder. Every wheel link gives it, or none does
+    // (then the YAML's wheel_radius counts): urdfdom drops a cylinder whose radius it cannot
+    // parse, and a wheel without one must not pass silently.
+    const urdf::LinkConstSharedPtr child = model->getLink(joint->child_link_name);
+    const urdf::Geometry* geometry = nullptr;
+    if (child && child->collision && child->collision->geometry) geometry = child->collision->geometry.get();
+    else if (child && child->visual && child->visual->geometry) geometry = child->visual->geometry.get();
+    const bool has_cylinder = geometry && geometry->type == urdf::Geometry::CYLINDER;
+    if (i == 0) {
+      first_has_cylinder = has_cylinder;
+      first_link = joint->child_link_name;
+    } else if (has_cylinder != first_has_cylinder) {
+      out.error = "robot_description: link " + (has_cylinder ? first_link : joint->child_link_name) +
+                  ": no valid cylinder radius, while link " + (has_cylinder ? joint->child_link_name : first_link) +
+                  " has one (every wheel link needs <cylinder radius=\"R\"> with R > 0, or none)";
+      return out;
+    }
+    if (has_cylinder) {
+      const double r = static_cast<const urdf::Cylinder*>(geometry)->radius;
+      if (!std::isfinite(r) || r <= 0.0) {
+        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius: must be a finite number > 0 (got " +
+                    number(r) + ")";
+        return out;
+      }
+      if (radius < 0) {
+        radius = r;
+        radius_link = joint->child_link_name;
+      } else if (std::abs(r - radius) > 1e-9) {
+        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius " + number(r) +
+                    " differs from " + radius_link + "'s " + number(radius) + " (one wheel radius)";
+        return out;
+      }
+    }
+  }
+  if (radius > 0) setScalar(out, "robot.wheel_radius", radius, "robot_description: link " + radius_link + " cylinder radius");
+  return out;
+}
+
+}  // namespace kiwi_controller

@@ -1,0 +1,30 @@
+# The simulator: rigid body with slip and load transfer, DC motors, battery, three
+# instances of the amplifier firmware over a simulated HAL; the kiwi_sim node, the
+# thesis's slip test (kiwi_slip_test) and kiwi_amplifier_stack (the firmware amplifiers
+# alone on a bus, in real time).
+add_library(kiwi_sim_core
+  plant.cpp
+  sim_params.cpp
+  simulated_robot.cpp
+  bus_master.cpp
+  slip_test.cpp
+  fault_injection.cpp
+)
+target_link_libraries(kiwi_sim_core PUBLIC kiwi_core kiwi_can kiwi_firmware)
+
+add_executable(kiwi_slip_test kiwi_slip_test.cpp)
+target_link_libraries(kiwi_slip_test kiwi_sim_core kiwi_robot_yaml)
+
+add_executable(kiwi_sim kiwi_sim_node.cpp)
+target_include_directories(kiwi_sim PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kiwi_sim kiwi_sim_core kiwi_ros_common ${catkin_LIBRARIES})
+add_dependencies(kiwi_sim ${PROJECT_NAME}_generate_messages_cpp)
+
+add_executable(kiwi_amplifier_stack kiwi_amplifier_stack.cpp)
+target_include_directories(kiwi_amplifier_stack PRIVATE ${PROJECT_SOURCE_DIR}/firmware/test ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(kiwi_amplifier_stack kiwi_firmware kiwi_can Threads::Threads)
+
+install(TARGETS kiwi_sim_core kiwi_slip_test kiwi_sim kiwi_amplifier_stack
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -1,0 +1,18 @@
+# Tests, one folder per concern of src/ (plus support/, the helpers they share; bags/, the
+# recorded bags; fuzz/, the libFuzzer targets built by scripts/fuzz.sh). Included only with
+# CATKIN_ENABLE_TESTING.
+find_package(rostest REQUIRED)
+include_directories(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/test)
+file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
+
+add_subdirectory(core)
+add_subdirectory(can)
+add_subdirectory(master)
+add_subdirectory(loop)
+add_subdirectory(node)
+add_subdirectory(sim)
+add_subdirectory(world)
+add_subdirectory(planners)
+add_subdirectory(phase_space)
+add_subdirectory(design)
+add_subdirectory(faults)

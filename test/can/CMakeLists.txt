@@ -1,0 +1,15 @@
+catkin_add_gtest(kiwi_can_udp_bus_test udp_bus_test.cpp test_main.cpp)
+catkin_add_gtest(kiwi_can_test_transports_test test_transports_test.cpp test_main.cpp)
+catkin_add_gtest(kiwi_can_factory_test factory_test.cpp test_main.cpp)
+target_link_libraries(kiwi_can_udp_bus_test kiwi_can)
+target_link_libraries(kiwi_can_test_transports_test kiwi_can kiwi_testing)
+target_link_libraries(kiwi_can_factory_test kiwi_can)
+
+# The SocketCAN test needs a real vcan0, so it is not a plain catkin_add_gtest: the runner
+# decides between host and VM (tools/vcan_vm/), and the XML goes to the usual place.
+catkin_add_executable_with_gtest(kiwi_can_socketcan_test socketcan_test.cpp test_main.cpp EXCLUDE_FROM_ALL)
+target_link_libraries(kiwi_can_socketcan_test kiwi_can)
+add_dependencies(tests kiwi_can_socketcan_test)
+catkin_run_tests_target("gtest" "socketcan_vcan" "gtest-socketcan_vcan.xml"
+  COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_socketcan_test.sh $<TARGET_FILE:kiwi_can_socketcan_test> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-socketcan_vcan.xml"
+  DEPENDENCIES kiwi_can_socketcan_test)

@@ -1,0 +1,25 @@
+# Fault injection, recorded-bag rostests, bad input (docs/faults.md).
+# Master + DriveController against the simulated robot (lockstep, simulated time): every
+# fault's detection, stop and recovery.
+catkin_add_gtest(kiwi_fault_reactions_test test_fault_reactions.cpp TIMEOUT 120)
+target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_fault_reactions_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Recorded bags (test/bags/, scripts/record_bags.sh) replayed into the node + simulator.
+foreach(_bag drive bad_input servo_fault)
+  add_rostest(bag_${_bag}.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_design)
+endforeach()
+
+# The node restarting while the simulator runs; a 10 kHz cmd_vel flood.
+add_executable(kiwi_cmd_vel_flood EXCLUDE_FROM_ALL cmd_vel_flood.cpp)
+target_include_directories(kiwi_cmd_vel_flood PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kiwi_cmd_vel_flood ${catkin_LIBRARIES})
+add_dependencies(tests kiwi_cmd_vel_flood)
+add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_cmd_vel_flood)
+
+# Bad parameters: every robot YAML / URDF field × {negative, zero, NaN, wrong type, missing}.
+add_rostest_gtest(kiwi_bad_params_test bad_params.test test_bad_params.cpp)
+target_link_libraries(kiwi_bad_params_test kiwi_node_params kiwi_robot_yaml)
+target_compile_definitions(kiwi_bad_params_test PRIVATE
+  KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
+add_dependencies(kiwi_bad_params_test kiwi_controller_node)

@@ -1,0 +1,4 @@
+catkin_add_gtest(kiwi_loop_floor_test test_loop_floor.cpp)
+target_link_libraries(kiwi_loop_floor_test GTest::gtest_main)
+target_compile_definitions(kiwi_loop_floor_test PRIVATE KIWI_LOOP_FLOOR_BIN="$<TARGET_FILE:kiwi_loop_floor>")
+add_dependencies(kiwi_loop_floor_test kiwi_loop_floor)

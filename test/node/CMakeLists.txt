@@ -1,0 +1,18 @@
+# Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
+add_rostest_gtest(kiwi_node_params_test params.test test_params.cpp)
+target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_robot_yaml)
+target_compile_definitions(kiwi_node_params_test PRIVATE
+  KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
+add_dependencies(kiwi_node_params_test kiwi_controller_node)
+
+# The node on a UDP bus with firmware amplifiers hosted by the test.
+add_rostest_gtest(kiwi_node_bus_test node_bus.test test_node_bus.cpp)
+target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master kiwi_firmware)
+add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
+
+# The whole stack: sim.launch (kiwi_sim + kiwi_controller_node + robot_state_publisher) on
+# a userspace CAN bus; the test reads the RPDO1 frames on its own endpoint.
+add_rostest_gtest(kiwi_fullstack_test fullstack.test test_fullstack.cpp)
+target_link_libraries(kiwi_fullstack_test kiwi_node_params kiwi_master kiwi_can)
+add_dependencies(kiwi_fullstack_test kiwi_controller_node kiwi_sim)

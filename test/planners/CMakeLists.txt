@@ -1,0 +1,16 @@
+catkin_add_gtest(dwa_test test_dwa.cpp)
+target_link_libraries(dwa_test kiwi_planners GTest::gtest_main)
+
+catkin_add_gtest(nd_test test_nd.cpp)
+target_link_libraries(nd_test kiwi_nd_core GTest::gtest_main)
+
+# Each planner on the real stack (simulator + controller node).
+add_executable(kiwi_planner_stack_test EXCLUDE_FROM_ALL test_planner_stack.cpp)
+target_include_directories(kiwi_planner_stack_test PRIVATE ${catkin_INCLUDE_DIRS} ${GTEST_INCLUDE_DIRS})
+target_link_libraries(kiwi_planner_stack_test ${catkin_LIBRARIES} GTest::gtest)
+add_dependencies(kiwi_planner_stack_test ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(tests kiwi_planner_stack_test)
+add_rostest(planner_dwa_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa_planner
+  kiwi_world_sim kiwi_sim kiwi_controller_node)
+add_rostest(planner_nd_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
+  kiwi_world_sim kiwi_sim kiwi_controller_node)
