@@ -3,6 +3,8 @@
 # CATKIN_ENABLE_TESTING.
 find_package(rostest REQUIRED)
 include_directories(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/test)
+# Every test finds the package's files (config/, test/bags/ …) in the source tree.
+add_compile_definitions(KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
 
 add_subdirectory(core)

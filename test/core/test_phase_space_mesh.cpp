@@ -1,5 +1,6 @@
 // The triangle meshes of the phase spaces are closed, outward, and measure what the exact
 // polytope measures, with and without shading subdivision.
+#include "support/ethon.hpp"
 #include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/core/phase_space_mesh.hpp"
 #include "kiwi_controller/core/polytope.hpp"
@@ -15,26 +16,12 @@ namespace kc = kiwi_controller;
 
 namespace {
 
-kc::RobotModel ethonLike() {
-  kc::RobotParams p;
-  p.wheels = kc::kiwiLayout(0.30, 90.0, 0.05, 1.0);
-  p.mass_kg = 37.0;
-  p.inertia_z_kgm2 = 20.0;
-  p.cog_m = Eigen::Vector3d(-0.02, 0.02, 0.35);
-  p.friction_coefficient = 0.26;
-  p.friction_safety = 0.58;
-  p.motor = kc::MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
-  const kc::RobotModelResult r = kc::buildRobotModel(p);
-  EXPECT_TRUE(r.ok()) << r.error;
-  return r.model;
-}
-
 }  // namespace
 
 class PhaseSpaceMesh : public ::testing::TestWithParam<int> {};
 
 TEST_P(PhaseSpaceMesh, ClosedOutwardAndExact) {
-  const kc::RobotModel model = ethonLike();
+  const kc::RobotModel model = kiwi_test::ethonModel();
   kc::HalfSpaceSet velocity, slip;
   kc::buildVelocitySpace(model, velocity);
   kc::AccelerationSets slip_only;
@@ -66,7 +53,7 @@ TEST_P(PhaseSpaceMesh, ClosedOutwardAndExact) {
 INSTANTIATE_TEST_SUITE_P(Subdivisions, PhaseSpaceMesh, ::testing::Values(1, 2, 5));
 
 TEST(PhaseSpaceMeshTipOver, PrismIsCutAlongTheAngularAxis) {
-  const kc::RobotModel model = ethonLike();
+  const kc::RobotModel model = kiwi_test::ethonModel();
   kc::HalfSpaceSet tip;
   kc::AccelerationSets tip_only;
   tip_only.slip = tip_only.torque = false;
@@ -87,7 +74,7 @@ TEST(PhaseSpaceMeshTipOver, PrismIsCutAlongTheAngularAxis) {
 }
 
 TEST(PhaseSpaceMeshExport, PlyAndStlCarryHeaderAndEveryTriangle) {
-  const kc::RobotModel model = ethonLike();
+  const kc::RobotModel model = kiwi_test::ethonModel();
   kc::HalfSpaceSet velocity;
   kc::buildVelocitySpace(model, velocity);
   const kc::TriangleMesh mesh = kc::buildPhaseSpaceMesh(kc::buildPolytope(velocity), 1);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "kiwi_controller/core/robot_model.hpp"
+#include "support/ethon.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,26 +13,6 @@
 namespace kiwi_test {
 
 using namespace kiwi_controller;
-
-/// The thesis's Ethon robot (§5.5.3) with config/ethon.yaml's chosen motor.
-inline RobotParams ethonParams(bool centred_cog = false) {
-  RobotParams p;
-  p.wheels = kiwiLayout(0.30, 90.0, 0.05, 1.0);
-  p.mass_kg = 37.0;
-  p.inertia_z_kgm2 = 20.0;
-  p.cog_m = centred_cog ? Eigen::Vector3d(0.0, 0.0, 0.35) : Eigen::Vector3d(-0.02, 0.02, 0.35);
-  p.friction_coefficient = 0.26;
-  p.friction_safety = 0.58;
-  p.gravity_mps2 = 9.81;
-  p.motor = MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
-  return p;
-}
-
-inline RobotModel buildOrDie(const RobotParams& params) {
-  RobotModelResult r = buildRobotModel(params);
-  EXPECT_TRUE(r.ok()) << r.error;
-  return r.model;
-}
 
 /// A random three-wheel robot: wheels near a circle, drive directions near the tangent,
 /// CoG inside the support triangle, any height up to 2 r.

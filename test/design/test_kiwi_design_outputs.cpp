@@ -1,6 +1,7 @@
 // kiwi_design plot / mesh / sweep as a user runs them: the files exist and are what they
 // claim (valid, non-blank PNGs; closed meshes whose volume is the report's), the sweep's
 // table has the requested rows, and bad input exits 2 with one line.
+#include "support/files.hpp"
 #include "support/cli_run.hpp"
 
 #include <gtest/gtest.h>
@@ -20,6 +21,8 @@
 
 using namespace kiwi_cli_test;
 
+using kiwi_test::readFile;
+
 namespace {
 
 // The JSON object of `name` in the mesh command's summary.
@@ -27,11 +30,6 @@ std::string section(const std::string& json, const std::string& name) {
   const auto start = json.find("\"" + name + "\": {");
   if (start == std::string::npos) return {};
   return json.substr(start, json.find('}', start) - start);
-}
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
 struct Triangles {

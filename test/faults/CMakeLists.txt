@@ -3,7 +3,6 @@
 # fault's detection, stop and recovery.
 catkin_add_gtest(kiwi_fault_reactions_test test_fault_reactions.cpp TIMEOUT 120)
 target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
-target_compile_definitions(kiwi_fault_reactions_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Recorded bags (test/bags/, scripts/record_bags.sh) replayed into the node + simulator.
 foreach(_bag drive bad_input servo_fault)
@@ -21,5 +20,5 @@ add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_cm
 add_rostest_gtest(kiwi_bad_params_test bad_params.test test_bad_params.cpp)
 target_link_libraries(kiwi_bad_params_test kiwi_node_params kiwi_robot_yaml)
 target_compile_definitions(kiwi_bad_params_test PRIVATE
-  KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}" KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
+  KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
 add_dependencies(kiwi_bad_params_test kiwi_controller_node)

@@ -5,6 +5,7 @@
 // not legal must make the node binary exit with status 2 and exactly one stderr line naming
 // the field; the few legal ones (kLegal, with the reason) must be accepted by the same
 // parsing the node uses. The table is printed.
+#include "support/files.hpp"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/node/controller_params.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
@@ -24,18 +25,13 @@
 
 using namespace kiwi_controller;
 
+using kiwi_test::readFile;
+
 namespace {
 
 const std::string kSource = KIWI_SOURCE_DIR;
 const char* const kBad[] = {"negative", "zero", "nan", "wrong type", "missing"};
 const std::vector<std::string> kJoints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 FlatConfig robotSection(const std::string& path) {
   FlatConfig flat, robot;

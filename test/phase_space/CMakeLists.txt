@@ -1,5 +1,5 @@
 catkin_add_gtest(phase_space_markers_test test_phase_space_markers.cpp)
-target_link_libraries(phase_space_markers_test kiwi_phase_space_markers GTest::gtest_main)
+target_link_libraries(phase_space_markers_test kiwi_phase_space_markers kiwi_robot_yaml GTest::gtest_main)
 
 # rviz under Xvfb shows the markers: of the demo publisher with config/kiwi.rviz, and of the
 # live stack (sim.launch rviz:=true). Scripts that write JUnit XML; missing Xvfb/rviz fail them.

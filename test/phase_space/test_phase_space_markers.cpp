@@ -1,6 +1,7 @@
 // The phase-space MarkerArray: one namespace per element, meshes rviz will draw (scale
 // 1,1,1, color.a > 0, a colour per vertex, whole triangles), arrows for the vectors and
 // wheel forces, texts with the angular scales.
+#include "support/ethon.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
 
@@ -15,20 +16,8 @@ using visualization_msgs::Marker;
 
 namespace {
 
-kc::RobotModel ethonLike() {
-  kc::RobotParams p;
-  p.wheels = kc::kiwiLayout(0.30, 90.0, 0.05, 1.0);
-  p.mass_kg = 37.0;
-  p.inertia_z_kgm2 = 20.0;
-  p.cog_m = Eigen::Vector3d(-0.02, 0.02, 0.35);
-  p.friction_coefficient = 0.26;
-  p.friction_safety = 0.58;
-  p.motor = kc::MotorParams{24.0, 0.2, 1.5, 1.0, 6.0};
-  return kc::buildRobotModel(p).model;
-}
-
 struct Scene {
-  kc::RobotModel model = ethonLike();
+  kc::RobotModel model = kiwi_test::ethonModel();
   kc::LimiterOutput output;
   visualization_msgs::MarkerArray markers;
   kc::PhaseSpaceMarkerBuilder builder{model};

@@ -1,8 +1,8 @@
 catkin_add_gtest(dwa_test test_dwa.cpp)
-target_link_libraries(dwa_test kiwi_planners GTest::gtest_main)
+target_link_libraries(dwa_test kiwi_planners kiwi_robot_yaml GTest::gtest_main)
 
 catkin_add_gtest(nd_test test_nd.cpp)
-target_link_libraries(nd_test kiwi_nd_core GTest::gtest_main)
+target_link_libraries(nd_test kiwi_nd_core kiwi_robot_yaml GTest::gtest_main)
 
 # Each planner on the real stack (simulator + controller node).
 add_executable(kiwi_planner_stack_test EXCLUDE_FROM_ALL test_planner_stack.cpp)
