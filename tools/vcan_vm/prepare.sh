@@ -36,6 +36,10 @@ download_package() {  # $1 = package name; leaves exactly one .deb for it in $CA
 
 ensure_host_tools
 mkdir -p "$CACHE/debs"
+# Two test runs on one machine share the cache: the second waits for the first's
+# preparation instead of unpacking over it.
+exec 9>"$CACHE/.prepare.lock"
+flock 9
 
 # --- kernel ------------------------------------------------------------------
 if ! ls "$CACHE"/kernel/boot/vmlinuz-* >/dev/null 2>&1; then
