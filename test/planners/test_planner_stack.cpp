@@ -3,7 +3,7 @@
 // the demo world (kiwi_world_sim). Asserts, with the numbers printed:
 //  * the planner's status reaches "done" within ~timeout wall seconds;
 //  * sim/collision was published (> 50 messages) and never true;
-//  * sim/wheel_slip was published (> 500 messages) and no wheel ever slipped;
+//  * sim/wheel_slip was published (> 500 messages) and no wheel ever slipped; no sim/tip_over;
 //  * every cmd_vel lies inside the velocity half-spaces of the latest kiwi_controller/limits
 //    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance (default 0.005 m/s);
 //  * its step from the measured twist q_m, as a rate over one planner period dt (~period),
@@ -13,12 +13,12 @@
 //    min over those messages of max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance
 //    (m/s², default 0.15).
 #include <kiwi_controller/Limits.h>
-#include <kiwi_controller/WheelSlip.h>
+
+#include "support/stack_probe.hpp"
 
 #include <geometry_msgs/Twist.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
-#include <std_msgs/Bool.h>
 #include <std_msgs/String.h>
 
 #include <algorithm>
@@ -50,7 +50,6 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
   std::deque<std::pair<ros::WallTime, kiwi_controller::Limits>> recent;  // the last period's
   int commands = 0, moving_commands = 0, commands_checked = 0, vel_violations = 0, acc_violations = 0;
   double worst_vel = -1e9, worst_acc = -1e9;
-  int collision_msgs = 0, collisions = 0, slip_msgs = 0, slip_msgs_slipping = 0;
   bool done = false;
   std::string status;
 
@@ -92,17 +91,7 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
                   qm.y, qm.z, a);
     }
   });
-  auto colsub = nh.subscribe<std_msgs::Bool>("sim/collision", 20, [&](const std_msgs::Bool::ConstPtr& m) {
-    ++collision_msgs;
-    collisions += m->data ? 1 : 0;
-  });
-  auto slipsub = nh.subscribe<kiwi_controller::WheelSlip>("sim/wheel_slip", 200,
-      [&](const kiwi_controller::WheelSlip::ConstPtr& m) {
-        ++slip_msgs;
-        bool any = false;
-        for (bool s : m->slipping) any = any || s;
-        slip_msgs_slipping += any ? 1 : 0;
-      });
+  const kiwi_test::StackProbe probe(nh);
   auto ssub = nh.subscribe<std_msgs::String>(status_topic, 10, [&](const std_msgs::String::ConstPtr& m) {
     const std::string label = m->data.substr(0, m->data.find(':'));
     if (label != status.substr(0, status.find(':'))) std::printf("status: %s\n", m->data.c_str());
@@ -117,19 +106,20 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
     rate.sleep();
   }
   std::printf("after %.1f s wall: status \"%s\"; %d commands (%d moving, %d checked), worst phi_v excess %.4f m/s "
-              "(%d > %.3f), worst rate excess %.3f (%d > %.3f); %d collision msgs (%d true); %d slip msgs (%d slipping)\n",
+              "(%d > %.3f), worst rate excess %.3f (%d > %.3f); %s\n",
               (ros::WallTime::now() - start).toSec(), status.c_str(), commands, moving_commands, commands_checked,
-              worst_vel, vel_violations, vel_tol, worst_acc, acc_violations, acc_tol, collision_msgs, collisions,
-              slip_msgs, slip_msgs_slipping);
+              worst_vel, vel_violations, vel_tol, worst_acc, acc_violations, acc_tol, probe.describe().c_str());
+  const kiwi_test::StackProbe::Counts truth = probe.counts();
   EXPECT_TRUE(done) << "status: " << status;
   EXPECT_GT(moving_commands, 50);
   EXPECT_GT(commands_checked, 50);
   EXPECT_EQ(vel_violations, 0) << "worst " << worst_vel;
   EXPECT_EQ(acc_violations, 0) << "worst " << worst_acc;
-  EXPECT_GT(collision_msgs, 50);
-  EXPECT_EQ(collisions, 0);
-  EXPECT_GT(slip_msgs, 500);
-  EXPECT_EQ(slip_msgs_slipping, 0);
+  EXPECT_GT(truth.collision_messages, 50);
+  EXPECT_EQ(truth.collisions, 0);
+  EXPECT_GT(truth.slip_messages, 500);
+  EXPECT_EQ(truth.slipping_samples, 0);
+  EXPECT_EQ(truth.tip_over_messages, 0);
 }
 
 }  // namespace
