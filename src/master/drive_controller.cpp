@@ -113,7 +113,10 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   const bool fresh = master_.feedbackFresh(now_s);
   bool closed_loop = false;
   if (fresh) {
-    WheelVector rim = WheelVector::Zero(model_.wheel_count);
+    // Zeroed to its full capacity, then sized: GCC 12 cannot see that the product reads only
+    // wheel_count entries and warns (-Wmaybe-uninitialized) about the others.
+    WheelVector rim = WheelVector::Zero(kMaxWheels);
+    rim.conservativeResize(model_.wheel_count);
     WheelVector deviation = WheelVector::Zero(model_.wheel_count);
     for (int i = 0; i < model_.wheel_count; ++i) rim[i] = master_.wheel(i).rim_speed_mps;
     result_.feedback_twist = forwardKinematics(model_, rim);

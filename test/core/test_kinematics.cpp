@@ -59,7 +59,7 @@ TEST(Kinematics, VelocityReserveLandsOnTheBoundary) {
   for (int k = 0; k < 1000; ++k) {
     const Twist q = randomTwist(rng, 2.0, 0.3);
     const RayResult ray = castRay(velocity, q);
-    WheelVector speeds;
+    WheelVector speeds = WheelVector::Zero(kMaxWheels);  // all zeroed: else GCC 12 -Wmaybe-uninitialized
     inverseKinematics(model, ray.scale * q, speeds);
     EXPECT_NEAR(speeds.cwiseAbs().maxCoeff(), 1.0, 1e-9);
     ASSERT_EQ(velocity.tag[ray.binding_row].kind, ConstraintKind::kRimSpeed);
@@ -88,7 +88,7 @@ TEST(Kinematics, ForwardIsLeastSquaresForFourWheels) {
   const RobotModel model = buildOrDie(p);
   EXPECT_FALSE(model.has_dynamics);
   const Twist q(0.3, -0.2, 0.7);
-  WheelVector speeds;
+  WheelVector speeds = WheelVector::Zero(kMaxWheels);  // all zeroed: else GCC 12 -Wmaybe-uninitialized
   inverseKinematics(model, q, speeds);
   EXPECT_LT((forwardKinematics(model, speeds) - q).norm(), 1e-12);
   // Inconsistent rim speeds (one wheel slipping): the least-squares twist.

@@ -114,13 +114,13 @@ struct UrdfField {
 };
 std::vector<UrdfField> urdfFields() {
   std::vector<UrdfField> f = {
-      {"urdf mass", "<mass", "value", 0, "link base_link <inertial> mass"},
-      {"urdf inertial origin x", "<inertial>", "xyz", 0, "link base_link <inertial>"},
-      {"urdf inertial origin y", "<inertial>", "xyz", 1, "link base_link <inertial>"},
-      {"urdf inertial origin z", "<inertial>", "xyz", 2, "link base_link <inertial>"},
+      {"urdf mass", "<mass", "value", 0, "link base_link <inertial> mass", ""},
+      {"urdf inertial origin x", "<inertial>", "xyz", 0, "link base_link <inertial>", ""},
+      {"urdf inertial origin y", "<inertial>", "xyz", 1, "link base_link <inertial>", ""},
+      {"urdf inertial origin z", "<inertial>", "xyz", 2, "link base_link <inertial>", ""},
   };
   for (const char* i : {"ixx", "iyy", "izz", "ixy", "ixz", "iyz"})
-    f.push_back({std::string("urdf inertia ") + i, "<inertia", i, 0, "link base_link <inertial> inertia"});
+    f.push_back({std::string("urdf inertia ") + i, "<inertia", i, 0, "link base_link <inertial> inertia", ""});
   for (int w = 1; w <= 3; ++w) {
     const std::string joint = "wheel_" + std::to_string(w) + "_joint";
     const std::string anchor = "<joint name=\"" + joint + "\"";
