@@ -15,3 +15,4 @@ nd:
   t_ramp_cap: 4.0        # [s]
   obstacle_max_age: 0.5  # [s]
   nav_period: 0.2        # [s] between MRPT navigation steps
+  mrpt_time_log: false   # true: MRPT's time-logger reports (printed when the navigator ends)

@@ -238,10 +238,22 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   double time_origin_s_ = 0.0;
 };
 
+// MRPT's time loggers, all at once: m_timelogger (the PTG-based steps, enableTimeLog),
+// m_navProfiler (enable_time_profiler) and m_timlog_delays, which MRPT keeps on and which
+// prints its report when the navigator is destroyed. The last is protected: set from here.
+struct ReactiveNavigation : mrpt::nav::CReactiveNavigationSystem {
+  using mrpt::nav::CReactiveNavigationSystem::CReactiveNavigationSystem;
+  void enableTimeLogs(bool on) {
+    enableTimeLog(on);
+    m_navProfiler.enable(on);
+    m_timlog_delays.enable(on);
+  }
+};
+
 struct NdNavigator::Impl {
   explicit Impl(NdNavigator& nav) : robot(nav), rnav(robot, false, false) {}
   NdRobotInterface robot;
-  mrpt::nav::CReactiveNavigationSystem rnav;
+  ReactiveNavigation rnav;
   std::vector<mrpt::nav::CPTG_Holo_Blend*> ptgs;
 };
 
@@ -309,8 +321,8 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
 
   impl_->rnav.setMinLoggingLevel(mrpt::system::LVL_ERROR);
   impl_->robot.setMinLoggingLevel(mrpt::system::LVL_ERROR);
-  impl_->rnav.enableTimeLog(false);
-  impl_->rnav.loadConfigFile(cfg);
+  impl_->rnav.loadConfigFile(cfg);  // reads enable_time_profiler: the time logs are set after it
+  impl_->rnav.enableTimeLogs(params_.mrpt_time_log);
   impl_->rnav.initialize();
   for (size_t i = 0; i < impl_->rnav.getPTG_count(); ++i)
     if (auto* p = dynamic_cast<mrpt::nav::CPTG_Holo_Blend*>(impl_->rnav.getPTG(i))) impl_->ptgs.push_back(p);

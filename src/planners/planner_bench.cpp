@@ -4,6 +4,7 @@
 //
 //   kiwi_planner_bench [--robot config/ethon.yaml] [--world config/demo_world.yaml]
 //                      [--sequences 20] [--goals 3] [--seed 1] [--planner dwa|nd|all]
+//                      [--nd-margin M] [--mrpt-time-log]
 //
 // Limits: (a) phase — φ_v and φ_a(q) of the robot at its safe μ; (b) worst — a constant
 // direction-independent prism at the worst direction (fits inside the phase spaces);
@@ -11,6 +12,7 @@
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/planners/dwa_planner.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 #ifdef KIWI_HAVE_ND
@@ -38,7 +40,17 @@ struct Options {
   unsigned seed = 1;
   std::string planner = "all";
   double nd_margin = -1.0;  // < 0: NdParams' default
+  bool mrpt_time_log = false;
 };
+
+const char* const kUsage =
+    "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] [--seed S]\n"
+    "                          [--planner dwa|nd|all] [--nd-margin M] [--mrpt-time-log]\n"
+    "  DWA and ND (MRPT) x three kinds of limits (phase spaces, constant worst, constant average)\n"
+    "  over fixed goal sequences in the demo world, on a kinematic robot; prints a markdown\n"
+    "  table per planner. Defaults: config/ethon.yaml, config/demo_world.yaml, 20 sequences of\n"
+    "  3 goals, seed 1, all planners, the ND safety margin of NdParams. --mrpt-time-log: MRPT's\n"
+    "  time-logger reports (off by default). More in docs/planners.md \"Benchmark\".\n";
 
 bool parseArgs(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
@@ -56,9 +68,9 @@ bool parseArgs(int argc, char** argv, Options& o) {
     else if (a == "--seed" && next(v)) o.seed = static_cast<unsigned>(std::atoi(v.c_str()));
     else if (a == "--planner" && next(v)) o.planner = v;
     else if (a == "--nd-margin" && next(v)) o.nd_margin = std::atof(v.c_str());
+    else if (a == "--mrpt-time-log") o.mrpt_time_log = true;
     else {
-      std::fprintf(stderr, "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] "
-                           "[--seed S] [--planner dwa|nd|all] [--nd-margin M]\n");
+      std::fputs(kUsage, stderr);
       return false;
     }
   }
@@ -119,6 +131,7 @@ struct Totals {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
   Options opt;
   if (!parseArgs(argc, argv, opt)) return 2;
 
@@ -188,6 +201,7 @@ int main(int argc, char** argv) {
           NdParams np;
           np.robot_radius_m = wf.robot_radius_m;
           if (opt.nd_margin >= 0.0) np.safety_margin_m = opt.nd_margin;
+          np.mrpt_time_log = opt.mrpt_time_log;
           NdPlannerStep nd(model, np);
           results[m].push_back(runEpisode(model, provider, wf.world, laser, ecfg, sequences[s].start,
                                           sequences[s].goals, nd.step(), np.goal_tolerance_m));

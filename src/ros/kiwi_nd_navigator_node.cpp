@@ -2,7 +2,8 @@
 // the kiwi robot, holonomic commands on cmd_vel, the PTG's limits updated every step from
 // kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
 // ND params under ~nd/: robot_radius, safety_margin, ref_distance, num_paths, speed_cap,
-// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2).
+// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2),
+// mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
 #include "planner_ros_common.hpp"
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   n.param("t_ramp_cap", p.t_ramp_cap_s, p.t_ramp_cap_s);
   n.param("obstacle_max_age", p.obstacle_max_age_s, 0.5);
   n.param("nav_period", nav_period_s, nav_period_s);
+  n.param("mrpt_time_log", p.mrpt_time_log, p.mrpt_time_log);
   error = validate(p);
   if (error.empty() && !(nav_period_s > 0.0)) error = "nd.nav_period: must be > 0";
   if (!error.empty()) {

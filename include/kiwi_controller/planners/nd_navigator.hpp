@@ -57,6 +57,9 @@ struct NdParams {
   double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
   double obstacle_max_age_s = 0.5; ///< older scans stop the robot
   double secure_distance_start = 0.05, secure_distance_end = 0.20;  ///< normalised, MRPT's
+  /// MRPT's time loggers (the navigator's profiler, its PTG/holonomic time log and its delays
+  /// logger, which prints a report table whenever a navigator is destroyed): off unless asked.
+  bool mrpt_time_log = false;
 };
 
 std::string validate(const NdParams& params);
