@@ -7,7 +7,9 @@
      Frames: the world and the goals are in `map`; the simulator and the controller's
      odometry start at 0 in `odom`, which kiwi_world_sim places at the goal file's `start:`
      (static tf map → odom). Headless, kiwi_demo_summary prints progress and the final
-     SUMMARY line, then exits, which ends the launch (required). -->
+     SUMMARY line, then exits, which ends the launch (required; roslaunch reports that end as
+     "REQUIRED process … has died!" whatever the exit code). exit_after_summary:=false keeps
+     it until the launch is stopped: scripts/demo.sh does that with SIGINT after the SUMMARY. -->
 <launch>
   <arg name="planner" default="dwa"/>
   <arg name="rviz" default="false"/>
@@ -19,6 +21,7 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="timeout" default="400"/>
   <arg name="summary" default="true"/>  <!-- false: no kiwi_demo_summary (the rostests check on their own) -->   <!-- [s of ROS time] the summary gives up (result timeout) -->
+  <arg name="exit_after_summary" default="true"/>  <!-- false: the summary stays until the launch is stopped -->
 
   <include file="$(find kiwi_controller)/launch/sim.launch">
     <arg name="config" value="$(arg config)"/>
@@ -41,6 +44,7 @@
   <node if="$(arg summary)" pkg="kiwi_controller" type="kiwi_demo_summary" name="kiwi_demo_summary" output="screen" required="true">
     <param name="status_topic" value="/kiwi_planner/status"/>
     <param name="timeout" value="$(arg timeout)"/>
+    <param name="exit_after_summary" value="$(arg exit_after_summary)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/demo.rviz"/>

@@ -44,11 +44,26 @@ args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout:=
 
 echo "demo: planner $planner, $( [ "$sim_time" = true ] && echo "simulated time x$rtf" || echo "real time" ), timeout ${timeout} s, master $ROS_MASTER_URI, bus udp://239.255.0.1:$bus_port"
 echo "demo: full log in $log"
-# roslaunch's own output goes to the log; the summary node's progress lines are shown.
+# roslaunch's own output goes to the log; the summary node's progress lines are shown. After
+# its SUMMARY line the summary node stays (exit_after_summary:=false) and this script ends the
+# launch with SIGINT, a clean shutdown: roslaunch reports a required node's own exit, even
+# with code 0, as "REQUIRED process … has died!". A node that dies early still ends the launch.
+args+=(exit_after_summary:=false)
+: > "$log"
+# A script's background job ignores SIGINT unless told otherwise (env --default-signal).
+env --default-signal=INT roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" >"$log" 2>&1 &
+launch=$!
+trap 'kill -INT "$launch" 2>/dev/null' INT TERM
 set +e
-roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" 2>&1 | tee "$log" |
-  grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over'
+tail -n +1 -f --pid="$launch" "$log" |
+  grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over' |
+  while IFS= read -r line; do
+    printf '%s\n' "$line"
+    case "$line" in SUMMARY:*) kill -INT "$launch" 2>/dev/null ;; esac
+  done
+while kill -0 "$launch" 2>/dev/null; do wait "$launch"; done  # a trapped signal ends a wait early
 set -e
+trap - INT TERM
 summary=$(grep '^SUMMARY:' "$log" | tail -1 || true)
 if [ -z "$summary" ]; then
   echo "demo: FAILED — no summary (a node died?); see $log" >&2

@@ -8,7 +8,10 @@
 // use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
 // or at shutdown (result "interrupted", exit 1). The summary line is
 //   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
-// Run as a required node, its exit ends the launch (scripts/demo.sh reads the result).
+// Run as a required node, its exit ends the launch. roslaunch reports a required node's end
+// as "REQUIRED process … has died!" even with exit code 0, so scripts/demo.sh sets
+// ~exit_after_summary false: the node stays after the summary until the launch is shut down
+// (demo.sh stops roslaunch with SIGINT when it sees the SUMMARY line and reads the result).
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
@@ -28,6 +31,8 @@ int main(int argc, char** argv) {
   pnh.param("report_period", report_period_s, 5.0);
   double timeout_s = 0.0;
   pnh.param("timeout", timeout_s, 0.0);
+  bool exit_after_summary = true;
+  pnh.param("exit_after_summary", exit_after_summary, true);
 
   double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
   int collisions = 0;
@@ -91,5 +96,6 @@ int main(int argc, char** argv) {
   }
   const char* result = done ? "completed" : (timed_out ? "timeout" : "interrupted");
   summary("SUMMARY", result);
+  if (!exit_after_summary) ros::waitForShutdown();  // the launch ends on its owner's SIGINT
   return done ? 0 : 1;
 }
