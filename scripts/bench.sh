@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Benchmarks (not part of the test verdict): the limiter step (Google Benchmark) and the
 # whole-process time of `kiwi_design report`. Numbers go into the README by hand.
+# Usage: bash scripts/bench.sh   (sets up and builds first, as scripts/setup.sh)
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 kiwi_setup
 bin="$KIWI_WS/devel/lib/kiwi_controller"

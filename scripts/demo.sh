@@ -3,8 +3,8 @@
 # simulated Ethon robot, kiwi_controller_node, the cluttered room (laser, collisions) and a
 # local planner driving the goal sequence of config/demo_goals.yaml (docs/planners.md).
 #
-#   bash scripts/demo.sh [--planner dwa|nd] [--sim-time [--rtf FACTOR]] [--timeout SECONDS]
-#                        [--goals FILE] [--log FILE]
+# Usage: bash scripts/demo.sh [--planner dwa|nd] [--sim-time [--rtf FACTOR]] [--timeout SECONDS]
+#                             [--goals FILE] [--log FILE]
 #
 # Prints the planner's progress and the final summary (time, distance, slip time,
 # collisions, peak wheel speed). Exit status: 0 when the goal sequence completes, 1 when it
@@ -12,10 +12,12 @@
 # --sim-time: the simulator publishes /clock (use_sim_time) at FACTOR × real time
 # (default 1.0); otherwise everything runs on the wall clock.
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 
 planner=dwa sim_time=false rtf=1.0 timeout=400 goals="" log=""
-usage() { sed -n '5,6p' "${BASH_SOURCE[0]}" | sed 's/^# *//' >&2; exit 2; }
+usage() { kiwi_usage "${BASH_SOURCE[0]}" | grep -A1 '^Usage:' >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --planner) planner="${2:-}"; shift 2 ;;
@@ -24,7 +26,6 @@ while [ $# -gt 0 ]; do
     --timeout) timeout="${2:-}"; shift 2 ;;
     --goals) goals="${2:-}"; shift 2 ;;
     --log) log="${2:-}"; shift 2 ;;
-    -h|--help) usage ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage ;;
   esac
 done

@@ -5,6 +5,8 @@
 # $1 (default: the catkin test results) so catkin_test_results counts them.
 # Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_SECONDS (default 20 per target)
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 ws="${KIWI_WS:?run through scripts/test.sh, or set KIWI_WS to the catkin workspace}"
 results="${1:-$ws/build/test_results/kiwi_controller}"

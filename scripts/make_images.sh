@@ -3,8 +3,11 @@
 #   the design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
 #   the live stack (test/rviz/sim_rviz_test.py's own run: Xvfb, sim.launch rviz:=true —
 #   kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with config/kiwi.rviz — with
-#   the robot driving a circle under cmd_vel). Usage: bash scripts/make_images.sh
+#   the robot driving a circle under cmd_vel).
+# Usage: bash scripts/make_images.sh
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 kiwi_setup   # packages, workspace ($KIWI_WS), build

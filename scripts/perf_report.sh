@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: a benchmark, not a test (no pass/fail; the numbers and
 # how they were taken). Each measurement records its command, the date and the machine load.
-#   source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh [SECONDS]
+# Usage: source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh [SECONDS]
 # SECONDS (default 20) is the length of each node latency run (100 Hz and 1 kHz); the
 # whole report takes about 2 × (SECONDS + 6) s plus ~10 s of limiter benchmark.
 # Measures:
@@ -13,6 +13,8 @@
 #   the platform's floor       kiwi_loop_floor 1000 SECONDS 80 100 15: the node's schedule with a
 #                              fixed 15 µs of arithmetic as the work (jitter any loop gets here)
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 seconds=${1:-20}
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bindir=$(dirname "$(catkin_find kiwi_controller kiwi_controller_node 2>/dev/null | head -1)")

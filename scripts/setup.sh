@@ -2,6 +2,7 @@
 # Installs what the package needs (Debian 12's own ROS 1 packages), creates a catkin
 # workspace outside the source tree and builds the package into it. Idempotent: a second
 # run installs nothing and rebuilds incrementally. Sourced by demo.sh and test.sh.
+# Usage: bash scripts/setup.sh [CATKIN_MAKE_ARGS...]   (env KIWI_WS: the workspace folder)
 set -euo pipefail
 
 KIWI_SRC_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -78,6 +79,8 @@ kiwi_setup() {
 }
 
 if [ "${BASH_SOURCE[0]}" = "$0" ]; then
+  source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+  kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
   kiwi_setup "$@"
   echo "setup: workspace ready at $KIWI_WS (source $KIWI_WS/devel/setup.bash)"
 fi

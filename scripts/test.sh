@@ -2,7 +2,10 @@
 # Runs every test: set-up (packages, workspace, build), the ARM cross-build of the
 # firmware, and all catkin tests; the verdict is catkin_test_results' (catkin_make
 # run_tests itself exits 0 when tests fail).
+# Usage: bash scripts/test.sh   (env KIWI_WS: the workspace; KIWI_FUZZ_SECONDS: seconds per fuzz target)
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 kiwi_setup
 

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Latency benchmark of kiwi_controller_node (docs/node.md "Benchmark").
-#   test/node/benchmark.sh [RATE_HZ] [SECONDS] [RT_PRIORITY]   (defaults 1000 60 80)
+# Usage: test/node/benchmark.sh [RATE_HZ] [SECONDS] [RT_PRIORITY]   (defaults 1000 60 80)
 # Runs roscore, three firmware amplifiers (kiwi_amplifier_stack) and the node on a private
 # UDP bus, publishes cmd_vel at 50 Hz, and prints the node's timing report (start
 # lateness vs deadline, the cycle's own work, cmd_vel receipt → its CAN frames written)
@@ -11,6 +11,8 @@
 # node's place — the node's schedule with a fixed 15 µs of arithmetic as its work: the
 # platform's floor for the jitter and for the spread of a cycle's work.
 set -eu
+source "$(dirname "$0")/../../scripts/help.sh"
+kiwi_help_if_asked "$0" "$@"
 rate=${1:-1000}; seconds=${2:-60}; prio=${3:-80}
 port=$((31000 + RANDOM % 1000)); ros_port=$((12000 + RANDOM % 1000))
 bus="udp://239.255.0.1:$port"
