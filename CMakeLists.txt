@@ -131,4 +131,28 @@ if(CATKIN_ENABLE_TESTING)
     KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(kiwi_design_cli_test GTest::gtest_main)
   add_dependencies(kiwi_design_cli_test kiwi_design)
+
+  # Every executable of the default build answers --help / -h (test executables are
+  # EXCLUDE_FROM_ALL and left out), each kiwi_design subcommand and each script too.
+  get_property(_kiwi_targets DIRECTORY PROPERTY BUILDSYSTEM_TARGETS)
+  set(_kiwi_help_targets "")
+  foreach(_t ${_kiwi_targets})
+    get_target_property(_type ${_t} TYPE)
+    get_target_property(_excluded ${_t} EXCLUDE_FROM_ALL)
+    if(_type STREQUAL "EXECUTABLE" AND NOT _excluded)
+      list(APPEND _kiwi_help_targets ${_t})
+    endif()
+  endforeach()
+  set(_kiwi_help_files "")
+  foreach(_t ${_kiwi_help_targets})
+    list(APPEND _kiwi_help_files "$<TARGET_FILE:${_t}>")
+  endforeach()
+  list(JOIN _kiwi_help_files "|" _kiwi_help_files)
+  catkin_add_gtest(kiwi_help_test test/tools/test_help.cpp)
+  target_compile_definitions(kiwi_help_test PRIVATE
+    KIWI_HELP_EXECUTABLES="${_kiwi_help_files}"
+    KIWI_DESIGN_BIN="$<TARGET_FILE:kiwi_design>"
+    KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(kiwi_help_test GTest::gtest_main)
+  add_dependencies(kiwi_help_test ${_kiwi_help_targets})
 endif()

@@ -2,6 +2,7 @@
 // and the pieces it is made of. Run: see README "Benchmarks".
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
 
 #include <benchmark/benchmark.h>
@@ -71,4 +72,21 @@ BENCHMARK(BM_LimiterStep_Scaled);
 BENCHMARK(BM_LimiterStep_Projected);
 BENCHMARK(BM_AccelerationSpace);
 BENCHMARK(BM_Reserve);
-BENCHMARK_MAIN();
+
+// BENCHMARK_MAIN with the package's --help / -h: this usage, then Google Benchmark's flags.
+int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv,
+                            "usage: kiwi_core_bench [Google Benchmark flags, below]\n"
+                            "  The limiter step and its pieces on config/ethon.yaml, ns per call\n"
+                            "  (README \"Benchmarks\", docs/performance.md, scripts/bench.sh).\n")) {
+    char help[] = "--help";
+    char* help_argv[] = {argv[0], help};
+    int help_argc = 2;
+    benchmark::Initialize(&help_argc, help_argv);  // prints its flags and exits 0
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

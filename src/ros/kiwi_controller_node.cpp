@@ -19,6 +19,7 @@
 #include "kiwi_controller/master/loop_timing.hpp"
 #include "kiwi_controller/ros/controller_params.hpp"
 #include "kiwi_controller/ros/controller_realtime.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #ifdef KIWI_NODE_PHASE_SPACE
 #include "kiwi_controller/ros/phase_space_markers.hpp"
 #endif
@@ -580,9 +581,21 @@ class ControllerNode {
   std::exit(2);
 }
 
+const char* const kUsage =
+    "usage: kiwi_controller_node [ROS remappings, e.g. __name:=kiwi_controller]\n"
+    "  The kiwi drive's controller: cmd_vel through the limiter (the robot's velocity and\n"
+    "  acceleration spaces: no wheel slip, no tip-over, motor torque) to the amplifiers' wheel\n"
+    "  references over CAN; their feedback to odometry, limits, wheel states, diagnostics.\n"
+    "  in:  cmd_vel (geometry_msgs/Twist)\n"
+    "  out: odom, tf odom -> base_link, joint_states, kiwi_controller/limits,\n"
+    "       kiwi_controller/wheel_states, kiwi_controller/phase_space (rviz), /diagnostics\n"
+    "  Private parameters (~can_interface, ~control_rate, ~robot, ...): docs/node.md\n"
+    "  \"Parameters\". With the simulator: roslaunch kiwi_controller sim.launch\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_controller");
   ros::NodeHandle nh, pnh("~");
 

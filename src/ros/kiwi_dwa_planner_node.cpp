@@ -5,6 +5,7 @@
 // samples_vy, samples_w, robot_radius, safety_margin, clearance_cap, weight_progress,
 // weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -13,6 +14,12 @@ using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
 int main(int argc, char** argv) {
+  const std::string usage = std::string(
+      "usage: kiwi_dwa_planner [ROS remappings]\n"
+      "  The dynamic window approach inside the limits the controller publishes (velocity space,\n"
+      "  acceleration space at the measured twist), driving a goal sequence.\n") +
+      kPlannerNodeIoHelp + "  ~dwa/* (horizon, samples_vx, robot_radius, ...): docs/planners.md \"DWA\".\n";
+  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_dwa_planner");
   ros::NodeHandle nh, pnh("~");
   PlannerNodeIo io(nh, pnh, "kiwi_dwa_planner");

@@ -6,6 +6,7 @@
 // mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -16,6 +17,13 @@ using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
 int main(int argc, char** argv) {
+  const std::string usage = std::string(
+      "usage: kiwi_nd_navigator [ROS remappings]\n"
+      "  MRPT's reactive navigation (Nearness Diagram over a holonomic PTG) with the PTG's limits\n"
+      "  updated every step from kiwi_controller/limits, driving a goal sequence.\n") +
+      kPlannerNodeIoHelp +
+      "  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md \"ND\".\n";
+  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_nd_navigator");
   ros::NodeHandle nh, pnh("~");
   PlannerNodeIo io(nh, pnh, "kiwi_nd_navigator");

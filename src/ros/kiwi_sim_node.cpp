@@ -20,6 +20,7 @@
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/ros/rosparam_config.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 
 #include <kiwi_controller/TipOver.h>
 #include <kiwi_controller/WheelSlip.h>
@@ -43,9 +44,21 @@ int fail(const std::string& line) {
   return 1;
 }
 
+const char* const kUsage =
+    "usage: kiwi_sim [ROS remappings]\n"
+    "  The simulated kiwi robot: three amplifier firmware instances, motors, battery, encoders\n"
+    "  and a rigid body with wheel slip, on the controller's CAN bus (~can_interface).\n"
+    "  in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md)\n"
+    "  out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,\n"
+    "       /clock (with ~publish_clock)\n"
+    "  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,\n"
+    "  ~publish_rate_Hz: docs/simulator.md \"ROS node kiwi_sim\". With the controller:\n"
+    "  roslaunch kiwi_controller sim.launch\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_sim");
   ros::NodeHandle nh;
   ros::NodeHandle pnh("~");

@@ -11,6 +11,7 @@
 // The world is in `map`; the simulator's ground truth is in odom (it starts at 0), so the
 // laser and the collision check use start ∘ ground truth, and a static tf map → odom = start
 // is published (with the odometry's drift, the robot in rviz is where odom thinks it is).
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
@@ -64,9 +65,20 @@ visualization_msgs::MarkerArray obstacleMarkers(const world::World& w) {
   return out;
 }
 
+const char* const kUsage =
+    "usage: kiwi_world_sim [ROS remappings]\n"
+    "  The 2D world around the simulated robot: a laser scan and a collision check on the\n"
+    "  robot's true pose, the obstacles for rviz.\n"
+    "  in:  sim/ground_truth (nav_msgs/Odometry)\n"
+    "  out: scan (sensor_msgs/LaserScan), sim/collision (std_msgs/Bool), world/obstacles\n"
+    "       (MarkerArray, latched), tf base_link -> laser and map -> odom\n"
+    "  Parameters: ~world_file, ~scan_rate, ~frame_id, ~start: docs/planners.md\n"
+    "  \"World and laser\". In the demo: roslaunch kiwi_controller demo.launch\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_world_sim");
   ros::NodeHandle nh, pnh("~");
   std::string world_file, frame_id;

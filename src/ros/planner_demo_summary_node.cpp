@@ -12,6 +12,8 @@
 // as "REQUIRED process … has died!" even with exit code 0, so scripts/demo.sh sets
 // ~exit_after_summary false: the node stays after the summary until the launch is shut down
 // (demo.sh stops roslaunch with SIGINT when it sees the SUMMARY line and reads the result).
+#include "kiwi_controller/tools/cli_help.hpp"
+
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
@@ -22,7 +24,20 @@
 #include <cmath>
 #include <cstdio>
 
+namespace {
+const char* const kUsage =
+    "usage: kiwi_demo_summary [ROS remappings]\n"
+    "  Progress and the final SUMMARY line (time, distance, slip time, collisions, peak rim\n"
+    "  speed, result completed|timeout|interrupted) of a planner demo run, for headless use.\n"
+    "  in:  sim/ground_truth, sim/wheel_slip, sim/collision, kiwi_controller/wheel_states,\n"
+    "       the planner's status (~status_topic, default /kiwi_planner/status)\n"
+    "  out: lines on stdout; exit 0 when the goal sequence completed, else 1\n"
+    "  Parameters: ~status_topic, ~report_period, ~timeout, ~exit_after_summary (default true;\n"
+    "  false: stay until shutdown): docs/planners.md \"Demo\". bash scripts/demo.sh runs it.\n";
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (kiwi_controller::cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init
   ros::init(argc, argv, "kiwi_demo_summary");
   ros::NodeHandle nh, pnh("~");
   std::string status_topic;

@@ -40,6 +40,15 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 namespace kiwi_controller {
 
+/// The --help lines both planner nodes share, after their own: PlannerNodeIo's topics and
+/// parameters (each node adds its own parameters and where they are documented).
+inline constexpr const char* kPlannerNodeIoHelp =
+    "  in:  odom (nav_msgs/Odometry), scan (sensor_msgs/LaserScan), kiwi_controller/limits,\n"
+    "       move_base_simple/goal (replaces the goal sequence)\n"
+    "  out: cmd_vel (geometry_msgs/Twist), ~status (String), ~goal (PoseStamped), ~path\n"
+    "  Parameters: ~control_rate, ~goal_file or ~goals, ~goal_tolerance, ~start, ~scan_max_age,\n"
+    "  ~limits_max_age, ~laser_mount (docs/planners.md \"Common node interface\"), and\n";
+
 /// Inputs, goals and outputs shared by kiwi_dwa_planner and kiwi_nd_navigator.
 ///  subscribes: odom (nav_msgs/Odometry: pose and the measured body twist), scan,
 ///              kiwi_controller/limits, move_base_simple/goal (replaces the sequence)

@@ -6,6 +6,7 @@
 //
 // Prints the statistics as markdown and writes one CSV row per (plane, direction).
 #include "kiwi_controller/sim/slip_test.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
 
 #include <atomic>
@@ -22,11 +23,16 @@ using namespace kiwi_controller;
 
 namespace {
 
+const char* const kUsage =
+    "usage: kiwi_slip_test [--config ROBOT.yaml] [--sim SIM.yaml] [--step-deg DEG] [--angular-accel RAD_S2]\n"
+    "                      [--csv FILE] [--threads N]\n"
+    "  The thesis's wheel-slip test (§5.5.1) in the simulator, compared with the core's\n"
+    "  acceleration space: statistics as markdown on stdout, one CSV row per (plane, direction).\n"
+    "  Defaults: config/ethon.yaml, the simulator's defaults, 3°, 0.4 rad/s², slip_test.csv,\n"
+    "  2 threads. More in docs/simulator.md \"Slip test\".\n";
+
 int usage(const char* why) {
-  std::fprintf(stderr,
-               "kiwi_slip_test: %s\nusage: kiwi_slip_test [--config ROBOT.yaml] [--sim SIM.yaml] "
-               "[--step-deg DEG] [--angular-accel RAD_S2] [--csv FILE] [--threads N]\n",
-               why);
+  std::fprintf(stderr, "kiwi_slip_test: %s\n%s", why, kUsage);
   return 2;
 }
 
@@ -40,6 +46,7 @@ std::string formatStat(double v, int digits) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
   std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv";
   double step_deg = 3.0, plane_xi = 0.4;
   int threads = 2;

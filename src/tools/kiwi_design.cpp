@@ -5,6 +5,7 @@
 #include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/tools/cli_arguments.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 #include "kiwi_controller/tools/design_commands.hpp"
 #include "kiwi_controller/tools/json_writer.hpp"
 #include "kiwi_controller/tools/yaml_config.hpp"
@@ -27,27 +28,49 @@ using kc::cli::UsageError;
 using kc::cli::kExitUsage;
 using kc::cli::loadModel;
 
-const char* const kUsage =
-    "usage: kiwi_design reserves --config FILE --velocity VX VY WZ --accel AX AY ALPHA [--dt S]\n"
-    "       kiwi_design report   --config FILE [--v0 V]\n"
-    "  reserves: λ of the body twist VX VY WZ [m/s, m/s, rad/s]; σ_slip, σ_torque, σ_tip of the\n"
-    "            requested twist rate AX AY ALPHA [m/s², m/s², rad/s²] at that twist; and one\n"
-    "            limiter step of length dt (default 0.01 s) towards twist + rate·dt.\n"
-    "  report:   Ψ of the velocity and slip spaces, extreme accelerations of the ξ = 0\n"
-    "            section at rest, braking distance from V (default 1 m/s), climbing angle,\n"
-    "            Thesis 1 marginal distance.\n"
-    "       kiwi_design plot     --config FILE --out DIR [--script PY] [--python EXE]\n"
-    "       kiwi_design mesh     --config FILE --out DIR [--units normalised|si] [--format stl|ply|both]\n"
-    "       kiwi_design sweep    --config FILE --param KEY --from A --to B --steps N [--v0 V]\n"
-    "  plot:     PNGs of the ξ = 0 sections (slip, tip-over, torque, all), the polar velocity\n"
-    "            limits at several ω, Ψ_f(h) for h = 0.1 r … 4.5 r, 3D views of the spaces\n"
-    "            (geometry from this tool, drawn by scripts/kiwi_design_plot.py).\n"
-    "  mesh:     STL/PLY of the velocity space and the slip, tip-over, torque and combined\n"
-    "            acceleration spaces at rest; JSON summary (volumes, files) on stdout.\n"
-    "  sweep:    CSV of the report's values for KEY (mass, inertia_z, cog.x, cog.y, cog.z,\n"
-    "            friction_coefficient, motor.voltage, …) from A to B in N steps; a progress\n"
-    "            bar on stderr when stderr is a terminal.\n"
-    "  JSON numbers are SI; null means unbounded.\n";
+// Each subcommand: its options and what it does. `kiwi_design --help`
+// shows them all, `kiwi_design COMMAND --help` that one.
+struct Command {
+  const char* name;
+  const char* options;
+  const char* description;
+};
+const Command kCommands[] = {
+    {"reserves", "--config FILE --velocity VX VY WZ --accel AX AY ALPHA [--dt S]",
+     "  reserves: λ of the body twist VX VY WZ [m/s, m/s, rad/s]; σ_slip, σ_torque, σ_tip of the\n"
+     "            requested twist rate AX AY ALPHA [m/s², m/s², rad/s²] at that twist; and one\n"
+     "            limiter step of length dt (default 0.01 s) towards twist + rate·dt.\n"},
+    {"report", "--config FILE [--v0 V]",
+     "  report:   Ψ of the velocity and slip spaces, extreme accelerations of the ξ = 0\n"
+     "            section at rest, braking distance from V (default 1 m/s), climbing angle,\n"
+     "            Thesis 1 marginal distance.\n"},
+    {"plot", "--config FILE --out DIR [--script PY] [--python EXE]",
+     "  plot:     PNGs of the ξ = 0 sections (slip, tip-over, torque, all), the polar velocity\n"
+     "            limits at several ω, Ψ_f(h) for h = 0.1 r … 4.5 r, 3D views of the spaces\n"
+     "            (geometry from this tool, drawn by scripts/kiwi_design_plot.py).\n"},
+    {"mesh", "--config FILE --out DIR [--units normalised|si] [--format stl|ply|both]",
+     "  mesh:     STL/PLY of the velocity space and the slip, tip-over, torque and combined\n"
+     "            acceleration spaces at rest; JSON summary (volumes, files) on stdout.\n"},
+    {"sweep", "--config FILE --param KEY --from A --to B --steps N [--v0 V]",
+     "  sweep:    CSV of the report's values for KEY (mass, inertia_z, cog.x, cog.y, cog.z,\n"
+     "            friction_coefficient, motor.voltage, …) from A to B in N steps; a progress\n"
+     "            bar on stderr when stderr is a terminal.\n"},
+};
+const char* const kUsageEnd = "  JSON numbers are SI; null means unbounded. More in docs/design_tool.md.\n";
+
+std::string usage() {
+  std::string text = "usage: kiwi_design COMMAND OPTIONS   (kiwi_design COMMAND --help: one command)\n";
+  for (const Command& c : kCommands) {
+    const std::string name = c.name;
+    text += "       kiwi_design " + name + std::string(9 - name.size(), ' ') + c.options + "\n";
+  }
+  for (const Command& c : kCommands) text += c.description;
+  return text + kUsageEnd;
+}
+
+std::string usage(const Command& c) {
+  return std::string("usage: kiwi_design ") + c.name + " " + c.options + "\n" + c.description + kUsageEnd;
+}
 
 std::vector<double> toVector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
@@ -127,11 +150,16 @@ int runReport(Arguments& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    std::cerr << kUsage;
-    return argc < 2 ? kExitUsage : 0;
+  if (argc < 2) {
+    std::cerr << usage();
+    return kExitUsage;
   }
+  // kiwi_design --help (argc 2: argv[1] alone is looked at) lists every command;
+  // kiwi_design COMMAND … --help shows that command.
+  if (kc::cli::printHelpIfAsked(2, argv, usage().c_str())) return 0;
   const std::string command = argv[1];
+  for (const Command& c : kCommands)
+    if (command == c.name && kc::cli::printHelpIfAsked(argc, argv, usage(c).c_str(), 2)) return 0;
   try {
     Arguments args(argc, argv, 2);
     if (command == "reserves") return runReserves(args);

@@ -12,6 +12,7 @@
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/ros/phase_space_markers.hpp"
 #include "kiwi_controller/ros/rosparam_config.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
 #include <ros/ros.h>
@@ -23,7 +24,19 @@
 
 namespace kc = kiwi_controller;
 
+namespace {
+const char* const kUsage =
+    "usage: kiwi_phase_space_demo [ROS remappings]\n"
+    "  The phase-space markers of a robot description for a slowly varying requested twist\n"
+    "  (a perfect plant), so the rviz view works without the controller.\n"
+    "  out: kiwi_controller/phase_space (visualization_msgs/MarkerArray), tf odom -> base_link\n"
+    "  Parameters: ~robot (required), ~rate_hz, ~vary, ~twist, ~publish_odom_tf:\n"
+    "  docs/design_tool.md \"The phase-space markers\".\n"
+    "  With rviz: roslaunch kiwi_controller view.launch demo:=true\n";
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (kc::cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_phase_space_demo");
   ros::NodeHandle nh, private_nh("~");
 

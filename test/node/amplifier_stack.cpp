@@ -4,19 +4,27 @@
 // benchmark (test/node/benchmark.sh) when the simulator is not wanted.
 #include "realtime_amplifiers.hpp"
 
+#include "kiwi_controller/tools/cli_help.hpp"
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
 namespace {
+const char* const kUsage =
+    "usage: kiwi_amplifier_stack CAN_INTERFACE [SECONDS]\n"
+    "  Three firmware amplifiers (CANopen nodes 1-3) with DC motor models on CAN_INTERFACE\n"
+    "  (\"udp://239.255.0.1:30000\", \"vcan0\"), in real time, for SECONDS (default: until\n"
+    "  SIGINT/SIGTERM): the node's bus peer for test/node/benchmark.sh. More in docs/node.md.\n";
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int) { g_stop = 1; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (kiwi_controller::cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s CAN_INTERFACE [SECONDS]\n", argv[0]);
+    std::fputs(kUsage, stderr);
     return 2;
   }
   std::string error;

@@ -17,6 +17,7 @@
 
 #include "kiwi_controller/master/loop_timing.hpp"
 #include "kiwi_controller/ros/controller_realtime.hpp"
+#include "kiwi_controller/tools/cli_help.hpp"
 
 namespace {
 
@@ -46,6 +47,13 @@ long calibrate(double work_us) {
   return iterations;
 }
 
+const char* const kUsage =
+    "usage: kiwi_loop_floor [RATE_HZ] [SECONDS] [RT_PRIORITY] [BUSY_WAIT_US] [WORK_US]   (defaults 1000 60 80 100 15)\n"
+    "  The platform's floor for the control loop's start jitter: the node's schedule\n"
+    "  (PeriodicSchedule, SCHED_FIFO, locked memory) with WORK_US of fixed arithmetic as the\n"
+    "  cycle's work. Prints one JSON line (lateness and work percentiles); exit 2 on a bad\n"
+    "  argument. More in docs/node.md \"The platform's floor\".\n";
+
 bool parse(const char* text, double low, double high, double& out) {
   char* end = nullptr;
   out = std::strtod(text, &end);
@@ -56,6 +64,7 @@ bool parse(const char* text, double low, double high, double& out) {
 
 int main(int argc, char** argv) {
   using namespace kiwi_controller;
+  if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
   double rate_hz = 1000, seconds = 60, priority = 80, busy_wait_us = 100, work_us = 15;
   const char* names[] = {"RATE_HZ", "SECONDS", "RT_PRIORITY", "BUSY_WAIT_US", "WORK_US"};
   double* values[] = {&rate_hz, &seconds, &priority, &busy_wait_us, &work_us};
