@@ -54,15 +54,19 @@ args+=(exit_after_summary:=false)
 # A script's background job ignores SIGINT unless told otherwise (env --default-signal).
 env --default-signal=INT roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" >"$log" 2>&1 &
 launch=$!
-trap 'kill -INT "$launch" 2>/dev/null' INT TERM
 set +e
 tail -n +1 -f --pid="$launch" "$log" |
   grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over' |
   while IFS= read -r line; do
     printf '%s\n' "$line"
     case "$line" in SUMMARY:*) kill -INT "$launch" 2>/dev/null ;; esac
-  done
+  done &
+shown=$!
+# A signal to this script goes on to roslaunch (a trap runs during `wait`, not during a
+# foreground pipeline); the launch then ends as on Ctrl-C, with the summary "interrupted".
+trap 'kill -INT "$launch" 2>/dev/null' INT TERM
 while kill -0 "$launch" 2>/dev/null; do wait "$launch"; done  # a trapped signal ends a wait early
+wait "$shown"  # tail ends within a second of roslaunch
 set -e
 trap - INT TERM
 summary=$(grep '^SUMMARY:' "$log" | tail -1 || true)
