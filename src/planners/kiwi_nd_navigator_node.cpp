@@ -2,9 +2,11 @@
 // the kiwi robot, holonomic commands on cmd_vel, the PTG's limits updated every step from
 // kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
 // ND params under ~nd/: robot_radius, safety_margin, ref_distance, num_paths, speed_cap,
-// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2).
+// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2),
+// mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/common/cli_help.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -15,6 +17,13 @@ using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
 int main(int argc, char** argv) {
+  const std::string usage = std::string(
+      "usage: kiwi_nd_navigator [ROS remappings]\n"
+      "  MRPT's reactive navigation (Nearness Diagram over a holonomic PTG) with the PTG's limits\n"
+      "  updated every step from kiwi_controller/limits, driving a goal sequence.\n") +
+      kPlannerNodeIoHelp +
+      "  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md \"ND\".\n";
+  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) return 0;  // before ros::init: no master needed
   ros::init(argc, argv, "kiwi_nd_navigator");
   ros::NodeHandle nh, pnh("~");
   PlannerNodeIo io(nh, pnh, "kiwi_nd_navigator");
@@ -38,6 +47,7 @@ int main(int argc, char** argv) {
   n.param("t_ramp_cap", p.t_ramp_cap_s, p.t_ramp_cap_s);
   n.param("obstacle_max_age", p.obstacle_max_age_s, 0.5);
   n.param("nav_period", nav_period_s, nav_period_s);
+  n.param("mrpt_time_log", p.mrpt_time_log, p.mrpt_time_log);
   error = validate(p);
   if (error.empty() && !(nav_period_s > 0.0)) error = "nd.nav_period: must be > 0";
   if (!error.empty()) {

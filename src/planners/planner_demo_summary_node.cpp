@@ -8,7 +8,12 @@
 // use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
 // or at shutdown (result "interrupted", exit 1). The summary line is
 //   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
-// Run as a required node, its exit ends the launch (scripts/demo.sh reads the result).
+// Run as a required node, its exit ends the launch. roslaunch reports a required node's end
+// as "REQUIRED process … has died!" even with exit code 0, so scripts/demo.sh sets
+// ~exit_after_summary false: the node stays after the summary until the launch is shut down
+// (demo.sh stops roslaunch with SIGINT when it sees the SUMMARY line and reads the result).
+#include "kiwi_controller/common/cli_help.hpp"
+
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
@@ -19,7 +24,20 @@
 #include <cmath>
 #include <cstdio>
 
+namespace {
+const char* const kUsage =
+    "usage: kiwi_demo_summary [ROS remappings]\n"
+    "  Progress and the final SUMMARY line (time, distance, slip time, collisions, peak rim\n"
+    "  speed, result completed|timeout|interrupted) of a planner demo run, for headless use.\n"
+    "  in:  sim/ground_truth, sim/wheel_slip, sim/collision, kiwi_controller/wheel_states,\n"
+    "       the planner's status (~status_topic, default /kiwi_planner/status)\n"
+    "  out: lines on stdout; exit 0 when the goal sequence completed, else 1\n"
+    "  Parameters: ~status_topic, ~report_period, ~timeout, ~exit_after_summary (default true;\n"
+    "  false: stay until shutdown): docs/planners.md \"Demo\". bash scripts/demo.sh runs it.\n";
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (kiwi_controller::cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init
   ros::init(argc, argv, "kiwi_demo_summary");
   ros::NodeHandle nh, pnh("~");
   std::string status_topic;
@@ -28,6 +46,8 @@ int main(int argc, char** argv) {
   pnh.param("report_period", report_period_s, 5.0);
   double timeout_s = 0.0;
   pnh.param("timeout", timeout_s, 0.0);
+  bool exit_after_summary = true;
+  pnh.param("exit_after_summary", exit_after_summary, true);
 
   double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
   int collisions = 0;
@@ -91,5 +111,6 @@ int main(int argc, char** argv) {
   }
   const char* result = done ? "completed" : (timed_out ? "timeout" : "interrupted");
   summary("SUMMARY", result);
+  if (!exit_after_summary) ros::waitForShutdown();  // the launch ends on its owner's SIGINT
   return done ? 0 : 1;
 }
