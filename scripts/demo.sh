@@ -46,7 +46,7 @@ echo "demo: planner $planner, $( [ "$sim_time" = true ] && echo "simulated time 
 echo "demo: full log in $log"
 # roslaunch's own output goes to the log; the summary node's progress lines are shown.
 set +e
-roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" 2>&1 | tee "$log" |
+roslaunch -p "$port" kiwi_controller navigation_demo.launch "${args[@]}" 2>&1 | tee "$log" |
   grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over'
 set -e
 summary=$(grep '^SUMMARY:' "$log" | tail -1 || true)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the README/docs images in docs/images/ from the built workspace:
 #   the design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
-#   the live stack (test/phase_space/sim_rviz_test.py's own run: Xvfb, sim.launch rviz:=true —
+#   the live stack (test/phase_space/sim_rviz_test.py's own run: Xvfb, simulated_robot.launch rviz:=true —
 #   kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with config/kiwi.rviz — with
 #   the robot driving a circle under cmd_vel). Usage: bash scripts/make_images.sh
 set -euo pipefail

@@ -7,7 +7,7 @@
 // Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate [Hz] (default 10; scans are
 // simulated on the newest pose at that rate), ~frame_id (default "laser"), ~start
 // ([x, y, yaw_deg], default 0: where the simulator's origin — odom, where the robot starts —
-// lies in the world's frame `map`; demo.launch loads the goal file's `start:` here).
+// lies in the world's frame `map`; navigation_demo.launch loads the goal file's `start:` here).
 // The world is in `map`; the simulator's ground truth is in odom (it starts at 0), so the
 // laser and the collision check use start ∘ ground truth, and a static tf map → odom = start
 // is published (with the odometry's drift, the robot in rviz is where odom thinks it is).

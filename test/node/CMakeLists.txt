@@ -11,7 +11,7 @@ add_rostest_gtest(kiwi_node_bus_test node_bus.test test_node_bus.cpp)
 target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master kiwi_firmware)
 add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
 
-# The whole stack: sim.launch (kiwi_sim + kiwi_controller_node + robot_state_publisher) on
+# The whole stack: simulated_robot.launch (kiwi_sim + kiwi_controller_node + robot_state_publisher) on
 # a userspace CAN bus; the test reads the RPDO1 frames on its own endpoint.
 add_rostest_gtest(kiwi_fullstack_test fullstack.test test_fullstack.cpp)
 target_link_libraries(kiwi_fullstack_test kiwi_node_params kiwi_master kiwi_can)

@@ -1,5 +1,5 @@
 // The whole stack (test/node/fullstack.test): kiwi_sim + kiwi_controller_node (+
-// robot_state_publisher) from launch/sim.launch on a userspace CAN bus. The test listens on
+// robot_state_publisher) from launch/simulated_robot.launch on a userspace CAN bus. The test listens on
 // its own endpoint of that bus and decodes the node's RPDO1 frames with kiwi_canopen.h:
 //  - references against the core limiter (J · limited twist in the node's wire scaling),
 //    every reference within the rated wheel speed, a feasible command exactly J · twist;

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""`roslaunch kiwi_controller sim.launch rviz:=true` shows the live stack: a script-driven test
+"""`roslaunch kiwi_controller simulated_robot.launch rviz:=true` shows the live stack: a script-driven test
 that writes JUnit XML.
 
 Starts its own Xvfb and ROS master (free display and port; a test-specific CAN bus port), then
-sim.launch with rviz:=true (kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with
+simulated_robot.launch with rviz:=true (kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with
 config/kiwi.rviz as /rviz) and drives the robot on a wide arc with cmd_vel (0.3, 0.1 m/s, 0.05 rad/s).
 Checks:
   1. subscriber: /rviz subscribes to /kiwi_controller/phase_space, and the node reports (its
@@ -62,7 +62,7 @@ def run(args, results):
                    ROS_HOSTNAME="127.0.0.1", ROS_LOG_DIR=os.path.join(work, "ros_log"))
         os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_HOSTNAME", "ROS_LOG_DIR")})
         bus = "udp://239.255.0.1:%d" % random.randint(32000, 32999)
-        processes.append(subprocess.Popen(["roslaunch", "-p", str(port), "kiwi_controller", "sim.launch", "rviz:=true",
+        processes.append(subprocess.Popen(["roslaunch", "-p", str(port), "kiwi_controller", "simulated_robot.launch", "rviz:=true",
                                            "can_interface:=" + bus], env=env, stdout=log, stderr=log,
                                           start_new_session=True))
         import rosgraph
@@ -224,7 +224,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--junit", required=True)
     parser.add_argument("--screenshot", help="also copy the screenshot here")
-    return rviz_markers_test.run_and_report(run, parser.parse_args(), "rviz_sim_launch")
+    return rviz_markers_test.run_and_report(run, parser.parse_args(), "rviz_simulated_robot_launch")
 
 
 if __name__ == "__main__":

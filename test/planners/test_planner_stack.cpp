@@ -1,5 +1,5 @@
 // rostest: a planner (kiwi_dwa_planner or kiwi_nd_navigator, as /kiwi_planner) drives the
-// simulated robot (kiwi_sim + kiwi_controller_node, sim.launch) through a goal sequence in
+// simulated robot (kiwi_sim + kiwi_controller_node, simulated_robot.launch) through a goal sequence in
 // the demo world (kiwi_world_sim). Asserts, with the numbers printed:
 //  * the planner's status reaches "done" within ~timeout wall seconds;
 //  * sim/collision was published (> 50 messages) and never true;

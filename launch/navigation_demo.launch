@@ -1,6 +1,6 @@
-<!-- Planner demo: simulator + controller (sim.launch) + the world (laser, collisions) + a
+<!-- Planner demo: simulator + controller (simulated_robot.launch) + the world (laser, collisions) + a
      local planner driving a goal sequence through the cluttered room.
-     roslaunch kiwi_controller demo.launch [planner:=nd|dwa] [rviz:=false]
+     roslaunch kiwi_controller navigation_demo.launch [planner:=nd|dwa] [rviz:=false]
                                            [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
                                            [can_interface:=udp://239.255.0.1:30000]
                                            [publish_clock:=false] [real_time_factor:=1.0] [timeout:=400]
@@ -20,7 +20,7 @@
   <arg name="timeout" default="400"/>
   <arg name="summary" default="true"/>  <!-- false: no kiwi_demo_summary (the rostests check on their own) -->   <!-- [s of ROS time] the summary gives up (result timeout) -->
 
-  <include file="$(find kiwi_controller)/launch/sim.launch">
+  <include file="$(find kiwi_controller)/launch/simulated_robot.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
     <arg name="rviz" value="false"/>
@@ -34,7 +34,7 @@
     <param name="scan_rate" value="10.0"/>
   </node>
 
-  <include file="$(find kiwi_controller)/launch/planner_$(arg planner).launch">
+  <include file="$(find kiwi_controller)/launch/$(arg planner)_planner.launch">
     <arg name="goal_file" value="$(arg goals)"/>
   </include>
 

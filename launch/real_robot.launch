@@ -1,5 +1,5 @@
 <!-- kiwi_controller_node on a robot (docs/node.md).
-     roslaunch kiwi_controller kiwi_controller.launch [config:=ROBOT.yaml] [can_interface:=can0]
+     roslaunch kiwi_controller real_robot.launch [config:=ROBOT.yaml] [can_interface:=can0]
                                                       [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
      With urdf:= set, robot_description is loaded from it and gives the wheel layout, mass,
      inertia and CoG; values in `config` override it, and robot_state_publisher draws the wheels. -->

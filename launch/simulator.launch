@@ -1,5 +1,5 @@
 <!-- The simulated kiwi robot on the CAN bus (docs/simulator.md).
-     roslaunch kiwi_controller kiwi_sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
+     roslaunch kiwi_controller simulator.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
                                               [publish_clock:=true] [real_time_factor:=1.0] -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>

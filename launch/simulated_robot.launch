@@ -1,5 +1,5 @@
 <!-- The simulated Ethon and kiwi_controller_node on the userspace CAN bus (docs/node.md).
-     roslaunch kiwi_controller sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
+     roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
                                           [rviz:=false] [control_rate:=100]
                                           [publish_clock:=false] [real_time_factor:=1.0]
      Also starts robot_state_publisher (Debian: ros-robot-state-publisher) for the wheels' TF,
@@ -19,7 +19,7 @@
 
   <param name="robot_description" textfile="$(arg urdf)"/>
 
-  <include file="$(find kiwi_controller)/launch/kiwi_sim.launch">
+  <include file="$(find kiwi_controller)/launch/simulator.launch">
     <arg name="config" value="$(arg config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
     <arg name="publish_clock" value="$(arg publish_clock)"/>

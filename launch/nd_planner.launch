@@ -1,5 +1,5 @@
 <!-- kiwi_nd_navigator (MRPT 2.5 ND) as /kiwi_planner (docs/planners.md).
-     roslaunch kiwi_controller planner_nd.launch [goal_file:=config/demo_goals.yaml] -->
+     roslaunch kiwi_controller nd_planner.launch [goal_file:=config/demo_goals.yaml] -->
 <launch>
   <arg name="goal_file" default="$(find kiwi_controller)/config/demo_goals.yaml"/>
   <arg name="params" default="$(find kiwi_controller)/config/demo_nd.yaml"/>

@@ -1,5 +1,5 @@
 <!-- kiwi_dwa_planner as /kiwi_planner (docs/planners.md).
-     roslaunch kiwi_controller planner_dwa.launch [goal_file:=config/demo_goals.yaml] -->
+     roslaunch kiwi_controller dwa_planner.launch [goal_file:=config/demo_goals.yaml] -->
 <launch>
   <arg name="goal_file" default="$(find kiwi_controller)/config/demo_goals.yaml"/>
   <arg name="params" default="$(find kiwi_controller)/config/demo_dwa.yaml"/>
