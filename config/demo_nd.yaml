@@ -1,17 +1,17 @@
-# kiwi_nd_navigator parameters for the demo (units in docs/planners.md).
-control_rate: 10.0       # [Hz] cmd_vel from the holonomic command follower
-scan_max_age: 0.5        # [s]
-limits_max_age: 0.5      # [s]
-goal_tolerance: 0.15     # [m]
+# kiwi_nd_navigator parameters for the demo (docs/planners.md).
+control_rate_hz: 10.0    # cmd_vel from the holonomic command follower
+scan_max_age_s: 0.5
+limits_max_age_s: 0.5
+goal_tolerance_m: 0.15
 laser_mount: [0.0, 0.0, 0.0]
 nd:
-  robot_radius: 0.35     # [m]
-  safety_margin: 0.15    # [m] added to the PTG's robot radius (0.08 grazed obstacles)
-  ref_distance: 3.0      # [m]
+  robot_radius_m: 0.35
+  safety_margin_m: 0.15  # added to the PTG's robot radius (0.08 grazed obstacles)
+  ref_distance_m: 3.0
   num_paths: 61
-  speed_cap: 1.5         # [m/s] V_MAX cap; expr_V gives the direction-dependent limit below it
+  speed_cap_mps: 1.5     # V_MAX cap; expr_V gives the direction-dependent limit below it
   angular_fraction: 0.15 # W_MAX / pure-rotation reserve
-  t_ramp_min: 0.2        # [s]
-  t_ramp_cap: 4.0        # [s]
-  obstacle_max_age: 0.5  # [s]
-  nav_period: 0.2        # [s] between MRPT navigation steps
+  t_ramp_min_s: 0.2
+  t_ramp_cap_s: 4.0
+  obstacle_max_age_s: 0.5
+  nav_period_s: 0.2      # between MRPT navigation steps

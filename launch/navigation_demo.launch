@@ -1,13 +1,26 @@
-<!-- Planner demo: simulator + controller (simulated_robot.launch) + the world (laser, collisions) + a
-     local planner driving a goal sequence through the cluttered room.
-     roslaunch kiwi_controller navigation_demo.launch [planner:=nd|dwa] [rviz:=false]
-                                           [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
-                                           [can_interface:=udp://239.255.0.1:30000]
-                                           [publish_clock:=false] [real_time_factor:=1.0] [timeout:=400]
+<!-- The navigation demo: the simulated robot (simulated_robot.launch), the world around it
+     (kiwi_world_sim: laser, collisions), a local planner (dwa_planner.launch or
+     nd_planner.launch) driving a goal sequence through the cluttered room, and
+     kiwi_demo_summary (docs/planners.md).
+     roslaunch kiwi_controller navigation_demo.launch [planner:=dwa|nd] [rviz:=false]
+                                                      [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
+                                                      [can_interface:=udp://239.255.0.1:30000]
+                                                      [publish_clock:=false] [real_time_factor:=1.0] [timeout_s:=400]
      Frames: the world and the goals are in `map`; the simulator and the controller's
      odometry start at 0 in `odom`, which kiwi_world_sim places at the goal file's `start:`
      (static tf map → odom). Headless, kiwi_demo_summary prints progress and the final
-     SUMMARY line, then exits, which ends the launch (required). -->
+     SUMMARY line, then exits, which ends the launch (required).
+     Args:
+       planner           dwa or nd, default dwa
+       rviz              true: rviz on config/demo.rviz; default false
+       config            robot YAML, default config/ethon.yaml
+       can_interface     the bus, default udp://239.255.0.1:30000
+       world             world YAML, default config/demo_world.yaml
+       goals             goal file (start: and goals:), default config/demo_goals.yaml
+       publish_clock     true: simulated time; default false
+       real_time_factor  with publish_clock: simulated s per wall s; default 1.0
+       timeout_s         ROS-time seconds after which the summary gives up (result timeout), default 400
+       summary           false: no kiwi_demo_summary (the rostests check on their own); default true -->
 <launch>
   <arg name="planner" default="dwa"/>
   <arg name="rviz" default="false"/>
@@ -17,8 +30,8 @@
   <arg name="goals" default="$(find kiwi_controller)/config/demo_goals.yaml"/>
   <arg name="publish_clock" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
-  <arg name="timeout" default="400"/>
-  <arg name="summary" default="true"/>  <!-- false: no kiwi_demo_summary (the rostests check on their own) -->   <!-- [s of ROS time] the summary gives up (result timeout) -->
+  <arg name="timeout_s" default="400"/>
+  <arg name="summary" default="true"/>
 
   <include file="$(find kiwi_controller)/launch/simulated_robot.launch">
     <arg name="config" value="$(arg config)"/>
@@ -31,7 +44,7 @@
   <node pkg="kiwi_controller" type="kiwi_world_sim" name="kiwi_world_sim" output="screen" required="true">
     <rosparam command="load" file="$(arg goals)"/>   <!-- ~start: odom's origin in map -->
     <param name="world_file" value="$(arg world)"/>
-    <param name="scan_rate" value="10.0"/>
+    <param name="scan_rate_hz" value="10.0"/>
   </node>
 
   <include file="$(find kiwi_controller)/launch/$(arg planner)_planner.launch">
@@ -40,7 +53,7 @@
 
   <node if="$(arg summary)" pkg="kiwi_controller" type="kiwi_demo_summary" name="kiwi_demo_summary" output="screen" required="true">
     <param name="status_topic" value="/kiwi_planner/status"/>
-    <param name="timeout" value="$(arg timeout)"/>
+    <param name="timeout_s" value="$(arg timeout_s)"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/demo.rviz"/>

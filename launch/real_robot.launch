@@ -1,8 +1,15 @@
-<!-- kiwi_controller_node on a robot (docs/node.md).
+<!-- kiwi_controller_node on a real robot's CAN bus, and with urdf:= robot_state_publisher for
+     the wheels' TF (docs/node.md).
      roslaunch kiwi_controller real_robot.launch [config:=ROBOT.yaml] [can_interface:=can0]
-                                                      [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
+                                                 [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
      With urdf:= set, robot_description is loaded from it and gives the wheel layout, mass,
-     inertia and CoG; values in `config` override it, and robot_state_publisher draws the wheels. -->
+     inertia and CoG; values in `config` override it.
+     Args:
+       config         robot YAML (~robot, overrides node_config's), default config/ethon.yaml
+       node_config    the node's parameters, default config/controller.yaml
+       can_interface  SocketCAN interface (or a udp:// bus), default can0
+       urdf           robot_description file, default "" (none: everything from the YAML)
+       control_rate   the control loop [Hz], default 100 -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>

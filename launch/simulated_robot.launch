@@ -1,12 +1,22 @@
-<!-- The simulated Ethon and kiwi_controller_node on the userspace CAN bus (docs/node.md).
+<!-- A simulated robot driven by the controller: the simulator (simulator.launch) and
+     kiwi_controller_node on the userspace CAN bus, robot_state_publisher (Debian:
+     ros-robot-state-publisher) for the wheels' TF, and with rviz:=true rviz on config/kiwi.rviz
+     (robot, odom, ground truth, phase spaces). docs/node.md.
      roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
-                                          [rviz:=false] [control_rate:=100]
-                                          [publish_clock:=false] [real_time_factor:=1.0]
-     Also starts robot_state_publisher (Debian: ros-robot-state-publisher) for the wheels' TF,
-     and with rviz:=true rviz on config/kiwi.rviz (robot, odom, ground truth, phase spaces).
-     robot_description comes from config/ethon.urdf, so the node takes the wheel layout,
-     wheel radius, mass, inertia and CoG from the URDF and the rest from node_config's
-     `robot:` section; the simulator uses `config` (the same robot, config/ethon.yaml). -->
+                                                      [rviz:=false] [control_rate:=100]
+                                                      [publish_clock:=false] [real_time_factor:=1.0]
+     robot_description comes from `urdf`, so the node takes the wheel layout, wheel radius,
+     mass, inertia and CoG from the URDF and the rest from node_config's `robot:` section; the
+     simulator uses `config` (the same robot).
+     Args:
+       config            the simulator's robot YAML, default config/ethon.yaml
+       node_config       the node's parameters, default config/controller.yaml
+       urdf              robot_description, default config/ethon.urdf
+       can_interface     the bus both use, default udp://239.255.0.1:30000
+       control_rate      the node's control loop [Hz], default 100
+       rviz              true: also rviz on config/kiwi.rviz; default false
+       publish_clock     true: simulated time (/clock from kiwi_sim); default false
+       real_time_factor  with publish_clock: simulated s per wall s; default 1.0 -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>

@@ -38,7 +38,7 @@ export ROS_MASTER_URI="http://127.0.0.1:$port"
 export ROS_HOSTNAME=127.0.0.1
 bus_port=$(( 33000 + $$ % 1000 ))
 [ -n "$log" ] || log="$(mktemp -t kiwi_demo.XXXXXX.log)"
-args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout:="$timeout"
+args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout_s:="$timeout"
       publish_clock:="$sim_time" real_time_factor:="$rtf")
 [ -n "$goals" ] && args+=(goals:="$(readlink -f "$goals")")
 

@@ -13,16 +13,16 @@ namespace planners {
 
 std::string validate(const DwaParams& p) {
   std::ostringstream out;
-  if (!(p.control_period_s > 0.0)) out << "dwa.control_period: must be > 0";
-  else if (!(p.horizon_s >= p.control_period_s)) out << "dwa.horizon: must be >= control_period";
-  else if (!(p.sim_step_s > 0.0 && p.sim_step_s <= p.horizon_s)) out << "dwa.sim_step: must be in (0, horizon]";
-  else if (p.samples_vx < 2 || p.samples_vy < 2 || p.samples_w < 1) out << "dwa.samples: need vx, vy >= 2 and w >= 1";
-  else if (!(p.robot_radius_m > 0.0)) out << "dwa.robot_radius: must be > 0";
-  else if (!(p.safety_margin_m >= 0.0)) out << "dwa.safety_margin: must be >= 0";
-  else if (!(p.clearance_cap_m > 0.0)) out << "dwa.clearance_cap: must be > 0";
-  else if (!(p.braking_fraction > 0.0 && p.braking_fraction <= 1.0)) out << "dwa.braking_fraction: must be in (0, 1]";
-  else if (!(p.braking_margin >= 1.0)) out << "dwa.braking_margin: must be >= 1";
-  else if (!(p.goal_tolerance_m > 0.0)) out << "dwa.goal_tolerance: must be > 0";
+  if (!(p.control_period_s > 0.0)) out << "dwa/control_period_s: must be > 0";
+  else if (!(p.horizon_s >= p.control_period_s)) out << "dwa/horizon_s: must be >= the control period (1 / control_rate_hz)";
+  else if (!(p.sim_step_s > 0.0 && p.sim_step_s <= p.horizon_s)) out << "dwa/sim_step_s: must be in (0, horizon_s]";
+  else if (p.samples_vx < 2 || p.samples_vy < 2 || p.samples_w < 1) out << "dwa/samples_vx, samples_vy, samples_w: need vx, vy >= 2 and w >= 1";
+  else if (!(p.robot_radius_m > 0.0)) out << "dwa/robot_radius_m: must be > 0";
+  else if (!(p.safety_margin_m >= 0.0)) out << "dwa/safety_margin_m: must be >= 0";
+  else if (!(p.clearance_cap_m > 0.0)) out << "dwa/clearance_cap_m: must be > 0";
+  else if (!(p.braking_fraction > 0.0 && p.braking_fraction <= 1.0)) out << "dwa/braking_fraction: must be in (0, 1]";
+  else if (!(p.braking_margin >= 1.0)) out << "dwa/braking_margin: must be >= 1";
+  else if (!(p.goal_tolerance_m > 0.0)) out << "goal_tolerance_m: must be > 0";
   return out.str();
 }
 

@@ -1,10 +1,11 @@
 // kiwi_dwa_planner: the dynamic window approach inside the limits the controller publishes
 // (kiwi_controller/limits: velocity_space, acceleration_space at the measured twist).
 // Topics and common params: PlannerNodeIo (planner_ros_common.hpp). DWA params under
-// ~dwa/ (names of DwaParams without the unit suffix): horizon, sim_step, samples_vx,
-// samples_vy, samples_w, robot_radius, safety_margin, clearance_cap, weight_progress,
+// ~dwa/, named as the fields of DwaParams: horizon_s, sim_step_s, samples_vx, samples_vy,
+// samples_w, robot_radius_m, safety_margin_m, clearance_cap_m, weight_progress,
 // weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -25,14 +26,20 @@ int main(int argc, char** argv) {
   p.control_period_s = io.controlPeriod();
   p.goal_tolerance_m = io.goalTolerance();
   ros::NodeHandle d(pnh, "dwa");
-  d.param("horizon", p.horizon_s, p.horizon_s);
-  d.param("sim_step", p.sim_step_s, p.sim_step_s);
+  error = refuseRenamedParams(d, {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
+                                  {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}});
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_dwa_planner: %s", error.c_str());
+    return 1;
+  }
+  d.param("horizon_s", p.horizon_s, p.horizon_s);
+  d.param("sim_step_s", p.sim_step_s, p.sim_step_s);
   d.param("samples_vx", p.samples_vx, p.samples_vx);
   d.param("samples_vy", p.samples_vy, p.samples_vy);
   d.param("samples_w", p.samples_w, p.samples_w);
-  d.param("robot_radius", p.robot_radius_m, p.robot_radius_m);
-  d.param("safety_margin", p.safety_margin_m, p.safety_margin_m);
-  d.param("clearance_cap", p.clearance_cap_m, p.clearance_cap_m);
+  d.param("robot_radius_m", p.robot_radius_m, p.robot_radius_m);
+  d.param("safety_margin_m", p.safety_margin_m, p.safety_margin_m);
+  d.param("clearance_cap_m", p.clearance_cap_m, p.clearance_cap_m);
   d.param("weight_progress", p.weight_progress, p.weight_progress);
   d.param("weight_clearance", p.weight_clearance, p.weight_clearance);
   d.param("weight_speed", p.weight_speed, p.weight_speed);

@@ -1,10 +1,12 @@
 // kiwi_nd_navigator: MRPT 2.5 reactive navigation (CHolonomicND over CPTG_Holo_Blend) for
 // the kiwi robot, holonomic commands on cmd_vel, the PTG's limits updated every step from
 // kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
-// ND params under ~nd/: robot_radius, safety_margin, ref_distance, num_paths, speed_cap,
-// angular_fraction, t_ramp_min, t_ramp_cap, nav_period (s between MRPT steps, default 0.2).
+// ND params under ~nd/, named as the fields of NdParams: robot_radius_m, safety_margin_m,
+// ref_distance_m, num_paths, speed_cap_mps, angular_fraction, t_ramp_min_s, t_ramp_cap_s,
+// obstacle_max_age_s, and nav_period_s (between MRPT navigation steps, default 0.2).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -28,18 +30,26 @@ int main(int argc, char** argv) {
   p.control_period_s = io.controlPeriod();
   double nav_period_s = 0.2;
   ros::NodeHandle n(pnh, "nd");
-  n.param("robot_radius", p.robot_radius_m, p.robot_radius_m);
-  n.param("safety_margin", p.safety_margin_m, p.safety_margin_m);
-  n.param("ref_distance", p.ref_distance_m, p.ref_distance_m);
+  error = refuseRenamedParams(n, {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
+                                  {"ref_distance", "ref_distance_m"}, {"speed_cap", "speed_cap_mps"},
+                                  {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
+                                  {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}});
+  if (!error.empty()) {
+    ROS_FATAL("kiwi_nd_navigator: %s", error.c_str());
+    return 1;
+  }
+  n.param("robot_radius_m", p.robot_radius_m, p.robot_radius_m);
+  n.param("safety_margin_m", p.safety_margin_m, p.safety_margin_m);
+  n.param("ref_distance_m", p.ref_distance_m, p.ref_distance_m);
   n.param("num_paths", p.num_paths, p.num_paths);
-  n.param("speed_cap", p.speed_cap_mps, p.speed_cap_mps);
+  n.param("speed_cap_mps", p.speed_cap_mps, p.speed_cap_mps);
   n.param("angular_fraction", p.angular_fraction, p.angular_fraction);
-  n.param("t_ramp_min", p.t_ramp_min_s, p.t_ramp_min_s);
-  n.param("t_ramp_cap", p.t_ramp_cap_s, p.t_ramp_cap_s);
-  n.param("obstacle_max_age", p.obstacle_max_age_s, 0.5);
-  n.param("nav_period", nav_period_s, nav_period_s);
+  n.param("t_ramp_min_s", p.t_ramp_min_s, p.t_ramp_min_s);
+  n.param("t_ramp_cap_s", p.t_ramp_cap_s, p.t_ramp_cap_s);
+  n.param("obstacle_max_age_s", p.obstacle_max_age_s, p.obstacle_max_age_s);
+  n.param("nav_period_s", nav_period_s, nav_period_s);
   error = validate(p);
-  if (error.empty() && !(nav_period_s > 0.0)) error = "nd.nav_period: must be > 0";
+  if (error.empty() && !(nav_period_s > 0.0)) error = "nd/nav_period_s: must be > 0";
   if (!error.empty()) {
     ROS_FATAL("kiwi_nd_navigator: ~%s", error.c_str());
     return 1;

@@ -44,14 +44,14 @@ std::string num(double x) {
 
 std::string validate(const NdParams& p) {
   std::ostringstream out;
-  if (!(p.robot_radius_m > 0.0)) out << "nd.robot_radius: must be > 0";
-  else if (!(p.ref_distance_m > p.robot_radius_m)) out << "nd.ref_distance: must exceed robot_radius";
-  else if (p.num_paths < 9) out << "nd.num_paths: must be >= 9";
-  else if (!(p.speed_cap_mps > p.speed_floor_mps && p.speed_floor_mps > 0.0)) out << "nd.speed_cap/speed_floor: need cap > floor > 0";
-  else if (!(p.angular_fraction > 0.0 && p.angular_fraction < 1.0)) out << "nd.angular_fraction: must be in (0, 1)";
-  else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd.t_ramp: need cap > min > 0";
-  else if (!(p.obstacle_max_age_s > 0.0)) out << "nd.obstacle_max_age: must be > 0";
-  else if (p.sweep_samples < 1) out << "nd.sweep_samples: must be >= 1";
+  if (!(p.robot_radius_m > 0.0)) out << "nd/robot_radius_m: must be > 0";
+  else if (!(p.ref_distance_m > p.robot_radius_m)) out << "nd/ref_distance_m: must exceed robot_radius_m";
+  else if (p.num_paths < 9) out << "nd/num_paths: must be >= 9";
+  else if (!(p.speed_cap_mps > p.speed_floor_mps && p.speed_floor_mps > 0.0)) out << "nd/speed_cap_mps: must exceed speed_floor_mps = " << p.speed_floor_mps << ", which must be > 0";
+  else if (!(p.angular_fraction > 0.0 && p.angular_fraction < 1.0)) out << "nd/angular_fraction: must be in (0, 1)";
+  else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd/t_ramp_min_s, t_ramp_cap_s: need cap > min > 0";
+  else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
+  else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
   return out.str();
 }
 

@@ -3,12 +3,14 @@
 // slipping), sim/collision (collision count, rising edges), kiwi_controller/wheel_states
 // (peak measured rim speed) and the planner's status topic (~status_topic, default
 // /kiwi_planner/status). Prints each new goal the status names, progress every
-// ~report_period wall seconds, and the summary when the status says "done" (result
-// "completed", exit 0), when ~timeout seconds of ROS time (simulated time with
+// ~report_period_s wall seconds, and the summary when the status says "done" (result
+// "completed", exit 0), when ~timeout_s seconds of ROS time (simulated time with
 // use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
 // or at shutdown (result "interrupted", exit 1). The summary line is
 //   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
 // Run as a required node, its exit ends the launch (scripts/demo.sh reads the result).
+#include "kiwi_controller/ros_common/renamed_params.hpp"
+
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
@@ -24,10 +26,16 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   std::string status_topic;
   double report_period_s = 5.0;
+  const std::string renamed =
+      kiwi_controller::refuseRenamedParams(pnh, {{"report_period", "report_period_s"}, {"timeout", "timeout_s"}});
+  if (!renamed.empty()) {
+    ROS_FATAL("kiwi_demo_summary: %s", renamed.c_str());
+    return 1;
+  }
   pnh.param<std::string>("status_topic", status_topic, "/kiwi_planner/status");
-  pnh.param("report_period", report_period_s, 5.0);
+  pnh.param("report_period_s", report_period_s, 5.0);
   double timeout_s = 0.0;
-  pnh.param("timeout", timeout_s, 0.0);
+  pnh.param("timeout_s", timeout_s, 0.0);
 
   double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
   int collisions = 0;

@@ -51,6 +51,7 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/Twist.h>
@@ -63,14 +64,19 @@ PlannerNodeIo::PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const st
     : nh_(nh), pnh_(pnh), name_(name) {}
 
 std::string PlannerNodeIo::configure() {
-  pnh_.param("control_rate", control_rate_hz_, 10.0);
-  pnh_.param("scan_max_age", scan_max_age_s_, 0.5);
-  pnh_.param("limits_max_age", limits_max_age_s_, 0.5);
-  pnh_.param("goal_tolerance", goal_tolerance_m_, 0.15);
-  if (!(control_rate_hz_ > 0.0)) return "~control_rate: must be > 0";
-  if (!(scan_max_age_s_ > 0.0)) return "~scan_max_age: must be > 0";
-  if (!(limits_max_age_s_ > 0.0)) return "~limits_max_age: must be > 0";
-  if (!(goal_tolerance_m_ > 0.0)) return "~goal_tolerance: must be > 0";
+  const std::string renamed = refuseRenamedParams(pnh_, {{"control_rate", "control_rate_hz"},
+                                                         {"scan_max_age", "scan_max_age_s"},
+                                                         {"limits_max_age", "limits_max_age_s"},
+                                                         {"goal_tolerance", "goal_tolerance_m"}});
+  if (!renamed.empty()) return renamed;
+  pnh_.param("control_rate_hz", control_rate_hz_, 10.0);
+  pnh_.param("scan_max_age_s", scan_max_age_s_, 0.5);
+  pnh_.param("limits_max_age_s", limits_max_age_s_, 0.5);
+  pnh_.param("goal_tolerance_m", goal_tolerance_m_, 0.15);
+  if (!(control_rate_hz_ > 0.0)) return "~control_rate_hz: must be > 0";
+  if (!(scan_max_age_s_ > 0.0)) return "~scan_max_age_s: must be > 0";
+  if (!(limits_max_age_s_ > 0.0)) return "~limits_max_age_s: must be > 0";
+  if (!(goal_tolerance_m_ > 0.0)) return "~goal_tolerance_m: must be > 0";
   std::vector<double> mount;
   if (pnh_.getParam("laser_mount", mount)) {
     if (mount.size() != 3) return "~laser_mount: needs [x, y, yaw_deg]";

@@ -45,8 +45,8 @@ namespace kiwi_controller {
 ///              kiwi_controller/limits, move_base_simple/goal (replaces the sequence)
 ///  publishes:  cmd_vel (geometry_msgs/Twist: linear.x, linear.y, angular.z) every control
 ///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path
-///  params:     ~control_rate [Hz] (10), ~scan_max_age [s] (0.5), ~limits_max_age [s] (0.5),
-///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance [m],
+///  params:     ~control_rate_hz (10), ~scan_max_age_s (0.5), ~limits_max_age_s (0.5),
+///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance_m (0.15),
 ///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0),
 ///              ~start ([x, y, yaw_deg], the robot's start in `map`, default the goal file's
 ///              `start:`, else 0): odom's origin in map. Goals (file, ~goals and a

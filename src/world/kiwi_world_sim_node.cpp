@@ -4,13 +4,14 @@
 // published with every scan), a latched `world/obstacles` MarkerArray, and the tf
 // base_link → laser (static mount, re-stamped with each scan).
 //
-// Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate [Hz] (default 10; scans are
+// Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate_hz (default 10; scans are
 // simulated on the newest pose at that rate), ~frame_id (default "laser"), ~start
 // ([x, y, yaw_deg], default 0: where the simulator's origin — odom, where the robot starts —
 // lies in the world's frame `map`; navigation_demo.launch loads the goal file's `start:` here).
 // The world is in `map`; the simulator's ground truth is in odom (it starts at 0), so the
 // laser and the collision check use start ∘ ground truth, and a static tf map → odom = start
 // is published (with the odometry's drift, the robot in rviz is where odom thinks it is).
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
@@ -71,15 +72,20 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   std::string world_file, frame_id;
   double scan_rate_hz = 10.0;
+  const std::string renamed = refuseRenamedParams(pnh, {{"scan_rate", "scan_rate_hz"}});
+  if (!renamed.empty()) {
+    ROS_FATAL("kiwi_world_sim: %s", renamed.c_str());
+    return 1;
+  }
   pnh.param<std::string>("world_file", world_file, "");
   pnh.param<std::string>("frame_id", frame_id, "laser");
-  pnh.param("scan_rate", scan_rate_hz, 10.0);
+  pnh.param("scan_rate_hz", scan_rate_hz, 10.0);
   if (world_file.empty()) {
     ROS_FATAL("~world_file: required (a world YAML, e.g. config/demo_world.yaml)");
     return 1;
   }
   if (!(scan_rate_hz > 0.0)) {
-    ROS_FATAL("~scan_rate: must be > 0 (got %g)", scan_rate_hz);
+    ROS_FATAL("~scan_rate_hz: must be > 0 (got %g)", scan_rate_hz);
     return 1;
   }
   Eigen::Vector3d start = Eigen::Vector3d::Zero();

@@ -14,3 +14,11 @@ add_rostest(planner_dwa_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa
   kiwi_world_sim kiwi_sim kiwi_controller_node)
 add_rostest(planner_nd_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
   kiwi_world_sim kiwi_sim kiwi_controller_node)
+
+# Parameters renamed with their unit: refused by name in every node of the navigation demo.
+add_rostest_gtest(kiwi_renamed_params_test renamed_params.test test_renamed_params.cpp)
+target_link_libraries(kiwi_renamed_params_test kiwi_ros_common)
+target_compile_definitions(kiwi_renamed_params_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KIWI_WORLD_SIM_BIN="$<TARGET_FILE:kiwi_world_sim>" KIWI_DWA_PLANNER_BIN="$<TARGET_FILE:kiwi_dwa_planner>"
+  KIWI_ND_NAVIGATOR_BIN="$<TARGET_FILE:kiwi_nd_navigator>" KIWI_DEMO_SUMMARY_BIN="$<TARGET_FILE:kiwi_demo_summary>")
+add_dependencies(kiwi_renamed_params_test kiwi_world_sim kiwi_dwa_planner kiwi_nd_navigator kiwi_demo_summary)

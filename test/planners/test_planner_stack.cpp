@@ -1,17 +1,17 @@
 // rostest: a planner (kiwi_dwa_planner or kiwi_nd_navigator, as /kiwi_planner) drives the
 // simulated robot (kiwi_sim + kiwi_controller_node, simulated_robot.launch) through a goal sequence in
 // the demo world (kiwi_world_sim). Asserts, with the numbers printed:
-//  * the planner's status reaches "done" within ~timeout wall seconds;
+//  * the planner's status reaches "done" within ~timeout_s wall seconds;
 //  * sim/collision was published (> 50 messages) and never true;
 //  * sim/wheel_slip was published (> 500 messages) and no wheel ever slipped;
 //  * every cmd_vel lies inside the velocity half-spaces of the latest kiwi_controller/limits
-//    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance (default 0.005 m/s);
-//  * its step from the measured twist q_m, as a rate over one planner period dt (~period),
+//    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance_mps (default 0.005);
+//  * its step from the measured twist q_m, as a rate over one planner period dt (~period_s),
 //    lies inside the acceleration half-spaces of at least one of the limits messages
 //    received during the last period before it (the planner planned with one of them, not
 //    necessarily the newest; the controller moves q_m at 50 Hz in between):
-//    min over those messages of max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance
-//    (m/s², default 0.15).
+//    min over those messages of max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance_mps2
+//    (default 0.15).
 #include <kiwi_controller/Limits.h>
 #include <kiwi_controller/WheelSlip.h>
 
@@ -39,10 +39,10 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
   ros::NodeHandle nh, pnh("~");
   double timeout_s = 80.0, period_s = 0.1, vel_tol = 0.005, acc_tol = 0.15;
   std::string status_topic = "/kiwi_planner/status";
-  pnh.param("timeout", timeout_s, timeout_s);
-  pnh.param("period", period_s, period_s);
-  pnh.param("velocity_tolerance", vel_tol, vel_tol);
-  pnh.param("accel_tolerance", acc_tol, acc_tol);
+  pnh.param("timeout_s", timeout_s, timeout_s);
+  pnh.param("period_s", period_s, period_s);
+  pnh.param("velocity_tolerance_mps", vel_tol, vel_tol);
+  pnh.param("accel_tolerance_mps2", acc_tol, acc_tol);
   pnh.param("status_topic", status_topic, status_topic);
 
   kiwi_controller::Limits limits;
