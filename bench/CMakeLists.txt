@@ -1,4 +1,4 @@
-# Google Benchmark of the limiter and its parts (README "Benchmarks"; scripts/bench.sh).
+# Google Benchmark of the limiter and its parts (scripts/bench.sh writes docs/benchmarks.md).
 find_package(benchmark REQUIRED)
 add_executable(kiwi_core_bench core_bench.cpp)
 target_link_libraries(kiwi_core_bench kiwi_core kiwi_robot_yaml benchmark::benchmark)

@@ -1,5 +1,5 @@
 // Google Benchmark of the hot path: the full limiter step (all reserves, three wheels)
-// and the pieces it is made of. Run: see README "Benchmarks".
+// and the pieces it is made of. Run: bash scripts/bench.sh (docs/benchmarks.md).
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: a benchmark, not a test (no pass/fail; the numbers and
-# how they were taken). Each measurement records its command, the date and the machine load.
+# how they were taken), then README.md's headline figures (scripts/update_readme_figures.sh).
+# Each measurement records its command, the date and the machine load.
 #   source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh [SECONDS]
 # SECONDS (default 20) is the length of each node latency run (100 Hz and 1 kHz); the
 # whole report takes about 2 × (SECONDS + 6) s plus ~10 s of limiter benchmark.
@@ -137,6 +138,14 @@ med, lo, hi = read('design.ms').split()
 w('`kiwi_design report --config config/ethon.yaml`, 5 runs — %s: median **%s ms** (min %s, max %s), wall time including process start.' % (read('design.when'), med, lo, hi))
 w('')
 w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (3 * seconds + 2 * 6 + 15))
+# The figures README.md quotes (scripts/update_readme_figures.sh).
+w('')
+w('<!-- figure: cmd_vel → CAN frames written, p99 at 100 Hz / 1 kHz | %d µs / %d µs -->' % (rows[100]['cmd_latency_p99_us'], rows[1000]['cmd_latency_p99_us']))
+w('<!-- figure: Cycles starting within 250 µs of their deadline at 1 kHz: the node / any loop here (kiwi_loop_floor) | %.3f %% / %.3f %% -->' % (100 * rows[1000]['fraction_within_250us'], 100 * f['fraction_within_250us']))
+w('<!-- figure: A control cycle\'s own work at 1 kHz, p99 | %d µs -->' % rows[1000]['work_p99_us'])
+w('<!-- figure: Node CPU at 100 Hz / 1 kHz (incl. the 100 µs busy-wait) | %.1f %% / %.1f %% of one core -->' % (rows[100]['cpu'], rows[1000]['cpu']))
+w('<!-- figure: Node resident memory, max | %d kB -->' % max(rows[100]['max_rss_kB'], rows[1000]['max_rss_kB']))
 print('\n'.join(out))
 PY
 echo "perf_report: wrote docs/performance.md" >&2
+bash "$here/scripts/update_readme_figures.sh"

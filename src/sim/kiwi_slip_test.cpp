@@ -2,14 +2,17 @@
 // the core's acceleration space like thesis Tables I–II.
 //
 //   kiwi_slip_test [--config config/ethon.yaml] [--sim config/sim.yaml] [--step-deg 3]
-//                  [--angular-accel 0.4] [--csv slip_test.csv] [--threads 2]
+//                  [--angular-accel 0.4] [--csv slip_test.csv] [--threads 2] [--markdown FILE]
 //
-// Prints the statistics as markdown and writes one CSV row per (plane, direction).
+// Prints the statistics as markdown and writes one CSV row per (plane, direction). With
+// --markdown the same report, with the command that produced it and the headline figures
+// for README.md (scripts/update_readme_figures.sh), goes to FILE (docs/slip_test.md).
 #include "kiwi_controller/sim/slip_test.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
 #include <atomic>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -25,7 +28,7 @@ namespace {
 int usage(const char* why) {
   std::fprintf(stderr,
                "kiwi_slip_test: %s\nusage: kiwi_slip_test [--config ROBOT.yaml] [--sim SIM.yaml] "
-               "[--step-deg DEG] [--angular-accel RAD_S2] [--csv FILE] [--threads N]\n",
+               "[--step-deg DEG] [--angular-accel RAD_S2] [--csv FILE] [--threads N] [--markdown FILE]\n",
                why);
   return 2;
 }
@@ -37,10 +40,25 @@ std::string formatStat(double v, int digits) {
   return buf;
 }
 
+/// printf into a std::string.
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char* fmt, ...) {
+  va_list args, copy;
+  va_start(args, fmt);
+  va_copy(copy, args);
+  std::string out(static_cast<std::size_t>(std::vsnprintf(nullptr, 0, fmt, copy)), '\0');
+  va_end(copy);
+  std::vsnprintf(&out[0], out.size() + 1, fmt, args);
+  va_end(args);
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv";
+  std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv", markdown_path;
+  std::string command = "kiwi_slip_test";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   double step_deg = 3.0, plane_xi = 0.4;
   int threads = 2;
   for (int i = 1; i < argc; ++i) {
@@ -51,6 +69,7 @@ int main(int argc, char** argv) {
     if (arg == "--config") config_path = value;
     else if (arg == "--sim") sim_path = value;
     else if (arg == "--csv") csv_path = value;
+    else if (arg == "--markdown") markdown_path = value;
     else if (arg == "--step-deg") { step_deg = std::strtod(value.c_str(), &end); if (*end || !(step_deg > 0.0 && step_deg <= 180.0)) return usage("--step-deg: must be in (0, 180]"); }
     else if (arg == "--angular-accel") { plane_xi = std::strtod(value.c_str(), &end); if (*end || !std::isfinite(plane_xi)) return usage("--angular-accel: must be a number"); }
     else if (arg == "--threads") { threads = std::atoi(value.c_str()); if (threads < 1 || threads > 64) return usage("--threads: must be in 1..64"); }
@@ -99,22 +118,41 @@ int main(int argc, char** argv) {
     for (const auto& r : rows[p])
       csv << planes[p] << ',' << r.direction_deg << ',' << r.measured_mps2 << ',' << r.model_mps2 << '\n';
 
-  std::printf("Slip test (thesis §5.5.1) in the simulator: %s, %d directions (%.3g° apart), "
-              "true mu = %.3g, bisection resolution %.2g m/s^2, slip = stop error > %.3g m\n\n",
-              config_path.c_str(), directions, step_deg, model.params.friction_coefficient,
-              (protocol.accel_max_mps2 - protocol.accel_min_mps2) / std::pow(2.0, protocol.bisection_steps),
-              protocol.error_threshold_m);
-  std::printf("| angular accel. [rad/s²] | model | MAD [m/s²] | MAD [%%] | linear correlation [-] |\n");
-  std::printf("|---|---|---|---|---|\n");
+  // The table is printed; with --markdown it is also written with its command and the
+  // figures README.md quotes (one `<!-- figure: what | value -->` line each).
+  const double resolution_mps2 =
+      (protocol.accel_max_mps2 - protocol.accel_min_mps2) / std::pow(2.0, protocol.bisection_steps);
+  std::string table = format(
+      "Slip test (thesis §5.5.1) in the simulator: %s, %d directions (%.3g° apart), true mu = %.3g, bisection "
+      "resolution %.2g m/s², slip = stop error > %.3g m\n\n",
+      config_path.c_str(), directions, step_deg, model.params.friction_coefficient, resolution_mps2,
+      protocol.error_threshold_m);
+  table += "| angular accel. [rad/s²] | model | MAD [m/s²] | MAD [%] | linear correlation [-] |\n|---|---|---|---|---|\n";
+  sim::SlipStatistics stats[2];
   for (int p = 0; p < 2; ++p) {
-    const sim::SlipStatistics s = sim::slipStatistics(rows[p]);
-    std::printf("| %g | direction-independent (%.3f m/s²) | %s | %s | %s |\n", planes[p], s.constant_mps2,
-                formatStat(s.constant_mad_mps2, 4).c_str(), formatStat(s.constant_mad_percent, 2).c_str(),
-                formatStat(s.constant_correlation, 4).c_str());
-    std::printf("| %g | core slip space (true mu, at rest) | %s | %s | %s |\n", planes[p],
-                formatStat(s.core_mad_mps2, 4).c_str(), formatStat(s.core_mad_percent, 2).c_str(),
-                formatStat(s.core_correlation, 4).c_str());
+    const sim::SlipStatistics& st = stats[p] = sim::slipStatistics(rows[p]);
+    table += format("| %g | direction-independent (%.3f m/s²) | %s | %s | %s |\n", planes[p], st.constant_mps2,
+                    formatStat(st.constant_mad_mps2, 4).c_str(), formatStat(st.constant_mad_percent, 2).c_str(),
+                    formatStat(st.constant_correlation, 4).c_str());
+    table += format("| %g | core slip space (true mu, at rest) | %s | %s | %s |\n", planes[p],
+                    formatStat(st.core_mad_mps2, 4).c_str(), formatStat(st.core_mad_percent, 2).c_str(),
+                    formatStat(st.core_correlation, 4).c_str());
   }
-  std::printf("\nCSV: %s\n", csv_path.c_str());
+  std::printf("%s\nCSV: %s\n", table.c_str(), csv_path.c_str());
+  if (!markdown_path.empty()) {
+    std::ofstream md(markdown_path);
+    md << "# Slip test in the simulator\n\n"
+       << "Generated by `" << command << "` (the protocol: docs/simulator.md, *Slip test*).\n\n"
+       << table << "\n"
+       << format("<!-- figure: Slip threshold, core slip space vs the simulator's slip test, MAD at 0 / %g rad/s² "
+                 "angular acceleration | %s %% / %s %% (direction-independent model: %s %% / %s %%) -->\n",
+                 plane_xi, formatStat(stats[0].core_mad_percent, 2).c_str(),
+                 formatStat(stats[1].core_mad_percent, 2).c_str(), formatStat(stats[0].constant_mad_percent, 2).c_str(),
+                 formatStat(stats[1].constant_mad_percent, 2).c_str());
+    if (!md) {
+      std::fprintf(stderr, "kiwi_slip_test: %s: cannot write\n", markdown_path.c_str());
+      return 1;
+    }
+  }
   return 0;
 }
