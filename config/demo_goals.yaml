@@ -1,4 +1,5 @@
-# Goal sequence through config/demo_world.yaml: [x, y, yaw_deg] in odom. Start at (1, 1, 0).
+# Goal sequence through config/demo_world.yaml: [x, y, yaw_deg] in map (the world's frame);
+# start: where the robot starts (odom's origin in map).
 start: [1.0, 1.0, 0.0]
 goals:
   - [3.6, 3.4, 0]

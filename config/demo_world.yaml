@@ -1,4 +1,4 @@
-# A cluttered 10 m × 8 m room for the planner demo and benchmark (odom frame, metres).
+# A cluttered 10 m × 8 m room for the planner demo and benchmark (frame map, metres).
 # Walls are 0.1 m thick (centred on their lines). Passages between furniture are at least 1.3 m wide (robot footprint 0.70 m).
 world:
   obstacles:

@@ -80,7 +80,7 @@ TEST(KiwiDesignCli, ReservesScaleAnInfeasibleRequest) {
 TEST(KiwiDesignCli, ReportOfEthon) {
   const CliRun r = run("report --config " + kEthon);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  // Golden numbers of config/ethon.yaml (exact polytope geometry; see README).
+  // Golden numbers of config/ethon.yaml (exact polytope geometry; docs/design_tool.md).
   const double a_min = number(r.out, "accel_min");
   EXPECT_NEAR(number(r.out, "accel_min_dir_deg"), 251.1505948, 1e-6);
   EXPECT_NEAR(number(r.out, "accel_max_dir_deg"), 331.4724275, 1e-6);

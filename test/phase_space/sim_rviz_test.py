@@ -155,7 +155,7 @@ def run(args, results):
                  "base_link -> wheel_1..3 on /tf (robot_state_publisher)")
         check("wheel_frames", wheel_frames)
 
-        # Markers are drawn ~1.5 s after they first arrive (NOTES §2); they arrive at 5 Hz.
+        # Markers are drawn ~1.5 s after they first arrive; they arrive at 5 Hz.
         def namespaces():
             from rviz.srv import SendFilePath
             from std_msgs.msg import String

@@ -12,8 +12,8 @@
 //           noise_stddev: 0.005, seed: 1, mount: [x, y, yaw_deg]}
 //   robot_radius: 0.40            # footprint circle for collisions [m]
 // Goal file:
-//   start: [x, y, yaw_deg]           (optional)
-//   goals: [[x, y, yaw_deg], ...]   (odom)
+//   start: [x, y, yaw_deg]           (optional: where the robot starts, odom's origin in the world)
+//   goals: [[x, y, yaw_deg], ...]   (in the world's frame, `map` in the ROS nodes)
 #pragma once
 
 #include "kiwi_controller/world/world.hpp"
