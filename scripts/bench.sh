@@ -11,19 +11,16 @@ bin="$KIWI_WS/devel/lib/kiwi_controller"
 out="$KIWI_SRC_DIR/docs/benchmarks.md"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-machine() {  # one line: date, load averages, cores
-  printf '%s; load average %s; %s cores' "$(date -u '+%Y-%m-%d %H:%M:%S UTC')" \
-    "$(cut -d' ' -f1-3 /proc/loadavg)" "$(nproc)"
-}
+source "$KIWI_SRC_DIR/scripts/measured_at.sh"
 
 echo "bench: kiwi_core_bench, 5 repetitions" >&2
-machine > "$work/core.when"
+measured_at > "$work/core.when"
 "$bin/kiwi_core_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
   --benchmark_format=json > "$work/core.json" 2> /dev/null
 
 runs=100
 echo "bench: kiwi_design report, $runs whole-process runs" >&2
-machine > "$work/design.when"
+measured_at > "$work/design.when"
 start=$(date +%s%N)
 for _ in $(seq "$runs"); do "$bin/kiwi_design" report --config "$KIWI_SRC_DIR/config/ethon.yaml" >/dev/null; done
 end=$(date +%s%N)

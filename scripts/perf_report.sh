@@ -20,20 +20,17 @@ bindir=$(dirname "$(catkin_find kiwi_controller kiwi_controller_node 2>/dev/null
 [ -x "$bindir/kiwi_core_bench" ] || { echo "perf_report: build and source the workspace first (kiwi_core_bench missing)" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-machine() {  # one line: date, load averages, cores
-  printf '%s; load average %s; %s cores' "$(date -u '+%Y-%m-%d %H:%M:%S UTC')" \
-    "$(cut -d' ' -f1-3 /proc/loadavg)" "$(nproc)"
-}
+source "$here/scripts/measured_at.sh"
 
 echo "perf_report: limiter benchmark" >&2
 bench_cmd="kiwi_core_bench --benchmark_filter=LimiterStep --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_format=json"
-machine > "$work/bench.when"
+measured_at > "$work/bench.when"
 "$bindir/kiwi_core_bench" --benchmark_filter=LimiterStep --benchmark_repetitions=5 \
   --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/bench.json" 2> /dev/null
 
 for rate in 100 1000; do
   echo "perf_report: node latency at $rate Hz, $seconds s" >&2
-  machine > "$work/lat$rate.when"
+  measured_at > "$work/lat$rate.when"
   bash "$here/test/node/benchmark.sh" "$rate" "$seconds" 80 > "$work/lat$rate.out" 2>&1 & bench=$!
   # The node is benchmark.sh's own child (others' nodes on this machine are not counted).
   node=""
@@ -52,11 +49,11 @@ for rate in 100 1000; do
 done
 
 echo "perf_report: platform floor (kiwi_loop_floor), $seconds s" >&2
-machine > "$work/floor.when"
+measured_at > "$work/floor.when"
 "$bindir/kiwi_loop_floor" 1000 "$seconds" 80 100 15 > "$work/floor.json"
 
 echo "perf_report: kiwi_design report" >&2
-machine > "$work/design.when"
+measured_at > "$work/design.when"
 /usr/bin/python3 - "$bindir/kiwi_design" "$here/config/ethon.yaml" > "$work/design.ms" <<'PY'
 import statistics, subprocess, sys, time
 runs = []

@@ -5,7 +5,6 @@
 // samples_w, robot_radius_m, safety_margin_m, clearance_cap_m, weight_progress,
 // weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
-#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -17,7 +16,9 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "kiwi_dwa_planner");
   ros::NodeHandle nh, pnh("~");
   PlannerNodeIo io(nh, pnh, "kiwi_dwa_planner");
-  std::string error = io.configure();
+  std::string error = io.configure("dwa", {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"},
+                                          {"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
+                                          {"clearance_cap", "clearance_cap_m"}});
   if (!error.empty()) {
     ROS_FATAL("kiwi_dwa_planner: %s", error.c_str());
     return 1;
@@ -26,12 +27,6 @@ int main(int argc, char** argv) {
   p.control_period_s = io.controlPeriod();
   p.goal_tolerance_m = io.goalTolerance();
   ros::NodeHandle d(pnh, "dwa");
-  error = refuseRenamedParams(d, {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
-                                  {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}});
-  if (!error.empty()) {
-    ROS_FATAL("kiwi_dwa_planner: %s", error.c_str());
-    return 1;
-  }
   d.param("horizon_s", p.horizon_s, p.horizon_s);
   d.param("sim_step_s", p.sim_step_s, p.sim_step_s);
   d.param("samples_vx", p.samples_vx, p.samples_vx);

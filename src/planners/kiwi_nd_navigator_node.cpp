@@ -6,7 +6,6 @@
 // obstacle_max_age_s, and nav_period_s (between MRPT navigation steps, default 0.2).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
-#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -20,7 +19,10 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "kiwi_nd_navigator");
   ros::NodeHandle nh, pnh("~");
   PlannerNodeIo io(nh, pnh, "kiwi_nd_navigator");
-  std::string error = io.configure();
+  std::string error = io.configure("nd", {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
+                                         {"ref_distance", "ref_distance_m"}, {"speed_cap", "speed_cap_mps"},
+                                         {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
+                                         {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}});
   if (!error.empty()) {
     ROS_FATAL("kiwi_nd_navigator: %s", error.c_str());
     return 1;
@@ -30,14 +32,6 @@ int main(int argc, char** argv) {
   p.control_period_s = io.controlPeriod();
   double nav_period_s = 0.2;
   ros::NodeHandle n(pnh, "nd");
-  error = refuseRenamedParams(n, {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
-                                  {"ref_distance", "ref_distance_m"}, {"speed_cap", "speed_cap_mps"},
-                                  {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
-                                  {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}});
-  if (!error.empty()) {
-    ROS_FATAL("kiwi_nd_navigator: %s", error.c_str());
-    return 1;
-  }
   n.param("robot_radius_m", p.robot_radius_m, p.robot_radius_m);
   n.param("safety_margin_m", p.safety_margin_m, p.safety_margin_m);
   n.param("ref_distance_m", p.ref_distance_m, p.ref_distance_m);

@@ -51,7 +51,6 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
-#include "kiwi_controller/ros_common/renamed_params.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/Twist.h>
@@ -63,12 +62,13 @@ namespace kiwi_controller {
 PlannerNodeIo::PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name)
     : nh_(nh), pnh_(pnh), name_(name) {}
 
-std::string PlannerNodeIo::configure() {
-  const std::string renamed = refuseRenamedParams(pnh_, {{"control_rate", "control_rate_hz"},
-                                                         {"scan_max_age", "scan_max_age_s"},
-                                                         {"limits_max_age", "limits_max_age_s"},
-                                                         {"goal_tolerance", "goal_tolerance_m"}});
-  if (!renamed.empty()) return renamed;
+std::string PlannerNodeIo::configure(const std::string& planner_ns, const RenamedParams& renamed) {
+  const std::string common = refuseRenamedParams(pnh_, {{"control_rate", "control_rate_hz"},
+                                                        {"scan_max_age", "scan_max_age_s"},
+                                                        {"limits_max_age", "limits_max_age_s"},
+                                                        {"goal_tolerance", "goal_tolerance_m"}});
+  const std::string own = refuseRenamedParams(ros::NodeHandle(pnh_, planner_ns), renamed);
+  if (!common.empty() || !own.empty()) return common + (common.empty() || own.empty() ? "" : "; ") + own;
   pnh_.param("control_rate_hz", control_rate_hz_, 10.0);
   pnh_.param("scan_max_age_s", scan_max_age_s_, 0.5);
   pnh_.param("limits_max_age_s", limits_max_age_s_, 0.5);

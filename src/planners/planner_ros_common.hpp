@@ -32,6 +32,8 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/ros_common/renamed_params.hpp"
+
 #include <geometry_msgs/PoseStamped.h>
 #include <ros/ros.h>
 
@@ -75,8 +77,9 @@ class PlannerNodeIo {
   using Halt = std::function<void(const std::string& why)>;
 
   PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name);
-  /// Error line, or empty: reads the params (goals, rates, ages).
-  std::string configure();
+  /// Error line, or empty: refuses the renamed parameters — the common ones and the planner's
+  /// own `renamed` under ~`planner_ns`/ — then reads the params (goals, rates, ages).
+  std::string configure(const std::string& planner_ns = "", const RenamedParams& renamed = {});
   void run(const Planner& planner, const Halt& halt);
   double goalTolerance() const { return goal_tolerance_m_; }
   double controlPeriod() const { return 1.0 / control_rate_hz_; }
