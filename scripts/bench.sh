@@ -62,10 +62,12 @@ w('`kiwi_design report --config config/ethon.yaml`, %d runs — %s: mean **%.1f 
 w('')
 w('The limiter step allocates nothing (test/core/test_no_allocation.cpp asserts it with a malloc hook). The projection path is the rare case, cornering faster than friction allows: a dual active-set method (Goldfarb–Idnani) over the 21 rows; the enumeration of every active set stays as the tests\' reference and the fallback for degenerate input.')
 w('')
+# The 1-minute load average at the start goes with each figure: on a shared machine it is part of it.
+load = lambda when: when.split('load average ')[1].split()[0]
 limiter = [medians.get('BM_LimiterStep_' + k) for k in ('Feasible', 'Scaled', 'Projected')]
 if all(v is not None for v in limiter):
-    w('<!-- figure: Limiter step (median): request feasible / scaled onto the boundary / projected | %s / %s / %s -->' % tuple(ns(v) for v in limiter))
-w('<!-- figure: `kiwi_design report` on Ethon, whole process (mean of %d) | %.1f ms -->' % (runs, design_ms))
+    w('<!-- figure: Limiter step (median): request feasible / scaled onto the boundary / projected | %s / %s / %s (load %s) -->' % (tuple(ns(v) for v in limiter) + (load(read('core.when')),)))
+w('<!-- figure: `kiwi_design report` on Ethon, whole process (mean of %d) | %.1f ms (load %s) -->' % (runs, design_ms, load(read('design.when'))))
 print('\n'.join(out))
 PY
 cat "$out"

@@ -135,12 +135,15 @@ med, lo, hi = read('design.ms').split()
 w('`kiwi_design report --config config/ethon.yaml`, 5 runs — %s: median **%s ms** (min %s, max %s), wall time including process start.' % (read('design.when'), med, lo, hi))
 w('')
 w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (3 * seconds + 2 * 6 + 15))
-# The figures README.md quotes (scripts/update_readme_figures.sh).
+# The figures README.md quotes (scripts/update_readme_figures.sh), each with the 1-minute load
+# average its runs started at: on a shared machine it is part of the figure.
+load = lambda when: when.split('load average ')[1].split()[0]
+l100, l1k, lfloor = load(rows[100]['when']), load(rows[1000]['when']), load(read('floor.when'))
 w('')
-w('<!-- figure: cmd_vel → CAN frames written, p99 at 100 Hz / 1 kHz | %d µs / %d µs -->' % (rows[100]['cmd_latency_p99_us'], rows[1000]['cmd_latency_p99_us']))
-w('<!-- figure: Cycles starting within 250 µs of their deadline at 1 kHz: the node / any loop here (kiwi_loop_floor) | %.3f %% / %.3f %% -->' % (100 * rows[1000]['fraction_within_250us'], 100 * f['fraction_within_250us']))
-w('<!-- figure: A control cycle\'s own work at 1 kHz, p99 | %d µs -->' % rows[1000]['work_p99_us'])
-w('<!-- figure: Node CPU at 100 Hz / 1 kHz (incl. the 100 µs busy-wait) | %.1f %% / %.1f %% of one core -->' % (rows[100]['cpu'], rows[1000]['cpu']))
+w('<!-- figure: cmd_vel → CAN frames written, p99 at 100 Hz / 1 kHz | %d µs / %d µs (load %s / %s) -->' % (rows[100]['cmd_latency_p99_us'], rows[1000]['cmd_latency_p99_us'], l100, l1k))
+w('<!-- figure: Cycles starting within 250 µs of their deadline at 1 kHz: the node / any loop here (kiwi_loop_floor) | %.3f %% / %.3f %% (load %s / %s) -->' % (100 * rows[1000]['fraction_within_250us'], 100 * f['fraction_within_250us'], l1k, lfloor))
+w('<!-- figure: A control cycle\'s own work at 1 kHz, p99 | %d µs (load %s) -->' % (rows[1000]['work_p99_us'], l1k))
+w('<!-- figure: Node CPU at 100 Hz / 1 kHz (incl. the 100 µs busy-wait) | %.1f %% / %.1f %% of one core (load %s / %s) -->' % (rows[100]['cpu'], rows[1000]['cpu'], l100, l1k))
 w('<!-- figure: Node resident memory, max | %d kB -->' % max(rows[100]['max_rss_kB'], rows[1000]['max_rss_kB']))
 print('\n'.join(out))
 PY
