@@ -39,7 +39,7 @@ export ROS_MASTER_URI="http://127.0.0.1:$port"
 export ROS_HOSTNAME=127.0.0.1
 bus_port=$(( 33000 + $$ % 1000 ))
 [ -n "$log" ] || log="$(mktemp -t kiwi_demo.XXXXXX.log)"
-args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout:="$timeout"
+args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout_s:="$timeout"
       publish_clock:="$sim_time" real_time_factor:="$rtf")
 [ -n "$goals" ] && args+=(goals:="$(readlink -f "$goals")")
 
@@ -52,7 +52,7 @@ echo "demo: full log in $log"
 args+=(exit_after_summary:=false)
 : > "$log"
 # A script's background job ignores SIGINT unless told otherwise (env --default-signal).
-env --default-signal=INT roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" >"$log" 2>&1 &
+env --default-signal=INT roslaunch -p "$port" kiwi_controller navigation_demo.launch "${args[@]}" >"$log" 2>&1 &
 launch=$!
 set +e
 tail -n +1 -f --pid="$launch" "$log" |

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates docs/performance.md: a benchmark, not a test (no pass/fail; the numbers and
-# how they were taken). Each measurement records its command, the date and the machine load.
+# how they were taken), then README.md's headline figures (scripts/update_readme_figures.sh).
+# Each measurement records its command, the date and the machine load.
 # Usage: source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh [SECONDS]
 # SECONDS (default 20) is the length of each node latency run (100 Hz and 1 kHz); the
 # whole report takes about 2 × (SECONDS + 6) s plus ~10 s of limiter benchmark.
@@ -21,20 +22,17 @@ bindir=$(dirname "$(catkin_find kiwi_controller kiwi_controller_node 2>/dev/null
 [ -x "$bindir/kiwi_core_bench" ] || { echo "perf_report: build and source the workspace first (kiwi_core_bench missing)" >&2; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-machine() {  # one line: date, load averages, cores
-  printf '%s; load average %s; %s cores' "$(date -u '+%Y-%m-%d %H:%M:%S UTC')" \
-    "$(cut -d' ' -f1-3 /proc/loadavg)" "$(nproc)"
-}
+source "$here/scripts/measured_at.sh"
 
 echo "perf_report: limiter benchmark" >&2
 bench_cmd="kiwi_core_bench --benchmark_filter=LimiterStep --benchmark_repetitions=5 --benchmark_report_aggregates_only=true --benchmark_format=json"
-machine > "$work/bench.when"
+measured_at > "$work/bench.when"
 "$bindir/kiwi_core_bench" --benchmark_filter=LimiterStep --benchmark_repetitions=5 \
   --benchmark_report_aggregates_only=true --benchmark_format=json > "$work/bench.json" 2> /dev/null
 
 for rate in 100 1000; do
   echo "perf_report: node latency at $rate Hz, $seconds s" >&2
-  machine > "$work/lat$rate.when"
+  measured_at > "$work/lat$rate.when"
   bash "$here/test/node/benchmark.sh" "$rate" "$seconds" 80 > "$work/lat$rate.out" 2>&1 & bench=$!
   # The node is benchmark.sh's own child (others' nodes on this machine are not counted).
   node=""
@@ -53,11 +51,11 @@ for rate in 100 1000; do
 done
 
 echo "perf_report: platform floor (kiwi_loop_floor), $seconds s" >&2
-machine > "$work/floor.when"
+measured_at > "$work/floor.when"
 "$bindir/kiwi_loop_floor" 1000 "$seconds" 80 100 15 > "$work/floor.json"
 
 echo "perf_report: kiwi_design report" >&2
-machine > "$work/design.when"
+measured_at > "$work/design.when"
 /usr/bin/python3 - "$bindir/kiwi_design" "$here/config/ethon.yaml" > "$work/design.ms" <<'PY'
 import statistics, subprocess, sys, time
 runs = []
@@ -139,6 +137,17 @@ med, lo, hi = read('design.ms').split()
 w('`kiwi_design report --config config/ethon.yaml`, 5 runs — %s: median **%s ms** (min %s, max %s), wall time including process start.' % (read('design.when'), med, lo, hi))
 w('')
 w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (3 * seconds + 2 * 6 + 15))
+# The figures README.md quotes (scripts/update_readme_figures.sh), each with the 1-minute load
+# average its runs started at: on a shared machine it is part of the figure.
+load = lambda when: when.split('load average ')[1].split()[0]
+l100, l1k, lfloor = load(rows[100]['when']), load(rows[1000]['when']), load(read('floor.when'))
+w('')
+w('<!-- figure: cmd_vel → CAN frames written, p99 at 100 Hz / 1 kHz | %d µs / %d µs (load %s / %s) -->' % (rows[100]['cmd_latency_p99_us'], rows[1000]['cmd_latency_p99_us'], l100, l1k))
+w('<!-- figure: Cycles starting within 250 µs of their deadline at 1 kHz: the node / any loop here (kiwi_loop_floor) | %.3f %% / %.3f %% (load %s / %s) -->' % (100 * rows[1000]['fraction_within_250us'], 100 * f['fraction_within_250us'], l1k, lfloor))
+w('<!-- figure: A control cycle\'s own work at 1 kHz, p99 | %d µs (load %s) -->' % (rows[1000]['work_p99_us'], l1k))
+w('<!-- figure: Node CPU at 100 Hz / 1 kHz (incl. the 100 µs busy-wait) | %.1f %% / %.1f %% of one core (load %s / %s) -->' % (rows[100]['cpu'], rows[1000]['cpu'], l100, l1k))
+w('<!-- figure: Node resident memory, max | %d kB -->' % max(rows[100]['max_rss_kB'], rows[1000]['max_rss_kB']))
 print('\n'.join(out))
 PY
 echo "perf_report: wrote docs/performance.md" >&2
+bash "$here/scripts/update_readme_figures.sh"

@@ -578,7 +578,7 @@ const char* const kUsage =
     "  out: odom, tf odom -> base_link, joint_states, kiwi_controller/limits,\n"
     "       kiwi_controller/wheel_states, kiwi_controller/phase_space (rviz), /diagnostics\n"
     "  Private parameters (~can_interface, ~control_rate, ~robot, ...): docs/node.md\n"
-    "  \"Parameters\". With the simulator: roslaunch kiwi_controller sim.launch\n";
+    "  \"Parameters\". With the simulator: roslaunch kiwi_controller simulated_robot.launch\n";
 
 }  // namespace
 

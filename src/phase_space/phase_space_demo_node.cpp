@@ -32,7 +32,7 @@ const char* const kUsage =
     "  out: kiwi_controller/phase_space (visualization_msgs/MarkerArray), tf odom -> base_link\n"
     "  Parameters: ~robot (required), ~rate_hz, ~vary, ~twist, ~publish_odom_tf:\n"
     "  docs/design_tool.md \"The phase-space markers\".\n"
-    "  With rviz: roslaunch kiwi_controller view.launch demo:=true\n";
+    "  With rviz: roslaunch kiwi_controller rviz.launch demo:=true\n";
 }  // namespace
 
 int main(int argc, char** argv) {

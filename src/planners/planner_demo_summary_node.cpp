@@ -3,8 +3,8 @@
 // slipping), sim/collision (collision count, rising edges), kiwi_controller/wheel_states
 // (peak measured rim speed) and the planner's status topic (~status_topic, default
 // /kiwi_planner/status). Prints each new goal the status names, progress every
-// ~report_period wall seconds, and the summary when the status says "done" (result
-// "completed", exit 0), when ~timeout seconds of ROS time (simulated time with
+// ~report_period_s wall seconds, and the summary when the status says "done" (result
+// "completed", exit 0), when ~timeout_s seconds of ROS time (simulated time with
 // use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
 // or at shutdown (result "interrupted", exit 1). The summary line is
 //   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
@@ -13,6 +13,7 @@
 // ~exit_after_summary false: the node stays after the summary until the launch is shut down
 // (demo.sh stops roslaunch with SIGINT when it sees the SUMMARY line and reads the result).
 #include "kiwi_controller/common/cli_help.hpp"
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
@@ -32,7 +33,7 @@ const char* const kUsage =
     "  in:  sim/ground_truth, sim/wheel_slip, sim/collision, kiwi_controller/wheel_states,\n"
     "       the planner's status (~status_topic, default /kiwi_planner/status)\n"
     "  out: lines on stdout; exit 0 when the goal sequence completed, else 1\n"
-    "  Parameters: ~status_topic, ~report_period, ~timeout, ~exit_after_summary (default true;\n"
+    "  Parameters: ~status_topic, ~report_period_s, ~timeout_s, ~exit_after_summary (default true;\n"
     "  false: stay until shutdown): docs/planners.md \"Demo\". bash scripts/demo.sh runs it.\n";
 }  // namespace
 
@@ -42,10 +43,16 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   std::string status_topic;
   double report_period_s = 5.0;
+  const std::string renamed =
+      kiwi_controller::refuseRenamedParams(pnh, {{"report_period", "report_period_s"}, {"timeout", "timeout_s"}});
+  if (!renamed.empty()) {
+    ROS_FATAL("kiwi_demo_summary: %s", renamed.c_str());
+    return 1;
+  }
   pnh.param<std::string>("status_topic", status_topic, "/kiwi_planner/status");
-  pnh.param("report_period", report_period_s, 5.0);
+  pnh.param("report_period_s", report_period_s, 5.0);
   double timeout_s = 0.0;
-  pnh.param("timeout", timeout_s, 0.0);
+  pnh.param("timeout_s", timeout_s, 0.0);
   bool exit_after_summary = true;
   pnh.param("exit_after_summary", exit_after_summary, true);
 

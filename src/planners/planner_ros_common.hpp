@@ -32,6 +32,8 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/ros_common/renamed_params.hpp"
+
 #include <geometry_msgs/PoseStamped.h>
 #include <ros/ros.h>
 
@@ -54,8 +56,8 @@ inline constexpr const char* kPlannerNodeIoHelp =
 ///              kiwi_controller/limits, move_base_simple/goal (replaces the sequence)
 ///  publishes:  cmd_vel (geometry_msgs/Twist: linear.x, linear.y, angular.z) every control
 ///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path
-///  params:     ~control_rate [Hz] (10), ~scan_max_age [s] (0.5), ~limits_max_age [s] (0.5),
-///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance [m],
+///  params:     ~control_rate_hz (10), ~scan_max_age_s (0.5), ~limits_max_age_s (0.5),
+///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance_m (0.15),
 ///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0),
 ///              ~start ([x, y, yaw_deg], the robot's start in `map`, default the goal file's
 ///              `start:`, else 0): odom's origin in map. Goals (file, ~goals and a
@@ -84,8 +86,9 @@ class PlannerNodeIo {
   using Halt = std::function<void(const std::string& why)>;
 
   PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name);
-  /// Error line, or empty: reads the params (goals, rates, ages).
-  std::string configure();
+  /// Error line, or empty: refuses the renamed parameters — the common ones and the planner's
+  /// own `renamed` under ~`planner_ns`/ — then reads the params (goals, rates, ages).
+  std::string configure(const std::string& planner_ns = "", const RenamedParams& renamed = {});
   void run(const Planner& planner, const Halt& halt);
   double goalTolerance() const { return goal_tolerance_m_; }
   double controlPeriod() const { return 1.0 / control_rate_hz_; }

@@ -53,7 +53,7 @@ const char* const kUsage =
     "       /clock (with ~publish_clock)\n"
     "  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,\n"
     "  ~publish_rate_Hz: docs/simulator.md \"ROS node kiwi_sim\". With the controller:\n"
-    "  roslaunch kiwi_controller sim.launch\n";
+    "  roslaunch kiwi_controller simulated_robot.launch\n";
 
 }  // namespace
 
