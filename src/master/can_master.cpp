@@ -6,6 +6,19 @@
 namespace kiwi_controller {
 namespace master {
 
+namespace {
+
+// " (got 0.5)": the rejected value, as the user wrote it.
+std::string got(double value) {
+  char text[40];
+  std::snprintf(text, sizeof text, " (got %g)", value);
+  return text;
+}
+
+bool within(double value, double low, double high) { return std::isfinite(value) && value >= low && value <= high; }
+
+}  // namespace
+
 const char* toString(BusState state) {
   switch (state) {
     case BusState::kStarting: return "starting";
@@ -31,12 +44,15 @@ std::string validate(const MasterConfig& c) {
     const std::string sat = "scaling[" + std::to_string(i) + "]";
     if (!(s.wheel_radius_m > 0) || !std::isfinite(s.wheel_radius_m)) return sat + ".wheel_radius_m: must be > 0";
     if (!(s.gear_ratio > 0) || !std::isfinite(s.gear_ratio)) return sat + ".gear_ratio: must be > 0";
-    if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev))
-      return sat + ".encoder_counts_per_rev: must be >= 1";
-    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1";
+    if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev) ||
+        s.encoder_counts_per_rev != std::floor(s.encoder_counts_per_rev))
+      return sat + ".encoder_counts_per_rev: must be an integer >= 1" + got(s.encoder_counts_per_rev);
+    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + got(s.direction);
   }
-  if (!(c.heartbeat_timeout_s > 0) || !std::isfinite(c.heartbeat_timeout_s)) return "heartbeat_timeout_s: must be > 0";
-  if (!(c.fault_reset_retry_s > 0) || !std::isfinite(c.fault_reset_retry_s)) return "fault_reset_retry_s: must be > 0";
+  if (!within(c.heartbeat_timeout_s, 0.01, 10.0))
+    return "heartbeat_timeout_s: must be within 0.01..10 s" + got(c.heartbeat_timeout_s);
+  if (!within(c.fault_reset_retry_s, 0.01, 10.0))
+    return "fault_reset_retry_s: must be within 0.01..10 s" + got(c.fault_reset_retry_s);
   if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
   if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
   if (c.send_error_cycles < 1) return "send_error_cycles: must be >= 1";

@@ -101,9 +101,9 @@ TEST(MasterConfig, RejectsEachBadFieldWithItsOwnMessage) {
       {"radius", [](MasterConfig& c) { c.scaling[0].wheel_radius_m = 0; }, "scaling[0].wheel_radius_m: must be > 0"},
       {"gear", [](MasterConfig& c) { c.scaling[1].gear_ratio = -2; }, "scaling[1].gear_ratio: must be > 0"},
       {"counts", [](MasterConfig& c) { c.scaling[2].encoder_counts_per_rev = 0; },
-       "scaling[2].encoder_counts_per_rev: must be >= 1"},
-      {"heartbeat", [](MasterConfig& c) { c.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be > 0"},
-      {"reset retry", [](MasterConfig& c) { c.fault_reset_retry_s = NAN; }, "fault_reset_retry_s: must be > 0"},
+       "scaling[2].encoder_counts_per_rev: must be an integer >= 1 (got 0)"},
+      {"heartbeat", [](MasterConfig& c) { c.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be within 0.01..10 s (got 0)"},
+      {"reset retry", [](MasterConfig& c) { c.fault_reset_retry_s = NAN; }, "fault_reset_retry_s: must be within 0.01..10 s (got nan)"},
   };
   for (const auto& c : cases) {
     MasterConfig config = kiwi_test::rigMasterConfig();

@@ -47,13 +47,16 @@ struct WheelScaling {
 };
 
 struct MasterConfig {
-  std::vector<std::uint8_t> node_ids;  ///< CANopen node id of wheel i (1-based wheels → index i)
-  std::vector<WheelScaling> scaling;   ///< same size as node_ids
+  /// CANopen node id of wheel i (1-based wheels → index i); a kiwi robot's three by default.
+  std::vector<std::uint8_t> node_ids = {1, 2, 3};
+  /// Same size as node_ids. The node sets encoder counts and direction from its parameters,
+  /// radius and gear ratio from the robot's.
+  std::vector<WheelScaling> scaling = std::vector<WheelScaling>(3);
   /// A drive whose heartbeat (or, before the first one, any frame) is older than this is
-  /// "missing" → fault. 3 × the amplifiers' 100 ms heartbeat period by default.
+  /// "missing" → fault. 3 × the amplifiers' 100 ms heartbeat period by default; 0.01..10 s.
   double heartbeat_timeout_s = 0.3;
   /// Fault reset is retried at this period while a drive is in Fault; the amplifier
-  /// accepts it only when the cause is gone (docs/can_protocol.md "Faults").
+  /// accepts it only when the cause is gone (docs/can_protocol.md "Faults"). 0.01..10 s.
   double fault_reset_retry_s = 0.2;
   /// NMT start is re-sent to a drive that reports a non-operational heartbeat, at most
   /// this often.
