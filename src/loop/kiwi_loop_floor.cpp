@@ -1,24 +1,26 @@
 // The platform's floor for the control loop's start jitter (docs/node.md "Timing").
 //   kiwi_loop_floor [RATE_HZ] [SECONDS] [RT_PRIORITY] [BUSY_WAIT_US] [WORK_US]
 //   (defaults 1000 60 80 100 15)
-// The node's own waiting method (PeriodicSchedule, SCHED_FIFO, mlockall, pre-faulted stack)
-// with a fixed piece of arithmetic in the cycle instead of the node's work, calibrated to
+// The node's own loop (ControlLoop: PeriodicSchedule, SCHED_FIFO, mlockall, pre-faulted stack,
+// the same statistics) with a fixed piece of arithmetic as the cycle's work, calibrated to
 // take WORK_US at the median (the node's cycle median at 1 kHz is ~14 µs): its start
 // lateness and the spread of that fixed work's duration are what the machine allows any
 // loop, so a node figure close to them is the platform's, not the node's. Deadlines
 // skipped in a stall count as late, as in the node. Prints one JSON line; exit 2 on a bad
 // argument.
-#include <sched.h>
-
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
-#include "kiwi_controller/loop/loop_timing.hpp"
+#include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/loop/realtime.hpp"
+#include "kiwi_controller/loop/timing_report.hpp"
 
 namespace {
+
+using kiwi_controller::loop::monotonicNow_s;
 
 // A fixed amount of pure arithmetic (no memory traffic, no system calls): its duration
 // varies only with what the platform does to the CPU.
@@ -35,16 +37,28 @@ long calibrate(double work_us) {
   for (int round = 0; round < 4; ++round) {
     static double trial_us[201];
     for (double& t : trial_us) {
-      const double start = kiwi_controller::master::monotonicNow_s();
+      const double start = monotonicNow_s();
       volatile double sink = fixedWork(iterations, 1.0);
       (void)sink;
-      t = 1e6 * (kiwi_controller::master::monotonicNow_s() - start);
+      t = 1e6 * (monotonicNow_s() - start);
     }
     std::nth_element(trial_us, trial_us + 100, trial_us + 201);
     iterations = std::max(1L, static_cast<long>(iterations * work_us / std::max(trial_us[100], 1e-3)));
   }
   return iterations;
 }
+
+class FixedWork final : public kiwi_controller::loop::CycleWork {
+ public:
+  explicit FixedWork(long iterations) : iterations_(iterations) {}
+  void cycle(double start_s, kiwi_controller::loop::CycleTiming&) override {
+    volatile double sink = fixedWork(iterations_, start_s);
+    (void)sink;
+  }
+
+ private:
+  long iterations_;
+};
 
 bool parse(const char* text, double low, double high, double& out) {
   char* end = nullptr;
@@ -72,41 +86,28 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "kiwi_loop_floor: BUSY_WAIT_US + WORK_US must be less than one period\n");
     return 2;
   }
-  const std::string locked = realtime::lockMemory();
-  bool fifo = false;
-  if (priority > 0) {
-    sched_param sp{};
-    sp.sched_priority = static_cast<int>(priority);
-    fifo = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-  }
-  realtime::prefaultStack();
-  const long iterations = calibrate(work_us);
+  const bool memory_locked = loop::lockMemory().empty();
+  loop::RealtimeConfig realtime;
+  realtime.priority = static_cast<int>(priority);
+  const loop::RealtimeStatus status = loop::enterRealtime(realtime);
+  FixedWork work(calibrate(work_us));
+  loop::ControlLoop control_loop({rate_hz, busy_wait_us * 1e-6});
+  const std::atomic<bool> keep_running{true};
+  control_loop.run(work, keep_running, monotonicNow_s() + seconds);
 
-  static master::MicrosecondHistogram lateness, work;  // 80 kB each: not on the stack
-  master::PeriodicSchedule schedule(1.0 / rate_hz, busy_wait_us * 1e-6);
-  const double end_s = master::monotonicNow_s() + seconds;
-  std::uint64_t cycles = 0, late = 0;
-  while (true) {
-    const double deadline = schedule.waitNext();
-    const double start = master::monotonicNow_s();
-    if (start > end_s) break;
-    volatile double sink = fixedWork(iterations, start);
-    (void)sink;
-    work.add(master::monotonicNow_s() - start);
-    lateness.add(start - deadline);
-    if (start - deadline > 250e-6) ++late;
-    ++cycles;
-  }
-  const std::uint64_t deadlines = cycles + schedule.overruns();
-  std::printf(
-      "{\"rate_hz\": %g, \"seconds\": %g, \"sched_fifo\": %s, \"memory_locked\": %s, \"busy_wait_us\": %g, "
-      "\"deadlines\": %llu, \"skipped\": %llu, \"fraction_within_250us\": %.6f, \"lateness_p50_us\": %ld, "
-      "\"lateness_p99_us\": %ld, \"lateness_p999_us\": %ld, \"lateness_max_us\": %ld, \"work_us\": %g, "
-      "\"work_p50_us\": %ld, \"work_p99_us\": %ld, \"work_max_us\": %ld}\n",
-      rate_hz, seconds, fifo ? "true" : "false", locked.empty() ? "true" : "false", busy_wait_us,
-      static_cast<unsigned long long>(deadlines), static_cast<unsigned long long>(schedule.overruns()),
-      deadlines ? static_cast<double>(cycles - late) / static_cast<double>(deadlines) : 0.0,
-      lateness.percentile_us(0.5), lateness.percentile_us(0.99), lateness.percentile_us(0.999), lateness.max_us(),
-      work_us, work.percentile_us(0.5), work.percentile_us(0.99), work.max_us());
+  const loop::LoopStats& stats = control_loop.stats();
+  JsonObject json;
+  json.number("rate_hz", rate_hz)
+      .number("seconds", seconds)
+      .boolean("sched_fifo", status.sched_fifo)
+      .boolean("memory_locked", memory_locked)
+      .number("busy_wait_us", busy_wait_us)
+      .number("deadlines", static_cast<double>(stats.deadlines()))
+      .number("skipped", static_cast<double>(stats.skipped()))
+      .number("fraction_within_250us", stats.fractionWithin250us());
+  loop::addHistogram(json, "lateness", stats.lateness, loop::kWithP999 | loop::kWithMax);
+  json.number("work_us", work_us);
+  loop::addHistogram(json, "work", stats.work, loop::kWithMax);
+  std::printf("%s\n", json.line().c_str());
   return 0;
 }

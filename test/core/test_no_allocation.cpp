@@ -1,6 +1,6 @@
-// The limiter step must not touch the heap. glibc lets a program replace malloc & co.;
-// these count every call made while `g_counting` is set, in this process and its libraries.
+// The limiter step must not touch the heap (support/count_allocations.hpp counts the calls).
 #include "kiwi_controller/core/limiter.hpp"
+#include "support/count_allocations.hpp"
 #include "test_robots.hpp"
 
 #include <gtest/gtest.h>
@@ -10,43 +10,8 @@
 #include <functional>
 #include <vector>
 
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void __libc_free(void*);
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-extern "C" void* malloc(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_malloc(size);
-}
-extern "C" void* calloc(std::size_t count, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_calloc(count, size);
-}
-extern "C" void* realloc(void* ptr, std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) ++g_allocations;
-  return __libc_realloc(ptr, size);
-}
-extern "C" void free(void* ptr) { __libc_free(ptr); }
-
 using namespace kiwi_controller;
-
-namespace {
-
-long allocationsDuring(const std::function<void()>& work) {
-  g_allocations = 0;
-  g_counting = true;
-  work();
-  g_counting = false;
-  return g_allocations.load();
-}
-
-}  // namespace
+using kiwi_test::allocationsDuring;
 
 TEST(NoAllocation, TheHookSeesAllocations) {
   // The check can fail: a vector's growth is counted.

@@ -49,6 +49,14 @@ class JsonObject {
     return out + close_pad + "}";
   }
 
+  /// The object on one line, `{"a": 1, "b": true}` (a tool's one JSON line).
+  std::string line() const {
+    std::string out = "{";
+    for (std::size_t i = 0; i < fields_.size(); ++i)
+      out += (i ? ", \"" : "\"") + fields_[i].first + "\": " + fields_[i].second;
+    return out + "}";
+  }
+
   static std::string formatNumber(double value) {
     if (!std::isfinite(value)) return "null";
     char buffer[32];

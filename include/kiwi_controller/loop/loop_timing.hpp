@@ -1,6 +1,6 @@
-// Timing of the control loop, ROS-free: absolute-deadline periodic sleeping on
-// CLOCK_MONOTONIC and fixed-bin histograms (no allocation after construction) for the
-// loop's start lateness, its own work time and cmd_vel → CAN latency.
+// Timing of the control loop, ROS-free: a clock (CLOCK_MONOTONIC, or a test's own),
+// absolute-deadline periodic sleeping and fixed-bin histograms (no allocation after
+// construction) for the loop's start lateness, its work and cmd_vel → CAN latency.
 #pragma once
 
 #include <array>
@@ -10,13 +10,46 @@
 #include <ctime>
 
 namespace kiwi_controller {
-namespace master {
+namespace loop {
 
 /// Steady-clock seconds (CLOCK_MONOTONIC), the time base of the master and the node.
 inline double monotonicNow_s() {
   timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// What the schedule and the loop read time from and sleep on: the real monotonic clock,
+/// or a test's clock that moves only when told (deterministic lateness and stalls).
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual std::int64_t now_ns() = 0;
+  /// Returns at or after the absolute time `t_ns`.
+  virtual void sleepUntil_ns(std::int64_t t_ns) = 0;
+  double now_s() { return 1e-9 * static_cast<double>(now_ns()); }
+};
+
+class MonotonicClock final : public Clock {
+ public:
+  std::int64_t now_ns() override {
+    timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+  }
+  void sleepUntil_ns(std::int64_t t_ns) override {
+    timespec t;
+    t.tv_sec = static_cast<time_t>(t_ns / 1000000000);
+    t.tv_nsec = static_cast<long>(t_ns % 1000000000);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
+    }
+  }
+};
+
+/// The process's monotonic clock (stateless, shared).
+inline Clock& monotonicClock() {
+  static MonotonicClock clock;
+  return clock;
 }
 
 /// Counts samples in 1 µs bins up to kBins µs (the last bin collects everything above).
@@ -58,68 +91,57 @@ class MicrosecondHistogram {
   std::atomic<long> max_us_{0};
 };
 
-/// Absolute-deadline periodic wait on CLOCK_MONOTONIC. With spin_s > 0 it sleeps until
-/// `spin_s` before the deadline and then polls the clock until the deadline: the kernel's
-/// wake-up latency (timer slack, a busy core finishing its time slice) is absorbed by the
-/// spin instead of making the cycle late, at the price of that much CPU per period
-/// (100 µs at 1 kHz = 10 % of one core). A cycle that ends after the next deadline is an
-/// overrun; the missed deadlines are skipped, not made up in a burst.
+/// Absolute-deadline periodic wait. With spin_s > 0 it sleeps until `spin_s` before the
+/// deadline and then polls the clock until the deadline: the kernel's wake-up latency
+/// (timer slack, a busy core finishing its time slice) is absorbed by the spin instead of
+/// making the cycle late, at the price of that much CPU per period (100 µs at 1 kHz = 10 %
+/// of one core). A cycle that ends after the next deadline is an overrun; the missed
+/// deadlines are skipped, not made up in a burst.
 class PeriodicSchedule {
  public:
-  explicit PeriodicSchedule(double period_s, double spin_s = 0.0)
-      : period_ns_(static_cast<std::int64_t>(period_s * 1e9 + 0.5)),
-        spin_ns_(static_cast<std::int64_t>(spin_s * 1e9 + 0.5)) {
-    clock_gettime(CLOCK_MONOTONIC, &next_);
-    add(next_, period_ns_);
-  }
+  explicit PeriodicSchedule(double period_s, double spin_s = 0.0, Clock& clock = monotonicClock())
+      : clock_(clock),
+        period_ns_(static_cast<std::int64_t>(period_s * 1e9 + 0.5)),
+        spin_ns_(static_cast<std::int64_t>(spin_s * 1e9 + 0.5)),
+        next_ns_(clock.now_ns() + period_ns_) {}
 
   /// Waits for the next deadline; returns it in steady seconds.
   double waitNext() {
     if (spin_ns_ > 0) {
-      timespec wake = next_;
-      add(wake, -spin_ns_);
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, nullptr) == EINTR) {
+      clock_.sleepUntil_ns(next_ns_ - spin_ns_);
+      while (clock_.now_ns() < next_ns_) {
       }
-      timespec now;
-      do {
-        clock_gettime(CLOCK_MONOTONIC, &now);
-      } while (less(now, next_));
     } else {
-      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr) == EINTR) {
-      }
+      clock_.sleepUntil_ns(next_ns_);
     }
-    const double deadline = static_cast<double>(next_.tv_sec) + 1e-9 * static_cast<double>(next_.tv_nsec);
-    add(next_, period_ns_);
-    timespec now;
-    clock_gettime(CLOCK_MONOTONIC, &now);
-    while (less(next_, now)) {
-      add(next_, period_ns_);
+    const double deadline = 1e-9 * static_cast<double>(next_ns_);
+    next_ns_ += period_ns_;
+    const std::int64_t now = clock_.now_ns();
+    while (next_ns_ < now) {
+      next_ns_ += period_ns_;
       overruns_.fetch_add(1, std::memory_order_relaxed);
     }
     return deadline;
   }
+  /// Deadlines skipped so far (no cycle started for them).
   std::uint64_t overruns() const { return overruns_.load(std::memory_order_relaxed); }
 
  private:
-  static void add(timespec& t, std::int64_t ns) {
-    std::int64_t total = static_cast<std::int64_t>(t.tv_nsec) + ns;
-    std::int64_t sec = total / 1000000000;
-    total %= 1000000000;
-    if (total < 0) {
-      total += 1000000000;
-      --sec;
-    }
-    t.tv_sec += sec;
-    t.tv_nsec = static_cast<long>(total);
-  }
-  static bool less(const timespec& a, const timespec& b) {
-    return a.tv_sec < b.tv_sec || (a.tv_sec == b.tv_sec && a.tv_nsec < b.tv_nsec);
-  }
+  Clock& clock_;
   std::int64_t period_ns_;
   std::int64_t spin_ns_;
-  timespec next_;
+  std::int64_t next_ns_;
   std::atomic<std::uint64_t> overruns_{0};
 };
 
+}  // namespace loop
+
+// The master, the simulator and their tests pace themselves with these under the master's
+// name; they are the loop's.
+namespace master {
+using loop::MicrosecondHistogram;
+using loop::monotonicNow_s;
+using loop::PeriodicSchedule;
 }  // namespace master
+
 }  // namespace kiwi_controller
