@@ -1,6 +1,7 @@
 <!-- kiwi_controller_node on a robot (docs/node.md).
      roslaunch kiwi_controller kiwi_controller.launch [config:=ROBOT.yaml] [can_interface:=can0]
                                                       [node_config:=NODE.yaml] [urdf:=ROBOT.urdf]
+                                                      [control_rate_hz:=100]
      With urdf:= set, robot_description is loaded from it and gives the wheel layout, mass,
      inertia and CoG; values in `config` override it, and robot_state_publisher draws the wheels. -->
 <launch>
@@ -8,7 +9,7 @@
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
   <arg name="can_interface" default="can0"/>
   <arg name="urdf" default=""/>
-  <arg name="control_rate" default="100.0"/>
+  <arg name="control_rate_hz" default="100.0"/>
 
   <param if="$(eval urdf != '')" name="robot_description" textfile="$(arg urdf)"/>
 
@@ -16,7 +17,7 @@
     <rosparam command="load" file="$(arg node_config)"/>
     <rosparam command="load" file="$(arg config)"/>  <!-- ~robot, overrides node_config's -->
     <param name="can_interface" value="$(arg can_interface)"/>
-    <param name="control_rate" value="$(arg control_rate)"/>
+    <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
   </node>
   <!-- With a URDF: the wheels' frames from the node's joint_states (Debian: ros-robot-state-publisher). -->
   <node if="$(eval urdf != '')" pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>

@@ -1,6 +1,6 @@
 <!-- The simulated Ethon and kiwi_controller_node on the userspace CAN bus (docs/node.md).
      roslaunch kiwi_controller sim.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
-                                          [rviz:=false] [control_rate:=100]
+                                          [rviz:=false] [control_rate_hz:=100]
                                           [publish_clock:=false] [real_time_factor:=1.0]
      Also starts robot_state_publisher (Debian: ros-robot-state-publisher) for the wheels' TF,
      and with rviz:=true rviz on config/kiwi.rviz (robot, odom, ground truth, phase spaces).
@@ -12,7 +12,7 @@
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
   <arg name="urdf" default="$(find kiwi_controller)/config/ethon.urdf"/>
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
-  <arg name="control_rate" default="100.0"/>
+  <arg name="control_rate_hz" default="100.0"/>
   <arg name="rviz" default="false"/>
   <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
   <arg name="real_time_factor" default="1.0"/>
@@ -29,7 +29,7 @@
   <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">
     <rosparam command="load" file="$(arg node_config)"/>
     <param name="can_interface" value="$(arg can_interface)"/>
-    <param name="control_rate" value="$(arg control_rate)"/>
+    <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
   </node>
 
   <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->

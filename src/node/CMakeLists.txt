@@ -11,11 +11,22 @@ target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master ${KIWI
   ${KIWI_CONSOLE_BRIDGE_LIBRARY} ${catkin_LIBRARIES})
 add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 
+# The cycle the loop runs (ROS-free): command → DriveController → snapshot.
+add_library(kiwi_node_cycle drive_cycle.cpp)
+target_link_libraries(kiwi_node_cycle PUBLIC kiwi_master kiwi_loop)
+
+# Snapshot → messages and diagnostic statuses, as functions (no ROS master needed).
+add_library(kiwi_node_messages messages.cpp diagnostics.cpp)
+target_include_directories(kiwi_node_messages PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(kiwi_node_messages PUBLIC kiwi_node_cycle ${catkin_LIBRARIES})
+add_dependencies(kiwi_node_messages ${PROJECT_NAME}_generate_messages_cpp)
+
+# The node: ROS wiring of the pieces above.
 add_executable(kiwi_controller_node kiwi_controller_node.cpp)
-target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_master kiwi_phase_space_markers ${catkin_LIBRARIES})
+target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_phase_space_markers ${catkin_LIBRARIES})
 add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp)
 
-install(TARGETS kiwi_node_params kiwi_controller_node
+install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_messages kiwi_controller_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

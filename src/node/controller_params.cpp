@@ -9,8 +9,6 @@
 
 #include <cctype>
 #include <cmath>
-#include <functional>
-#include <set>
 #include <sstream>
 
 namespace kiwi_controller {
@@ -24,34 +22,31 @@ std::string format(double v) {
 }
 
 // Reads parameters one by one; each problem becomes its own line, the defaults are noted.
+// Only types and list lengths are checked here; the ranges are the structs' validate().
 class ParamReader {
  public:
   ParamReader(const ros::NodeHandle& pnh, NodeParamsResult& result) : pnh_(pnh), result_(result) {}
 
   std::string name(const std::string& key) const { return pnh_.resolveName(key); }
 
-  /// A number; `check` returns an empty string when the value is acceptable, else why not.
-  void number(const std::string& key, double& value, const std::string& unit,
-              const std::function<std::string(double)>& check) {
+  void number(const std::string& key, double& value, const std::string& unit) {
     XmlRpc::XmlRpcValue v;
-    if (!pnh_.getParam(key, v)) {
-      log(key, format(value) + unit + " (default)");
-      return;
-    }
+    if (!pnh_.getParam(key, v)) return log(key, format(value) + unit + " (default)");
     double parsed;
-    if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) {
-      parsed = static_cast<int>(v);
-    } else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) {
-      parsed = static_cast<double>(v);
-    } else {
-      fail(key, "expected a number");
-      return;
-    }
-    if (!std::isfinite(parsed)) return fail(key, "must be finite (got " + format(parsed) + ")");
-    const std::string why = check(parsed);
-    if (!why.empty()) return fail(key, why + " (got " + format(parsed) + ")");
+    if (!toNumber(v, parsed)) return fail(key, "expected a number");
     value = parsed;
     log(key, format(value) + unit);
+  }
+
+  /// An integer within [low, high], the range of the field's type.
+  void integer(const std::string& key, int& value, const std::string& unit, int low, int high) {
+    XmlRpc::XmlRpcValue v;
+    if (!pnh_.getParam(key, v)) return log(key, std::to_string(value) + unit + " (default)");
+    double parsed;
+    if (!toNumber(v, parsed) || parsed != std::floor(parsed) || parsed < low || parsed > high)
+      return fail(key, "expected an integer");
+    value = static_cast<int>(parsed);
+    log(key, std::to_string(value) + unit);
   }
 
   void text(const std::string& key, std::string& value, bool allow_empty = false) {
@@ -78,9 +73,9 @@ class ParamReader {
     log(key, value ? "true" : "false");
   }
 
-  /// A list of numbers, each checked.
-  bool numbers(const std::string& key, std::vector<double>& values, std::size_t min_size, std::size_t max_size,
-               const std::function<std::string(double)>& check) {
+  /// A list of exactly `size` numbers; `values` keeps its defaults when the parameter is not
+  /// set. False when set but not such a list (the failure is recorded).
+  bool numbers(const std::string& key, std::vector<double>& values, std::size_t size) {
     XmlRpc::XmlRpcValue v;
     if (!pnh_.getParam(key, v)) {
       log(key, list(values) + " (default)");
@@ -90,28 +85,16 @@ class ParamReader {
       fail(key, "expected a list of numbers");
       return false;
     }
-    if (static_cast<std::size_t>(v.size()) < min_size || static_cast<std::size_t>(v.size()) > max_size) {
-      fail(key, "expected " + (min_size == max_size ? std::to_string(min_size)
-                                                    : std::to_string(min_size) + ".." + std::to_string(max_size)) +
-                    " entries (got " + std::to_string(v.size()) + ")");
+    if (static_cast<std::size_t>(v.size()) != size) {
+      fail(key, "expected " + std::to_string(size) + " entries (got " + std::to_string(v.size()) + ")");
       return false;
     }
-    std::vector<double> parsed;
-    for (int i = 0; i < v.size(); ++i) {
-      double x;
-      if (v[i].getType() == XmlRpc::XmlRpcValue::TypeInt) x = static_cast<int>(v[i]);
-      else if (v[i].getType() == XmlRpc::XmlRpcValue::TypeDouble) x = static_cast<double>(v[i]);
-      else {
+    std::vector<double> parsed(size);
+    for (int i = 0; i < v.size(); ++i)
+      if (!toNumber(v[i], parsed[i])) {
         fail(key, "entry " + std::to_string(i) + " is not a number");
         return false;
       }
-      const std::string why = std::isfinite(x) ? check(x) : "must be finite";
-      if (!why.empty()) {
-        fail(key, "entry " + std::to_string(i) + " " + why + " (got " + format(x) + ")");
-        return false;
-      }
-      parsed.push_back(x);
-    }
     values = parsed;
     log(key, list(values));
     return true;
@@ -137,9 +120,22 @@ class ParamReader {
     log(key, "[" + joined + "]");
   }
 
+  /// A parameter under a name from before the units were in the names: refused, so that a
+  /// launch file setting it does not silently run on the default.
+  void renamed(const std::string& old_key, const std::string& new_key) {
+    if (pnh_.hasParam(old_key))
+      fail(old_key, "renamed to " + name(new_key) + " (the unit is in the name now); set that instead");
+  }
+
   void fail(const std::string& key, const std::string& why) { result_.errors.push_back(name(key) + ": " + why); }
 
  private:
+  static bool toNumber(XmlRpc::XmlRpcValue& v, double& out) {
+    if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) out = static_cast<int>(v);
+    else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) out = static_cast<double>(v);
+    else return false;
+    return true;
+  }
   void log(const std::string& key, const std::string& value) { result_.log_lines.push_back(name(key) + " = " + value); }
   static std::string list(const std::vector<double>& values) {
     std::string out = "[";
@@ -150,16 +146,10 @@ class ParamReader {
   NodeParamsResult& result_;
 };
 
-std::function<std::string(double)> positive() {
-  return [](double v) { return v > 0 ? std::string() : std::string("must be > 0"); };
-}
-std::function<std::string(double)> atLeast(double lo) {
-  return [lo](double v) { return v >= lo ? std::string() : "must be >= " + format(lo); };
-}
-std::function<std::string(double)> within(double lo, double hi) {
-  return [lo, hi](double v) {
-    return v >= lo && v <= hi ? std::string() : "must be within " + format(lo) + ".." + format(hi);
-  };
+// "must be within 0.1..1000 Hz (got 0)" unless low ≤ value ≤ high.
+std::string within(const std::string& key, double value, double low, double high, const std::string& unit) {
+  if (std::isfinite(value) && value >= low && value <= high) return {};
+  return key + ": must be within " + format(low) + ".." + format(high) + unit + " (got " + format(value) + ")";
 }
 
 }  // namespace
@@ -168,61 +158,101 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   NodeParamsResult result;
   NodeParams& p = result.params;
   ParamReader in(pnh, result);
-  in.number("control_rate", p.drive.control_rate_hz, " Hz", within(1.0, 2000.0));
-  in.number("cmd_vel_timeout", p.drive.cmd_vel_timeout_s, " s", positive());
-  if (result.ok() && p.drive.cmd_vel_timeout_s < 2.0 / p.drive.control_rate_hz)
-    in.fail("cmd_vel_timeout", "must be at least two control periods (" + format(2.0 / p.drive.control_rate_hz) +
-                                   " s at control_rate " + format(p.drive.control_rate_hz) + " Hz)");
-  in.number("absurd_command_factor", p.drive.absurd_command_factor, "", atLeast(1.0));
-  in.number("tracking_tolerance", p.drive.tracking_tolerance_mps, " m/s", atLeast(0.0));
+  static const char* const kRenamed[][2] = {
+      {"control_rate", "control_rate_hz"},         {"cmd_vel_timeout", "cmd_vel_timeout_s"},
+      {"tracking_tolerance", "tracking_tolerance_mps"}, {"heartbeat_timeout", "heartbeat_timeout_s"},
+      {"fault_reset_retry", "fault_reset_retry_s"}, {"publish_rate", "publish_rate_hz"},
+      {"limits_publish_rate", "limits_publish_rate_hz"}, {"phase_space_rate", "phase_space_rate_hz"},
+  };
+  for (const auto& r : kRenamed) in.renamed(r[0], r[1]);
+  in.number("control_rate_hz", p.drive.control_rate_hz, " Hz");
+  in.number("cmd_vel_timeout_s", p.drive.cmd_vel_timeout_s, " s");
+  in.number("absurd_command_factor", p.drive.absurd_command_factor, "");
+  in.number("tracking_tolerance_mps", p.drive.tracking_tolerance_mps, " m/s");
   in.text("can_interface", p.can_interface);
-  std::vector<double> ids(p.node_ids.begin(), p.node_ids.end());
-  if (in.numbers("node_ids", ids, 3, 3, [](double v) {
-        return v == std::floor(v) && v >= 1 && v <= 127 ? std::string() : std::string("must be an integer 1..127");
-      })) {
-    std::set<double> unique(ids.begin(), ids.end());
-    if (unique.size() != ids.size()) in.fail("node_ids", "must be distinct");
-    else p.node_ids.assign(ids.begin(), ids.end());
+  // The master's per-wheel fields, read as the node's lists.
+  master::MasterConfig& m = p.master;
+  std::vector<double> ids(m.node_ids.begin(), m.node_ids.end());
+  if (in.numbers("node_ids", ids, 3)) {
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      if (ids[i] != std::floor(ids[i]) || ids[i] < 0 || ids[i] > 255)  // the field is a byte
+        in.fail("node_ids", "entry " + std::to_string(i) + " is not a node id byte (got " + format(ids[i]) + ")");
+    if (result.ok()) m.node_ids.assign(ids.begin(), ids.end());
   }
-  in.number("heartbeat_timeout", p.heartbeat_timeout_s, " s", within(0.01, 10.0));
-  in.number("fault_reset_retry", p.fault_reset_retry_s, " s", within(0.01, 10.0));
-  in.number("encoder_counts_per_rev", p.encoder_counts_per_rev, "", [](double v) {
-    return v == std::floor(v) && v >= 1 ? std::string() : std::string("must be an integer >= 1");
-  });
-  in.numbers("motor_direction", p.motor_direction, 3, 3,
-             [](double v) { return v == 1 || v == -1 ? std::string() : std::string("must be +1 or -1"); });
-  in.number("publish_rate", p.publish_rate_hz, " Hz", within(0.1, 1000.0));
-  in.number("limits_publish_rate", p.limits_publish_rate_hz, " Hz (0 = every cycle)", within(0.0, 2000.0));
+  m.scaling.resize(m.node_ids.size());
+  in.number("heartbeat_timeout_s", m.heartbeat_timeout_s, " s");
+  in.number("fault_reset_retry_s", m.fault_reset_retry_s, " s");
+  double counts = m.scaling[0].encoder_counts_per_rev;
+  in.number("encoder_counts_per_rev", counts, "");
+  std::vector<double> direction;
+  for (const auto& s : m.scaling) direction.push_back(s.direction);
+  in.numbers("motor_direction", direction, m.scaling.size());
+  for (std::size_t i = 0; i < m.scaling.size(); ++i) {
+    m.scaling[i].encoder_counts_per_rev = counts;
+    m.scaling[i].direction = direction[i];
+  }
+  in.number("publish_rate_hz", p.publish_rate_hz, " Hz");
+  in.number("limits_publish_rate_hz", p.limits_publish_rate_hz, " Hz (0 = every cycle)");
   in.text("odom_frame", p.odom_frame);
   in.text("base_frame", p.base_frame);
   in.boolean("publish_tf", p.publish_tf);
   std::vector<double> pose(p.pose_covariance_diagonal.begin(), p.pose_covariance_diagonal.end());
-  if (in.numbers("pose_covariance_diagonal", pose, 6, 6, atLeast(0.0)))
-    std::copy(pose.begin(), pose.end(), p.pose_covariance_diagonal.begin());
+  if (in.numbers("pose_covariance_diagonal", pose, 6)) std::copy(pose.begin(), pose.end(), p.pose_covariance_diagonal.begin());
   std::vector<double> twist(p.twist_covariance_diagonal.begin(), p.twist_covariance_diagonal.end());
-  if (in.numbers("twist_covariance_diagonal", twist, 6, 6, atLeast(0.0)))
+  if (in.numbers("twist_covariance_diagonal", twist, 6))
     std::copy(twist.begin(), twist.end(), p.twist_covariance_diagonal.begin());
-  double priority = p.realtime_priority;
-  in.number("realtime_priority", priority, " (SCHED_FIFO, 0 = normal scheduling)", [](double v) {
-    return v == std::floor(v) && v >= 0 && v <= 99 ? std::string() : std::string("must be an integer 0..99");
-  });
-  p.realtime_priority = static_cast<int>(priority);
+  in.integer("realtime_priority", p.realtime_priority, " (SCHED_FIFO, 0 = normal scheduling)", -1000000, 1000000);
   in.boolean("lock_memory", p.lock_memory);
-  double cpu = p.loop_cpu;
-  in.number("loop_cpu", cpu, " (-1 = any CPU)", [](double v) {
-    return v == std::floor(v) && v >= -1 && v < CPU_SETSIZE ? std::string() : std::string("must be an integer -1..1023");
-  });
-  p.loop_cpu = static_cast<int>(cpu);
-  double busy_wait_us = p.busy_wait_s * 1e6;
-  in.number("busy_wait_us", busy_wait_us, " us", within(0.0, 1000.0));
-  p.busy_wait_s = busy_wait_us * 1e-6;
-  if (result.ok() && p.busy_wait_s >= 1.0 / p.drive.control_rate_hz)
-    in.fail("busy_wait_us", "must be shorter than one control period (" + format(1e6 / p.drive.control_rate_hz) + " us)");
-  in.number("phase_space_rate", p.phase_space_rate_hz, " Hz (0 = off)", within(0.0, 100.0));
+  in.integer("loop_cpu", p.loop_cpu, " (-1 = any CPU)", -1000000, 1000000);
+  in.number("busy_wait_us", p.busy_wait_us, " us");
+  in.number("phase_space_rate_hz", p.phase_space_rate_hz, " Hz (0 = off)");
   in.strings("wheel_joints", p.wheel_joints);
-  if (p.wheel_joints.size() != 3) in.fail("wheel_joints", "expected 3 names (a kiwi robot)");
   in.text("timing_report_path", p.timing_report_path, true);
   return result;
+}
+
+std::vector<std::string> validate(const NodeParams& p) {
+  std::vector<std::string> errors;
+  auto check = [&errors](const std::string& error) {
+    if (!error.empty()) errors.push_back(error);
+  };
+  const std::string drive = master::validate(p.drive);
+  check(drive);
+  check(within("publish_rate_hz", p.publish_rate_hz, 0.1, 1000.0, " Hz"));
+  check(within("limits_publish_rate_hz", p.limits_publish_rate_hz, 0.0, 2000.0, " Hz"));
+  for (int i = 0; i < 6; ++i) {
+    const double pose = p.pose_covariance_diagonal[i], twist = p.twist_covariance_diagonal[i];
+    if (!(std::isfinite(pose) && pose >= 0.0))
+      errors.push_back("pose_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + format(pose) + ")");
+    if (!(std::isfinite(twist) && twist >= 0.0))
+      errors.push_back("twist_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + format(twist) + ")");
+  }
+  check(within("realtime_priority", p.realtime_priority, 0, 99, " (SCHED_FIFO)"));
+  check(within("loop_cpu", p.loop_cpu, -1, CPU_SETSIZE - 1, ""));
+  const std::string busy_wait = within("busy_wait_us", p.busy_wait_us, 0.0, 1000.0, " us");
+  check(busy_wait);
+  if (busy_wait.empty() && drive.empty() && p.busy_wait_us >= 1e6 / p.drive.control_rate_hz)
+    errors.push_back("busy_wait_us: must be shorter than one control period (" + format(1e6 / p.drive.control_rate_hz) +
+                     " us) (got " + format(p.busy_wait_us) + ")");
+  check(within("phase_space_rate_hz", p.phase_space_rate_hz, 0.0, 100.0, " Hz"));
+  if (p.wheel_joints.size() != 3)
+    errors.push_back("wheel_joints: expected 3 names, a kiwi robot's (got " + std::to_string(p.wheel_joints.size()) + ")");
+  return errors;
+}
+
+std::string validateMaster(const master::MasterConfig& config) {
+  const std::string error = master::validate(config);
+  // "scaling[i].<field>": the node sets encoder counts for every wheel at once and the
+  // direction per wheel.
+  const std::string prefix = "scaling[";
+  if (error.compare(0, prefix.size(), prefix) != 0) return error;
+  const std::size_t close = error.find("].");
+  const std::string index = error.substr(prefix.size(), close - prefix.size());
+  const std::size_t colon = error.find(':');
+  const std::string field = error.substr(close + 2, colon - close - 2);
+  if (field == "encoder_counts_per_rev") return "encoder_counts_per_rev" + error.substr(colon);
+  if (field == "direction") return "motor_direction[" + index + "]" + error.substr(colon);
+  return error;  // radius and gear ratio: the robot's, validated with the robot
 }
 
 namespace {
@@ -320,18 +350,11 @@ RobotParamsResult loadRobotParams(const ros::NodeHandle& nh, const ros::NodeHand
 }
 
 master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams& robot) {
-  master::MasterConfig c;
-  c.node_ids = node.node_ids;
-  for (std::size_t i = 0; i < node.node_ids.size(); ++i) {
-    master::WheelScaling s;
-    s.wheel_radius_m = i < robot.wheels.size() ? robot.wheels[i].radius_m : 0.0;
-    s.gear_ratio = robot.motor.gear_ratio;
-    s.encoder_counts_per_rev = node.encoder_counts_per_rev;
-    s.direction = node.motor_direction[i];
-    c.scaling.push_back(s);
+  master::MasterConfig c = node.master;
+  for (std::size_t i = 0; i < c.scaling.size(); ++i) {
+    c.scaling[i].wheel_radius_m = i < robot.wheels.size() ? robot.wheels[i].radius_m : 0.0;
+    c.scaling[i].gear_ratio = robot.motor.gear_ratio;
   }
-  c.heartbeat_timeout_s = node.heartbeat_timeout_s;
-  c.fault_reset_retry_s = node.fault_reset_retry_s;
   // Feedback is stale after five control periods (at least 20 ms).
   c.feedback_timeout_s = std::max(0.02, 5.0 / node.drive.control_rate_hz);
   return c;

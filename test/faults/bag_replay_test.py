@@ -51,7 +51,7 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
 NODE = '/kiwi_controller'
-TIMEOUT_S = 0.5            # the node's cmd_vel_timeout (config/controller.yaml default)
+TIMEOUT_S = 0.5            # the node's cmd_vel_timeout_s (config/controller.yaml default)
 STOP_MARGIN_M = 0.03       # velocity-loop lag (~30 ms) + one control period at <= 1 m/s, as the gtests
 FAULT_STOP_FACTOR = 3.0    # one wheel unpowered: measured up to 2.46 x the core's distance (test_fault_reactions)
 REST_SPEED_MPS = 5e-3      # "at rest" on ground truth

@@ -12,6 +12,7 @@
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
+#include "support/ethon_model.hpp"
 
 #include <gtest/gtest.h>
 
@@ -25,15 +26,7 @@ namespace kiwi_faults {
 
 using namespace kiwi_controller;
 
-inline RobotModel ethonModel() {
-  FlatConfig flat;
-  EXPECT_EQ(loadYamlFlatConfig(std::string(KIWI_SOURCE_DIR) + "/config/ethon.yaml", flat), "");
-  const RobotConfigResult parsed = parseRobotConfig(flat);
-  EXPECT_TRUE(parsed.ok()) << parsed.error;
-  const RobotModelResult built = buildRobotModel(parsed.params);
-  EXPECT_TRUE(built.ok()) << built.error;
-  return built.model;
-}
+using kiwi_test::ethonModel;
 
 inline sim::SimParams simParams() {
   FlatConfig flat;

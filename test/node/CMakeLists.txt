@@ -1,3 +1,15 @@
+# Without a roscore: the node's range checks, its messages and its diagnostics as functions.
+catkin_add_gtest(kiwi_node_validate_test test_validate.cpp)
+target_link_libraries(kiwi_node_validate_test kiwi_node_params kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_node_validate_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+catkin_add_gtest(kiwi_node_messages_test test_messages.cpp)
+target_link_libraries(kiwi_node_messages_test kiwi_node_messages kiwi_node_params kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_node_messages_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+catkin_add_gtest(kiwi_node_diagnostics_test test_diagnostics.cpp)
+target_link_libraries(kiwi_node_diagnostics_test kiwi_node_messages GTest::gtest_main)
+
 # Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
 add_rostest_gtest(kiwi_node_params_test params.test test_params.cpp)
 target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_robot_yaml)

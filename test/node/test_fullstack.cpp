@@ -35,7 +35,7 @@ using namespace kiwi_controller;
 
 namespace {
 
-constexpr double kControlPeriod_s = 0.01;  // fullstack.test: control_rate 100 Hz
+constexpr double kControlPeriod_s = 0.01;  // fullstack.test: control_rate_hz 100
 
 struct Stamped {
   double stamp_s;  // header stamp (ROS time = wall time here)
@@ -188,7 +188,7 @@ struct Fixture : ::testing::Test {
     spinner->start();
     // The node's parameters and robot, read the way the node reads them.
     const ros::NodeHandle node_ns("/kiwi_controller");
-    ASSERT_TRUE(waitFor(20.0, [&] { return node_ns.hasParam("control_rate"); }));
+    ASSERT_TRUE(waitFor(20.0, [&] { return node_ns.hasParam("control_rate_hz"); }));
     const NodeParamsResult node = loadNodeParams(node_ns);
     ASSERT_TRUE(node.ok()) << node.errors.front();
     const RobotParamsResult robot = loadRobotParams(nh, node_ns, node.params.wheel_joints, node.params.base_frame);
@@ -374,7 +374,7 @@ TEST_F(Fixture, FeasibleCommandGivesTheCoreLimitersReferencesOnTheBus) {
 
 // A request beyond the rated wheel speed (3 m/s; absurd only beyond 11.5 m/s): no reference
 // on the bus exceeds max_wheel_speed, and the steady references sit on that boundary. Then
-// cmd_vel stops: the node stops after cmd_vel_timeout, braking as the core predicts.
+// cmd_vel stops: the node stops after cmd_vel_timeout_s, braking as the core predicts.
 TEST_F(Fixture, FastCommandIsLimitedToTheWheelSpeedAndTimeoutBrakesAsPredicted) {
   const double start_s = ros::WallTime::now().toSec();
   stream->set(3.0, 0.0, 0.0);
@@ -488,7 +488,7 @@ TEST_F(Fixture, NonFiniteCommandsAreRejectedAndTheLastGoodCommandHolds) {
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const double bad_values[][3] = {{nan, 0, 0}, {0, inf, 0}, {0, 0, -inf}, {nan, nan, nan}, {inf, -inf, inf}};
   const double bad_start_s = ros::WallTime::now().toSec();
-  // 5 kinds × 3 messages at 50 Hz ≈ 0.3 s of nothing but bad commands (< cmd_vel_timeout).
+  // 5 kinds × 3 messages at 50 Hz ≈ 0.3 s of nothing but bad commands (< cmd_vel_timeout_s).
   for (const auto& b : bad_values) {
     geometry_msgs::Twist t;
     t.linear.x = b[0];
@@ -532,7 +532,7 @@ TEST_F(Fixture, NonFiniteCommandsAreRejectedAndTheLastGoodCommandHolds) {
 
 // joint_states for the URDF's wheel joints (encoder angles), robot_state_publisher's wheel
 // frames, and kiwi_controller/phase_space: in base_link, all nine namespaces, at
-// phase_space_rate (5 Hz) while subscribed, and not built at all without a subscriber.
+// phase_space_rate_hz (5) while subscribed, and not built at all without a subscriber.
 TEST_F(Fixture, JointStatesWheelFramesAndPhaseSpaceMarkers) {
   ASSERT_TRUE(waitFor(5.0, [] {
     std::lock_guard<std::mutex> l(g_mutex);

@@ -234,16 +234,16 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
   two[0] = 1;
   two[1] = 2;
   const std::vector<Case> cases = {
-      {"control_rate", XmlRpc::XmlRpcValue(0.0), "control_rate: must be within 1..2000 (got 0)"},
-      {"control_rate", XmlRpc::XmlRpcValue(std::string("fast")), "control_rate: expected a number"},
-      {"cmd_vel_timeout", XmlRpc::XmlRpcValue(-0.5), "cmd_vel_timeout: must be > 0 (got -0.5)"},
-      {"cmd_vel_timeout", XmlRpc::XmlRpcValue(0.001),
-       "cmd_vel_timeout: must be at least two control periods (0.02 s at control_rate 100 Hz)"},
-      {"node_ids", dup, "node_ids: must be distinct"},
+      {"control_rate_hz", XmlRpc::XmlRpcValue(0.0), "control_rate_hz: must be within 1..2000 Hz (got 0)"},
+      {"control_rate_hz", XmlRpc::XmlRpcValue(std::string("fast")), "control_rate_hz: expected a number"},
+      {"cmd_vel_timeout_s", XmlRpc::XmlRpcValue(-0.5), "cmd_vel_timeout_s: must be > 0 s (got -0.5)"},
+      {"cmd_vel_timeout_s", XmlRpc::XmlRpcValue(0.001),
+       "cmd_vel_timeout_s: must be at least two control periods (0.02 s at control_rate_hz 100) (got 0.001)"},
+      {"node_ids", dup, "node_ids[1]: 1 used twice"},
       {"node_ids", two, "node_ids: expected 3 entries (got 2)"},
-      {"heartbeat_timeout", XmlRpc::XmlRpcValue(0.0), "heartbeat_timeout: must be within 0.01..10 (got 0)"},
+      {"heartbeat_timeout_s", XmlRpc::XmlRpcValue(0.0), "heartbeat_timeout_s: must be within 0.01..10 s (got 0)"},
       {"encoder_counts_per_rev", XmlRpc::XmlRpcValue(0.5), "encoder_counts_per_rev: must be an integer >= 1 (got 0.5)"},
-      {"publish_rate", XmlRpc::XmlRpcValue(0.0), "publish_rate: must be within 0.1..1000 (got 0)"},
+      {"publish_rate_hz", XmlRpc::XmlRpcValue(0.0), "publish_rate_hz: must be within 0.1..1000 Hz (got 0)"},
       {"absurd_command_factor", XmlRpc::XmlRpcValue(0.5), "absurd_command_factor: must be >= 1 (got 0.5)"},
       {"can_interface", XmlRpc::XmlRpcValue(std::string("can0")), "can_interface: "},
   };
@@ -251,13 +251,32 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
   for (const auto& c : cases) expectRefusedWithOneLine("bad_node_" + std::to_string(k++), c.key, c.value, c.expected);
   // Two bad parameters: two lines, one each.
   loadEthon("/bad_node_two");
-  ros::param::set("/bad_node_two/control_rate", -5.0);
-  ros::param::set("/bad_node_two/publish_rate", -5.0);
+  ros::param::set("/bad_node_two/control_rate_hz", -5.0);
+  ros::param::set("/bad_node_two/publish_rate_hz", -5.0);
   const NodeRun r = runNode("bad_node_two");
   EXPECT_EQ(r.exit_code, 2);
   ASSERT_EQ(r.stderr_lines.size(), 2u);
-  EXPECT_EQ(r.stderr_lines[0], "kiwi_controller_node: /bad_node_two/control_rate: must be within 1..2000 (got -5)");
-  EXPECT_EQ(r.stderr_lines[1], "kiwi_controller_node: /bad_node_two/publish_rate: must be within 0.1..1000 (got -5)");
+  EXPECT_EQ(r.stderr_lines[0], "kiwi_controller_node: /bad_node_two/control_rate_hz: must be within 1..2000 Hz (got -5)");
+  EXPECT_EQ(r.stderr_lines[1], "kiwi_controller_node: /bad_node_two/publish_rate_hz: must be within 0.1..1000 Hz (got -5)");
+}
+
+TEST(NodeStartup, AParameterUnderItsOldNameIsRefusedWithTheNewName) {
+  ros::param::del("/robot_description");
+  // An old launch file must not run on the default in silence: each old name, set to a
+  // value that would be valid, refuses the start with one line naming both.
+  const std::vector<std::pair<std::string, std::string>> renamed = {
+      {"control_rate", "control_rate_hz"},         {"cmd_vel_timeout", "cmd_vel_timeout_s"},
+      {"tracking_tolerance", "tracking_tolerance_mps"}, {"heartbeat_timeout", "heartbeat_timeout_s"},
+      {"fault_reset_retry", "fault_reset_retry_s"}, {"publish_rate", "publish_rate_hz"},
+      {"limits_publish_rate", "limits_publish_rate_hz"}, {"phase_space_rate", "phase_space_rate_hz"},
+  };
+  int k = 0;
+  for (const auto& r : renamed) {
+    const std::string name = "old_name_" + std::to_string(k++);
+    expectRefusedWithOneLine(name, r.first, XmlRpc::XmlRpcValue(0.2),
+                             r.first + ": renamed to /" + name + "/" + r.second +
+                                 " (the unit is in the name now); set that instead");
+  }
 }
 
 int main(int argc, char** argv) {

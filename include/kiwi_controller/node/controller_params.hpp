@@ -16,14 +16,16 @@
 
 namespace kiwi_controller {
 
+/// The node's parameters. Each field's name is its ROS parameter's (`~control_rate_hz`);
+/// the master's and the drive controller's are their own structs, defaults included.
 struct NodeParams {
-  master::DriveControllerConfig drive;         ///< control_rate, cmd_vel_timeout, …
+  /// control_rate_hz, cmd_vel_timeout_s, absurd_command_factor, tracking_tolerance_mps
+  master::DriveControllerConfig drive;
+  /// node_ids, heartbeat_timeout_s, fault_reset_retry_s; per wheel the parameters
+  /// encoder_counts_per_rev and motor_direction (scaling[i]). The robot's wheel radius and
+  /// gear ratio are added by makeMasterConfig.
+  master::MasterConfig master;
   std::string can_interface = "can0";
-  std::vector<std::uint8_t> node_ids = {1, 2, 3};
-  double heartbeat_timeout_s = 0.3;
-  double fault_reset_retry_s = 0.2;
-  double encoder_counts_per_rev = 4096;
-  std::vector<double> motor_direction = {1, 1, 1};
   double publish_rate_hz = 50.0;               ///< odom, tf, wheel_states
   double limits_publish_rate_hz = 50.0;        ///< 0 = every control cycle
   std::string odom_frame = "odom";
@@ -34,7 +36,7 @@ struct NodeParams {
   int realtime_priority = 0;                   ///< SCHED_FIFO priority of the loop; 0 = none
   bool lock_memory = true;                     ///< mlockall(MCL_CURRENT | MCL_FUTURE) at start-up
   int loop_cpu = -1;                           ///< pin the control loop to this CPU; -1 = any
-  double busy_wait_s = 0.0;                    ///< spin this long before each deadline (busy_wait_us)
+  double busy_wait_us = 0.0;                   ///< spin this long before each deadline
   double phase_space_rate_hz = 5.0;            ///< kiwi_controller/phase_space (only while subscribed); 0 = off
   std::vector<std::string> wheel_joints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
   std::string timing_report_path;              ///< written at shutdown when set
@@ -43,12 +45,24 @@ struct NodeParams {
 struct NodeParamsResult {
   NodeParams params;
   std::vector<std::string> errors;     ///< one line per bad parameter
-  std::vector<std::string> log_lines;  ///< "control_rate = 100 Hz (default)", for the start-up log
+  std::vector<std::string> log_lines;  ///< "control_rate_hz = 100 Hz (default)", for the start-up log
   bool ok() const { return errors.empty(); }
 };
 
-/// Reads every node parameter from the private handle `pnh`.
+/// Reads every node parameter from the private handle `pnh`: types and list lengths are
+/// checked here, ranges by validate(). A parameter set under its name from before the units
+/// were in the names (`control_rate`) is refused with its new name.
 NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh);
+
+/// The range checks, each in one place: the drive controller's (master::validate), then the
+/// node's own fields. One line per bad parameter, "control_rate_hz: must be …" (the
+/// parameter's name without the node's namespace); empty when all are usable.
+std::vector<std::string> validate(const NodeParams& params);
+
+/// master::validate of the master's whole configuration (makeMasterConfig), its field named
+/// as the node's parameter ("scaling[1].direction: …" → "motor_direction[1]: …"); empty
+/// when usable.
+std::string validateMaster(const master::MasterConfig& config);
 
 struct RobotParamsResult {
   RobotParams params;
@@ -68,7 +82,8 @@ RobotParamsResult mergeRobotParams(const std::string& urdf_xml, const FlatConfig
 RobotParamsResult loadRobotParams(const ros::NodeHandle& nh, const ros::NodeHandle& pnh,
                                   const std::vector<std::string>& wheel_joints, const std::string& base_link);
 
-/// The master's configuration from the node's and the robot's parameters.
+/// The master's configuration: the node's, with the robot's wheel radii and gear ratio and
+/// a feedback timeout of five control periods (at least 20 ms).
 master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams& robot);
 
 }  // namespace kiwi_controller

@@ -1,0 +1,60 @@
+// The node's cycle work, ROS-free: the latest command from the CommandSlot, one
+// DriveController cycle over a TimedTransport (so the loop's report separates the
+// transport's system calls), then the results copied into the snapshot other threads read.
+#pragma once
+
+#include "kiwi_controller/loop/control_loop.hpp"
+#include "kiwi_controller/loop/snapshot_exchange.hpp"
+#include "kiwi_controller/loop/timed_transport.hpp"
+#include "kiwi_controller/master/drive_controller.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace kiwi_controller {
+namespace node {
+
+/// What the loop hands to the publisher, diagnostics and phase-space threads; fixed size,
+/// copied by value.
+struct NodeSnapshot {
+  master::CycleResult result;
+  master::Odometry odom;
+  std::array<master::WheelFeedback, master::kMaxDrives> wheels{};
+  int wheel_count = 0;
+  HalfSpaceSet acceleration_space;
+  master::RxCounters rx;
+  master::TxCounters tx;
+  std::uint32_t transport_fault = 0;  ///< CanMaster::transportFault()
+  std::uint64_t cycles = 0;           ///< the loop's cycle count at this snapshot
+  bool valid = false;                 ///< false until the first cycle
+};
+
+class DriveCycle final : public loop::CycleWork {
+ public:
+  /// `config` must pass master::validate, `drive` master::validate; the model and the
+  /// transport must outlive this.
+  DriveCycle(const RobotModel& model, const master::MasterConfig& config, const master::DriveControllerConfig& drive,
+             can::Transport& transport);
+
+  void cycle(double start_s, loop::CycleTiming& timing) override;
+  void afterCycle(std::uint64_t cycles) override;
+
+  /// After the loop: the drives parked (Switched on, power stage off) over a few cycles.
+  void park();
+
+  master::CommandSlot& commands() { return commands_; }
+  const loop::SnapshotExchange<NodeSnapshot>& snapshots() const { return snapshots_; }
+  const master::DriveController& controller() const { return controller_; }
+  const master::CanMaster& master() const { return master_; }
+
+ private:
+  loop::TimedTransport transport_;
+  master::CanMaster master_;
+  master::DriveController controller_;
+  master::CommandSlot commands_;
+  loop::SnapshotExchange<NodeSnapshot> snapshots_;
+  std::uint64_t last_sequence_ = 0;
+};
+
+}  // namespace node
+}  // namespace kiwi_controller

@@ -1,0 +1,123 @@
+#include "kiwi_controller/node/diagnostics.hpp"
+
+#include <cstdio>
+
+namespace kiwi_controller {
+namespace node {
+
+namespace {
+
+using diagnostic_msgs::DiagnosticStatus;
+
+std::string slashed(long a, long b) { return std::to_string(a) + " / " + std::to_string(b); }
+std::string slashed(long a, long b, long c) { return slashed(a, b) + " / " + std::to_string(c); }
+
+std::string hex(const char* format, unsigned value) {
+  char text[16];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+}  // namespace
+
+double CycleRateMeter::update(std::uint64_t cycles, double now_s) {
+  const double rate =
+      last_time_s_ > 0 && now_s > last_time_s_ ? static_cast<double>(cycles - last_cycles_) / (now_s - last_time_s_) : 0.0;
+  last_cycles_ = cycles;
+  last_time_s_ = now_s;
+  return rate;
+}
+
+void diagnoseLoop(const LoopDiagnostics& in, diagnostic_updater::DiagnosticStatusWrapper& st) {
+  const loop::LoopSummary& l = in.loop;
+  if (l.late_fraction > kLateFractionWarn) st.summary(DiagnosticStatus::WARN, "cycles start late");
+  else st.summary(DiagnosticStatus::OK, "running");
+  st.add("target rate [Hz]", in.target_rate_hz);
+  st.add("measured rate [Hz]", in.measured_rate_hz);
+  st.add("cycles", l.cycles);
+  st.add("overruns (deadlines skipped)", l.skipped);
+  st.add("cycles starting > 250 us late", l.late_250us);
+  st.add("lateness p50/p99/max [us]", slashed(l.lateness.p50_us, l.lateness.p99_us, l.lateness.max_us));
+  st.add("work p50/p99/max [us]", slashed(l.work.p50_us, l.work.p99_us, l.work.max_us));
+  st.add("cmd_vel to CAN p50/p99 [us]", slashed(l.cmd_latency.p50_us, l.cmd_latency.p99_us));
+  st.add("SCHED_FIFO", in.realtime.sched_fifo ? "yes" : "no");
+  st.add("memory locked (mlockall)", in.memory_locked ? "yes" : "no");
+  st.add("pinned to CPU", in.realtime.pinned_cpu >= 0 ? std::to_string(in.realtime.pinned_cpu) : std::string("no"));
+  st.add("busy wait [us]", in.busy_wait_us);
+  st.add("phase-space messages published", in.phase_space_published);
+}
+
+void diagnoseBus(const NodeSnapshot& s, const std::string& interface, const can::TransportStats& transport,
+                 diagnostic_updater::DiagnosticStatusWrapper& st) {
+  if (!s.valid) {
+    st.summary(DiagnosticStatus::WARN, "no cycle yet");
+    return;
+  }
+  if (s.result.bus_state == master::BusState::kFault) {
+    std::string why;
+    master::CanMaster::describeFault(s.wheels.data(), s.wheel_count, s.transport_fault, why);
+    st.summary(DiagnosticStatus::ERROR, "fault: " + why);
+  } else if (s.result.bus_state == master::BusState::kStarting) {
+    st.summary(DiagnosticStatus::WARN, "starting: drives not all Operation enabled");
+  } else {
+    st.summary(DiagnosticStatus::OK, "operational");
+  }
+  st.add("interface", interface);
+  st.add("bus state", master::toString(s.result.bus_state));
+  st.add("frames received", s.rx.frames);
+  st.add("frames ignored (bad flags/unknown id/bad dlc/bad value)",
+         std::to_string(s.rx.bad_flags) + "/" + std::to_string(s.rx.unknown_id) + "/" + std::to_string(s.rx.bad_dlc) +
+             "/" + std::to_string(s.rx.bad_value));
+  st.add("SYNC sent", s.tx.sync);
+  st.add("RPDO1 sent", s.tx.rpdo1);
+  st.add("NMT sent", s.tx.nmt);
+  st.add("send errors", s.tx.send_errors);
+  st.add("transport bus-off", transport.bus_off ? "yes" : "no");
+}
+
+void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands,
+                     diagnostic_updater::DiagnosticStatusWrapper& st) {
+  const master::DriveMode mode = s.valid ? s.result.mode : master::DriveMode::kStarting;
+  const bool fine = mode == master::DriveMode::kDriving || mode == master::DriveMode::kWaitingForCommand ||
+                    mode == master::DriveMode::kTimeoutStop;
+  const int level = mode == master::DriveMode::kFaultStop ? DiagnosticStatus::ERROR
+                    : fine                                 ? DiagnosticStatus::OK
+                                                           : DiagnosticStatus::WARN;
+  st.summary(level, master::toString(mode));
+  st.add("mode", master::toString(mode));
+  st.add("commands rejected (NaN/Inf/absurd)", rejected_commands);
+  st.add("command age [s]", s.result.command_age_s);
+  st.add("lambda", s.result.limiter.reserves.lambda);
+  st.add("sigma", s.result.limiter.reserves.sigma);
+  st.add("odometry x, y [m], yaw [rad]",
+         std::to_string(s.odom.x_m) + ", " + std::to_string(s.odom.y_m) + ", " + std::to_string(s.odom.yaw_rad));
+}
+
+void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st) {
+  static const char* const kStates[] = {"Not ready to switch on", "Switch on disabled", "Ready to switch on",
+                                        "Switched on", "Operation enabled", "Quick stop active",
+                                        "Fault reaction active", "Fault"};
+  const char* state = w.has_tpdo1 ? kStates[w.drive_state] : "no feedback";
+  if (w.faults != master::kFaultNone) st.summary(DiagnosticStatus::ERROR, std::string("fault, ") + state);
+  else if (w.has_tpdo1 && w.drive_state == KIWI_CO402_OPERATION_ENABLED) st.summary(DiagnosticStatus::OK, state);
+  else st.summary(DiagnosticStatus::WARN, state);
+  st.add("drive state", state);
+  st.add("statusword", hex("0x%04X", w.statusword));
+  st.add("fault bits", hex("0x%02X", w.fault_bits));
+  st.add("last EMCY code", hex("0x%04X", w.last_emcy_code));
+  st.add("EMCY count", w.emcy_count);
+  st.add("NMT state (heartbeat)", hex("0x%02X", w.nmt_state));
+  st.add("heartbeat lost", (w.faults & master::kFaultHeartbeatLost) ? "yes" : "no");
+  st.add("fault resets sent", w.fault_resets_sent);
+  st.add("reference [m/s]", w.reference_rim_speed_mps);
+  st.add("measured [m/s]", w.rim_speed_mps);
+  st.add("current [A]", w.current_A);
+  st.add("bus voltage [V]", w.bus_voltage_V);
+}
+
+std::string wheelStatusName(int i, int node_id) {
+  return "wheel " + std::to_string(i + 1) + " amplifier (node " + std::to_string(node_id) + ")";
+}
+
+}  // namespace node
+}  // namespace kiwi_controller

@@ -1,0 +1,235 @@
+// The node's diagnostic statuses as functions of a snapshot and the loop's statistics,
+// without a roscore: levels, messages and key values for a fault, a starting bus, late
+// cycles, the drive modes and an amplifier's state.
+#include "kiwi_controller/node/diagnostics.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace kiwi_controller;
+using namespace kiwi_controller::node;
+using diagnostic_msgs::DiagnosticStatus;
+
+namespace {
+
+std::string value(const diagnostic_updater::DiagnosticStatusWrapper& st, const std::string& key) {
+  for (const auto& kv : st.values)
+    if (kv.key == key) return kv.value;
+  ADD_FAILURE() << "no key '" << key << "' in '" << st.message << "'";
+  return "";
+}
+
+NodeSnapshot operational() {
+  NodeSnapshot s;
+  s.valid = true;
+  s.wheel_count = 3;
+  s.result.bus_state = master::BusState::kOperational;
+  s.result.mode = master::DriveMode::kDriving;
+  for (int i = 0; i < 3; ++i) {
+    s.wheels[i].node_id = static_cast<std::uint8_t>(i + 1);
+    s.wheels[i].has_tpdo1 = true;
+    s.wheels[i].drive_state = KIWI_CO402_OPERATION_ENABLED;
+  }
+  s.rx.frames = 1234;
+  s.rx.bad_flags = 1;
+  s.rx.unknown_id = 2;
+  s.rx.bad_dlc = 3;
+  s.rx.bad_value = 4;
+  s.tx.sync = 400;
+  s.tx.rpdo1 = 1200;
+  s.tx.nmt = 3;
+  s.tx.send_errors = 5;
+  return s;
+}
+
+}  // namespace
+
+TEST(NodeDiagnostics, BusOperationalStartingFaultAndNoCycleYet) {
+  can::TransportStats transport;
+  diagnostic_updater::DiagnosticStatusWrapper ok;
+  diagnoseBus(operational(), "udp://239.255.0.1:30000", transport, ok);
+  EXPECT_EQ(ok.level, DiagnosticStatus::OK);
+  EXPECT_EQ(ok.message, "operational");
+  EXPECT_EQ(value(ok, "interface"), "udp://239.255.0.1:30000");
+  EXPECT_EQ(value(ok, "bus state"), "operational");
+  EXPECT_EQ(value(ok, "frames received"), "1234");
+  EXPECT_EQ(value(ok, "frames ignored (bad flags/unknown id/bad dlc/bad value)"), "1/2/3/4");
+  EXPECT_EQ(value(ok, "SYNC sent"), "400");
+  EXPECT_EQ(value(ok, "RPDO1 sent"), "1200");
+  EXPECT_EQ(value(ok, "NMT sent"), "3");
+  EXPECT_EQ(value(ok, "send errors"), "5");
+  EXPECT_EQ(value(ok, "transport bus-off"), "no");
+
+  NodeSnapshot starting = operational();
+  starting.result.bus_state = master::BusState::kStarting;
+  transport.bus_off = true;
+  diagnostic_updater::DiagnosticStatusWrapper st;
+  diagnoseBus(starting, "can0", transport, st);
+  EXPECT_EQ(st.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(st.message, "starting: drives not all Operation enabled");
+  EXPECT_EQ(value(st, "bus state"), "starting");
+  EXPECT_EQ(value(st, "transport bus-off"), "yes");
+
+  NodeSnapshot fault = operational();
+  fault.result.bus_state = master::BusState::kFault;
+  fault.wheels[1].faults = master::kFaultEmcy | master::kFaultBits;
+  fault.wheels[1].last_emcy_code = 0x2310;
+  fault.wheels[1].fault_bits = 0x01;
+  diagnostic_updater::DiagnosticStatusWrapper error;
+  diagnoseBus(fault, "can0", can::TransportStats(), error);
+  EXPECT_EQ(error.level, DiagnosticStatus::ERROR);
+  EXPECT_EQ(error.message, "fault: wheel 2 (node 2): EMCY fault bits set EMCY 0x2310 fault bits 0x01");
+  EXPECT_EQ(value(error, "bus state"), "fault");
+
+  NodeSnapshot bus_off = operational();
+  bus_off.result.bus_state = master::BusState::kFault;
+  bus_off.transport_fault = master::kTransportBusOff;
+  diagnostic_updater::DiagnosticStatusWrapper off;
+  diagnoseBus(bus_off, "can0", can::TransportStats(), off);
+  EXPECT_EQ(off.level, DiagnosticStatus::ERROR);
+  EXPECT_EQ(off.message, "fault: CAN transport: bus-off");
+
+  diagnostic_updater::DiagnosticStatusWrapper none;
+  diagnoseBus(NodeSnapshot(), "can0", can::TransportStats(), none);
+  EXPECT_EQ(none.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(none.message, "no cycle yet");
+  EXPECT_TRUE(none.values.empty());
+}
+
+TEST(NodeDiagnostics, LoopWarnsAboveOnePermilleLateAndReportsWhatTookEffect) {
+  LoopDiagnostics d;
+  d.loop.cycles = 10000;
+  d.loop.late_250us = 12;
+  d.loop.skipped = 9;
+  d.loop.late_fraction = 21.0 / 10009.0;  // > 0.1 %
+  d.loop.lateness = {10000, 0, 39, 259, 5233};
+  d.loop.work = {10000, 14, 55, 300, 1316};
+  d.loop.cmd_latency = {500, 480, 966, 1000, 1020};
+  d.target_rate_hz = 1000.0;
+  d.measured_rate_hz = 999.5;
+  d.realtime.sched_fifo = true;
+  d.realtime.pinned_cpu = 1;
+  d.memory_locked = true;
+  d.busy_wait_us = 100.0;
+  d.phase_space_published = 42;
+  diagnostic_updater::DiagnosticStatusWrapper late;
+  diagnoseLoop(d, late);
+  EXPECT_EQ(late.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(late.message, "cycles start late");
+  EXPECT_EQ(value(late, "target rate [Hz]"), "1000");
+  EXPECT_EQ(value(late, "measured rate [Hz]"), "999.5");
+  EXPECT_EQ(value(late, "cycles"), "10000");
+  EXPECT_EQ(value(late, "overruns (deadlines skipped)"), "9");
+  EXPECT_EQ(value(late, "cycles starting > 250 us late"), "12");
+  EXPECT_EQ(value(late, "lateness p50/p99/max [us]"), "0 / 39 / 5233");
+  EXPECT_EQ(value(late, "work p50/p99/max [us]"), "14 / 55 / 1316");
+  EXPECT_EQ(value(late, "cmd_vel to CAN p50/p99 [us]"), "480 / 966");
+  EXPECT_EQ(value(late, "SCHED_FIFO"), "yes");
+  EXPECT_EQ(value(late, "memory locked (mlockall)"), "yes");
+  EXPECT_EQ(value(late, "pinned to CPU"), "1");
+  EXPECT_EQ(value(late, "busy wait [us]"), "100");
+  EXPECT_EQ(value(late, "phase-space messages published"), "42");
+
+  d.loop.late_fraction = 0.0009;  // within the target
+  d.realtime = loop::RealtimeStatus();
+  d.memory_locked = false;
+  diagnostic_updater::DiagnosticStatusWrapper fine;
+  diagnoseLoop(d, fine);
+  EXPECT_EQ(fine.level, DiagnosticStatus::OK);
+  EXPECT_EQ(fine.message, "running");
+  EXPECT_EQ(value(fine, "SCHED_FIFO"), "no");
+  EXPECT_EQ(value(fine, "memory locked (mlockall)"), "no");
+  EXPECT_EQ(value(fine, "pinned to CPU"), "no");
+}
+
+TEST(NodeDiagnostics, CommandLevelFollowsTheDriveMode) {
+  struct Case {
+    master::DriveMode mode;
+    int level;
+    const char* text;
+  };
+  const Case cases[] = {
+      {master::DriveMode::kDriving, DiagnosticStatus::OK, "driving"},
+      {master::DriveMode::kWaitingForCommand, DiagnosticStatus::OK, "waiting for a fresh command"},
+      {master::DriveMode::kTimeoutStop, DiagnosticStatus::OK, "cmd_vel timeout stop"},
+      {master::DriveMode::kStarting, DiagnosticStatus::WARN, "starting"},
+      {master::DriveMode::kFaultStop, DiagnosticStatus::ERROR, "fault stop"},
+  };
+  for (const Case& c : cases) {
+    NodeSnapshot s = operational();
+    s.result.mode = c.mode;
+    s.result.command_age_s = 0.25;
+    s.result.limiter.reserves.lambda = 0.5;
+    s.odom.x_m = 1.0;
+    diagnostic_updater::DiagnosticStatusWrapper st;
+    diagnoseCommand(s, 7, st);
+    EXPECT_EQ(st.level, c.level) << c.text;
+    EXPECT_EQ(st.message, c.text);
+    EXPECT_EQ(value(st, "mode"), c.text);
+    EXPECT_EQ(value(st, "commands rejected (NaN/Inf/absurd)"), "7");
+    EXPECT_EQ(value(st, "command age [s]"), "0.25");
+    EXPECT_EQ(value(st, "lambda"), "0.5");
+    EXPECT_EQ(value(st, "odometry x, y [m], yaw [rad]"), "1.000000, 0.000000, 0.000000");
+  }
+  diagnostic_updater::DiagnosticStatusWrapper before;
+  diagnoseCommand(NodeSnapshot(), 0, before);  // no cycle yet: starting
+  EXPECT_EQ(before.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(before.message, "starting");
+}
+
+TEST(NodeDiagnostics, AmplifierFaultEnabledAndNoFeedback) {
+  master::WheelFeedback w;
+  w.has_tpdo1 = true;
+  w.drive_state = KIWI_CO402_FAULT;
+  w.statusword = 0x0218;
+  w.faults = master::kFaultDriveState | master::kFaultHeartbeatLost;
+  w.fault_bits = 0x04;
+  w.last_emcy_code = 0x2310;
+  w.emcy_count = 2;
+  w.nmt_state = 0x05;
+  w.fault_resets_sent = 3;
+  w.reference_rim_speed_mps = 0.25;
+  w.current_A = 10.5;
+  diagnostic_updater::DiagnosticStatusWrapper fault;
+  diagnoseWheel(w, fault);
+  EXPECT_EQ(fault.level, DiagnosticStatus::ERROR);
+  EXPECT_EQ(fault.message, "fault, Fault");
+  EXPECT_EQ(value(fault, "drive state"), "Fault");
+  EXPECT_EQ(value(fault, "statusword"), "0x0218");
+  EXPECT_EQ(value(fault, "fault bits"), "0x04");
+  EXPECT_EQ(value(fault, "last EMCY code"), "0x2310");
+  EXPECT_EQ(value(fault, "EMCY count"), "2");
+  EXPECT_EQ(value(fault, "NMT state (heartbeat)"), "0x05");
+  EXPECT_EQ(value(fault, "heartbeat lost"), "yes");
+  EXPECT_EQ(value(fault, "fault resets sent"), "3");
+  EXPECT_EQ(value(fault, "reference [m/s]"), "0.25");
+  EXPECT_EQ(value(fault, "current [A]"), "10.5");
+
+  w.faults = master::kFaultNone;
+  w.drive_state = KIWI_CO402_OPERATION_ENABLED;
+  w.statusword = 0x0637;
+  diagnostic_updater::DiagnosticStatusWrapper enabled;
+  diagnoseWheel(w, enabled);
+  EXPECT_EQ(enabled.level, DiagnosticStatus::OK);
+  EXPECT_EQ(enabled.message, "Operation enabled");
+  EXPECT_EQ(value(enabled, "heartbeat lost"), "no");
+
+  w.drive_state = KIWI_CO402_SWITCHED_ON;
+  diagnostic_updater::DiagnosticStatusWrapper switched_on;
+  diagnoseWheel(w, switched_on);
+  EXPECT_EQ(switched_on.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(switched_on.message, "Switched on");
+
+  diagnostic_updater::DiagnosticStatusWrapper silent;
+  diagnoseWheel(master::WheelFeedback(), silent);
+  EXPECT_EQ(silent.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(silent.message, "no feedback");
+}
+
+TEST(NodeDiagnostics, StatusNamesAndTheMeasuredRate) {
+  EXPECT_EQ(wheelStatusName(0, 1), "wheel 1 amplifier (node 1)");
+  EXPECT_EQ(wheelStatusName(2, 17), "wheel 3 amplifier (node 17)");
+  CycleRateMeter meter;
+  EXPECT_EQ(meter.update(100, 10.0), 0.0);  // nothing to compare with yet
+  EXPECT_DOUBLE_EQ(meter.update(1100, 11.0), 1000.0);
+  EXPECT_DOUBLE_EQ(meter.update(1600, 12.0), 500.0);
+}

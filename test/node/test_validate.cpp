@@ -1,0 +1,118 @@
+// The node's range checks without a roscore: each in one place (the drive controller's and
+// the master's validate, the node's own fields), one line naming the parameter; the
+// defaults are the master's structs'; the master's configuration from node + robot.
+#include "kiwi_controller/node/controller_params.hpp"
+#include "support/ethon_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+
+using namespace kiwi_controller;
+
+TEST(NodeValidate, DefaultsAreTheMastersAndPass) {
+  const NodeParams p;
+  const master::MasterConfig m;
+  const master::DriveControllerConfig d;
+  EXPECT_EQ(p.master.node_ids, (std::vector<std::uint8_t>{1, 2, 3}));
+  EXPECT_EQ(p.master.node_ids, m.node_ids);
+  ASSERT_EQ(p.master.scaling.size(), 3u);
+  EXPECT_EQ(p.master.scaling[2].encoder_counts_per_rev, 4096.0);
+  EXPECT_EQ(p.master.scaling[2].direction, 1.0);
+  EXPECT_EQ(p.master.heartbeat_timeout_s, 0.3);
+  EXPECT_EQ(p.master.fault_reset_retry_s, 0.2);
+  EXPECT_EQ(p.drive.control_rate_hz, d.control_rate_hz);
+  EXPECT_EQ(p.drive.control_rate_hz, 100.0);
+  EXPECT_EQ(p.drive.cmd_vel_timeout_s, 0.5);
+  EXPECT_EQ(p.drive.absurd_command_factor, 10.0);
+  EXPECT_EQ(p.drive.tracking_tolerance_mps, 0.05);
+  EXPECT_TRUE(validate(p).empty());
+  EXPECT_EQ(validateMaster(p.master), "");
+}
+
+TEST(NodeValidate, EachBadValueGivesOneLineNamingItsParameter) {
+  struct Case {
+    std::function<void(NodeParams&)> edit;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {[](NodeParams& p) { p.drive.control_rate_hz = 0; }, "control_rate_hz: must be within 1..2000 Hz (got 0)"},
+      {[](NodeParams& p) { p.drive.control_rate_hz = 2500; }, "control_rate_hz: must be within 1..2000 Hz (got 2500)"},
+      {[](NodeParams& p) { p.drive.control_rate_hz = NAN; }, "control_rate_hz: must be within 1..2000 Hz (got nan)"},
+      {[](NodeParams& p) { p.drive.cmd_vel_timeout_s = -0.5; }, "cmd_vel_timeout_s: must be > 0 s (got -0.5)"},
+      {[](NodeParams& p) { p.drive.cmd_vel_timeout_s = 0.001; },
+       "cmd_vel_timeout_s: must be at least two control periods (0.02 s at control_rate_hz 100) (got 0.001)"},
+      {[](NodeParams& p) { p.drive.tracking_tolerance_mps = -1; }, "tracking_tolerance_mps: must be >= 0 m/s (got -1)"},
+      {[](NodeParams& p) { p.drive.absurd_command_factor = 0.5; }, "absurd_command_factor: must be >= 1 (got 0.5)"},
+      {[](NodeParams& p) { p.publish_rate_hz = 0; }, "publish_rate_hz: must be within 0.1..1000 Hz (got 0)"},
+      {[](NodeParams& p) { p.limits_publish_rate_hz = -1; }, "limits_publish_rate_hz: must be within 0..2000 Hz (got -1)"},
+      {[](NodeParams& p) { p.phase_space_rate_hz = 101; }, "phase_space_rate_hz: must be within 0..100 Hz (got 101)"},
+      {[](NodeParams& p) { p.realtime_priority = 100; }, "realtime_priority: must be within 0..99 (SCHED_FIFO) (got 100)"},
+      {[](NodeParams& p) { p.loop_cpu = -2; }, "loop_cpu: must be within -1..1023 (got -2)"},
+      {[](NodeParams& p) { p.busy_wait_us = 1001; }, "busy_wait_us: must be within 0..1000 us (got 1001)"},
+      {[](NodeParams& p) {
+         p.drive.control_rate_hz = 2000;
+         p.drive.cmd_vel_timeout_s = 0.5;
+         p.busy_wait_us = 600;
+       },
+       "busy_wait_us: must be shorter than one control period (500 us) (got 600)"},
+      {[](NodeParams& p) { p.pose_covariance_diagonal[5] = -1; }, "pose_covariance_diagonal[5]: must be >= 0 (got -1)"},
+      {[](NodeParams& p) { p.wheel_joints.pop_back(); }, "wheel_joints: expected 3 names, a kiwi robot's (got 2)"},
+  };
+  for (const Case& c : cases) {
+    NodeParams p;
+    c.edit(p);
+    const std::vector<std::string> errors = validate(p);
+    ASSERT_EQ(errors.size(), 1u) << c.expected;
+    EXPECT_EQ(errors[0], c.expected);
+  }
+  // Two bad parameters: two lines, the drive controller's first.
+  NodeParams two;
+  two.drive.control_rate_hz = -5;
+  two.publish_rate_hz = -5;
+  EXPECT_EQ(validate(two), (std::vector<std::string>{"control_rate_hz: must be within 1..2000 Hz (got -5)",
+                                                     "publish_rate_hz: must be within 0.1..1000 Hz (got -5)"}));
+}
+
+TEST(NodeValidate, MasterErrorsNameTheNodesParameters) {
+  struct Case {
+    std::function<void(master::MasterConfig&)> edit;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {[](master::MasterConfig& m) { m.node_ids = {1, 1, 3}; }, "node_ids[1]: 1 used twice"},
+      {[](master::MasterConfig& m) { m.node_ids[2] = 128; }, "node_ids[2]: 128 outside 1..127"},
+      {[](master::MasterConfig& m) { m.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be within 0.01..10 s (got 0)"},
+      {[](master::MasterConfig& m) { m.fault_reset_retry_s = 20; }, "fault_reset_retry_s: must be within 0.01..10 s (got 20)"},
+      {[](master::MasterConfig& m) {
+         for (auto& s : m.scaling) s.encoder_counts_per_rev = 0.5;
+       },
+       "encoder_counts_per_rev: must be an integer >= 1 (got 0.5)"},
+      {[](master::MasterConfig& m) { m.scaling[1].direction = 2; }, "motor_direction[1]: must be +1 or -1 (got 2)"},
+  };
+  for (const Case& c : cases) {
+    NodeParams p;
+    c.edit(p.master);
+    EXPECT_EQ(validateMaster(p.master), c.expected);
+  }
+}
+
+TEST(NodeValidate, MasterConfigTakesTheRobotsRadiusAndGearAndFiveControlPeriods) {
+  const RobotModel model = kiwi_test::ethonModel();
+  NodeParams p;
+  p.master.scaling[0].direction = -1;
+  p.master.heartbeat_timeout_s = 0.5;
+  p.drive.control_rate_hz = 1000;
+  master::MasterConfig m = makeMasterConfig(p, model.params);
+  ASSERT_EQ(m.scaling.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(m.scaling[i].wheel_radius_m, model.params.wheels[i].radius_m);
+    EXPECT_EQ(m.scaling[i].gear_ratio, model.params.motor.gear_ratio);
+  }
+  EXPECT_EQ(m.scaling[0].direction, -1.0);
+  EXPECT_EQ(m.heartbeat_timeout_s, 0.5);
+  EXPECT_DOUBLE_EQ(m.feedback_timeout_s, 0.02);  // 5 ms, raised to the 20 ms floor
+  p.drive.control_rate_hz = 100;
+  EXPECT_DOUBLE_EQ(makeMasterConfig(p, model.params).feedback_timeout_s, 0.05);
+  EXPECT_EQ(validateMaster(m), "");
+}
