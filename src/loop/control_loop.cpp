@@ -25,10 +25,14 @@ void LoopStats::record(double deadline_s, double start_s, double end_s, const Cy
   if (timing.compute_s >= 0.0) compute.add(timing.compute_s);
   if (timing.send_s >= 0.0) send.add(timing.send_s);
   transport.add(timing.transport_s);
-  own_compute.add(work_s - timing.transport_s);
   if (timing.poll_s >= 0.0 && timing.send_s >= 0.0) master.add(timing.poll_s + timing.send_s - timing.transport_s);
-  if (timing.poll_s >= 0.0 && timing.compute_s >= 0.0 && timing.send_s >= 0.0)
-    other.add(work_s - timing.poll_s - timing.compute_s - timing.send_s);
+  if (timing.poll_s >= 0.0 && timing.compute_s >= 0.0 && timing.send_s >= 0.0) {
+    const double parts_s = timing.poll_s + timing.compute_s + timing.send_s;
+    own_compute.add(parts_s - timing.transport_s);
+    other.add(work_s - parts_s);
+  } else {
+    own_compute.add(work_s - timing.transport_s);
+  }
   if (timing.command_receipt_s >= 0.0) cmd_latency.add(end_s - timing.command_receipt_s);
   if (start_s - deadline_s > kLateThreshold_s) late_250us_.fetch_add(1, std::memory_order_relaxed);
   skipped_.store(skipped_total, std::memory_order_relaxed);

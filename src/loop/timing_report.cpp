@@ -37,7 +37,7 @@ JsonObject timingReport(const LoopStats& stats, const LoopRunInfo& info) {
   addHistogram(json, "send", stats.send, kP50P99);
   addHistogram(json, "transport", stats.transport, kWithMax);
   addHistogram(json, "master", stats.master, kP50P99);
-  addHistogram(json, "other", stats.other, kP50P99);
+  addHistogram(json, "other", stats.other, kWithMax);
   addHistogram(json, "own_compute", stats.own_compute, kWithP999 | kWithMax);
   return json;
 }

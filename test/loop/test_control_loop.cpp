@@ -151,7 +151,7 @@ TEST(ControlLoop, TheWorksPartsTransportAndCommandLatencyAreRecorded) {
   EXPECT_EQ(s.transport.percentile_us(0.5), 17);
   EXPECT_EQ(s.master.percentile_us(0.5), 4);
   EXPECT_EQ(s.other.percentile_us(0.5), 5);  // 30 − 6 − 4 − 15: the rest of the work
-  EXPECT_EQ(s.own_compute.percentile_us(0.99), 13);  // 30 µs of work, 17 of it in the transport
+  EXPECT_EQ(s.own_compute.percentile_us(0.99), 8);  // the parts' 25 µs, 17 of them in the transport
   EXPECT_EQ(s.cmd_latency.count(), 2u);
   EXPECT_EQ(s.cmd_latency.percentile_us(0.5), 430);  // receipt → the end of the cycle that wrote it
 }

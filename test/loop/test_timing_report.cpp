@@ -80,11 +80,13 @@ TEST(TimingReport, EveryKeyTheBenchmarkReadsWithItsValue) {
   EXPECT_EQ(number(json, "transport_max_us"), 12.0);
   EXPECT_EQ(number(json, "master_p50_us"), 4.0);  // 5 + 11 − 12
   EXPECT_EQ(number(json, "master_p99_us"), 4.0);
-  EXPECT_EQ(number(json, "other_p50_us"), 1.0);  // 20 − 5 − 3 − 11
+  EXPECT_EQ(number(json, "other_p50_us"), 1.0);  // 20 − 5 − 3 − 11: apart from the own compute
   EXPECT_EQ(number(json, "other_p99_us"), 1.0);
-  EXPECT_EQ(number(json, "own_compute_p50_us"), 8.0);
-  EXPECT_EQ(number(json, "own_compute_p99_us"), 8.0);
-  EXPECT_EQ(number(json, "own_compute_max_us"), 48.0);
+  EXPECT_EQ(number(json, "other_max_us"), 41.0);  // the last cycle's 60 µs of work
+  EXPECT_EQ(number(json, "own_compute_p50_us"), 7.0);  // 5 + 3 + 11 − 12: limiter and master
+  EXPECT_EQ(number(json, "own_compute_p99_us"), 7.0);
+  EXPECT_EQ(number(json, "own_compute_p999_us"), 7.0);
+  EXPECT_EQ(number(json, "own_compute_max_us"), 7.0);
 }
 
 TEST(TimingReport, BeforeAnyCycleTheFractionIsNullAndPercentilesMinusOne) {
@@ -103,7 +105,7 @@ TEST(TimingReport, TheSummaryLineHasTheSameNumbers) {
   const std::string line = loop::timingSummary(*stats, 1000.0);
   EXPECT_EQ(line,
             "timing: rate 1000 Hz, cycles 100, start lateness p50 0 us p99 300 us p99.9 700 us max 700 us, "
-            "within 250 us 95.1456 %, work p50 20 us p99 20 us max 60 us (own compute p99 8 us), "
+            "within 250 us 95.1456 %, work p50 20 us p99 20 us max 60 us (own compute p99 7 us), "
             "cmd_vel->CAN n 10 p50 520 us p99 520 us max 520 us");
 }
 

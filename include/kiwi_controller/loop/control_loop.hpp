@@ -81,9 +81,12 @@ class LoopStats {
   MicrosecondHistogram cmd_latency;  ///< a new command's receipt → the end of the cycle that wrote it
   MicrosecondHistogram poll, compute, send;  ///< the work's parts, as it reported them
   MicrosecondHistogram transport;    ///< inside the transport's calls
-  MicrosecondHistogram own_compute;  ///< work − transport: what the cycle computes itself
+  /// What the cycle computes itself, without the transport's system calls: poll + compute +
+  /// send − transport (the limiter and the master), or work − transport when the work
+  /// reports no parts.
+  MicrosecondHistogram own_compute;
   MicrosecondHistogram master;       ///< poll + send − transport: the master's decode/encode
-  MicrosecondHistogram other;        ///< work − poll − compute − send: the rest of the work (odometry, command read)
+  MicrosecondHistogram other;        ///< work − poll − compute − send: the rest (odometry, command read)
 
  private:
   std::atomic<std::uint64_t> cycles_{0}, late_250us_{0}, skipped_{0};
