@@ -6,7 +6,7 @@
 # whole report takes about 2 × (SECONDS + 6) s plus ~10 s of limiter benchmark.
 # Measures:
 #   limiter step [ns]          kiwi_core_bench (Google Benchmark), BM_LimiterStep_*
-#   cmd_vel → CAN latency,     test/node/benchmark.sh RATE SECONDS 80 (node + kiwi_amplifier_stack,
+#   cmd_vel → CAN latency,     FLOOR=0 test/node/benchmark.sh RATE SECONDS 80 (node + kiwi_amplifier_stack,
 #   loop lateness / work       the node's own timing report) at 100 Hz and 1 kHz
 #   node CPU [% of one core]   /proc/PID/stat utime+stime of that node over the cmd_vel phase
 #   kiwi_design report [ms]    wall time of `kiwi_design report --config config/ethon.yaml`, median of 5
@@ -33,7 +33,8 @@ machine > "$work/bench.when"
 for rate in 100 1000; do
   echo "perf_report: node latency at $rate Hz, $seconds s" >&2
   machine > "$work/lat$rate.when"
-  bash "$here/test/node/benchmark.sh" "$rate" "$seconds" 80 > "$work/lat$rate.out" 2>&1 & bench=$!
+  # The node alone (FLOOR=0): the floor is measured on its own below, and the node's CPU here is its own.
+  FLOOR=0 bash "$here/test/node/benchmark.sh" "$rate" "$seconds" 80 > "$work/lat$rate.out" 2>&1 & bench=$!
   # The node is benchmark.sh's own child (others' nodes on this machine are not counted).
   node=""
   for _ in $(seq 1 600); do  # up to 30 s: roscore, amplifiers and rosparam loads come first
@@ -102,8 +103,8 @@ w('| | 100 Hz | 1 kHz |')
 w('|---|---|---|')
 rows = {}
 for rate in (100, 1000):
-    text = read('lat%d.out' % rate)
-    j = json.loads(text[text.index('{'):text.rindex('}') + 1])
+    node_line = next(l for l in read('lat%d.out' % rate).splitlines() if l.startswith('node: '))
+    j = json.loads(node_line[len('node: '):])
     t0, c0, t1, c1, tck = (float(x) for x in read('cpu%d' % rate).split())
     rows[rate] = dict(j, cpu=100.0 * (c1 - c0) / tck / (t1 - t0), when=read('lat%d.when' % rate))
 def row(label, fmt):
