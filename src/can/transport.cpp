@@ -105,8 +105,6 @@ TransportStats Transport::snapshotCounters() const {
   out.send_would_block = get(counters_.send_would_block);
   out.receive_errors = get(counters_.receive_errors);
   out.malformed_dropped = get(counters_.malformed_dropped);
-  out.own_frames_dropped = get(counters_.own_frames_dropped);
-  out.sequence_gaps = get(counters_.sequence_gaps);
   out.receive_overflow_dropped = get(counters_.receive_overflow_dropped);
   out.error_frames_received = get(counters_.error_frames_received);
   out.bus_off_events = get(counters_.bus_off_events);

@@ -260,7 +260,7 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
     if (peer.used && peer.sender_id == sender_id) {
       const uint32_t missing = sequence - peer.last_sequence - 1;  // wraps like the counter
       // A huge jump means reordering or a duplicate, not ~4e9 lost datagrams.
-      if (missing != 0 && missing < (1u << 31)) counters_.sequence_gaps.fetch_add(missing, std::memory_order_relaxed);
+      if (missing != 0 && missing < (1u << 31)) sequence_gaps_.fetch_add(missing, std::memory_order_relaxed);
       peer.last_sequence = sequence;
       return;
     }
@@ -296,7 +296,7 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
       continue;
     }
     if (datagram.sender_id == sender_id_) {
-      bump(counters_.own_frames_dropped);
+      bump(own_frames_dropped_);
       continue;
     }
     trackSequence(datagram.sender_id, datagram.sequence);
@@ -305,6 +305,13 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
     out = datagram.frame;
     return Status::kOk;
   }
+}
+
+UdpBusStats UdpBusTransport::udpStats() const {
+  UdpBusStats out;
+  out.own_frames_dropped = own_frames_dropped_.load(std::memory_order_relaxed);
+  out.sequence_gaps = sequence_gaps_.load(std::memory_order_relaxed);
+  return out;
 }
 
 std::string UdpBusTransport::describe() const {

@@ -195,12 +195,12 @@ TEST(UdpBus, TwoEndpointsCarryEveryFrameKindAndDoNotEchoOwnFrames) {
   const kc::TransportStats a_stats = a->stats();
   const kc::TransportStats b_stats = b->stats();
   EXPECT_EQ(a_stats.frames_sent, frames.size());
-  EXPECT_EQ(a_stats.own_frames_dropped, 0u);
+  EXPECT_EQ(a->udpStats().own_frames_dropped, 0u);
   EXPECT_EQ(a_stats.frames_received, 1u);
   EXPECT_EQ(b_stats.frames_received, frames.size());
-  EXPECT_EQ(b_stats.own_frames_dropped, 0u);
+  EXPECT_EQ(b->udpStats().own_frames_dropped, 0u);
   EXPECT_EQ(b_stats.error_frames_received, 1u);
-  EXPECT_EQ(b_stats.sequence_gaps, 0u);
+  EXPECT_EQ(b->udpStats().sequence_gaps, 0u);
   EXPECT_EQ(b_stats.malformed_dropped, 0u);
 }
 
@@ -231,15 +231,15 @@ TEST(UdpBus, ThreeEndpointsEachFrameReachesBothOthersOnce) {
   EXPECT_EQ(a->stats().frames_received, 2u);
   EXPECT_EQ(b->stats().frames_received, 3u);
   EXPECT_EQ(c->stats().frames_received, 3u);
-  EXPECT_EQ(a->stats().own_frames_dropped, 0u);  // the kernel filter
-  EXPECT_EQ(c->stats().own_frames_dropped, 0u);
+  EXPECT_EQ(a->udpStats().own_frames_dropped, 0u);  // the kernel filter
+  EXPECT_EQ(c->udpStats().own_frames_dropped, 0u);
   // Without the filter (a kernel that refused it) receive() drops and counts them.
   const int unused = 0;
   ASSERT_EQ(::setsockopt(a->pollFd(), SOL_SOCKET, SO_DETACH_FILTER, &unused, sizeof(unused)), 0) << std::strerror(errno);
   ASSERT_EQ(a->send(sentinel), kc::Status::kOk);
   ASSERT_EQ(c->send(sentinel), kc::Status::kOk);
   expectReceives(*a, sentinel);  // c's, after a's own one was dropped
-  EXPECT_EQ(a->stats().own_frames_dropped, 1u);
+  EXPECT_EQ(a->udpStats().own_frames_dropped, 1u);
   expectNothingPending(*a);
 }
 
@@ -260,7 +260,7 @@ TEST(UdpBus, OneReceiveCallPerDatagramFromBatchedReads) {
   }
   expectNothingPending(*b);
   EXPECT_EQ(b->stats().frames_received, static_cast<uint64_t>(kFrames));
-  EXPECT_EQ(b->stats().sequence_gaps, 0u);
+  EXPECT_EQ(b->udpStats().sequence_gaps, 0u);
 }
 
 TEST(UdpBus, InvalidFramesAreRejectedOnSendAndNeverReachTheBus) {
@@ -337,7 +337,7 @@ TEST(UdpBus, SequenceGapsFromOneSenderAreCounted) {
   for (uint32_t sequence : {7u, 8u, 12u, 13u}) writer.writeDatagram(0xABCDEF, sequence, frame);
   writer.writeDatagram(0x777, 100, frame);  // another sender: its own baseline
   for (int i = 0; i < 5; ++i) expectReceives(*b, frame);
-  EXPECT_EQ(b->stats().sequence_gaps, 3u);  // 9, 10, 11
+  EXPECT_EQ(b->udpStats().sequence_gaps, 3u);  // 9, 10, 11
 }
 
 TEST(UdpBus, ReceiveTimesOutWithinBounds) {
@@ -424,5 +424,5 @@ TEST(UdpBus, RoundTripLatency) {
   RecordProperty("round_trip_median_us", std::to_string(median_us));
   RecordProperty("round_trip_p99_us", std::to_string(p99_us));
   EXPECT_LT(median_us, 5000);  // loose: a loaded 2-core CI box, not a benchmark gate
-  EXPECT_EQ(a->stats().sequence_gaps + b->stats().sequence_gaps, 0u);
+  EXPECT_EQ(a->udpStats().sequence_gaps + b->udpStats().sequence_gaps, 0u);
 }

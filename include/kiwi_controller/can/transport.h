@@ -33,22 +33,21 @@ enum class Status {
 
 const char* toString(Status status);
 
-// Counters since the transport was opened. Copied out by value, so reading them
-// never races with the sending / receiving threads.
+// Counters since the transport was opened, as every transport can mean them (counters
+// only one implementation has are its own: UdpBusTransport::udpStats()). Copied out by
+// value, so reading them never races with the sending / receiving threads.
 struct TransportStats {
   uint64_t frames_sent = 0;
   uint64_t frames_received = 0;
   uint64_t invalid_frames_rejected = 0;   // send() refused before reaching the wire
   uint64_t send_errors = 0;               // send() returned anything but kOk / kInvalidFrame
-  uint64_t send_no_buffer = 0;            // subset of send_errors: ENOBUFS
-  uint64_t send_would_block = 0;          // subset of send_errors: EAGAIN
+  uint64_t send_no_buffer = 0;            // subset of send_errors: the transmit queue was full (ENOBUFS)
+  uint64_t send_would_block = 0;          // subset of send_errors: the socket buffer was full (EAGAIN)
   uint64_t receive_errors = 0;            // OS errors while reading
-  uint64_t malformed_dropped = 0;         // datagrams / reads that did not decode to a valid frame
-  uint64_t own_frames_dropped = 0;        // UDP bus: our own looped-back datagrams
-  uint64_t sequence_gaps = 0;             // UDP bus: datagrams missing in a sender's sequence
-  uint64_t receive_overflow_dropped = 0;  // in-process bus: frames lost because our queue was full
+  uint64_t malformed_dropped = 0;         // reads that did not decode to a valid frame
+  uint64_t receive_overflow_dropped = 0;  // frames lost because our receive queue was full
   uint64_t error_frames_received = 0;     // frames with KIWI_CAN_FLAG_ERROR
-  uint64_t bus_off_events = 0;            // SocketCAN: error frames carrying CAN_ERR_BUSOFF
+  uint64_t bus_off_events = 0;            // entries into bus-off (CAN_ERR_BUSOFF error frames)
   bool bus_off = false;                   // bus-off seen and no CAN_ERR_RESTARTED since
   int last_errno = 0;                     // errno of the most recent kError
 };
@@ -99,8 +98,6 @@ class Transport {
     std::atomic<uint64_t> send_would_block{0};
     std::atomic<uint64_t> receive_errors{0};
     std::atomic<uint64_t> malformed_dropped{0};
-    std::atomic<uint64_t> own_frames_dropped{0};
-    std::atomic<uint64_t> sequence_gaps{0};
     std::atomic<uint64_t> receive_overflow_dropped{0};
     std::atomic<uint64_t> error_frames_received{0};
     std::atomic<uint64_t> bus_off_events{0};

@@ -55,6 +55,12 @@ enum class DecodeResult { kOk, kWrongSize, kBadMagic, kBadVersion, kBadReserved,
 DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out);
 }  // namespace udp_wire
 
+// What only the UDP bus counts (its general counters are in stats()).
+struct UdpBusStats {
+  uint64_t own_frames_dropped = 0;  // our own looped-back datagrams dropped by receive()
+  uint64_t sequence_gaps = 0;       // datagrams missing in a sender's sequence
+};
+
 class UdpBusTransport : public Transport {
  public:
   // Opens an endpoint on the bus; nullptr and *error on failure.
@@ -71,8 +77,9 @@ class UdpBusTransport : public Transport {
   std::string describe() const override;
 
   uint64_t senderId() const { return sender_id_; }
+  UdpBusStats udpStats() const;
   // True when the kernel drops our own looped-back datagrams (a socket filter on the
-  // sender id); otherwise receive() drops them and counts own_frames_dropped.
+  // sender id); otherwise receive() drops them and counts udpStats().own_frames_dropped.
   bool ownFramesFilteredInKernel() const { return own_filter_in_kernel_; }
 
  private:
@@ -106,6 +113,8 @@ class UdpBusTransport : public Transport {
   std::array<std::size_t, kBatch> rx_sizes_{};
   std::size_t rx_count_ = 0, rx_next_ = 0;
   std::atomic<uint32_t> next_sequence_{0};
+  std::atomic<uint64_t> own_frames_dropped_{0};
+  std::atomic<uint64_t> sequence_gaps_{0};
   std::array<PeerSequence, kTrackedPeers> peers_{};
 };
 
