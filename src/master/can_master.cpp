@@ -104,6 +104,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       w.position_inc = p.position_actual_inc;
       w.position_rad = s.incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
       w.rim_speed_mps = s.motorDradPerSToRimSpeed(p.velocity_actual_drad_s);
+      w.motor_speed_rad_s = 0.1 * p.velocity_actual_drad_s;
       w.statusword = p.statusword;
       w.drive_state = kiwi_co402_state_from_statusword(p.statusword);
       if (w.drive_state == KIWI_CO402_OPERATION_ENABLED) restart_pending_[index] = false;
@@ -120,6 +121,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       w.bus_voltage_V = p.bus_voltage_mV * 1e-3;
       w.fault_bits = p.fault_bits;
       w.has_tpdo2 = true;
+      ++w.tpdo2_count;
       break;
     }
     case KIWI_CO_COB_HEARTBEAT: {
@@ -233,6 +235,14 @@ void CanMaster::send(const kiwi_can_frame_t& frame) {
 }
 
 void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled) {
+  sendCycleFrames(now_s, rim_speed_refs_mps, false, drive_enabled);
+}
+
+void CanMaster::sendCycleMotorTargets(double now_s, const double* motor_targets_rad_s, bool drive_enabled) {
+  sendCycleFrames(now_s, motor_targets_rad_s, true, drive_enabled);
+}
+
+void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled) {
   if (start_time_s_ < 0) start_time_s_ = now_s;
   cycle_send_failed_ = false;
   kiwi_can_frame_t frame;
@@ -257,11 +267,13 @@ void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool d
     // faulted wheel on the same braking path as the others.
     const bool driving = (w.drive_state == KIWI_CO402_OPERATION_ENABLED ||
                           w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) && drive_enabled;
-    const double ref = driving && std::isfinite(rim_speed_refs_mps[i]) ? rim_speed_refs_mps[i] : 0.0;
+    const double target = driving && std::isfinite(targets[i]) ? targets[i] : 0.0;
+    const WheelScaling& s = config_.scaling[i];
+    const double target_mrad_s = motor_units ? target * 1000.0 : s.rimSpeedToMotorMradPerS(target);
+    const double ref = motor_units ? s.motorDradPerSToRimSpeed(target * 10.0) : target;
     kiwi_co_rpdo1_t pdo;
     pdo.controlword = controlword;
-    pdo.target_velocity_mrad_s =
-        kiwi_co_round_sat_i32(static_cast<float>(config_.scaling[i].rimSpeedToMotorMradPerS(ref)));
+    pdo.target_velocity_mrad_s = kiwi_co_round_sat_i32(static_cast<float>(target_mrad_s));
     pdo.mode_of_operation = KIWI_CO_MODE_CSV;
     kiwi_co_rpdo1_encode(&frame, w.node_id, &pdo);
     send(frame);

@@ -342,3 +342,44 @@ TEST(CanMaster, ParksTheDrivesInSwitchedOnWhenDrivingIsDisabled) {
   }
   EXPECT_EQ(b.master->busState(), BusState::kStarting);
 }
+
+TEST(CanMaster, SendsMotorShaftTargetsUnscaledAndDecodesTheRawFeedback) {
+  // The rig's scaling (r 0.05 m, gear 20) must not touch these: 0x60FF is the motor's
+  // velocity in mrad/s as given; wheel 2 is mounted reversed, which changes only its rim
+  // reference.
+  MasterConfig config = kiwi_test::rigMasterConfig();
+  config.scaling[1].direction = -1.0;
+  Bench b(config);
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  const double targets_rad_s[3] = {123.4567, -50.0, NAN};
+  kiwi_can_frame_t f;
+  for (int k = 0; k < 300; ++k) {
+    b.master->poll(b.now_s);
+    b.master->sendCycleMotorTargets(b.now_s, targets_rad_s);
+    b.rig->step();
+    while (b.spy_end->receive(f, std::chrono::microseconds(0)) == can::Status::kOk) b.spied.push_back({b.now_s, f});
+    b.now_s += 0.001;
+  }
+  kiwi_co_rpdo1_t last[3]{};
+  for (const auto& s : b.spied)
+    for (uint8_t node = 1; node <= 3; ++node) kiwi_co_rpdo1_decode(&s.frame, node, &last[node - 1]);
+  EXPECT_EQ(last[0].target_velocity_mrad_s, 123457);
+  EXPECT_EQ(last[1].target_velocity_mrad_s, -50000);
+  EXPECT_EQ(last[2].target_velocity_mrad_s, 0);  // not finite: standstill
+  EXPECT_EQ(b.master->wheel(0).target_mrad_s_sent, 123457);
+  // The rim speeds these targets mean: 123.4567 rad/s / 20 · 0.05 m; reversed wheel 2.
+  EXPECT_NEAR(b.master->wheel(0).reference_rim_speed_mps, 123.4567 / 20.0 * 0.05, 1e-12);
+  EXPECT_NEAR(b.master->wheel(1).reference_rim_speed_mps, 50.0 / 20.0 * 0.05, 1e-12);
+  EXPECT_EQ(b.master->wheel(2).reference_rim_speed_mps, 0.0);
+  // The amplifiers follow (0.3 s; the reference motor's loop settles within 0.1 s), and
+  // TPDO1's 0x606C arrives unscaled in 0.1 rad/s steps.
+  EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s, 123.4567, 1.0);
+  EXPECT_NEAR(b.master->wheel(1).motor_speed_rad_s, -50.0, 1.0);
+  EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s * 10.0, std::round(b.master->wheel(0).motor_speed_rad_s * 10.0), 1e-9);
+  EXPECT_NEAR(b.master->wheel(1).rim_speed_mps, 50.0 / 20.0 * 0.05, 0.003);
+  // One TPDO2 per SYNC (tpdo2_sync_divider 1) and per TPDO1.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(b.master->wheel(i).tpdo2_count, 300u) << i;
+    EXPECT_EQ(b.master->wheel(i).tpdo2_count, b.master->wheel(i).tpdo1_count) << i;
+  }
+}

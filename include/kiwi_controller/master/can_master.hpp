@@ -101,6 +101,7 @@ struct WheelFeedback {
   std::int32_t position_inc = 0;
   double position_rad = 0.0;          ///< wheel angle, unwrapped from position_inc
   double rim_speed_mps = 0.0;         ///< from the actual velocity 0x606C
+  double motor_speed_rad_s = 0.0;     ///< the actual velocity 0x606C unscaled: motor shaft [rad/s]
   std::uint16_t statusword = 0;
   kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   std::uint32_t tpdo1_count = 0;
@@ -109,6 +110,7 @@ struct WheelFeedback {
   double current_A = 0.0;
   double bus_voltage_V = 0.0;
   std::uint16_t fault_bits = 0;       ///< KIWI_FAULT_*, latest of TPDO2 and EMCY
+  std::uint32_t tpdo2_count = 0;
   // Heartbeat
   bool has_heartbeat = false;
   double heartbeat_time_s = 0.0;
@@ -163,6 +165,10 @@ class CanMaster {
   /// Operation enabled (0 otherwise). `drive_enabled` false parks every drive in Switched
   /// on (motors unpowered) instead of Operation enabled.
   void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true);
+  /// sendCycle() with wheel i's target given as it goes on the wire: the motor-shaft
+  /// velocity [rad/s] of RPDO1 0x60FF, without the wheel's scaling (radius, gear,
+  /// direction). For tools and tests that command the amplifiers directly.
+  void sendCycleMotorTargets(double now_s, const double* motor_targets_rad_s, bool drive_enabled = true);
 
   BusState busState() const { return bus_state_; }
   /// True when no drive has a fault; becomes true again after recovery.
@@ -194,6 +200,7 @@ class CanMaster {
   std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
   void updateSupervision(double now_s);
   void send(const kiwi_can_frame_t& frame);
+  void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled);
 
   MasterConfig config_;
   can::Transport& transport_;
