@@ -2,7 +2,7 @@
 # recorded bags; fuzz/, the libFuzzer targets built by scripts/fuzz.sh). Included only with
 # CATKIN_ENABLE_TESTING.
 find_package(rostest REQUIRED)
-include_directories(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/test)
+include_directories(${CMAKE_CURRENT_SOURCE_DIR})
 # Every test finds the package's files (config/, test/bags/ …) in the source tree.
 add_compile_definitions(KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})

@@ -1,5 +1,9 @@
-// Double-precision brushed-DC motor + H-bridge + encoder model for the host
-// tests (and the idea the simulator reuses):
+// Double-precision brushed-DC motor + H-bridge + encoder model for the firmware's
+// own host tests. Self-contained on purpose: firmware/ builds standalone
+// (cmake -S firmware) without the ROS package, whose simulator, tools and tests
+// use the package's one motor model instead (sim::AmplifierBank,
+// include/kiwi_controller/sim/amplifier_bank.hpp). This one differs in the
+// diode drop and integrates the rotor 10 times per PWM period:
 //   L di/dt = V - R i - kphi * omega
 //   J domega/dt = kphi * i - load - B * omega
 //   V = (duty_a - duty_b) * V_bus while the bridge is enabled; with the bridge

@@ -1,6 +1,7 @@
-// One simulated amplifier for the host tests: a kiwi_servo_t wired to a
-// DcMotorModel through a HAL whose user pointer is this object, plus a CAN
-// transmit log and knobs to inject sensor faults.
+// One simulated amplifier for the firmware's host tests: a kiwi_servo_t wired
+// to a DcMotorModel through a HAL whose user pointer is this object, plus a CAN
+// transmit log and knobs to inject sensor faults. Firmware-only (standalone
+// build); the package runs amplifiers on a bus with sim::AmplifierBank.
 #ifndef KIWI_FIRMWARE_TEST_SIM_AMPLIFIER_H
 #define KIWI_FIRMWARE_TEST_SIM_AMPLIFIER_H
 

@@ -1,20 +1,7 @@
 #include "kiwi_controller/sim/bus_master.hpp"
 
-#include <poll.h>
-
-#include <chrono>
-
 namespace kiwi_controller {
 namespace sim {
-
-bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out) {
-  const int fd = bus.pollFd();
-  if (fd >= 0) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 0) <= 0 || !(p.revents & POLLIN)) return false;
-  }
-  return bus.receive(out, std::chrono::microseconds(0)) == can::Status::kOk;
-}
 
 BusMaster::BusMaster(can::Transport& bus, std::uint8_t first_node_id)
     : bus_(bus), first_node_id_(first_node_id) {}

@@ -11,7 +11,6 @@
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::master;
-using kiwi_test::AmplifierRig;
 
 namespace {
 
@@ -26,16 +25,15 @@ struct Bench {
   std::unique_ptr<can::Transport> master_end = bus.connect();
   std::unique_ptr<can::Transport> spy_end = bus.connect();
   std::unique_ptr<can::Transport> injector_end = bus.connect();
-  std::unique_ptr<AmplifierRig> rig;
+  std::unique_ptr<can::Transport> amplifiers_end = bus.connect();
+  std::unique_ptr<sim::AmplifierBank> rig;
   std::unique_ptr<CanMaster> master;
   std::vector<SpiedFrame> spied;
   double now_s = 0.0;
   double refs[3] = {0, 0, 0};
 
   explicit Bench(const MasterConfig& config = kiwi_test::rigMasterConfig()) {
-    std::vector<std::unique_ptr<can::Transport>> ends;
-    for (int i = 0; i < 3; ++i) ends.push_back(bus.connect());
-    rig = std::make_unique<AmplifierRig>(std::move(ends));
+    rig = kiwi_test::rigAmplifiers(*amplifiers_end);
     EXPECT_EQ(validate(config), "");
     master = std::make_unique<CanMaster>(config, *master_end);
   }
@@ -134,7 +132,7 @@ TEST(CanMaster, StartsEveryDriveWithNmtAndTheCia402EnableSequence) {
     const std::vector<uint16_t> expected = {KIWI_CW_CMD_SHUTDOWN, KIWI_CW_CMD_SWITCH_ON,
                                             KIWI_CW_CMD_ENABLE_OPERATION};
     EXPECT_EQ(sequence, expected) << "node " << int(node);
-    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(node - 1).servo), KIWI_CO402_OPERATION_ENABLED);
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(node - 1)), KIWI_CO402_OPERATION_ENABLED);
     EXPECT_EQ(b.master->wheel(node - 1).statusword & KIWI_SW_STATE_MASK, 0x27);
     EXPECT_EQ(b.master->wheel(node - 1).nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL ||
                   b.master->wheel(node - 1).tpdo1_count > 0,
@@ -213,10 +211,12 @@ TEST(CanMaster, SendsTheReferencesAndDecodesTheWheelsFeedback) {
   EXPECT_NEAR(b.master->wheel(0).rim_speed_mps, 0.5, 0.01);
   EXPECT_NEAR(b.master->wheel(1).rim_speed_mps, -0.25, 0.01);
   EXPECT_NEAR(b.master->wheel(2).rim_speed_mps, 0.0, 0.01);
-  // Position: the wheel angle equals the motor angle / gear, less the feedback's age
-  // (TPDO1 carries the previous control tick; 2 ms at 10 rad/s = 0.02 rad).
-  const double motor_angle = b.rig->amp(0).motor.theta_rad;
-  EXPECT_NEAR(b.master->wheel(0).position_rad, motor_angle / kiwi_test::kRigGearRatio - 0.02, 0.003);
+  // Position: the wheel angle equals the motor angle / gear, less the feedback's age. The
+  // bank hands a period's frames over before its control tick, so the SYNC's TPDO1 carries
+  // the tick of the period before, and the master reads it a cycle later: 3 ms at 10 rad/s
+  // = 0.03 rad (as in the simulator, test/sim/test_firmware_in_loop.cpp).
+  const double motor_angle = b.rig->wheelAngle_rad(0);  // the reference motor has no gear
+  EXPECT_NEAR(b.master->wheel(0).position_rad, motor_angle / kiwi_test::kRigGearRatio - 0.03, 0.003);
   // TPDO2: bus voltage 24 V, no fault bits.
   EXPECT_NEAR(b.master->wheel(0).bus_voltage_V, 24.0, 0.01);
   EXPECT_EQ(b.master->wheel(0).fault_bits, 0);
@@ -244,17 +244,17 @@ TEST(CanMaster, MissingHeartbeatIsAFaultAndRecoversAfterFaultReset) {
   // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms):
   // its fault reaction ramps the wheel to standstill and holds it 200 ms (Fault reaction
   // active), then opens the bridge (Fault).
-  ASSERT_TRUE(b.runUntil(0.5, [&] { return kiwi_servo_drive_state(&b.rig->amp(1).servo) == KIWI_CO402_FAULT; }));
+  ASSERT_TRUE(b.runUntil(0.5, [&] { return kiwi_servo_drive_state(&b.rig->amplifier(1)) == KIWI_CO402_FAULT; }));
   // Not before the watchdog (0.1 s) and the hold (0.2 s); the ramp from 0 rad/s is empty.
   EXPECT_GE(b.now_s - cut_s, 0.1 + 0.2);
   EXPECT_LE(b.now_s - cut_s, 0.1 + 0.2 + 0.005);
-  EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amp(1).servo), KIWI_FAULT_CAN_TIMEOUT);
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amplifier(1)), KIWI_FAULT_CAN_TIMEOUT);
   b.rig->setConnected(1, true);
   ASSERT_TRUE(b.runUntil(2.0, [&] { return b.master->allOperational(); }));
   EXPECT_GE(b.master->wheel(1).fault_resets_sent, 1u);
   EXPECT_EQ(b.master->wheel(1).fault_bits, 0);
   EXPECT_EQ(b.master->wheel(1).emcy_active, false);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(1).servo), KIWI_CO402_OPERATION_ENABLED);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(1)), KIWI_CO402_OPERATION_ENABLED);
 }
 
 TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
@@ -262,8 +262,7 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
   b.run(0.05);
   // Over-current on amplifier 3: the sensor reads 10 A (trip at 8 A).
-  b.rig->amp(2).current_sensor_override = true;
-  b.rig->amp(2).current_override_A = 10.0f;
+  b.rig->overrideCurrentSensor(2, 10.0f);
   ASSERT_TRUE(b.runUntil(0.05, [&] { return b.master->anyFault(); }));
   const WheelFeedback& w = b.master->wheel(2);
   EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_OVERCURRENT);
@@ -273,7 +272,7 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   b.run(0.5);
   EXPECT_TRUE(b.master->anyFault());
   EXPECT_GE(w.fault_resets_sent, 2u);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_FAULT);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(2)), KIWI_CO402_FAULT);
   // Each reset is a single cycle with bit 7 high between cycles with it low (an edge).
   int highs = 0;
   uint16_t previous = 0;
@@ -288,11 +287,11 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   }
   EXPECT_EQ(highs, static_cast<int>(w.fault_resets_sent));
   // Cause gone: the next reset is accepted, EMCY 0x0000 arrives, the drive re-enables.
-  b.rig->amp(2).current_sensor_override = false;
+  b.rig->releaseCurrentSensor(2);
   ASSERT_TRUE(b.runUntil(0.5, [&] { return b.master->allOperational(); }));
   EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_NO_ERROR);
   EXPECT_EQ(w.faults, kFaultNone);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_OPERATION_ENABLED);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(2)), KIWI_CO402_OPERATION_ENABLED);
 }
 
 TEST(CanMaster, IgnoresAndCountsBadFrames) {
@@ -337,7 +336,7 @@ TEST(CanMaster, ParksTheDrivesInSwitchedOnWhenDrivingIsDisabled) {
     b.now_s += 0.001;
   }
   for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(i).servo), KIWI_CO402_SWITCHED_ON);
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(i)), KIWI_CO402_SWITCHED_ON);
     EXPECT_EQ(b.master->wheel(i).target_mrad_s_sent, 0);
   }
   EXPECT_EQ(b.master->busState(), BusState::kStarting);

@@ -16,7 +16,8 @@ namespace {
 struct Loop {
   can::InProcessBus bus;
   std::unique_ptr<can::Transport> master_end = bus.connect();
-  std::unique_ptr<kiwi_test::AmplifierRig> rig;
+  std::unique_ptr<can::Transport> amplifiers_end = bus.connect();
+  std::unique_ptr<sim::AmplifierBank> rig;
   RobotModel model;
   std::unique_ptr<CanMaster> master;
   std::unique_ptr<DriveController> controller;
@@ -25,9 +26,7 @@ struct Loop {
   std::vector<CycleResult> history;
 
   explicit Loop(double rate_hz = 1000.0) {
-    std::vector<std::unique_ptr<can::Transport>> ends;
-    for (int i = 0; i < 3; ++i) ends.push_back(bus.connect());
-    rig = std::make_unique<kiwi_test::AmplifierRig>(std::move(ends));
+    rig = kiwi_test::rigAmplifiers(*amplifiers_end);
     auto built = buildRobotModel(kiwi_test::rigRobotParams());
     EXPECT_TRUE(built.ok()) << built.error;
     model = built.model;
@@ -121,7 +120,7 @@ TEST(DriveController, SendsTheLimitersWheelReferencesAndIntegratesOdometry) {
   // unconstrained motors here, so the truth is FK of the motors' own displacements.
   WheelVector ds(3);
   for (int i = 0; i < 3; ++i)
-    ds[i] = l.rig->amp(i).motor.theta_rad / kiwi_test::kRigGearRatio * kiwi_test::kRigWheelRadius_m;
+    ds[i] = l.rig->wheelAngle_rad(i) / kiwi_test::kRigGearRatio * kiwi_test::kRigWheelRadius_m;
   const Twist truth = forwardKinematics(l.model, ds);
   const Odometry& odom = l.controller->odometry();
   EXPECT_NEAR(odom.x_m, truth.x(), 0.002);
@@ -157,7 +156,7 @@ TEST(DriveController, StaleCommandBrakesAtTheLimitersDecelerationToZero) {
   EXPECT_GT(max_decel, 0.5);  // a real brake, m/s²
   EXPECT_LT(max_decel, 0.26 * 0.58 * 9.81 * 1.5);  // within friction (with load transfer margin)
   EXPECT_EQ(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
-  EXPECT_NEAR(l.rig->amp(0).motor.omega_rad_s, 0.0, 1.0);
+  EXPECT_NEAR(l.rig->wheelSpeed_rad_s(0), 0.0, 1.0);
 }
 
 TEST(DriveController, FaultStopsAllWheelsAndResumesOnlyOnAFreshCommand) {
@@ -166,11 +165,10 @@ TEST(DriveController, FaultStopsAllWheelsAndResumesOnlyOnAFreshCommand) {
   l.drive(0.0, 0.4, 0.0, 1.5);
   const double speed_before = maxAbs(l.controller->result().limiter.wheel_speeds_mps);
   ASSERT_GT(speed_before, 0.3);
-  l.rig->amp(0).current_sensor_override = true;  // over-current on wheel 1
-  l.rig->amp(0).current_override_A = 10.0f;
+  l.rig->overrideCurrentSensor(0, 10.0f);  // over-current on wheel 1
   // The rig's motors are not coupled through a robot body; this damping stands in for the
   // floor dragging the unpowered wheel along with the others (time constant 30 ms).
-  l.rig->amp(0).motor.params().viscous_Nm_s_per_rad = 1e-3;
+  l.rig->rotor(0).viscous_Nm_s_per_rad = 1e-3;
   const std::size_t fault_begin = l.history.size();
   // Keep commanding during the fault: the commands must not drive.
   bool stopped = false;
@@ -190,7 +188,7 @@ TEST(DriveController, FaultStopsAllWheelsAndResumesOnlyOnAFreshCommand) {
   EXPECT_GT(max_step, 0.0);
   // Cause gone: the master resets the amplifier, the bus is operational, the robot
   // still holds until a command newer than the recovery arrives.
-  l.rig->amp(0).current_sensor_override = false;
+  l.rig->releaseCurrentSensor(0);
   ASSERT_TRUE(l.runUntil(1.0, [&] { return l.master->allOperational(); }));
   l.run(0.2);
   EXPECT_EQ(l.controller->result().mode, DriveMode::kFaultStop);

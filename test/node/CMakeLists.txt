@@ -8,7 +8,7 @@ add_dependencies(kiwi_node_params_test kiwi_controller_node)
 
 # The node on a UDP bus with firmware amplifiers hosted by the test.
 add_rostest_gtest(kiwi_node_bus_test node_bus.test test_node_bus.cpp)
-target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master kiwi_firmware)
+target_link_libraries(kiwi_node_bus_test kiwi_node_params kiwi_master kiwi_sim_bank)
 add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
 
 # The whole stack: simulated_robot.launch (kiwi_sim + kiwi_controller_node + robot_state_publisher) on

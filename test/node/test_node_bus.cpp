@@ -4,7 +4,7 @@
 #include "kiwi_controller/Limits.h"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/node/controller_params.hpp"
-#include "support/realtime_amplifiers.hpp"
+#include "kiwi_controller/sim/amplifier_bank.hpp"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/Twist.h>
@@ -50,7 +50,10 @@ struct Fixture : ::testing::Test {
     std::string interface;
     pnh.getParam("can_interface", interface);
     std::string error;
-    amps = new kiwi_test::RealtimeAmplifiers(can::openTransport(interface, &error));
+    std::unique_ptr<can::Transport> transport = can::openTransport(interface, &error);
+    ASSERT_TRUE(transport) << interface << ": " << error;
+    amps = sim::RealtimeAmplifierBank::start(sim::firmwareReferenceBank(3), std::move(transport), &error).release();
+    ASSERT_TRUE(amps) << error;
     cmd = new ros::Publisher(nh.advertise<geometry_msgs::Twist>("cmd_vel", 10));
     subs.push_back(nh.subscribe("kiwi_controller/limits", 3000, onLimits));
     subs.push_back(nh.subscribe("odom", 10, onOdom));
@@ -78,13 +81,13 @@ struct Fixture : ::testing::Test {
     std::lock_guard<std::mutex> l(g_mutex);
     return g_limits.empty() ? kiwi_controller::Limits() : g_limits.back();
   }
-  static kiwi_test::RealtimeAmplifiers* amps;
+  static sim::RealtimeAmplifierBank* amps;
   static ros::Publisher* cmd;
   static std::vector<ros::Subscriber> subs;
   static ros::AsyncSpinner* spinner;
   static RobotModel* model;
 };
-kiwi_test::RealtimeAmplifiers* Fixture::amps = nullptr;
+sim::RealtimeAmplifierBank* Fixture::amps = nullptr;
 ros::Publisher* Fixture::cmd = nullptr;
 std::vector<ros::Subscriber> Fixture::subs;
 ros::AsyncSpinner* Fixture::spinner = nullptr;
@@ -169,12 +172,11 @@ TEST_F(Fixture, StaleCommandStopsTheRobot) {
 
 TEST_F(Fixture, AmplifierFaultStopsAndDrivingResumesAfterRecoveryAndAFreshCommand) {
   publish(0.3, 0.0, 0.0, 1.0);
-  amps->with(0, [](kiwi_test::SimAmplifier& a) {
-    a.current_sensor_override = true;
-    a.current_override_A = 10.0f;
+  amps->with([](sim::AmplifierBank& a) {
+    a.overrideCurrentSensor(0, 10.0f);
     // No robot body couples these motors; the damping stands in for the floor dragging
     // the unpowered wheel along (30 ms), else it would coast for half a minute.
-    a.motor.params().viscous_Nm_s_per_rad = 1e-3;
+    a.rotor(0).viscous_Nm_s_per_rad = 1e-3;
   });
   std::thread keep([] { publish(0.3, 0.0, 0.0, 2.0); });  // commands keep coming
   const bool error = waitFor(2.0, [] {
@@ -190,7 +192,7 @@ TEST_F(Fixture, AmplifierFaultStopsAndDrivingResumesAfterRecoveryAndAFreshComman
   EXPECT_EQ(lastLimits().requested_twist.x, 0.0);
   // Braking at the limiter's deceleration, not a jump: it takes a few hundred ms.
   EXPECT_TRUE(waitFor(2.0, [] { return std::abs(lastLimits().limited_twist.x) < 1e-12; }));
-  amps->with(0, [](kiwi_test::SimAmplifier& a) { a.current_sensor_override = false; });
+  amps->with([](sim::AmplifierBank& a) { a.releaseCurrentSensor(0); });
   ASSERT_TRUE(waitFor(3.0, [] {
     std::lock_guard<std::mutex> l(g_mutex);
     return g_bus_level == diagnostic_msgs::DiagnosticStatus::OK;

@@ -1,15 +1,17 @@
-// Three firmware amplifiers (firmware/test/sim_amplifier.h: kiwi_servo_t + DC motor model)
-// on a bus with the master, stepped in lockstep on a simulated clock: one master cycle,
-// then one amplifier control tick (1 ms of PWM periods) per amplifier.
+// The master tests' rig: three of the firmware's reference amplifiers with their DC motors
+// (sim::firmwareReferenceBank, nodes 1-3) on a bus with the master, and the master's and
+// the limiter's view of them (gear 20, 5 cm wheels).
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/master/can_master.hpp"
-#include "sim_amplifier.h"
+#include "kiwi_controller/sim/amplifier_bank.hpp"
+
+#include <gtest/gtest.h>
 
 #include <memory>
-#include <vector>
+#include <string>
 
 namespace kiwi_test {
 
@@ -48,48 +50,13 @@ inline kiwi_controller::RobotParams rigRobotParams() {
   return p;
 }
 
-class AmplifierRig {
- public:
-  /// `master_transport` and the amplifiers' transports are endpoints of one bus.
-  AmplifierRig(std::vector<std::unique_ptr<kiwi_controller::can::Transport>> amplifier_ends)
-      : ends_(std::move(amplifier_ends)) {
-    for (std::size_t i = 0; i < ends_.size(); ++i) {
-      amps_.push_back(std::make_unique<SimAmplifier>(static_cast<uint8_t>(i + 1)));
-      amps_.back()->config.rpdo_timeout_ms = 100;
-      amps_.back()->init();
-      connected_.push_back(true);
-    }
-    forward();  // boot-up heartbeats
-  }
-
-  /// Delivers the bus's frames, runs `control_ticks` control ticks (1 ms each), sends what the amplifiers sent.
-  void step(int control_ticks = 1) {
-    kiwi_can_frame_t f;
-    for (std::size_t i = 0; i < ends_.size(); ++i) {
-      while (ends_[i]->receive(f, std::chrono::microseconds(0)) == kiwi_controller::can::Status::kOk)
-        if (connected_[i]) amps_[i]->receive(f);
-      amps_[i]->run_control_ticks(control_ticks);
-    }
-    forward();
-  }
-
-  /// Cut (false) or restore (true) amplifier i's CAN connection both ways.
-  void setConnected(int i, bool connected) { connected_[i] = connected; }
-
-  SimAmplifier& amp(int i) { return *amps_[i]; }
-  int size() const { return static_cast<int>(amps_.size()); }
-
- private:
-  void forward() {
-    for (std::size_t i = 0; i < ends_.size(); ++i) {
-      if (connected_[i])
-        for (const auto& f : amps_[i]->tx) ends_[i]->send(f);
-      amps_[i]->tx.clear();
-    }
-  }
-  std::vector<std::unique_ptr<kiwi_controller::can::Transport>> ends_;
-  std::vector<std::unique_ptr<SimAmplifier>> amps_;
-  std::vector<bool> connected_;
-};
+/// The three amplifiers on `bus` (booted: their boot-up heartbeats are on the bus), for
+/// lock-step use (step() once per millisecond of simulated time).
+inline std::unique_ptr<kiwi_controller::sim::AmplifierBank> rigAmplifiers(kiwi_controller::can::Transport& bus) {
+  std::string error;
+  auto bank = kiwi_controller::sim::AmplifierBank::create(kiwi_controller::sim::firmwareReferenceBank(3), &bus, &error);
+  EXPECT_TRUE(bank) << error;
+  return bank;
+}
 
 }  // namespace kiwi_test

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/sim/amplifier_bank.hpp"
 #include "kiwi_protocol/kiwi_canopen.h"
 
 #include <array>
@@ -12,11 +13,6 @@
 
 namespace kiwi_controller {
 namespace sim {
-
-/// Non-blocking read of one frame: checks pollFd() first (when the transport has one), so
-/// an empty bus costs one poll() and never a timed wait (whose timer slack would dominate a
-/// simulation stepped at 1 kHz). Returns true when `out` holds a frame.
-bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out);
 
 class BusMaster {
  public:
