@@ -12,11 +12,10 @@ add_library(kiwi_sim_core
   plant.cpp
   sim_params.cpp
   simulated_robot.cpp
-  bus_master.cpp
   slip_test.cpp
   fault_injection.cpp
 )
-target_link_libraries(kiwi_sim_core PUBLIC kiwi_core kiwi_sim_bank)
+target_link_libraries(kiwi_sim_core PUBLIC kiwi_core kiwi_sim_bank kiwi_master)
 
 add_executable(kiwi_slip_test kiwi_slip_test.cpp)
 target_link_libraries(kiwi_slip_test kiwi_sim_core kiwi_robot_yaml)

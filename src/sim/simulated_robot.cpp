@@ -70,6 +70,19 @@ AmplifierBankConfig SimulatedRobot::amplifierBankConfigFor(const RobotModel& mod
   return c;
 }
 
+master::MasterConfig SimulatedRobot::masterConfigFor(const RobotModel& model, const SimParams& params) {
+  master::MasterConfig c;
+  for (int i = 0; i < kSimWheels; ++i) {
+    c.node_ids.push_back(static_cast<std::uint8_t>(params.first_node_id + i));
+    master::WheelScaling s;
+    s.wheel_radius_m = model.params.wheels[i].radius_m;
+    s.gear_ratio = model.params.motor.gear_ratio;
+    s.encoder_counts_per_rev = params.encoder_counts_per_rev;
+    c.scaling.push_back(s);
+  }
+  return c;
+}
+
 std::unique_ptr<SimulatedRobot> SimulatedRobot::create(const RobotModel& model,
                                                        const SimParams& params,
                                                        can::Transport* bus, std::string* error) {

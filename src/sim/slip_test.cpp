@@ -2,7 +2,7 @@
 
 #include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/core/limits.hpp"
-#include "kiwi_controller/sim/bus_master.hpp"
+#include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 
 #include <cmath>
@@ -27,16 +27,20 @@ SlipTrialResult runSlipTrial(const RobotModel& model, const SimParams& sim, doub
   std::string error;
   std::unique_ptr<SimulatedRobot> robot = SimulatedRobot::create(model, sim, robot_end.get(), &error);
   if (!robot) return result;
-  BusMaster master(*master_end, sim.first_node_id);
+  master::CanMaster master(SimulatedRobot::masterConfigFor(model, sim), *master_end);
   const double dt = robot->stepS();
   const double gear = model.params.motor.gear_ratio;
+  double motor_rad_s[kSimWheels] = {0.0, 0.0, 0.0};
+  // One master cycle per physics step: read the feedback, send RPDO1s and SYNC.
+  auto cycle = [&] {
+    master.poll(robot->timeS());
+    master.sendCycleMotorTargets(robot->timeS(), motor_rad_s);
+    robot->step();
+  };
 
   // Enable (at most 0.2 s), standing still.
-  for (int k = 0; k < static_cast<int>(0.2 / dt) && !master.enabled(); ++k) {
-    master.cycle();
-    robot->step();
-  }
-  result.enabled = master.enabled();
+  for (int k = 0; k < static_cast<int>(0.2 / dt) && !master.allOperational(); ++k) cycle();
+  result.enabled = master.allOperational();
   if (!result.enabled) return result;
 
   const Twist accel(linear_accel_mps2 * std::cos(direction_rad),
@@ -61,11 +65,8 @@ SlipTrialResult runSlipTrial(const RobotModel& model, const SimParams& sim, doub
     ref_pose.y() += dt * (std::sin(heading) * mid.x() + std::cos(heading) * mid.y());
     ref_pose.z() += dt * mid.z();
     inverseKinematics(model, ref_twist, rim);
-    std::array<double, BusMaster::kWheels> motor_rad_s{};
     for (int i = 0; i < kSimWheels; ++i) motor_rad_s[i] = gear * rim(i) / model.params.wheels[i].radius_m;
-    master.setTargetVelocities(motor_rad_s);
-    master.cycle();
-    robot->step();
+    cycle();
     for (int i = 0; i < kSimWheels; ++i)
       result.plant_reported_slip = result.plant_reported_slip || robot->plant().contacts().slipping[i];
   }

@@ -53,21 +53,15 @@ class FaultRig {
         sim_end_(bus_.connect()),
         master_end_(bus_.connect()),
         faulty_(*master_end_),
-        master_(masterConfig(), faulty_),
+        master_(masterConfig(model_), faulty_),
         controller_(model_, driveConfig(), master_) {
     std::string error;
     robot_ = sim::SimulatedRobot::create(model_, simParams(), sim_end_.get(), &error);
     EXPECT_TRUE(robot_) << error;
   }
 
-  static master::MasterConfig masterConfig() {
-    master::MasterConfig c;
-    c.node_ids = {1, 2, 3};
-    master::WheelScaling s;
-    s.wheel_radius_m = 0.05;
-    s.gear_ratio = 1.0;
-    s.encoder_counts_per_rev = 16384;  // config/sim.yaml
-    c.scaling = {s, s, s};
+  static master::MasterConfig masterConfig(const RobotModel& model) {
+    master::MasterConfig c = sim::SimulatedRobot::masterConfigFor(model, simParams());
     c.feedback_timeout_s = 5.0 * kPeriod_s;  // as the node: five periods
     return c;
   }

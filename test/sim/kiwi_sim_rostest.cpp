@@ -1,10 +1,11 @@
 // rostest for the kiwi_sim node: /clock advances, sim/ground_truth is odom → base_link, and
-// a test master on the node's UDP bus drives the robot forward by the expected distance.
+// the package's master (master::CanMaster) on the node's UDP bus drives the robot forward by
+// the expected distance.
 // Time-outs use wall time (ros::Time follows /clock here).
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
-#include "kiwi_controller/sim/bus_master.hpp"
+#include "kiwi_controller/sim/simulated_robot.hpp"
 
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
@@ -78,24 +79,27 @@ TEST(KiwiSimNode, CommandedForwardVelocityMovesTheGroundTruthForward) {
   std::string error;
   std::unique_ptr<can::Transport> bus = can::openTransport(can_interface, &error);
   ASSERT_TRUE(bus) << error;
-  sim::BusMaster master(*bus, 1);
+  // Nodes 1-3 (the node's default sim parameters), the robot's wheels and gear.
+  const master::MasterConfig config = sim::SimulatedRobot::masterConfigFor(built.model, sim::SimParams());
+  ASSERT_EQ(master::validate(config), "");
+  master::CanMaster master(config, *bus);
 
   // 100 Hz master (SYNC + RPDO1 every 10 ms, well inside the 100 ms watchdog).
   const double vx = 0.3;
   WheelVector rim(3);
   inverseKinematics(built.model, Twist(vx, 0.0, 0.0), rim);
-  std::array<double, 3> motor_rad_s{};
-  for (int i = 0; i < 3; ++i)
-    motor_rad_s[i] = robot.params.motor.gear_ratio * rim(i) / robot.params.wheels[i].radius_m;
+  double rim_mps[3] = {0.0, 0.0, 0.0};
   bool enabled = false;
   nav_msgs::Odometry start, end;
   auto next = std::chrono::steady_clock::now();
   const auto wall_start = next;
   for (int k = 0; k < 1000; ++k) {  // at most 10 s wall
-    master.cycle();
-    if (!enabled && master.enabled()) {
+    const double now_s = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    master.poll(now_s);
+    master.sendCycle(now_s, rim_mps);
+    if (!enabled && master.allOperational()) {
       enabled = true;
-      master.setTargetVelocities(motor_rad_s);
+      for (int i = 0; i < 3; ++i) rim_mps[i] = rim(i);
     }
     const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (enabled && start.header.stamp.isZero() && since > 1.5) {
@@ -120,7 +124,7 @@ TEST(KiwiSimNode, CommandedForwardVelocityMovesTheGroundTruthForward) {
   EXPECT_NEAR(dx, vx * dt, 0.03 * vx * dt) << "dt " << dt;
   EXPECT_NEAR(dy, 0.0, 0.01);
   EXPECT_NEAR(end.twist.twist.linear.x, vx, 0.02);
-  EXPECT_EQ(master.emcyCount(), 0u);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(master.wheel(i).emcy_count, 0u) << "wheel " << i + 1;
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
-// Three firmware instances (the real kiwi_servo.c) on an InProcessBus with a test master:
-// NMT start, CiA 402 enable, velocity steps; wheels reach the references; the TPDO
-// feedback matches the plant; the battery sags under load.
+// Three firmware instances (the real kiwi_servo.c) on an InProcessBus with the package's
+// master (master::CanMaster, motor-shaft targets): NMT start, CiA 402 enable, velocity
+// steps; wheels reach the references; the TPDO feedback matches the plant; the battery
+// sags under load.
 #include "kiwi_controller/can/in_process_bus.h"
-#include "kiwi_controller/sim/bus_master.hpp"
+#include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "sim_test_util.hpp"
 
@@ -21,19 +22,29 @@ struct Rig {
   RobotModel model = sim_test::buildModel(sim_test::ethonParams());
   sim::SimParams params;
   std::unique_ptr<sim::SimulatedRobot> robot;
-  std::unique_ptr<sim::BusMaster> master;
+  std::unique_ptr<master::CanMaster> master;
+  std::array<double, 3> targets_rad_s{};  ///< motor-shaft velocity references
   Rig() {
     std::string error;
     robot = sim::SimulatedRobot::create(model, params, robot_end.get(), &error);
     EXPECT_TRUE(robot) << error;
-    master = std::make_unique<sim::BusMaster>(*master_end, params.first_node_id);
+    master = std::make_unique<master::CanMaster>(sim::SimulatedRobot::masterConfigFor(model, params), *master_end);
+  }
+  /// One master cycle (read the feedback, send RPDO1s and SYNC), then one physics step.
+  void cycle() {
+    master->poll(robot->timeS());
+    master->sendCycleMotorTargets(robot->timeS(), targets_rad_s.data());
+    robot->step();
   }
   void run(double seconds) {
     const int n = static_cast<int>(std::lround(seconds / robot->stepS()));
-    for (int k = 0; k < n; ++k) {
-      master->cycle();
-      robot->step();
-    }
+    for (int k = 0; k < n; ++k) cycle();
+  }
+  bool enabled() const { return master->allOperational(); }
+  std::uint32_t emcyCount() const {
+    std::uint32_t n = 0;
+    for (int i = 0; i < master->wheelCount(); ++i) n += master->wheel(i).emcy_count;
+    return n;
   }
 };
 
@@ -42,24 +53,23 @@ TEST(SimFirmwareInLoop, EnableThenVelocityStepsReachReferencesWithMatchingFeedba
   ASSERT_TRUE(rig.robot);
   // Enable: NMT start, then Shutdown → Switch on → Enable operation, one state per SYNC.
   int steps = 0;
-  while (!rig.master->enabled() && steps < 100) {
-    rig.master->cycle();
-    rig.robot->step();
+  while (!rig.enabled() && steps < 100) {
+    rig.cycle();
     ++steps;
   }
-  ASSERT_TRUE(rig.master->enabled()) << "drive state " << rig.master->driveState(0);
+  ASSERT_TRUE(rig.enabled()) << "drive state " << rig.master->wheel(0).drive_state;
   EXPECT_LE(steps, 10);
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(kiwi_servo_nmt_state(&rig.robot->amplifier(i)), KIWI_CO_NMT_STATE_OPERATIONAL);
     EXPECT_TRUE(rig.robot->motor(i).bridge_enabled);
   }
-  EXPECT_EQ(rig.master->emcyCount(), 0u);
+  EXPECT_EQ(rig.emcyCount(), 0u);
 
   // Velocity steps at the motor shaft [rad/s] (rim speeds 0.3, -0.15, 0.45 m/s). The
   // robot's 20 kg m² and 37 kg behind a 6 A current limit need about 1.5 s to follow.
   const std::array<std::array<double, 3>, 2> steps_rad_s = {{{6.0, -3.0, 9.0}, {-5.0, 7.0, 0.0}}};
   for (const auto& ref : steps_rad_s) {
-    rig.master->setTargetVelocities(ref);
+    rig.targets_rad_s = ref;
     rig.run(2.5);
     const double gear = rig.model.params.motor.gear_ratio;
     const double cpr = rig.params.encoder_counts_per_rev;
@@ -73,9 +83,9 @@ TEST(SimFirmwareInLoop, EnableThenVelocityStepsReachReferencesWithMatchingFeedba
       // behind the counter now.
       const double counts_per_step = std::abs(plant_motor_rad_s) * rig.robot->stepS() * cpr / (2 * M_PI);
       const std::int32_t now = static_cast<std::int32_t>(rig.robot->encoderCounts(i));
-      EXPECT_LE(std::abs(now - rig.master->positionInc(i)), 3.0 * counts_per_step + 1.0);
-      EXPECT_NEAR(rig.master->velocityRadS(i), plant_motor_rad_s, 0.3);
-      EXPECT_NEAR(rig.master->tpdo2(i).bus_voltage_mV * 1e-3, rig.robot->busVoltageV(), 0.05);
+      EXPECT_LE(std::abs(now - rig.master->wheel(i).position_inc), 3.0 * counts_per_step + 1.0);
+      EXPECT_NEAR(rig.master->wheel(i).motor_speed_rad_s, plant_motor_rad_s, 0.3);
+      EXPECT_NEAR(rig.master->wheel(i).bus_voltage_V, rig.robot->busVoltageV(), 0.05);
       EXPECT_FALSE(rig.robot->plant().contacts().slipping[i]);
     }
   }
@@ -89,10 +99,10 @@ TEST(SimFirmwareInLoop, BatterySagsUnderLoadAndTheAmplifiersCompensate) {
   Rig rig;
   ASSERT_TRUE(rig.robot);
   rig.run(0.05);
-  ASSERT_TRUE(rig.master->enabled());
+  ASSERT_TRUE(rig.enabled());
   EXPECT_NEAR(rig.robot->busVoltageV(), rig.params.battery_open_circuit_V, 1e-6);
   // A hard step: the velocity loops saturate at the current limit, the bridges draw power.
-  rig.master->setTargetVelocities({40.0, 40.0, 40.0});  // pure rotation, 2 m/s rim
+  rig.targets_rad_s = {40.0, 40.0, 40.0};  // pure rotation, 2 m/s rim
   double lowest = rig.params.battery_open_circuit_V;
   double highest_current = 0.0;
   for (int k = 0; k < 300; ++k) {
@@ -113,9 +123,9 @@ TEST(SimFirmwareInLoop, WatchdogStopsTheRobotWhenTheMasterFallsSilent) {
   Rig rig;
   ASSERT_TRUE(rig.robot);
   rig.run(0.05);
-  rig.master->setTargetVelocities({10.0, 10.0, 10.0});
+  rig.targets_rad_s = {10.0, 10.0, 10.0};
   rig.run(0.5);
-  ASSERT_TRUE(rig.master->enabled());
+  ASSERT_TRUE(rig.enabled());
   // No SYNC, no RPDO from now on. After 100 ms each amplifier's watchdog starts its fault
   // reaction: ramp to standstill at the commissioned deceleration, hold, open the bridge.
   double longest_reaction_s = 0.0;

@@ -10,6 +10,7 @@
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/core/robot_model.hpp"
+#include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/sim/amplifier_bank.hpp"
 #include "kiwi_controller/sim/fault_injection.hpp"
 #include "kiwi_controller/sim/plant.hpp"
@@ -69,6 +70,9 @@ class SimulatedRobot {
                                                 int wheel);
   /// The bank (amplifiers, motors, battery) the simulator derives from them.
   static AmplifierBankConfig amplifierBankConfigFor(const RobotModel& model, const SimParams& params);
+  /// The master's configuration for this robot: node ids first_node_id + i, the wheels'
+  /// radii, the motor's gear, the simulated encoders' resolution (other fields default).
+  static master::MasterConfig masterConfigFor(const RobotModel& model, const SimParams& params);
 
  private:
   SimulatedRobot(const RobotModel& model, const SimParams& params);

@@ -2,9 +2,9 @@
 // the core's acceleration space (Tables I–II).
 //
 // One trial, direction φ, trial linear acceleration a, plane angular acceleration ξ0:
-// a test master on an in-process CAN bus enables the three simulated amplifiers and
-// commands a trapezoidal body-twist profile (wheel references by inverse kinematics at
-// every 1 ms SYNC): accelerate at (a cos φ, a sin φ, ξ0) for accel_time_s, decelerate at
+// the package's CANopen master (master::CanMaster) on an in-process CAN bus enables the
+// three simulated amplifiers and commands a trapezoidal body-twist profile (wheel
+// references by inverse kinematics at every 1 ms SYNC): accelerate at (a cos φ, a sin φ, ξ0) for accel_time_s, decelerate at
 // half of it for twice as long, hold zero. When the robot has settled, its ground-truth
 // stop pose is compared with the reference pose (the same profile integrated exactly).
 // An error above error_threshold_m means the wheels slipped. Bisection on a gives the
