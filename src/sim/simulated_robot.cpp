@@ -71,14 +71,14 @@ AmplifierBankConfig SimulatedRobot::amplifierBankConfigFor(const RobotModel& mod
 }
 
 master::MasterConfig SimulatedRobot::masterConfigFor(const RobotModel& model, const SimParams& params) {
-  master::MasterConfig c;
+  master::MasterConfig c;  // its defaults already hold three drives: set each one
+  c.node_ids.resize(kSimWheels);
+  c.scaling.resize(kSimWheels);
   for (int i = 0; i < kSimWheels; ++i) {
-    c.node_ids.push_back(static_cast<std::uint8_t>(params.first_node_id + i));
-    master::WheelScaling s;
-    s.wheel_radius_m = model.params.wheels[i].radius_m;
-    s.gear_ratio = model.params.motor.gear_ratio;
-    s.encoder_counts_per_rev = params.encoder_counts_per_rev;
-    c.scaling.push_back(s);
+    c.node_ids[i] = static_cast<std::uint8_t>(params.first_node_id + i);
+    c.scaling[i].wheel_radius_m = model.params.wheels[i].radius_m;
+    c.scaling[i].gear_ratio = model.params.motor.gear_ratio;
+    c.scaling[i].encoder_counts_per_rev = params.encoder_counts_per_rev;
   }
   return c;
 }
