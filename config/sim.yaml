@@ -4,8 +4,8 @@
 # from the robot YAML (config/ethon.yaml). See docs/simulator.md.
 sim:
   wheel_inertia_kgm2: 1.5e-3     # one wheel + rotor (× gear²) about the axle: a 1 kg, 5 cm omniwheel ≈ 1.25e-3, rotor ≈ 2.5e-4
-  physics_rate_Hz: 1000          # rigid-body step = amplifier control rate (1000..3000)
-  pwm_rate_Hz: 20000             # amplifier current loop; electrical sub-steps per physics step = pwm / physics
+  physics_rate_hz: 1000          # rigid-body step = amplifier control rate (1000..3000)
+  pwm_rate_hz: 20000             # amplifier current loop; electrical sub-steps per physics step = pwm / physics
   motor_inductance_H: 2.0e-3     # armature L (L/R = 1.3 ms with R = 1.5 ohm)
   encoder_counts_per_rev: 16384  # quadrature increments per motor revolution (4096-line encoder)
   first_node_id: 1               # wheel i has CANopen node id first_node_id + i - 1

@@ -28,8 +28,8 @@ static uint32_t abs_i32_as_u32(int32_t x) {
 void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   if (c == NULL) return;
   c->node_id = node_id;
-  c->pwm_rate_Hz = 20000u;
-  c->control_rate_Hz = KIWI_SERVO_CONTROL_RATE_DEFAULT_HZ;
+  c->pwm_rate_hz = 20000u;
+  c->control_rate_hz = KIWI_SERVO_CONTROL_RATE_DEFAULT_HZ;
   c->heartbeat_period_ms = 100u;
   c->rpdo_timeout_ms = 100u;
   c->tpdo2_sync_divider = 1u;
@@ -87,11 +87,11 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
       h->set_fault_line == NULL || h->now_us == NULL)
     return KIWI_SERVO_ERR_HAL;
   if (!kiwi_co_node_id_valid(c->node_id)) return KIWI_SERVO_ERR_NODE_ID;
-  if (c->control_rate_Hz < KIWI_SERVO_CONTROL_RATE_MIN_HZ ||
-      c->control_rate_Hz > KIWI_SERVO_CONTROL_RATE_MAX_HZ)
+  if (c->control_rate_hz < KIWI_SERVO_CONTROL_RATE_MIN_HZ ||
+      c->control_rate_hz > KIWI_SERVO_CONTROL_RATE_MAX_HZ)
     return KIWI_SERVO_ERR_CONTROL_RATE;
   /* the current loop must be clearly faster than the outer loop */
-  if (c->pwm_rate_Hz < 4u * c->control_rate_Hz || c->pwm_rate_Hz > KIWI_SERVO_PWM_RATE_MAX_HZ)
+  if (c->pwm_rate_hz < 4u * c->control_rate_hz || c->pwm_rate_hz > KIWI_SERVO_PWM_RATE_MAX_HZ)
     return KIWI_SERVO_ERR_PWM_RATE;
   if (c->tpdo2_sync_divider < 1u || c->tpdo2_sync_divider > 240u) return KIWI_SERVO_ERR_CONFIG;
   if (!(c->current_kp_V_per_A >= 0.0f) || !(c->current_ki_V_per_As >= 0.0f) ||
@@ -105,7 +105,7 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
       c->encoder_max_step_inc > 0x7FFFFFFFu ||
       !(c->velocity_estimator_bandwidth_rad_s > 0.0f) ||
       /* the discrete tracking estimator is stable for bandwidth * dt < 1 */
-      !(c->velocity_estimator_bandwidth_rad_s < (float)c->control_rate_Hz))
+      !(c->velocity_estimator_bandwidth_rad_s < (float)c->control_rate_hz))
     return KIWI_SERVO_ERR_CONFIG;
   if (!gains_valid(&c->velocity_gains) || !gains_valid(&c->position_gains) ||
       !(c->velocity_ff_A_per_rad_s >= 0.0f) || !(c->velocity_limit_rad_s > 0.0f) ||
@@ -369,8 +369,8 @@ kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t
 
   ctx->config = *config;
   ctx->hal = *hal;
-  ctx->control_dt_s = 1.0f / (float)config->control_rate_Hz;
-  ctx->pwm_dt_s = 1.0f / (float)config->pwm_rate_Hz;
+  ctx->control_dt_s = 1.0f / (float)config->control_rate_hz;
+  ctx->pwm_dt_s = 1.0f / (float)config->pwm_rate_hz;
   ctx->tx_dropped = 0u;
   ctx->fault_bits = 0u;
   ctx->overcurrent_tripped = false;
@@ -693,7 +693,7 @@ void kiwi_servo_control_tick(kiwi_servo_t *ctx) {
       ctx->power_enabled) {
     run_loops(ctx);
     if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && ctx->velocity_reference_rad_s == 0.0f &&
-        ++ctx->reaction_hold_ticks >= c->fault_reaction_hold_ms * c->control_rate_Hz / 1000u) {
+        ++ctx->reaction_hold_ticks >= c->fault_reaction_hold_ms * c->control_rate_hz / 1000u) {
       power_off(ctx);  /* the reaction is done: transition 14 in the next tick */
     }
   } else {

@@ -52,12 +52,12 @@ class SimAmplifier {
 
   int init() { return kiwi_servo_init(&servo, &config, &hal); }
 
-  uint32_t pwm_per_control() const { return config.pwm_rate_Hz / config.control_rate_Hz; }
+  uint32_t pwm_per_control() const { return config.pwm_rate_hz / config.control_rate_hz; }
 
   // One PWM period: sample + current loop, then the plant for one period.
   void pwm_period() {
     kiwi_servo_pwm_tick(&servo);
-    const double dt = 1.0 / config.pwm_rate_Hz;
+    const double dt = 1.0 / config.pwm_rate_hz;
     motor.step(duty_a, duty_b, bridge_enabled, bus_voltage_V, dt);
     time_us_exact += dt * 1e6;
     time_us = time_base_us + static_cast<uint32_t>(time_us_exact + 0.5);
@@ -66,7 +66,7 @@ class SimAmplifier {
   }
 
   void run_s(double seconds) {
-    const long n = static_cast<long>(seconds * config.pwm_rate_Hz + 0.5);
+    const long n = static_cast<long>(seconds * config.pwm_rate_hz + 0.5);
     for (long k = 0; k < n; ++k) pwm_period();
   }
 
@@ -107,7 +107,7 @@ class SimAmplifier {
   // The master's cyclic RPDO1 stream: one frame per control tick.
   void stream(double seconds, uint16_t controlword, int32_t velocity_mrad_s = 0,
               int8_t mode = KIWI_CO_MODE_CSV) {
-    const long ticks = static_cast<long>(seconds * config.control_rate_Hz + 0.5);
+    const long ticks = static_cast<long>(seconds * config.control_rate_hz + 0.5);
     for (long k = 0; k < ticks; ++k) {
       rpdo1(controlword, velocity_mrad_s, mode);
       run_control_ticks(1);

@@ -57,7 +57,7 @@ StepMetrics current_step(double bus_V, bool compensation) {
     i.push_back(a.motor.current_A);
   }
   EXPECT_NEAR(i.back(), 2.0, 0.02);
-  return step_metrics(i, 1.0 / a.config.pwm_rate_Hz, 2.0);
+  return step_metrics(i, 1.0 / a.config.pwm_rate_hz, 2.0);
 }
 
 StepMetrics velocity_step(double bus_V, double target_rad_s, double *error_after_150ms) {
@@ -77,7 +77,7 @@ StepMetrics velocity_step(double bus_V, double target_rad_s, double *error_after
     }
   }
   if (error_after_150ms) *error_after_150ms = worst;
-  return step_metrics(w, 1.0 / a.config.pwm_rate_Hz, target_rad_s);
+  return step_metrics(w, 1.0 / a.config.pwm_rate_hz, target_rad_s);
 }
 
 // Effective proportional gain of the velocity loop as the motor sees it:
@@ -199,7 +199,7 @@ TEST(VelocityLoop, DirectionReversalThroughZero) {
 TEST(VelocityLoop, ControlRateConfigurable) {
   for (uint32_t rate : {500u, 2000u}) {
     SimAmplifier a(1);
-    a.config.control_rate_Hz = rate;
+    a.config.control_rate_hz = rate;
     a.config.velocity_estimator_bandwidth_rad_s = 0.4f * rate;
     ASSERT_EQ(a.init(), KIWI_SERVO_OK);
     a.enable();

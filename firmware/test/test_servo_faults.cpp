@@ -378,9 +378,9 @@ class FaultReactionTest : public ::testing::Test {
 
   // Runs control ticks until the drive is in Fault (at most `limit_s`); returns the time.
   double run_until_fault(double limit_s) {
-    const int n = static_cast<int>(limit_s * a.config.control_rate_Hz);
+    const int n = static_cast<int>(limit_s * a.config.control_rate_hz);
     for (int k = 0; k < n; ++k) {
-      if (kiwi_servo_drive_state(&a.servo) == KIWI_CO402_FAULT) return k / double(a.config.control_rate_Hz);
+      if (kiwi_servo_drive_state(&a.servo) == KIWI_CO402_FAULT) return k / double(a.config.control_rate_hz);
       a.run_control_ticks(1);
     }
     return -1.0;

@@ -33,14 +33,14 @@ TEST(ServoInit, DefaultConfigAccepted) {
 TEST(ServoInit, ControlRateBounds) {
   for (uint32_t rate : {500u, 1000u, 2000u, 3000u}) {
     SimAmplifier a(1);
-    a.config.control_rate_Hz = rate;
-    a.config.pwm_rate_Hz = 24000;
+    a.config.control_rate_hz = rate;
+    a.config.pwm_rate_hz = 24000;
     a.config.velocity_estimator_bandwidth_rad_s = 0.4f * rate;  // must stay < rate
     EXPECT_EQ(a.init(), KIWI_SERVO_OK) << rate;
   }
   for (uint32_t rate : {0u, 499u, 3001u, 10000u}) {
     SimAmplifier a(1);
-    a.config.control_rate_Hz = rate;
+    a.config.control_rate_hz = rate;
     EXPECT_EQ(a.init(), KIWI_SERVO_ERR_CONTROL_RATE) << rate;
     EXPECT_TRUE(a.tx.empty());
   }
@@ -57,7 +57,7 @@ TEST(ServoInit, RejectsBadArguments) {
   }
   {
     SimAmplifier a(1);
-    a.config.pwm_rate_Hz = 3999;  // < 4 x 1 kHz
+    a.config.pwm_rate_hz = 3999;  // < 4 x 1 kHz
     EXPECT_EQ(a.init(), KIWI_SERVO_ERR_PWM_RATE);
   }
   {

@@ -51,10 +51,10 @@ std::string validate(const AmplifierBankConfig& c) {
   for (std::size_t i = 0; i < c.amplifiers.size(); ++i) {
     const kiwi_servo_config_t& a = c.amplifiers[i];
     const std::string at = "amplifiers[" + std::to_string(i) + "]";
-    if (a.control_rate_Hz == 0 || a.pwm_rate_Hz % a.control_rate_Hz != 0 || a.pwm_rate_Hz < a.control_rate_Hz)
-      return at + ".pwm_rate_Hz: " + std::to_string(a.pwm_rate_Hz) + " is not a multiple of control_rate_Hz " +
-             std::to_string(a.control_rate_Hz);
-    if (a.control_rate_Hz != first.control_rate_Hz || a.pwm_rate_Hz != first.pwm_rate_Hz)
+    if (a.control_rate_hz == 0 || a.pwm_rate_hz % a.control_rate_hz != 0 || a.pwm_rate_hz < a.control_rate_hz)
+      return at + ".pwm_rate_hz: " + std::to_string(a.pwm_rate_hz) + " is not a multiple of control_rate_hz " +
+             std::to_string(a.control_rate_hz);
+    if (a.control_rate_hz != first.control_rate_hz || a.pwm_rate_hz != first.pwm_rate_hz)
       return at + ": control and PWM rates differ from amplifiers[0]'s (one bank steps them together)";
     for (std::size_t j = 0; j < i; ++j)
       if (c.amplifiers[j].node_id == a.node_id) return at + ".node_id: " + std::to_string(a.node_id) + " used twice";
@@ -95,8 +95,8 @@ AmplifierBank::AmplifierBank(const AmplifierBankConfig& config, can::Transport* 
     : config_(config),
       bus_(bus),
       bus_voltage_V_(config.battery_open_circuit_V),
-      step_ns_(1000000000LL / config.amplifiers.front().control_rate_Hz),
-      pwm_per_step_(static_cast<int>(config.amplifiers.front().pwm_rate_Hz / config.amplifiers.front().control_rate_Hz)) {
+      step_ns_(1000000000LL / config.amplifiers.front().control_rate_hz),
+      pwm_per_step_(static_cast<int>(config.amplifiers.front().pwm_rate_hz / config.amplifiers.front().control_rate_hz)) {
   const std::size_t n = config.amplifiers.size();
   bindings_.resize(n);
   amplifiers_.resize(n);
@@ -295,9 +295,9 @@ void AmplifierBank::duplicateFrames(double probability, std::int64_t until_ns) {
   duplicate_probability_ = probability;
 }
 
-void AmplifierBank::sendGarbage(double rate_Hz, std::int64_t until_ns) {
+void AmplifierBank::sendGarbage(double rate_hz, std::int64_t until_ns) {
   garbage_until_ns_ = until_ns;
-  garbage_rate_Hz_ = rate_Hz;
+  garbage_rate_Hz_ = rate_hz;
   garbage_due_ = 0.0;
 }
 

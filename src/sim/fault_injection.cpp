@@ -94,8 +94,8 @@ std::string parseFaultCommand(const std::string& text, FaultCommand& out) {
       return "probability=" + std::to_string(c.probability) + ": must be in [0, 1]";
   }
   if (args.count("rate")) {
-    c.rate_Hz = args["rate"];
-    if (!(c.rate_Hz > 0.0 && c.rate_Hz <= 100000.0)) return "rate=" + std::to_string(c.rate_Hz) + ": must be in (0, 1e5] Hz";
+    c.rate_hz = args["rate"];
+    if (!(c.rate_hz > 0.0 && c.rate_hz <= 100000.0)) return "rate=" + std::to_string(c.rate_hz) + ": must be in (0, 1e5] Hz";
   }
   out = c;
   return {};
@@ -111,7 +111,7 @@ std::string formatFaultCommand(const FaultCommand& c) {
     case Kind::kRestart: s << " wheel=" << c.wheel + 1 << " off=" << c.duration_s; break;
     case Kind::kDrop:
     case Kind::kDuplicate: s << " probability=" << c.probability << " duration=" << c.duration_s; break;
-    case Kind::kGarbage: s << " rate=" << c.rate_Hz << " duration=" << c.duration_s; break;
+    case Kind::kGarbage: s << " rate=" << c.rate_hz << " duration=" << c.duration_s; break;
     case Kind::kClear: break;
   }
   return s.str();

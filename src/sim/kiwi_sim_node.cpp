@@ -9,7 +9,7 @@
 //                       other nodes); false: the simulation steps against the wall clock
 //   ~real_time_factor   with publish_clock: simulated seconds per wall second; <= 0 = as fast
 //                       as possible (default 1.0)
-//   ~publish_rate_Hz    ground truth and wheel slip rate in simulated time (default 100)
+//   ~publish_rate_hz    ground truth and wheel slip rate in simulated time (default 100)
 // Publishes sim/ground_truth (nav_msgs/Odometry, odom → base_link; NOT on tf),
 // sim/wheel_slip (kiwi_controller/WheelSlip), sim/tip_over (kiwi_controller/TipOver, latched),
 // /clock (rosgraph_msgs/Clock) when publish_clock is true.
@@ -21,6 +21,7 @@
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
+#include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <kiwi_controller/TipOver.h>
 #include <kiwi_controller/WheelSlip.h>
@@ -52,7 +53,7 @@ const char* const kUsage =
     "  out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,\n"
     "       /clock (with ~publish_clock)\n"
     "  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,\n"
-    "  ~publish_rate_Hz: docs/simulator.md \"ROS node kiwi_sim\". With the controller:\n"
+    "  ~publish_rate_hz: docs/simulator.md \"ROS node kiwi_sim\". With the controller:\n"
     "  roslaunch kiwi_controller simulated_robot.launch\n";
 
 }  // namespace
@@ -88,10 +89,12 @@ int main(int argc, char** argv) {
   double real_time_factor = 1.0;
   pnh.param("real_time_factor", real_time_factor, 1.0);
   if (!std::isfinite(real_time_factor)) return fail("~real_time_factor: must be a number");
-  double publish_rate_Hz = 100.0;
-  pnh.param("publish_rate_Hz", publish_rate_Hz, 100.0);
-  if (!(publish_rate_Hz > 0.0 && publish_rate_Hz <= sim_params.params.physics_rate_Hz))
-    return fail("~publish_rate_Hz: must be in (0, sim.physics_rate_Hz]");
+  const std::string renamed = refuseRenamedParams(pnh, {{"publish_rate_Hz", "publish_rate_hz"}});
+  if (!renamed.empty()) return fail(renamed);
+  double publish_rate_hz = 100.0;
+  pnh.param("publish_rate_hz", publish_rate_hz, 100.0);
+  if (!(publish_rate_hz > 0.0 && publish_rate_hz <= sim_params.params.physics_rate_hz))
+    return fail("~publish_rate_hz: must be in (0, sim.physics_rate_hz]");
 
   std::string error;
   std::unique_ptr<can::Transport> bus = can::openTransport(can_interface, &error);
@@ -123,7 +126,7 @@ int main(int argc, char** argv) {
         fault_applied_pub.publish(applied);
         ROS_WARN_STREAM("kiwi_sim: fault injected at t = " << robot_ptr->timeS() << " s: " << applied.data);
       });
-  ROS_INFO_STREAM("kiwi_sim: " << bus->describe() << ", " << sim_params.params.physics_rate_Hz
+  ROS_INFO_STREAM("kiwi_sim: " << bus->describe() << ", " << sim_params.params.physics_rate_hz
                   << " Hz physics, " << (publish_clock ? "simulated time on /clock" : "wall-clock time")
                   << ", node ids " << int(sim_params.params.first_node_id) << ".."
                   << int(sim_params.params.first_node_id) + 2);
@@ -142,7 +145,7 @@ int main(int argc, char** argv) {
   bool tip_published = false;
 
   const int steps_per_publish =
-      std::max(1, static_cast<int>(std::lround(sim_params.params.physics_rate_Hz / publish_rate_Hz)));
+      std::max(1, static_cast<int>(std::lround(sim_params.params.physics_rate_hz / publish_rate_hz)));
   const auto wall_start = std::chrono::steady_clock::now();
   const ros::Time ros_start = publish_clock ? ros::Time(0, 0) : ros::Time(ros::WallTime::now().toSec());
   const double pace = publish_clock ? real_time_factor : 1.0;  // simulated s per wall s

@@ -33,13 +33,13 @@ std::string validate(const SimParams& p) {
   std::string e;
   if (!(p.plant.wheel_inertia_kgm2 > 0.0))
     return "sim.wheel_inertia_kgm2: must be > 0 (got " + fmt(p.plant.wheel_inertia_kgm2) + ")";
-  if (p.physics_rate_Hz < 1000 || p.physics_rate_Hz > 3000)
-    return "sim.physics_rate_Hz: must be in 1000..3000 (the amplifier control rate; got " +
-           fmt(p.physics_rate_Hz) + ")";
-  if (p.pwm_rate_Hz < 4 * p.physics_rate_Hz || p.pwm_rate_Hz > 100000 ||
-      p.pwm_rate_Hz % p.physics_rate_Hz != 0)
-    return "sim.pwm_rate_Hz: must be a multiple of sim.physics_rate_Hz, at least 4 times it "
-           "and at most 100000 (got " + fmt(p.pwm_rate_Hz) + ")";
+  if (p.physics_rate_hz < 1000 || p.physics_rate_hz > 3000)
+    return "sim.physics_rate_hz: must be in 1000..3000 (the amplifier control rate; got " +
+           fmt(p.physics_rate_hz) + ")";
+  if (p.pwm_rate_hz < 4 * p.physics_rate_hz || p.pwm_rate_hz > 100000 ||
+      p.pwm_rate_hz % p.physics_rate_hz != 0)
+    return "sim.pwm_rate_hz: must be a multiple of sim.physics_rate_hz, at least 4 times it "
+           "and at most 100000 (got " + fmt(p.pwm_rate_hz) + ")";
   if (!(e = positive("sim.motor_inductance_H", p.motor_inductance_H)).empty()) return e;
   if (p.encoder_counts_per_rev < 4)
     return "sim.encoder_counts_per_rev: must be >= 4 (got " + fmt(p.encoder_counts_per_rev) + ")";
@@ -90,8 +90,8 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
   };
   const std::map<std::string, Setter> setters = {
       {"sim.wheel_inertia_kgm2", number(p.plant.wheel_inertia_kgm2)},
-      {"sim.physics_rate_Hz", integer(p.physics_rate_Hz, 1e6)},
-      {"sim.pwm_rate_Hz", integer(p.pwm_rate_Hz, 1e7)},
+      {"sim.physics_rate_hz", integer(p.physics_rate_hz, 1e6)},
+      {"sim.pwm_rate_hz", integer(p.pwm_rate_hz, 1e7)},
       {"sim.motor_inductance_H", number(p.motor_inductance_H)},
       {"sim.encoder_counts_per_rev", integer(p.encoder_counts_per_rev, 1e9)},
       {"sim.battery.open_circuit_voltage_V", number(p.battery_open_circuit_V)},
@@ -121,7 +121,12 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
     }
     const auto it = setters.find(key);
     if (it == setters.end()) {
-      result.error = key + ": unknown key";
+      // Keys renamed to the package's unit suffix: say the new name, never default silently.
+      const std::string lower_hz = key.size() > 3 && key.compare(key.size() - 3, 3, "_Hz") == 0
+                                       ? key.substr(0, key.size() - 3) + "_hz"
+                                       : std::string();
+      result.error = !lower_hz.empty() && setters.count(lower_hz) ? key + ": renamed, set " + lower_hz + " instead"
+                                                                   : key + ": unknown key";
       return result;
     }
     result.error = it->second(key, value);

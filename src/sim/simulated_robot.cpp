@@ -13,8 +13,8 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   const MotorParams& motor = model.params.motor;
   kiwi_servo_config_t c;
   kiwi_servo_default_config(&c, static_cast<std::uint8_t>(params.first_node_id + wheel));
-  c.pwm_rate_Hz = params.pwm_rate_Hz;
-  c.control_rate_Hz = params.physics_rate_Hz;
+  c.pwm_rate_hz = params.pwm_rate_hz;
+  c.control_rate_hz = params.physics_rate_hz;
   c.rpdo_timeout_ms = params.rpdo_timeout_ms;
   // Current PI with its zero on the electrical pole R/L, bandwidth ω_c = kp / L.
   c.current_kp_V_per_A = static_cast<float>(params.motor_inductance_H * params.current_loop_bandwidth_rad_s);
@@ -29,7 +29,7 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   c.encoder_counts_per_rev = params.encoder_counts_per_rev;
   // An impossible jump = three times the no-load speed in one control period.
   const double no_load_rad_s = motor.voltage_V / motor.speed_constant_Vs_per_rad;
-  const double max_step = 3.0 * no_load_rad_s / params.physics_rate_Hz *
+  const double max_step = 3.0 * no_load_rad_s / params.physics_rate_hz *
                           params.encoder_counts_per_rev / (2.0 * M_PI);
   c.encoder_max_step_inc = static_cast<std::uint32_t>(std::max(8.0, std::ceil(max_step)));
   c.velocity_gains.type = KIWI_SERVO_CTRL_PI;
@@ -123,7 +123,7 @@ void SimulatedRobot::injectFault(const FaultCommand& c) {
     case Kind::kRestart: bank_->powerOff(c.wheel, until); break;
     case Kind::kDrop: bank_->dropFrames(c.probability, until); break;
     case Kind::kDuplicate: bank_->duplicateFrames(c.probability, until); break;
-    case Kind::kGarbage: bank_->sendGarbage(c.rate_Hz, until); break;
+    case Kind::kGarbage: bank_->sendGarbage(c.rate_hz, until); break;
     case Kind::kClear: bank_->clearFaults(); break;
   }
 }

@@ -77,9 +77,9 @@ TEST(AmplifierBankConfig, RejectsEachBadFieldWithItsOwnMessage) {
   };
   const std::vector<Case> cases = {
       {"none", [](AmplifierBankConfig& c) { c.amplifiers.clear(); }, "amplifiers: at least one amplifier needed"},
-      {"pwm", [](AmplifierBankConfig& c) { c.amplifiers[1].pwm_rate_Hz = 20500; },
-       "amplifiers[1].pwm_rate_Hz: 20500 is not a multiple of control_rate_Hz 1000"},
-      {"rates differ", [](AmplifierBankConfig& c) { c.amplifiers[2].pwm_rate_Hz = 10000; },
+      {"pwm", [](AmplifierBankConfig& c) { c.amplifiers[1].pwm_rate_hz = 20500; },
+       "amplifiers[1].pwm_rate_hz: 20500 is not a multiple of control_rate_hz 1000"},
+      {"rates differ", [](AmplifierBankConfig& c) { c.amplifiers[2].pwm_rate_hz = 10000; },
        "amplifiers[2]: control and PWM rates differ from amplifiers[0]'s (one bank steps them together)"},
       {"node twice", [](AmplifierBankConfig& c) { c.amplifiers[2].node_id = 1; }, "amplifiers[2].node_id: 1 used twice"},
       {"R", [](AmplifierBankConfig& c) { c.motor.resistance_ohm = 0; }, "motor.resistance_ohm: must be > 0"},

@@ -182,8 +182,11 @@ TEST(SimParams, DefaultsValidAndBadKeysNamed) {
   flat["sim.wheel_inertia"] = ConfigValue{ConfigValue::Kind::kScalar, "1", {}};
   EXPECT_EQ(sim::parseSimParams(flat).error, "sim.wheel_inertia: unknown key");
   flat.clear();
-  flat["sim.pwm_rate_Hz"] = ConfigValue{ConfigValue::Kind::kScalar, "2500", {}};
-  EXPECT_EQ(sim::parseSimParams(flat).error.rfind("sim.pwm_rate_Hz:", 0), 0u);
+  flat["sim.pwm_rate_hz"] = ConfigValue{ConfigValue::Kind::kScalar, "2500", {}};
+  EXPECT_EQ(sim::parseSimParams(flat).error.rfind("sim.pwm_rate_hz:", 0), 0u);
+  flat.clear();  // a key of an older sim.yaml: refused with its new name
+  flat["sim.physics_rate_Hz"] = ConfigValue{ConfigValue::Kind::kScalar, "1000", {}};
+  EXPECT_EQ(sim::parseSimParams(flat).error, "sim.physics_rate_Hz: renamed, set sim.physics_rate_hz instead");
   FlatConfig file;
   ASSERT_EQ(loadYamlFlatConfig(std::string(KIWI_SOURCE_DIR) + "/config/sim.yaml", file), "");
   const sim::SimParamsResult from_file = sim::parseSimParams(file);

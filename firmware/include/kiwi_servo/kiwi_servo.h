@@ -82,8 +82,8 @@ typedef struct kiwi_servo_pid_gains {
 
 typedef struct kiwi_servo_config {
   uint8_t node_id;                 /* CANopen node id 1..127 */
-  uint32_t pwm_rate_Hz;            /* kiwi_servo_pwm_tick() call rate */
-  uint32_t control_rate_Hz;        /* kiwi_servo_control_tick() rate, 500..3000 */
+  uint32_t pwm_rate_hz;            /* kiwi_servo_pwm_tick() call rate */
+  uint32_t control_rate_hz;        /* kiwi_servo_control_tick() rate, 500..3000 */
   uint32_t heartbeat_period_ms;    /* 0 = no heartbeat (boot-up is always sent) */
   uint32_t rpdo_timeout_ms;        /* watchdog while Operation enabled, 0 = off */
   uint8_t tpdo2_sync_divider;      /* TPDO2 on every n-th SYNC, 1..240 */

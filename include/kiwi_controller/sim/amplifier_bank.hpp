@@ -79,7 +79,7 @@ struct AmplifierBankConfig {
 /// ids first_node_id, first_node_id + 1, ... on a stiff 24 V bus.
 AmplifierBankConfig firmwareReferenceBank(int count, std::uint8_t first_node_id = 1);
 
-/// Empty when usable, else one line naming the field ("amplifiers[1].control_rate_Hz: ...").
+/// Empty when usable, else one line naming the field ("amplifiers[1].control_rate_hz: ...").
 std::string validate(const AmplifierBankConfig& config);
 
 /// A free-running 32-bit quadrature counter at `motor_angle_rad`: floor(angle / 2π · cpr),
@@ -156,9 +156,9 @@ class AmplifierBank {
   /// Each frame, in either direction, lost / delivered twice with `probability`.
   void dropFrames(double probability, std::int64_t until_ns);
   void duplicateFrames(double probability, std::int64_t until_ns);
-  /// Junk frames at `rate_Hz` from the bank's endpoint: unknown ids, known ids with a wrong
+  /// Junk frames at `rate_hz` from the bank's endpoint: unknown ids, known ids with a wrong
   /// DLC, remote and extended frames.
-  void sendGarbage(double rate_Hz, std::int64_t until_ns);
+  void sendGarbage(double rate_hz, std::int64_t until_ns);
   /// Ends every timed injection now (a powered-off amplifier boots at the next step).
   void clearFaults();
   /// Amplifier i's current sensor reads `current_A` until releaseCurrentSensor(i).

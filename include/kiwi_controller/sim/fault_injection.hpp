@@ -30,7 +30,7 @@ struct FaultCommand {
   int wheel = -1;            ///< 0-based; −1 for the bus-wide kinds
   double duration_s = 0.0;   ///< silence/encoder/overcurrent/drop/duplicate/garbage; restart: power-off time
   double probability = 0.0;  ///< drop, duplicate
-  double rate_Hz = 0.0;      ///< garbage
+  double rate_hz = 0.0;      ///< garbage
 };
 
 /// Empty on success, else one line naming the problem ("wheel=4: must be 1..3").

@@ -17,8 +17,8 @@ namespace sim {
 
 struct SimParams {
   PlantParams plant;                       ///< sim.wheel_inertia_kgm2
-  std::uint32_t physics_rate_Hz = 1000;    ///< rigid-body step = amplifier control rate (≥ 1 kHz)
-  std::uint32_t pwm_rate_Hz = 20000;       ///< amplifier current loop; electrical sub-steps
+  std::uint32_t physics_rate_hz = 1000;    ///< rigid-body step = amplifier control rate (≥ 1 kHz)
+  std::uint32_t pwm_rate_hz = 20000;       ///< amplifier current loop; electrical sub-steps
   double motor_inductance_H = 2.0e-3;      ///< armature inductance L
   std::uint32_t encoder_counts_per_rev = 16384;  ///< quadrature increments per motor revolution
   double battery_open_circuit_V = 25.2;    ///< V_oc (6S Li-ion, full)

@@ -35,7 +35,7 @@ class SimulatedRobot {
   SimulatedRobot(const SimulatedRobot&) = delete;
   SimulatedRobot& operator=(const SimulatedRobot&) = delete;
 
-  /// Advances one physics period (1 / physics_rate_Hz).
+  /// Advances one physics period (1 / physics_rate_hz).
   void step();
 
   double timeS() const { return bank_->timeS(); }
