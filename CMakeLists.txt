@@ -8,7 +8,6 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
-include_directories(include firmware/include)
 
 # ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
 # ros_common); core, can, master, loop, firmware and the tools below are ROS-free.
@@ -18,6 +17,12 @@ find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generatio
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+
+# The package's own headers, then the external ones as system headers (their warnings are
+# not ours). ROS headers are in the path of every folder; the ROS-free folders simply do
+# not include them.
+include_directories(include firmware/include)
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 
 add_message_files(FILES HalfSpace.msg Limits.msg WheelStates.msg WheelSlip.msg TipOver.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -29,7 +34,7 @@ catkin_package(
 )
 
 # One folder per concern; each CMakeLists.txt defines exactly that folder's targets.
-add_subdirectory(firmware)        # servo-amplifier firmware (C99) + its host tests
+add_subdirectory(firmware/src)    # servo-amplifier firmware (C99); its host tests: test/firmware
 add_subdirectory(src/core)        # limits core: model, half-spaces, reserves, limiter (Eigen only)
 add_subdirectory(src/robot_yaml)  # robot YAML files → the core's flat config (yaml-cpp)
 add_subdirectory(src/can)         # CAN transports: SocketCAN, userspace UDP bus, in-process bus

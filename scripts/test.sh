@@ -6,9 +6,9 @@ set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 kiwi_setup
 
-if [ -x "$KIWI_SRC_DIR/firmware/build_arm.sh" ]; then
+if [ -f "$KIWI_SRC_DIR/firmware/build_arm.sh" ]; then
   echo "== firmware: Cortex-M4 cross-build =="
-  "$KIWI_SRC_DIR/firmware/build_arm.sh"
+  sh "$KIWI_SRC_DIR/firmware/build_arm.sh"
 fi
 
 echo "== catkin tests =="

@@ -1,10 +1,12 @@
 # Tests, one folder per concern of src/ (plus support/, the helpers they share; bags/, the
-# recorded bags; fuzz/, the libFuzzer targets built by scripts/fuzz.sh). Included only with
+# recorded bags; fuzz/, the libFuzzer targets, a standalone clang build run by scripts/fuzz.sh;
+# install/, the install-space test run by scripts/install_test.sh). Included only with
 # CATKIN_ENABLE_TESTING.
 find_package(rostest REQUIRED)
 include_directories(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/test)
 file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
 
+add_subdirectory(firmware)
 add_subdirectory(core)
 add_subdirectory(can)
 add_subdirectory(master)

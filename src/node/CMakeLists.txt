@@ -1,14 +1,11 @@
 # kiwi_controller_node: ROS wiring over the master, the drive controller and the loop.
 find_package(urdfdom REQUIRED)
-find_path(KIWI_URDF_PARSER_INCLUDE_DIR urdf_parser/urdf_parser.h PATHS /usr/include)
-find_library(KIWI_URDFDOM_MODEL_LIBRARY NAMES urdfdom_model)
-find_library(KIWI_CONSOLE_BRIDGE_LIBRARY NAMES console_bridge)  # urdfdom's logger: its reasons go into our line
+find_package(console_bridge REQUIRED)  # urdfdom's logger: its reasons go into our line
 
 # Parameters: the node's own, and the robot's from the URDF and the robot YAML.
 add_library(kiwi_node_params controller_params.cpp controller_urdf.cpp)
-target_include_directories(kiwi_node_params PUBLIC ${catkin_INCLUDE_DIRS} ${KIWI_URDF_PARSER_INCLUDE_DIR})
-target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master ${KIWI_URDFDOM_MODEL_LIBRARY}
-  ${KIWI_CONSOLE_BRIDGE_LIBRARY} ${catkin_LIBRARIES})
+target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master urdfdom::urdfdom_model
+  console_bridge::console_bridge ${catkin_LIBRARIES})
 add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 
 add_executable(kiwi_controller_node kiwi_controller_node.cpp)

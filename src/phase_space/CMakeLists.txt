@@ -1,7 +1,6 @@
 # The phase spaces as rviz markers (used by kiwi_controller_node) and
 # kiwi_phase_space_demo, a publisher of them for a robot YAML without the stack.
 add_library(kiwi_phase_space_markers phase_space_markers.cpp)
-target_include_directories(kiwi_phase_space_markers PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_phase_space_markers PUBLIC kiwi_core ${catkin_LIBRARIES})
 
 add_executable(kiwi_phase_space_demo phase_space_demo_node.cpp)

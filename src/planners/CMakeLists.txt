@@ -17,7 +17,6 @@ add_executable(kiwi_planner_bench planner_bench.cpp)
 target_link_libraries(kiwi_planner_bench kiwi_planners kiwi_nd_core kiwi_robot_yaml)
 
 add_library(kiwi_planner_ros planner_ros_common.cpp)
-target_include_directories(kiwi_planner_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_planner_ros PUBLIC kiwi_planners kiwi_world kiwi_ros_common ${catkin_LIBRARIES})
 add_dependencies(kiwi_planner_ros ${PROJECT_NAME}_generate_messages_cpp)
 

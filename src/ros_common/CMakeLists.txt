@@ -1,6 +1,5 @@
 # ROS glue shared by the nodes: the robot YAML tree read through rosparam.
 add_library(kiwi_ros_common rosparam_config.cpp)
-target_include_directories(kiwi_ros_common PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_ros_common PUBLIC kiwi_core ${catkin_LIBRARIES})
 add_dependencies(kiwi_ros_common ${PROJECT_NAME}_generate_messages_cpp)
 

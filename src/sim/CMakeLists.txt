@@ -16,7 +16,6 @@ add_executable(kiwi_slip_test kiwi_slip_test.cpp)
 target_link_libraries(kiwi_slip_test kiwi_sim_core kiwi_robot_yaml)
 
 add_executable(kiwi_sim kiwi_sim_node.cpp)
-target_include_directories(kiwi_sim PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_sim kiwi_sim_core kiwi_ros_common ${catkin_LIBRARIES})
 add_dependencies(kiwi_sim ${PROJECT_NAME}_generate_messages_cpp)
 

@@ -4,7 +4,6 @@ add_library(kiwi_world world.cpp world_yaml.cpp)
 target_link_libraries(kiwi_world PUBLIC Eigen3::Eigen ${YAML_CPP_LIBRARIES})
 
 add_executable(kiwi_world_sim kiwi_world_sim_node.cpp)
-target_include_directories(kiwi_world_sim PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_world_sim kiwi_world ${catkin_LIBRARIES})
 add_dependencies(kiwi_world_sim ${PROJECT_NAME}_generate_messages_cpp)
 

@@ -64,7 +64,7 @@ fi
 
 rw_dirs=
 [ -n "$xml_path" ] && rw_dirs=$(dirname "$(realpath -m "$xml_path")")
-VM_RW_DIRS=$rw_dirs VM_CAN_INTERFACES=$interface "$REPO/tools/vcan_vm/run_in_vm.sh" "$binary" "$@"
+VM_RW_DIRS=$rw_dirs VM_CAN_INTERFACES=$interface bash "$REPO/tools/vcan_vm/run_in_vm.sh" "$binary" "$@"
 rc=$?
 elapsed_s=$((SECONDS - start_s))
 if [ $rc = 124 ] || [ $rc = 125 ]; then

@@ -10,12 +10,13 @@ foreach(_bag drive bad_input servo_fault)
   add_rostest(bag_${_bag}.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_design)
 endforeach()
 
-# The node restarting while the simulator runs; a 10 kHz cmd_vel flood.
-add_executable(kiwi_cmd_vel_flood EXCLUDE_FROM_ALL cmd_vel_flood.cpp)
-target_include_directories(kiwi_cmd_vel_flood PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(kiwi_cmd_vel_flood ${catkin_LIBRARIES})
-add_dependencies(tests kiwi_cmd_vel_flood)
-add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_cmd_vel_flood)
+# The node restarting while the simulator runs; a 10 kHz cmd_vel flood. The flooder is not
+# installed: "test" in its name is how catkin_lint tells a test-only program.
+add_executable(kiwi_test_cmd_vel_flood EXCLUDE_FROM_ALL cmd_vel_flood.cpp)
+target_include_directories(kiwi_test_cmd_vel_flood PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(kiwi_test_cmd_vel_flood ${catkin_LIBRARIES})
+add_dependencies(tests kiwi_test_cmd_vel_flood)
+add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_test_cmd_vel_flood)
 
 # Bad parameters: every robot YAML / URDF field × {negative, zero, NaN, wrong type, missing}.
 add_rostest_gtest(kiwi_bad_params_test bad_params.test test_bad_params.cpp)

@@ -11,7 +11,7 @@
    the kill, ramp <= v0 / a_min). Then restart the node: it finds every drive in Fault and
    resets it (its per-amplifier diagnostics count the resets), is operational within
    RESTART_BOUND_S of its start and drives again.
-2. Flood: 20000 cmd_vel at 10 kHz (kiwi_cmd_vel_flood, bounded at 4 s) while the node
+2. Flood: 20000 cmd_vel at 10 kHz (kiwi_test_cmd_vel_flood, bounded at 4 s) while the node
    runs at 100 Hz: the loop's cycle count over the flood gives its rate within 2 %, no
    deadline is skipped, wheel_states keep coming, the robot drives the flooded command.
 """
@@ -248,7 +248,7 @@ class NodeRestart(unittest.TestCase):
             self.thread.join()
             with s.lock:
                 loop_before = s.loop[-1]
-            flood = subprocess.run([binary('kiwi_cmd_vel_flood'), str(FLOOD_RATE_HZ), str(FLOOD_COUNT),
+            flood = subprocess.run([binary('kiwi_test_cmd_vel_flood'), str(FLOOD_RATE_HZ), str(FLOOD_COUNT),
                                     str(FLOOD_MAX_S), '0.3', '0.0', '0.0'],
                                    stdout=subprocess.PIPE, universal_newlines=True, timeout=30)
             self.assertEqual(flood.returncode, 0)

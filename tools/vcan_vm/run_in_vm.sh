@@ -26,7 +26,7 @@ CACHE=${KIWI_VCAN_VM_CACHE:-/var/tmp/kiwi_vcan_vm}
 say() { echo "vcan_vm: $*" >&2; }
 [ $# -ge 1 ] || { echo "usage: $0 CMD [ARGS...]" >&2; exit 2; }
 
-"$HERE/prepare.sh" || { say "preparing the VM failed"; exit 125; }
+bash "$HERE/prepare.sh" || { say "preparing the VM failed"; exit 125; }
 qemu=$(command -v qemu-system-x86_64) || { say "qemu-system-x86_64 not found"; exit 125; }
 
 mkdir -p "$CACHE/runs"

@@ -1,0 +1,8 @@
+# The firmware's host tests (GoogleTest), relative to this folder: run by the standalone
+# build (firmware/CMakeLists.txt) and by the catkin package (test/firmware/CMakeLists.txt).
+set(KIWI_FIRMWARE_TEST_SOURCES
+  test_protocol.cpp
+  test_servo_states.cpp
+  test_servo_faults.cpp
+  test_servo_control.cpp
+)
