@@ -8,6 +8,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# Installed executables (lib/kiwi_controller/) and libraries (lib/) find the package's
+# libraries relative to themselves ($ORIGIN/.. and $ORIGIN), also where install/setup.bash's
+# LD_LIBRARY_PATH is not set (a service, a binary with file capabilities).
+set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
 
 # ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
 # ros_common); core, can, master, loop, firmware and the tools below are ROS-free.
@@ -31,7 +35,16 @@ catkin_package(
   INCLUDE_DIRS include firmware/include
   LIBRARIES kiwi_core kiwi_can
   CATKIN_DEPENDS ${KIWI_ROS_COMPONENTS} message_runtime
+  DEPENDS EIGEN3
 )
+
+# The tools find their data as installed, share/kiwi_controller/ beside lib/kiwi_controller/
+# (include/kiwi_controller/common/package_paths.hpp); the devel space gets the same layout
+# through a link to the source tree's config/.
+set(KIWI_DEVEL_SHARE_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION})
+file(MAKE_DIRECTORY ${KIWI_DEVEL_SHARE_DIR})
+file(REMOVE ${KIWI_DEVEL_SHARE_DIR}/config)
+execute_process(COMMAND ${CMAKE_COMMAND} -E create_symlink ${PROJECT_SOURCE_DIR}/config ${KIWI_DEVEL_SHARE_DIR}/config)
 
 # One folder per concern; each CMakeLists.txt defines exactly that folder's targets.
 add_subdirectory(firmware/src)    # servo-amplifier firmware (C99); its host tests: test/firmware
@@ -51,7 +64,9 @@ add_subdirectory(src/design)      # kiwi_design, the robot-design tool
 add_subdirectory(bench)           # Google Benchmark of the core (not part of the test verdict)
 
 install(DIRECTORY include/kiwi_controller/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The CAN protocol and amplifier headers that include/kiwi_controller/ includes.
+install(DIRECTORY firmware/include/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   add_subdirectory(test)

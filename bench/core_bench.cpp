@@ -1,5 +1,6 @@
 // Google Benchmark of the hot path: the full limiter step (all reserves, three wheels)
 // and the pieces it is made of. Run: see README "Benchmarks".
+#include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
@@ -13,10 +14,11 @@ using namespace kiwi_controller;
 
 namespace {
 
-// The robot of config/ethon.yaml, loaded the way kiwi_design loads it.
+// The robot of config/ethon.yaml (the package's, as installed), loaded the way kiwi_design
+// loads it.
 RobotModel ethon() {
   FlatConfig flat;
-  const std::string error = loadYamlFlatConfig(KIWI_ETHON_YAML, flat);
+  const std::string error = loadYamlFlatConfig(packageDataPath("config/ethon.yaml").string(), flat);
   const RobotConfigResult config = parseRobotConfig(flat);
   if (!error.empty() || !config.ok()) {
     std::fprintf(stderr, "core_bench: %s%s\n", error.c_str(), config.error.c_str());

@@ -5,11 +5,10 @@ if(NOT PYTHON_EXECUTABLE)
 endif()
 add_executable(kiwi_design kiwi_design.cpp design_commands.cpp)
 target_link_libraries(kiwi_design kiwi_robot_yaml kiwi_core)
-# The plot script is looked up at run time: --script, $KIWI_DESIGN_PLOT_SCRIPT, then this
-# path in the source tree (the install also copies it next to the binary).
-target_compile_definitions(kiwi_design PRIVATE
-  KIWI_DESIGN_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py"
-  KIWI_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}")
+target_compile_definitions(kiwi_design PRIVATE KIWI_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}")
 
 install(TARGETS kiwi_design RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# kiwi_design runs the plot script found next to itself: installed there, and in the devel
+# space catkin puts a relay to the source file there.
+catkin_install_python(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/kiwi_design_plot.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

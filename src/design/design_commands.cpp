@@ -7,6 +7,7 @@
 #include "kiwi_controller/core/phase_space_mesh.hpp"
 #include "kiwi_controller/core/polytope.hpp"
 #include "kiwi_controller/common/json_writer.hpp"
+#include "kiwi_controller/common/package_paths.hpp"
 
 #include <unistd.h>
 
@@ -19,9 +20,6 @@
 #include <iostream>
 #include <sstream>
 
-#ifndef KIWI_DESIGN_PLOT_SCRIPT
-#define KIWI_DESIGN_PLOT_SCRIPT "kiwi_design_plot.py"
-#endif
 #ifndef KIWI_PYTHON_EXECUTABLE
 #define KIWI_PYTHON_EXECUTABLE "/usr/bin/python3"
 #endif
@@ -364,12 +362,17 @@ int runPlot(Arguments& args) {
   const std::filesystem::path data_path = dir / "plot_data.json";
   writeFile(data_path, data.str() + "\n");
 
+  // The script installed next to this executable (in the devel space, catkin's relay to the
+  // source file), unless --script or $KIWI_DESIGN_PLOT_SCRIPT names another.
   const char* env_script = std::getenv("KIWI_DESIGN_PLOT_SCRIPT");
   const std::string script = args.has("--script") ? args.text("--script")
                              : env_script         ? std::string(env_script)
-                                                  : std::string(KIWI_DESIGN_PLOT_SCRIPT);
+                                                  : (executableDir() / "kiwi_design_plot.py").string();
   const std::string python = args.has("--python") ? args.text("--python") : std::string(KIWI_PYTHON_EXECUTABLE);
-  if (!std::filesystem::exists(script)) throw UsageError{"--script " + script + ": no such file"};
+  if (!std::filesystem::exists(script)) {
+    const std::string source = args.has("--script") ? "--script " : env_script ? "$KIWI_DESIGN_PLOT_SCRIPT " : "plot script ";
+    throw UsageError{source + script + ": no such file"};
+  }
   const std::string command = quoteForShell(python) + " " + quoteForShell(script) + " " +
                               quoteForShell(data_path.string()) + " " + quoteForShell(dir.string());
   const int status = std::system(command.c_str());

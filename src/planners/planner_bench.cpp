@@ -8,6 +8,7 @@
 // Limits: (a) phase — φ_v and φ_a(q) of the robot at its safe μ; (b) worst — a constant
 // direction-independent prism at the worst direction (fits inside the phase spaces);
 // (c) average — the prism at the mean over directions (leaves them).
+#include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/planners/dwa_planner.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
@@ -29,8 +30,8 @@ using namespace kiwi_controller::planners;
 namespace {
 
 struct Options {
-  std::string robot = "config/ethon.yaml";
-  std::string world = "config/demo_world.yaml";
+  std::string robot = packageDataPath("config/ethon.yaml").string();
+  std::string world = packageDataPath("config/demo_world.yaml").string();
   int sequences = 20;
   int goals = 3;
   unsigned seed = 1;

@@ -5,6 +5,7 @@
 //                  [--angular-accel 0.4] [--csv slip_test.csv] [--threads 2]
 //
 // Prints the statistics as markdown and writes one CSV row per (plane, direction).
+#include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/sim/slip_test.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
 
@@ -40,7 +41,7 @@ std::string formatStat(double v, int digits) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv";
+  std::string config_path = packageDataPath("config/ethon.yaml").string(), sim_path, csv_path = "slip_test.csv";
   double step_deg = 3.0, plane_xi = 0.4;
   int threads = 2;
   for (int i = 1; i < argc; ++i) {
