@@ -27,6 +27,7 @@ KIWI_DEBIAN_PACKAGES=(
   ros-robot-state-publisher           # the wheels' TF from the node's joint_states
   libmrpt-nav-dev                     # the Nearness-Diagram navigator (MRPT 2.5)
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
+  catkin-lint                         # scripts/lint.sh (Debian 12's name for catkin_lint)
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi
   qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test: set-up (packages, workspace, build), the ARM cross-build of the
-# firmware, and all catkin tests; the verdict is catkin_test_results' (catkin_make
-# run_tests itself exits 0 when tests fail).
+# firmware, all catkin tests, catkin_lint, the fuzzers and the install-space test; the
+# verdict is catkin_test_results' (catkin_make run_tests itself exits 0 when tests fail).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 kiwi_setup
@@ -17,8 +17,13 @@ rm -rf "$results"
 (cd "$KIWI_WS" && catkin_make run_tests -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" >"$KIWI_WS/run_tests.log" 2>&1) || {
   tail -50 "$KIWI_WS/run_tests.log"; echo "test: building or running the tests failed (log: $KIWI_WS/run_tests.log)"; exit 1; }
 grep -E '^\[( +OK|  FAILED|  PASSED|==========)\]|tests? ran|FAILURE|Error' "$KIWI_WS/run_tests.log" | grep -vE '^\[ +OK' | tail -40 || true
+# The script checks below write JUnit XML next to the catkin tests': it carries their verdict.
+echo "== catkin_lint =="
+bash "$KIWI_SRC_DIR/scripts/lint.sh" "$results/kiwi_controller" || true
 echo "== fuzzing (libFuzzer, ${KIWI_FUZZ_SECONDS:-20} s per target) =="
-bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true  # its XML carries the verdict
+bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true
+echo "== install space (a clean workspace's catkin_make install, run from install/setup.bash) =="
+bash "$KIWI_SRC_DIR/scripts/install_test.sh" "$results/kiwi_controller" || true
 
 echo "== verdict =="
 verdict=0
