@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.10)
+cmake_minimum_required(VERSION 3.18)  # cmake_language(DEFER) in src/testing; Debian 12 has 3.25
 project(kiwi_controller LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)

@@ -1,4 +1,4 @@
-# Google Benchmark of the limiter and its parts (README "Benchmarks"; scripts/bench.sh).
+# Google Benchmark of the limiter and its parts (scripts/bench.sh writes docs/benchmarks.md).
 # Installed, to measure on the robot's own CPU; it reads the installed config/ethon.yaml.
 find_package(benchmark REQUIRED)
 add_executable(kiwi_core_bench core_bench.cpp)

@@ -3,8 +3,8 @@
 # simulated Ethon robot, kiwi_controller_node, the cluttered room (laser, collisions) and a
 # local planner driving the goal sequence of config/demo_goals.yaml (docs/planners.md).
 #
-#   bash scripts/demo.sh [--planner dwa|nd] [--sim-time [--rtf FACTOR]] [--timeout SECONDS]
-#                        [--goals FILE] [--log FILE]
+# Usage: bash scripts/demo.sh [--planner dwa|nd] [--sim-time [--rtf FACTOR]] [--timeout SECONDS]
+#                             [--goals FILE] [--log FILE]
 #
 # Prints the planner's progress and the final summary (time, distance, slip time,
 # collisions, peak wheel speed). Exit status: 0 when the goal sequence completes, 1 when it
@@ -12,10 +12,12 @@
 # --sim-time: the simulator publishes /clock (use_sim_time) at FACTOR × real time
 # (default 1.0); otherwise everything runs on the wall clock.
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 
 planner=dwa sim_time=false rtf=1.0 timeout=400 goals="" log=""
-usage() { sed -n '5,6p' "${BASH_SOURCE[0]}" | sed 's/^# *//' >&2; exit 2; }
+usage() { kiwi_usage "${BASH_SOURCE[0]}" | grep -A1 '^Usage:' >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --planner) planner="${2:-}"; shift 2 ;;
@@ -24,7 +26,6 @@ while [ $# -gt 0 ]; do
     --timeout) timeout="${2:-}"; shift 2 ;;
     --goals) goals="${2:-}"; shift 2 ;;
     --log) log="${2:-}"; shift 2 ;;
-    -h|--help) usage ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage ;;
   esac
 done
@@ -38,17 +39,36 @@ export ROS_MASTER_URI="http://127.0.0.1:$port"
 export ROS_HOSTNAME=127.0.0.1
 bus_port=$(( 33000 + $$ % 1000 ))
 [ -n "$log" ] || log="$(mktemp -t kiwi_demo.XXXXXX.log)"
-args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout:="$timeout"
+args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout_s:="$timeout"
       publish_clock:="$sim_time" real_time_factor:="$rtf")
 [ -n "$goals" ] && args+=(goals:="$(readlink -f "$goals")")
 
 echo "demo: planner $planner, $( [ "$sim_time" = true ] && echo "simulated time x$rtf" || echo "real time" ), timeout ${timeout} s, master $ROS_MASTER_URI, bus udp://239.255.0.1:$bus_port"
 echo "demo: full log in $log"
-# roslaunch's own output goes to the log; the summary node's progress lines are shown.
+# roslaunch's own output goes to the log; the summary node's progress lines are shown. After
+# its SUMMARY line the summary node stays (exit_after_summary:=false) and this script ends the
+# launch with SIGINT, a clean shutdown: roslaunch reports a required node's own exit, even
+# with code 0, as "REQUIRED process … has died!". A node that dies early still ends the launch.
+args+=(exit_after_summary:=false)
+: > "$log"
+# A script's background job ignores SIGINT unless told otherwise (env --default-signal).
+env --default-signal=INT roslaunch -p "$port" kiwi_controller navigation_demo.launch "${args[@]}" >"$log" 2>&1 &
+launch=$!
 set +e
-roslaunch -p "$port" kiwi_controller demo.launch "${args[@]}" 2>&1 | tee "$log" |
-  grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over'
+tail -n +1 -f --pid="$launch" "$log" |
+  grep --line-buffered -E '^(planner:|progress:|SUMMARY:)|collision [0-9]|REQUIRED process|FATAL|tip-over' |
+  while IFS= read -r line; do
+    printf '%s\n' "$line"
+    case "$line" in SUMMARY:*) kill -INT "$launch" 2>/dev/null ;; esac
+  done &
+shown=$!
+# A signal to this script goes on to roslaunch (a trap runs during `wait`, not during a
+# foreground pipeline); the launch then ends as on Ctrl-C, with the summary "interrupted".
+trap 'kill -INT "$launch" 2>/dev/null' INT TERM
+while kill -0 "$launch" 2>/dev/null; do wait "$launch"; done  # a trapped signal ends a wait early
+wait "$shown"  # tail ends within a second of roslaunch
 set -e
+trap - INT TERM
 summary=$(grep '^SUMMARY:' "$log" | tail -1 || true)
 if [ -z "$summary" ]; then
   echo "demo: FAILED — no summary (a node died?); see $log" >&2

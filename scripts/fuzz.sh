@@ -6,6 +6,8 @@
 # catkin_test_results counts them; a build that fails is a failing fuzz-build test.
 # Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_SECONDS (default 20 per target)
 set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$src/scripts/junit.sh"
 ws="${KIWI_WS:?run through scripts/test.sh, or set KIWI_WS to the catkin workspace}"

@@ -3,7 +3,9 @@
 # install/, the install-space test run by scripts/install_test.sh). Included only with
 # CATKIN_ENABLE_TESTING.
 find_package(rostest REQUIRED)
-include_directories(${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/test)
+include_directories(${CMAKE_CURRENT_SOURCE_DIR})
+# Every test finds the package's files (config/, test/bags/ …) in the source tree.
+add_compile_definitions(KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
 
 add_subdirectory(firmware)
@@ -18,3 +20,4 @@ add_subdirectory(planners)
 add_subdirectory(phase_space)
 add_subdirectory(design)
 add_subdirectory(faults)
+add_subdirectory(cli)

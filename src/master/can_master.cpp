@@ -6,6 +6,19 @@
 namespace kiwi_controller {
 namespace master {
 
+namespace {
+
+// " (got 0.5)": the rejected value, as the user wrote it.
+std::string got(double value) {
+  char text[40];
+  std::snprintf(text, sizeof text, " (got %g)", value);
+  return text;
+}
+
+bool within(double value, double low, double high) { return std::isfinite(value) && value >= low && value <= high; }
+
+}  // namespace
+
 const char* toString(BusState state) {
   switch (state) {
     case BusState::kStarting: return "starting";
@@ -31,12 +44,15 @@ std::string validate(const MasterConfig& c) {
     const std::string sat = "scaling[" + std::to_string(i) + "]";
     if (!(s.wheel_radius_m > 0) || !std::isfinite(s.wheel_radius_m)) return sat + ".wheel_radius_m: must be > 0";
     if (!(s.gear_ratio > 0) || !std::isfinite(s.gear_ratio)) return sat + ".gear_ratio: must be > 0";
-    if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev))
-      return sat + ".encoder_counts_per_rev: must be >= 1";
-    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1";
+    if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev) ||
+        s.encoder_counts_per_rev != std::floor(s.encoder_counts_per_rev))
+      return sat + ".encoder_counts_per_rev: must be an integer >= 1" + got(s.encoder_counts_per_rev);
+    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + got(s.direction);
   }
-  if (!(c.heartbeat_timeout_s > 0) || !std::isfinite(c.heartbeat_timeout_s)) return "heartbeat_timeout_s: must be > 0";
-  if (!(c.fault_reset_retry_s > 0) || !std::isfinite(c.fault_reset_retry_s)) return "fault_reset_retry_s: must be > 0";
+  if (!within(c.heartbeat_timeout_s, 0.01, 10.0))
+    return "heartbeat_timeout_s: must be within 0.01..10 s" + got(c.heartbeat_timeout_s);
+  if (!within(c.fault_reset_retry_s, 0.01, 10.0))
+    return "fault_reset_retry_s: must be within 0.01..10 s" + got(c.fault_reset_retry_s);
   if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
   if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
   if (c.send_error_cycles < 1) return "send_error_cycles: must be >= 1";
@@ -104,6 +120,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       w.position_inc = p.position_actual_inc;
       w.position_rad = s.incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
       w.rim_speed_mps = s.motorDradPerSToRimSpeed(p.velocity_actual_drad_s);
+      w.motor_speed_rad_s = 0.1 * p.velocity_actual_drad_s;
       w.statusword = p.statusword;
       w.drive_state = kiwi_co402_state_from_statusword(p.statusword);
       if (w.drive_state == KIWI_CO402_OPERATION_ENABLED) restart_pending_[index] = false;
@@ -120,6 +137,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       w.bus_voltage_V = p.bus_voltage_mV * 1e-3;
       w.fault_bits = p.fault_bits;
       w.has_tpdo2 = true;
+      ++w.tpdo2_count;
       break;
     }
     case KIWI_CO_COB_HEARTBEAT: {
@@ -233,6 +251,14 @@ void CanMaster::send(const kiwi_can_frame_t& frame) {
 }
 
 void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled) {
+  sendCycleFrames(now_s, rim_speed_refs_mps, false, drive_enabled);
+}
+
+void CanMaster::sendCycleMotorTargets(double now_s, const double* motor_targets_rad_s, bool drive_enabled) {
+  sendCycleFrames(now_s, motor_targets_rad_s, true, drive_enabled);
+}
+
+void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled) {
   if (start_time_s_ < 0) start_time_s_ = now_s;
   cycle_send_failed_ = false;
   kiwi_can_frame_t frame;
@@ -257,11 +283,13 @@ void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool d
     // faulted wheel on the same braking path as the others.
     const bool driving = (w.drive_state == KIWI_CO402_OPERATION_ENABLED ||
                           w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) && drive_enabled;
-    const double ref = driving && std::isfinite(rim_speed_refs_mps[i]) ? rim_speed_refs_mps[i] : 0.0;
+    const double target = driving && std::isfinite(targets[i]) ? targets[i] : 0.0;
+    const WheelScaling& s = config_.scaling[i];
+    const double target_mrad_s = motor_units ? target * 1000.0 : s.rimSpeedToMotorMradPerS(target);
+    const double ref = motor_units ? s.motorDradPerSToRimSpeed(target * 10.0) : target;
     kiwi_co_rpdo1_t pdo;
     pdo.controlword = controlword;
-    pdo.target_velocity_mrad_s =
-        kiwi_co_round_sat_i32(static_cast<float>(config_.scaling[i].rimSpeedToMotorMradPerS(ref)));
+    pdo.target_velocity_mrad_s = kiwi_co_round_sat_i32(static_cast<float>(target_mrad_s));
     pdo.mode_of_operation = KIWI_CO_MODE_CSV;
     kiwi_co_rpdo1_encode(&frame, w.node_id, &pdo);
     send(frame);

@@ -44,14 +44,14 @@ std::string num(double x) {
 
 std::string validate(const NdParams& p) {
   std::ostringstream out;
-  if (!(p.robot_radius_m > 0.0)) out << "nd.robot_radius: must be > 0";
-  else if (!(p.ref_distance_m > p.robot_radius_m)) out << "nd.ref_distance: must exceed robot_radius";
-  else if (p.num_paths < 9) out << "nd.num_paths: must be >= 9";
-  else if (!(p.speed_cap_mps > p.speed_floor_mps && p.speed_floor_mps > 0.0)) out << "nd.speed_cap/speed_floor: need cap > floor > 0";
-  else if (!(p.angular_fraction > 0.0 && p.angular_fraction < 1.0)) out << "nd.angular_fraction: must be in (0, 1)";
-  else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd.t_ramp: need cap > min > 0";
-  else if (!(p.obstacle_max_age_s > 0.0)) out << "nd.obstacle_max_age: must be > 0";
-  else if (p.sweep_samples < 1) out << "nd.sweep_samples: must be >= 1";
+  if (!(p.robot_radius_m > 0.0)) out << "nd/robot_radius_m: must be > 0";
+  else if (!(p.ref_distance_m > p.robot_radius_m)) out << "nd/ref_distance_m: must exceed robot_radius_m";
+  else if (p.num_paths < 9) out << "nd/num_paths: must be >= 9";
+  else if (!(p.speed_cap_mps > p.speed_floor_mps && p.speed_floor_mps > 0.0)) out << "nd/speed_cap_mps: must exceed speed_floor_mps = " << p.speed_floor_mps << ", which must be > 0";
+  else if (!(p.angular_fraction > 0.0 && p.angular_fraction < 1.0)) out << "nd/angular_fraction: must be in (0, 1)";
+  else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd/t_ramp_min_s, t_ramp_cap_s: need cap > min > 0";
+  else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
+  else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
   return out.str();
 }
 
@@ -238,10 +238,22 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   double time_origin_s_ = 0.0;
 };
 
+// MRPT's time loggers, all at once: m_timelogger (the PTG-based steps, enableTimeLog),
+// m_navProfiler (enable_time_profiler) and m_timlog_delays, which MRPT keeps on and which
+// prints its report when the navigator is destroyed. The last is protected: set from here.
+struct ReactiveNavigation : mrpt::nav::CReactiveNavigationSystem {
+  using mrpt::nav::CReactiveNavigationSystem::CReactiveNavigationSystem;
+  void enableTimeLogs(bool on) {
+    enableTimeLog(on);
+    m_navProfiler.enable(on);
+    m_timlog_delays.enable(on);
+  }
+};
+
 struct NdNavigator::Impl {
   explicit Impl(NdNavigator& nav) : robot(nav), rnav(robot, false, false) {}
   NdRobotInterface robot;
-  mrpt::nav::CReactiveNavigationSystem rnav;
+  ReactiveNavigation rnav;
   std::vector<mrpt::nav::CPTG_Holo_Blend*> ptgs;
 };
 
@@ -309,8 +321,8 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
 
   impl_->rnav.setMinLoggingLevel(mrpt::system::LVL_ERROR);
   impl_->robot.setMinLoggingLevel(mrpt::system::LVL_ERROR);
-  impl_->rnav.enableTimeLog(false);
-  impl_->rnav.loadConfigFile(cfg);
+  impl_->rnav.loadConfigFile(cfg);  // reads enable_time_profiler: the time logs are set after it
+  impl_->rnav.enableTimeLogs(params_.mrpt_time_log);
   impl_->rnav.initialize();
   for (size_t i = 0; i < impl_->rnav.getPTG_count(); ++i)
     if (auto* p = dynamic_cast<mrpt::nav::CPTG_Holo_Blend*>(impl_->rnav.getPTG(i))) impl_->ptgs.push_back(p);

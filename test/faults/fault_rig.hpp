@@ -12,6 +12,7 @@
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
+#include "support/ethon_model.hpp"
 
 #include <gtest/gtest.h>
 
@@ -25,15 +26,7 @@ namespace kiwi_faults {
 
 using namespace kiwi_controller;
 
-inline RobotModel ethonModel() {
-  FlatConfig flat;
-  EXPECT_EQ(loadYamlFlatConfig(std::string(KIWI_SOURCE_DIR) + "/config/ethon.yaml", flat), "");
-  const RobotConfigResult parsed = parseRobotConfig(flat);
-  EXPECT_TRUE(parsed.ok()) << parsed.error;
-  const RobotModelResult built = buildRobotModel(parsed.params);
-  EXPECT_TRUE(built.ok()) << built.error;
-  return built.model;
-}
+using kiwi_test::ethonModel;
 
 inline sim::SimParams simParams() {
   FlatConfig flat;
@@ -53,21 +46,15 @@ class FaultRig {
         sim_end_(bus_.connect()),
         master_end_(bus_.connect()),
         faulty_(*master_end_),
-        master_(masterConfig(), faulty_),
+        master_(masterConfig(model_), faulty_),
         controller_(model_, driveConfig(), master_) {
     std::string error;
     robot_ = sim::SimulatedRobot::create(model_, simParams(), sim_end_.get(), &error);
     EXPECT_TRUE(robot_) << error;
   }
 
-  static master::MasterConfig masterConfig() {
-    master::MasterConfig c;
-    c.node_ids = {1, 2, 3};
-    master::WheelScaling s;
-    s.wheel_radius_m = 0.05;
-    s.gear_ratio = 1.0;
-    s.encoder_counts_per_rev = 16384;  // config/sim.yaml
-    c.scaling = {s, s, s};
+  static master::MasterConfig masterConfig(const RobotModel& model) {
+    master::MasterConfig c = sim::SimulatedRobot::masterConfigFor(model, simParams());
     c.feedback_timeout_s = 5.0 * kPeriod_s;  // as the node: five periods
     return c;
   }

@@ -11,7 +11,6 @@
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::master;
-using kiwi_test::AmplifierRig;
 
 namespace {
 
@@ -26,16 +25,15 @@ struct Bench {
   std::unique_ptr<can::Transport> master_end = bus.connect();
   std::unique_ptr<can::Transport> spy_end = bus.connect();
   std::unique_ptr<can::Transport> injector_end = bus.connect();
-  std::unique_ptr<AmplifierRig> rig;
+  std::unique_ptr<can::Transport> amplifiers_end = bus.connect();
+  std::unique_ptr<sim::AmplifierBank> rig;
   std::unique_ptr<CanMaster> master;
   std::vector<SpiedFrame> spied;
   double now_s = 0.0;
   double refs[3] = {0, 0, 0};
 
   explicit Bench(const MasterConfig& config = kiwi_test::rigMasterConfig()) {
-    std::vector<std::unique_ptr<can::Transport>> ends;
-    for (int i = 0; i < 3; ++i) ends.push_back(bus.connect());
-    rig = std::make_unique<AmplifierRig>(std::move(ends));
+    rig = kiwi_test::rigAmplifiers(*amplifiers_end);
     EXPECT_EQ(validate(config), "");
     master = std::make_unique<CanMaster>(config, *master_end);
   }
@@ -101,9 +99,9 @@ TEST(MasterConfig, RejectsEachBadFieldWithItsOwnMessage) {
       {"radius", [](MasterConfig& c) { c.scaling[0].wheel_radius_m = 0; }, "scaling[0].wheel_radius_m: must be > 0"},
       {"gear", [](MasterConfig& c) { c.scaling[1].gear_ratio = -2; }, "scaling[1].gear_ratio: must be > 0"},
       {"counts", [](MasterConfig& c) { c.scaling[2].encoder_counts_per_rev = 0; },
-       "scaling[2].encoder_counts_per_rev: must be >= 1"},
-      {"heartbeat", [](MasterConfig& c) { c.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be > 0"},
-      {"reset retry", [](MasterConfig& c) { c.fault_reset_retry_s = NAN; }, "fault_reset_retry_s: must be > 0"},
+       "scaling[2].encoder_counts_per_rev: must be an integer >= 1 (got 0)"},
+      {"heartbeat", [](MasterConfig& c) { c.heartbeat_timeout_s = 0; }, "heartbeat_timeout_s: must be within 0.01..10 s (got 0)"},
+      {"reset retry", [](MasterConfig& c) { c.fault_reset_retry_s = NAN; }, "fault_reset_retry_s: must be within 0.01..10 s (got nan)"},
   };
   for (const auto& c : cases) {
     MasterConfig config = kiwi_test::rigMasterConfig();
@@ -134,7 +132,7 @@ TEST(CanMaster, StartsEveryDriveWithNmtAndTheCia402EnableSequence) {
     const std::vector<uint16_t> expected = {KIWI_CW_CMD_SHUTDOWN, KIWI_CW_CMD_SWITCH_ON,
                                             KIWI_CW_CMD_ENABLE_OPERATION};
     EXPECT_EQ(sequence, expected) << "node " << int(node);
-    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(node - 1).servo), KIWI_CO402_OPERATION_ENABLED);
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(node - 1)), KIWI_CO402_OPERATION_ENABLED);
     EXPECT_EQ(b.master->wheel(node - 1).statusword & KIWI_SW_STATE_MASK, 0x27);
     EXPECT_EQ(b.master->wheel(node - 1).nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL ||
                   b.master->wheel(node - 1).tpdo1_count > 0,
@@ -213,10 +211,12 @@ TEST(CanMaster, SendsTheReferencesAndDecodesTheWheelsFeedback) {
   EXPECT_NEAR(b.master->wheel(0).rim_speed_mps, 0.5, 0.01);
   EXPECT_NEAR(b.master->wheel(1).rim_speed_mps, -0.25, 0.01);
   EXPECT_NEAR(b.master->wheel(2).rim_speed_mps, 0.0, 0.01);
-  // Position: the wheel angle equals the motor angle / gear, less the feedback's age
-  // (TPDO1 carries the previous control tick; 2 ms at 10 rad/s = 0.02 rad).
-  const double motor_angle = b.rig->amp(0).motor.theta_rad;
-  EXPECT_NEAR(b.master->wheel(0).position_rad, motor_angle / kiwi_test::kRigGearRatio - 0.02, 0.003);
+  // Position: the wheel angle equals the motor angle / gear, less the feedback's age. The
+  // bank hands a period's frames over before its control tick, so the SYNC's TPDO1 carries
+  // the tick of the period before, and the master reads it a cycle later: 3 ms at 10 rad/s
+  // = 0.03 rad (as in the simulator, test/sim/test_firmware_in_loop.cpp).
+  const double motor_angle = b.rig->wheelAngle_rad(0);  // the reference motor has no gear
+  EXPECT_NEAR(b.master->wheel(0).position_rad, motor_angle / kiwi_test::kRigGearRatio - 0.03, 0.003);
   // TPDO2: bus voltage 24 V, no fault bits.
   EXPECT_NEAR(b.master->wheel(0).bus_voltage_V, 24.0, 0.01);
   EXPECT_EQ(b.master->wheel(0).fault_bits, 0);
@@ -244,17 +244,17 @@ TEST(CanMaster, MissingHeartbeatIsAFaultAndRecoversAfterFaultReset) {
   // The amplifier itself latched its RPDO timeout meanwhile (no references for > 100 ms):
   // its fault reaction ramps the wheel to standstill and holds it 200 ms (Fault reaction
   // active), then opens the bridge (Fault).
-  ASSERT_TRUE(b.runUntil(0.5, [&] { return kiwi_servo_drive_state(&b.rig->amp(1).servo) == KIWI_CO402_FAULT; }));
+  ASSERT_TRUE(b.runUntil(0.5, [&] { return kiwi_servo_drive_state(&b.rig->amplifier(1)) == KIWI_CO402_FAULT; }));
   // Not before the watchdog (0.1 s) and the hold (0.2 s); the ramp from 0 rad/s is empty.
   EXPECT_GE(b.now_s - cut_s, 0.1 + 0.2);
   EXPECT_LE(b.now_s - cut_s, 0.1 + 0.2 + 0.005);
-  EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amp(1).servo), KIWI_FAULT_CAN_TIMEOUT);
+  EXPECT_EQ(kiwi_servo_fault_bits(&b.rig->amplifier(1)), KIWI_FAULT_CAN_TIMEOUT);
   b.rig->setConnected(1, true);
   ASSERT_TRUE(b.runUntil(2.0, [&] { return b.master->allOperational(); }));
   EXPECT_GE(b.master->wheel(1).fault_resets_sent, 1u);
   EXPECT_EQ(b.master->wheel(1).fault_bits, 0);
   EXPECT_EQ(b.master->wheel(1).emcy_active, false);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(1).servo), KIWI_CO402_OPERATION_ENABLED);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(1)), KIWI_CO402_OPERATION_ENABLED);
 }
 
 TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
@@ -262,8 +262,7 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
   b.run(0.05);
   // Over-current on amplifier 3: the sensor reads 10 A (trip at 8 A).
-  b.rig->amp(2).current_sensor_override = true;
-  b.rig->amp(2).current_override_A = 10.0f;
+  b.rig->overrideCurrentSensor(2, 10.0f);
   ASSERT_TRUE(b.runUntil(0.05, [&] { return b.master->anyFault(); }));
   const WheelFeedback& w = b.master->wheel(2);
   EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_OVERCURRENT);
@@ -273,7 +272,7 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   b.run(0.5);
   EXPECT_TRUE(b.master->anyFault());
   EXPECT_GE(w.fault_resets_sent, 2u);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_FAULT);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(2)), KIWI_CO402_FAULT);
   // Each reset is a single cycle with bit 7 high between cycles with it low (an edge).
   int highs = 0;
   uint16_t previous = 0;
@@ -288,11 +287,11 @@ TEST(CanMaster, EmcyIsAFaultUntilTheAmplifierAcceptsTheFaultReset) {
   }
   EXPECT_EQ(highs, static_cast<int>(w.fault_resets_sent));
   // Cause gone: the next reset is accepted, EMCY 0x0000 arrives, the drive re-enables.
-  b.rig->amp(2).current_sensor_override = false;
+  b.rig->releaseCurrentSensor(2);
   ASSERT_TRUE(b.runUntil(0.5, [&] { return b.master->allOperational(); }));
   EXPECT_EQ(w.last_emcy_code, KIWI_CO_EMCY_NO_ERROR);
   EXPECT_EQ(w.faults, kFaultNone);
-  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(2).servo), KIWI_CO402_OPERATION_ENABLED);
+  EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(2)), KIWI_CO402_OPERATION_ENABLED);
 }
 
 TEST(CanMaster, IgnoresAndCountsBadFrames) {
@@ -337,8 +336,49 @@ TEST(CanMaster, ParksTheDrivesInSwitchedOnWhenDrivingIsDisabled) {
     b.now_s += 0.001;
   }
   for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amp(i).servo), KIWI_CO402_SWITCHED_ON);
+    EXPECT_EQ(kiwi_servo_drive_state(&b.rig->amplifier(i)), KIWI_CO402_SWITCHED_ON);
     EXPECT_EQ(b.master->wheel(i).target_mrad_s_sent, 0);
   }
   EXPECT_EQ(b.master->busState(), BusState::kStarting);
+}
+
+TEST(CanMaster, SendsMotorShaftTargetsUnscaledAndDecodesTheRawFeedback) {
+  // The rig's scaling (r 0.05 m, gear 20) must not touch these: 0x60FF is the motor's
+  // velocity in mrad/s as given; wheel 2 is mounted reversed, which changes only its rim
+  // reference.
+  MasterConfig config = kiwi_test::rigMasterConfig();
+  config.scaling[1].direction = -1.0;
+  Bench b(config);
+  ASSERT_TRUE(b.runUntil(0.1, [&] { return b.master->allOperational(); }));
+  const double targets_rad_s[3] = {123.4567, -50.0, NAN};
+  kiwi_can_frame_t f;
+  for (int k = 0; k < 300; ++k) {
+    b.master->poll(b.now_s);
+    b.master->sendCycleMotorTargets(b.now_s, targets_rad_s);
+    b.rig->step();
+    while (b.spy_end->receive(f, std::chrono::microseconds(0)) == can::Status::kOk) b.spied.push_back({b.now_s, f});
+    b.now_s += 0.001;
+  }
+  kiwi_co_rpdo1_t last[3]{};
+  for (const auto& s : b.spied)
+    for (uint8_t node = 1; node <= 3; ++node) kiwi_co_rpdo1_decode(&s.frame, node, &last[node - 1]);
+  EXPECT_EQ(last[0].target_velocity_mrad_s, 123457);
+  EXPECT_EQ(last[1].target_velocity_mrad_s, -50000);
+  EXPECT_EQ(last[2].target_velocity_mrad_s, 0);  // not finite: standstill
+  EXPECT_EQ(b.master->wheel(0).target_mrad_s_sent, 123457);
+  // The rim speeds these targets mean: 123.4567 rad/s / 20 · 0.05 m; reversed wheel 2.
+  EXPECT_NEAR(b.master->wheel(0).reference_rim_speed_mps, 123.4567 / 20.0 * 0.05, 1e-12);
+  EXPECT_NEAR(b.master->wheel(1).reference_rim_speed_mps, 50.0 / 20.0 * 0.05, 1e-12);
+  EXPECT_EQ(b.master->wheel(2).reference_rim_speed_mps, 0.0);
+  // The amplifiers follow (0.3 s; the reference motor's loop settles within 0.1 s), and
+  // TPDO1's 0x606C arrives unscaled in 0.1 rad/s steps.
+  EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s, 123.4567, 1.0);
+  EXPECT_NEAR(b.master->wheel(1).motor_speed_rad_s, -50.0, 1.0);
+  EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s * 10.0, std::round(b.master->wheel(0).motor_speed_rad_s * 10.0), 1e-9);
+  EXPECT_NEAR(b.master->wheel(1).rim_speed_mps, 50.0 / 20.0 * 0.05, 0.003);
+  // One TPDO2 per SYNC (tpdo2_sync_divider 1) and per TPDO1.
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(b.master->wheel(i).tpdo2_count, 300u) << i;
+    EXPECT_EQ(b.master->wheel(i).tpdo2_count, b.master->wheel(i).tpdo1_count) << i;
+  }
 }

@@ -47,13 +47,16 @@ struct WheelScaling {
 };
 
 struct MasterConfig {
-  std::vector<std::uint8_t> node_ids;  ///< CANopen node id of wheel i (1-based wheels → index i)
-  std::vector<WheelScaling> scaling;   ///< same size as node_ids
+  /// CANopen node id of wheel i (1-based wheels → index i); a kiwi robot's three by default.
+  std::vector<std::uint8_t> node_ids = {1, 2, 3};
+  /// Same size as node_ids. The node sets encoder counts and direction from its parameters,
+  /// radius and gear ratio from the robot's.
+  std::vector<WheelScaling> scaling = std::vector<WheelScaling>(3);
   /// A drive whose heartbeat (or, before the first one, any frame) is older than this is
-  /// "missing" → fault. 3 × the amplifiers' 100 ms heartbeat period by default.
+  /// "missing" → fault. 3 × the amplifiers' 100 ms heartbeat period by default; 0.01..10 s.
   double heartbeat_timeout_s = 0.3;
   /// Fault reset is retried at this period while a drive is in Fault; the amplifier
-  /// accepts it only when the cause is gone (docs/can_protocol.md "Faults").
+  /// accepts it only when the cause is gone (docs/can_protocol.md "Faults"). 0.01..10 s.
   double fault_reset_retry_s = 0.2;
   /// NMT start is re-sent to a drive that reports a non-operational heartbeat, at most
   /// this often.
@@ -101,6 +104,7 @@ struct WheelFeedback {
   std::int32_t position_inc = 0;
   double position_rad = 0.0;          ///< wheel angle, unwrapped from position_inc
   double rim_speed_mps = 0.0;         ///< from the actual velocity 0x606C
+  double motor_speed_rad_s = 0.0;     ///< the actual velocity 0x606C unscaled: motor shaft [rad/s]
   std::uint16_t statusword = 0;
   kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   std::uint32_t tpdo1_count = 0;
@@ -109,6 +113,7 @@ struct WheelFeedback {
   double current_A = 0.0;
   double bus_voltage_V = 0.0;
   std::uint16_t fault_bits = 0;       ///< KIWI_FAULT_*, latest of TPDO2 and EMCY
+  std::uint32_t tpdo2_count = 0;
   // Heartbeat
   bool has_heartbeat = false;
   double heartbeat_time_s = 0.0;
@@ -163,6 +168,10 @@ class CanMaster {
   /// Operation enabled (0 otherwise). `drive_enabled` false parks every drive in Switched
   /// on (motors unpowered) instead of Operation enabled.
   void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true);
+  /// sendCycle() with wheel i's target given as it goes on the wire: the motor-shaft
+  /// velocity [rad/s] of RPDO1 0x60FF, without the wheel's scaling (radius, gear,
+  /// direction). For tools and tests that command the amplifiers directly.
+  void sendCycleMotorTargets(double now_s, const double* motor_targets_rad_s, bool drive_enabled = true);
 
   BusState busState() const { return bus_state_; }
   /// True when no drive has a fault; becomes true again after recovery.
@@ -194,6 +203,7 @@ class CanMaster {
   std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
   void updateSupervision(double now_s);
   void send(const kiwi_can_frame_t& frame);
+  void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled);
 
   MasterConfig config_;
   can::Transport& transport_;

@@ -1,0 +1,49 @@
+<!-- A simulated robot driven by the controller: the simulator (simulator.launch) and
+     kiwi_controller_node on the userspace CAN bus, robot_state_publisher (Debian:
+     ros-robot-state-publisher) for the wheels' TF, and with rviz:=true rviz on config/kiwi.rviz
+     (robot, odom, ground truth, phase spaces). docs/node.md.
+     roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
+                                                      [rviz:=false] [control_rate_hz:=100]
+                                                      [publish_clock:=false] [real_time_factor:=1.0]
+     robot_description comes from `urdf`, so the node takes the wheel layout, wheel radius,
+     mass, inertia and CoG from the URDF and the rest from node_config's `robot:` section; the
+     simulator uses `config` (the same robot).
+     Args:
+       config            the simulator's robot YAML, default config/ethon.yaml
+       node_config       the node's parameters, default config/controller.yaml
+       urdf              robot_description, default config/ethon.urdf
+       can_interface     the bus both use, default udp://239.255.0.1:30000
+       control_rate_hz   the node's control loop [Hz], default 100
+       rviz              true: also rviz on config/kiwi.rviz; default false
+       publish_clock     true: simulated time (/clock from kiwi_sim); default false
+       real_time_factor  with publish_clock: simulated s per wall s; default 1.0 -->
+<launch>
+  <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
+  <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
+  <arg name="urdf" default="$(find kiwi_controller)/config/ethon.urdf"/>
+  <arg name="can_interface" default="udp://239.255.0.1:30000"/>
+  <arg name="control_rate_hz" default="100.0"/>
+  <arg name="rviz" default="false"/>
+  <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
+  <arg name="real_time_factor" default="1.0"/>
+
+  <param name="robot_description" textfile="$(arg urdf)"/>
+
+  <include file="$(find kiwi_controller)/launch/simulator.launch">
+    <arg name="config" value="$(arg config)"/>
+    <arg name="can_interface" value="$(arg can_interface)"/>
+    <arg name="publish_clock" value="$(arg publish_clock)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+  </include>
+
+  <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">
+    <rosparam command="load" file="$(arg node_config)"/>
+    <param name="can_interface" value="$(arg can_interface)"/>
+    <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
+  </node>
+
+  <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find kiwi_controller)/config/kiwi.rviz"/>
+</launch>

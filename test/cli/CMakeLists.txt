@@ -1,0 +1,35 @@
+# Every executable of the default build answers --help / -h (test executables are
+# EXCLUDE_FROM_ALL and left out), each kiwi_design subcommand and each script too.
+# The executables are collected from every folder of the package, so a new one is
+# covered without an edit here.
+function(kiwi_collect_executables dir out)
+  get_property(_targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(_subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  set(_found "")
+  foreach(_t ${_targets})
+    get_target_property(_type ${_t} TYPE)
+    get_target_property(_excluded ${_t} EXCLUDE_FROM_ALL)
+    if(_type STREQUAL "EXECUTABLE" AND NOT _excluded)
+      list(APPEND _found ${_t})
+    endif()
+  endforeach()
+  foreach(_d ${_subdirs})
+    if(NOT _d MATCHES "/test(/|$)")
+      kiwi_collect_executables(${_d} _sub)
+      list(APPEND _found ${_sub})
+    endif()
+  endforeach()
+  set(${out} ${_found} PARENT_SCOPE)
+endfunction()
+kiwi_collect_executables(${PROJECT_SOURCE_DIR} _kiwi_help_targets)
+set(_kiwi_help_files "")
+foreach(_t ${_kiwi_help_targets})
+  list(APPEND _kiwi_help_files "$<TARGET_FILE:${_t}>")
+endforeach()
+list(JOIN _kiwi_help_files "|" _kiwi_help_files)
+catkin_add_gtest(kiwi_help_test test_help.cpp)
+target_compile_definitions(kiwi_help_test PRIVATE
+  KIWI_HELP_EXECUTABLES="${_kiwi_help_files}"
+  KIWI_DESIGN_BIN="$<TARGET_FILE:kiwi_design>")
+target_link_libraries(kiwi_help_test GTest::gtest_main)
+add_dependencies(kiwi_help_test ${_kiwi_help_targets})
