@@ -10,10 +10,10 @@
 #   design     kiwi_design report on the installed config (exit 0, Ψ_v = 0.805995977) and
 #              plot through the installed script (9 PNGs)
 #   tools      kiwi_core_bench, kiwi_planner_bench, kiwi_slip_test with their default config
-#   sim        sim.launch: limits, operation enabled, odom moves under cmd_vel
+#   sim        simulated_robot.launch: limits, operation enabled, odom moves under cmd_vel
 #              (test/install/sim_drive_check.py)
-#   demo_dwa, demo_nd  demo.launch with test/install/demo_goals.yaml ends by itself with
-#              "result completed" after at least the goals' straight-line distance
+#   demo_dwa, demo_nd  navigation_demo.launch with test/install/demo_goals.yaml ends by itself
+#              with "result completed" after at least the goals' straight-line distance
 # Writes one JUnit test case per check into $1/install-space.xml (default: the catkin test
 # results), which catkin_test_results counts. Exit status 0 when all pass.
 # Usage: scripts/install_test.sh [RESULTS_DIR]
@@ -107,8 +107,12 @@ build() {
   copy_sources
   (cd "$ws" && clean_env catkin_make install -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
       -DCATKIN_ENABLE_TESTING=OFF -j"$(nproc)")
-  # What was built, before the trees go: each program must be installed.
+  # What was built and what the package has, before the trees go: each must be installed.
   find "$ws/devel/lib/kiwi_controller" -maxdepth 1 -type f -perm -u+x -printf '%f\n' | sort >"$work/built_programs.txt"
+  local dir
+  for dir in config launch msg; do
+    (cd "$ws/src/kiwi_controller/$dir" && find . -type f -printf '%P\n' | sort) >"$work/$dir.txt"
+  done
   rm -rf "$ws/src" "$ws/build" "$ws/devel"
   echo "ok: built and installed $(wc -l <"$work/built_programs.txt") programs; sources, build and devel space deleted"
 }
@@ -122,7 +126,6 @@ files() {
     [ -x "$install/lib/kiwi_controller/$entry" ] || missing+=("lib/kiwi_controller/$entry")
   done <"$work/built_programs.txt"
   for dir in config launch msg; do
-    (cd "$KIWI_SRC_DIR/$dir" && find . -type f -printf '%P\n') >"$work/$dir.txt"
     while read -r entry; do
       [ -f "$share/$dir/$entry" ] || missing+=("share/kiwi_controller/$dir/$entry")
     done <"$work/$dir.txt"
@@ -228,7 +231,7 @@ stop() {
 }
 
 sim() {
-  clean_env --exec --install roslaunch -p "$master_port" kiwi_controller sim.launch can_interface:="$bus" \
+  clean_env --exec --install roslaunch -p "$master_port" kiwi_controller simulated_robot.launch can_interface:="$bus" \
     >"$work/sim_launch.log" 2>&1 &
   sim_launch=$!
   trap 'stop "$sim_launch"' EXIT  # when this check's subshell ends, however it ends
@@ -241,10 +244,10 @@ check sim sim
 demo() {
   local planner=$1 summary
   # The summary node gives up after 240 s of ROS time, before the outer timeout.
-  clean_env --install timeout 300 roslaunch -p "$master_port" kiwi_controller demo.launch planner:="$planner" \
-    goals:="$checks/demo_goals.yaml" can_interface:="$bus" timeout:=240 >"$work/demo_$planner.launch.log" 2>&1 || true
+  clean_env --install timeout 300 roslaunch -p "$master_port" kiwi_controller navigation_demo.launch planner:="$planner" \
+    goals:="$checks/demo_goals.yaml" can_interface:="$bus" timeout_s:=240 >"$work/demo_$planner.launch.log" 2>&1 || true
   summary=$(grep '^SUMMARY:' "$work/demo_$planner.launch.log" | tail -1 || true)
-  [ -n "$summary" ] || fail "demo.launch planner:=$planner printed no SUMMARY (log $work/demo_$planner.launch.log)"
+  [ -n "$summary" ] || fail "navigation_demo.launch planner:=$planner printed no SUMMARY (log $work/demo_$planner.launch.log)"
   echo "$summary"
   /usr/bin/python3 -c '
 import re, sys

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The installed sim.launch drives (scripts/install_test.sh runs this against it).
+"""The installed simulated_robot.launch drives (scripts/install_test.sh runs this against it).
 
 Waits for the controller's odom and limits, commands 0.3 m/s forward for 3 s and checks:
   - limits: the velocity space has its half-spaces, the request is the command and the
