@@ -7,6 +7,7 @@
 // Prints the statistics as markdown and writes one CSV row per (plane, direction). With
 // --markdown the same report, with the command that produced it and the headline figures
 // for README.md (scripts/update_readme_figures.sh), goes to FILE (docs/slip_test.md).
+#include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/sim/slip_test.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
@@ -63,7 +64,8 @@ std::string format(const char* fmt, ...) {
 
 int main(int argc, char** argv) {
   if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
-  std::string config_path = "config/ethon.yaml", sim_path, csv_path = "slip_test.csv", markdown_path;
+  std::string config_path = packageDataPath("config/ethon.yaml").string(), sim_path, csv_path = "slip_test.csv",
+              markdown_path;
   std::string command = "kiwi_slip_test";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   double step_deg = 3.0, plane_xi = 0.4;
