@@ -16,9 +16,11 @@
 #              with "result completed" after at least the goals' straight-line distance
 # Writes one JUnit test case per check into $1/install-space.xml (default: the catkin test
 # results), which catkin_test_results counts. Exit status 0 when all pass.
-# Usage: scripts/install_test.sh [RESULTS_DIR]
+# Usage: bash scripts/install_test.sh [RESULTS_DIR]   (env KIWI_WS, KIWI_INSTALL_WS)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$here/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$here/setup.sh"   # KIWI_SRC_DIR, KIWI_WS
 source "$here/junit.sh"
 results="${1:-$KIWI_WS/build/test_results/kiwi_controller}"

@@ -2,9 +2,12 @@
 # catkin_lint on the package as the workspace sees it ($KIWI_WS/src/kiwi_controller): no
 # error and no warning allowed (-W1 --strict; notices are not counted). Writes
 # lint-catkin_lint.xml into $1 (default: the catkin test results) so catkin_test_results
-# counts it. Usage: scripts/lint.sh [RESULTS_DIR]
+# counts it.
+# Usage: bash scripts/lint.sh [RESULTS_DIR]   (env KIWI_WS: the workspace)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+source "$here/help.sh"
+kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$here/setup.sh"   # KIWI_WS
 source "$here/junit.sh"
 results="${1:-$KIWI_WS/build/test_results/kiwi_controller}"
