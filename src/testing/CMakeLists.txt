@@ -56,6 +56,4 @@ function(kiwi_check_testing_not_in_production)
   endforeach()
 endfunction()
 
-if(COMMAND cmake_language)
-  cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL kiwi_check_testing_not_in_production)
-endif()
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL kiwi_check_testing_not_in_production)
