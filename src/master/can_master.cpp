@@ -1,4 +1,5 @@
 #include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -7,13 +8,6 @@ namespace kiwi_controller {
 namespace master {
 
 namespace {
-
-// " (got 0.5)": the rejected value, as the user wrote it.
-std::string got(double value) {
-  char text[40];
-  std::snprintf(text, sizeof text, " (got %g)", value);
-  return text;
-}
 
 bool within(double value, double low, double high) { return std::isfinite(value) && value >= low && value <= high; }
 
@@ -46,13 +40,13 @@ std::string validate(const MasterConfig& c) {
     if (!(s.gear_ratio > 0) || !std::isfinite(s.gear_ratio)) return sat + ".gear_ratio: must be > 0";
     if (!(s.encoder_counts_per_rev >= 1) || !std::isfinite(s.encoder_counts_per_rev) ||
         s.encoder_counts_per_rev != std::floor(s.encoder_counts_per_rev))
-      return sat + ".encoder_counts_per_rev: must be an integer >= 1" + got(s.encoder_counts_per_rev);
-    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + got(s.direction);
+      return sat + ".encoder_counts_per_rev: must be an integer >= 1" + gotValue(s.encoder_counts_per_rev);
+    if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + gotValue(s.direction);
   }
   if (!within(c.heartbeat_timeout_s, 0.01, 10.0))
-    return "heartbeat_timeout_s: must be within 0.01..10 s" + got(c.heartbeat_timeout_s);
+    return "heartbeat_timeout_s: must be within 0.01..10 s" + gotValue(c.heartbeat_timeout_s);
   if (!within(c.fault_reset_retry_s, 0.01, 10.0))
-    return "fault_reset_retry_s: must be within 0.01..10 s" + got(c.fault_reset_retry_s);
+    return "fault_reset_retry_s: must be within 0.01..10 s" + gotValue(c.fault_reset_retry_s);
   if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
   if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
   if (c.send_error_cycles < 1) return "send_error_cycles: must be >= 1";

@@ -1,5 +1,6 @@
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/loop/loop_timing.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -21,30 +22,24 @@ const char* toString(DriveMode mode) {
 namespace {
 
 // " (got 0.5)": the rejected value, as the user wrote it.
-std::string got(double value) {
-  char text[40];
-  std::snprintf(text, sizeof text, " (got %g)", value);
-  return text;
-}
-
 }  // namespace
 
 // The messages name the fields, which are also the node's parameter names.
 std::string validate(const DriveControllerConfig& c) {
   if (!std::isfinite(c.control_rate_hz) || c.control_rate_hz < 1.0 || c.control_rate_hz > 2000.0)
-    return "control_rate_hz: must be within 1..2000 Hz" + got(c.control_rate_hz);
+    return "control_rate_hz: must be within 1..2000 Hz" + gotValue(c.control_rate_hz);
   if (!std::isfinite(c.cmd_vel_timeout_s) || c.cmd_vel_timeout_s <= 0.0)
-    return "cmd_vel_timeout_s: must be > 0 s" + got(c.cmd_vel_timeout_s);
+    return "cmd_vel_timeout_s: must be > 0 s" + gotValue(c.cmd_vel_timeout_s);
   if (c.cmd_vel_timeout_s < 2.0 / c.control_rate_hz) {
     char periods[96];
     std::snprintf(periods, sizeof periods, "must be at least two control periods (%g s at control_rate_hz %g)",
                   2.0 / c.control_rate_hz, c.control_rate_hz);
-    return "cmd_vel_timeout_s: " + std::string(periods) + got(c.cmd_vel_timeout_s);
+    return "cmd_vel_timeout_s: " + std::string(periods) + gotValue(c.cmd_vel_timeout_s);
   }
   if (!std::isfinite(c.tracking_tolerance_mps) || c.tracking_tolerance_mps < 0.0)
-    return "tracking_tolerance_mps: must be >= 0 m/s" + got(c.tracking_tolerance_mps);
+    return "tracking_tolerance_mps: must be >= 0 m/s" + gotValue(c.tracking_tolerance_mps);
   if (!std::isfinite(c.absurd_command_factor) || c.absurd_command_factor < 1.0)
-    return "absurd_command_factor: must be >= 1" + got(c.absurd_command_factor);
+    return "absurd_command_factor: must be >= 1" + gotValue(c.absurd_command_factor);
   return {};
 }
 

@@ -2,6 +2,7 @@
 
 #include "kiwi_controller/node/controller_urdf.hpp"
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <xmlrpcpp/XmlRpcValue.h>
 
@@ -15,12 +16,6 @@ namespace kiwi_controller {
 
 namespace {
 
-std::string format(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-
 // Reads parameters one by one; each problem becomes its own line, the defaults are noted.
 // Only types and list lengths are checked here; the ranges are the structs' validate().
 class ParamReader {
@@ -31,11 +26,11 @@ class ParamReader {
 
   void number(const std::string& key, double& value, const std::string& unit) {
     XmlRpc::XmlRpcValue v;
-    if (!pnh_.getParam(key, v)) return log(key, format(value) + unit + " (default)");
+    if (!pnh_.getParam(key, v)) return log(key, formatNumber(value) + unit + " (default)");
     double parsed;
     if (!toNumber(v, parsed)) return fail(key, "expected a number");
     value = parsed;
-    log(key, format(value) + unit);
+    log(key, formatNumber(value) + unit);
   }
 
   /// An integer within [low, high], the range of the field's type.
@@ -139,7 +134,7 @@ class ParamReader {
   void log(const std::string& key, const std::string& value) { result_.log_lines.push_back(name(key) + " = " + value); }
   static std::string list(const std::vector<double>& values) {
     std::string out = "[";
-    for (std::size_t i = 0; i < values.size(); ++i) out += (i ? ", " : "") + format(values[i]);
+    for (std::size_t i = 0; i < values.size(); ++i) out += (i ? ", " : "") + formatNumber(values[i]);
     return out + "]";
   }
   const ros::NodeHandle& pnh_;
@@ -149,7 +144,7 @@ class ParamReader {
 // "must be within 0.1..1000 Hz (got 0)" unless low ≤ value ≤ high.
 std::string within(const std::string& key, double value, double low, double high, const std::string& unit) {
   if (std::isfinite(value) && value >= low && value <= high) return {};
-  return key + ": must be within " + format(low) + ".." + format(high) + unit + " (got " + format(value) + ")";
+  return key + ": must be within " + formatNumber(low) + ".." + formatNumber(high) + unit + " (got " + formatNumber(value) + ")";
 }
 
 }  // namespace
@@ -176,7 +171,7 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   if (in.numbers("node_ids", ids, 3)) {
     for (std::size_t i = 0; i < ids.size(); ++i)
       if (ids[i] != std::floor(ids[i]) || ids[i] < 0 || ids[i] > 255)  // the field is a byte
-        in.fail("node_ids", "entry " + std::to_string(i) + " is not a node id byte (got " + format(ids[i]) + ")");
+        in.fail("node_ids", "entry " + std::to_string(i) + " is not a node id byte (got " + formatNumber(ids[i]) + ")");
     if (result.ok()) m.node_ids.assign(ids.begin(), ids.end());
   }
   m.scaling.resize(m.node_ids.size());
@@ -223,17 +218,17 @@ std::vector<std::string> validate(const NodeParams& p) {
   for (int i = 0; i < 6; ++i) {
     const double pose = p.pose_covariance_diagonal[i], twist = p.twist_covariance_diagonal[i];
     if (!(std::isfinite(pose) && pose >= 0.0))
-      errors.push_back("pose_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + format(pose) + ")");
+      errors.push_back("pose_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + formatNumber(pose) + ")");
     if (!(std::isfinite(twist) && twist >= 0.0))
-      errors.push_back("twist_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + format(twist) + ")");
+      errors.push_back("twist_covariance_diagonal[" + std::to_string(i) + "]: must be >= 0 (got " + formatNumber(twist) + ")");
   }
   check(within("realtime_priority", p.realtime_priority, 0, 99, " (SCHED_FIFO)"));
   check(within("loop_cpu", p.loop_cpu, -1, CPU_SETSIZE - 1, ""));
   const std::string busy_wait = within("busy_wait_us", p.busy_wait_us, 0.0, 1000.0, " us");
   check(busy_wait);
   if (busy_wait.empty() && drive.empty() && p.busy_wait_us >= 1e6 / p.drive.control_rate_hz)
-    errors.push_back("busy_wait_us: must be shorter than one control period (" + format(1e6 / p.drive.control_rate_hz) +
-                     " us) (got " + format(p.busy_wait_us) + ")");
+    errors.push_back("busy_wait_us: must be shorter than one control period (" + formatNumber(1e6 / p.drive.control_rate_hz) +
+                     " us) (got " + formatNumber(p.busy_wait_us) + ")");
   check(within("phase_space_rate_hz", p.phase_space_rate_hz, 0.0, 100.0, " Hz"));
   if (p.wheel_joints.size() != 3)
     errors.push_back("wheel_joints: expected 3 names, a kiwi robot's (got " + std::to_string(p.wheel_joints.size()) + ")");

@@ -1,4 +1,5 @@
 #include "kiwi_controller/node/controller_urdf.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <urdf_parser/urdf_parser.h>
 
@@ -14,15 +15,9 @@ namespace kiwi_controller {
 
 namespace {
 
-std::string number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
-}
-
 void setScalar(UrdfRobotKeys& out, const std::string& key, double value, const std::string& where) {
   ConfigValue c;
-  c.text = number(value);
+  c.text = formatNumber(value, 17);
   out.keys[key] = c;
   out.origin[key] = where;
 }
@@ -81,7 +76,7 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
     setScalar(out, "robot.inertia_z", (R * inertia * R.transpose())(2, 2), where + " inertia izz");
     ConfigValue cog;
     cog.kind = ConfigValue::Kind::kList;
-    cog.items = {number(in.origin.position.x), number(in.origin.position.y), number(in.origin.position.z)};
+    cog.items = {formatNumber(in.origin.position.x, 17), formatNumber(in.origin.position.y, 17), formatNumber(in.origin.position.z, 17)};
     out.keys["robot.cog"] = cog;
     out.origin["robot.cog"] = where + " origin xyz";
   }
@@ -113,7 +108,7 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
     const urdf::Pose& pose = joint->parent_to_joint_origin_transform;
     if (std::abs(pose.position.z) > 1e-9) {
       out.error = where + ": origin z must be 0 (the origin is the contact point on the floor), got " +
-                  number(pose.position.z);
+                  formatNumber(pose.position.z, 17);
       return out;
     }
     const Eigen::Vector3d axis =
@@ -149,15 +144,15 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
       const double r = static_cast<const urdf::Cylinder*>(geometry)->radius;
       if (!std::isfinite(r) || r <= 0.0) {
         out.error = "robot_description: link " + joint->child_link_name + " cylinder radius: must be a finite number > 0 (got " +
-                    number(r) + ")";
+                    formatNumber(r, 17) + ")";
         return out;
       }
       if (radius < 0) {
         radius = r;
         radius_link = joint->child_link_name;
       } else if (std::abs(r - radius) > 1e-9) {
-        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius " + number(r) +
-                    " differs from " + radius_link + "'s " + number(radius) + " (one wheel radius)";
+        out.error = "robot_description: link " + joint->child_link_name + " cylinder radius " + formatNumber(r, 17) +
+                    " differs from " + radius_link + "'s " + formatNumber(radius, 17) + " (one wheel radius)";
         return out;
       }
     }

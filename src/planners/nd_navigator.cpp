@@ -1,4 +1,5 @@
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <mrpt/config/CConfigFileMemory.h>
 #include <mrpt/kinematics/CVehicleVelCmd_Holo.h>
@@ -35,11 +36,6 @@ struct HoloBlendAccess : mrpt::nav::CPTG_Holo_Blend {
   static double& tRampMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::T_ramp_max); }
 };
 
-std::string num(double x) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.10g", x);
-  return buf;
-}
 }  // namespace
 
 std::string validate(const NdParams& p) {
@@ -131,16 +127,16 @@ std::string ndVelocityExpression(const HalfSpaceSet& vs, const NdParams& p) {
   // Same formula as ndVelocityAlongDirection, with dir, V_MAX and W_MAX as symbols.
   std::string terms = "V_MAX";
   for (int j = 0; j <= p.sweep_samples; ++j) {
-    const std::string d = "(dir*" + num(static_cast<double>(j) / p.sweep_samples) + ")";
+    const std::string d = "(dir*" + formatNumber(static_cast<double>(j) / p.sweep_samples, 10) + ")";
     for (int i = 0; i < vs.size; ++i) {
       const Eigen::Vector3d& n = vs.normal[i];
-      terms += ", (" + num(vs.offset[i]) + " - (" + num(n.z()) + ")*sgn(dir)*W_MAX)/max(0.000001, (" + num(n.x()) +
-               ")*cos" + d + " + (" + num(n.y()) + ")*sin" + d + ")";
+      terms += ", (" + formatNumber(vs.offset[i], 10) + " - (" + formatNumber(n.z(), 10) + ")*sgn(dir)*W_MAX)/max(0.000001, (" + formatNumber(n.x(), 10) +
+               ")*cos" + d + " + (" + formatNumber(n.y(), 10) + ")*sin" + d + ")";
     }
   }
   for (int i = 0; i < vs.size; ++i)
-    terms += ", " + num(vs.offset[i]) + "/max(0.000001, " + num(vs.normal[i].x()) + ")";
-  return "max(" + num(p.speed_floor_mps) + ", " + num(p.velocity_margin) + "*min(" + terms + "))";
+    terms += ", " + formatNumber(vs.offset[i], 10) + "/max(0.000001, " + formatNumber(vs.normal[i].x(), 10) + ")";
+  return "max(" + formatNumber(p.speed_floor_mps, 10) + ", " + formatNumber(p.velocity_margin, 10) + "*min(" + terms + "))";
 }
 
 // ---- MRPT robot interface over the callbacks -------------------------------------------

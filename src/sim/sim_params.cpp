@@ -1,4 +1,5 @@
 #include "kiwi_controller/sim/sim_params.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -11,12 +12,6 @@ namespace kiwi_controller {
 namespace sim {
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 bool parseDouble(const std::string& text, double& out) {
   errno = 0;
   char* end = nullptr;
@@ -28,39 +23,39 @@ bool parseDouble(const std::string& text, double& out) {
 
 std::string validate(const SimParams& p) {
   auto positive = [](const char* key, double v) -> std::string {
-    return v > 0.0 ? "" : std::string(key) + ": must be > 0 (got " + fmt(v) + ")";
+    return v > 0.0 ? "" : std::string(key) + ": must be > 0 (got " + formatNumber(v) + ")";
   };
   std::string e;
   if (!(p.plant.wheel_inertia_kgm2 > 0.0))
-    return "sim.wheel_inertia_kgm2: must be > 0 (got " + fmt(p.plant.wheel_inertia_kgm2) + ")";
+    return "sim.wheel_inertia_kgm2: must be > 0 (got " + formatNumber(p.plant.wheel_inertia_kgm2) + ")";
   if (p.physics_rate_hz < 1000 || p.physics_rate_hz > 3000)
     return "sim.physics_rate_hz: must be in 1000..3000 (the amplifier control rate; got " +
-           fmt(p.physics_rate_hz) + ")";
+           formatNumber(p.physics_rate_hz) + ")";
   if (p.pwm_rate_hz < 4 * p.physics_rate_hz || p.pwm_rate_hz > 100000 ||
       p.pwm_rate_hz % p.physics_rate_hz != 0)
     return "sim.pwm_rate_hz: must be a multiple of sim.physics_rate_hz, at least 4 times it "
-           "and at most 100000 (got " + fmt(p.pwm_rate_hz) + ")";
+           "and at most 100000 (got " + formatNumber(p.pwm_rate_hz) + ")";
   if (!(e = positive("sim.motor_inductance_H", p.motor_inductance_H)).empty()) return e;
   if (p.encoder_counts_per_rev < 4)
-    return "sim.encoder_counts_per_rev: must be >= 4 (got " + fmt(p.encoder_counts_per_rev) + ")";
+    return "sim.encoder_counts_per_rev: must be >= 4 (got " + formatNumber(p.encoder_counts_per_rev) + ")";
   if (!(e = positive("sim.battery.open_circuit_voltage_V", p.battery_open_circuit_V)).empty()) return e;
   if (!(p.battery_internal_resistance_ohm >= 0.0))
     return "sim.battery.internal_resistance_ohm: must be >= 0 (got " +
-           fmt(p.battery_internal_resistance_ohm) + ")";
+           formatNumber(p.battery_internal_resistance_ohm) + ")";
   if (!(e = positive("sim.amplifier.current_loop_bandwidth_rad_s", p.current_loop_bandwidth_rad_s)).empty())
     return e;
   if (!(p.velocity_kp_A_per_rad_s >= 0.0))
-    return "sim.amplifier.velocity_kp_A_per_rad_s: must be >= 0 (got " + fmt(p.velocity_kp_A_per_rad_s) + ")";
+    return "sim.amplifier.velocity_kp_A_per_rad_s: must be >= 0 (got " + formatNumber(p.velocity_kp_A_per_rad_s) + ")";
   if (!(p.velocity_ki_A_per_rad >= 0.0))
-    return "sim.amplifier.velocity_ki_A_per_rad: must be >= 0 (got " + fmt(p.velocity_ki_A_per_rad) + ")";
+    return "sim.amplifier.velocity_ki_A_per_rad: must be >= 0 (got " + formatNumber(p.velocity_ki_A_per_rad) + ")";
   if (!(p.current_limit_A >= 0.0))
-    return "sim.amplifier.current_limit_A: must be >= 0 (got " + fmt(p.current_limit_A) + ")";
+    return "sim.amplifier.current_limit_A: must be >= 0 (got " + formatNumber(p.current_limit_A) + ")";
   if (!(p.overcurrent_trip_factor > 1.0))
-    return "sim.amplifier.overcurrent_trip_factor: must be > 1 (got " + fmt(p.overcurrent_trip_factor) + ")";
+    return "sim.amplifier.overcurrent_trip_factor: must be > 1 (got " + formatNumber(p.overcurrent_trip_factor) + ")";
   if (p.rpdo_timeout_ms > 60000)
-    return "sim.amplifier.rpdo_timeout_ms: must be <= 60000 (got " + fmt(p.rpdo_timeout_ms) + ")";
+    return "sim.amplifier.rpdo_timeout_ms: must be <= 60000 (got " + formatNumber(p.rpdo_timeout_ms) + ")";
   if (p.first_node_id < 1 || p.first_node_id > 125)
-    return "sim.first_node_id: must be in 1..125 (got " + fmt(p.first_node_id) + ")";
+    return "sim.first_node_id: must be in 1..125 (got " + formatNumber(p.first_node_id) + ")";
   if (!p.initial_pose.allFinite()) return "sim.initial_pose: must be finite";
   return "";
 }
