@@ -73,7 +73,7 @@ const char* const kUsage =
     "  in:  sim/ground_truth (nav_msgs/Odometry)\n"
     "  out: scan (sensor_msgs/LaserScan), sim/collision (std_msgs/Bool), world/obstacles\n"
     "       (MarkerArray, latched), tf base_link -> laser and map -> odom\n"
-    "  Parameters: ~world_file, ~scan_rate, ~frame_id, ~start: docs/planners.md\n"
+    "  Parameters: ~world_file, ~scan_rate_hz, ~frame_id, ~start: docs/planners.md\n"
     "  \"World and laser\". In the demo: roslaunch kiwi_controller navigation_demo.launch\n";
 
 }  // namespace
