@@ -1,5 +1,6 @@
 #include "kiwi_controller/loop/control_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace kiwi_controller {
@@ -64,10 +65,21 @@ ControlLoop::ControlLoop(const LoopConfig& config, Clock& clock)
 
 void ControlLoop::run(CycleWork& work, const std::atomic<bool>& keep_running, double stop_at_s) {
   PeriodicSchedule schedule(1.0 / config_.rate_hz, config_.busy_wait_s, clock_);
+  const double period_s = 1.0 / config_.rate_hz;
   while (keep_running.load(std::memory_order_relaxed)) {
+    const std::uint64_t skipped_before = schedule.overruns();
     const double deadline_s = schedule.waitNext();
     const double start_s = clock_.now_s();
-    if (start_s > stop_at_s) break;
+    if (start_s > stop_at_s) {
+      // A stall carried the wait past the stop: the deadlines up to the stop that no cycle
+      // started for (the one just reached and those the wait skipped after it) are missed.
+      if (deadline_s <= stop_at_s) {
+        const std::uint64_t skipped_in_wait = schedule.overruns() - skipped_before;
+        const auto before_stop = static_cast<std::uint64_t>(std::floor((stop_at_s - deadline_s) / period_s));
+        stats_->recordSkipped(skipped_before + 1 + std::min(skipped_in_wait, before_stop));
+      }
+      break;
+    }
     CycleTiming timing;
     work.cycle(start_s, timing);
     const double end_s = clock_.now_s();

@@ -65,6 +65,9 @@ class LoopStats {
   void record(double deadline_s, double start_s, double end_s, const CycleTiming& timing,
               std::uint64_t skipped_total);
 
+  /// The run stopped in a wait: `skipped_total` deadlines up to the stop had no cycle.
+  void recordSkipped(std::uint64_t skipped_total) { skipped_.store(skipped_total, std::memory_order_relaxed); }
+
   std::uint64_t cycles() const { return cycles_.load(std::memory_order_relaxed); }
   std::uint64_t late250us() const { return late_250us_.load(std::memory_order_relaxed); }
   std::uint64_t skipped() const { return skipped_.load(std::memory_order_relaxed); }
