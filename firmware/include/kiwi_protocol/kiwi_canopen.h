@@ -45,6 +45,7 @@ enum {
   KIWI_CO_COB_RPDO1 = 0x200u,     /* + node id, node -> amplifier */
   KIWI_CO_COB_TPDO2 = 0x280u,     /* + node id, amplifier -> node */
   KIWI_CO_COB_RPDO2 = 0x300u,     /* + node id, node -> amplifier */
+  KIWI_CO_COB_RPDO3 = 0x400u,     /* + node id, node -> amplifier */
   KIWI_CO_COB_HEARTBEAT = 0x700u, /* + node id */
   KIWI_CO_FUNCTION_MASK = 0x780u, /* function code bits of an 11-bit COB-ID */
   KIWI_CO_NODE_MASK = 0x07Fu,
@@ -59,6 +60,7 @@ enum {
   KIWI_CO_EMCY_DLC = 8,
   KIWI_CO_RPDO1_DLC = 7,
   KIWI_CO_RPDO2_DLC = 8,
+  KIWI_CO_RPDO3_DLC = 6,
   KIWI_CO_TPDO1_DLC = 8,
   KIWI_CO_TPDO2_DLC = 8
 };
@@ -76,6 +78,10 @@ enum {
   KIWI_CO_OD_DC_LINK_VOLTAGE = 0x6079,
   KIWI_CO_OD_TARGET_POSITION = 0x607A,
   KIWI_CO_OD_VELOCITY_OFFSET = 0x60B1,
+  KIWI_CO_OD_TORQUE_OFFSET = 0x60B2,
+  KIWI_CO_OD_RATED_TORQUE = 0x6076,
+  KIWI_CO_OD_POSITIVE_TORQUE_LIMIT = 0x60E0,
+  KIWI_CO_OD_NEGATIVE_TORQUE_LIMIT = 0x60E1,
   KIWI_CO_OD_TARGET_VELOCITY = 0x60FF
 };
 
@@ -158,6 +164,16 @@ typedef struct kiwi_co_rpdo2 {
   int32_t target_position_inc;     /* 0x607A, encoder increments */
   int32_t velocity_offset_mrad_s;  /* 0x60B1, feed-forward, 0.001 rad/s */
 } kiwi_co_rpdo2_t;
+
+/* Force budget of one wheel, every cycle (docs/can_protocol.md "Force limits"). Torques
+ * in per mille of the rated torque 0x6076 (CiA 402), at the motor shaft. The limits are
+ * magnitudes: the current demand stays within [-negative, +positive] whatever the
+ * velocity loop asks. */
+typedef struct kiwi_co_rpdo3 {
+  int16_t torque_offset_permille;           /* 0x60B2, feed-forward torque */
+  uint16_t positive_torque_limit_permille;  /* 0x60E0 */
+  uint16_t negative_torque_limit_permille;  /* 0x60E1 */
+} kiwi_co_rpdo3_t;
 
 typedef struct kiwi_co_tpdo1 {
   int32_t position_actual_inc;     /* 0x6064, encoder increments */
@@ -407,6 +423,31 @@ static inline int kiwi_co_rpdo2_decode(const kiwi_can_frame_t *f, uint8_t node_i
   if (rc != KIWI_CO_OK) return rc;
   out->target_position_inc = kiwi_co_u32_to_i32(kiwi_co_get_u32(&f->data[0]));
   out->velocity_offset_mrad_s = kiwi_co_u32_to_i32(kiwi_co_get_u32(&f->data[4]));
+  return KIWI_CO_OK;
+}
+
+/* ---- RPDO3 (0x400 + node, node -> amplifier, cyclic, force budget) ------- */
+static inline int kiwi_co_rpdo3_encode(kiwi_can_frame_t *f, uint8_t node_id, const kiwi_co_rpdo3_t *p) {
+  if (f == 0 || p == 0) return KIWI_CO_ERR_NULL;
+  if (!kiwi_co_node_id_valid(node_id)) return KIWI_CO_ERR_VALUE;
+  kiwi_co_frame_init(f, KIWI_CO_COB_RPDO3 + node_id, KIWI_CO_RPDO3_DLC);
+  kiwi_co_put_u16(&f->data[0], (uint16_t)p->torque_offset_permille);
+  kiwi_co_put_u16(&f->data[2], p->positive_torque_limit_permille);
+  kiwi_co_put_u16(&f->data[4], p->negative_torque_limit_permille);
+  return KIWI_CO_OK;
+}
+
+static inline int kiwi_co_rpdo3_decode(const kiwi_can_frame_t *f, uint8_t node_id, kiwi_co_rpdo3_t *out) {
+  int rc;
+  uint16_t offset;
+  if (out == 0) return KIWI_CO_ERR_NULL;
+  if (!kiwi_co_node_id_valid(node_id)) return KIWI_CO_ERR_VALUE;
+  rc = kiwi_co_check_rx(f, KIWI_CO_COB_RPDO3 + node_id, KIWI_CO_RPDO3_DLC);
+  if (rc != KIWI_CO_OK) return rc;
+  offset = kiwi_co_get_u16(&f->data[0]);
+  out->torque_offset_permille = kiwi_co_u16_to_i16(offset);
+  out->positive_torque_limit_permille = kiwi_co_get_u16(&f->data[2]);
+  out->negative_torque_limit_permille = kiwi_co_get_u16(&f->data[4]);
   return KIWI_CO_OK;
 }
 
