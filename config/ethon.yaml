@@ -17,4 +17,4 @@ robot:
   # Direct drive (the thesis's robot has no gearbox, §4.6). Chosen: a 24 V motor with
   # kφ = 0.2 N m/A and 1.5 Ω: no-load rim speed 6 m/s, stall force 64 N, and a 6 A
   # amplifier limit (24 N at the rim), so torque binds before slip in some directions.
-  motor: {voltage: 24.0, speed_constant: 0.2, armature_resistance: 1.5, gear_ratio: 1.0, current_limit: 6.0}
+  motor: {voltage: 24.0, speed_constant: 0.2, armature_resistance: 1.5, gear_ratio: 1.0, current_limit: 6.0, rated_torque: 1.2}

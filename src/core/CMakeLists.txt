@@ -7,6 +7,7 @@ add_library(kiwi_core
   halfspaces.cpp
   limits.cpp
   limiter.cpp
+  force_budget.cpp
   polytope.cpp
   design_metrics.cpp
   phase_space_mesh.cpp

@@ -168,6 +168,8 @@ RobotConfigResult parseRobotConfig(const FlatConfig& config) {
   const double default_gear = 1.0, default_current_limit = 0.0;
   p.motor.gear_ratio = in.number("motor.gear_ratio", &default_gear);
   p.motor.current_limit_A = in.number("motor.current_limit", &default_current_limit);
+  const double default_rated_torque = 0.0;
+  p.motor.rated_torque_Nm = in.number("motor.rated_torque", &default_rated_torque);
 
   in.reportUnknown();
   result.notes = in.notes();

@@ -68,6 +68,7 @@ RobotModelResult buildRobotModel(const RobotParams& params) {
   load_rhs(1, 0) = -h * mass;
   load_rhs(2, 1) = -h * mass;
   m.load_per_cog_accel = load_inverse * load_rhs;
+  m.load_per_drive_force = m.load_per_cog_accel * m.drive_force_per_cog_accel.inverse();
   return result;
 }
 

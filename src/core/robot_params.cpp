@@ -103,6 +103,9 @@ std::string validate(const RobotParams& p) {
   if (!(e = requirePositive("motor.gear_ratio", p.motor.gear_ratio)).empty()) return e;
   if (!finite(p.motor.current_limit_A) || p.motor.current_limit_A < 0.0)
     return "robot.motor.current_limit: must be >= 0, 0 = none (got " + format(p.motor.current_limit_A) + ")";
+  if (!finite(p.motor.rated_torque_Nm) || p.motor.rated_torque_Nm < 0.0)
+    return "robot.motor.rated_torque: must be >= 0, 0 = speed_constant x current_limit (got " +
+           format(p.motor.rated_torque_Nm) + ")";
 
   // Kinematics must be invertible: the wheels' rows (e_i, p_i × e_i) must span R³.
   Eigen::Matrix<double, Eigen::Dynamic, 3> jacobian(n, 3);
@@ -120,6 +123,13 @@ std::string validate(const RobotParams& p) {
     return "robot.cog: (" + format(p.cog_m.x()) + ", " + format(p.cog_m.y()) +
            ") lies outside the wheels' support polygon; the robot would tip over at rest";
   return {};
+}
+
+double ratedMotorTorque_Nm(const MotorParams& motor) {
+  if (motor.rated_torque_Nm > 0.0) return motor.rated_torque_Nm;
+  const double current_A = motor.current_limit_A > 0.0 ? motor.current_limit_A
+                                                       : motor.voltage_V / motor.armature_resistance_ohm;
+  return motor.speed_constant_Vs_per_rad * current_A;
 }
 
 }  // namespace kiwi_controller

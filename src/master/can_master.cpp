@@ -1,6 +1,7 @@
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/common/format_number.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -42,6 +43,8 @@ std::string validate(const MasterConfig& c) {
         s.encoder_counts_per_rev != std::floor(s.encoder_counts_per_rev))
       return sat + ".encoder_counts_per_rev: must be an integer >= 1" + gotValue(s.encoder_counts_per_rev);
     if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + gotValue(s.direction);
+    if (!(s.rated_torque_Nm >= 0) || !std::isfinite(s.rated_torque_Nm))
+      return sat + ".rated_torque_Nm: must be >= 0 (0 = no force budget)" + gotValue(s.rated_torque_Nm);
   }
   if (!within(c.heartbeat_timeout_s, 0.01, 10.0))
     return "heartbeat_timeout_s: must be within 0.01..10 s" + gotValue(c.heartbeat_timeout_s);
@@ -244,15 +247,41 @@ void CanMaster::send(const kiwi_can_frame_t& frame) {
   }
 }
 
-void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled) {
-  sendCycleFrames(now_s, rim_speed_refs_mps, false, drive_enabled);
+void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled,
+                          const WheelForceCommand* forces) {
+  sendCycleFrames(now_s, rim_speed_refs_mps, false, drive_enabled, forces);
 }
 
 void CanMaster::sendCycleMotorTargets(double now_s, const double* motor_targets_rad_s, bool drive_enabled) {
-  sendCycleFrames(now_s, motor_targets_rad_s, true, drive_enabled);
+  sendCycleFrames(now_s, motor_targets_rad_s, true, drive_enabled, nullptr);
 }
 
-void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled) {
+void CanMaster::sendForceBudget(WheelFeedback& w, const WheelScaling& s, const WheelForceCommand& force) {
+  // A reversed motor swaps the limits; the limits round towards zero (never wider than
+  // the budget), the offset to the nearest per mille.
+  const double offset = s.rimForceToPermille(force.feed_forward_N);
+  const double at_min = s.rimForceToPermille(force.min_N), at_max = s.rimForceToPermille(force.max_N);
+  const double positive = std::max(at_min, at_max), negative = -std::min(at_min, at_max);
+  auto limit = [](double permille) {
+    if (!(permille > 0.0)) return std::uint16_t{0};  // also NaN
+    return static_cast<std::uint16_t>(std::min(65535.0, std::floor(permille)));
+  };
+  kiwi_co_rpdo3_t pdo;
+  pdo.torque_offset_permille = std::isfinite(offset)
+      ? static_cast<std::int16_t>(std::lround(std::max(-32768.0, std::min(32767.0, offset)))) : 0;
+  pdo.positive_torque_limit_permille = limit(positive);
+  pdo.negative_torque_limit_permille = limit(negative);
+  kiwi_can_frame_t frame;
+  kiwi_co_rpdo3_encode(&frame, w.node_id, &pdo);
+  send(frame);
+  ++tx_.rpdo3;
+  w.torque_offset_permille_sent = pdo.torque_offset_permille;
+  w.positive_torque_limit_permille_sent = pdo.positive_torque_limit_permille;
+  w.negative_torque_limit_permille_sent = pdo.negative_torque_limit_permille;
+}
+
+void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled,
+                                const WheelForceCommand* forces) {
   if (start_time_s_ < 0) start_time_s_ = now_s;
   cycle_send_failed_ = false;
   kiwi_can_frame_t frame;
@@ -291,6 +320,12 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     w.controlword_sent = controlword;
     w.target_mrad_s_sent = pdo.target_velocity_mrad_s;
     w.reference_rim_speed_mps = ref;
+    // Only a drive that follows the node's plan gets its budget (in Fault reaction active
+    // the amplifier ramps on its own, at its own current limit), after its RPDO1: an
+    // amplifier keeps a budget only while Operation enabled.
+    if (forces != nullptr && s.rated_torque_Nm > 0.0 && drive_enabled &&
+        w.drive_state == KIWI_CO402_OPERATION_ENABLED)
+      sendForceBudget(w, s, forces[i]);
   }
   if (config_.sync_counter) sync_counter_ = sync_counter_ >= 240 ? 1 : sync_counter_ + 1;
   kiwi_co_sync_encode(&frame, config_.sync_counter ? sync_counter_ : 0);

@@ -40,6 +40,9 @@ std::string validate(const DriveControllerConfig& c) {
     return "tracking_tolerance_mps: must be >= 0 m/s" + gotValue(c.tracking_tolerance_mps);
   if (!std::isfinite(c.absurd_command_factor) || c.absurd_command_factor < 1.0)
     return "absurd_command_factor: must be >= 1" + gotValue(c.absurd_command_factor);
+  if (!(c.force_limit_friction_fraction > 0.0 && c.force_limit_friction_fraction <= 1.0))
+    return "force_limit_friction_fraction: must be within (0, 1], a fraction of the robot's mu" +
+           gotValue(c.force_limit_friction_fraction);
   return {};
 }
 
@@ -138,8 +141,17 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   limiterStep(model_, input_, workspace_, result_.limiter);
   last_limited_twist_ = result_.limiter.limited_twist;
   for (int i = 0; i < model_.wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
+  result_.force_budget_sent = config_.force_limits;
+  if (config_.force_limits) {
+    wheelForceBudget(model_, input_.measured_twist, result_.limiter.limited_accel,
+                     config_.force_limit_friction_fraction * model_.params.friction_coefficient,
+                     result_.force_budget);
+    for (int i = 0; i < model_.wheel_count; ++i)
+      forces_[i] = {result_.force_budget.planned_force_N[i], result_.force_budget.min_force_N[i],
+                    result_.force_budget.max_force_N[i]};
+  }
   const double send_start_s = monotonicNow_s();
-  master_.sendCycle(now_s, refs_mps_.data(), true);
+  master_.sendCycle(now_s, refs_mps_.data(), true, config_.force_limits ? forces_.data() : nullptr);
   const double send_end_s = monotonicNow_s();
   result_.poll_s = compute_start_s - poll_start_s;
   result_.compute_s = send_start_s - compute_start_s;

@@ -164,6 +164,8 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.number("cmd_vel_timeout_s", p.drive.cmd_vel_timeout_s, " s");
   in.number("absurd_command_factor", p.drive.absurd_command_factor, "");
   in.number("tracking_tolerance_mps", p.drive.tracking_tolerance_mps, " m/s");
+  in.boolean("force_limits", p.drive.force_limits);
+  in.number("force_limit_friction_fraction", p.drive.force_limit_friction_fraction, "");
   in.text("can_interface", p.can_interface);
   // The master's per-wheel fields, read as the node's lists.
   master::MasterConfig& m = p.master;
@@ -349,6 +351,7 @@ master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams&
   for (std::size_t i = 0; i < c.scaling.size(); ++i) {
     c.scaling[i].wheel_radius_m = i < robot.wheels.size() ? robot.wheels[i].radius_m : 0.0;
     c.scaling[i].gear_ratio = robot.motor.gear_ratio;
+    c.scaling[i].rated_torque_Nm = ratedMotorTorque_Nm(robot.motor);
   }
   // Feedback is stale after five control periods (at least 20 ms).
   c.feedback_timeout_s = std::max(0.02, 5.0 / node.drive.control_rate_hz);

@@ -53,6 +53,7 @@ kiwi_servo_config_t SimulatedRobot::amplifierConfigFor(const RobotModel& model,
   c.motor_resistance_ohm = static_cast<float>(motor.armature_resistance_ohm);
   c.motor_kphi_V_s_per_rad = static_cast<float>(motor.speed_constant_Vs_per_rad);
   c.motor_inductance_H = static_cast<float>(params.motor_inductance_H);
+  c.rated_torque_mNm = static_cast<std::uint32_t>(std::lround(1000.0 * ratedMotorTorque_Nm(motor)));
   return c;
 }
 
@@ -78,6 +79,7 @@ master::MasterConfig SimulatedRobot::masterConfigFor(const RobotModel& model, co
     c.node_ids[i] = static_cast<std::uint8_t>(params.first_node_id + i);
     c.scaling[i].wheel_radius_m = model.params.wheels[i].radius_m;
     c.scaling[i].gear_ratio = model.params.motor.gear_ratio;
+    c.scaling[i].rated_torque_Nm = ratedMotorTorque_Nm(model.params.motor);
     c.scaling[i].encoder_counts_per_rev = params.encoder_counts_per_rev;
   }
   return c;

@@ -3,6 +3,7 @@ catkin_add_gtest(core_test
   test_dynamics.cpp
   test_reserves.cpp
   test_limiter.cpp
+  test_force_budget.cpp
   test_design_metrics.cpp
   test_robot_config.cpp
   test_properties.cpp

@@ -38,6 +38,8 @@ struct RobotModel {
   /// F_load = c0 + L · (a_cog,x, a_cog,y, ξ); the ξ column is zero (loads ignore ξ).
   Eigen::Vector3d static_load_N = Eigen::Vector3d::Zero();
   Eigen::Matrix3d load_per_cog_accel = Eigen::Matrix3d::Zero();
+  /// F_load = c0 + Q · F_drive, Q = L · D⁻¹: the loads follow from the drive forces alone.
+  Eigen::Matrix3d load_per_drive_force = Eigen::Matrix3d::Zero();
   /// Wheel rim force per motor torque: gear / r_w [1/m].
   WheelVector force_per_motor_torque;
 };

@@ -26,7 +26,13 @@ struct MotorParams {
   double armature_resistance_ohm = 0.0;   ///< R_a [Ω]
   double gear_ratio = 1.0;                ///< motor revolutions per wheel revolution
   double current_limit_A = 0.0;           ///< amplifier current limit [A]; 0 = none
+  /// The amplifiers' rated torque (CiA 402 0x6076) [N m], the unit of their torque offset
+  /// and limits; 0 = kφ · current_limit (kφ · V/R, the stall torque, when that is 0 too).
+  double rated_torque_Nm = 0.0;
 };
+
+/// The rated torque the amplifiers and the node agree on (see MotorParams::rated_torque_Nm).
+double ratedMotorTorque_Nm(const MotorParams& motor);
 
 struct RobotParams {
   std::vector<WheelParams> wheels;

@@ -31,6 +31,9 @@ struct WheelScaling {
   double gear_ratio = 1.0;             ///< motor revolutions per wheel revolution
   double encoder_counts_per_rev = 4096;///< quadrature increments per motor revolution
   double direction = 1.0;              ///< +1, or −1 when the motor is mounted reversed
+  /// The amplifier's rated torque 0x6076 [N m at the motor]: the unit of RPDO3's torque
+  /// offset and limits. 0 = the amplifier takes no force budget (no RPDO3 is sent).
+  double rated_torque_Nm = 0.0;
 
   /// Rim speed [m/s] → target velocity at the motor shaft [mrad/s] (RPDO1 0x60FF).
   double rimSpeedToMotorMradPerS(double rim_speed_mps) const {
@@ -39,6 +42,10 @@ struct WheelScaling {
   /// Actual velocity [0.1 rad/s at the motor] (TPDO1 0x606C) → rim speed [m/s].
   double motorDradPerSToRimSpeed(double velocity_drad_s) const {
     return direction * velocity_drad_s * 0.1 / gear_ratio * wheel_radius_m;
+  }
+  /// Rim force [N] → motor torque in per mille of the rated torque (RPDO3), unrounded.
+  double rimForceToPermille(double rim_force_N) const {
+    return direction * rim_force_N * wheel_radius_m / gear_ratio / rated_torque_Nm * 1000.0;
   }
   /// Encoder increments → wheel angle [rad].
   double incrementsToWheelRad(double increments) const {
@@ -70,6 +77,14 @@ struct MasterConfig {
   /// 100 Hz) stay below the amplifiers' 100 ms RPDO watchdog, so the fault is reported
   /// before the amplifiers trip on their own.
   int send_error_cycles = 3;
+};
+
+/// One wheel's force budget for a cycle (core/force_budget.hpp), rim forces [N]: the
+/// feed-forward and the interval the amplifier clamps its current demand to (min ≤ 0 ≤ max).
+struct WheelForceCommand {
+  double feed_forward_N = 0.0;
+  double min_N = 0.0;
+  double max_N = 0.0;
 };
 
 /// Empty when usable, else one line naming the field ("node_ids[2]: 0 outside 1..127").
@@ -126,6 +141,10 @@ struct WheelFeedback {
   std::uint32_t faults = kFaultNone;  ///< DriveFault bits
   std::uint16_t controlword_sent = 0;
   std::int32_t target_mrad_s_sent = 0;
+  /// The last RPDO3 sent (per mille of rated torque, motor shaft); all 0 before the first.
+  std::int16_t torque_offset_permille_sent = 0;
+  std::uint16_t positive_torque_limit_permille_sent = 0;
+  std::uint16_t negative_torque_limit_permille_sent = 0;
   double reference_rim_speed_mps = 0.0;
   std::uint32_t fault_resets_sent = 0;
 };
@@ -142,7 +161,7 @@ struct RxCounters {
 };
 
 struct TxCounters {
-  std::uint64_t nmt = 0, rpdo1 = 0, sync = 0;
+  std::uint64_t nmt = 0, rpdo1 = 0, rpdo3 = 0, sync = 0;
   std::uint64_t send_errors = 0;      ///< transport refused a frame
   int consecutive_error_cycles = 0;   ///< cycles in a row with at least one refused frame
 };
@@ -167,7 +186,11 @@ class CanMaster {
   /// `rim_speed_refs_mps[i]` is wheel i's reference; it is sent only while that drive is
   /// Operation enabled (0 otherwise). `drive_enabled` false parks every drive in Switched
   /// on (motors unpowered) instead of Operation enabled.
-  void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true);
+  /// With `forces` (one per wheel), each Operation-enabled wheel whose scaling has a rated
+  /// torque also gets an RPDO3 with its force budget, before its RPDO1; without, none is
+  /// sent and the amplifiers clamp at their own current limit only.
+  void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true,
+                 const WheelForceCommand* forces = nullptr);
   /// sendCycle() with wheel i's target given as it goes on the wire: the motor-shaft
   /// velocity [rad/s] of RPDO1 0x60FF, without the wheel's scaling (radius, gear,
   /// direction). For tools and tests that command the amplifiers directly.
@@ -203,7 +226,9 @@ class CanMaster {
   std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
   void updateSupervision(double now_s);
   void send(const kiwi_can_frame_t& frame);
-  void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled);
+  void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled,
+                       const WheelForceCommand* forces);
+  void sendForceBudget(WheelFeedback& w, const WheelScaling& s, const WheelForceCommand& force);
 
   MasterConfig config_;
   can::Transport& transport_;

@@ -4,6 +4,7 @@
 // The ROS node (src/node/kiwi_controller_node.cpp) only moves data in and out.
 #pragma once
 
+#include "kiwi_controller/core/force_budget.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/master/can_master.hpp"
@@ -27,6 +28,15 @@ struct DriveControllerConfig {
   /// error of a·dt). Beyond it (slip, a coasting faulted wheel, a push) the limiter starts
   /// from the measurement. 0 = always the measurement.
   double tracking_tolerance_mps = 0.05;
+  /// Send each wheel its force budget every cycle (RPDO3: the planned force as torque
+  /// feed-forward and the interval its current demand is clamped to), so no velocity-loop
+  /// correction can push a wheel past friction (docs/node.md "Force limits"). false = the
+  /// old behaviour: rim-speed references only, the amplifiers clamp at their current limit.
+  bool force_limits = true;
+  /// The clamp's μ as a fraction of the robot's μ: any combination of wheel forces inside
+  /// the clamps keeps every wheel within fraction · μ · its load. Above the limiter's
+  /// friction_safety, so the velocity loops keep room to track; (0, 1].
+  double force_limit_friction_fraction = 0.9;
 };
 
 std::string validate(const DriveControllerConfig& config);
@@ -80,6 +90,9 @@ struct CycleResult {
   bool measured_from_feedback = false;
   Twist feedback_twist = Twist::Zero();   ///< forward kinematics of the wheels' speeds
   LimiterOutput limiter;
+  /// The wheels' force budget of this cycle (computed when force_limits is on).
+  WheelForceBudget force_budget;
+  bool force_budget_sent = false;
   std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
   double command_age_s = -1.0;
   /// Steady-clock durations of the cycle's parts: reading the bus (CanMaster::poll), the
@@ -126,6 +139,7 @@ class DriveController {
   bool odom_initialised_ = false;
   double odom_last_time_s_ = 0.0;
   std::array<double, kMaxDrives> refs_mps_{};
+  std::array<WheelForceCommand, kMaxDrives> forces_{};
 };
 
 }  // namespace master
