@@ -18,6 +18,7 @@
 
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 static float absf(float x) { return x < 0.0f ? -x : x; }
+static float minf(float a, float b) { return a < b ? a : b; }
 
 static uint32_t abs_i32_as_u32(int32_t x) {
   return x < 0 ? (uint32_t)0u - (uint32_t)x : (uint32_t)x;
@@ -68,6 +69,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   c->motor_kphi_V_s_per_rad = 0.03f;
   c->motor_inductance_H = 0.2e-3f;
   c->fault_reaction_hold_ms = 200u;
+  c->rated_torque_mNm = 150u; /* kphi * current_limit_A: 1000 per mille = the current limit */
 
   c->position_gains.type = KIWI_SERVO_CTRL_P;
   c->position_gains.kp = 40.0f; /* rad/s per rad */
@@ -119,6 +121,10 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
       !(c->motor_inductance_H >= 0.0f) ||
       c->fault_reaction_hold_ms > 60000u)
     return KIWI_SERVO_ERR_CONFIG;
+  /* torque to current needs kphi; a kphi so small the rated current overflows is no motor */
+  if (c->rated_torque_mNm != 0u &&
+      !(c->motor_kphi_V_s_per_rad > 0.0f && (float)c->rated_torque_mNm * 1e-3f / c->motor_kphi_V_s_per_rad < 1e30f))
+    return KIWI_SERVO_ERR_CONFIG;
   return KIWI_SERVO_OK;
 }
 
@@ -167,25 +173,38 @@ static void pid_reset(kiwi_servo_pid_state_t *s, float measurement) {
 }
 
 /* One step of a P/PI/PD/PID with derivative on the measurement (no kick on
- * reference steps) and conditional integration against the output limit. */
+ * reference steps) and conditional integration against the output range [lo, hi]
+ * (lo <= 0 <= hi). The integrator stays within [lo, hi] minus the offset: the offset
+ * shifts the operating point, the integral corrects only the residual. With offset 0
+ * and lo = -hi this is the symmetric clamp bit for bit. */
 static float pid_step(kiwi_servo_pid_state_t *s, const kiwi_servo_pid_gains_t *g, float error,
-                      float measurement, float feed_forward, float limit, float dt, bool *saturated) {
+                      float measurement, float feed_forward, float offset, float lo, float hi,
+                      float dt, bool *saturated) {
   const bool use_i = g->type == KIWI_SERVO_CTRL_PI || g->type == KIWI_SERVO_CTRL_PID;
   const bool use_d = g->type == KIWI_SERVO_CTRL_PD || g->type == KIWI_SERVO_CTRL_PID;
   float derivative = use_d ? -g->kd * (measurement - s->previous_measurement) / dt : 0.0f;
-  float unsaturated = g->kp * error + (use_i ? s->integral : 0.0f) + derivative + feed_forward;
+  float unsaturated = g->kp * error + (use_i ? s->integral : 0.0f) + derivative + feed_forward + offset;
   s->previous_measurement = measurement;
   if (use_i) {
-    /* integrate only when that does not push further into the limit */
-    const bool winding_up = (unsaturated > limit && error > 0.0f) ||
-                            (unsaturated < -limit && error < 0.0f);
-    if (!winding_up) s->integral = clampf(s->integral + g->ki * error * dt, -limit, limit);
-    unsaturated = g->kp * error + s->integral + derivative + feed_forward;
+    /* integrate only when that does not push further into the limit; a range that shrank
+     * (a new budget) pulls the integral in at once */
+    const bool winding_up = (unsaturated > hi && error > 0.0f) || (unsaturated < lo && error < 0.0f);
+    s->integral = clampf(s->integral + (winding_up ? 0.0f : g->ki * error * dt), lo - offset, hi - offset);
+    unsaturated = g->kp * error + s->integral + derivative + feed_forward + offset;
   } else {
     s->integral = 0.0f;
   }
-  *saturated = unsaturated > limit || unsaturated < -limit;
-  return clampf(unsaturated, -limit, limit);
+  *saturated = unsaturated > hi || unsaturated < lo;
+  return clampf(unsaturated, lo, hi);
+}
+
+/* The budget belongs to the node's plan: it is dropped whenever the drive state changes
+ * (the first RPDO3 in Operation enabled takes it up again). */
+static void drop_torque_budget(kiwi_servo_t *ctx) {
+  ctx->torque_budget_held = false;
+  ctx->torque_offset_A = 0.0f;
+  ctx->positive_current_limit_A = ctx->config.current_limit_A;
+  ctx->negative_current_limit_A = ctx->config.current_limit_A;
 }
 
 /* ---- Power stage ---------------------------------------------------------- */
@@ -212,6 +231,7 @@ static void set_drive_state(kiwi_servo_t *ctx, kiwi_co402_state_t next) {
   const kiwi_co402_state_t prev = ctx->drive_state;
   if (next == prev) return;
   ctx->drive_state = next;
+  drop_torque_budget(ctx);
   if (state_drives_motor(next) && ctx->fault_bits == 0u && !ctx->overcurrent_tripped) {
     if (!state_drives_motor(prev)) {
       /* bumpless start: hold the present position, loops from zero */
@@ -270,6 +290,7 @@ static void latch_fault(kiwi_servo_t *ctx, uint16_t bit) {
                         (ramping || state_drives_motor(ctx->drive_state));
   if (ctx->fault_bits & bit) return;
   ctx->fault_bits = (uint16_t)(ctx->fault_bits | bit);
+  drop_torque_budget(ctx);
   ctx->hal.set_fault_line(ctx->hal.user, true);
   if (!may_ramp) {
     power_off(ctx);
@@ -346,6 +367,7 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->current_integral_V = 0.0f;
   ctx->motor_voltage_command_V = 0.0f;
   ctx->current_limit_active = false;
+  drop_torque_budget(ctx);
   ctx->hal.set_fault_line(ctx->hal.user, ctx->fault_bits != 0u);
 }
 
@@ -371,7 +393,10 @@ kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t
   ctx->hal = *hal;
   ctx->control_dt_s = 1.0f / (float)config->control_rate_hz;
   ctx->pwm_dt_s = 1.0f / (float)config->pwm_rate_hz;
+  ctx->current_per_permille_A = config->rated_torque_mNm == 0u ? 0.0f
+      : (float)config->rated_torque_mNm * 1e-6f / config->motor_kphi_V_s_per_rad;
   ctx->tx_dropped = 0u;
+  ctx->rpdo3_ignored = 0u;
   ctx->fault_bits = 0u;
   ctx->overcurrent_tripped = false;
   ctx->drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
@@ -463,6 +488,23 @@ static void handle_rpdo2(kiwi_servo_t *ctx, const kiwi_co_rpdo2_t *p) {
   ctx->velocity_offset_rad_s = (float)p->velocity_offset_mrad_s * 0.001f;
 }
 
+/* Held only in Operation enabled: the budget is for the node's plan, which the drive follows
+ * only there. Not a watchdog feed: RPDO1 carries the commands the watchdog guards. Limits
+ * and offset beyond current_limit_A mean no more than the limit itself. */
+static void handle_rpdo3(kiwi_servo_t *ctx, const kiwi_co_rpdo3_t *p) {
+  const float limit = ctx->config.current_limit_A;
+  const float k = ctx->current_per_permille_A;
+  if (ctx->config.rated_torque_mNm == 0u) {
+    ctx->rpdo3_ignored++;
+    return;
+  }
+  if (ctx->drive_state != KIWI_CO402_OPERATION_ENABLED) return;
+  ctx->torque_offset_A = clampf((float)p->torque_offset_permille * k, -limit, limit);
+  ctx->positive_current_limit_A = minf((float)p->positive_torque_limit_permille * k, limit);
+  ctx->negative_current_limit_A = minf((float)p->negative_torque_limit_permille * k, limit);
+  ctx->torque_budget_held = true;
+}
+
 static void handle_sync(kiwi_servo_t *ctx) {
   kiwi_can_frame_t f;
   kiwi_co_tpdo1_t t1;
@@ -488,6 +530,7 @@ void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame) {
   kiwi_co_nmt_t nmt;
   kiwi_co_rpdo1_t rpdo1;
   kiwi_co_rpdo2_t rpdo2;
+  kiwi_co_rpdo3_t rpdo3;
   if (ctx == NULL || frame == NULL || !ctx->initialised) return;
 
   if (kiwi_co_nmt_decode(frame, &nmt) == KIWI_CO_OK) {
@@ -502,6 +545,8 @@ void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame) {
     handle_rpdo1(ctx, &rpdo1);
   } else if (kiwi_co_rpdo2_decode(frame, node, &rpdo2) == KIWI_CO_OK) {
     handle_rpdo2(ctx, &rpdo2);
+  } else if (kiwi_co_rpdo3_decode(frame, node, &rpdo3) == KIWI_CO_OK) {
+    handle_rpdo3(ctx, &rpdo3);
   }
 }
 
@@ -635,7 +680,7 @@ static void run_loops(kiwi_servo_t *ctx) {
   const kiwi_servo_config_t *c = &ctx->config;
   const float dt = ctx->control_dt_s;
   const float omega = measured_velocity_rad_s(ctx);
-  float reference, current_A;
+  float reference, current_A, lo = -c->current_limit_A, hi = c->current_limit_A, offset = 0.0f;
   bool saturated = false;
 
   if (ctx->drive_state == KIWI_CO402_QUICK_STOP_ACTIVE) {
@@ -652,16 +697,24 @@ static void run_loops(kiwi_servo_t *ctx) {
     /* the "measurement" is minus the error, so D acts on the error: the
      * target moves continuously in csp, and its rate is the wanted damping */
     reference = pid_step(&ctx->position_pid, &c->position_gains, counts_to_rad(ctx, error_inc),
-                         -counts_to_rad(ctx, error_inc), ctx->velocity_offset_rad_s,
-                         c->velocity_limit_rad_s, dt, &pos_saturated);
+                         -counts_to_rad(ctx, error_inc), ctx->velocity_offset_rad_s, 0.0f,
+                         -c->velocity_limit_rad_s, c->velocity_limit_rad_s, dt, &pos_saturated);
   } else {
     reference = csv_target_reference(ctx);
   }
   reference = clampf(reference, -c->velocity_limit_rad_s, c->velocity_limit_rad_s);
   ctx->velocity_reference_rad_s = reference;
 
+  /* The node's force budget only while the drive follows its plan. The stop ramps use the
+   * configured limit: quick_stop_decel is commissioned within friction, and a budget with
+   * a negative limit of 0 would not let the wheel brake. */
+  if (ctx->torque_budget_held && ctx->drive_state == KIWI_CO402_OPERATION_ENABLED) {
+    lo = -ctx->negative_current_limit_A;
+    hi = ctx->positive_current_limit_A;
+    offset = ctx->torque_offset_A;
+  }
   current_A = pid_step(&ctx->velocity_pid, &c->velocity_gains, reference - omega, omega,
-                       c->velocity_ff_A_per_rad_s * reference, c->current_limit_A, dt, &saturated);
+                       c->velocity_ff_A_per_rad_s * reference, offset, lo, hi, dt, &saturated);
   ctx->current_limit_active = saturated;
   ctx->current_reference_A = current_A;
 }

@@ -130,6 +130,13 @@ typedef struct kiwi_servo_config {
   float motor_kphi_V_s_per_rad;
   float motor_inductance_H;
 
+  /* Force budget (RPDO3): torques in per mille of this rated torque (object 0x6076, at the
+   * motor shaft) become currents I = permille / 1000 * rated / kphi, so a non-zero value
+   * needs motor_kphi_V_s_per_rad > 0 (else ERR_CONFIG). 0 = no torque interface: RPDO3 is
+   * ignored (counted in rpdo3_ignored). Default kphi * current_limit_A = 150 mNm, so
+   * 1000 per mille is the current limit. */
+  uint32_t rated_torque_mNm;
+
   /* Position loop (rad -> rad/s), csp only */
   kiwi_servo_pid_gains_t position_gains;
   uint32_t following_error_limit_inc; /* |target - actual| above this = fault */
@@ -169,6 +176,15 @@ typedef struct kiwi_servo {
   uint16_t target_ticks;           /* control ticks since then */
   float target_period_s;           /* filtered RPDO1 period; 0 = unknown (no ramp) */
 
+  /* Force budget from the last RPDO3, held only in Operation enabled (docs/can_protocol.md
+   * RPDO3). Without one the velocity loop clamps to +-current_limit_A with no offset. */
+  bool torque_budget_held;
+  float torque_offset_A;           /* added to the velocity loop's output */
+  float positive_current_limit_A;  /* demand <= this, already <= current_limit_A */
+  float negative_current_limit_A;  /* demand >= -this, already <= current_limit_A */
+  float current_per_permille_A;    /* rated torque / kphi / 1000 */
+  uint32_t rpdo3_ignored;          /* RPDO3 frames dropped because rated_torque_mNm = 0 */
+
   /* Faults */
   uint16_t fault_bits;             /* latched KIWI_FAULT_* */
   bool encoder_cause_present;      /* jump or HAL error in the last control tick */
@@ -207,7 +223,7 @@ void kiwi_servo_default_config(kiwi_servo_config_t *config, uint8_t node_id);
 kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t *config,
                                     const kiwi_servo_hal_t *hal);
 
-/* CAN receive interrupt: NMT, SYNC, RPDO1, RPDO2 for this node; others ignored. */
+/* CAN receive interrupt: NMT, SYNC, RPDO1, RPDO2, RPDO3 for this node; others ignored. */
 void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame);
 
 /* Current loop, once per PWM period. */
