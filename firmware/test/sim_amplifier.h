@@ -104,6 +104,14 @@ class SimAmplifier {
     receive(f);
   }
 
+  // Force budget: torque offset and limits in per mille of the rated torque.
+  void rpdo3(int16_t offset_permille, uint16_t positive_permille, uint16_t negative_permille) {
+    kiwi_co_rpdo3_t p{offset_permille, positive_permille, negative_permille};
+    kiwi_can_frame_t f;
+    kiwi_co_rpdo3_encode(&f, config.node_id, &p);
+    receive(f);
+  }
+
   // The master's cyclic RPDO1 stream: one frame per control tick.
   void stream(double seconds, uint16_t controlword, int32_t velocity_mrad_s = 0,
               int8_t mode = KIWI_CO_MODE_CSV) {

@@ -188,6 +188,74 @@ TEST(Protocol, Rpdo2BytesAndRoundTrip) {
   EXPECT_EQ(kiwi_co_rpdo2_decode(&f, 1, &d), KIWI_CO_ERR_ID);
 }
 
+TEST(Protocol, Rpdo3BytesAndRoundTrip) {
+  kiwi_co_rpdo3_t p{-1234, 800, 65535};
+  kiwi_can_frame_t f;
+  ASSERT_EQ(kiwi_co_rpdo3_encode(&f, 3, &p), KIWI_CO_OK);
+  EXPECT_EQ(f.id, 0x403u);
+  EXPECT_EQ(f.flags, 0u);
+  // -1234 = 0xFB2E, 800 = 0x0320
+  expect_bytes(f, {0x2E, 0xFB, 0x20, 0x03, 0xFF, 0xFF});
+  kiwi_co_rpdo3_t d{};
+  ASSERT_EQ(kiwi_co_rpdo3_decode(&f, 3, &d), KIWI_CO_OK);
+  EXPECT_EQ(d.torque_offset_permille, -1234);
+  EXPECT_EQ(d.positive_torque_limit_permille, 800u);
+  EXPECT_EQ(d.negative_torque_limit_permille, 65535u);
+  // the extremes of each field, both ways round
+  const kiwi_co_rpdo3_t extremes[] = {{-32768, 65535, 0}, {32767, 0, 65535}, {0, 0, 0}, {-1, 1, 1}};
+  for (const kiwi_co_rpdo3_t &e : extremes) {
+    ASSERT_EQ(kiwi_co_rpdo3_encode(&f, 127, &e), KIWI_CO_OK);
+    EXPECT_EQ(f.id, 0x47Fu);
+    ASSERT_EQ(kiwi_co_rpdo3_decode(&f, 127, &d), KIWI_CO_OK);
+    EXPECT_EQ(d.torque_offset_permille, e.torque_offset_permille);
+    EXPECT_EQ(d.positive_torque_limit_permille, e.positive_torque_limit_permille);
+    EXPECT_EQ(d.negative_torque_limit_permille, e.negative_torque_limit_permille);
+  }
+  p = {-32768, 65535, 0};
+  ASSERT_EQ(kiwi_co_rpdo3_encode(&f, 1, &p), KIWI_CO_OK);
+  expect_bytes(f, {0x00, 0x80, 0xFF, 0xFF, 0x00, 0x00});
+}
+
+TEST(Protocol, Rpdo3Rejects) {
+  kiwi_co_rpdo3_t p{100, 200, 300};
+  kiwi_can_frame_t good;
+  ASSERT_EQ(kiwi_co_rpdo3_encode(&good, 2, &p), KIWI_CO_OK);
+  const kiwi_co_rpdo3_t sentinel{7, 7, 7};
+  kiwi_co_rpdo3_t d = sentinel;
+  auto untouched = [&]() {
+    return d.torque_offset_permille == 7 && d.positive_torque_limit_permille == 7 &&
+           d.negative_torque_limit_permille == 7;
+  };
+  kiwi_can_frame_t f = good;
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 1, &d), KIWI_CO_ERR_ID);  // another node's
+  for (uint8_t dlc : {0, 5, 7, 8, 15}) {
+    f = good;
+    f.dlc = dlc;
+    EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 2, &d), KIWI_CO_ERR_DLC) << int(dlc);
+  }
+  f = good;
+  f.flags = KIWI_CAN_FLAG_EXTENDED;
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 2, &d), KIWI_CO_ERR_FRAME);
+  f.flags = KIWI_CAN_FLAG_RTR;
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 2, &d), KIWI_CO_ERR_FRAME);
+  f = frame(0x302, 6);  // RPDO2's id with RPDO3's length
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 2, &d), KIWI_CO_ERR_ID);
+  f = frame(0x502, 6);
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&f, 2, &d), KIWI_CO_ERR_ID);
+  EXPECT_TRUE(untouched());
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&good, 0, &d), KIWI_CO_ERR_VALUE);
+  EXPECT_EQ(kiwi_co_rpdo3_decode(&good, 2, nullptr), KIWI_CO_ERR_NULL);
+  EXPECT_EQ(kiwi_co_rpdo3_decode(nullptr, 2, &d), KIWI_CO_ERR_NULL);
+  EXPECT_TRUE(untouched());
+  EXPECT_EQ(kiwi_co_rpdo3_encode(&f, 0, &p), KIWI_CO_ERR_VALUE);
+  EXPECT_EQ(kiwi_co_rpdo3_encode(&f, 128, &p), KIWI_CO_ERR_VALUE);
+  EXPECT_EQ(kiwi_co_rpdo3_encode(&f, 1, nullptr), KIWI_CO_ERR_NULL);
+  EXPECT_EQ(kiwi_co_rpdo3_encode(nullptr, 1, &p), KIWI_CO_ERR_NULL);
+  // the dispatcher's split
+  EXPECT_EQ(kiwi_co_cob_function(good.id), static_cast<uint32_t>(KIWI_CO_COB_RPDO3));
+  EXPECT_EQ(kiwi_co_cob_node(good.id), 2u);
+}
+
 TEST(Protocol, Tpdo1BytesAndRoundTrip) {
   kiwi_co_tpdo1_t p{std::numeric_limits<int32_t>::min(), -300, 0x1237};
   kiwi_can_frame_t f;
