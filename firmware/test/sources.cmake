@@ -5,4 +5,5 @@ set(KIWI_FIRMWARE_TEST_SOURCES
   test_servo_states.cpp
   test_servo_faults.cpp
   test_servo_control.cpp
+  test_servo_force_budget.cpp
 )
