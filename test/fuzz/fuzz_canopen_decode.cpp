@@ -62,6 +62,18 @@ void checkFrame(const kiwi_can_frame_t& f) {
     CHECK(kiwi_co_rpdo2_decode(&again, node, &r2b) == KIWI_CO_OK && r2b.target_position_inc == r2.target_position_inc &&
           r2b.velocity_offset_mrad_s == r2.velocity_offset_mrad_s);
   }
+  kiwi_co_rpdo3_t r3;
+  if (kiwi_co_rpdo3_decode(&f, node, &r3) == KIWI_CO_OK) {
+    CHECK(f.dlc == KIWI_CO_RPDO3_DLC && f.id == KIWI_CO_COB_RPDO3 + node &&
+          (f.flags & (KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_RTR | KIWI_CAN_FLAG_ERROR)) == 0);
+    CHECK(kiwi_co_rpdo3_encode(&again, node, &r3) == KIWI_CO_OK);
+    CHECK(std::memcmp(again.data, f.data, KIWI_CO_RPDO3_DLC) == 0);  // every bit is a field
+    kiwi_co_rpdo3_t r3b;
+    CHECK(kiwi_co_rpdo3_decode(&again, node, &r3b) == KIWI_CO_OK &&
+          r3b.torque_offset_permille == r3.torque_offset_permille &&
+          r3b.positive_torque_limit_permille == r3.positive_torque_limit_permille &&
+          r3b.negative_torque_limit_permille == r3.negative_torque_limit_permille);
+  }
   kiwi_co_tpdo1_t t1;
   if (kiwi_co_tpdo1_decode(&f, node, &t1) == KIWI_CO_OK) {
     CHECK(kiwi_co_tpdo1_encode(&again, node, &t1) == KIWI_CO_OK);

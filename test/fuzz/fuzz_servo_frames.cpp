@@ -1,8 +1,12 @@
 // libFuzzer target: the amplifier firmware's frame handling. One amplifier with a fake HAL
 // whose measurements come from the input; the input is a program of frames, PWM ticks,
-// control ticks and time steps. Invariants: duties stay in [0, 1]; while a fault is latched
-// after a control tick, the fault line is asserted and the motor gets voltage only in Fault
-// reaction active (the quick-stop ramp) and only for faults in the quick-stop mask.
+// control ticks and time steps, with well-formed RPDO1/RPDO3 frames among the raw ones so the
+// drive reaches Operation enabled and takes force budgets. The first byte chooses the rated
+// torque (0 = no torque interface). Invariants: duties stay in [0, 1]; while a fault is
+// latched after a control tick, the fault line is asserted and the motor gets voltage only in
+// Fault reaction active (the quick-stop ramp) and only for faults in the quick-stop mask; the
+// current demand never exceeds current_limit_A in magnitude, and while a budget is held
+// (Operation enabled only) it stays within the budget's [-negative, +positive].
 #include "kiwi_servo/kiwi_servo.h"
 
 #include <cmath>
@@ -59,11 +63,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   kiwi_servo_hal_t hal{&hw, setDuty, setBridge, readCurrent, readBus, readEncoder, transmit, setFaultLine, now};
   kiwi_servo_config_t config;
   kiwi_servo_default_config(&config, 1);
+  if (size >= 1) {
+    config.rated_torque_mNm = (data[0] & 1) ? 0u : 150u + data[0];
+    ++data;
+    --size;
+  }
   kiwi_servo_t servo;
   if (kiwi_servo_init(&servo, &config, &hal) != KIWI_SERVO_OK) __builtin_trap();
 
   while (size >= 1) {
-    const uint8_t op = data[0] % 5;
+    const uint8_t op = data[0] % 7;
     ++data;
     --size;
     if (op == 0 && size >= 14) {  // a frame: id (4), flags, dlc, data (8)
@@ -92,6 +101,46 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
         if (driving && kiwi_servo_drive_state(&servo) != KIWI_CO402_FAULT_REACTION_ACTIVE) __builtin_trap();
         if (driving && (faults & ~config.quick_stop_fault_mask) != 0) __builtin_trap();
       }
+      // The budget never lifts the demand beyond the configured limit (also not NaN).
+      const float demand = kiwi_servo_current_reference_A(&servo);
+      if (!(std::fabs(demand) <= config.current_limit_A)) __builtin_trap();
+      if (servo.torque_budget_held) {
+        if (kiwi_servo_drive_state(&servo) != KIWI_CO402_OPERATION_ENABLED) __builtin_trap();
+        if (config.rated_torque_mNm == 0u) __builtin_trap();
+        if (demand > servo.positive_current_limit_A || demand < -servo.negative_current_limit_A) __builtin_trap();
+      }
+    } else if (op == 5 && size >= 6) {  // a well-formed RPDO3 for this node
+      kiwi_co_rpdo3_t p;
+      uint16_t raw;
+      std::memcpy(&raw, data, 2);
+      p.torque_offset_permille = static_cast<int16_t>(raw);
+      std::memcpy(&p.positive_torque_limit_permille, data + 2, 2);
+      std::memcpy(&p.negative_torque_limit_permille, data + 4, 2);
+      data += 6;
+      size -= 6;
+      kiwi_can_frame_t f;
+      if (kiwi_co_rpdo3_encode(&f, 1, &p) != KIWI_CO_OK) __builtin_trap();
+      kiwi_servo_on_can_frame(&servo, &f);
+    } else if (op == 6 && size >= 3) {  // a well-formed RPDO1, mostly a canonical command
+      static constexpr uint16_t kCommands[7] = {KIWI_CW_CMD_SHUTDOWN, KIWI_CW_CMD_SWITCH_ON,
+                                                KIWI_CW_CMD_ENABLE_OPERATION, KIWI_CW_CMD_QUICK_STOP,
+                                                KIWI_CW_CMD_DISABLE_VOLTAGE, KIWI_CW_CMD_FAULT_RESET,
+                                                KIWI_CW_CMD_DISABLE_OPERATION};
+      kiwi_co_rpdo1_t p;
+      std::memcpy(&p.controlword, data, 2);
+      if ((data[0] & 7) != 7) p.controlword = kCommands[data[0] & 7];
+      p.target_velocity_mrad_s = static_cast<int8_t>(data[2]) * 10000;
+      p.mode_of_operation = (data[1] & 1) ? KIWI_CO_MODE_CSP : KIWI_CO_MODE_CSV;
+      const bool start = (data[1] & 2) != 0;
+      data += 3;
+      size -= 3;
+      kiwi_can_frame_t f;
+      if (start && kiwi_servo_nmt_state(&servo) != KIWI_CO_NMT_STATE_OPERATIONAL) {
+        if (kiwi_co_nmt_encode(&f, KIWI_CO_NMT_START, 1) != KIWI_CO_OK) __builtin_trap();
+        kiwi_servo_on_can_frame(&servo, &f);  // the master starts the node before streaming
+      }
+      if (kiwi_co_rpdo1_encode(&f, 1, &p) != KIWI_CO_OK) __builtin_trap();
+      kiwi_servo_on_can_frame(&servo, &f);
     } else if (op == 3 && size >= 6) {  // new measurements
       hw.current_A = boundedFloat(data, -60.0f, 60.0f);
       hw.bus_voltage_V = boundedFloat(data + 2, 0.0f, 60.0f);
