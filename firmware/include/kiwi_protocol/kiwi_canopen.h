@@ -14,6 +14,8 @@
  *   actual velocity   int16, drad/s (0.1 rad/s) at the motor shaft, saturating
  *   current           int16, mA, saturating
  *   bus voltage       uint16, mV, saturating
+ *   torque offset     int16, per mille of the rated torque 0x6076, motor shaft
+ *   torque limits     uint16, per mille of the rated torque, magnitudes
  */
 #ifndef KIWI_PROTOCOL_KIWI_CANOPEN_H
 #define KIWI_PROTOCOL_KIWI_CANOPEN_H
@@ -165,7 +167,7 @@ typedef struct kiwi_co_rpdo2 {
   int32_t velocity_offset_mrad_s;  /* 0x60B1, feed-forward, 0.001 rad/s */
 } kiwi_co_rpdo2_t;
 
-/* Force budget of one wheel, every cycle (docs/can_protocol.md "Force limits"). Torques
+/* Force budget of one wheel, every cycle (docs/can_protocol.md "RPDO3"). Torques
  * in per mille of the rated torque 0x6076 (CiA 402), at the motor shaft. The limits are
  * magnitudes: the current demand stays within [-negative, +positive] whatever the
  * velocity loop asks. */
