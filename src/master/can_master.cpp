@@ -257,18 +257,20 @@ void CanMaster::sendCycleMotorTargets(double now_s, const double* motor_targets_
 }
 
 void CanMaster::sendForceBudget(WheelFeedback& w, const WheelScaling& s, const WheelForceCommand& force) {
+  // A non-finite budget is not sent: the amplifier holds the last one (never happens with
+  // the limiter's finite outputs; a guard for other callers).
+  if (!std::isfinite(force.feed_forward_N) || !std::isfinite(force.min_N) || !std::isfinite(force.max_N)) return;
   // A reversed motor swaps the limits; the limits round towards zero (never wider than
   // the budget), the offset to the nearest per mille.
   const double offset = s.rimForceToPermille(force.feed_forward_N);
   const double at_min = s.rimForceToPermille(force.min_N), at_max = s.rimForceToPermille(force.max_N);
   const double positive = std::max(at_min, at_max), negative = -std::min(at_min, at_max);
   auto limit = [](double permille) {
-    if (!(permille > 0.0)) return std::uint16_t{0};  // also NaN
+    if (!(permille > 0.0)) return std::uint16_t{0};
     return static_cast<std::uint16_t>(std::min(65535.0, std::floor(permille)));
   };
   kiwi_co_rpdo3_t pdo;
-  pdo.torque_offset_permille = std::isfinite(offset)
-      ? static_cast<std::int16_t>(std::lround(std::max(-32768.0, std::min(32767.0, offset)))) : 0;
+  pdo.torque_offset_permille = static_cast<std::int16_t>(std::lround(std::max(-32768.0, std::min(32767.0, offset))));
   pdo.positive_torque_limit_permille = limit(positive);
   pdo.negative_torque_limit_permille = limit(negative);
   kiwi_can_frame_t frame;

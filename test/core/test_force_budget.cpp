@@ -85,7 +85,9 @@ TEST(ForceBudget, EveryForceInsideTheClampKeepsEveryWheelGripping) {
       ASSERT_LE(b.min_force_N(i), std::min(0.0, b.planned_force_N(i)) + 1e-12) << k;
       ASSERT_GE(b.max_force_N(i), std::max(0.0, b.planned_force_N(i)) - 1e-12) << k;
       // never above the clamp μ at the planned load itself
-      if (b.guaranteed) ASSERT_LE(b.max_force_N(i), mu_clamp * b.planned_load_N(i) + 1e-9) << k;
+      if (b.guaranteed) {
+        ASSERT_LE(b.max_force_N(i), mu_clamp * b.planned_load_N(i) + 1e-9) << k;
+      }
     }
     ASSERT_GE(b.headroom_fraction, 0.0);
     const bool usual = !out.projected && !out.torque_relaxed && !out.velocity_relaxed && p.friction_safety < 0.65;
@@ -94,8 +96,9 @@ TEST(ForceBudget, EveryForceInsideTheClampKeepsEveryWheelGripping) {
     const double worst = worstCornerViolation(p, b, mu_clamp);
     ASSERT_LE(worst, 1e-8 * p.mass_kg * p.gravity_mps2) << k;
     // Largest of its kind: with headroom left, some corner touches the limit.
-    if (b.headroom_fraction > 1e-9 && b.headroom_fraction < 1.0)
+    if (b.headroom_fraction > 1e-9 && b.headroom_fraction < 1.0) {
       ASSERT_GT(worst, -1e-8 * p.mass_kg * p.gravity_mps2) << k;
+    }
     ++guaranteed;
     // A plan the limiter kept inside the usable friction always leaves room to track.
     if (usual) {

@@ -31,6 +31,7 @@ struct Bench {
   std::vector<SpiedFrame> spied;
   double now_s = 0.0;
   double refs[3] = {0, 0, 0};
+  const WheelForceCommand* forces = nullptr;  ///< sent with each cycle when set
 
   explicit Bench(const MasterConfig& config = kiwi_test::rigMasterConfig()) {
     rig = kiwi_test::rigAmplifiers(*amplifiers_end);
@@ -40,7 +41,7 @@ struct Bench {
   // One 1 ms cycle: master reads, sends; the amplifiers tick; the spy records.
   void cycle() {
     master->poll(now_s);
-    master->sendCycle(now_s, refs);
+    master->sendCycle(now_s, refs, true, forces);
     rig->step();
     kiwi_can_frame_t f;
     while (spy_end->receive(f, std::chrono::microseconds(0)) == can::Status::kOk) spied.push_back({now_s, f});
@@ -381,4 +382,84 @@ TEST(CanMaster, SendsMotorShaftTargetsUnscaledAndDecodesTheRawFeedback) {
     EXPECT_GT(b.master->wheel(i).tpdo2_count, 300u) << i;
     EXPECT_EQ(b.master->wheel(i).tpdo2_count, b.master->wheel(i).tpdo1_count) << i;
   }
+}
+
+TEST(CanMaster, SendsEachWheelsForceBudgetAsRpdo3AfterItsRpdo1) {
+  MasterConfig config = kiwi_test::rigMasterConfig();
+  for (auto& s : config.scaling) s.rated_torque_Nm = 0.15;  // the reference amplifier's 0x6076
+  config.scaling[1].direction = -1.0;
+  Bench b(config);
+  const WheelForceCommand forces[3] = {{10.0, -5.0, 20.0}, {10.0, -5.0, 20.0}, {0.0, -1.0, 1.0}};
+  b.forces = forces;
+  // Nothing before a drive is Operation enabled: the amplifier would not keep it.
+  b.runUntil(0.1, [&] { return b.master->allOperational(); });
+  ASSERT_TRUE(b.master->allOperational());
+  const std::uint64_t before = b.master->txCounters().rpdo3;
+  int early = 0;
+  for (const auto& s : b.spied) {
+    kiwi_co_rpdo3_t p;
+    for (std::uint8_t node = 1; node <= 3; ++node) early += kiwi_co_rpdo3_decode(&s.frame, node, &p) == KIWI_CO_OK;
+  }
+  EXPECT_EQ(early, static_cast<int>(before));  // the cycles after the status said so
+  EXPECT_LE(before, 3u);
+  b.spied.clear();
+  b.run(0.01);
+  EXPECT_EQ(b.master->txCounters().rpdo3 - before, 30u);  // 3 wheels x 10 cycles
+  // Rim force → motor torque: F · r / gear = F · 0.05 / 20; per mille of 0.15 N m.
+  // 10 N → 166.7 ‰ (offset rounds), −5 N → 83.3 ‰ and 20 N → 333.3 ‰ (limits round down).
+  kiwi_co_rpdo3_t w1{}, w2{}, w3{};
+  int rpdo1_then_rpdo3 = 0;
+  for (std::size_t k = 0; k < b.spied.size(); ++k) {
+    kiwi_co_rpdo3_decode(&b.spied[k].frame, 1, &w1);
+    kiwi_co_rpdo3_decode(&b.spied[k].frame, 2, &w2);
+    kiwi_co_rpdo3_decode(&b.spied[k].frame, 3, &w3);
+    kiwi_co_rpdo3_t p;
+    kiwi_co_rpdo1_t r;
+    if (kiwi_co_rpdo3_decode(&b.spied[k].frame, 1, &p) == KIWI_CO_OK && k > 0 &&
+        kiwi_co_rpdo1_decode(&b.spied[k - 1].frame, 1, &r) == KIWI_CO_OK)
+      ++rpdo1_then_rpdo3;
+  }
+  EXPECT_EQ(rpdo1_then_rpdo3, 10);
+  EXPECT_EQ(w1.torque_offset_permille, 167);
+  EXPECT_EQ(w1.positive_torque_limit_permille, 333);
+  EXPECT_EQ(w1.negative_torque_limit_permille, 83);
+  // A reversed motor: the offset changes sign and the limits swap.
+  EXPECT_EQ(w2.torque_offset_permille, -167);
+  EXPECT_EQ(w2.positive_torque_limit_permille, 83);
+  EXPECT_EQ(w2.negative_torque_limit_permille, 333);
+  EXPECT_EQ(w3.torque_offset_permille, 0);
+  EXPECT_EQ(w3.positive_torque_limit_permille, 16);  // 1 N → 16.7 ‰
+  EXPECT_EQ(w3.negative_torque_limit_permille, 16);
+  EXPECT_EQ(b.master->wheel(1).torque_offset_permille_sent, -167);
+  EXPECT_EQ(b.master->wheel(1).negative_torque_limit_permille_sent, 333);
+  // The amplifier clamps its demand: wheel 3 holds 0 m/s within ±1 N (±0.025 A at kφ 0.03).
+  EXPECT_LE(std::abs(b.master->wheel(2).current_A), 0.15 * 16.0 / 1000.0 / 0.03 + 0.02);
+  // A non-finite budget is not sent (the amplifier holds the last one); huge ones saturate.
+  const WheelForceCommand bad[3] = {{NAN, -1.0, 1.0}, {1.0, -INFINITY, 1.0}, {1e9, -1e9, 1e9}};
+  b.forces = bad;
+  const std::uint64_t good = b.master->txCounters().rpdo3;
+  b.run(0.002);
+  EXPECT_EQ(b.master->txCounters().rpdo3 - good, 2u);
+  EXPECT_EQ(b.master->wheel(0).torque_offset_permille_sent, 167);
+  EXPECT_EQ(b.master->wheel(1).torque_offset_permille_sent, -167);
+  EXPECT_EQ(b.master->wheel(2).torque_offset_permille_sent, 32767);
+  EXPECT_EQ(b.master->wheel(2).positive_torque_limit_permille_sent, 65535);
+  EXPECT_EQ(b.master->wheel(2).negative_torque_limit_permille_sent, 65535);
+  // Without forces (force_limits off) or without a rated torque: no RPDO3.
+  b.forces = nullptr;
+  const std::uint64_t sent = b.master->txCounters().rpdo3;
+  b.run(0.01);
+  EXPECT_EQ(b.master->txCounters().rpdo3, sent);
+  MasterConfig no_rated = kiwi_test::rigMasterConfig();
+  Bench c(no_rated);
+  c.forces = forces;
+  c.runUntil(0.1, [&] { return c.master->allOperational(); });
+  c.run(0.01);
+  EXPECT_EQ(c.master->txCounters().rpdo3, 0u);
+}
+
+TEST(MasterConfig, RejectsANegativeRatedTorque) {
+  MasterConfig c = kiwi_test::rigMasterConfig();
+  c.scaling[2].rated_torque_Nm = -1.0;
+  EXPECT_EQ(validate(c), "scaling[2].rated_torque_Nm: must be >= 0 (0 = no force budget) (got -1)");
 }
