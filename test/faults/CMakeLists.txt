@@ -4,6 +4,11 @@
 catkin_add_gtest(kiwi_fault_reactions_test test_fault_reactions.cpp TIMEOUT 120)
 target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
 
+# Random teleop soak, lockstep on simulated time: 0 slip with the force budget, the old
+# behaviour's count beside it.
+catkin_add_gtest(kiwi_soak_test test_soak.cpp TIMEOUT 900)
+target_link_libraries(kiwi_soak_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
+
 # Recorded bags (test/bags/, scripts/record_bags.sh) replayed into the node + simulator.
 foreach(_bag drive bad_input servo_fault)
   add_rostest(bag_${_bag}.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_design)

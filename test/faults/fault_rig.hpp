@@ -41,13 +41,13 @@ class FaultRig {
   static constexpr double kControlRateHz = 100.0;
   static constexpr double kPeriod_s = 1.0 / kControlRateHz;
 
-  FaultRig()
+  explicit FaultRig(const master::DriveControllerConfig& drive = driveConfig())
       : model_(ethonModel()),
         sim_end_(bus_.connect()),
         master_end_(bus_.connect()),
         faulty_(*master_end_),
         master_(masterConfig(model_), faulty_),
-        controller_(model_, driveConfig(), master_) {
+        controller_(model_, drive, master_) {
     std::string error;
     robot_ = sim::SimulatedRobot::create(model_, simParams(), sim_end_.get(), &error);
     EXPECT_TRUE(robot_) << error;
