@@ -9,6 +9,11 @@ target_link_libraries(kiwi_fault_reactions_test kiwi_master kiwi_sim_core kiwi_t
 catkin_add_gtest(kiwi_soak_test test_soak.cpp TIMEOUT 900)
 target_link_libraries(kiwi_soak_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
 
+# Each per-wheel fault on each wheel while turning fast: no healthy wheel slips, the stop
+# stays within the braking distance + 3 cm.
+catkin_add_gtest(kiwi_fault_stops_turning_test test_fault_stops_turning.cpp TIMEOUT 600)
+target_link_libraries(kiwi_fault_stops_turning_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)
+
 # Recorded bags (test/bags/, scripts/record_bags.sh) replayed into the node + simulator.
 foreach(_bag drive bad_input servo_fault)
   add_rostest(bag_${_bag}.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_design)
