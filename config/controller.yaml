@@ -35,4 +35,4 @@ robot:
   friction_coefficient: 0.26
   friction_safety: 0.58
   gravity: 9.81
-  motor: {voltage: 24.0, speed_constant: 0.2, armature_resistance: 1.5, gear_ratio: 1.0, current_limit: 6.0}
+  motor: {voltage: 24.0, speed_constant: 0.2, armature_resistance: 1.5, gear_ratio: 1.0, current_limit: 6.0, rated_torque: 1.2}

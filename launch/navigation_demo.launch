@@ -6,6 +6,7 @@
                                                       [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
                                                       [can_interface:=udp://239.255.0.1:30000]
                                                       [publish_clock:=false] [real_time_factor:=1.0] [timeout_s:=400]
+                                                      [force_limits:=true]
      Frames: the world and the goals are in `map`; the simulator and the controller's
      odometry start at 0 in `odom`, which kiwi_world_sim places at the goal file's `start:`
      (static tf map → odom). Headless, kiwi_demo_summary prints progress and the final
@@ -20,6 +21,7 @@
        publish_clock     true: simulated time; default false
        real_time_factor  with publish_clock: simulated s per wall s; default 1.0
        timeout_s         ROS-time seconds after which the summary gives up (result timeout), default 400
+       force_limits      false: the node without its force budget (the old behaviour); default true
        summary           false: no kiwi_demo_summary (the rostests check on their own); default true
       exit_after_summary  false: the summary stays after its SUMMARY line until the launch is stopped
                         (scripts/demo.sh then stops it with SIGINT, so a successful end prints no
@@ -34,6 +36,7 @@
   <arg name="publish_clock" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="timeout_s" default="400"/>
+  <arg name="force_limits" default="true"/>
   <arg name="summary" default="true"/>
   <arg name="exit_after_summary" default="true"/>
 
@@ -43,6 +46,7 @@
     <arg name="rviz" value="false"/>
     <arg name="publish_clock" value="$(arg publish_clock)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="force_limits" value="$(arg force_limits)"/>
   </include>
 
   <node pkg="kiwi_controller" type="kiwi_world_sim" name="kiwi_world_sim" output="screen" required="true">

@@ -4,7 +4,7 @@
      (robot, odom, ground truth, phase spaces). docs/node.md.
      roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
                                                       [rviz:=false] [control_rate_hz:=100]
-                                                      [publish_clock:=false] [real_time_factor:=1.0]
+                                                      [publish_clock:=false] [real_time_factor:=1.0] [force_limits:=true]
      robot_description comes from `urdf`, so the node takes the wheel layout, wheel radius,
      mass, inertia and CoG from the URDF and the rest from node_config's `robot:` section; the
      simulator uses `config` (the same robot).
@@ -16,7 +16,9 @@
        control_rate_hz   the node's control loop [Hz], default 100
        rviz              true: also rviz on config/kiwi.rviz; default false
        publish_clock     true: simulated time (/clock from kiwi_sim); default false
-       real_time_factor  with publish_clock: simulated s per wall s; default 1.0 -->
+       real_time_factor  with publish_clock: simulated s per wall s; default 1.0
+       force_limits      false: the node sends rim speeds only, no force budget (docs/node.md,
+                         Force limits), for comparison; default true -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
@@ -26,6 +28,7 @@
   <arg name="rviz" default="false"/>
   <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
   <arg name="real_time_factor" default="1.0"/>
+  <arg name="force_limits" default="true"/>
 
   <param name="robot_description" textfile="$(arg urdf)"/>
 
@@ -40,6 +43,7 @@
     <rosparam command="load" file="$(arg node_config)"/>
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
+    <param name="force_limits" value="$(arg force_limits)"/>
   </node>
 
   <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->

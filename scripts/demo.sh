@@ -4,19 +4,20 @@
 # local planner driving the goal sequence of config/demo_goals.yaml (docs/planners.md).
 #
 # Usage: bash scripts/demo.sh [--planner dwa|nd] [--sim-time [--rtf FACTOR]] [--timeout SECONDS]
-#                             [--goals FILE] [--log FILE]
+#                             [--goals FILE] [--log FILE] [--force-limits true|false]
 #
 # Prints the planner's progress and the final summary (time, distance, slip time,
 # collisions, peak wheel speed). Exit status: 0 when the goal sequence completes, 1 when it
 # does not (timeout, a node died, interrupted), 2 on bad arguments.
 # --sim-time: the simulator publishes /clock (use_sim_time) at FACTOR × real time
-# (default 1.0); otherwise everything runs on the wall clock.
+# (default 1.0); otherwise everything runs on the wall clock. --force-limits false: the node
+# without its force budget (the old behaviour, for comparison; docs/node.md).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
 kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
 source "$(dirname "${BASH_SOURCE[0]}")/setup.sh"
 
-planner=dwa sim_time=false rtf=1.0 timeout=400 goals="" log=""
+planner=dwa sim_time=false rtf=1.0 timeout=400 goals="" log="" force_limits=true
 usage() { kiwi_usage "${BASH_SOURCE[0]}" | grep -A1 '^Usage:' >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -26,10 +27,12 @@ while [ $# -gt 0 ]; do
     --timeout) timeout="${2:-}"; shift 2 ;;
     --goals) goals="${2:-}"; shift 2 ;;
     --log) log="${2:-}"; shift 2 ;;
+    --force-limits) force_limits="${2:-}"; shift 2 ;;
     *) echo "demo.sh: unknown argument '$1'" >&2; usage ;;
   esac
 done
 case "$planner" in dwa|nd) ;; *) echo "demo.sh: --planner must be dwa or nd (got '$planner')" >&2; exit 2 ;; esac
+case "$force_limits" in true|false) ;; *) echo "demo.sh: --force-limits must be true or false (got '$force_limits')" >&2; exit 2 ;; esac
 
 kiwi_setup
 
@@ -40,7 +43,7 @@ export ROS_HOSTNAME=127.0.0.1
 bus_port=$(( 33000 + $$ % 1000 ))
 [ -n "$log" ] || log="$(mktemp -t kiwi_demo.XXXXXX.log)"
 args=(planner:="$planner" can_interface:="udp://239.255.0.1:$bus_port" timeout_s:="$timeout"
-      publish_clock:="$sim_time" real_time_factor:="$rtf")
+      publish_clock:="$sim_time" real_time_factor:="$rtf" force_limits:="$force_limits")
 [ -n "$goals" ] && args+=(goals:="$(readlink -f "$goals")")
 
 echo "demo: planner $planner, $( [ "$sim_time" = true ] && echo "simulated time x$rtf" || echo "real time" ), timeout ${timeout} s, master $ROS_MASTER_URI, bus udp://239.255.0.1:$bus_port"

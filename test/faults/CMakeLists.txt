@@ -27,6 +27,9 @@ target_link_libraries(kiwi_test_cmd_vel_flood ${catkin_LIBRARIES})
 add_dependencies(tests kiwi_test_cmd_vel_flood)
 add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_test_cmd_vel_flood)
 
+# The whole stack under ~300 s of random teleop: 0 slip, the node alive, RSS growth < 1 MB.
+add_rostest(soak.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+
 # Bad parameters: every robot YAML / URDF field × {negative, zero, NaN, wrong type, missing}.
 add_rostest_gtest(kiwi_bad_params_test bad_params.test test_bad_params.cpp)
 target_link_libraries(kiwi_bad_params_test kiwi_node_params kiwi_robot_yaml)

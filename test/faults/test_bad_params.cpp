@@ -57,6 +57,8 @@ const std::map<std::pair<std::string, std::string>, const char*> kLegal = {
     {{"robot.motor.gear_ratio", "missing"}, "default 1"},
     {{"robot.motor.current_limit", "zero"}, "0 = no current limit"},
     {{"robot.motor.current_limit", "missing"}, "default 0 = none"},
+    {{"robot.motor.rated_torque", "zero"}, "0 = speed_constant x current_limit"},
+    {{"robot.motor.rated_torque", "missing"}, "default 0 = speed_constant x current_limit"},
     // URDF
     {{"urdf inertial origin x", "negative"}, "CoG offset"},
     {{"urdf inertial origin x", "zero"}, "centred CoG"},

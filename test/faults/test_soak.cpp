@@ -7,6 +7,8 @@
 
 #include <cstdio>
 #include <random>
+#include <utility>
+#include <vector>
 
 using namespace kiwi_faults;
 using kiwi_controller::master::DriveControllerConfig;
@@ -120,4 +122,75 @@ TEST(Soak, FastSteppedTeleopNeverSlips) {
   print("fast-stepped 150 s", on, off);
   EXPECT_EQ(on.slip_steps, 0);
   EXPECT_EQ(on.lifted_steps, 0);
+}
+
+namespace {
+
+struct StepResponse {
+  double rise_s = -1.0;         ///< body speed 10 → 90 % of the step
+  double overshoot = 0.0;       ///< beyond the step, fraction of it
+  double peak_tracking_mps = 0; ///< largest |rim reference − measured rim speed| while ramping
+  double peak_grip = 0;         ///< largest |F| / (μ N) of a gripping wheel
+  long slip_steps = 0;
+};
+
+// A cmd_vel step from rest to `twist` (published at 50 Hz), 2 s, ground truth of the plant.
+StepResponse stepResponse(bool force_limits, const Twist& twist) {
+  DriveControllerConfig drive = FaultRig::driveConfig();
+  drive.force_limits = force_limits;
+  FaultRig rig(drive);
+  StepResponse s;
+  EXPECT_GT(rig.runUntil([&] { return rig.master_.allOperational(); }, 2.0), 0.0);
+  rig.command(twist);
+  const double t0 = rig.now(), mu = rig.model_.params.friction_coefficient;
+  std::vector<std::pair<double, double>> speeds;  // (t, |v|) of the plant
+  while (rig.now() < t0 + 2.5) {
+    const bool cycle = rig.robot_->timeNs() % 10000000 == 0;
+    rig.step();
+    speeds.emplace_back(rig.now(), rig.speed());
+    const sim::ContactReport& c = rig.robot_->plant().contacts();
+    for (int i = 0; i < 3; ++i) {
+      s.slip_steps += c.slipping[i];
+      if (!c.slipping[i] && c.load_N[i] > 0) s.peak_grip = std::max(s.peak_grip, std::abs(c.drive_force_N[i]) / (mu * c.load_N[i]));
+      if (cycle && rig.master_.wheel(i).has_tpdo1)
+        s.peak_tracking_mps = std::max(s.peak_tracking_mps, std::abs(rig.master_.wheel(i).reference_rim_speed_mps -
+                                                                     rig.master_.wheel(i).rim_speed_mps));
+    }
+  }
+  // The step's end value: the twist the limiter lets the robot hold (a turning request may
+  // be scaled into the holdable set), the plant's speed over the last 0.3 s.
+  double v = 0.0;
+  int n = 0;
+  for (const auto& p : speeds)
+    if (p.first > t0 + 2.2) v += p.second, ++n;
+  v /= n;
+  double t10 = -1.0;
+  for (const auto& p : speeds) {
+    if (t10 < 0 && p.second >= 0.1 * v) t10 = p.first;
+    if (s.rise_s < 0 && p.second >= 0.9 * v) s.rise_s = p.first - t10;
+    s.overshoot = std::max(s.overshoot, p.second / v - 1.0);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(StepResponse, TheFeedForwardTracksTighterAndTheClampKeepsTheGrip) {
+  for (const Twist& twist : {Twist(0.8, 0.0, 0.0), Twist(-0.4, 0.6, 1.5)}) {
+    const StepResponse on = stepResponse(true, twist), off = stepResponse(false, twist);
+    std::printf("step to (%.1f, %.1f, %.1f): rise %.3f / %.3f s, overshoot %.1f / %.1f %%, peak rim tracking error %.4f / %.4f m/s, "
+                "peak grip %.3f / %.3f mu, slip %ld / %ld ms (force budget / old behaviour)\n",
+                twist.x(), twist.y(), twist.z(), on.rise_s, off.rise_s, 100 * on.overshoot, 100 * off.overshoot,
+                on.peak_tracking_mps, off.peak_tracking_mps, on.peak_grip, off.peak_grip, on.slip_steps, off.slip_steps);
+    EXPECT_GT(on.rise_s, 0.0);
+    // The ramp is the limiter's: the budget changes neither its time nor its overshoot much …
+    EXPECT_NEAR(on.rise_s, off.rise_s, 0.1 * off.rise_s);
+    EXPECT_LE(on.overshoot, off.overshoot + 0.005);
+    EXPECT_LT(on.overshoot, 0.05);
+    // … the feed-forward leaves the loop only the residual to correct …
+    EXPECT_LT(on.peak_tracking_mps, off.peak_tracking_mps);
+    // … and no wheel passes the clamp's 0.9 μ.
+    EXPECT_LE(on.peak_grip, 0.9);
+    EXPECT_EQ(on.slip_steps, 0);
+  }
 }
