@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Runs every test: set-up (packages, workspace, build), the ARM cross-build of the
-# firmware, all catkin tests, catkin_lint, the fuzzers and the install-space test; the
+# firmware, all catkin tests, catkin_lint, the fuzzers, the install-space test and the
+# planner demo five times per planner (no wheel slip); the
 # verdict is catkin_test_results' (catkin_make run_tests itself exits 0 when tests fail).
-# Usage: bash scripts/test.sh   (env KIWI_WS: the workspace; KIWI_FUZZ_SECONDS: seconds per fuzz target)
+# Usage: bash scripts/test.sh   (env KIWI_WS: the workspace; KIWI_FUZZ_SECONDS: seconds per fuzz target;
+#                                KIWI_DEMO_RUNS: planner demo runs per planner, default 5, 0 = none)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
 kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
@@ -27,6 +29,11 @@ echo "== fuzzing (libFuzzer, ${KIWI_FUZZ_SECONDS:-20} s per target) =="
 bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true
 echo "== install space (a clean workspace's catkin_make install, run from install/setup.bash) =="
 bash "$KIWI_SRC_DIR/scripts/install_test.sh" "$results/kiwi_controller" || true
+
+if [ "${KIWI_DEMO_RUNS:-5}" != 0 ]; then
+  echo "== planner demo, ${KIWI_DEMO_RUNS:-5} runs per planner, no wheel slip (scripts/demo_runs.sh) =="
+  bash "$KIWI_SRC_DIR/scripts/demo_runs.sh" --runs "${KIWI_DEMO_RUNS:-5}" "$results/kiwi_controller" || true
+fi
 
 echo "== verdict =="
 verdict=0

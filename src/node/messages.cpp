@@ -70,6 +70,9 @@ kiwi_controller::WheelStates wheelStatesTemplate(int n) {
   msg.statusword.resize(n);
   msg.fault_bits.resize(n);
   msg.nmt_state.resize(n);
+  msg.planned_force_N.resize(n);
+  msg.force_min_N.resize(n);
+  msg.force_max_N.resize(n);
   return msg;
 }
 
@@ -120,6 +123,11 @@ void fillWheelStates(const NodeSnapshot& s, const ros::Time& stamp, kiwi_control
     msg.statusword[i] = w.statusword;
     msg.fault_bits[i] = w.fault_bits;
     msg.nmt_state[i] = w.nmt_state;
+    const WheelForceBudget& b = s.result.force_budget;
+    const bool sent = s.result.force_budget_sent && static_cast<int>(i) < b.planned_force_N.size();
+    msg.planned_force_N[i] = sent ? b.planned_force_N[i] : 0.0;
+    msg.force_min_N[i] = sent ? b.min_force_N[i] : 0.0;
+    msg.force_max_N[i] = sent ? b.max_force_N[i] : 0.0;
   }
 }
 

@@ -94,6 +94,10 @@ TEST(NodeMessages, WheelAndJointStatesPerWheel) {
     w.fault_bits = static_cast<std::uint16_t>(i);
     w.nmt_state = 0x05;
   }
+  s.result.force_budget_sent = true;
+  s.result.force_budget.planned_force_N = Eigen::Vector3d(4.0, -2.0, 0.0);
+  s.result.force_budget.min_force_N = Eigen::Vector3d(-3.0, -9.0, -5.0);
+  s.result.force_budget.max_force_N = Eigen::Vector3d(11.0, 1.0, 5.0);
   const ros::Time stamp(3, 0);
   kiwi_controller::WheelStates wheels = wheelStatesTemplate(3);
   fillWheelStates(s, stamp, wheels);
@@ -108,7 +112,15 @@ TEST(NodeMessages, WheelAndJointStatesPerWheel) {
     EXPECT_EQ(wheels.statusword[i], 0x0637 + i);
     EXPECT_EQ(wheels.fault_bits[i], static_cast<std::uint32_t>(i));
     EXPECT_EQ(wheels.nmt_state[i], 0x05);
+    EXPECT_EQ(wheels.planned_force_N[i], s.result.force_budget.planned_force_N[i]);
+    EXPECT_EQ(wheels.force_min_N[i], s.result.force_budget.min_force_N[i]);
+    EXPECT_EQ(wheels.force_max_N[i], s.result.force_budget.max_force_N[i]);
   }
+  // force_limits off: the budget fields say 0.
+  s.result.force_budget_sent = false;
+  fillWheelStates(s, stamp, wheels);
+  EXPECT_EQ(wheels.planned_force_N, (std::vector<double>{0.0, 0.0, 0.0}));
+  EXPECT_EQ(wheels.force_max_N, (std::vector<double>{0.0, 0.0, 0.0}));
   sensor_msgs::JointState joints = jointStateTemplate(frames(), 3);
   EXPECT_EQ(joints.name, (std::vector<std::string>{"j1", "j2", "j3"}));
   fillJointState(s, model, stamp, joints);
