@@ -9,6 +9,10 @@
 #   docs/benchmarks.md     bash scripts/bench.sh
 #   docs/performance.md    bash scripts/perf_report.sh
 #   docs/firmware_size.md  firmware/build_arm.sh --markdown docs/firmware_size.md
+#   docs/soak.md           bash scripts/soak_report.sh
+#   docs/demo_runs.md      bash scripts/demo_runs.sh --runs 5 --markdown docs/demo_runs.md
+#   docs/demo_runs_without_force_limits.md
+#                          bash scripts/demo_runs.sh --runs 5 --force-limits false --markdown docs/demo_runs_without_force_limits.md
 set -euo pipefail
 src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 mode="${1:-write}"
@@ -16,7 +20,8 @@ case "$mode" in write|--check) ;; *) echo "update_readme_figures.sh: unknown arg
 /usr/bin/python3 - "$src" "$mode" <<'PY'
 import re, sys
 src, mode = sys.argv[1], sys.argv[2]
-sources = ['docs/slip_test.md', 'docs/benchmarks.md', 'docs/performance.md', 'docs/firmware_size.md']
+sources = ['docs/slip_test.md', 'docs/soak.md', 'docs/demo_runs.md', 'docs/demo_runs_without_force_limits.md',
+           'docs/benchmarks.md', 'docs/performance.md', 'docs/firmware_size.md']
 figure = re.compile(r'^<!-- figure: (.+?) \| (.+?) -->$')
 rows = []
 for path in sources:
