@@ -2,9 +2,9 @@
 # The planner demo run several times in a row for each planner (scripts/demo.sh, headless,
 # real time): no run may slip a wheel (sim/wheel_slip: 0.00 s of slip time). Whether a run
 # completes its goals and how often it touches a wall are the planners' business
-# (docs/planners.md): they go in the table, not in the verdict. Writes one JUnit case per run (demo_runs.xml into RESULTS_DIR, so that
-# catkin_test_results counts them) and, with --markdown, the table of runs with its README
-# figure line (docs/demo_runs.md).
+# (docs/planners.md): they go in the table, not in the verdict. Writes one JUnit case per
+# run (demo_runs.xml into RESULTS_DIR, so that catkin_test_results counts them) and, with
+# --markdown, the table of runs with its README figure line (docs/demo_runs.md).
 #
 # Usage: bash scripts/demo_runs.sh [--runs N] [--planners "dwa nd"] [--force-limits true|false]
 #                                  [--timeout S] [--markdown FILE] [RESULTS_DIR]
