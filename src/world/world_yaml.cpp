@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 
 namespace kiwi_controller {
@@ -12,6 +13,23 @@ namespace world {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+// A typo must not fall back to a default: every map's keys are checked against the ones
+// its reader knows; the first stranger is named.
+std::string unknownKey(const YAML::Node& node, const std::string& where, std::initializer_list<const char*> known) {
+  if (!node || !node.IsMap()) return {};
+  for (const auto& entry : node) {
+    const std::string key = entry.first.as<std::string>();
+    bool found = false;
+    for (const char* k : known) found = found || key == k;
+    if (!found) {
+      std::string list;
+      for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
+      return (where.empty() ? "" : where + ".") + key + ": unknown key (known: " + list + ")";
+    }
+  }
+  return {};
+}
 
 bool readPoint(const YAML::Node& node, Eigen::Vector2d& out) {
   if (!node || !node.IsSequence() || node.size() != 2) return false;
@@ -23,6 +41,12 @@ std::string parseObstacle(const YAML::Node& node, std::size_t index, World& worl
   const std::string where = "world.obstacles." + std::to_string(index);
   if (!node.IsMap() || !node["type"]) return where + ": needs a `type`";
   const std::string type = node["type"].as<std::string>();
+  std::string unknown;
+  if (type == "circle") unknown = unknownKey(node, where, {"type", "name", "thickness", "center", "radius"});
+  else if (type == "segment") unknown = unknownKey(node, where, {"type", "name", "thickness", "from", "to"});
+  else if (type == "polyline") unknown = unknownKey(node, where, {"type", "name", "thickness", "points", "closed"});
+  else if (type == "box") unknown = unknownKey(node, where, {"type", "name", "thickness", "center", "size", "yaw_deg"});
+  if (!unknown.empty()) return unknown;
   const std::string name = node["name"] ? node["name"].as<std::string>() : type + std::to_string(index);
   const double thickness = node["thickness"] ? node["thickness"].as<double>() : 0.0;
   if (!(thickness >= 0.0)) return where + ".thickness: must be >= 0";
@@ -62,6 +86,9 @@ std::string parseObstacle(const YAML::Node& node, std::size_t index, World& worl
 std::string parseLaser(const YAML::Node& node, LaserParams& laser) {
   if (!node) return {};
   if (!node.IsMap()) return "laser: must be a map";
+  const std::string unknown =
+      unknownKey(node, "laser", {"fov_deg", "beam_count", "range_min", "range_max", "noise_stddev", "seed", "mount"});
+  if (!unknown.empty()) return unknown;
   if (node["fov_deg"]) {
     const double fov = node["fov_deg"].as<double>() * kDegToRad;
     if (!(fov > 0.0)) return "laser.fov_deg: must be > 0";
@@ -92,6 +119,10 @@ std::string parseLaser(const YAML::Node& node, LaserParams& laser) {
 std::string parseWorldYaml(const std::string& text, const std::string& source_name, WorldFile& out) {
   try {
     const YAML::Node root = YAML::Load(text);
+    // A world file may carry a goal sequence too (start, goals: parseGoalYaml reads them).
+    std::string unknown = unknownKey(root, "", {"world", "laser", "robot_radius", "start", "goals"});
+    if (unknown.empty() && root["world"]) unknown = unknownKey(root["world"], "world", {"obstacles"});
+    if (!unknown.empty()) return source_name + ": " + unknown;
     const YAML::Node obstacles = root["world"] ? root["world"]["obstacles"] : YAML::Node();
     if (!obstacles || !obstacles.IsSequence()) return source_name + ": world.obstacles: needs a list";
     out = WorldFile{};
@@ -132,6 +163,9 @@ std::string parseGoalYaml(const std::string& text, const std::string& source_nam
                           std::vector<Eigen::Vector3d>& goals, Eigen::Vector3d* start) {
   try {
     const YAML::Node root = YAML::Load(text);
+    // One file may hold the world and its goals (parseWorldYaml reads the rest).
+    const std::string unknown = unknownKey(root, "", {"world", "laser", "robot_radius", "start", "goals"});
+    if (!unknown.empty()) return source_name + ": " + unknown;
     if (start && root["start"]) {
       const YAML::Node s = root["start"];
       if (!s.IsSequence() || s.size() != 3) return source_name + ": start: needs [x, y, yaw_deg]";

@@ -198,6 +198,28 @@ TEST(WorldYaml, RejectsBadEntriesByName) {
   EXPECT_EQ(parseGoalYaml("goals: []", "g.yaml", goals), "g.yaml: goals: needs a non-empty list");
 }
 
+TEST(WorldYaml, RefusesUnknownKeysByName) {
+  // A typo must not fall back to a default: each level names the stranger and what it knows.
+  WorldFile f;
+  EXPECT_EQ(parseWorldYaml("world: {obstacles: []}\nrobot_radious: 0.4", "t.yaml", f),
+            "t.yaml: robot_radious: unknown key (known: world, laser, robot_radius, start, goals)");
+  EXPECT_EQ(parseWorldYaml("world: {obstacles: [], walls: []}", "t.yaml", f),
+            "t.yaml: world.walls: unknown key (known: obstacles)");
+  EXPECT_EQ(parseWorldYaml("world: {obstacles: [{type: circle, center: [0, 0], radius: 1, colour: red}]}", "t.yaml", f),
+            "t.yaml: world.obstacles.0.colour: unknown key (known: type, name, thickness, center, radius)");
+  EXPECT_EQ(parseWorldYaml("world: {obstacles: [{type: box, center: [0, 0], size: [1, 1], yaw: 30}]}", "t.yaml", f),
+            "t.yaml: world.obstacles.0.yaw: unknown key (known: type, name, thickness, center, size, yaw_deg)");
+  EXPECT_EQ(parseWorldYaml("world: {obstacles: []}\nlaser: {fov: 270}", "t.yaml", f),
+            "t.yaml: laser.fov: unknown key (known: fov_deg, beam_count, range_min, range_max, noise_stddev, seed, mount)");
+  std::vector<Eigen::Vector3d> goals;
+  EXPECT_EQ(parseGoalYaml("goal: [[1, 2]]", "g.yaml", goals),
+            "g.yaml: goal: unknown key (known: world, laser, robot_radius, start, goals)");
+  // The package's own files pass.
+  EXPECT_EQ(loadWorldFile(std::string(KIWI_SOURCE_DIR) + "/config/demo_world.yaml", f), "");
+  EXPECT_EQ(loadGoalFile(std::string(KIWI_SOURCE_DIR) + "/config/demo_goals.yaml", goals), "");
+  EXPECT_EQ(loadGoalFile(std::string(KIWI_SOURCE_DIR) + "/test/planners/stack_goals.yaml", goals), "");
+}
+
 TEST(WorldRay, ThickSegmentIsSeenEndOn) {
   World thin, thick;
   thin.addSegment({1.0, 0.0}, {3.0, 0.0});
