@@ -13,17 +13,7 @@ namespace {
 // products, solved by LU. Unknowns (F_drive,1..3, F_load,1..3).
 void sixBySixForces(const RobotParams& p, const Eigen::Vector3d& cog_accel, Eigen::Vector3d& drive,
                     Eigen::Vector3d& load) {
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d r(p.wheels[i].contact_m.x() - p.cog_m.x(), p.wheels[i].contact_m.y() - p.cog_m.y(),
-                            -p.cog_m.z());
-    const Eigen::Vector3d e(p.wheels[i].drive_direction.x(), p.wheels[i].drive_direction.y(), 0.0);
-    const Eigen::Vector3d z(0, 0, 1);
-    a.block<3, 1>(0, i) = e;                    // force of a unit drive force
-    a.block<3, 1>(0, 3 + i) = z;                // force of a unit load force
-    a.block<3, 1>(3, i) = r.cross(e);           // its torque about the CoG
-    a.block<3, 1>(3, 3 + i) = r.cross(z);
-  }
+  const Eigen::Matrix<double, 6, 6> a = wrenchPerContactForce(p);
   Eigen::Matrix<double, 6, 1> rhs;
   rhs << p.mass_kg * cog_accel.x(), p.mass_kg * cog_accel.y(), p.mass_kg * p.gravity_mps2, 0.0, 0.0,
       p.inertia_z_kgm2 * cog_accel.z();

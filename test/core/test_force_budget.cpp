@@ -17,17 +17,7 @@ namespace {
 // load forces (F_x, F_y, F_z, torques about the CoG) as a function of the CoG acceleration
 // is linear; its drive rows are solved for the acceleration, its load rows give the loads.
 Eigen::Vector3d independentLoads(const RobotParams& p, const Eigen::Vector3d& drive_N) {
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector3d r(p.wheels[i].contact_m.x() - p.cog_m.x(), p.wheels[i].contact_m.y() - p.cog_m.y(),
-                            -p.cog_m.z());
-    const Eigen::Vector3d e(p.wheels[i].drive_direction.x(), p.wheels[i].drive_direction.y(), 0.0);
-    const Eigen::Vector3d z(0, 0, 1);
-    a.block<3, 1>(0, i) = e;
-    a.block<3, 1>(0, 3 + i) = z;
-    a.block<3, 1>(3, i) = r.cross(e);
-    a.block<3, 1>(3, 3 + i) = r.cross(z);
-  }
+  const Eigen::Matrix<double, 6, 6> a = wrenchPerContactForce(p);
   // Unknowns: (a_x, a_y, ξ, F_load,1..3) with F_drive given.
   Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Zero();
   m(0, 0) = -p.mass_kg;

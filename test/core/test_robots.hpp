@@ -49,6 +49,24 @@ inline RobotParams randomThreeWheelRobot(std::mt19937_64& rng) {
   return p;
 }
 
+/// Independent Newton–Euler balance, written with 3D cross products: column i (i < 3) is the
+/// wrench (force, torque about the CoG) of 1 N of drive force at wheel i, column 3 + i that of
+/// 1 N of load at wheel i.
+inline Eigen::Matrix<double, 6, 6> wrenchPerContactForce(const RobotParams& p) {
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d r(p.wheels[i].contact_m.x() - p.cog_m.x(), p.wheels[i].contact_m.y() - p.cog_m.y(),
+                            -p.cog_m.z());
+    const Eigen::Vector3d e(p.wheels[i].drive_direction.x(), p.wheels[i].drive_direction.y(), 0.0);
+    const Eigen::Vector3d z(0, 0, 1);
+    a.block<3, 1>(0, i) = e;
+    a.block<3, 1>(0, 3 + i) = z;
+    a.block<3, 1>(3, i) = r.cross(e);
+    a.block<3, 1>(3, 3 + i) = r.cross(z);
+  }
+  return a;
+}
+
 /// Uniform in a box of half-widths (a, a, a / r).
 inline Twist randomTwist(std::mt19937_64& rng, double linear, double base_radius) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
