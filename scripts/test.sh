@@ -32,7 +32,8 @@ bash "$KIWI_SRC_DIR/scripts/install_test.sh" "$results/kiwi_controller" || true
 
 if [ "${KIWI_DEMO_RUNS:-5}" != 0 ]; then
   echo "== planner demo, ${KIWI_DEMO_RUNS:-5} runs per planner, no wheel slip (scripts/demo_runs.sh) =="
-  bash "$KIWI_SRC_DIR/scripts/demo_runs.sh" --runs "${KIWI_DEMO_RUNS:-5}" "$results/kiwi_controller" || true
+  bash "$KIWI_SRC_DIR/scripts/demo_runs.sh" --runs "${KIWI_DEMO_RUNS:-5}" --markdown "$KIWI_WS/demo_runs.md" \
+    "$results/kiwi_controller" || true
 fi
 
 echo "== verdict =="
