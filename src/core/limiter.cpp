@@ -202,7 +202,7 @@ void limiterStep(const RobotModel& model, const LimiterInput& input, LimiterWork
   // Preconditions the node checks; here they only keep the output finite and safe.
   const double dt = (input.dt_s > 0.0 && std::isfinite(input.dt_s)) ? input.dt_s : 1e-3;
   const Twist requested = input.requested_twist.allFinite() ? input.requested_twist : Twist::Zero();
-  out.projected = out.torque_relaxed = out.velocity_relaxed = false;
+  out.projected = out.torque_relaxed = out.velocity_relaxed = out.extra_relaxed = false;
   Reserves& r = out.reserves;
 
   // 1. Velocity limiter on the request (eq. 4), keeping its direction.
@@ -238,30 +238,41 @@ void limiterStep(const RobotModel& model, const LimiterInput& input, LimiterWork
   r.zero_accel_feasible = worst_offset >= -kInsideTolerance;
   const bool measured_in_velocity_space = feasible(ws.velocity_space, measured);
 
-  if (r.zero_accel_feasible && measured_in_velocity_space && std::isfinite(a_req.squaredNorm())) {
+  const HalfSpaceSet* extra = input.extra_rows != nullptr && input.extra_rows->size > 0 ? input.extra_rows : nullptr;
+  bool scaled = r.zero_accel_feasible && measured_in_velocity_space && std::isfinite(a_req.squaredNorm());
+  if (scaled) {
     // 3a. The thesis's way: scale the rate, keep its direction (Fig. 43a).
     out.limited_accel = a_req * std::min(1.0, r.sigma);
-  } else {
+    scaled = extra == nullptr || feasible(*extra, out.limited_accel);
+  }
+  if (!scaled) {
     // 3b. Closest feasible rate; angular rate weighted by the base radius (m/s² scale).
     out.projected = true;
     const Eigen::Vector3d weights(1.0, 1.0, std::max(model.base_radius_m, 1e-3));
     HalfSpaceSet& combined = ws.combined;
-    combined.clear();
-    appendRows(accel, 0, accel.size, combined);
-    appendVelocityRowsAsRates(ws.velocity_space, measured, dt, combined);
-    bool found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
-    if (!found) {
-      out.torque_relaxed = true;
+    // Relaxed in this order: the extra rows, the motor limits, the velocity space.
+    auto attempt = [&](bool with_extra, bool with_torque, bool with_velocity) {
       combined.clear();
       appendRows(accel, ws.rows.slip_begin, ws.rows.tip_end, combined);
-      appendVelocityRowsAsRates(ws.velocity_space, measured, dt, combined);
-      found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+      if (with_torque) appendRows(accel, ws.rows.torque_begin, ws.rows.torque_end, combined);
+      if (with_velocity) appendVelocityRowsAsRates(ws.velocity_space, measured, dt, combined);
+      if (with_extra && extra != nullptr &&
+          combined.size + extra->size <= HalfSpaceSet::kMaxRows)
+        appendRows(*extra, 0, extra->size, combined);
+      return projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+    };
+    bool found = extra != nullptr && attempt(true, true, true);
+    if (!found) {
+      out.extra_relaxed = extra != nullptr;
+      found = attempt(false, true, true);
+    }
+    if (!found) {
+      out.torque_relaxed = true;
+      found = attempt(false, false, true);
     }
     if (!found) {
       out.velocity_relaxed = true;
-      combined.clear();
-      appendRows(accel, ws.rows.slip_begin, ws.rows.tip_end, combined);
-      found = projectOntoPolytope(combined, a_req, weights, out.limited_accel);
+      found = attempt(false, false, false);
     }
     if (!found) {
       // Slip ∩ tip-over always holds the rate whose CoG acceleration is zero.

@@ -121,3 +121,40 @@ TEST(Limiter, UnsustainableTurnIsScaledToOneTheRobotCanHold) {
   EXPECT_NEAR(f.out.reserves.lambda_turn, s, 1e-12);
   EXPECT_LT((measured - s * request).norm(), 1e-9);
 }
+
+TEST(Limiter, ExtraRowsAreKeptWithTheLimitsAndDroppedFirst) {
+  Fixture f;
+  const Twist measured(0.5, 0.2, 0.3);
+  // No extra rows, an empty set: the same step as without.
+  const Twist plain = f.step(Twist::Zero(), measured).limited_accel;
+  HalfSpaceSet none;
+  LimiterInput in;
+  in.measured_twist = measured;
+  in.requested_twist = Twist::Zero();
+  in.dt_s = 0.01;
+  in.extra_rows = &none;
+  limiterStep(f.model, in, f.workspace, f.out);
+  EXPECT_EQ(f.out.limited_accel, plain);
+  EXPECT_FALSE(f.out.extra_relaxed);
+  // Wheel 1 (drives along +x at (0, 0.3)) must brake at ≥ 0.9 m/s² at its rim, not past zero:
+  // the plan keeps friction and tip-over and meets the row.
+  const Eigen::Vector3d rim_row = f.model.inverse_jacobian.row(0).transpose();
+  const double rim = rim_row.dot(measured);
+  HalfSpaceSet ramp;
+  ramp.add(rim_row, -0.9, ConstraintKind::kNone, 0);
+  ramp.add(-rim_row, rim / 0.01, ConstraintKind::kNone, 0);
+  in.extra_rows = &ramp;
+  limiterStep(f.model, in, f.workspace, f.out);
+  EXPECT_FALSE(f.out.extra_relaxed);
+  EXPECT_LE(rim_row.dot(f.out.limited_accel), -0.9 + 1e-7);
+  EXPECT_LE(f.accelerationViolation(measured, f.out.limited_accel), 1e-7);
+  // A row no rate within friction can meet (ẋ ≤ −50 m/s²): dropped, the limits kept.
+  HalfSpaceSet impossible;
+  impossible.add(Eigen::Vector3d(1, 0, 0), -50.0, ConstraintKind::kNone, 0);
+  in.extra_rows = &impossible;
+  limiterStep(f.model, in, f.workspace, f.out);
+  EXPECT_TRUE(f.out.extra_relaxed);
+  EXPECT_TRUE(f.out.projected);
+  EXPECT_LE(f.accelerationViolation(measured, f.out.limited_accel), 1e-7);
+  EXPECT_GT(f.out.limited_accel.x(), -50.0);
+}

@@ -11,6 +11,11 @@ struct LimiterInput {
   Twist requested_twist = Twist::Zero();  ///< cmd_vel [m/s, m/s, rad/s]
   Twist measured_twist = Twist::Zero();   ///< from wheel feedback (or the last output)
   double dt_s = 0.01;                      ///< control period [s]
+  /// Further limits on this step's twist rate, n·ν̇ ≤ b in rate coordinates, owned by the
+  /// caller (nullptr or empty: none). The drive controller's fault stop puts a faulted wheel
+  /// here: an unpowered one makes no drive force, one in its fault reaction brakes at least
+  /// as hard as its own ramp. Dropped (extra_relaxed) before any other limit.
+  const HalfSpaceSet* extra_rows = nullptr;
 };
 
 struct LimiterOutput {
@@ -25,6 +30,7 @@ struct LimiterOutput {
   bool projected = false;
   bool torque_relaxed = false;    ///< no rate satisfies the motor limits; slip/tip kept
   bool velocity_relaxed = false;  ///< the measured twist is too far outside φ_v to return in one step
+  bool extra_relaxed = false;     ///< no rate satisfies LimiterInput::extra_rows with the limits
 };
 
 /// Preallocated scratch space for limiterStep.
@@ -43,8 +49,9 @@ struct LimiterWorkspace {
 ///     measured twist (slip ∩ tip-over ∩ torque), keeping its direction; the new twist then
 ///     lies between two points of the convex φ_v, so it is inside φ_v too;
 ///  3. where 0 ∉ φ_a (cornering faster than friction allows) or the measured twist ∉ φ_v,
-///     the rate is the projection of a onto φ_a ∩ (φ_v − measured)/dt; motor limits are
-///     dropped before friction and tip-over if nothing satisfies them all.
+///     or the scaled rate misses the input's extra rows, the rate is the projection of a
+///     onto φ_a ∩ (φ_v − measured)/dt ∩ extra rows; the extra rows are dropped first, then
+///     the motor limits, before friction and tip-over, if nothing satisfies them all.
 /// A stop (requested twist 0) asks for the whole twist to vanish in one period — the
 /// largest deceleration there is — so it ends on the boundary of φ_a (the largest safe
 /// deceleration, §5.4.1) unless the robot can stop within the period.
