@@ -1,5 +1,4 @@
 #include "kiwi_controller/master/drive_controller.hpp"
-#include "kiwi_controller/core/design_metrics.hpp"
 #include "kiwi_controller/loop/loop_timing.hpp"
 #include "kiwi_controller/common/format_number.hpp"
 
@@ -41,8 +40,6 @@ std::string validate(const DriveControllerConfig& c) {
     return "tracking_tolerance_mps: must be >= 0 m/s" + gotValue(c.tracking_tolerance_mps);
   if (!std::isfinite(c.absurd_command_factor) || c.absurd_command_factor < 1.0)
     return "absurd_command_factor: must be >= 1" + gotValue(c.absurd_command_factor);
-  if (!std::isfinite(c.fault_ramp_decel_mps2) || c.fault_ramp_decel_mps2 < 0.0)
-    return "fault_ramp_decel_mps2: must be >= 0 m/s^2, 0 = the robot's a_min" + gotValue(c.fault_ramp_decel_mps2);
   if (!(c.force_limit_friction_fraction > 0.0 && c.force_limit_friction_fraction <= 1.0))
     return "force_limit_friction_fraction: must be within (0, 1], a fraction of the robot's mu" +
            gotValue(c.force_limit_friction_fraction);
@@ -89,14 +86,12 @@ DriveController::DriveController(const RobotModel& model, const DriveControllerC
   }
   input_.dt_s = period_s_;
   result_.limiter.wheel_speeds_mps = WheelVector::Zero(model.wheel_count);
-  fault_ramp_decel_mps2_ = config.fault_ramp_decel_mps2 > 0.0 ? config.fault_ramp_decel_mps2
-                                                              : extremeAccelerations(model).min_mps2;
 }
 
 // Rows for the faulted wheels of a fault stop (LimiterInput::extra_rows), in rate coordinates
 // at the plan's start twist. The drive force of wheel k is affine in the rate (the CoG
 // acceleration is the rate plus turning terms), so its row comes from two evaluations per axis.
-void DriveController::addFaultedWheelRows(double dt_s) {
+void DriveController::addFaultedWheelRows() {
   faulted_wheel_rows_.clear();
   const Twist& twist = input_.measured_twist;
   Eigen::Vector3d drive0, load0;
@@ -104,18 +99,12 @@ void DriveController::addFaultedWheelRows(double dt_s) {
   for (int k = 0; k < model_.wheel_count; ++k) {
     const kiwi_co402_state_t state = master_.wheel(k).drive_state;
     if (state == KIWI_CO402_OPERATION_ENABLED) continue;  // follows the plan
-    const Eigen::Vector3d rim_row = model_.inverse_jacobian.row(k).transpose();
-    if (state == KIWI_CO402_FAULT_REACTION_ACTIVE) {
-      // It takes the node's target when that is nearer standstill, else its ramp: a plan
-      // that brakes it at least as hard as the ramp (and not past zero) is what it follows.
-      const double rim_mps = rim_row.dot(twist);
-      if (std::abs(rim_mps) < 1e-3) continue;
-      const double sign = rim_mps > 0.0 ? 1.0 : -1.0;
-      const double needed = std::min(fault_ramp_decel_mps2_, std::abs(rim_mps) / dt_s);
-      faulted_wheel_rows_.add(sign * rim_row, -needed, ConstraintKind::kNone, k);
-      faulted_wheel_rows_.add(-sign * rim_row, std::abs(rim_mps) / dt_s, ConstraintKind::kNone, k);
-      continue;
-    }
+    // In Fault reaction active the wheel takes the node's target whenever that is nearer
+    // standstill than its own ramp: the stop along the twist's ray (the limiter's scaled
+    // rate) is what it follows then. Forcing the plan onto its ramp instead (a row
+    // s·J_k·ν̇ ≤ −a_ramp) made the projection trade the robot's deceleration for that
+    // wheel's and lengthened encoder-fault stops (0.30 → 0.53 m at (0.4, 0.4, 1.8)).
+    if (state == KIWI_CO402_FAULT_REACTION_ACTIVE) continue;
     // Not powered (Fault, restarting, disabled): no drive force, within 1 % of its static load.
     Eigen::Vector3d gradient;
     for (int axis = 0; axis < 3; ++axis) {
@@ -181,7 +170,7 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
   input_.extra_rows = nullptr;
   if (mode == DriveMode::kFaultStop && config_.fault_aware_braking) {
-    addFaultedWheelRows(period_s_);
+    addFaultedWheelRows();
     if (faulted_wheel_rows_.size > 0) input_.extra_rows = &faulted_wheel_rows_;
   }
   limiterStep(model_, input_, workspace_, result_.limiter);

@@ -167,7 +167,6 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.boolean("force_limits", p.drive.force_limits);
   in.number("force_limit_friction_fraction", p.drive.force_limit_friction_fraction, "");
   in.boolean("fault_aware_braking", p.drive.fault_aware_braking);
-  in.number("fault_ramp_decel_mps2", p.drive.fault_ramp_decel_mps2, " m/s^2 (0 = the robot's a_min)");
   in.text("can_interface", p.can_interface);
   // The master's per-wheel fields, read as the node's lists.
   master::MasterConfig& m = p.master;

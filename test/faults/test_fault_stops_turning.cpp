@@ -37,6 +37,7 @@ struct StopResult {
 StopResult faultStop(bool force_limits, const Twist& twist, const std::string& fault_text, int faulted_wheel) {
   master::DriveControllerConfig drive = FaultRig::driveConfig();
   drive.force_limits = force_limits;
+  drive.fault_aware_braking = force_limits;  // the old behaviour has neither
   FaultRig rig(drive);
   StopResult r;
   rig.startDriving(twist, 2.0);

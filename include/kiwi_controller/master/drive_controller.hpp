@@ -37,14 +37,10 @@ struct DriveControllerConfig {
   /// the clamps keeps every wheel within fraction · μ · its load. Above the limiter's
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
-  /// In a fault stop the braking plan takes the faulted wheels as they are: one in Fault
-  /// reaction active brakes at least as hard as its own ramp (which it follows whenever the
-  /// plan is slower), one that is not powered makes no drive force. false = the plan assumes
+  /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
+  /// (Fault, restarting, disabled) and brakes with the others. false = the plan assumes
   /// three wheels that follow it.
   bool fault_aware_braking = true;
-  /// The amplifiers' commissioned fault-reaction ramp at the rim [m/s²]; 0 = the robot's
-  /// smallest braking deceleration a_min (eq. 56), the commissioning rule of docs/faults.md.
-  double fault_ramp_decel_mps2 = 0.0;
 };
 
 std::string validate(const DriveControllerConfig& config);
@@ -148,9 +144,8 @@ class DriveController {
   double odom_last_time_s_ = 0.0;
   std::array<double, kMaxDrives> refs_mps_{};
   std::array<WheelForceCommand, kMaxDrives> forces_{};
-  void addFaultedWheelRows(double dt_s);
+  void addFaultedWheelRows();
   HalfSpaceSet faulted_wheel_rows_;
-  double fault_ramp_decel_mps2_ = 0.0;
 };
 
 }  // namespace master
