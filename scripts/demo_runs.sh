@@ -62,6 +62,7 @@ for planner in $planners; do
     collisions=$(sed -nE 's/.*collisions ([0-9]+).*/\1/p' <<<"$summary")
     result=$(sed -nE 's/.*result ([a-z]+).*/\1/p' <<<"$summary")
     name="$planner run $k: no wheel slip"
+    [ "$force_limits" = true ] || name="$planner run $k without force limits (recorded, slip not asserted)"
     problem=""
     if [ -z "$summary" ]; then problem="no SUMMARY line (exit $status), see $log"
     elif [ "$force_limits" = true ] && [ "$slip_s" != "0.00" ]; then problem="slip time $slip_s s: $summary"
