@@ -38,9 +38,10 @@ struct DriveControllerConfig {
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
-  /// (Fault, restarting, disabled) and brakes with the others. false = the plan assumes
-  /// three wheels that follow it.
-  bool fault_aware_braking = true;
+  /// (Fault, restarting, disabled) and brakes with the others. false (default) = the plan
+  /// assumes three wheels that follow it: with it on, the servo-fault bag slipped a wheel
+  /// for one sample in one CI run, not yet explained (docs/node.md, Force limits).
+  bool fault_aware_braking = false;
 };
 
 std::string validate(const DriveControllerConfig& config);
