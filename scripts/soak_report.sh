@@ -12,7 +12,8 @@ source "$here/setup.sh"
 out="${1:-$KIWI_SRC_DIR/docs/soak.md}"
 binary="$KIWI_WS/devel/lib/kiwi_controller/kiwi_soak_test"
 [ -x "$binary" ] || { echo "soak_report.sh: $binary not built (catkin_make tests in $KIWI_WS)" >&2; exit 1; }
-log=$(mktemp -t kiwi_soak.XXXXXX.log)
+# The test's output stays next to the workspace's other logs, one per run (the last one).
+log="$KIWI_WS/soak_report.log"
 status=0
 "$binary" >"$log" 2>&1 || status=$?
 grep -E '^(soak|fast-stepped|SOAK)' "$log" || true

@@ -151,6 +151,9 @@ class Soak(unittest.TestCase):
         self.assertGreater(teleop.bad + teleop.silences + teleop.bursts, 0)
         self.assertEqual(self.errors[:3], [], 'diagnostics errors')
         self.assertEqual(self.tipped, 0)
+        # A run shorter than the warm-up has no reference; any run of the soak's length must have one.
+        if duration_s > WARM_UP_S + 10.0:
+            self.assertIsNotNone(rss_ref, 'no RSS sample after the %g s warm-up' % WARM_UP_S)
         if rss_ref is not None:
             self.assertLess(rss_max - rss_ref, RSS_GROWTH_LIMIT_KB, 'RSS grew from %d to %d kB' % (rss_ref, rss_max))
         if force_limits:
