@@ -28,6 +28,8 @@
   <depend>rosgraph_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
+  <depend>actionlib</depend>              <!-- libactionlib-dev; the planners' NavigateTo server -->
+  <depend>actionlib_msgs</depend>
   <!-- urdfdom: the node parses robot_description. Debian's liburdfdom-dev installs urdfdom's
        package.xml, so rospack and catkin_lint know it by that name (the ROS 1 rosdep key,
        liburdfdom-dev, would leave find_package(urdfdom) without a build_depend). -->

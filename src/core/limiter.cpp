@@ -45,14 +45,18 @@ void appendVelocityRowsAsRates(const HalfSpaceSet& velocity, const Twist& measur
 
 double finiteOr(double value, double fallback) { return std::isfinite(value) ? value : fallback; }
 
+// A target already inside needs no projection (both projections start here).
+bool keepIfInside(const HalfSpaceSet& set, const Eigen::Vector3d& target, Eigen::Vector3d& out) {
+  if (!feasible(set, target)) return false;
+  out = target;
+  return true;
+}
+
 }  // namespace
 
 bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
                          const Eigen::Vector3d& weights, Eigen::Vector3d& out) {
-  if (feasible(set, target)) {
-    out = target;
-    return true;
-  }
+  if (keepIfInside(set, target, out)) return true;
   // Dual active set (Goldfarb–Idnani) for the Euclidean projection of u = W·target onto
   // {y : a_j·y ≤ b_j}, a_j = n_j / W, in y = W x. Invariant: y is the projection of u onto
   // the planes of the active rows (linearly independent, at most three), with multipliers
@@ -141,10 +145,7 @@ bool projectOntoPolytope(const HalfSpaceSet& set, const Eigen::Vector3d& target,
 
 bool projectOntoPolytopeByEnumeration(const HalfSpaceSet& set, const Eigen::Vector3d& target,
                                       const Eigen::Vector3d& weights, Eigen::Vector3d& out) {
-  if (feasible(set, target)) {
-    out = target;
-    return true;
-  }
+  if (keepIfInside(set, target, out)) return true;
   // In y = W x the metric is Euclidean and row j reads (n_j / W) · y ≤ b_j.
   const Eigen::Vector3d inv_w = weights.cwiseInverse();
   const Eigen::Vector3d t = weights.cwiseProduct(target);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace kiwi_controller {
 namespace planners {
@@ -10,21 +11,25 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
+namespace {
+// One table for both directions: a mode's name is what parseLimitMode reads.
+constexpr std::pair<LimitMode, const char*> kLimitModeNames[] = {
+    {LimitMode::kPhaseSpace, "phase"}, {LimitMode::kConstantWorst, "worst"}, {LimitMode::kConstantAverage, "average"}};
+}  // namespace
+
 const char* limitModeName(LimitMode mode) {
-  switch (mode) {
-    case LimitMode::kPhaseSpace: return "phase";
-    case LimitMode::kConstantWorst: return "worst";
-    case LimitMode::kConstantAverage: return "average";
-  }
+  for (const auto& entry : kLimitModeNames)
+    if (entry.first == mode) return entry.second;
   return "?";
 }
 
 bool parseLimitMode(const std::string& text, LimitMode& mode) {
-  if (text == "phase") mode = LimitMode::kPhaseSpace;
-  else if (text == "worst") mode = LimitMode::kConstantWorst;
-  else if (text == "average") mode = LimitMode::kConstantAverage;
-  else return false;
-  return true;
+  for (const auto& entry : kLimitModeNames)
+    if (text == entry.second) {
+      mode = entry.first;
+      return true;
+    }
+  return false;
 }
 
 void constantPrism(double linear_limit, double angular_limit, HalfSpaceSet& out) {
