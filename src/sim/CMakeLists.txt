@@ -12,6 +12,7 @@ add_library(kiwi_sim_core
   plant.cpp
   sim_params.cpp
   simulated_robot.cpp
+  lockstep_stack.cpp
   slip_test.cpp
   fault_injection.cpp
 )

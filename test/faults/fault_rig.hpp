@@ -1,16 +1,15 @@
-// The simulated Ethon (SimulatedRobot: three firmware amplifiers, motors, rigid body with
-// slip) and the node's ROS-free master + DriveController on an InProcessBus, in lockstep
-// on the simulator's clock: one physics step per millisecond, one control cycle every
-// 10 ms (100 Hz, the node's default). The master's endpoint is wrapped in a
-// FaultInjectingTransport (bus-off, send errors); the simulator injects the rest.
+// The simulated Ethon on sim::LockstepStack (firmware amplifiers, motors, rigid body with
+// slip; the node's ROS-free master + DriveController in lockstep on the simulator's clock):
+// one physics step per millisecond, one control cycle every 10 ms (100 Hz, the node's
+// default). The master's endpoint is wrapped in a FaultInjectingTransport (bus-off, send
+// errors); the simulator injects the rest.
 #pragma once
 
 #include "kiwi_controller/testing/fault_injecting_transport.h"
-#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/core/design_metrics.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
-#include "kiwi_controller/sim/simulated_robot.hpp"
+#include "kiwi_controller/sim/lockstep_stack.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
 #include "support/ethon_model.hpp"
 
@@ -42,21 +41,17 @@ class FaultRig {
   static constexpr double kPeriod_s = 1.0 / kControlRateHz;
 
   explicit FaultRig(const master::DriveControllerConfig& drive = driveConfig())
-      : model_(ethonModel()),
-        sim_end_(bus_.connect()),
-        master_end_(bus_.connect()),
-        faulty_(*master_end_),
-        master_(masterConfig(model_), faulty_),
-        controller_(model_, drive, master_) {
-    std::string error;
-    robot_ = sim::SimulatedRobot::create(model_, simParams(), sim_end_.get(), &error);
-    EXPECT_TRUE(robot_) << error;
+      : stack_(makeStack(drive)),
+        model_(stack_->model()),
+        master_(stack_->master()),
+        controller_(stack_->controller()),
+        slot_(stack_->slot()),
+        robot_(&stack_->robot()) {
+    stack_->on_cycle = [this] { onCycle(); };
   }
 
   static master::MasterConfig masterConfig(const RobotModel& model) {
-    master::MasterConfig c = sim::SimulatedRobot::masterConfigFor(model, simParams());
-    c.feedback_timeout_s = 5.0 * kPeriod_s;  // as the node: five periods
-    return c;
+    return sim::LockstepStack::masterConfig(model, simParams(), kControlRateHz);
   }
   static master::DriveControllerConfig driveConfig() {
     master::DriveControllerConfig c;
@@ -76,15 +71,11 @@ class FaultRig {
 
   /// One millisecond of physics; every tenth step a control cycle first.
   void step() {
-    if (robot_->timeNs() % 10000000 == 0) {
-      if (publishing_ && now() >= next_cmd_s_ - 1e-9) {
-        slot_.write(cmd_, now());
-        next_cmd_s_ += 0.02;
-      }
-      controller_.cycle(now(), slot_.read());
-      onCycle();
+    if (stack_->cycleDue() && publishing_ && now() >= next_cmd_s_ - 1e-9) {
+      slot_.write(cmd_, now());
+      next_cmd_s_ += 0.02;
     }
-    robot_->step();
+    stack_->step();
   }
 
   /// Steps until `done` is true (checked after each control cycle) or `timeout_s` passed;
@@ -92,7 +83,7 @@ class FaultRig {
   double runUntil(const std::function<bool()>& done, double timeout_s) {
     const double end = now() + timeout_s;
     while (now() < end) {
-      const bool cycle = robot_->timeNs() % 10000000 == 0;
+      const bool cycle = stack_->cycleDue();
       step();
       if (cycle && done()) return controller_.result().time_s;
     }
@@ -144,19 +135,29 @@ class FaultRig {
   double max_reference_mps = 0.0;
   int cycles_driving = 0, cycles_total = 0;
 
-  RobotModel model_;
-  can::InProcessBus bus_;
-  std::unique_ptr<can::Transport> sim_end_, master_end_;
-  can::FaultInjectingTransport faulty_;
-  master::CanMaster master_;
-  master::DriveController controller_;
-  master::CommandSlot slot_;
-  std::unique_ptr<sim::SimulatedRobot> robot_;
+  std::unique_ptr<can::FaultInjectingTransport> faulty_owner_;
+  std::unique_ptr<sim::LockstepStack> stack_;
+  const RobotModel& model_;
+  master::CanMaster& master_;
+  master::DriveController& controller_;
+  master::CommandSlot& slot_;
+  sim::SimulatedRobot* robot_;
+  can::FaultInjectingTransport& faulty_ = *faulty_owner_;
   Twist cmd_ = Twist::Zero();
   bool publishing_ = false;
   double next_cmd_s_ = 0.0;
 
  private:
+  std::unique_ptr<sim::LockstepStack> makeStack(const master::DriveControllerConfig& drive) {
+    std::string error;
+    auto stack = sim::LockstepStack::create(ethonModel(), simParams(), drive, &error,
+                                            [this](can::Transport& bus_end) -> can::Transport& {
+                                              faulty_owner_ = std::make_unique<can::FaultInjectingTransport>(bus_end);
+                                              return *faulty_owner_;
+                                            });
+    if (!stack) ADD_FAILURE() << error;
+    return stack;
+  }
   void onCycle() {
     ++cycles_total;
     if (mode() == master::DriveMode::kDriving) ++cycles_driving;
