@@ -12,9 +12,13 @@ target_link_libraries(kiwi_planners PUBLIC kiwi_core kiwi_world)
 add_library(kiwi_nd_core nd_navigator.cpp)
 target_link_libraries(kiwi_nd_core PUBLIC kiwi_planners mrpt::nav)
 
+# The benchmark's robot on the simulator's physics (the lockstep stack of src/sim).
+add_library(kiwi_planner_physics physics_episode_robot.cpp)
+target_link_libraries(kiwi_planner_physics PUBLIC kiwi_planners kiwi_sim_core)
+
 # ROS-free benchmark: planners × limit modes over fixed goal sequences in a world.
 add_executable(kiwi_planner_bench planner_bench.cpp)
-target_link_libraries(kiwi_planner_bench kiwi_planners kiwi_nd_core kiwi_robot_yaml)
+target_link_libraries(kiwi_planner_bench kiwi_planners kiwi_planner_physics kiwi_nd_core kiwi_robot_yaml)
 
 add_library(kiwi_planner_ros planner_ros_common.cpp)
 target_link_libraries(kiwi_planner_ros PUBLIC kiwi_planners kiwi_world kiwi_ros_common ${catkin_LIBRARIES})
@@ -29,7 +33,7 @@ target_link_libraries(kiwi_nd_navigator kiwi_planner_ros kiwi_nd_core)
 add_executable(kiwi_demo_summary planner_demo_summary_node.cpp)
 target_link_libraries(kiwi_demo_summary kiwi_planner_ros)
 
-install(TARGETS kiwi_planners kiwi_nd_core kiwi_planner_ros kiwi_planner_bench kiwi_dwa_planner
+install(TARGETS kiwi_planners kiwi_planner_physics kiwi_nd_core kiwi_planner_ros kiwi_planner_bench kiwi_dwa_planner
     kiwi_nd_navigator kiwi_demo_summary
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

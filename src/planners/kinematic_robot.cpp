@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace kiwi_controller {
 namespace planners {
@@ -17,9 +18,35 @@ PlannerStep dwaPlannerStep(DwaPlanner& dwa) {
   };
 }
 
+bool KinematicEpisodeRobot::reset(const Pose2& start, std::string& /*error*/) {
+  pose_ = start;
+  twist_ = Twist::Zero();
+  return true;
+}
+
+void KinematicEpisodeRobot::observe(Pose2& pose, Twist& body_twist) const {
+  pose = pose_;
+  body_twist = twist_;
+}
+
+void KinematicEpisodeRobot::drive(const Twist& command, double dt_s, double& slip_time_s) {
+  if (rateSlips(model_, twist_, command, dt_s, mu_)) slip_time_s += dt_s;
+  pose_ = integrateTwist(pose_, command, dt_s);
+  twist_ = command;
+}
+
 EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_provider,
                          const world::World& world, world::LaserSimulator& laser,
                          const EpisodeConfig& config, const Pose2& start,
+                         const std::vector<Pose2>& goals, const PlannerStep& planner,
+                         double goal_tolerance_m) {
+  KinematicEpisodeRobot robot(model, config.true_friction);
+  return runEpisode(model, limits_provider, world, laser, config, robot, start, goals, planner, goal_tolerance_m);
+}
+
+EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_provider,
+                         const world::World& world, world::LaserSimulator& laser,
+                         const EpisodeConfig& config, EpisodeRobot& robot, const Pose2& start,
                          const std::vector<Pose2>& goals, const PlannerStep& planner,
                          double goal_tolerance_m) {
   EpisodeResult result;
@@ -27,6 +54,7 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
   const double dt = config.control_period_s;
   HalfSpaceSet true_velocity_space;
   buildVelocitySpace(model, true_velocity_space);
+  if (!robot.reset(start, result.failure)) return result;
 
   Pose2 pose = start;
   Twist twist = Twist::Zero();
@@ -41,8 +69,10 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
     const double goal_start = t;
     bool reached = false;
     bool first = true;
+    std::vector<Pose2> leg{robot.truePose()};
     while (t - goal_start < config.goal_timeout_s) {
-      laser.scan(world, pose, ranges);
+      robot.observe(pose, twist);
+      laser.scan(world, robot.truePose(), ranges);
       world::scanToPoints(laser.params(), ranges, points);
       limits_provider.update(twist, limits);
 
@@ -59,29 +89,29 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       PlannerStepOutput out;
       planner(in, out);
       if (out.goal_reached &&
-          (pose.head<2>() - goals[g].head<2>()).norm() <= goal_tolerance_m + 1e-9) {
+          (robot.truePose().head<2>() - goals[g].head<2>()).norm() <= goal_tolerance_m + 1e-9) {
         reached = true;
         break;
       }
 
       const Twist cmd = out.command;
-      if (rateSlips(model, twist, cmd, dt, config.true_friction)) result.slip_time_s += dt;
       if (rateSlips(model, twist, cmd, dt, config.safe_friction)) result.unsafe_time_s += dt;
       if (!true_velocity_space.contains(cmd, 1e-6)) result.outside_velocity_time_s += dt;
       inverseKinematics(model, cmd, rim);
       result.peak_rim_speed_mps = std::max(result.peak_rim_speed_mps, rim.cwiseAbs().maxCoeff());
 
-      const Pose2 next = integrateTwist(pose, cmd, dt);
-      result.distance_m += (next.head<2>() - pose.head<2>()).norm();
-      pose = next;
-      twist = cmd;
+      const Pose2 before = robot.truePose();
+      robot.drive(cmd, dt, result.slip_time_s);
+      const Pose2 after = robot.truePose();
+      leg.push_back(after);
+      result.distance_m += (after.head<2>() - before.head<2>()).norm();
       t += dt;
-      const double clearance = world.clearance(pose.head<2>()) - config.robot_radius_m;
+      const double clearance = world.clearance(after.head<2>()) - config.robot_radius_m;
       result.min_clearance_m = std::min(result.min_clearance_m, clearance);
       const bool colliding = clearance < 0.0;
       if (colliding && !in_collision) {
         if (result.collisions == 0) {
-          result.first_collision_pose = pose;
+          result.first_collision_pose = after;
           result.first_collision_twist = cmd;
         }
         ++result.collisions;
@@ -95,6 +125,7 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
     }
     ++result.goals_reached;
     result.goal_times_s.push_back(t - goal_start);
+    result.goal_paths.push_back(std::move(leg));
   }
   result.time_s = t;
   return result;

@@ -59,12 +59,57 @@ struct EpisodeResult {
   double peak_rim_speed_mps = 0.0;
   double min_clearance_m = 1e9;
   std::vector<double> goal_times_s;
+  /// The true poses of each reached goal's leg, from its start to the stop at the goal
+  /// (one per control period): the executed path the time-optimal yardstick is run on.
+  std::vector<std::vector<Pose2>> goal_paths;
   Pose2 first_collision_pose = Pose2::Zero();  ///< where the first collision began
   Twist first_collision_twist = Twist::Zero();
   std::string failure;               ///< empty when every goal was reached
 };
 
-/// Runs the goal sequence from `start`. The laser scans the world every period.
+/// The robot an episode drives: the kinematic robot below, or the simulator's physics
+/// (physics_episode_robot.hpp). Poses are in the world's frame (`map`).
+class EpisodeRobot {
+ public:
+  virtual ~EpisodeRobot() = default;
+  /// At rest at `start`; false and a reason when it cannot start.
+  virtual bool reset(const Pose2& start, std::string& error) = 0;
+  /// What the planner sees: the pose and body twist it would get from odometry.
+  virtual void observe(Pose2& pose, Twist& body_twist) const = 0;
+  /// Where the robot really is (for the laser and collisions).
+  virtual Pose2 truePose() const = 0;
+  /// Follows `command` for one control period `dt_s`; adds the time a wheel slipped.
+  virtual void drive(const Twist& command, double dt_s, double& slip_time_s) = 0;
+  virtual const char* name() const = 0;
+};
+
+/// Follows each command exactly (a perfect velocity controller); slip time is the time on
+/// commands whose rate (q_cmd − q)/dt lies outside the slip space of `true_friction`.
+class KinematicEpisodeRobot : public EpisodeRobot {
+ public:
+  KinematicEpisodeRobot(const RobotModel& model, double true_friction) : model_(model), mu_(true_friction) {}
+  bool reset(const Pose2& start, std::string& error) override;
+  void observe(Pose2& pose, Twist& body_twist) const override;
+  Pose2 truePose() const override { return pose_; }
+  void drive(const Twist& command, double dt_s, double& slip_time_s) override;
+  const char* name() const override { return "kinematic"; }
+
+ private:
+  const RobotModel& model_;
+  double mu_;
+  Pose2 pose_ = Pose2::Zero();
+  Twist twist_ = Twist::Zero();
+};
+
+/// Runs the goal sequence from `start` on `robot`. The laser scans the world from the
+/// robot's true pose every period.
+EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_provider,
+                         const world::World& world, world::LaserSimulator& laser,
+                         const EpisodeConfig& config, EpisodeRobot& robot, const Pose2& start,
+                         const std::vector<Pose2>& goals, const PlannerStep& planner,
+                         double goal_tolerance_m);
+
+/// The same on the kinematic robot with config.true_friction.
 EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_provider,
                          const world::World& world, world::LaserSimulator& laser,
                          const EpisodeConfig& config, const Pose2& start,
