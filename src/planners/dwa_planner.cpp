@@ -149,7 +149,7 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   if (have_slowest && window.contains(slowest, 1e-9)) candidates_.push_back(slowest);
   result.samples_inside = static_cast<int>(candidates_.size());
 
-  if (goal_distance < params_.goal_tolerance_m && qm.head<2>().norm() < params_.stopped_speed_mps) {
+  if (input.final_goal && goal_distance < params_.goal_tolerance_m && qm.head<2>().norm() < params_.stopped_speed_mps) {
     result.goal_reached = true;
     result.found = have_slowest;
     result.command = have_slowest ? Twist(slowest) : qm;
@@ -177,8 +177,9 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
     decel = std::min(decel, linearReserveAtAngular(limits.acceleration_space, k * 3.14159265358979 / 8.0, 0.0));
   if (!std::isfinite(decel) || decel <= 0.0) decel = 0.05;  // 0 ∉ φ_a: assume a crawl
   result.braking_decel_mps2 = params_.braking_fraction * decel;
+  const double stop_distance = input.stop_distance_m >= 0.0 ? input.stop_distance_m : goal_distance;
   const double stop_speed = std::sqrt(2.0 * result.braking_decel_mps2 *
-                                      std::max(0.0, goal_distance - 0.5 * params_.goal_tolerance_m));
+                                      std::max(0.0, stop_distance - 0.5 * params_.goal_tolerance_m));
 
   DwaSample best;
   best.score = -std::numeric_limits<double>::infinity();

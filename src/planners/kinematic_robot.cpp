@@ -1,6 +1,7 @@
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 
 #include "kiwi_controller/planners/dwa_planner.hpp"
+#include "kiwi_controller/planners/navigation_session.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +13,10 @@ namespace planners {
 PlannerStep dwaPlannerStep(DwaPlanner& dwa) {
   return [&dwa](const PlannerStepInput& in, PlannerStepOutput& out) {
     DwaResult r;
-    dwa.plan(DwaInput{in.pose, in.goal.head<2>(), in.limits, in.obstacles_base}, r);
+    DwaInput input{in.pose, in.goal.head<2>(), in.limits, in.obstacles_base};
+    input.final_goal = in.final_goal;
+    input.stop_distance_m = in.stop_distance_m;
+    dwa.plan(input, r);
     out.command = r.command;
     out.goal_reached = r.goal_reached;
   };
@@ -65,6 +69,7 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
   double t = 0.0;
   bool in_collision = false;
 
+  NavigationSession* nav = config.navigation;
   for (std::size_t g = 0; g < goals.size(); ++g) {
     const double goal_start = t;
     bool reached = false;
@@ -73,7 +78,6 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
     while (t - goal_start < config.goal_timeout_s) {
       robot.observe(pose, twist);
       laser.scan(world, robot.truePose(), ranges);
-      world::scanToPoints(laser.params(), ranges, points);
       limits_provider.update(twist, limits);
 
       PlannerStepInput in;
@@ -81,15 +85,38 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       in.pose = pose;
       in.twist = twist;
       in.limits = &limits;
-      in.obstacles_base = &points;
       in.obstacles_stamp_s = t;
       in.goal = goals[g];
       in.new_goal = first;
+      if (nav) {
+        nav->addScan(t, pose, laser.params(), ranges);
+        if (first && !nav->startGoal(t, pose, goals[g], result.failure)) break;
+        NavigationStep step;
+        nav->update(t, pose, step);
+        if (step.failed) {
+          result.failure = step.reason;
+          break;
+        }
+        in.goal = step.local_goal;
+        in.final_goal = step.final;
+        in.stop_distance_m = step.remaining_m;
+        in.obstacles_base = step.obstacles_base;
+        in.path = &nav->pathOdom();
+        in.path_changed = first || step.replanned;
+        result.replans += step.replanned ? 1 : 0;
+      } else {
+        world::scanToPoints(laser.params(), ranges, points);
+        in.obstacles_base = &points;
+      }
       first = false;
       PlannerStepOutput out;
       planner(in, out);
-      if (out.goal_reached &&
-          (robot.truePose().head<2>() - goals[g].head<2>()).norm() <= goal_tolerance_m + 1e-9) {
+      // Reached by the planner's own pose (odometry on the physics robot); the true pose's
+      // error there is reported apart.
+      if (out.goal_reached && in.final_goal &&
+          (pose.head<2>() - goals[g].head<2>()).norm() <= goal_tolerance_m + 1e-9) {
+        result.max_goal_pose_error_m =
+            std::max(result.max_goal_pose_error_m, (robot.truePose().head<2>() - pose.head<2>()).norm());
         reached = true;
         break;
       }
@@ -119,8 +146,17 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       in_collision = colliding;
     }
     if (!reached) {
-      result.failure = "goal " + std::to_string(g) + " not reached within " +
-                       std::to_string(config.goal_timeout_s) + " s";
+      if (nav && first) {
+        // No path: the goal is skipped (counted apart), the sequence goes on from here.
+        ++result.goals_without_path;
+        result.failure.clear();
+        continue;
+      }
+      if (result.failure.empty())
+        result.failure = "goal " + std::to_string(g) + " not reached within " +
+                         std::to_string(config.goal_timeout_s) + " s";
+      else
+        result.failure = "goal " + std::to_string(g) + ": " + result.failure;
       break;
     }
     ++result.goals_reached;

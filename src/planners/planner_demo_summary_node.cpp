@@ -4,7 +4,8 @@
 // (peak measured rim speed) and the planner's status topic (~status_topic, default
 // /kiwi_planner/status). Prints each new goal the status names, progress every
 // ~report_period_s wall seconds, and the summary when the status says "done" (result
-// "completed", exit 0), when ~timeout_s seconds of ROS time (simulated time with
+// "completed", exit 0, when it says "done: all goals reached"; else "incomplete", exit 1:
+// goals were given up), when ~timeout_s seconds of ROS time (simulated time with
 // use_sim_time) have passed since the first pose (result "timeout", exit 1; 0 = no limit),
 // or at shutdown (result "interrupted", exit 1). The summary line is
 //   SUMMARY: time T s, distance D m, slip time S s, collisions C, peak rim speed P m/s, result R, status "…"
@@ -29,7 +30,7 @@ namespace {
 const char* const kUsage =
     "usage: kiwi_demo_summary [ROS remappings]\n"
     "  Progress and the final SUMMARY line (time, distance, slip time, collisions, peak rim\n"
-    "  speed, result completed|timeout|interrupted) of a planner demo run, for headless use.\n"
+    "  speed, result completed|incomplete|timeout|interrupted) of a planner demo run, for headless use.\n"
     "  in:  sim/ground_truth, sim/wheel_slip, sim/collision, kiwi_controller/wheel_states,\n"
     "       the planner's status (~status_topic, default /kiwi_planner/status)\n"
     "  out: lines on stdout; exit 0 when the goal sequence completed, else 1\n"
@@ -116,8 +117,9 @@ int main(int argc, char** argv) {
     timed_out = timeout_s > 0.0 && elapsed() > timeout_s;
     rate.sleep();
   }
-  const char* result = done ? "completed" : (timed_out ? "timeout" : "interrupted");
+  const bool completed = done && status == "done: all goals reached";
+  const char* result = completed ? "completed" : done ? "incomplete" : (timed_out ? "timeout" : "interrupted");
   summary("SUMMARY", result);
   if (!exit_after_summary) ros::waitForShutdown();  // the launch ends on its owner's SIGINT
-  return done ? 0 : 1;
+  return completed ? 0 : 1;
 }

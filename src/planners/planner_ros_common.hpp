@@ -32,9 +32,13 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/planners/navigation_session.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
+#include <actionlib/server/simple_action_server.h>
 #include <geometry_msgs/PoseStamped.h>
+#include <kiwi_controller/NavigateToAction.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <ros/ros.h>
 
 #include <functional>
@@ -42,26 +46,45 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 namespace kiwi_controller {
 
+/// nav_msgs/OccupancyGrid → the ROS-free grid (origin's yaw from its quaternion). Error line
+/// when the sizes or the resolution are inconsistent.
+std::string gridFromMessage(const nav_msgs::OccupancyGrid& msg, world::OccupancyGrid& out);
+
+/// The LaserScan's beams as LaserParams (mount (x, y, yaw) of its frame in base_link).
+world::LaserParams laserFromScan(const sensor_msgs::LaserScan& scan, double mount_x, double mount_y,
+                                 double mount_yaw);
+
 /// The --help lines both planner nodes share, after their own: PlannerNodeIo's topics and
 /// parameters (each node adds its own parameters and where they are documented).
 inline constexpr const char* kPlannerNodeIoHelp =
     "  in:  odom (nav_msgs/Odometry), scan (sensor_msgs/LaserScan), kiwi_controller/limits,\n"
-    "       move_base_simple/goal (replaces the goal sequence)\n"
-    "  out: cmd_vel (geometry_msgs/Twist), ~status (String), ~goal (PoseStamped), ~path\n"
-    "  Parameters: ~control_rate, ~goal_file or ~goals, ~goal_tolerance, ~start, ~scan_max_age,\n"
-    "  ~limits_max_age, ~laser_mount (docs/planners.md \"Common node interface\"), and\n";
+    "       map (nav_msgs/OccupancyGrid, latched: the global planner's map), move_base_simple/goal\n"
+    "       (replaces the goal sequence), navigate_to (action kiwi_controller/NavigateTo)\n"
+    "  out: cmd_vel (geometry_msgs/Twist), ~status (String), ~goal (PoseStamped), ~path (local),\n"
+    "       ~global_path (nav_msgs/Path in map), ~obstacle_memory (visualization_msgs/Marker)\n"
+    "  Parameters: ~control_rate, ~goal_file or ~goals, ~goal_tolerance, ~goal_timeout_s, ~start,\n"
+    "  ~scan_max_age, ~limits_max_age, ~laser_mount, ~use_map, ~global/*, ~route/*, ~memory/*\n"
+    "  (docs/planners.md \"Common node interface\"), and\n";
 
-/// Inputs, goals and outputs shared by kiwi_dwa_planner and kiwi_nd_navigator.
+/// Inputs, goals, navigation and outputs shared by kiwi_dwa_planner and kiwi_nd_navigator.
 ///  subscribes: odom (nav_msgs/Odometry: pose and the measured body twist), scan,
-///              kiwi_controller/limits, move_base_simple/goal (replaces the sequence)
+///              kiwi_controller/limits, map (latched grid: a global path to each goal),
+///              move_base_simple/goal (replaces the sequence)
+///  action:     navigate_to (kiwi_controller/NavigateTo): one goal with feedback and a
+///              result; a new goal preempts, a cancel stops the robot (braking in φ_a)
 ///  publishes:  cmd_vel (geometry_msgs/Twist: linear.x, linear.y, angular.z) every control
-///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path
+///              period, ~status (std_msgs/String), ~goal (PoseStamped, latched), ~path,
+///              ~global_path (latched), ~obstacle_memory (Marker, 2 Hz)
 ///  params:     ~control_rate_hz (10), ~scan_max_age_s (0.5), ~limits_max_age_s (0.5),
 ///              ~goals (list of [x, y, yaw_deg]) or ~goal_file (YAML), ~goal_tolerance_m (0.15),
-///              ~laser_mount ([x, y, yaw_deg] of the scan frame in base_link, default 0),
-///              ~start ([x, y, yaw_deg], the robot's start in `map`, default the goal file's
-///              `start:`, else 0): odom's origin in map. Goals (file, ~goals and a
-///              move_base_simple/goal stamped in `map`) are in map and converted to odom.
+///              ~goal_timeout_s (0 = none), ~laser_mount ([x, y, yaw_deg] of the scan frame in
+///              base_link, default 0), ~start ([x, y, yaw_deg], the robot's start in `map`,
+///              default the goal file's `start:`, else 0): odom's origin in map; ~use_map
+///              (true), ~global/{robot_radius_m, inflation_radius_m, cost_weight,
+///              unknown_is_lethal}, ~route/{lookahead_m, blocked_check_period_s,
+///              give_up_after_s}, ~memory/{enabled, persistence_s, max_points}.
+///              Goals (file, ~goals and a move_base_simple/goal stamped in `map`) are in map
+///              and converted to odom.
 /// Without fresh odometry, scan and limits it commands zero and says why on ~status.
 class PlannerNodeIo {
  public:
@@ -70,10 +93,14 @@ class PlannerNodeIo {
     planners::Pose2 pose;
     Twist twist;
     const planners::PlannerLimits* limits;
-    const std::vector<Eigen::Vector2d>* points;  ///< base_link
+    const std::vector<Eigen::Vector2d>* points;  ///< base_link: obstacle memory and scan
     double scan_stamp_s;
-    planners::Pose2 goal;
+    planners::Pose2 goal;                        ///< the carrot on the global path, or the goal
     bool new_goal;
+    bool final_goal;                             ///< `goal` is the goal itself
+    double stop_distance_m;                      ///< along the path to the goal [m]
+    const std::vector<Eigen::Vector2d>* path;    ///< global path in odom (empty without a map)
+    bool path_changed;                           ///< new goal or replan this period
   };
   struct Outputs {
     Twist command = Twist::Zero();
@@ -88,37 +115,61 @@ class PlannerNodeIo {
   PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name);
   /// Error line, or empty: refuses the renamed parameters — the common ones and the planner's
   /// own `renamed` under ~`planner_ns`/ — then reads the params (goals, rates, ages).
-  std::string configure(const std::string& planner_ns = "", const RenamedParams& renamed = {});
+  /// `robot_radius_m`: the planner's footprint, the global planner's default.
+  std::string configure(const std::string& planner_ns = "", const RenamedParams& renamed = {},
+                        double robot_radius_m = 0.35);
   void run(const Planner& planner, const Halt& halt);
   double goalTolerance() const { return goal_tolerance_m_; }
   double controlPeriod() const { return 1.0 / control_rate_hz_; }
 
  private:
+  using ActionServer = actionlib::SimpleActionServer<kiwi_controller::NavigateToAction>;
   void publishStatus(const std::string& s);
   void publishGoal();
+  void publishGlobalPath();
+  void publishMemory(const ros::Time& now);
+  void onMap(const nav_msgs::OccupancyGrid& msg);
+  void onActionGoal();
+  void onActionPreempt();
+  /// Ends the current goal: the sequence moves on; an action goal gets its result.
+  void endGoal(std::uint8_t outcome, const std::string& reason, const ros::Time& now);
+  void setGoals(const std::vector<planners::Pose2>& goals_odom);
+  bool goalFromPose(const geometry_msgs::PoseStamped& pose, planners::Pose2& goal_odom, std::string& why) const;
 
   ros::NodeHandle& nh_;
   ros::NodeHandle& pnh_;
   std::string name_;
   double control_rate_hz_ = 10.0, scan_max_age_s_ = 0.5, limits_max_age_s_ = 0.5, goal_tolerance_m_ = 0.15;
+  double goal_timeout_s_ = 0.0;
   double mount_x_ = 0.0, mount_y_ = 0.0, mount_yaw_ = 0.0;
+  bool use_map_ = true;
   planners::Pose2 map_to_odom_ = planners::Pose2::Zero();  ///< odom's origin in map
   planners::Pose2 mapToOdom(const planners::Pose2& in_map) const;
   std::vector<planners::Pose2> goals_;
   std::size_t goal_index_ = 0;
   bool goal_changed_ = true;
+  bool goal_started_ = false;           ///< the navigation session has this goal
+  ros::Time goal_start_time_;
+  double goal_start_distance_m_ = 0.0;
   nav_msgs::Odometry odom_;
   bool have_odom_ = false;
-  ros::Time odom_rx_, scan_rx_, limits_rx_;
+  ros::Time odom_rx_, scan_rx_, limits_rx_, last_memory_pub_;
   sensor_msgs::LaserScan scan_;
-  bool have_scan_ = false;
+  bool have_scan_ = false, scan_fresh_ = false;
   planners::PlannerLimits limits_;
   bool have_limits_ = false;
   std::string limits_error_;
-  std::vector<Eigen::Vector2d> points_;
-  ros::Publisher cmd_pub_, status_pub_, goal_pub_, path_pub_;
-  ros::Subscriber odom_sub_, scan_sub_, limits_sub_, goal_sub_;
+  std::unique_ptr<planners::NavigationSession> nav_;
+  std::vector<float> ranges_;
+  ros::Publisher cmd_pub_, status_pub_, goal_pub_, path_pub_, global_path_pub_, memory_pub_;
+  ros::Subscriber odom_sub_, scan_sub_, limits_sub_, goal_sub_, map_sub_;
+  std::unique_ptr<ActionServer> action_;
+  bool action_goal_ = false;            ///< the current goal came from the action
   std::string last_status_;
+  double distance_m_ = 0.0;             ///< odometry path length, for the action's result
+  planners::Pose2 last_pose_ = planners::Pose2::Zero();
+  bool have_last_pose_ = false;
+  std::size_t goals_given_up_ = 0;      ///< goals of the current sequence ended without reaching them
 };
 
 }  // namespace kiwi_controller

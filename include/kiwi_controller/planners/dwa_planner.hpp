@@ -53,6 +53,12 @@ struct DwaInput {
   Eigen::Vector2d goal_xy{0.0, 0.0};      ///< odom [m]
   const PlannerLimits* limits = nullptr;  ///< φ_v and φ_a at the measured twist
   const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;  ///< scan points, base_link
+  /// Following a path: goal_xy is a waypoint (the carrot), the robot stops only at the end.
+  /// false = goal_xy is never "reached" and the approach speed is capped by stop_distance_m.
+  bool final_goal = true;
+  /// Distance left to the stop [m] (along the path) for the approach-speed cap; < 0 = the
+  /// straight distance to goal_xy.
+  double stop_distance_m = -1.0;
 };
 
 struct DwaSample {

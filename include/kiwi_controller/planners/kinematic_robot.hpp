@@ -23,8 +23,14 @@ struct PlannerStepInput {
   const PlannerLimits* limits = nullptr;
   const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;
   double obstacles_stamp_s = 0.0;
-  Pose2 goal = Pose2::Zero();
+  Pose2 goal = Pose2::Zero();         ///< where to drive now: the goal, or a carrot on the path
   bool new_goal = false;              ///< first period of this goal
+  /// With a global path: `goal` is a waypoint unless final_goal, the stop is
+  /// stop_distance_m ahead along the path, and `path` holds the path (odom) to the goal.
+  bool final_goal = true;
+  double stop_distance_m = -1.0;      ///< < 0: the straight distance to `goal`
+  const std::vector<Eigen::Vector2d>* path = nullptr;
+  bool path_changed = false;          ///< a new path this period (new goal or replan)
 };
 
 struct PlannerStepOutput {
@@ -39,12 +45,17 @@ class DwaPlanner;
 /// `dwa` as a PlannerStep (it must outlive the step).
 PlannerStep dwaPlannerStep(DwaPlanner& dwa);
 
+class NavigationSession;
+
 struct EpisodeConfig {
   double control_period_s = 0.1;
   double goal_timeout_s = 40.0;      ///< per goal
   double robot_radius_m = 0.40;
   double true_friction = 0.26;       ///< μ of the floor (not the planner's safe fraction)
   double safe_friction = 0.26 * 0.58;///< the μ the limits use: time outside is reported too
+  /// Global path, obstacle memory and replanning around the planner (null: the planner
+  /// drives straight at each goal on the latest scan). Episodes run in its odom = map.
+  NavigationSession* navigation = nullptr;
 };
 
 struct EpisodeResult {
@@ -64,6 +75,10 @@ struct EpisodeResult {
   std::vector<std::vector<Pose2>> goal_paths;
   Pose2 first_collision_pose = Pose2::Zero();  ///< where the first collision began
   Twist first_collision_twist = Twist::Zero();
+  int goals_without_path = 0;        ///< goals the global planner found no path to (skipped)
+  int replans = 0;
+  /// Largest distance between the planner's pose (odometry) and the true pose at a goal [m].
+  double max_goal_pose_error_m = 0.0;
   std::string failure;               ///< empty when every goal was reached
 };
 

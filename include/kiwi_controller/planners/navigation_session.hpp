@@ -1,0 +1,89 @@
+// What the planner nodes and the benchmark both do around a local planner (ROS-free): the
+// scans go into the obstacle memory (so a laser's blind sector stays covered), each goal
+// gets a route on the map (global path, carrot, replans), and each period the local
+// planner gets its inputs — the carrot, the distance left to the stop, the obstacles
+// (memory and live scan) in base_link.
+//
+// Frames: the robot's pose, the goals and the memory are in odom; the map and the global
+// path in map; odom's origin in map is given (the world simulator's map → odom).
+#pragma once
+
+#include "kiwi_controller/planners/global_planner.hpp"
+#include "kiwi_controller/planners/obstacle_memory.hpp"
+#include "kiwi_controller/planners/planner_limits.hpp"
+#include "kiwi_controller/planners/route.hpp"
+#include "kiwi_controller/world/world.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+namespace planners {
+
+struct NavigationParams {
+  GlobalPlannerParams global;
+  RouteParams route;
+  ObstacleMemoryParams memory;
+  bool use_memory = true;          ///< false: the latest scan alone
+  double obstacle_range_m = 6.0;   ///< obstacles farther from the robot are not passed on [m]
+};
+
+std::string validate(const NavigationParams& params);
+
+struct NavigationStep {
+  Pose2 local_goal = Pose2::Zero();  ///< odom: the carrot, or the goal itself
+  bool final = true;                 ///< local_goal is the goal
+  double remaining_m = 0.0;          ///< to the goal along the path [m]
+  bool replanned = false;
+  bool failed = false;               ///< the goal cannot be reached: reason says why
+  std::string reason;
+  const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;  ///< memory ∪ scan, base_link
+};
+
+class NavigationSession {
+ public:
+  explicit NavigationSession(const NavigationParams& params);
+
+  /// A map to plan on (empty map: drive straight at goals). Error line, or empty.
+  std::string setMap(const world::OccupancyGrid& map);
+  bool hasMap() const { return planner_.hasMap(); }
+  /// odom's origin in map (x, y, yaw).
+  void setOdomInMap(const Pose2& odom_in_map) { odom_in_map_ = odom_in_map; }
+
+  /// A scan taken with the robot at `robot_odom`; `laser` gives its beams and mount.
+  void addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
+               const std::vector<float>& ranges);
+
+  /// A new goal (odom). False with a one-line reason when there is a map and no path.
+  bool startGoal(double now_s, const Pose2& robot_odom, const Pose2& goal_odom, std::string& reason);
+  /// This period's inputs for the local planner.
+  void update(double now_s, const Pose2& robot_odom, NavigationStep& out);
+  void clearGoal();
+
+  /// The global path in odom (empty without a map or a goal), for ND's waypoints and ~path.
+  const std::vector<Eigen::Vector2d>& pathOdom() const { return path_odom_; }
+  const GlobalPath& pathMap() const { return route_.path(); }
+  const ObstacleMemory& memory() const { return memory_; }
+  int replans() const { return route_.replans(); }
+  const Pose2& odomInMap() const { return odom_in_map_; }
+
+  Eigen::Vector2d toMap(const Eigen::Vector2d& p_odom) const;
+  Eigen::Vector2d toOdom(const Eigen::Vector2d& p_map) const;
+
+ private:
+  void refreshPathOdom();
+
+  NavigationParams params_;
+  GlobalPlanner planner_;
+  Route route_;
+  ObstacleMemory memory_;
+  Pose2 odom_in_map_ = Pose2::Zero();
+  Pose2 goal_odom_ = Pose2::Zero();
+  std::vector<Eigen::Vector2d> scan_base_, obstacles_base_, obstacles_map_, path_odom_;
+  double scan_stamp_s_ = -1e9;
+};
+
+}  // namespace planners
+}  // namespace kiwi_controller
