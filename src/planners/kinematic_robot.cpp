@@ -87,6 +87,7 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       in.limits = &limits;
       in.obstacles_stamp_s = t;
       in.goal = goals[g];
+      in.target = goals[g];
       in.new_goal = first;
       if (nav) {
         nav->addScan(t, pose, laser.params(), ranges);

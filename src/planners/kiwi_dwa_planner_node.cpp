@@ -5,7 +5,6 @@
 // samples_w, robot_radius_m, safety_margin_m, clearance_cap_m, weight_progress,
 // weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
-#include "kiwi_controller/common/cli_help.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -14,26 +13,21 @@ using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
 int main(int argc, char** argv) {
-  const std::string usage = std::string(
-      "usage: kiwi_dwa_planner [ROS remappings]\n"
+  PlannerNodeStart start = startPlannerNode(argc, argv, PlannerNodeSpec{
+      "kiwi_dwa_planner",
       "  The dynamic window approach inside the limits the controller publishes (velocity space,\n"
-      "  acceleration space at the measured twist), driving a goal sequence.\n") +
-      kPlannerNodeIoHelp + "  ~dwa/* (horizon, samples_vx, robot_radius, ...): docs/planners.md \"DWA\".\n";
-  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) return 0;  // before ros::init: no master needed
-  ros::init(argc, argv, "kiwi_dwa_planner");
-  ros::NodeHandle nh, pnh("~");
-  PlannerNodeIo io(nh, pnh, "kiwi_dwa_planner");
-  std::string error = io.configure("dwa", {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"},
-                                          {"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
-                                          {"clearance_cap", "clearance_cap_m"}});
-  if (!error.empty()) {
-    ROS_FATAL("kiwi_dwa_planner: %s", error.c_str());
-    return 1;
-  }
+      "  acceleration space at the measured twist), driving a goal sequence along global paths.\n",
+      "  ~dwa/* (horizon, samples_vx, robot_radius, ...): docs/planners.md \"DWA\".\n",
+      "dwa",
+      {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
+       {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}},
+      DwaParams().robot_radius_m});
+  if (start.exit_code >= 0) return start.exit_code;
+  PlannerNodeIo& io = *start.io;
   DwaParams p;
   p.control_period_s = io.controlPeriod();
   p.goal_tolerance_m = io.goalTolerance();
-  ros::NodeHandle d(pnh, "dwa");
+  ros::NodeHandle d(*start.pnh, "dwa");
   d.param("horizon_s", p.horizon_s, p.horizon_s);
   d.param("sim_step_s", p.sim_step_s, p.sim_step_s);
   d.param("samples_vx", p.samples_vx, p.samples_vx);
@@ -48,7 +42,7 @@ int main(int argc, char** argv) {
   d.param("weight_overspeed", p.weight_overspeed, p.weight_overspeed);
   d.param("braking_fraction", p.braking_fraction, p.braking_fraction);
   d.param("braking_margin", p.braking_margin, p.braking_margin);
-  error = validate(p);
+  const std::string error = validate(p);
   if (!error.empty()) {
     ROS_FATAL("kiwi_dwa_planner: ~%s", error.c_str());
     return 1;
@@ -59,7 +53,10 @@ int main(int argc, char** argv) {
   io.run(
       [&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) {
         DwaResult r;
-        dwa.plan(DwaInput{in.pose, in.goal.head<2>(), in.limits, in.points}, r);
+        DwaInput input{in.pose, in.goal.head<2>(), in.limits, in.points};
+        input.final_goal = in.final_goal;
+        input.stop_distance_m = in.stop_distance_m;
+        dwa.plan(input, r);
         out.command = r.command;
         out.goal_reached = r.goal_reached;
         out.path = r.best_path;

@@ -7,7 +7,6 @@
 // mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
 #include "kiwi_controller/planners/nd_navigator.hpp"
-#include "kiwi_controller/common/cli_help.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -18,24 +17,20 @@ using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
 int main(int argc, char** argv) {
-  const std::string usage = std::string(
-      "usage: kiwi_nd_navigator [ROS remappings]\n"
+  PlannerNodeStart start = startPlannerNode(argc, argv, PlannerNodeSpec{
+      "kiwi_nd_navigator",
       "  MRPT's reactive navigation (Nearness Diagram over a holonomic PTG) with the PTG's limits\n"
-      "  updated every step from kiwi_controller/limits, driving a goal sequence.\n") +
-      kPlannerNodeIoHelp +
-      "  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md \"ND\".\n";
-  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) return 0;  // before ros::init: no master needed
-  ros::init(argc, argv, "kiwi_nd_navigator");
-  ros::NodeHandle nh, pnh("~");
-  PlannerNodeIo io(nh, pnh, "kiwi_nd_navigator");
-  std::string error = io.configure("nd", {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
-                                         {"ref_distance", "ref_distance_m"}, {"speed_cap", "speed_cap_mps"},
-                                         {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
-                                         {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}});
-  if (!error.empty()) {
-    ROS_FATAL("kiwi_nd_navigator: %s", error.c_str());
-    return 1;
-  }
+      "  updated every step from kiwi_controller/limits, driving a goal sequence along global paths.\n",
+      "  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md \"ND\".\n",
+      "nd",
+      {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"}, {"ref_distance", "ref_distance_m"},
+       {"speed_cap", "speed_cap_mps"}, {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
+       {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}},
+      NdParams().robot_radius_m});
+  if (start.exit_code >= 0) return start.exit_code;
+  PlannerNodeIo& io = *start.io;
+  ros::NodeHandle& pnh = *start.pnh;
+  std::string error;
   NdParams p;
   p.goal_tolerance_m = io.goalTolerance();
   p.control_period_s = io.controlPeriod();
@@ -83,7 +78,7 @@ int main(int argc, char** argv) {
         }
         nav->setLimits(*in.limits);
         if (in.new_goal) {
-          nav->navigate(in.goal);
+          nav->navigate(in.target);
           last_nav_s = -1e9;
         }
         if (now_s - last_nav_s >= nav_period_s - 1e-9) {

@@ -51,6 +51,7 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include <geometry_msgs/Twist.h>
@@ -93,6 +94,28 @@ world::LaserParams laserFromScan(const sensor_msgs::LaserScan& scan, double moun
   l.mount_xy_m = Eigen::Vector2d(mount_x, mount_y);
   l.mount_yaw_rad = mount_yaw;
   return l;
+}
+
+PlannerNodeStart startPlannerNode(int argc, char** argv, const PlannerNodeSpec& spec) {
+  PlannerNodeStart start;
+  const std::string usage = std::string("usage: ") + spec.name + " [ROS remappings]\n" + spec.summary +
+                            kPlannerNodeIoHelp + spec.own_params;
+  if (cli::printHelpIfAsked(argc, argv, usage.c_str())) {
+    start.exit_code = 0;
+    return start;
+  }
+  ros::init(argc, argv, spec.name);
+  start.nh = std::make_unique<ros::NodeHandle>();
+  start.pnh = std::make_unique<ros::NodeHandle>("~");
+  double radius = spec.robot_radius_m;
+  start.pnh->param(std::string(spec.params_ns) + "/robot_radius_m", radius, radius);
+  start.io = std::make_unique<PlannerNodeIo>(*start.nh, *start.pnh, spec.name);
+  const std::string error = start.io->configure(spec.params_ns, spec.renamed, radius);
+  if (!error.empty()) {
+    ROS_FATAL("%s: %s", spec.name, error.c_str());
+    start.exit_code = 1;
+  }
+  return start;
 }
 
 PlannerNodeIo::PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name)
@@ -469,6 +492,7 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
     in.points = step.obstacles_base;
     in.scan_stamp_s = scan_.header.stamp.toSec();
     in.goal = step.local_goal;
+    in.target = goals_[goal_index_];
     in.new_goal = goal_changed_;
     in.final_goal = step.final;
     in.stop_distance_m = step.remaining_m;

@@ -96,6 +96,7 @@ class PlannerNodeIo {
     const std::vector<Eigen::Vector2d>* points;  ///< base_link: obstacle memory and scan
     double scan_stamp_s;
     planners::Pose2 goal;                        ///< the carrot on the global path, or the goal
+    planners::Pose2 target;                      ///< the goal itself (odom)
     bool new_goal;
     bool final_goal;                             ///< `goal` is the goal itself
     double stop_distance_m;                      ///< along the path to the goal [m]
@@ -171,5 +172,24 @@ class PlannerNodeIo {
   bool have_last_pose_ = false;
   std::size_t goals_given_up_ = 0;      ///< goals of the current sequence ended without reaching them
 };
+
+/// What a planner node says about itself; startPlannerNode does the rest of the start.
+struct PlannerNodeSpec {
+  const char* name;           ///< executable and node name
+  const char* summary;        ///< the usage's description lines (each ending in \n)
+  const char* own_params;     ///< its own parameter line(s) for --help (ending in \n)
+  const char* params_ns;      ///< its parameters' namespace under ~
+  RenamedParams renamed;      ///< its parameters renamed with units (refused by old name)
+  double robot_radius_m;      ///< its footprint default (also the global planner's)
+};
+
+/// --help (before ros::init: no master needed), ros::init, the node handles and the common
+/// parameters. `exit_code` ≥ 0: main returns it (help printed, or a parameter refused).
+struct PlannerNodeStart {
+  int exit_code = -1;
+  std::unique_ptr<ros::NodeHandle> nh, pnh;
+  std::unique_ptr<PlannerNodeIo> io;
+};
+PlannerNodeStart startPlannerNode(int argc, char** argv, const PlannerNodeSpec& spec);
 
 }  // namespace kiwi_controller

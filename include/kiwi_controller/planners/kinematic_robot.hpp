@@ -24,6 +24,7 @@ struct PlannerStepInput {
   const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;
   double obstacles_stamp_s = 0.0;
   Pose2 goal = Pose2::Zero();         ///< where to drive now: the goal, or a carrot on the path
+  Pose2 target = Pose2::Zero();       ///< the goal itself
   bool new_goal = false;              ///< first period of this goal
   /// With a global path: `goal` is a waypoint unless final_goal, the stop is
   /// stop_distance_m ahead along the path, and `path` holds the path (odom) to the goal.
