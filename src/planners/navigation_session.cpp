@@ -34,21 +34,12 @@ Eigen::Vector2d NavigationSession::toOdom(const Eigen::Vector2d& p) const {
   return Eigen::Vector2d(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
 }
 
-void NavigationSession::addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
-                                const std::vector<float>& ranges) {
+std::string NavigationSession::addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
+                                       const std::vector<float>& ranges) {
   scan_stamp_s_ = stamp_s;
   world::scanToPoints(laser, ranges, scan_base_);
-  if (!params_.use_memory) return;
-  // The laser's pose in odom: its mount in base_link composed with the robot's pose.
-  const double c = std::cos(robot_odom.z()), s = std::sin(robot_odom.z());
-  const Eigen::Vector2d m = laser.mount_xy_m;
-  const Pose2 laser_odom(robot_odom.x() + c * m.x() - s * m.y(), robot_odom.y() + s * m.x() + c * m.y(),
-                         robot_odom.z() + laser.mount_yaw_rad);
-  world::LaserParams at_origin = laser;  // the memory takes the laser's own pose
-  at_origin.mount_xy_m.setZero();
-  at_origin.mount_yaw_rad = 0.0;
-  memory_.addScan(stamp_s, laser_odom, at_origin, ranges);
-  memory_.expire(stamp_s);
+  if (!params_.use_memory) return {};
+  return memory_.addScan(stamp_s, robot_odom, laser, ranges);  // expires too
 }
 
 void NavigationSession::refreshPathOdom() {

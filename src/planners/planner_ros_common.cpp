@@ -396,12 +396,12 @@ void PlannerNodeIo::publishMemory(const ros::Time& now) {
   m.color.r = 1.0f;
   m.color.g = 0.5f;
   m.color.a = 0.8f;
-  nav_->memory().forEachPoint([&](const Eigen::Vector2d& p) {
+  for (const planners::ObstacleMemory::Point& p : nav_->memory().points()) {
     geometry_msgs::Point q;
-    q.x = p.x();
-    q.y = p.y();
+    q.x = p.odom.x();
+    q.y = p.odom.y();
     m.points.push_back(q);
-  });
+  }
   memory_pub_.publish(m);
 }
 
@@ -440,7 +440,9 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
       if (have_scan_ && scan_fresh_) {
         // The scan's pose: odometry now (the scan is at most scan_max_age_s old).
         ranges_.assign(scan_.ranges.begin(), scan_.ranges.end());
-        nav_->addScan(scan_.header.stamp.toSec(), in.pose, laserFromScan(scan_, mount_x_, mount_y_, mount_yaw_), ranges_);
+        const std::string e = nav_->addScan(scan_.header.stamp.toSec(), in.pose,
+                                            laserFromScan(scan_, mount_x_, mount_y_, mount_yaw_), ranges_);
+        if (!e.empty()) ROS_ERROR_THROTTLE(5.0, "%s: scan refused by the obstacle memory: %s", name_.c_str(), e.c_str());
         scan_fresh_ = false;
       }
     }

@@ -52,8 +52,9 @@ class NavigationSession {
   /// odom's origin in map (x, y, yaw).
   void setOdomInMap(const Pose2& odom_in_map) { odom_in_map_ = odom_in_map; }
 
-  /// A scan taken with the robot at `robot_odom`; `laser` gives its beams and mount.
-  void addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
+  /// A scan taken with the robot at `robot_odom`; `laser` gives its beams and mount. Error
+  /// line (the memory refused the scan's geometry), or empty.
+  std::string addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
                const std::vector<float>& ranges);
 
   /// A new goal (odom). False with a one-line reason when there is a map and no path.
