@@ -22,3 +22,9 @@ target_compile_definitions(kiwi_renamed_params_test PRIVATE KIWI_SOURCE_DIR="${P
   KIWI_WORLD_SIM_BIN="$<TARGET_FILE:kiwi_world_sim>" KIWI_DWA_PLANNER_BIN="$<TARGET_FILE:kiwi_dwa_planner>"
   KIWI_ND_NAVIGATOR_BIN="$<TARGET_FILE:kiwi_nd_navigator>" KIWI_DEMO_SUMMARY_BIN="$<TARGET_FILE:kiwi_demo_summary>")
 add_dependencies(kiwi_renamed_params_test kiwi_world_sim kiwi_dwa_planner kiwi_nd_navigator kiwi_demo_summary)
+
+# The NavigateTo action (goal, feedback, result, refusals, cancel → stop) on the whole stack.
+add_rostest(navigate_to_action.test ARGS planner:=dwa port:=32111 DEPENDENCIES kiwi_dwa_planner kiwi_world_sim
+  kiwi_sim kiwi_controller_node)
+add_rostest(navigate_to_action.test ARGS planner:=nd port:=32112 DEPENDENCIES kiwi_nd_navigator kiwi_world_sim
+  kiwi_sim kiwi_controller_node)
