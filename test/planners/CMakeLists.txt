@@ -28,3 +28,17 @@ add_rostest(navigate_to_action.test ARGS planner:=dwa port:=32111 DEPENDENCIES k
   kiwi_sim kiwi_controller_node)
 add_rostest(navigate_to_action.test ARGS planner:=nd port:=32112 DEPENDENCIES kiwi_nd_navigator kiwi_world_sim
   kiwi_sim kiwi_controller_node)
+
+# Each planner through a doorway (global path) and to a goal behind a 270° laser's blind sector
+# (global path + obstacle memory), on the real stack.
+foreach(_planner dwa nd)
+  if(_planner STREQUAL "dwa")
+    set(_node kiwi_dwa_planner)
+  else()
+    set(_node kiwi_nd_navigator)
+  endif()
+  foreach(_scenario doorway blind_sector)
+    add_rostest(planner_${_planner}_${_scenario}.test DEPENDENCIES kiwi_planner_stack_test ${_node}
+      kiwi_world_sim kiwi_sim kiwi_controller_node)
+  endforeach()
+endforeach()
