@@ -1,11 +1,14 @@
 # Local planners fed by the live limits: a DWA (ROS-free core) and MRPT 2.5's
-# Nearness-Diagram navigator; their nodes, the demo's summary node and kiwi_planner_bench.
+# Nearness-Diagram navigator; the global planner (A* on a map) and the obstacle memory;
+# their nodes, the demo's summary node and kiwi_planner_bench.
 find_package(mrpt-nav REQUIRED)
 
 add_library(kiwi_planners
   planner_limits.cpp
   dwa_planner.cpp
   kinematic_robot.cpp
+  global_planner.cpp
+  obstacle_memory.cpp
 )
 target_link_libraries(kiwi_planners PUBLIC kiwi_core kiwi_world)
 

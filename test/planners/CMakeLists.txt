@@ -4,6 +4,12 @@ target_link_libraries(dwa_test kiwi_planners kiwi_robot_yaml GTest::gtest_main)
 catkin_add_gtest(nd_test test_nd.cpp)
 target_link_libraries(nd_test kiwi_nd_core kiwi_robot_yaml GTest::gtest_main)
 
+catkin_add_gtest(global_planner_test test_global_planner.cpp)
+target_link_libraries(global_planner_test kiwi_planners GTest::gtest_main)
+
+catkin_add_gtest(obstacle_memory_test test_obstacle_memory.cpp)
+target_link_libraries(obstacle_memory_test kiwi_planners GTest::gtest_main)
+
 # Each planner on the real stack (simulator + controller node).
 add_executable(kiwi_planner_stack_test EXCLUDE_FROM_ALL test_planner_stack.cpp)
 target_include_directories(kiwi_planner_stack_test PRIVATE ${catkin_INCLUDE_DIRS} ${GTEST_INCLUDE_DIRS})
