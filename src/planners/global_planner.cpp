@@ -410,7 +410,7 @@ bool GlobalPlanner::plan(const Eigen::Vector2d& start_map, const Eigen::Vector2d
   const std::vector<Eigen::Vector2d>* extra = extra_grid_.empty() ? nullptr : &extra_grid_;
 
   const Eigen::Vector2d sg = map_.toGrid(start_map), gg = map_.toGrid(goal_map);
-  std::ostringstream why;
+  std::ostringstream why;  // written only on failure
   why.precision(3);
 
   // Goal.

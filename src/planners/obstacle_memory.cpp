@@ -112,6 +112,8 @@ std::string ObstacleMemory::addScan(double stamp_s, const Pose2& pose, const wor
   dead_.assign(points_.size(), 0);
   bool any_dead = false;
   const double foot2 = params_.footprint_clear_radius_m * params_.footprint_clear_radius_m;
+  const double max_free = laser.range_max_m - params_.clear_range_margin_m;
+  const double max_free2 = max_free > 0.0 ? max_free * max_free : 0.0;
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const Eigen::Vector2d& p = points_[i].odom;
     if (foot2 > 0.0 && (p - robot_xy).squaredNorm() < foot2) {
@@ -119,7 +121,9 @@ std::string ObstacleMemory::addScan(double stamp_s, const Pose2& pose, const wor
       continue;
     }
     const Eigen::Vector2d d = p - origin;
-    const double rho = d.norm();
+    const double rho2 = d.squaredNorm();
+    if (rho2 >= max_free2) continue;  // beyond what any beam can clear
+    const double rho = std::sqrt(rho2);
     if (rho <= laser.range_min_m) continue;  // too close to be seen
     double u = std::fmod(std::atan2(d.y(), d.x()) - heading - laser.angle_min_rad, kTwoPi);
     if (u < 0.0) u += kTwoPi;

@@ -6,12 +6,31 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <queue>
 #include <random>
+
+// Counts heap allocations, to check the steady state allocates nothing.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+// GCC cannot see that this operator new is malloc: the pairing is right.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
@@ -528,4 +547,37 @@ TEST(GlobalPlanner, BenchmarkOffice20x14m) {
   }
   std::printf("[ benchmark 400x280 ] setMap %.1f ms; %d plans: mean %.2f ms, max %.2f ms, mean %.0f cells expanded\n",
               set_ms, found, total_ms / 20.0, max_ms, total_expanded / 20.0);
+  // Worst case: the goal's room sealed by observed points, so A* exhausts every reachable cell.
+  std::vector<Eigen::Vector2d> seal;
+  for (double x = 17.0; x <= 18.0 + 1e-9; x += 0.05) seal.emplace_back(x, 6.07);
+  const auto a = std::chrono::steady_clock::now();
+  EXPECT_FALSE(planner.plan(Eigen::Vector2d(1.0, 7.0), Eigen::Vector2d(17.5, 3.0), path, &reason, &seal));
+  const double fail_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+  EXPECT_NE(reason.find("no path"), std::string::npos) << reason;
+  std::printf("[ benchmark 400x280 ] unreachable goal: %.2f ms, %d cells expanded\n", fail_ms, path.expanded_cells);
+}
+
+TEST(GlobalPlanner, SteadyStatePlansDoNotAllocate) {
+  const OccupancyGrid g = doorRoom({{1.0, 2.0}, {4.0, 5.0}});
+  GlobalPlanner planner;
+  ASSERT_EQ(planner.setMap(g), "");
+  std::vector<Eigen::Vector2d> door_blocked;
+  for (double y = 1.0; y <= 2.0 + 1e-9; y += 0.05) door_blocked.emplace_back(4.95, y);
+  GlobalPath path;
+  std::string reason;
+  const Eigen::Vector2d start(2.0, 1.5), goal(8.0, 1.5);
+  for (int warm = 0; warm < 2; ++warm) {  // buffers grow to the largest call once
+    ASSERT_TRUE(planner.plan(start, goal, path, &reason, &door_blocked)) << reason;
+    ASSERT_TRUE(planner.plan(start, goal, path, &reason)) << reason;
+  }
+  PathFollower follower;
+  follower.setPath(path);
+  const long before = g_allocations.load();
+  ASSERT_TRUE(planner.plan(start, goal, path, &reason, &door_blocked));
+  ASSERT_TRUE(planner.plan(start, goal, path, &reason));
+  follower.setPath(path);
+  const Carrot c = follower.update(Eigen::Vector2d(3.0, 1.4));
+  const bool blocked = GlobalPlanner::blocked(path, c.segment, door_blocked, 0.35, &c.projection);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(blocked);
 }

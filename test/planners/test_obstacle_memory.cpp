@@ -6,8 +6,29 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
+#include <new>
+
+// Counts heap allocations, to check the steady state allocates nothing.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+// GCC cannot see that this operator new is malloc: the pairing is right.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
@@ -242,4 +263,30 @@ TEST(ObstacleMemory, TurningInAWorldKeepsOnlySurfacePointsAndCoversTheBlindSecto
   EXPECT_GT(countNear(m, {2.0, 0.0}, 0.3), 5u);
   EXPECT_GT(countNear(m, {-2.0, 1.0}, 0.45), 5u);
   std::printf("[ memory ] %zu points after a full turn, %d in the blind sector\n", m.size(), blind);
+}
+
+TEST(ObstacleMemory, BenchmarkFullMemory) {
+  // A full memory (max_points 20000) and a 541-beam scan that hits on every beam.
+  const world::LaserParams l = laser270();
+  ObstacleMemory m;
+  std::vector<float> ranges(l.beam_count, 3.0f);
+  double stamp = 0.0;
+  for (int k = 0; m.size() < 20000 && k < 200; ++k)
+    ASSERT_EQ(m.addScan(stamp += 0.01, Pose2(20.0 * k, 0.0, 0.7 * k), l, ranges), "");  // out of each other's range
+  ASSERT_EQ(m.size(), 20000u);
+  std::vector<Eigen::Vector2d> base;
+  base.reserve(20000);
+  const long allocations_before = g_allocations.load();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int scans = 50;
+  // Turning on the spot at the first place: beams pass through the remembered ring there.
+  for (int k = 0; k < scans; ++k) ASSERT_EQ(m.addScan(stamp += 0.01, Pose2(0.01 * k, 0.0, 0.1 * k), l, ranges), "");
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / scans;
+  EXPECT_EQ(m.size(), 20000u);
+  const auto t1 = std::chrono::steady_clock::now();
+  m.pointsInBase(Pose2(0.0, 0.0, 0.0), 4.0, base);
+  const double query_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  EXPECT_EQ(g_allocations.load() - allocations_before, 0);  // the steady state allocates nothing
+  std::printf("[ memory benchmark ] 20000 points: addScan %.3f ms, pointsInBase %.3f ms (%zu within 4 m)\n", ms,
+              query_ms, base.size());
 }
