@@ -151,7 +151,7 @@ std::string GlobalPlanner::setMap(const world::OccupancyGrid& map) {
   const std::size_t n = static_cast<std::size_t>(w) * h;
   res_ = map.resolution_m;
   const double r = params_.robot_radius_m;
-  lethal_m_ = std::sqrt(r * r + 2.0 * res_ * res_);
+  lethal_m_ = std::sqrt(r * r + 2.0 * res_ * res_) + 1e-6;  // + 1 µm: clearances are stored as float
   query_range_m_ = std::max(params_.inflation_radius_m, r + params_.shortcut_margin_m) + 2.0 * res_;
 
   obstacle_.assign(n, 0);

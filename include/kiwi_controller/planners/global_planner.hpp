@@ -17,7 +17,7 @@
 // temporary obstacles (laser / obstacle memory) stamped into a scratch copy for replanning.
 //
 // Clearance guarantee: a cell is traversable iff the clearance of its centre (distance to the
-// nearest obstacle square) is ≥ lethalClearance() = √(r² + 2·res²). Between two adjacent
+// nearest obstacle square) is ≥ lethalClearance() = √(r² + 2·res²) (+1 µm). Between two adjacent
 // centres (≤ res·√2 apart) that keeps every point ≥ r from every obstacle (for a convex
 // obstacle the clearance inside a segment of length L with end clearances ≥ m is ≥ √(m² − L²)).
 // Shortcuts are accepted only under a conservative (Lipschitz) bound, so the whole path, start
@@ -104,7 +104,7 @@ class GlobalPlanner {
   double queryRange() const { return query_range_m_; }
   /// Exact clearance of a cell centre (static map) [m], capped at 1e6.
   double cellClearance(int cx, int cy) const { return clear_[static_cast<std::size_t>(cy) * width_ + cx]; }
-  /// √(r² + 2·res²): the centre clearance a traversable cell needs [m].
+  /// √(r² + 2·res²) + 1 µm: the centre clearance a traversable cell needs [m].
   double lethalClearance() const { return lethal_m_; }
   bool traversable(int cx, int cy) const { return cellClearance(cx, cy) >= lethal_m_; }
   /// Inflation cost in [0, 1] of a clearance (1 at the robot radius, 0 from inflation_radius_m).
