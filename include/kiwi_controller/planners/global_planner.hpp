@@ -20,8 +20,8 @@
 // nearest obstacle square) is ≥ lethalClearance() = √(r² + 2·res²) (+1 µm). Between two adjacent
 // centres (≤ res·√2 apart) that keeps every point ≥ r from every obstacle (for a convex
 // obstacle the clearance inside a segment of length L with end clearances ≥ m is ≥ √(m² − L²)).
-// Shortcuts are accepted only under a conservative (Lipschitz) bound, so the whole path, start
-// to goal, stays ≥ robot_radius_m from the map's obstacles and the extra points — except the
+// Shortcuts and the start/goal connections are accepted only under a conservative (Lipschitz)
+// bound or an exact segment-to-square distance, so the whole path, start to goal, stays ≥ robot_radius_m from the map's obstacles and the extra points — except the
 // escape segment of a start that already was within the robot radius.
 //
 // Frames: inputs and outputs in the map frame (the grid's frame, origin may be rotated).
