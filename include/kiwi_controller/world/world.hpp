@@ -1,12 +1,16 @@
-// A 2D world of obstacles (circles, segments, polylines, boxes) with exact ray casting,
-// clearance and footprint collision, and a simulated laser. ROS-free (Eigen only).
+// A 2D world of obstacles (circles, segments, polylines, boxes, and optionally an occupancy
+// grid) with exact ray casting, clearance and footprint collision, and a simulated laser.
+// ROS-free (Eigen only).
 //
 // Frames: every obstacle is given in `odom` (the simulator's world frame) [m]; a pose is
-// (x [m], y [m], θ [rad]) of base_link in odom.
+// (x [m], y [m], θ [rad]) of base_link in odom. (The ROS nodes call this frame `map`.)
 #pragma once
+
+#include "kiwi_controller/world/occupancy_grid.hpp"
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -41,6 +45,8 @@ struct ShapeDescription {
   double thickness_m = 0.0;             ///< segment/polyline: 0 = an ideal line
 };
 
+struct GridLayer;  // world.cpp: the grid and its column distance tables
+
 class World {
  public:
   void addCircle(const Eigen::Vector2d& center, double radius_m, const std::string& name = "");
@@ -57,14 +63,31 @@ class World {
   void addBox(const Eigen::Vector2d& center, const Eigen::Vector2d& size_m, double yaw_rad,
               const std::string& name = "");
 
+  /// An occupancy grid as obstacles, in the same frame as the shapes (replaces an earlier
+  /// grid). Solid are the cells with a value < 0 (unknown) or ≥ `solid_from` (100 =
+  /// occupied; 1–99 appear only in scale-mode maps), and everything outside the grid: the
+  /// robot cannot leave the known map, and a beam that reaches the map's edge stops there.
+  /// Each cell is its full square. Precomputes per-column nearest-solid/free tables
+  /// (O(cells), 16 bytes per cell); the grid is shared, not copied, between copies of World.
+  void setGrid(const OccupancyGrid& grid, int solid_from = 50);
+  void clearGrid();
+  /// The grid given to setGrid, or nullptr.
+  const OccupancyGrid* grid() const;
+  /// Whether the grid cell (cx, cy) is solid (outside the grid: true). False without a grid.
+  bool gridCellSolid(int cx, int cy) const;
+
   /// Distance [m] from `origin` along the unit direction at `angle_rad` (odom) to the first
   /// obstacle surface, or +inf when nothing is hit within `max_range_m`. Exact (closed-form
-  /// ray–segment and ray–circle intersections). A ray starting inside a circle or a solid
-  /// polygon hits at 0.
+  /// ray–segment and ray–circle intersections; on the grid the cell-by-cell traversal of
+  /// Amanatides & Woo, exact to the cell boundary). A ray starting inside a circle, a solid
+  /// polygon or a solid cell (or outside the grid) hits at 0.
   double castRay(const Eigen::Vector2d& origin, double angle_rad, double max_range_m) const;
 
   /// Signed distance [m] from `point` to the nearest obstacle surface: negative inside a
-  /// circle or solid polygon. +inf for an empty world.
+  /// circle, solid polygon or solid cell. +inf for an empty world. On the grid it is exact:
+  /// the Euclidean distance to the nearest solid cell's square (or the grid's edge); inside
+  /// a solid cell or outside the grid, minus the distance to the nearest free cell's square
+  /// (−inf when no cell is free). Cost O(distance / resolution) on the grid.
   double clearance(const Eigen::Vector2d& point) const;
 
   /// The robot footprint (a circle of `radius_m` at `center`) touches or overlaps an obstacle.
@@ -76,10 +99,15 @@ class World {
   const std::vector<Segment>& segments() const { return segments_; }
   const std::vector<SolidPolygon>& solids() const { return solids_; }
   const std::vector<ShapeDescription>& shapes() const { return shapes_; }
-  bool empty() const { return circles_.empty() && segments_.empty() && solids_.empty(); }
+  bool empty() const { return circles_.empty() && segments_.empty() && solids_.empty() && !grid_; }
+
+  /// Axis-aligned box [m] around every shape (circles with their radius, thick walls with
+  /// their thickness) and the grid's area; false for an empty world.
+  bool bounds(Eigen::Vector2d& min_xy, Eigen::Vector2d& max_xy) const;
 
  private:
   void addStrip(const Eigen::Vector2d& from, const Eigen::Vector2d& to, double thickness_m);
+  std::shared_ptr<const GridLayer> grid_;
   std::vector<Circle> circles_;
   std::vector<Segment> segments_;      ///< free segments (incl. polyline pieces)
   std::vector<SolidPolygon> solids_;   ///< boxes
@@ -92,6 +120,15 @@ double raySegment(const Eigen::Vector2d& origin, const Eigen::Vector2d& directio
 double rayCircle(const Eigen::Vector2d& origin, const Eigen::Vector2d& direction, const Circle& c);
 /// Distance from a point to a segment.
 double pointSegmentDistance(const Eigen::Vector2d& p, const Segment& s);
+/// Distance between two segments (0 when they cross or touch).
+double segmentSegmentDistance(const Segment& a, const Segment& b);
+
+/// The shapes of `world` as a grid (yaw 0, cells of `resolution_m` [m], 0 free / 100
+/// occupied, no unknown cells): a cell is occupied when its square comes within `margin_m`
+/// [m] of an obstacle (margin 0: touches or overlaps it; exact square–shape distances). The
+/// grid covers world.bounds() plus the margin and one cell on each side; a world's grid
+/// layer is not rasterised again (only its shapes). An empty world gives an empty grid.
+void rasterize(const World& world, double resolution_m, double margin_m, OccupancyGrid& out);
 
 /// Laser scanner model. Beams at angle_min + i·(angle_max − angle_min)/(beam_count − 1)
 /// in the laser frame, which sits at `mount_xy_m`, `mount_yaw_rad` in base_link.
