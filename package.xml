@@ -35,6 +35,7 @@
   <depend>libconsole-bridge-dev</depend>   <!-- urdfdom's logger, read by the node -->
   <depend>mrpt</depend>                    <!-- libmrpt-dev; MRPT 2.5 nav (Debian: libmrpt-nav-dev) -->
   <depend>benchmark</depend>               <!-- libbenchmark-dev; kiwi_core_bench -->
+  <depend>libpng-dev</depend>              <!-- map_server maps' PNG images (src/world) -->
 
   <exec_depend>roslaunch</exec_depend>  <!-- launch/ -->
   <exec_depend>rviz</exec_depend>

@@ -30,6 +30,7 @@ KIWI_DEBIAN_PACKAGES=(
   clang libclang-rt-14-dev            # libFuzzer targets (scripts/fuzz.sh)
   catkin-lint                         # scripts/lint.sh (Debian 12's name for catkin_lint)
   libeigen3-dev libyaml-cpp-dev libgtest-dev libbenchmark-dev
+  libpng-dev                          # map_server maps' PNG images (src/world)
   gcc-arm-none-eabi libnewlib-arm-none-eabi
   qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)
 )

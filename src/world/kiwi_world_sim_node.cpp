@@ -1,21 +1,31 @@
 // kiwi_world_sim: the 2D world around the simulated robot. Subscribes sim/ground_truth
 // (the true pose), publishes `scan` (LaserScan, frame `laser`, stamped with the pose's
 // time), `sim/collision` (std_msgs/Bool, true while the footprint overlaps an obstacle,
-// published with every scan), a latched `world/obstacles` MarkerArray, and the tf
+// published with every scan), the latched `map` (nav_msgs/OccupancyGrid, frame `map`: a
+// map_server map as loaded, a world YAML's shapes rasterised at ~map_resolution_m), a latched
+// `world/obstacles` MarkerArray (a world YAML's shapes; empty for a map), and the tf
 // base_link → laser (static mount, re-stamped with each scan).
 //
-// Params: ~world_file (YAML, see world_yaml.hpp), ~scan_rate_hz (default 10; scans are
-// simulated on the newest pose at that rate), ~frame_id (default "laser"), ~start
-// ([x, y, yaw_deg], default 0: where the simulator's origin — odom, where the robot starts —
-// lies in the world's frame `map`; navigation_demo.launch loads the goal file's `start:` here).
+// Params: ~world_file (a world YAML, see world_yaml.hpp, or a map_server YAML — told apart by
+// its `image` key; a map's occupied and unknown cells are solid, world_source.hpp),
+// ~scan_rate_hz (default 10; scans are simulated on the newest pose at that rate), ~frame_id
+// (default "laser"), ~start ([x, y, yaw_deg], default 0: where the simulator's origin — odom,
+// where the robot starts — lies in the world's frame `map`; navigation_demo.launch loads the
+// goal file's `start:` here), ~map_resolution_m (0.05: a world YAML's raster).
+// The laser is the world YAML's `laser:` (a map: 0.5° beams over 360°, 0.05–8 m, at the
+// centre); these override it: ~laser_fov_deg (centred on the mount's x axis, the beam spacing
+// kept unless ~laser_increment_deg), ~laser_increment_deg, ~laser_range_max_m, ~laser_mount
+// ([x, y, yaw_deg] in base_link, as the planners' ~laser_mount), ~robot_radius_m (the
+// collision footprint; default the world YAML's robot_radius, a map 0.35).
 // The world is in `map`; the simulator's ground truth is in odom (it starts at 0), so the
 // laser and the collision check use start ∘ ground truth, and a static tf map → odom = start
 // is published (with the odometry's drift, the robot in rviz is where odom thinks it is).
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
-#include "kiwi_controller/world/world_yaml.hpp"
+#include "kiwi_controller/world/world_source.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
@@ -25,6 +35,9 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
 
 using namespace kiwi_controller;
 
@@ -66,14 +79,64 @@ visualization_msgs::MarkerArray obstacleMarkers(const world::World& w) {
   return out;
 }
 
+nav_msgs::OccupancyGrid mapMessage(const world::OccupancyGrid& g, const ros::Time& now) {
+  nav_msgs::OccupancyGrid m;
+  m.header.frame_id = "map";
+  m.header.stamp = now;
+  m.info.map_load_time = now;
+  m.info.resolution = static_cast<float>(g.resolution_m);
+  m.info.width = static_cast<std::uint32_t>(g.width);
+  m.info.height = static_cast<std::uint32_t>(g.height);
+  m.info.origin.position.x = g.origin.x();
+  m.info.origin.position.y = g.origin.y();
+  m.info.origin.orientation.z = std::sin(0.5 * g.origin.z());
+  m.info.origin.orientation.w = std::cos(0.5 * g.origin.z());
+  m.data = g.cells;
+  return m;
+}
+
+// The laser and footprint parameters that override the world file's. Empty or one line.
+std::string applyLaserParams(const ros::NodeHandle& pnh, world::WorldFile& wf) {
+  const std::string ns = pnh.getNamespace() + "/";
+  double increment_deg = wf.laser.angleIncrement() * 180.0 / M_PI;
+  const bool has_increment = pnh.getParam("laser_increment_deg", increment_deg);
+  double fov_deg = world::laserFieldOfViewDeg(wf.laser);
+  if (pnh.getParam("laser_fov_deg", fov_deg) || has_increment) {
+    const std::string error = world::setLaserFieldOfView(wf.laser, fov_deg, increment_deg);
+    if (!error.empty()) return ns + "laser_" + error;
+  }
+  double range_max_m = wf.laser.range_max_m;
+  if (pnh.getParam("laser_range_max_m", range_max_m)) {
+    wf.laser.range_max_m = range_max_m;
+    const std::string error = wf.laser.validate();
+    if (!error.empty()) return ns + "laser_range_max_m: " + error;
+  }
+  std::vector<double> mount;
+  if (pnh.getParam("laser_mount", mount)) {
+    if (mount.size() != 3) return ns + "laser_mount: needs [x, y, yaw_deg]";
+    wf.laser.mount_xy_m = Eigen::Vector2d(mount[0], mount[1]);
+    wf.laser.mount_yaw_rad = mount[2] * M_PI / 180.0;
+  }
+  double radius_m = wf.robot_radius_m;
+  if (pnh.getParam("robot_radius_m", radius_m)) {
+    if (!(radius_m > 0.0)) return ns + "robot_radius_m: must be > 0 (got " + std::to_string(radius_m) + ")";
+    wf.robot_radius_m = radius_m;
+  }
+  return {};
+}
+
 const char* const kUsage =
     "usage: kiwi_world_sim [ROS remappings]\n"
     "  The 2D world around the simulated robot: a laser scan and a collision check on the\n"
-    "  robot's true pose, the obstacles for rviz.\n"
+    "  robot's true pose, the map, the obstacles for rviz. The world is a world YAML or a\n"
+    "  map_server map (YAML + PGM/PNG).\n"
     "  in:  sim/ground_truth (nav_msgs/Odometry)\n"
-    "  out: scan (sensor_msgs/LaserScan), sim/collision (std_msgs/Bool), world/obstacles\n"
-    "       (MarkerArray, latched), tf base_link -> laser and map -> odom\n"
-    "  Parameters: ~world_file, ~scan_rate_hz, ~frame_id, ~start: docs/planners.md\n"
+    "  out: scan (sensor_msgs/LaserScan), sim/collision (std_msgs/Bool), map\n"
+    "       (nav_msgs/OccupancyGrid, latched), world/obstacles (MarkerArray, latched),\n"
+    "       tf base_link -> laser and map -> odom\n"
+    "  Parameters: ~world_file, ~scan_rate_hz, ~frame_id, ~start, ~map_resolution_m,\n"
+    "  ~laser_fov_deg, ~laser_increment_deg, ~laser_range_max_m, ~laser_mount,\n"
+    "  ~robot_radius_m: docs/planners.md\n"
     "  \"World and laser\". In the demo: roslaunch kiwi_controller navigation_demo.launch\n";
 
 }  // namespace
@@ -93,7 +156,7 @@ int main(int argc, char** argv) {
   pnh.param<std::string>("frame_id", frame_id, "laser");
   pnh.param("scan_rate_hz", scan_rate_hz, 10.0);
   if (world_file.empty()) {
-    ROS_FATAL("~world_file: required (a world YAML, e.g. config/demo_world.yaml)");
+    ROS_FATAL("~world_file: required (a world YAML, e.g. config/demo_world.yaml, or a map_server YAML)");
     return 1;
   }
   if (!(scan_rate_hz > 0.0)) {
@@ -109,22 +172,38 @@ int main(int argc, char** argv) {
     }
     start = Eigen::Vector3d(start_param[0], start_param[1], start_param[2] * M_PI / 180.0);
   }
-  world::WorldFile wf;
-  const std::string error = world::loadWorldFile(world_file, wf);
+  double map_resolution_m = world::kWorldRasterResolutionM;
+  pnh.param("map_resolution_m", map_resolution_m, map_resolution_m);
+  if (!(map_resolution_m > 0.0)) {
+    ROS_FATAL("~map_resolution_m: must be > 0 (got %g)", map_resolution_m);
+    return 1;
+  }
+  world::LoadedWorld loaded;
+  std::string error = world::loadWorldOrMap(world_file, loaded, map_resolution_m);
+  if (error.empty()) error = applyLaserParams(pnh, loaded.file);
   if (!error.empty()) {
     ROS_FATAL("%s", error.c_str());
     return 1;
   }
-  ROS_INFO("kiwi_world_sim: %zu obstacles from %s, laser %d beams %.0f deg, range %.2f-%.2f m, noise %.3f m (seed %u), %g Hz",
-           wf.world.shapes().size(), world_file.c_str(), wf.laser.beam_count,
-           (wf.laser.angle_max_rad - wf.laser.angle_min_rad + wf.laser.angleIncrement()) * 180.0 / M_PI,
-           wf.laser.range_min_m, wf.laser.range_max_m, wf.laser.noise_stddev_m, wf.laser.seed, scan_rate_hz);
+  world::WorldFile& wf = loaded.file;
+  if (loaded.format == world::WorldFormat::kMapServer)
+    ROS_INFO("kiwi_world_sim: map %s, %d x %d cells of %.3f m", world_file.c_str(), loaded.map.width,
+             loaded.map.height, loaded.map.resolution_m);
+  else
+    ROS_INFO("kiwi_world_sim: %zu obstacles from %s (map: %d x %d cells of %.3f m)", wf.world.shapes().size(),
+             world_file.c_str(), loaded.map.width, loaded.map.height, loaded.map.resolution_m);
+  ROS_INFO("kiwi_world_sim: laser %d beams over %.1f deg, range %.2f-%.2f m, noise %.3f m (seed %u), mount (%.2f, %.2f, %.1f deg), %g Hz; footprint radius %.2f m",
+           wf.laser.beam_count, world::laserFieldOfViewDeg(wf.laser), wf.laser.range_min_m, wf.laser.range_max_m,
+           wf.laser.noise_stddev_m, wf.laser.seed, wf.laser.mount_xy_m.x(), wf.laser.mount_xy_m.y(),
+           wf.laser.mount_yaw_rad * 180.0 / M_PI, scan_rate_hz, wf.robot_radius_m);
 
   world::LaserSimulator laser(wf.laser);
   ros::Publisher scan_pub = nh.advertise<sensor_msgs::LaserScan>("scan", 5);
   ros::Publisher collision_pub = nh.advertise<std_msgs::Bool>("sim/collision", 5);
   ros::Publisher marker_pub = nh.advertise<visualization_msgs::MarkerArray>("world/obstacles", 1, true);
   marker_pub.publish(obstacleMarkers(wf.world));
+  ros::Publisher map_pub = nh.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+  map_pub.publish(mapMessage(loaded.map, ros::Time::now()));
   tf2_ros::TransformBroadcaster tf_pub;
   tf2_ros::StaticTransformBroadcaster static_tf_pub;
   {

@@ -24,14 +24,15 @@ LaserParams defaultMapLaser() {
 std::string setLaserFieldOfView(LaserParams& laser, double fov_deg, double increment_deg) {
   std::ostringstream error;
   if (!(fov_deg > 0.0 && fov_deg <= 360.0 + 1e-9)) {
-    error << "laser fov_deg: must be in (0, 360] (got " << fov_deg << ")";
-    return error.str();
-  }
-  if (!(increment_deg > 0.0 && increment_deg <= fov_deg)) {
-    error << "laser increment_deg: must be in (0, fov_deg] (got " << increment_deg << ")";
+    error << "fov_deg: must be in (0, 360] (got " << fov_deg << ")";
     return error.str();
   }
   const bool full = fov_deg >= 360.0 - 1e-9;
+  // At least two beams: a sector's ends, or two beams around a full circle.
+  if (!(increment_deg > 0.0 && increment_deg <= (full ? 180.0 : fov_deg))) {
+    error << "increment_deg: must be in (0, " << (full ? 180.0 : fov_deg) << "] (got " << increment_deg << ")";
+    return error.str();
+  }
   const double fov = (full ? 360.0 : fov_deg) * kDegToRad;
   LaserParams out = laser;
   if (full) {

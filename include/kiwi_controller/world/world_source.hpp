@@ -25,7 +25,8 @@ LaserParams defaultMapLaser();
 /// Field of view `fov_deg` (0, 360] centred on the laser's x axis, beams `increment_deg`
 /// apart: 360° gets 360/increment beams from −180° (the last one increment short of +180°,
 /// as world YAMLs do), a sector round(fov/increment) + 1 beams from −fov/2 to +fov/2. Range,
-/// noise, seed and mount are kept. Empty on success, else one line naming the field.
+/// noise, seed and mount are kept. Empty on success, else one line naming the argument
+/// ("fov_deg: must be in (0, 360] (got 400)", "increment_deg: ..."); `laser` is then unchanged.
 std::string setLaserFieldOfView(LaserParams& laser, double fov_deg, double increment_deg);
 
 /// The field of view [deg] the laser covers (a full circle: 360).
