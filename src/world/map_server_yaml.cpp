@@ -302,7 +302,12 @@ bool isMapServerYaml(const std::string& yaml_path) {
   try {
     const YAML::Node loaded = YAML::LoadFile(yaml_path);
     const YAML::Node& root = loaded;
-    return root.IsMap() && root["image"];
+    if (!root.IsMap()) return false;
+    // Any of map_server's own keys (a world YAML has none): a map missing its `image` is
+    // still read as a map, and refused for that.
+    for (const char* k : kKnownKeys)
+      if (root[k]) return true;
+    return false;
   } catch (const YAML::Exception&) {
     return false;
   }

@@ -293,6 +293,12 @@ TEST(MapServerLoader, DetectsMapServerYamlByItsImageKey) {
   EXPECT_FALSE(isMapServerYaml(std::string(KIWI_SOURCE_DIR) + "/config/demo_world.yaml"));
   EXPECT_FALSE(isMapServerYaml(tempDir() + "/absent.yaml"));
   EXPECT_TRUE(isMapServerYaml(std::string(KIWI_SOURCE_DIR) + "/worlds/warehouse.yaml"));
+  // A map that lost its image is still a map, refused for the missing key (not read as a
+  // world YAML with unknown keys).
+  const std::string no_image = writeFile("no_image.yaml", "resolution: 0.05\norigin: [0, 0, 0]\n");
+  EXPECT_TRUE(isMapServerYaml(no_image));
+  LoadedWorld w;
+  EXPECT_EQ(loadWorldOrMap(no_image, w), no_image + ": 'image' missing");
 }
 
 // The shipped warehouse: size as make_warehouse.py writes it, and cell for cell what MRPT's

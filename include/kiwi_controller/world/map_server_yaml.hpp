@@ -70,8 +70,9 @@ std::string readMapImage(const std::string& image_path, MapImage& out);
 /// The cells of `image` under `params` (map_server's rule above), origin and resolution set.
 void mapImageToGrid(const MapImage& image, const MapServerYaml& params, OccupancyGrid& out);
 
-/// True when the file is a YAML map with a top-level `image` key (a map_server map, not a
-/// world YAML). False for anything else, including unreadable files.
+/// True when the file is a YAML map with a top-level `image` key — or any other key of
+/// map_server's (resolution, origin, …; a world YAML has none of them), so that a map
+/// missing its image is refused as a map. False otherwise, including unreadable files.
 bool isMapServerYaml(const std::string& yaml_path);
 
 }  // namespace world

@@ -44,7 +44,8 @@ struct LoadedWorld {
   OccupancyGrid map;
 };
 
-/// Loads `path`, a map_server YAML when it has a top-level `image` key, else a world YAML.
+/// Loads `path`: a map_server YAML when it has a top-level `image` key (or another of
+/// map_server's keys: isMapServerYaml), else a world YAML.
 /// Empty on success, else one line naming the file and the field.
 std::string loadWorldOrMap(const std::string& path, LoadedWorld& out,
                            double raster_resolution_m = kWorldRasterResolutionM);
