@@ -69,6 +69,7 @@ class World {
   /// robot cannot leave the known map, and a beam that reaches the map's edge stops there.
   /// Each cell is its full square. Precomputes per-column nearest-solid/free tables
   /// (O(cells), 16 bytes per cell); the grid is shared, not copied, between copies of World.
+  /// An empty grid (or one whose cells do not match width × height) removes the grid.
   void setGrid(const OccupancyGrid& grid, int solid_from = 50);
   void clearGrid();
   /// The grid given to setGrid, or nullptr.
