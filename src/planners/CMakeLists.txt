@@ -6,6 +6,7 @@ add_library(kiwi_planners
   planner_limits.cpp
   dwa_planner.cpp
   kinematic_robot.cpp
+  time_optimal_path.cpp
 )
 target_link_libraries(kiwi_planners PUBLIC kiwi_core kiwi_world)
 

@@ -1,6 +1,10 @@
 catkin_add_gtest(dwa_test test_dwa.cpp)
 target_link_libraries(dwa_test kiwi_planners kiwi_robot_yaml GTest::gtest_main)
 
+# The time-optimal traversal of a path (the benchmark's yardstick) against closed forms.
+catkin_add_gtest(time_optimal_path_test test_time_optimal_path.cpp)
+target_link_libraries(time_optimal_path_test kiwi_planners kiwi_robot_yaml GTest::gtest_main)
+
 catkin_add_gtest(nd_test test_nd.cpp)
 target_link_libraries(nd_test kiwi_nd_core kiwi_robot_yaml GTest::gtest_main)
 
