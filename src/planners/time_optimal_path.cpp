@@ -305,7 +305,7 @@ NoiseEstimate estimateNoise(const std::vector<Eigen::Vector3d>& c) {
   values.clear();
   for (std::size_t j = 3; j + 3 < c.size(); ++j) {
     Eigen::Vector3d fit = Eigen::Vector3d::Zero();
-    for (int k = -3; k <= 3; ++k) fit += kWeights[k + 3] / 21.0 * c[j + static_cast<std::size_t>(k + 3) - 3];
+    for (std::size_t m = 0; m < 7; ++m) fit += kWeights[m] / 21.0 * c[j - 3 + m];
     const Eigen::Vector3d residual = c[j] - fit;
     for (int axis = 0; axis < 3; ++axis) values.push_back(std::abs(residual(axis)));
   }
@@ -316,9 +316,10 @@ NoiseEstimate estimateNoise(const std::vector<Eigen::Vector3d>& c) {
 
 /// The automatic smoothing width: the curvature noise of a local fit of width σ to samples δ
 /// apart with noise σ_n goes as σ_n / (σ² √(σ/δ)), so σ = 2.5 (σ_n² δ)^(1/5) keeps it about
-/// constant (calibrated: 1 cm of noise on 1 cm steps → σ ≈ 0.16 m, within ~1 % of the clean
-/// time on a line; 3 mm → 0.10 m). At least 2 cm (a clean path: finer changes the time by
-/// < 0.5 %) and 0.6 sample spacings (a polyline of sparse samples has chord corners).
+/// constant (calibrated: 1 cm of noise on 1 cm steps → σ ≈ 0.17 m, within ~1 % of the clean
+/// time on a line; 3 mm → 0.09 m). At least 2 cm (on a smooth path 1 cm changes the time by
+/// 0.3 %; a path with true kinks has no limit, it would have to stop at each) and 0.6 sample
+/// spacings (a polyline of sparse samples has chord corners).
 double smoothingWidth(const NoiseEstimate& e) {
   const double from_noise = 2.5 * std::pow(e.noise_m * e.noise_m * e.spacing_m, 0.2);
   return std::clamp(std::max({0.02, 0.6 * e.spacing_m, from_noise}), 0.02, 0.5);

@@ -230,6 +230,32 @@ TEST(TimeOptimal, StraightLineUnderPhaseSpaceLimitsMatchesTheOneDimensionalInteg
   }
 }
 
+TEST(TimeOptimal, StraightLineWhereTheMotorForceFallsWithSpeed) {
+  // Ethon with 8 V and no current limit: the torque–speed line (back-EMF) binds before slip
+  // at speed, so φ_a along the line shrinks with √x (Ethon's own 6 A limit keeps it constant).
+  kiwi_controller::RobotParams params = kiwi_test::ethonParams();
+  params.motor.voltage_V = 8.0;
+  params.motor.current_limit_A = 0.0;
+  params.motor.rated_torque_Nm = 0.0;
+  const RobotModel model = kiwi_test::buildOrDie(params);
+  const double mu = model.params.usableFriction();
+  const LimitsProvider provider(model, limitsConfig(model, LimitMode::kPhaseSpace));
+  const Twist e(std::cos(0.4), std::sin(0.4), 0.0);
+  HalfSpaceSet velocity, at_rest, at_speed;
+  buildVelocitySpace(model, velocity);
+  const double v_max = castRay(velocity, e).scale;
+  buildAccelerationSpace(model, Twist::Zero(), mu, AccelerationSets(), at_rest);
+  buildAccelerationSpace(model, e * v_max, mu, AccelerationSets(), at_speed);
+  ASSERT_LT(castRay(at_speed, e).scale, 0.8 * castRay(at_rest, e).scale);  // the case this test is for
+  const TimeOptimalResult result =
+      timeOptimalTraversal(straightLine({0, 0}, 3.0 * Eigen::Vector2d(std::cos(0.4), std::sin(0.4)), 0.0), provider);
+  ASSERT_TRUE(result.feasible) << result.reason;
+  const double expected = oneDimensionalTime(model, mu, e, 3.0);
+  EXPECT_NEAR(result.time_s, expected, 3e-3 * expected);
+  std::printf("[ line, torque-limited ] a ahead %.3f → %.3f m/s² at %.3f m/s: %.4f s (1-D integration %.4f s)\n",
+              castRay(at_rest, e).scale, castRay(at_speed, e).scale, v_max, result.time_s, expected);
+}
+
 TEST(TimeOptimal, TangentCircleUnderConstantLimitsIsTheTrapezoidInTheAngle) {
   // Heading along the tangent: q = (R φ̇, 0, φ̇) and rate (R φ̈, 0, φ̈); the prisms bound
   // φ̇ ≤ min(V/R, W) and |φ̈| ≤ min(A/R, Ξ).
@@ -368,13 +394,13 @@ TEST(TimeOptimal, ScheduleSatisfiesEveryRowAndNoFeasibleScheduleIsFaster) {
   }
   EXPECT_LE(worst, 1e-6);
 
-  // A slow schedule: ṡ ≤ 30 % of the lowest maximum-velocity curve, ramps of |s̈| = 0.05.
-  double sdot_floor = kUnbounded;
-  for (const TimeOptimalPoint& p : pts) sdot_floor = std::min(sdot_floor, p.sdot_max);
-  const double x_cap = std::pow(0.3 * sdot_floor, 2), ramp = 0.05;
+  // A slower schedule of its own: ṡ at most half the maximum velocity curve at each point,
+  // ramps of |s̈| ≤ 0.1 m/s² (x_{i+1} − x_i ≤ 2 · 0.1 · Δs both ways), at rest at the ends.
+  const double ramp = 0.1;
   std::vector<double> x(pts.size(), 0.0);
   for (std::size_t i = 1; i < pts.size(); ++i)
-    if (!pts[i].piece_start) x[i] = std::min(x_cap, x[i - 1] + 2.0 * ramp * (pts[i].s_m - pts[i - 1].s_m));
+    if (!pts[i].piece_start)
+      x[i] = std::min(0.25 * pts[i].sdot_max * pts[i].sdot_max, x[i - 1] + 2.0 * ramp * (pts[i].s_m - pts[i - 1].s_m));
   for (std::size_t i = pts.size() - 1; i-- > 0;) {
     if (isStep(opt, i)) x[i] = std::min(x[i], x[i + 1] + 2.0 * ramp * (pts[i + 1].s_m - pts[i].s_m));
     else x[i] = 0.0;

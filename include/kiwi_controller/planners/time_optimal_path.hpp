@@ -37,7 +37,7 @@
 // distance driven). σ is smoothing_m, or by default as small as the noise allows: the noise
 // is estimated from each sample's residual against a 7-point cubic Savitzky–Golay fit, and
 // σ = max(2 cm, 0.6 δ, 2.5 (σ_n² δ)^(1/5)) for sample spacing δ (1 cm of noise on 1 cm steps →
-// σ ≈ 16 cm; a clean path → 2 cm). The fit gives the pose and its first two derivatives;
+// σ ≈ 17 cm; a clean path → 2 cm). The fit gives the pose and its first two derivatives;
 // s-derivatives follow by the chain rule. Where the fitted tangent reverses (a cusp: the
 // robot stopped and went back) the path is cut at the farthest sample, and each piece is
 // fitted on its own and driven from rest to rest. Features sharper than σ become curves of
