@@ -37,6 +37,9 @@ Eigen::Vector2d NavigationSession::toOdom(const Eigen::Vector2d& p) const {
 std::string NavigationSession::addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
                                        const std::vector<float>& ranges) {
   scan_stamp_s_ = stamp_s;
+  laser_ = laser;
+  const double span = std::abs(laser.angle_max_rad - laser.angle_min_rad) + std::abs(laser.angleIncrement());
+  full_circle_ = span >= 2.0 * M_PI - 1e-6;
   world::scanToPoints(laser, ranges, scan_base_);
   if (!params_.use_memory) return {};
   return memory_.addScan(stamp_s, robot_odom, laser, ranges);  // expires too
@@ -68,9 +71,21 @@ void NavigationSession::clearGoal() {
 
 void NavigationSession::update(double now_s, const Pose2& robot_odom, NavigationStep& out) {
   out = NavigationStep{};
-  // Obstacles in base_link: the memory (which holds the latest scan's hits too) or the scan.
-  if (params_.use_memory) memory_.pointsInBase(robot_odom, params_.obstacle_range_m, obstacles_base_);
-  else obstacles_base_ = scan_base_;
+  // Obstacles in base_link: the latest scan, and from the memory the points outside the
+  // laser's field of view (its blind sector). Inside it the scan itself shows what is there;
+  // the memory's copies of those points would only multiply the local planner's work.
+  obstacles_base_ = scan_base_;
+  if (params_.use_memory) {
+    memory_.pointsInBase(robot_odom, params_.obstacle_range_m, memory_base_);
+    const double c_m = std::cos(laser_.mount_yaw_rad), s_m = std::sin(laser_.mount_yaw_rad);
+    const double half_step = 0.5 * std::abs(laser_.angleIncrement());
+    for (const Eigen::Vector2d& p : memory_base_) {
+      const Eigen::Vector2d d = p - laser_.mount_xy_m;
+      const double a = std::atan2(-s_m * d.x() + c_m * d.y(), c_m * d.x() + s_m * d.y());
+      if (!full_circle_ && (a < laser_.angle_min_rad - half_step || a > laser_.angle_max_rad + half_step))
+        obstacles_base_.push_back(p);
+    }
+  }
   out.obstacles_base = &obstacles_base_;
 
   obstacles_map_.clear();

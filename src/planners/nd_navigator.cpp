@@ -453,7 +453,7 @@ PlannerStep NdPlannerStep::step() {
     points_stamp_s_ = in.obstacles_stamp_s;
     nav_->setLimits(*in.limits);
     if (in.new_goal) {
-      nav_->navigate(in.goal);
+      nav_->navigate(in.target);
       last_nav_s_ = -1e9;
     }
     if (in.time_s - last_nav_s_ >= nav_period_s_ - 1e-9) {

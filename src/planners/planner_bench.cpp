@@ -50,6 +50,7 @@ struct Options {
   bool global_path = true;
   bool memory = true;
   bool yardstick = true;
+  double yardstick_smoothing_m = 0.0;  // 0: the yardstick's own choice from the samples
   bool mrpt_time_log = false;
   std::string json;
 };
@@ -58,7 +59,7 @@ const char* const kUsage =
     "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] [--seed S]\n"
     "                          [--planner dwa|nd|all] [--plant kinematic|physics] [--laser-fov-deg D]\n"
     "                          [--robot-radius R] [--goal-timeout S] [--json FILE] [--no-global-path]\n"
-    "                          [--no-memory] [--no-yardstick] [--nd-margin M] [--sim F] [--mrpt-time-log]\n"
+    "                          [--no-memory] [--no-yardstick] [--yardstick-smoothing M] [--nd-margin M] [--sim F] [--mrpt-time-log]\n"
     "  DWA and ND (MRPT) x three kinds of limits (phase spaces, constant worst, constant average)\n"
     "  over goal sequences drawn between points the global planner connects; each goal reached\n"
     "  along the global path with obstacle memory, as the planner nodes do. Prints a markdown table\n"
@@ -69,7 +70,8 @@ const char* const kUsage =
     "  --robot-radius R: the footprint (else the world's robot_radius, a map's 0.35 m).\n"
     "  --plant physics: the simulator's physics (firmware amplifiers, motors, slip, load transfer,\n"
     "    the node's controller with its limiter and force budget; --sim F its parameters).\n"
-    "  --no-yardstick: skip the time-optimal traversal of each leg (actual / optimal).\n"
+    "  --no-yardstick: skip the time-optimal traversal of each leg (actual / optimal);\n"
+    "    --yardstick-smoothing M: its fit width [m] (default 0: chosen from the samples).\n"
     "  Defaults: config/ethon.yaml, 20 sequences of 3 goals, seed 1, all planners, kinematic,\n"
     "  60 s per goal. More in docs/planners.md \"Benchmark\".\n";
 
@@ -106,6 +108,7 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     else if (a == "--no-global-path") o.global_path = false;
     else if (a == "--no-memory") o.memory = false;
     else if (a == "--no-yardstick") o.yardstick = false;
+    else if (a == "--yardstick-smoothing" && number(x)) o.yardstick_smoothing_m = x;
     else if (a == "--mrpt-time-log") o.mrpt_time_log = true;
     else {
       error = "unknown option or bad value: " + a;
@@ -327,7 +330,9 @@ int main(int argc, char** argv) {
         }
         if (opt.yardstick)
           for (const std::vector<Pose2>& leg : results[m].back().goal_paths) {
-            const TimeOptimalResult topt = timeOptimalTraversal(leg, provider);
+            TimeOptimalParams tp;
+            tp.smoothing_m = opt.yardstick_smoothing_m;
+            const TimeOptimalResult topt = timeOptimalTraversal(leg, provider, tp);
             optimal_leg_s[m].push_back(topt.feasible ? topt.time_s : NAN);
           }
       }

@@ -27,7 +27,7 @@ struct NavigationParams {
   RouteParams route;
   ObstacleMemoryParams memory;
   bool use_memory = true;          ///< false: the latest scan alone
-  double obstacle_range_m = 6.0;   ///< obstacles farther from the robot are not passed on [m]
+  double obstacle_range_m = 6.0;   ///< memory points farther from the robot are not passed on [m]
 };
 
 std::string validate(const NavigationParams& params);
@@ -39,7 +39,8 @@ struct NavigationStep {
   bool replanned = false;
   bool failed = false;               ///< the goal cannot be reached: reason says why
   std::string reason;
-  const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;  ///< memory ∪ scan, base_link
+  /// The latest scan and the memory's points in the laser's blind sector, base_link.
+  const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;
 };
 
 class NavigationSession {
@@ -82,7 +83,9 @@ class NavigationSession {
   ObstacleMemory memory_;
   Pose2 odom_in_map_ = Pose2::Zero();
   Pose2 goal_odom_ = Pose2::Zero();
-  std::vector<Eigen::Vector2d> scan_base_, obstacles_base_, obstacles_map_, path_odom_;
+  std::vector<Eigen::Vector2d> scan_base_, memory_base_, obstacles_base_, obstacles_map_, path_odom_;
+  world::LaserParams laser_;   ///< of the latest scan
+  bool full_circle_ = true;    ///< it covers 360°: the memory adds nothing the scan does not show
   double scan_stamp_s_ = -1e9;
 };
 
