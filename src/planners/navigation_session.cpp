@@ -1,6 +1,7 @@
 #include "kiwi_controller/planners/navigation_session.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 namespace kiwi_controller {
 namespace planners {
@@ -20,6 +21,23 @@ std::string NavigationSession::setMap(const world::OccupancyGrid& map) {
   const std::string e = planner_.setMap(map);
   route_.clear();
   path_odom_.clear();
+  map_edges_.clear();
+  if (!e.empty()) return e;
+  // The map's obstacle boundary: obstacle cells with a traversable-side (free) 4-neighbour.
+  auto obstacle = [&](int cx, int cy) {
+    if (!map.inBounds(cx, cy)) return false;
+    const std::int8_t v = map.at(cx, cy);
+    return v >= params_.global.occupied_threshold || (v < 0 && params_.global.unknown_is_lethal);
+  };
+  for (int cy = 0; cy < map.height; ++cy)
+    for (int cx = 0; cx < map.width; ++cx) {
+      if (!obstacle(cx, cy)) continue;
+      const bool edge = (map.inBounds(cx - 1, cy) && !obstacle(cx - 1, cy)) ||
+                        (map.inBounds(cx + 1, cy) && !obstacle(cx + 1, cy)) ||
+                        (map.inBounds(cx, cy - 1) && !obstacle(cx, cy - 1)) ||
+                        (map.inBounds(cx, cy + 1) && !obstacle(cx, cy + 1));
+      if (edge) map_edges_.push_back(map.cellCenter(cx, cy));
+    }
   return e;
 }
 
@@ -84,6 +102,23 @@ void NavigationSession::update(double now_s, const Pose2& robot_odom, Navigation
       const double a = std::atan2(-s_m * d.x() + c_m * d.y(), c_m * d.x() + s_m * d.y());
       if (!full_circle_ && (a < laser_.angle_min_rad - half_step || a > laser_.angle_max_rad + half_step))
         obstacles_base_.push_back(p);
+    }
+  }
+  // The map's obstacles in the blind sector too: what the robot has not seen yet (a goal
+  // behind it) but the map knows.
+  if (!full_circle_ && !map_edges_.empty()) {
+    const double c_r = std::cos(robot_odom.z()), s_r = std::sin(robot_odom.z());
+    const double c_m = std::cos(laser_.mount_yaw_rad), s_m = std::sin(laser_.mount_yaw_rad);
+    const double half_step = 0.5 * std::abs(laser_.angleIncrement());
+    const Eigen::Vector2d robot_map = toMap(robot_odom.head<2>());
+    const double range2 = params_.obstacle_range_m * params_.obstacle_range_m;
+    for (const Eigen::Vector2d& q : map_edges_) {
+      if ((q - robot_map).squaredNorm() > range2) continue;
+      const Eigen::Vector2d o = toOdom(q) - robot_odom.head<2>();
+      const Eigen::Vector2d p(c_r * o.x() + s_r * o.y(), -s_r * o.x() + c_r * o.y());
+      const Eigen::Vector2d d = p - laser_.mount_xy_m;
+      const double a = std::atan2(-s_m * d.x() + c_m * d.y(), c_m * d.x() + s_m * d.y());
+      if (a < laser_.angle_min_rad - half_step || a > laser_.angle_max_rad + half_step) obstacles_base_.push_back(p);
     }
   }
   out.obstacles_base = &obstacles_base_;

@@ -1,5 +1,6 @@
 // What the planner nodes and the benchmark both do around a local planner (ROS-free): the
-// scans go into the obstacle memory (so a laser's blind sector stays covered), each goal
+// scans go into the obstacle memory (so a laser's blind sector stays covered; the map's
+// obstacles there too, for what the robot has not seen yet), each goal
 // gets a route on the map (global path, carrot, replans), and each period the local
 // planner gets its inputs — the carrot, the distance left to the stop, the obstacles
 // (memory and live scan) in base_link.
@@ -39,7 +40,8 @@ struct NavigationStep {
   bool replanned = false;
   bool failed = false;               ///< the goal cannot be reached: reason says why
   std::string reason;
-  /// The latest scan and the memory's points in the laser's blind sector, base_link.
+  /// The latest scan, and in the laser's blind sector the memory's points and the map's
+  /// obstacle boundary, base_link.
   const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;
 };
 
@@ -86,6 +88,7 @@ class NavigationSession {
   std::vector<Eigen::Vector2d> scan_base_, memory_base_, obstacles_base_, obstacles_map_, path_odom_;
   world::LaserParams laser_;   ///< of the latest scan
   bool full_circle_ = true;    ///< it covers 360°: the memory adds nothing the scan does not show
+  std::vector<Eigen::Vector2d> map_edges_;  ///< the map's obstacle boundary cells (centres, map)
   double scan_stamp_s_ = -1e9;
 };
 
