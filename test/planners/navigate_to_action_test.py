@@ -7,8 +7,9 @@ Asserted, with the numbers in the messages:
    received (> 5 messages) whose distance_remaining_m starts within 0.5 m of the straight
    distance and ends below 0.5 m, top_speed_mps > 0.1 m/s; result time_s > 0 and distance_m
    within 30 % of the ground truth's path length.
-2. A goal inside the pillar (a circle of radius 0.3 m at (5.0, 4.2)) ends NO_PATH with a reason
-   naming the obstacle ("within the robot radius"), within 2 s, and the robot does not move.
+2. A goal 0.15 m from the pillar (a circle of radius 0.3 m at (5.0, 4.2)), closer than the robot's
+   radius, ends NO_PATH with the reason naming it ("within the robot radius"), within 2 s, and
+   the robot does not move; a goal inside the pillar ends NO_PATH "inside an obstacle".
 3. A goal stamped in frame `base_footprint_nowhere` ends BAD_GOAL with the frame in the reason.
 4. A far goal, cancelled once the robot drives faster than 0.2 m/s: the result is CANCELLED,
    and the ground truth's speed falls below 0.02 m/s within v0/0.62 + 1.0 s (Ethon's smallest
@@ -98,16 +99,21 @@ class NavigateToActionTest(unittest.TestCase):
         self.assertLess(abs(r.distance_m - driven), 0.3 * driven + 0.05,
                         "result distance %.2f m vs ground truth %.2f m" % (r.distance_m, driven))
 
-        # 2. inside the pillar: no path, no motion
+        # 2. too close to the pillar, and inside it: no path, no motion
         with self.lock:
             before = self.truth
         t0 = time.time()
-        self.client.send_goal(goal_at(5.0, 4.2))
+        self.client.send_goal(goal_at(5.0, 4.65))
         self.assertTrue(self.client.wait_for_result(rospy.Duration(5.0)), "goal 2 not finished in 5 s")
         r = self.client.get_result()
         self.assertEqual(r.outcome, NavigateToResult.NO_PATH, "goal 2: outcome %d reason '%s'" % (r.outcome, r.reason))
-        self.assertIn("robot radius", r.reason)
+        self.assertIn("within the robot radius", r.reason)
         self.assertLess(time.time() - t0, 2.0)
+        self.client.send_goal(goal_at(5.0, 4.2))
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(5.0)), "goal 2b not finished in 5 s")
+        r = self.client.get_result()
+        self.assertEqual(r.outcome, NavigateToResult.NO_PATH, "goal 2b: outcome %d reason '%s'" % (r.outcome, r.reason))
+        self.assertIn("inside an obstacle", r.reason)
         with self.lock:
             moved = math.hypot(self.truth[0] - before[0], self.truth[1] - before[1])
         self.assertLess(moved, 0.05, "goal 2: the robot moved %.3f m" % moved)
