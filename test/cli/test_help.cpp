@@ -82,6 +82,7 @@ TEST(Help, EveryScript) {
   for (const char* script : {"scripts/demo.sh", "scripts/bench.sh", "scripts/perf_report.sh", "scripts/record_bags.sh",
                              "scripts/fuzz.sh", "scripts/make_images.sh", "scripts/setup.sh", "scripts/test.sh",
                              "scripts/lint.sh", "scripts/install_test.sh", "scripts/demo_runs.sh", "scripts/soak_report.sh",
+                             "scripts/planner_bench_report.sh",
                              "test/node/benchmark.sh"})
     expectHelp("bash " + std::string(KIWI_SOURCE_DIR) + "/" + script, baseName(script));
 }
