@@ -22,6 +22,8 @@ std::string validate(const DwaParams& p) {
   else if (!(p.clearance_cap_m > 0.0)) out << "dwa/clearance_cap_m: must be > 0";
   else if (!(p.braking_fraction > 0.0 && p.braking_fraction <= 1.0)) out << "dwa/braking_fraction: must be in (0, 1]";
   else if (!(p.braking_margin >= 1.0)) out << "dwa/braking_margin: must be >= 1";
+  else if (!(p.weight_rotation >= 0.0)) out << "dwa/weight_rotation: must be >= 0";
+  else if (!(p.weight_facing >= 0.0)) out << "dwa/weight_facing: must be >= 0";
   else if (!(p.goal_tolerance_m > 0.0)) out << "goal_tolerance_m: must be > 0";
   return out.str();
 }
@@ -60,6 +62,7 @@ void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const 
   double min_clearance = std::numeric_limits<double>::infinity();
   double best_goal_distance = goal_distance_m;
   double best_goal_time = params_.horizon_s;
+  double horizon_goal_distance = goal_distance_m;
   for (int k = 1; k <= steps; ++k) {
     const double t = k * params_.sim_step_s;
     const Pose2 p = integrateTwist(Pose2::Zero(), q, t);
@@ -75,6 +78,7 @@ void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const 
     }
     if (t <= params_.horizon_s + 1e-9) {
       const double d = (goal_base - p.head<2>()).norm();
+      horizon_goal_distance = d;
       if (d < best_goal_distance - 1e-9) {
         best_goal_distance = d;
         best_goal_time = t;
@@ -84,12 +88,17 @@ void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const 
   out.admissible = true;
   out.clearance_m = min_clearance;
   const double speed = q.head<2>().norm();
-  // Approach speed: how fast the sample brings the robot to its closest point to the goal.
-  const double progress = (goal_distance_m - best_goal_distance) / best_goal_time;
+  // Approach speed: how fast the sample brings the robot to its closest point to the goal;
+  // a sample that never comes closer scores how fast it goes away (negative), so speed and
+  // clearance alone never pay for driving off.
+  const double progress = best_goal_distance < goal_distance_m - 1e-9
+                              ? (goal_distance_m - best_goal_distance) / best_goal_time
+                              : (goal_distance_m - horizon_goal_distance) / params_.horizon_s;
   const double overspeed = std::max(0.0, speed - stop_speed_mps);
   out.score = params_.weight_progress * progress +
               params_.weight_clearance * std::min(min_clearance, params_.clearance_cap_m) / params_.clearance_cap_m +
-              params_.weight_speed * std::min(speed, stop_speed_mps) - params_.weight_overspeed * overspeed;
+              params_.weight_speed * std::min(speed, stop_speed_mps) - params_.weight_overspeed * overspeed -
+              params_.weight_rotation * std::abs(q.z()) + (facing_ ? params_.weight_facing * q.x() : 0.0);
 }
 
 void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaSample>* samples) {
@@ -97,6 +106,7 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   if (samples) samples->clear();
   const PlannerLimits& limits = *input.limits;
   const Twist& qm = limits.measured_twist;
+  facing_ = input.facing;
 
   HalfSpaceSet window;
   buildWindow(limits, params_.control_period_s, window);
@@ -116,6 +126,26 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
     Eigen::Vector3d closest;
     if (projectOntoPolytope(window, qm, Eigen::Vector3d::Ones(), closest) && window.contains(closest, 1e-9)) {
       result.command = closest;
+      return;
+    }
+    // Relax φ_a's rows by the smallest t (bisection) that leaves a twist inside φ_v; holding
+    // q_m instead can keep the robot in a twist no rate makes safe (a spin at speed).
+    double lo = 0.0, hi = 0.1;
+    HalfSpaceSet relaxed;
+    auto relax = [&](double t) {
+      PlannerLimits l = limits;
+      for (int i = 0; i < l.acceleration_space.size; ++i) l.acceleration_space.offset[i] += t;
+      buildWindow(l, params_.control_period_s, relaxed);
+      return projectOntoPolytope(relaxed, qm, Eigen::Vector3d::Ones(), closest) && relaxed.contains(closest, 1e-9);
+    };
+    while (!relax(hi) && hi < 1e4) hi *= 2.0;
+    for (int k = 0; k < 30 && hi < 1e4; ++k) {
+      const double mid = 0.5 * (lo + hi);
+      (relax(mid) ? hi : lo) = mid;
+    }
+    if (hi < 1e4 && relax(hi)) {
+      result.command = closest;
+      result.window_relaxation_mps2 = hi;
     } else {
       const double lambda = castRay(limits.velocity_space, qm).scale;
       result.command = qm * std::min(1.0, std::isfinite(lambda) ? lambda : 1.0);

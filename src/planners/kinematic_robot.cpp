@@ -16,6 +16,7 @@ PlannerStep dwaPlannerStep(DwaPlanner& dwa) {
     DwaInput input{in.pose, in.goal.head<2>(), in.limits, in.obstacles_base};
     input.final_goal = in.final_goal;
     input.stop_distance_m = in.stop_distance_m;
+    input.facing = in.blind_sector;
     dwa.plan(input, r);
     out.command = r.command;
     out.goal_reached = r.goal_reached;
@@ -70,6 +71,9 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
   bool in_collision = false;
 
   NavigationSession* nav = config.navigation;
+  const double span = std::abs(laser.params().angle_max_rad - laser.params().angle_min_rad) +
+                      std::abs(laser.params().angleIncrement());
+  const bool blind_sector = span < 2.0 * M_PI - 1e-6;
   for (std::size_t g = 0; g < goals.size(); ++g) {
     const double goal_start = t;
     bool reached = false;
@@ -89,6 +93,7 @@ EpisodeResult runEpisode(const RobotModel& model, const LimitsProvider& limits_p
       in.goal = goals[g];
       in.target = goals[g];
       in.new_goal = first;
+      in.blind_sector = blind_sector;
       if (nav) {
         nav->addScan(t, pose, laser.params(), ranges);
         if (first && !nav->startGoal(t, pose, goals[g], result.failure)) break;

@@ -3,7 +3,8 @@
 // Topics and common params: PlannerNodeIo (planner_ros_common.hpp). DWA params under
 // ~dwa/, named as the fields of DwaParams: horizon_s, sim_step_s, samples_vx, samples_vy,
 // samples_w, robot_radius_m, safety_margin_m, clearance_cap_m, weight_progress,
-// weight_clearance, weight_speed, weight_overspeed, braking_fraction, braking_margin.
+// weight_clearance, weight_speed, weight_overspeed, weight_rotation, weight_facing,
+// braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
 #include "planner_ros_common.hpp"
 
@@ -21,7 +22,7 @@ int main(int argc, char** argv) {
       "dwa",
       {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
        {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}},
-      DwaParams().robot_radius_m});
+      DwaParams().robot_radius_m, DwaParams().safety_margin_m});
   if (start.exit_code >= 0) return start.exit_code;
   PlannerNodeIo& io = *start.io;
   DwaParams p;
@@ -40,6 +41,8 @@ int main(int argc, char** argv) {
   d.param("weight_clearance", p.weight_clearance, p.weight_clearance);
   d.param("weight_speed", p.weight_speed, p.weight_speed);
   d.param("weight_overspeed", p.weight_overspeed, p.weight_overspeed);
+  d.param("weight_rotation", p.weight_rotation, p.weight_rotation);
+  d.param("weight_facing", p.weight_facing, p.weight_facing);
   d.param("braking_fraction", p.braking_fraction, p.braking_fraction);
   d.param("braking_margin", p.braking_margin, p.braking_margin);
   const std::string error = validate(p);
@@ -56,6 +59,7 @@ int main(int argc, char** argv) {
         DwaInput input{in.pose, in.goal.head<2>(), in.limits, in.points};
         input.final_goal = in.final_goal;
         input.stop_distance_m = in.stop_distance_m;
+        input.facing = in.blind_sector;
         dwa.plan(input, r);
         out.command = r.command;
         out.goal_reached = r.goal_reached;

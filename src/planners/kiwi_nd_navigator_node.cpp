@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"}, {"ref_distance", "ref_distance_m"},
        {"speed_cap", "speed_cap_mps"}, {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
        {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}},
-      NdParams().robot_radius_m});
+      NdParams().robot_radius_m, NdParams().safety_margin_m});
   if (start.exit_code >= 0) return start.exit_code;
   PlannerNodeIo& io = *start.io;
   ros::NodeHandle& pnh = *start.pnh;

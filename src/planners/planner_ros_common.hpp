@@ -102,6 +102,7 @@ class PlannerNodeIo {
     double stop_distance_m;                      ///< along the path to the goal [m]
     const std::vector<Eigen::Vector2d>* path;    ///< global path in odom (empty without a map)
     bool path_changed;                           ///< new goal or replan this period
+    bool blind_sector;                           ///< the scan does not cover 360°
   };
   struct Outputs {
     Twist command = Twist::Zero();
@@ -116,7 +117,7 @@ class PlannerNodeIo {
   PlannerNodeIo(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name);
   /// Error line, or empty: refuses the renamed parameters — the common ones and the planner's
   /// own `renamed` under ~`planner_ns`/ — then reads the params (goals, rates, ages).
-  /// `robot_radius_m`: the planner's footprint, the global planner's default.
+  /// `robot_radius_m`: the global path's clearance (the planner's footprint and margin).
   std::string configure(const std::string& planner_ns = "", const RenamedParams& renamed = {},
                         double robot_radius_m = 0.35);
   void run(const Planner& planner, const Halt& halt);
@@ -180,7 +181,8 @@ struct PlannerNodeSpec {
   const char* own_params;     ///< its own parameter line(s) for --help (ending in \n)
   const char* params_ns;      ///< its parameters' namespace under ~
   RenamedParams renamed;      ///< its parameters renamed with units (refused by old name)
-  double robot_radius_m;      ///< its footprint default (also the global planner's)
+  double robot_radius_m;      ///< its footprint default
+  double safety_margin_m;     ///< its margin default (the global path keeps ≤ 0.08 m of it too)
 };
 
 /// --help (before ros::init: no master needed), ros::init, the node handles and the common

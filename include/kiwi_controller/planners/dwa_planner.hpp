@@ -33,6 +33,13 @@ struct DwaParams {
   double weight_clearance = 0.3;   ///< per (clearance / cap)
   double weight_speed = 0.2;       ///< per m/s of linear speed
   double weight_overspeed = 3.0;   ///< per m/s above the speed that can still stop at the goal
+  /// Per rad/s of |ω|: a holonomic robot needs no turning to get anywhere, and turning at
+  /// speed costs friction (ω × v); without it the robot may spin up into twists where no
+  /// rate keeps the wheels gripping.
+  double weight_rotation = 0.05;
+  /// With DwaInput::facing (a laser with a blind sector): per m/s of the linear speed's
+  /// component along +x (the laser's side), so the robot looks where it drives.
+  double weight_facing = 0.3;
   /// Fraction of the linear deceleration reserve (the smallest over directions at the
   /// measured twist) the approach-speed cap assumes.
   double braking_fraction = 0.7;
@@ -59,6 +66,8 @@ struct DwaInput {
   /// Distance left to the stop [m] (along the path) for the approach-speed cap; < 0 = the
   /// straight distance to goal_xy.
   double stop_distance_m = -1.0;
+  /// The laser does not see all around (weight_facing applies).
+  bool facing = false;
 };
 
 struct DwaSample {
@@ -72,7 +81,11 @@ struct DwaResult {
   Twist command = Twist::Zero();
   bool found = false;         ///< an admissible sample was chosen
   bool goal_reached = false;  ///< within tolerance and (nearly) stopped: command = slowest
-  bool window_empty = false;  ///< no twist satisfies both sets (the measured twist is far outside)
+  /// No twist satisfies both sets (the measured twist is far outside, e.g. turning faster
+  /// than the friction allows at that speed): the command is the twist whose rate violates
+  /// φ_a's rows least (all rows relaxed by the same smallest amount), closest to q_m.
+  bool window_empty = false;
+  double window_relaxation_mps2 = 0.0;  ///< that amount [rate units]; 0 when not empty
   double braking_decel_mps2 = 0.0;  ///< what the approach-speed cap assumed this cycle
   int samples_inside = 0;     ///< samples inside the window
   int samples_admissible = 0;
@@ -97,6 +110,7 @@ class DwaPlanner {
   DwaParams params_;
   std::vector<Eigen::Vector2d> near_points_;
   std::vector<Twist> candidates_;
+  bool facing_ = false;
 };
 
 }  // namespace planners

@@ -32,6 +32,7 @@ struct PlannerStepInput {
   double stop_distance_m = -1.0;      ///< < 0: the straight distance to `goal`
   const std::vector<Eigen::Vector2d>* path = nullptr;
   bool path_changed = false;          ///< a new path this period (new goal or replan)
+  bool blind_sector = false;          ///< the laser does not see all around
 };
 
 struct PlannerStepOutput {
