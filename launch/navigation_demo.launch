@@ -3,7 +3,7 @@
      nd_planner.launch) driving a goal sequence through the cluttered room, and
      kiwi_demo_summary (docs/planners.md).
      roslaunch kiwi_controller navigation_demo.launch [planner:=dwa|nd] [rviz:=false]
-                                                      [world:=config/demo_world.yaml] [goals:=config/demo_goals.yaml]
+                                                      [world:=worlds/demo_room.yaml] [goals:=config/demo_goals.yaml]
                                                       [can_interface:=udp://239.255.0.1:30000]
                                                       [publish_clock:=false] [real_time_factor:=1.0] [timeout_s:=400]
                                                       [force_limits:=true]
@@ -16,7 +16,7 @@
        rviz              true: rviz on config/demo.rviz; default false
        config            robot YAML, default config/ethon.yaml
        can_interface     the bus, default udp://239.255.0.1:30000
-       world             world YAML, default config/demo_world.yaml
+       world             world YAML or map_server YAML, default worlds/demo_room.yaml (the demo room as a map)
        goals             goal file (start: and goals:), default config/demo_goals.yaml
        publish_clock     true: simulated time; default false
        real_time_factor  with publish_clock: simulated s per wall s; default 1.0
@@ -31,7 +31,7 @@
   <arg name="rviz" default="false"/>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
-  <arg name="world" default="$(find kiwi_controller)/config/demo_world.yaml"/>
+  <arg name="world" default="$(find kiwi_controller)/worlds/demo_room.yaml"/>
   <arg name="goals" default="$(find kiwi_controller)/config/demo_goals.yaml"/>
   <arg name="publish_clock" default="false"/>
   <arg name="real_time_factor" default="1.0"/>

@@ -35,6 +35,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -127,6 +128,8 @@ std::string applyLaserParams(const ros::NodeHandle& pnh, world::WorldFile& wf) {
 
 const char* const kUsage =
     "usage: kiwi_world_sim [ROS remappings]\n"
+    "       kiwi_world_sim --write-map WORLD.yaml OUT.yaml   (no ROS: the world's map as a map_server\n"
+    "                      YAML + PGM, rasterised at 0.05 m; exit 0, or 1 with one line)\n"
     "  The 2D world around the simulated robot: a laser scan and a collision check on the\n"
     "  robot's true pose, the map, the obstacles for rviz. The world is a world YAML or a\n"
     "  map_server map (YAML + PGM/PNG).\n"
@@ -143,6 +146,22 @@ const char* const kUsage =
 
 int main(int argc, char** argv) {
   if (cli::printHelpIfAsked(argc, argv, kUsage)) return 0;  // before ros::init: no master needed
+  if (argc >= 2 && std::string(argv[1]) == "--write-map") {
+    if (argc != 4) {
+      std::fprintf(stderr, "kiwi_world_sim --write-map: needs WORLD.yaml OUT.yaml\n");
+      return 2;
+    }
+    world::LoadedWorld loaded;
+    std::string error = world::loadWorldOrMap(argv[2], loaded);
+    if (error.empty()) error = world::writeMapServerYaml(loaded.map, argv[3]);
+    if (!error.empty()) {
+      std::fprintf(stderr, "kiwi_world_sim: %s\n", error.c_str());
+      return 1;
+    }
+    std::printf("kiwi_world_sim: wrote %s (%d x %d cells of %.3f m)\n", argv[3], loaded.map.width, loaded.map.height,
+                loaded.map.resolution_m);
+    return 0;
+  }
   ros::init(argc, argv, "kiwi_world_sim");
   ros::NodeHandle nh, pnh("~");
   std::string world_file, frame_id;

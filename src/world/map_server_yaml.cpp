@@ -313,5 +313,33 @@ bool isMapServerYaml(const std::string& yaml_path) {
   }
 }
 
+std::string writeMapServerYaml(const OccupancyGrid& grid, const std::string& yaml_path) {
+  if (grid.empty() || grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height)
+    return yaml_path + ": the grid is empty or its cells do not match its size";
+  const std::string stem = yaml_path.size() > 5 && yaml_path.compare(yaml_path.size() - 5, 5, ".yaml") == 0
+                               ? yaml_path.substr(0, yaml_path.size() - 5) : yaml_path;
+  const std::string image_path = stem + ".pgm";
+  const std::string image_name = image_path.substr(image_path.find_last_of('/') + 1);
+  std::FILE* f = std::fopen(image_path.c_str(), "wb");
+  if (!f) return image_path + ": cannot write";
+  std::fprintf(f, "P5\n# kiwi_controller map (trinary)\n%d %d\n255\n", grid.width, grid.height);
+  std::vector<unsigned char> row(static_cast<std::size_t>(grid.width));
+  for (int y = grid.height - 1; y >= 0; --y) {  // image row 0 is the map's top
+    for (int x = 0; x < grid.width; ++x) {
+      const int v = grid.at(x, y);
+      row[static_cast<std::size_t>(x)] = v < 0 ? 205 : v >= 65 ? 0 : v <= 19 ? 254 : 205;
+    }
+    std::fwrite(row.data(), 1, row.size(), f);
+  }
+  const bool image_ok = std::fclose(f) == 0;
+  if (!image_ok) return image_path + ": write failed";
+  std::FILE* y = std::fopen(yaml_path.c_str(), "w");
+  if (!y) return yaml_path + ": cannot write";
+  std::fprintf(y, "image: %s\nresolution: %.9g\norigin: [%.9g, %.9g, %.9g]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+               image_name.c_str(), grid.resolution_m, grid.origin.x(), grid.origin.y(), grid.origin.z());
+  if (std::fclose(y) != 0) return yaml_path + ": write failed";
+  return {};
+}
+
 }  // namespace world
 }  // namespace kiwi_controller

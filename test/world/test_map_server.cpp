@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <map>
 #include <sstream>
 #include <string>
@@ -396,4 +397,42 @@ TEST(WorldSource, LaserFieldOfView) {
   EXPECT_NE(setLaserFieldOfView(l, 0.0, 0.5).find("fov_deg"), std::string::npos);
   EXPECT_NE(setLaserFieldOfView(l, 90.0, 0.0).find("increment_deg"), std::string::npos);
   EXPECT_EQ(l.beam_count, before.beam_count);  // unchanged on error
+}
+
+// writeMapServerYaml → loadMapServerYaml gives the same cells (as trinary values), origin and
+// resolution, on a random grid with a rotated origin; the PGM's first row is the map's top.
+TEST(MapServerWrite, RoundTripKeepsEveryCell) {
+  OccupancyGrid g;
+  g.width = 37;
+  g.height = 23;
+  g.resolution_m = 0.07;
+  g.origin = Eigen::Vector3d(-1.25, 3.5, 0.3);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> pick(0, 2);
+  for (int i = 0; i < g.width * g.height; ++i) g.cells.push_back(pick(rng) == 0 ? kOcc : pick(rng) == 0 ? kUnk : kFree);
+  const std::string yaml = tempDir() + "/written.yaml";
+  ASSERT_EQ(writeMapServerYaml(g, yaml), "");
+  OccupancyGrid back;
+  ASSERT_EQ(loadMapServerYaml(yaml, back), "");
+  EXPECT_EQ(back.width, 37);
+  EXPECT_EQ(back.height, 23);
+  EXPECT_NEAR(back.resolution_m, 0.07, 1e-12);
+  EXPECT_NEAR((back.origin - g.origin).norm(), 0.0, 1e-9);
+  int differ = 0;
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) differ += back.at(x, y) != g.at(x, y);
+  EXPECT_EQ(differ, 0);
+  // The image's first byte after the header is cell (0, height − 1), the map's top-left.
+  std::ifstream pgm(tempDir() + "/written.pgm", std::ios::binary);
+  std::string magic, comment;
+  int w = 0, h = 0, maxval = 0;
+  pgm >> magic;
+  pgm.ignore(1);
+  std::getline(pgm, comment);
+  pgm >> w >> h >> maxval;
+  pgm.ignore(1);
+  const int first = pgm.get();
+  EXPECT_EQ(magic, "P5");
+  EXPECT_EQ(first, g.at(0, g.height - 1) == kOcc ? 0 : g.at(0, g.height - 1) == kFree ? 254 : 205);
+  EXPECT_NE(writeMapServerYaml(OccupancyGrid{}, tempDir() + "/empty.yaml"), "");
 }

@@ -75,5 +75,11 @@ void mapImageToGrid(const MapImage& image, const MapServerYaml& params, Occupanc
 /// missing its image is refused as a map. False otherwise, including unreadable files.
 bool isMapServerYaml(const std::string& yaml_path);
 
+/// Writes `grid` as a map_server map: `yaml_path` and beside it an 8-bit PGM of the same name
+/// (trinary as map_server's map_saver: occupied (≥ 65) black 0, free (≤ 19.6) white 254,
+/// else 205 unknown; occupied_thresh 0.65, free_thresh 0.196). Loading it back gives the
+/// same cells as trinary values. Empty on success, else one line naming the file.
+std::string writeMapServerYaml(const OccupancyGrid& grid, const std::string& yaml_path);
+
 }  // namespace world
 }  // namespace kiwi_controller
