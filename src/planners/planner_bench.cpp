@@ -50,7 +50,8 @@ struct Options {
   bool global_path = true;
   bool memory = true;
   bool yardstick = true;
-  double yardstick_smoothing_m = 0.0;  // 0: the yardstick's own choice from the samples
+  bool yardstick_fit = false;          // fit the raw poses instead of the period schedule
+  double yardstick_smoothing_m = 0.0;  // its width (0: chosen from the samples)
   bool mrpt_time_log = false;
   std::string json;
 };
@@ -70,8 +71,12 @@ const char* const kUsage =
     "  --robot-radius R: the footprint (else the world's robot_radius, a map's 0.35 m).\n"
     "  --plant physics: the simulator's physics (firmware amplifiers, motors, slip, load transfer,\n"
     "    the node's controller with its limiter and force budget; --sim F its parameters).\n"
-    "  --no-yardstick: skip the time-optimal traversal of each leg (actual / optimal);\n"
-    "    --yardstick-smoothing M: its fit width [m] (default 0: chosen from the samples).\n"
+    "  --no-yardstick: skip the time-optimal traversal of each leg (actual / optimal): of the\n"
+    "    continuous schedule the leg's control periods stand for, from the twist the leg starts\n"
+    "    with to at most the one it ends with (a lower bound of the leg's time on the kinematic\n"
+    "    robot, up to ~0.3 %);\n"
+    "    --yardstick-smoothing M: instead, a local cubic fit of width M [m] (0: chosen from the\n"
+    "    samples) to the raw poses, from rest to rest (each period's kink slows it down).\n"
     "  Defaults: config/ethon.yaml, 20 sequences of 3 goals, seed 1, all planners, kinematic,\n"
     "  60 s per goal. More in docs/planners.md \"Benchmark\".\n";
 
@@ -108,7 +113,10 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     else if (a == "--no-global-path") o.global_path = false;
     else if (a == "--no-memory") o.memory = false;
     else if (a == "--no-yardstick") o.yardstick = false;
-    else if (a == "--yardstick-smoothing" && number(x)) o.yardstick_smoothing_m = x;
+    else if (a == "--yardstick-smoothing" && number(x)) {
+      o.yardstick_fit = true;
+      o.yardstick_smoothing_m = x;
+    }
     else if (a == "--mrpt-time-log") o.mrpt_time_log = true;
     else {
       error = "unknown option or bad value: " + a;
@@ -328,13 +336,19 @@ int main(int argc, char** argv) {
           results[m].push_back(runEpisode(model, provider, world, laser, cfg, *robot, sequences[s].start,
                                           sequences[s].goals, nd.step(), np.goal_tolerance_m));
         }
-        if (opt.yardstick)
+        if (opt.yardstick) {
+          // An episode starts at rest; each leg with the twist the previous one ended with.
+          Twist before = Twist::Zero();
           for (const std::vector<Pose2>& leg : results[m].back().goal_paths) {
             TimeOptimalParams tp;
             tp.smoothing_m = opt.yardstick_smoothing_m;
-            const TimeOptimalResult topt = timeOptimalTraversal(leg, provider, tp);
+            const TimeOptimalResult topt =
+                opt.yardstick_fit ? timeOptimalTraversal(leg, provider, tp)
+                                  : timeOptimalTraversalOfPeriods(leg, before, cfg.control_period_s, provider, tp);
             optimal_leg_s[m].push_back(topt.feasible ? topt.time_s : NAN);
+            if (leg.size() >= 2) before = periodTwist(leg[leg.size() - 2], leg.back(), cfg.control_period_s);
           }
+        }
       }
     }
     // Times are compared over the sequences that every mode completed.

@@ -177,11 +177,12 @@ double bisect(double lo, double hi, int steps, const Pred& pred) {
   return lo;
 }
 
-/// TOPP-RA on one piece, from rest to rest. Appends its points (times from `t_start`,
-/// s from `s_start`); returns the reason when infeasible, else "".
+/// TOPP-RA on one piece, from x = ṡ² = x_start (lowered to the controllable set if need be;
+/// `start_lowered` then) to any x ≤ x_end. Appends its points (times from `t_start`, s from
+/// `s_start`); returns the reason when infeasible, else "".
 std::string solvePiece(const std::vector<GridPoint>& grid, const LimitsProvider& limits,
-                       const HalfSpaceSet& velocity, int steps, double s_start, double t_start,
-                       std::vector<TimeOptimalPoint>& out, double& piece_time) {
+                       const HalfSpaceSet& velocity, int steps, double s_start, double t_start, double x_start,
+                       double x_end, std::vector<TimeOptimalPoint>& out, double& piece_time, bool& start_lowered) {
   const int n = static_cast<int>(grid.size()) - 1;
   PlannerLimits scratch;
   double u_lo = 0.0, u_hi = 0.0;
@@ -208,9 +209,9 @@ std::string solvePiece(const std::vector<GridPoint>& grid, const LimitsProvider&
     x_max[i] = nonempty(x_vel) ? x_vel : bisect(0.0, x_vel, steps, nonempty);
   }
 
-  // 2. Controllable sets K_i = [0, k_i], backward from the goal at rest.
+  // 2. Controllable sets K_i = [0, k_i], backward from K_n = [0, x_end].
   std::vector<double> k_max(n + 1);
-  k_max[n] = 0.0;
+  k_max[n] = std::min(x_end, x_max[n]);
   for (int i = n - 1; i >= 0; --i) {
     const GridPoint& g = grid[i];
     const double h = grid[i + 1].s - g.s;
@@ -228,6 +229,8 @@ std::string solvePiece(const std::vector<GridPoint>& grid, const LimitsProvider&
 
   // 3. Forward: the largest admissible u that stays controllable.
   std::vector<double> x(n + 1, 0.0), u(n + 1, 0.0);
+  x[0] = std::min(x_start, k_max[0]);
+  start_lowered = x_start > k_max[0] * (1.0 + 1e-9) + 1e-12;
   for (int i = 0; i < n; ++i) {
     const GridPoint& g = grid[i];
     const double h = grid[i + 1].s - g.s;
@@ -344,7 +347,233 @@ void reparameterise(Polyline& line, double fine, double sigma) {
   line.t = std::move(t2);
 }
 
+/// ṡ² of a twist: its squared norm in the metric (x, y, r·θ), where |J| = 1.
+double metricDot(const Twist& a, const Twist& b, double r) { return a.x() * b.x() + a.y() * b.y() + r * r * a.z() * b.z(); }
+
+/// TOPP-RA on each piece in turn (they meet at rest): the first from x_start, the last to at
+/// most x_end.
+TimeOptimalResult solvePieces(TimeOptimalResult result, const std::vector<std::vector<GridPoint>>& pieces,
+                              const LimitsProvider& limits, int steps, double x_start, double x_end,
+                              const Pose2& still_pose) {
+  HalfSpaceSet velocity;
+  {
+    PlannerLimits at_rest;
+    limits.update(Twist::Zero(), at_rest);
+    velocity = at_rest.velocity_space;
+  }
+  std::size_t last = pieces.size();
+  for (std::size_t p = 0; p < pieces.size(); ++p)
+    if (!pieces[p].empty()) last = p;
+  double s_start = 0.0, t_start = 0.0;
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    const std::vector<GridPoint>& grid = pieces[p];
+    if (grid.empty()) continue;
+    const bool first = result.pieces == 0;
+    double piece_time = 0.0;
+    bool lowered = false;
+    const std::string reason = solvePiece(grid, limits, velocity, steps, s_start, t_start, first ? x_start : 0.0,
+                                          p == last ? x_end : 0.0, result.points, piece_time, lowered);
+    if (!reason.empty()) return failed(result, reason);
+    if (first) result.start_lowered = lowered;
+    s_start += grid.back().s;
+    t_start += piece_time;
+    ++result.pieces;
+  }
+  if (result.points.empty()) return stillResult(result, still_pose);
+  result.length_m = s_start;
+  result.time_s = t_start;
+  result.feasible = true;
+  return result;
+}
+
+/// A ramp's geometry at time t into it: q = from + t q̇, ṡ = |q|, J = q/ṡ and
+/// J' = (q̇ − J s̈)/ṡ² with s̈ = ⟨q, q̇⟩/ṡ (so that J s̈ + J' ṡ² = q̇). At ṡ = 0 (a stop) J is
+/// the direction of q̇ on the side given by `after`, J' = 0 (q runs straight through 0).
+struct RampState {
+  Twist q = Twist::Zero();
+  double sdot = 0.0;
+  Twist tangent = Twist::Zero();
+  Twist tangent_rate = Twist::Zero();
+};
+
+constexpr double kStopSpeed = 1e-6;  // [m/s] ṡ below this is a stop (a cusp: pieces meet at rest)
+
+RampState rampState(const TwistRamp& ramp, double t, double r, bool after) {
+  RampState g;
+  const Twist rate = ramp.duration_s > 0.0 ? Twist((ramp.to - ramp.from) / ramp.duration_s) : Twist::Zero();
+  g.q = ramp.from + t * rate;
+  g.sdot = std::sqrt(metricDot(g.q, g.q, r));
+  if (g.sdot > kStopSpeed) {
+    g.tangent = g.q / g.sdot;
+    const double sddot = metricDot(g.q, rate, r) / g.sdot;
+    g.tangent_rate = (rate - g.tangent * sddot) / (g.sdot * g.sdot);
+  } else {
+    const double norm = std::sqrt(metricDot(rate, rate, r));
+    if (norm > 0.0) g.tangent = (after ? 1.0 : -1.0) * rate / norm;
+  }
+  return g;
+}
+
+/// Arc length over [t0, t1] of a ramp (Simpson: |q| is the root of a quadratic in t).
+double rampLength(const TwistRamp& ramp, double t0, double t1, double r) {
+  auto speed = [&](double t) { return rampState(ramp, t, r, true).sdot; };
+  return (t1 - t0) / 6.0 * (speed(t0) + 4.0 * speed(0.5 * (t0 + t1)) + speed(t1));
+}
+
+/// The grid of a schedule of twist ramps, cut into pieces at its stops: steps of at most ds
+/// in s (and half a moving stretch of a ramp), shorter where the tangent turns quickly
+/// (|J'| Δs ≤ max_turn |J|, down to ds / 64), a point at each ramp's ends (J' jumps there).
+std::vector<std::vector<GridPoint>> rampGrid(const std::vector<TwistRamp>& ramps, double r, double ds,
+                                             double max_turn) {
+  std::vector<std::vector<GridPoint>> pieces(1);
+  const double min_step = ds / 64.0;
+  double s = 0.0;
+  auto add = [&](const RampState& g, const Pose2& pose) {
+    GridPoint p;
+    p.s = s;
+    p.pose = pose;
+    p.tangent = g.tangent;
+    p.tangent_rate = g.tangent_rate;
+    pieces.back().push_back(p);
+  };
+  auto endPiece = [&]() {
+    if (pieces.back().size() < 2 || !(pieces.back().back().s > 1e-9)) pieces.back().clear();
+    if (!pieces.back().empty()) pieces.emplace_back();
+    s = 0.0;
+  };
+  auto allowed = [&](const RampState& g) {
+    const double turn = g.tangent_rate.norm() / std::max(g.tangent.norm(), 1e-12);
+    return turn > 0.0 ? std::clamp(max_turn / turn, min_step, ds) : ds;
+  };
+  // Pose after t on a ramp (substeps at their middle twists; for the output only).
+  auto advance = [&](const TwistRamp& ramp, Pose2 pose, double t0, double t1, int substeps) {
+    const double h = (t1 - t0) / substeps;
+    for (int j = 0; j < substeps; ++j) pose = integrateTwist(pose, rampState(ramp, t0 + (j + 0.5) * h, r, true).q, h);
+    return pose;
+  };
+  for (const TwistRamp& ramp : ramps) {
+    if (!(ramp.duration_s > 0.0)) continue;
+    const double T = ramp.duration_s;
+    // Where |q| is smallest (|q|² is a convex quadratic in t): a stop if it reaches 0.
+    const Twist d = ramp.to - ramp.from;
+    const double dd = metricDot(d, d, r);
+    const double t_min = dd > 0.0 ? std::clamp(-metricDot(ramp.from, d, r) / dd * T, 0.0, T) : 0.0;
+    const bool stops = rampState(ramp, t_min, r, true).sdot <= kStopSpeed;
+    std::vector<std::pair<double, double>> runs;  // moving stretches of t
+    if (!stops) runs.emplace_back(0.0, T);
+    else if (dd > 0.0) {
+      if (t_min > 0.0) runs.emplace_back(0.0, t_min);
+      if (t_min < T) runs.emplace_back(t_min, T);
+    }
+    for (const auto& run : runs) {
+      const double a = run.first, b = run.second;
+      if (a > 0.0 || (stops && t_min <= 0.0)) endPiece();  // this run starts at a stop
+      const double run_length = rampLength(ramp, a, b, r);
+      Pose2 pose = a > 0.0 ? advance(ramp, ramp.start, 0.0, a, 16) : ramp.start;
+      double t = a;
+      RampState g = rampState(ramp, t, r, true);
+      if (pieces.back().empty()) add(g, pose);
+      else {
+        // The previous ramp's last point is this one's first: J' of the step that follows.
+        pieces.back().back().tangent_rate = g.tangent_rate;
+        pieces.back().back().pose = pose;
+      }
+      while (t < b) {
+        const double h = std::min(allowed(g), 0.5 * run_length);
+        // The time for that arc length (ṡ at both ends of a first guess), then a look ahead.
+        double dt = g.sdot > 0.0 ? std::min(b - t, h / g.sdot) : b - t;
+        const double sdot_guess = rampState(ramp, t + dt, r, true).sdot;
+        if (g.sdot + sdot_guess > 0.0) dt = std::min(b - t, 2.0 * h / (g.sdot + sdot_guess));
+        const RampState ahead = rampState(ramp, t + dt, r, true);
+        const double h_ahead = std::min(allowed(ahead), 0.5 * run_length);
+        if (h_ahead < h && g.sdot + ahead.sdot > 0.0) dt = std::min(dt, 2.0 * h_ahead / (g.sdot + ahead.sdot));
+        const double next = b - (t + dt) < 0.25 * dt ? b : t + dt;
+        pose = advance(ramp, pose, t, next, 4);
+        s += rampLength(ramp, t, next, r);
+        t = next;
+        // At a stop that ends the run, J is the direction q came from.
+        g = rampState(ramp, t, r, t < b);
+        add(g, pose);
+      }
+    }
+    if (stops && t_min >= T) endPiece();
+  }
+  endPiece();
+  return pieces;
+}
+
 }  // namespace
+
+Twist periodTwist(const Pose2& from, const Pose2& to, double dt_s) {
+  const double c = std::cos(from.z()), s = std::sin(from.z());
+  const double dx = to.x() - from.x(), dy = to.y() - from.y();
+  const double bx = c * dx + s * dy, by = -s * dx + c * dy;  // displacement in the start frame
+  const double turn = wrapAngle(to.z() - from.z());
+  const double w = turn / dt_s;
+  if (std::abs(turn) < 1e-9) return Twist(bx / dt_s, by / dt_s, w);
+  // integrateTwist: (bx, by) = [[a, −b], [b, a]] (v_x, v_y), a = sin Δθ / ω, b = (1 − cos Δθ) / ω.
+  const double a = std::sin(turn) / w, b = (1.0 - std::cos(turn)) / w;
+  const double det = a * a + b * b;
+  return Twist((a * bx + b * by) / det, (-b * bx + a * by) / det, w);
+}
+
+std::vector<TwistRamp> continuousScheduleOfPeriods(const std::vector<Pose2>& poses, const Twist& twist_before,
+                                                   double period_s) {
+  std::vector<TwistRamp> ramps;
+  if (!(period_s > 0.0) || poses.size() < 2) return ramps;
+  const std::size_t n = poses.size() - 1;
+  std::vector<Twist> c(n + 1);
+  c[0] = twist_before;
+  for (std::size_t k = 1; k <= n; ++k) c[k] = periodTwist(poses[k - 1], poses[k], period_s);
+  // The staircase's pose in the middle of period k.
+  auto middle = [&](std::size_t k) { return integrateTwist(poses[k - 1], c[k], 0.5 * period_s); };
+  ramps.push_back(TwistRamp{poses.front(), 0.5 * (c[0] + c[1]), c[1], 0.5 * period_s});
+  for (std::size_t k = 1; k < n; ++k) ramps.push_back(TwistRamp{middle(k), c[k], c[k + 1], period_s});
+  ramps.push_back(TwistRamp{middle(n), c[n], c[n], 0.5 * period_s});
+  return ramps;
+}
+
+Pose2 rampPose(const TwistRamp& ramp, double t_s, int substeps) {
+  Pose2 pose = ramp.start;
+  const int m = std::max(1, substeps);
+  const double h = t_s / m;
+  const Twist rate = ramp.duration_s > 0.0 ? Twist((ramp.to - ramp.from) / ramp.duration_s) : Twist::Zero();
+  for (int j = 0; j < m; ++j) pose = integrateTwist(pose, ramp.from + ((j + 0.5) * h) * rate, h);
+  return pose;
+}
+
+TimeOptimalResult timeOptimalTraversalOfRamps(const std::vector<TwistRamp>& ramps, const LimitsProvider& limits,
+                                              const TimeOptimalParams& params) {
+  TimeOptimalResult result;
+  if (!(params.ds_m > 0.0)) return failed(result, "ds_m: must be > 0");
+  if (!(params.max_tangent_turn > 0.0)) return failed(result, "max_tangent_turn: must be > 0");
+  if (params.bisection_steps < 1) return failed(result, "bisection_steps: must be >= 1");
+  if (ramps.empty()) return failed(result, "ramps: empty");
+  for (std::size_t j = 0; j < ramps.size(); ++j) {
+    const TwistRamp& ramp = ramps[j];
+    if (!ramp.start.allFinite() || !ramp.from.allFinite() || !ramp.to.allFinite() || !std::isfinite(ramp.duration_s))
+      return failed(result, "ramps[" + std::to_string(j) + "]: not finite");
+    if (ramp.duration_s < 0.0) return failed(result, "ramps[" + std::to_string(j) + "].duration_s: must be >= 0");
+  }
+  const double r = params.rotation_radius_m > 0.0 ? params.rotation_radius_m : limits.model().base_radius_m;
+  if (!(r > 0.0)) return failed(result, "rotation_radius_m: must be > 0 (the model has no base radius)");
+  result.rotation_radius_m = r;
+  const std::vector<std::vector<GridPoint>> pieces = rampGrid(ramps, r, params.ds_m, params.max_tangent_turn);
+  return solvePieces(result, pieces, limits, params.bisection_steps, metricDot(ramps.front().from, ramps.front().from, r),
+                     metricDot(ramps.back().to, ramps.back().to, r), ramps.front().start);
+}
+
+TimeOptimalResult timeOptimalTraversalOfPeriods(const std::vector<Pose2>& poses, const Twist& twist_before,
+                                                double period_s, const LimitsProvider& limits,
+                                                const TimeOptimalParams& params) {
+  TimeOptimalResult result;
+  if (!(period_s > 0.0)) return failed(result, "period_s: must be > 0");
+  if (poses.size() < 2) return failed(result, "poses: fewer than 2");
+  for (std::size_t j = 0; j < poses.size(); ++j)
+    if (!poses[j].allFinite()) return failed(result, "poses[" + std::to_string(j) + "]: not finite");
+  if (!twist_before.allFinite()) return failed(result, "twist_before: not finite");
+  return timeOptimalTraversalOfRamps(continuousScheduleOfPeriods(poses, twist_before, period_s), limits, params);
+}
 
 Twist bodyTangent(const Pose2& pose, const Eigen::Vector3d& dpose) {
   const double c = std::cos(pose.z()), s = std::sin(pose.z());
@@ -399,6 +628,8 @@ TimeOptimalResult timeOptimalTraversal(const std::vector<Pose2>& path_odom, cons
   if (path_odom.size() < 2) return failed(result, "path_odom: fewer than 2 poses");
   for (std::size_t j = 0; j < path_odom.size(); ++j)
     if (!path_odom[j].allFinite()) return failed(result, "path_odom[" + std::to_string(j) + "]: not finite");
+  if (!params.start_twist.allFinite()) return failed(result, "start_twist: not finite");
+  if (!params.end_twist.allFinite()) return failed(result, "end_twist: not finite");
   const double r = params.rotation_radius_m > 0.0 ? params.rotation_radius_m : limits.model().base_radius_m;
   if (!(r > 0.0)) return failed(result, "rotation_radius_m: must be > 0 (the model has no base radius)");
   result.rotation_radius_m = r;
@@ -462,13 +693,7 @@ TimeOptimalResult timeOptimalTraversal(const std::vector<Pose2>& path_odom, cons
   }
   cuts.push_back(line.point.size() - 1);
 
-  HalfSpaceSet velocity;
-  {
-    PlannerLimits at_rest;
-    limits.update(Twist::Zero(), at_rest);
-    velocity = at_rest.velocity_space;
-  }
-  double s_start = 0.0, t_start = 0.0;
+  std::vector<std::vector<GridPoint>> pieces;
   for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
     if (cuts[p + 1] <= cuts[p]) continue;
     // Each piece parameterised and fitted on its own.
@@ -477,22 +702,10 @@ TimeOptimalResult timeOptimalTraversal(const std::vector<Pose2>& path_odom, cons
                        line.point.begin() + static_cast<std::ptrdiff_t>(cuts[p + 1]) + 1);
     reparameterise(piece, fine, sigma);
     if (!(piece.t.back() > 0.0)) continue;
-    const std::vector<GridPoint> grid =
-        pieceGrid(piece, 0.0, piece.t.back(), fine, sigma, params.ds_m, params.max_tangent_turn, r);
-    if (grid.empty()) continue;
-    double piece_time = 0.0;
-    const std::string reason =
-        solvePiece(grid, limits, velocity, params.bisection_steps, s_start, t_start, result.points, piece_time);
-    if (!reason.empty()) return failed(result, reason);
-    s_start += grid.back().s;
-    t_start += piece_time;
-    ++result.pieces;
+    pieces.push_back(pieceGrid(piece, 0.0, piece.t.back(), fine, sigma, params.ds_m, params.max_tangent_turn, r));
   }
-  if (result.points.empty()) return stillResult(result, path_odom.front());
-  result.length_m = s_start;
-  result.time_s = t_start;
-  result.feasible = true;
-  return result;
+  return solvePieces(result, pieces, limits, params.bisection_steps, metricDot(params.start_twist, params.start_twist, r),
+                     metricDot(params.end_twist, params.end_twist, r), path_odom.front());
 }
 
 }  // namespace planners

@@ -62,6 +62,11 @@ struct TimeOptimalParams {
   double smoothing_m = 0.0;            ///< Gaussian width of the local cubic fit [m]; 0: from the noise
   double min_sample_spacing_m = 0.01;  ///< raw poses closer than this to the last kept one are dropped [m]
   int bisection_steps = 48;            ///< per bisection in x (relative precision 2^-steps)
+  /// The twists (base_link) at the path's ends: the schedule starts at ṡ = |start_twist| and
+  /// ends at any ṡ ≤ |end_twist| (norms in the metric, where |J| = 1; the directions are the
+  /// path's). Zero: from rest, to rest. Pieces between cusps meet at rest.
+  Twist start_twist = Twist::Zero();
+  Twist end_twist = Twist::Zero();
 };
 
 /// One grid point of the optimal schedule.
@@ -86,6 +91,7 @@ struct TimeOptimalResult {
   double smoothing_m = 0.0;            ///< the fit's width used [m]
   double noise_m = 0.0;                ///< estimated sample noise (per coordinate, metric) [m]
   int pieces = 0;                      ///< parts between cusps (each from rest to rest)
+  bool start_lowered = false;          ///< |start_twist| exceeded what the path's start can brake from
   std::vector<TimeOptimalPoint> points;  ///< all pieces in order; a cusp appears as two points
 };
 
@@ -94,6 +100,55 @@ struct TimeOptimalResult {
 TimeOptimalResult timeOptimalTraversal(const std::vector<Pose2>& path_odom,
                                        const LimitsProvider& limits,
                                        const TimeOptimalParams& params = TimeOptimalParams());
+
+/// The constant body twist that takes `from` to `to` in `dt_s` (the inverse of integrateTwist,
+/// for a turn |Δθ| < π within the period).
+Twist periodTwist(const Pose2& from, const Pose2& to, double dt_s);
+
+/// A stretch of a continuous schedule: from `start`, the body twist goes linearly from `from`
+/// to `to` over `duration_s` (constant rate (to − from) / duration_s).
+struct TwistRamp {
+  Pose2 start = Pose2::Zero();
+  Twist from = Twist::Zero();
+  Twist to = Twist::Zero();
+  double duration_s = 0.0;
+};
+
+/// The pose `t_s` into a ramp (`substeps` steps of integrateTwist at their middle twists).
+Pose2 rampPose(const TwistRamp& ramp, double t_s, int substeps = 16);
+
+/// A leg driven in control periods as the continuous schedule it stands for. `poses[k]` at
+/// k·period_s, each period at a constant body twist c_k (what the kinematic robot does with
+/// each command; periodTwist recovers it exactly), `twist_before` = c_0 held before poses[0].
+/// The schedule has twist c_k in the middle of period k and is linear in between, so its
+/// rates are (c_k − c_{k−1}) / period — the ones a planner checks against φ_a(c_{k−1}); it
+/// starts at (c_0 + c_1)/2, holds c_N over the last half period, lasts the leg's time N·period
+/// and passes through the staircase's middle pose of each period (each ramp starts there;
+/// between them it leaves the staircase's path by O(|Δc|·period²), about a mm). The staircase
+/// itself is no continuous schedule: its twist jumps at every period's start. Empty when
+/// period_s ≤ 0 or fewer than 2 poses.
+std::vector<TwistRamp> continuousScheduleOfPeriods(const std::vector<Pose2>& poses, const Twist& twist_before,
+                                                   double period_s);
+
+/// The time-optimal traversal of the path of a ramp schedule, with its geometry exact from the
+/// twists (no fit): J = q/ṡ and J' = (q̇ − J s̈)/ṡ², s̈ = ⟨q, q̇⟩/ṡ, ṡ = |q| (metric). Where q
+/// passes through 0 the path is cut (a stop or cusp: pieces meet at rest). From ṡ = |first
+/// from| to at most |last to|. Uses ds_m, max_tangent_turn, rotation_radius_m and
+/// bisection_steps of `params`; its fit and end-twist fields do not apply. The schedule itself
+/// is one traversal of that path, so the result is at most its duration — up to the TOPP grid
+/// (≈ 0.2 %) and, in phase mode, φ_a changing with q along a ramp (a planner checks each rate
+/// at the ramp's start twist only).
+TimeOptimalResult timeOptimalTraversalOfRamps(const std::vector<TwistRamp>& ramps, const LimitsProvider& limits,
+                                              const TimeOptimalParams& params = TimeOptimalParams());
+
+/// The benchmark's yardstick for a leg driven in control periods:
+/// timeOptimalTraversalOfRamps(continuousScheduleOfPeriods(poses, twist_before, period_s)).
+/// actual / optimal ≥ 1 − ε for the leg's own schedule, ε the two terms above. (Fitted to the
+/// raw staircase instead, timeOptimalTraversal sees a kink at every period's start and a
+/// start and end at rest, and makes the optimum slower than the schedule.)
+TimeOptimalResult timeOptimalTraversalOfPeriods(const std::vector<Pose2>& poses, const Twist& twist_before,
+                                                double period_s, const LimitsProvider& limits,
+                                                const TimeOptimalParams& params = TimeOptimalParams());
 
 /// J = [R(θ)ᵀ p'; θ'] for a pose and its derivative along any path parameter.
 Twist bodyTangent(const Pose2& pose, const Eigen::Vector3d& dpose);
