@@ -487,6 +487,7 @@ std::vector<std::vector<GridPoint>> rampGrid(const std::vector<TwistRamp>& ramps
         const RampState ahead = rampState(ramp, t + dt, r, true);
         const double h_ahead = std::min(allowed(ahead), 0.5 * run_length);
         if (h_ahead < h && g.sdot + ahead.sdot > 0.0) dt = std::min(dt, 2.0 * h_ahead / (g.sdot + ahead.sdot));
+        dt = std::max(dt, (b - a) / 1024.0);  // a bound on the steps (J' is small where ṡ is)
         const double next = b - (t + dt) < 0.25 * dt ? b : t + dt;
         pose = advance(ramp, pose, t, next, 4);
         s += rampLength(ramp, t, next, r);

@@ -121,6 +121,72 @@ bool isStep(const TimeOptimalResult& r, std::size_t i) {
   return i + 1 < r.points.size() && !r.points[i + 1].piece_start;
 }
 
+constexpr double kPeriod = 0.1;  // the benchmark's control period [s]
+
+/// A leg driven like the DWA drives it: each period one command c, held for the period (the
+/// kinematic robot), with (c − c_prev)/dt ∈ φ_a(c_prev) and c ∈ φ_v. The command is v·e along
+/// the direction e (unit in the metric) that `direction` asks for at the current pose, v the
+/// largest the two sets allow (an interval in v: each row is linear in v) below the braking
+/// speed √(2 b · remaining) and `top_speed` (what a planner's look-ahead would hold it to) —
+/// or the smallest they allow when that is above the cap (braking as hard as the window
+/// lets). Ends when less than 2 cm remain at under 0.05 m/s (the DWA's goal check) or the
+/// remaining distance runs out; `ok` is false if the window ever held no twist along e.
+struct DiscreteLeg {
+  std::vector<Pose2> poses;
+  std::vector<Twist> commands;
+  double time_s = 0.0;
+  bool ok = true;
+};
+
+template <typename Direction, typename Remaining>
+DiscreteLeg drivePeriods(const LimitsProvider& provider, const Pose2& start, double braking_mps2, double top_speed,
+                         const Direction& direction, const Remaining& remaining) {
+  DiscreteLeg leg;
+  leg.poses.push_back(start);
+  Twist c = Twist::Zero();
+  PlannerLimits limits;
+  for (int k = 0; k < 5000; ++k) {
+    const Pose2& pose = leg.poses.back();
+    const double left = remaining(pose);
+    if ((left < 0.02 && c.head<2>().norm() < 0.05) || left <= 0.0) break;
+    const Twist e = direction(pose, c);
+    provider.update(c, limits);
+    double lo = 0.0, hi = kUnbounded;
+    auto bound = [&](const HalfSpaceSet& set, double scale, const Twist& shift) {
+      for (int row = 0; row < set.size; ++row) {
+        const double a = set.normal[row].dot(e), b = set.offset[row] * scale + set.normal[row].dot(shift);
+        if (a > 1e-12) hi = std::min(hi, b / a);
+        else if (a < -1e-12) lo = std::max(lo, b / a);
+        else EXPECT_GE(b, -1e-9) << "a row the direction cannot change is violated";
+      }
+    };
+    bound(limits.acceleration_space, kPeriod, c);  // n·(v e − c) ≤ b dt
+    bound(limits.velocity_space, 1.0, Twist::Zero());
+    if (lo > hi + 1e-9) {
+      leg.ok = false;
+      break;
+    }
+    const double v = std::max(lo, std::min({std::sqrt(2.0 * braking_mps2 * left), top_speed, hi}));
+    c = v * e;
+    leg.commands.push_back(c);
+    leg.poses.push_back(integrateTwist(pose, c, kPeriod));
+  }
+  leg.time_s = kPeriod * static_cast<double>(leg.commands.size());
+  return leg;
+}
+
+/// Metric unit vector of a twist (|e| = 1 in (x, y, r·θ)).
+Twist metricUnit(const Twist& q, double r) { return q / std::hypot(q.x(), q.y(), r * q.z()); }
+
+/// Rest-to-rest or partial trapezoid on a line: from speed v0 to at most v1, V and A.
+double trapezoidTime(double distance, double v0, double v1, double v_max, double a_max) {
+  const double ramps = (2.0 * v_max * v_max - v0 * v0 - v1 * v1) / (2.0 * a_max);
+  if (distance >= ramps) return (2.0 * v_max - v0 - v1) / a_max + (distance - ramps) / v_max;
+  // Triangle: peak v with (v² − v0²)/2A + (v² − v1²)/2A = distance.
+  const double peak = std::sqrt(a_max * distance + 0.5 * (v0 * v0 + v1 * v1));
+  return (2.0 * peak - v0 - v1) / a_max;
+}
+
 }  // namespace
 
 TEST(TimeOptimalGeometry, TangentRateMatchesFiniteDifferencesOfTheTangent) {
@@ -567,4 +633,295 @@ TEST(TimeOptimal, BadInputNamesTheField) {
   const TimeOptimalResult still = timeOptimalTraversal(std::vector<Pose2>(5, Pose2(1, 2, 3)), provider);
   EXPECT_TRUE(still.feasible);
   EXPECT_EQ(still.time_s, 0.0);
+}
+
+TEST(TimeOptimalPeriods, PeriodTwistInvertsIntegrateTwist) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 200; ++k) {
+    const Pose2 from(3.0 * u(rng), 3.0 * u(rng), 4.0 * u(rng));
+    const Twist q(u(rng), u(rng), k % 10 == 0 ? 0.0 : 3.0 * u(rng));
+    const Twist back = periodTwist(from, integrateTwist(from, q, kPeriod), kPeriod);
+    EXPECT_LT((back - q).norm(), 1e-9) << q.transpose();
+  }
+}
+
+TEST(TimeOptimalPeriods, ContinuousScheduleHasThePlannersRatesAndPassesThroughTheMiddlePoses) {
+  // A random staircase of commands (kinematic robot: each held for a period).
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Twist> c{Twist(0.1, -0.05, 0.3)};  // c_0: the twist before the leg
+  std::vector<Pose2> poses{Pose2(0.5, -1.0, 2.0)};
+  for (int k = 1; k <= 60; ++k) {
+    c.push_back(c.back() + kPeriod * Twist(0.8 * u(rng), 0.8 * u(rng), 2.0 * u(rng)));
+    poses.push_back(integrateTwist(poses.back(), c.back(), kPeriod));
+  }
+  const std::vector<TwistRamp> ramps = continuousScheduleOfPeriods(poses, c[0], kPeriod);
+  ASSERT_EQ(ramps.size(), poses.size());  // half, N − 1 whole, half
+  double duration = 0.0, worst_join = 0.0;
+  for (const TwistRamp& ramp : ramps) duration += ramp.duration_s;
+  EXPECT_NEAR(duration, kPeriod * 60, 1e-12);
+  EXPECT_LT((ramps.front().from - 0.5 * (c[0] + c[1])).norm(), 1e-9);
+  EXPECT_LT((ramps.back().to - c.back()).norm(), 1e-9);
+  EXPECT_LT((ramps.front().start - poses.front()).norm(), 1e-12);
+  for (std::size_t k = 1; k + 1 < ramps.size(); ++k) {
+    // Ramp k runs from the middle of period k (the staircase's pose there) at c_k to c_{k+1}.
+    EXPECT_LT((ramps[k].start - integrateTwist(poses[k - 1], c[k], 0.5 * kPeriod)).norm(), 1e-9);
+    EXPECT_LT(((ramps[k].to - ramps[k].from) / ramps[k].duration_s - (c[k + 1] - c[k]) / kPeriod).norm(), 1e-7);
+  }
+  for (std::size_t k = 0; k + 1 < ramps.size(); ++k)
+    worst_join = std::max(worst_join, (rampPose(ramps[k], ramps[k].duration_s, 64) - ramps[k + 1].start).norm());
+  const double end_gap = (rampPose(ramps.back(), ramps.back().duration_s, 64) - poses.back()).norm();
+  EXPECT_LT(end_gap, 1e-9);  // the last half period holds c_N: the staircase's own motion
+  // |Δc| ≤ 0.14 m/s per period here: the ramp and the staircase part by O(|Δc| dt²).
+  EXPECT_LT(worst_join, 2e-3);
+  std::printf("[ ramps ] 60 periods: ramp ends within %.2e of the next middle pose\n", worst_join);
+}
+
+TEST(TimeOptimalPeriods, StaircaseOnALineIsOnePeriodAheadOfTheTrapezoidAndTheYardstickCountsIt) {
+  // The discrete trapezoid under the worst prism along body x (a vertex of both polygons):
+  // commands k·A·dt for k = 1..n (n·A·dt ≤ V), m periods at v_c = n·A·dt, then (n − 1)·A·dt
+  // down to A·dt. Its length is L = v_c·dt·(n + m) and its twist is 0 after N = 2n + m − 1
+  // periods: one period before the continuous trapezoid of the same top speed, L/v_c + v_c/A
+  // = (2n + m)·dt — the staircase jumps to A·dt at the start and from A·dt to 0 at the end.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, limitsConfig(model, LimitMode::kConstantWorst));
+  const ConstantLimits& lim = provider.constantLimits();
+  const double V = lim.linear_speed_mps, A = lim.linear_accel_mps2, step = A * kPeriod;
+  const int n = static_cast<int>(std::floor(V / step)), m = 40;
+  std::vector<double> v;
+  for (int k = 1; k <= n; ++k) v.push_back(k * step);
+  for (int k = 0; k < m; ++k) v.push_back(n * step);
+  for (int k = n - 1; k >= 1; --k) v.push_back(k * step);
+  std::vector<Pose2> poses{Pose2(0.2, 0.3, 0.0)};
+  PlannerLimits limits;
+  double previous = 0.0;
+  for (double speed : v) {
+    provider.update(Twist(previous, 0, 0), limits);
+    ASSERT_TRUE(limits.acceleration_space.contains(Twist((speed - previous) / kPeriod, 0, 0), 1e-9));
+    poses.push_back(integrateTwist(poses.back(), Twist(speed, 0, 0), kPeriod));
+    previous = speed;
+  }
+  const int periods = static_cast<int>(v.size());
+  ASSERT_EQ(periods, 2 * n + m - 1);
+  const double L = poses.back().x() - poses.front().x(), v_c = n * step, actual = periods * kPeriod;
+  EXPECT_NEAR(L, v_c * kPeriod * (n + m), 1e-9);
+  EXPECT_NEAR(trapezoidTime(L, v_c, A) - actual, kPeriod, 1e-9);  // the discrete advantage
+  const double rest_to_rest = trapezoidTime(L, V, A);  // what the fitted yardstick compares with
+
+  // The yardstick of the leg: from (c_0 + c_1)/2 = A·dt/2 to at most c_N = A·dt, closed form,
+  // over the continuous schedule's length: its first half period, from A·dt/2 to A·dt, covers
+  // A·dt²/8 less than the staircase's A·dt²/2.
+  const TimeOptimalResult r = timeOptimalTraversalOfPeriods(poses, Twist::Zero(), kPeriod, provider);
+  ASSERT_TRUE(r.feasible) << r.reason;
+  EXPECT_FALSE(r.start_lowered);
+  EXPECT_EQ(r.pieces, 1);
+  const double length = L - A * kPeriod * kPeriod / 8.0;
+  EXPECT_NEAR(r.length_m, length, 1e-9 * L);
+  const double expected = trapezoidTime(length, 0.5 * step, step, V, A);
+  EXPECT_NEAR(r.time_s, expected, 2e-3 * expected);
+  EXPECT_NEAR(r.points.front().sdot, 0.5 * step, 1e-9);
+  EXPECT_LE(r.points.back().sdot, step + 1e-9);
+  // ε = 0.2 % (the grid): the ratio is at least 1 − ε, and at most what the top speed lost
+  // to the integer n costs in closed form (+ ε).
+  const double eps = 2e-3;
+  EXPECT_GE(actual / r.time_s, 1.0 - eps);
+  EXPECT_LE(actual / r.time_s, actual / expected + eps);
+  std::printf("[ staircase, line ] L = %.3f m, %d periods = %.2f s; trapezoid of v_c %.2f s (one period more); "
+              "rest to rest at V %.3f s (ratio %.3f); yardstick %.3f s (closed form %.3f s), ratio %.4f\n",
+              L, periods, actual, trapezoidTime(L, v_c, A), rest_to_rest, actual / rest_to_rest, r.time_s, expected,
+              actual / r.time_s);
+}
+
+TEST(TimeOptimalPeriods, DwaLikeLegsOnLinesAndArcsAreNeverFasterThanTheYardstick) {
+  // The DWA's way of driving (drivePeriods) on a line, on an arc at a fixed heading (the
+  // command turns each period: a polygon with a kink per period) and on an arc with the
+  // heading along it (constant J, turning terms), under the phase-space limits and the worst
+  // prism. The yardstick is a lower bound of each leg's time: ratio ≥ 1 − ε, ε = 0.2 % (the
+  // TOPP grid) in the constant modes and 0.5 % in phase mode (the planner checks each rate
+  // against φ_a at the period's start twist, the continuous schedule against φ_a along the
+  // ramp). And not loose: these legs brake at 0.7 of the smallest reserve (the DWA's braking
+  // fraction), take the fixed-heading arc at 0.8 of it and come within 25 % of it; where the
+  // legs drive at the limit (the tangent arcs, held at the turning reserve) within 1 %.
+  const RobotModel model = kiwi_test::ethonModel();
+  const double mu = model.params.usableFriction();
+  const double r = model.base_radius_m;
+  const double R = 1.2, sweep = 0.75 * kPi;
+  const Eigen::Vector2d centre(0.3, -0.2);
+  auto angleOf = [&](const Pose2& p) { return std::atan2(p.y() - centre.y(), p.x() - centre.x()); };
+  for (LimitMode mode : {LimitMode::kPhaseSpace, LimitMode::kConstantWorst}) {
+    const LimitsProvider provider(model, limitsConfig(model, mode));
+    PlannerLimits at_rest;
+    provider.update(Twist::Zero(), at_rest);
+    double smallest = kUnbounded;
+    for (int k = 0; k < 16; ++k) smallest = std::min(smallest, linearReserveAtAngular(at_rest.acceleration_space, k * kPi / 8, 0.0));
+    const double braking = 0.7 * smallest;
+    const double eps = mode == LimitMode::kPhaseSpace ? 5e-3 : 2e-3;
+    // At a fixed heading the body direction of the arc turns through φ_v's slow directions
+    // (the rim speeds) and the turn needs v²/R across: held below the slowest and to 0.8 of
+    // the smallest rate reserve across, as a planner's horizon would.
+    double slowest = kUnbounded;
+    for (int k = 0; k < 360; ++k) slowest = std::min(slowest, linearReserveAtAngular(at_rest.velocity_space, k * kPi / 180, 0.0));
+
+    // A line at 40° in odom, heading −30°.
+    const Eigen::Vector2d a(0.0, 0.5), dir(std::cos(0.7), std::sin(0.7));
+    const double length = 3.0;
+    const DiscreteLeg line = drivePeriods(
+        provider, Pose2(a.x(), a.y(), -0.5), braking, kUnbounded,
+        [&](const Pose2& p, const Twist&) {
+          const double c = std::cos(p.z()), s = std::sin(p.z());
+          return metricUnit(Twist(c * dir.x() + s * dir.y(), -s * dir.x() + c * dir.y(), 0.0), r);
+        },
+        [&](const Pose2& p) { return length - (p.head<2>() - a).dot(dir); });
+    // The arc at a fixed heading: aim at the circle a little ahead (the next period's arc).
+    const DiscreteLeg fixed = drivePeriods(
+        provider, Pose2(centre.x() + R, centre.y(), 0.4), braking, std::min(0.95 * slowest, std::sqrt(0.8 * smallest * R)),
+        [&](const Pose2& p, const Twist& c) {
+          const double ahead = angleOf(p) + std::max(0.02, c.head<2>().norm() * kPeriod / R);
+          const Eigen::Vector2d d = centre + R * Eigen::Vector2d(std::cos(ahead), std::sin(ahead)) - p.head<2>();
+          const double cs = std::cos(p.z()), sn = std::sin(p.z());
+          return metricUnit(Twist(cs * d.x() + sn * d.y(), -sn * d.x() + cs * d.y(), 0.0), r);
+        },
+        [&](const Pose2& p) {
+          double phi = angleOf(p);
+          if (phi < -0.5) phi += 2.0 * kPi;
+          return R * (sweep - phi);
+        });
+    // The arc with the heading along it: body twist ∝ (R, 0, 1), held below its turning reserve.
+    const Twist along = metricUnit(Twist(R, 0.0, 1.0), r);
+    const double cap = 0.9 * turningReserve(model, along, mu);
+    const DiscreteLeg tangent = drivePeriods(
+        provider, Pose2(centre.x() + R, centre.y(), kPi / 2), braking, cap,
+        [&](const Pose2&, const Twist&) { return along; },
+        [&](const Pose2& p) {
+          double phi = angleOf(p);
+          if (phi < -0.5) phi += 2.0 * kPi;
+          return std::hypot(R, r) * (sweep - phi);  // metric arc length
+        });
+    struct Case {
+      const char* name;
+      const DiscreteLeg* leg;
+    };
+    for (const Case& c : {Case{"line", &line}, Case{"arc, fixed heading", &fixed}, Case{"arc, heading along", &tangent}}) {
+      ASSERT_TRUE(c.leg->ok) << limitModeName(mode) << ", " << c.name << ": the test's planner left its window";
+      ASSERT_GT(c.leg->commands.size(), 20u) << c.name;
+      const TimeOptimalResult opt = timeOptimalTraversalOfPeriods(c.leg->poses, Twist::Zero(), kPeriod, provider);
+      ASSERT_TRUE(opt.feasible) << c.name << ": " << opt.reason;
+      const double ratio = c.leg->time_s / opt.time_s;
+      EXPECT_GE(ratio, 1.0 - eps) << limitModeName(mode) << ", " << c.name;
+      EXPECT_LE(ratio, c.leg == &tangent ? 1.01 : 1.25) << limitModeName(mode) << ", " << c.name;
+      // The old yardstick, fitted to the staircase from rest to rest (for the record).
+      TimeOptimalParams narrow;
+      narrow.smoothing_m = 0.02;
+      const TimeOptimalResult fitted = timeOptimalTraversal(c.leg->poses, provider, narrow);
+      std::printf("[ dwa-like ] %s, %s: %.1f s, yardstick %.3f s (ratio %.4f%s); fitted 2 cm, rest to rest: ratio %.3f\n",
+                  limitModeName(mode), c.name, c.leg->time_s, opt.time_s, ratio, opt.start_lowered ? ", start lowered" : "",
+                  fitted.feasible ? c.leg->time_s / fitted.time_s : NAN);
+    }
+  }
+}
+
+TEST(TimeOptimalPeriods, RampGeometryIsTheTwistsDirectionAndItsRateAlongS) {
+  // One ramp that turns both the twist's direction and the body (ω changes sign): the grid's
+  // J must be q/|q| (metric) and J' its derivative in s — so J s̈ + J' ṡ² is the body-twist
+  // rate q̇ = (to − from)/T, the quantity the DWA checks as (c_k − c_{k−1})/dt.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, limitsConfig(model, LimitMode::kPhaseSpace));
+  const TwistRamp ramp{Pose2(0.2, 0.1, 0.3), Twist(0.4, 0.1, 0.8), Twist(0.1, 0.5, -0.6), 0.5};
+  const TimeOptimalResult r = timeOptimalTraversalOfRamps({ramp}, provider);
+  ASSERT_TRUE(r.feasible) << r.reason;
+  const double rr = r.rotation_radius_m;
+  const Twist d = ramp.to - ramp.from;
+  double worst_direction = 0.0, worst_rate = 0.0, worst_pose = 0.0;
+  double s = 0.0, t = 0.0;
+  const int fine = 20000;
+  std::size_t i = 0;
+  for (int k = 0; k <= fine && i < r.points.size(); ++k) {
+    // March the ramp in time, exactly in s (fine trapezoid), to each grid point's s.
+    const Twist q = ramp.from + (t / ramp.duration_s) * d;
+    while (i < r.points.size() && r.points[i].s_m <= s + 1e-12) {
+      worst_direction = std::max(worst_direction, (r.points[i].tangent - metricUnit(q, rr)).norm());
+      worst_pose = std::max(worst_pose, (r.points[i].pose - rampPose(ramp, t, 256)).norm());
+      // dJ/ds by a central difference in time: (J(t + δ) − J(t − δ)) / ∫ṡ (Simpson).
+      const double delta = 1e-4;
+      auto at = [&](double tq) { return Twist(ramp.from + (tq / ramp.duration_s) * d); };
+      auto speed = [&](const Twist& v) { return std::hypot(v.x(), v.y(), rr * v.z()); };
+      const double ta = std::max(0.0, t - delta), tb = std::min(ramp.duration_s, t + delta);
+      const double arc = (tb - ta) / 6.0 * (speed(at(ta)) + 4.0 * speed(at(0.5 * (ta + tb))) + speed(at(tb)));
+      const Twist fd = (metricUnit(at(tb), rr) - metricUnit(at(ta), rr)) / arc;
+      worst_rate = std::max(worst_rate, (fd - r.points[i].tangent_rate).norm() / fd.norm());
+      ++i;
+    }
+    const double h = ramp.duration_s / fine;
+    const Twist q1 = ramp.from + ((t + h) / ramp.duration_s) * d;
+    s += 0.5 * h * (std::hypot(q.x(), q.y(), rr * q.z()) + std::hypot(q1.x(), q1.y(), rr * q1.z()));
+    t += h;
+  }
+  EXPECT_EQ(i, r.points.size());
+  EXPECT_LT(worst_direction, 2e-3);  // the march finds each point's s to ~2e-5 m
+  EXPECT_LT(worst_rate, 2e-3);
+  EXPECT_LT(worst_pose, 2e-3);
+  std::printf("[ ramp geometry ] %zu points: |J − q/|q|| ≤ %.1e, |FD(J) − J'| ≤ %.1e (rel.), pose ≤ %.1e\n",
+              r.points.size(), worst_direction, worst_rate, worst_pose);
+}
+
+TEST(TimeOptimalPeriods, StopsCutThePathAndBadInputNamesTheField) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, limitsConfig(model, LimitMode::kConstantWorst));
+  const ConstantLimits& c = provider.constantLimits();
+  // Out 0.5 m along x, a stop, back 0.5 m: a ramp through zero (from +v to −v) is a cusp.
+  std::vector<TwistRamp> ramps;
+  const double v = 0.2, t_ramp = 2.0 * v / c.linear_accel_mps2;
+  ramps.push_back(TwistRamp{Pose2::Zero(), Twist(v, 0, 0), Twist(v, 0, 0), 1.0});
+  ramps.push_back(TwistRamp{Pose2(v, 0, 0), Twist(v, 0, 0), Twist(-v, 0, 0), t_ramp});
+  const TimeOptimalResult r = timeOptimalTraversalOfRamps(ramps, provider);
+  ASSERT_TRUE(r.feasible) << r.reason;
+  EXPECT_EQ(r.pieces, 2);
+  const double out = v + 0.5 * v * 0.5 * t_ramp, back = 0.5 * v * 0.5 * t_ramp;
+  EXPECT_NEAR(r.length_m, out + back, 1e-6);
+  // Piece 1 from v to rest over `out`, piece 2 from rest to at most v over `back`.
+  const double expected = trapezoidTime(out, v, 0.0, c.linear_speed_mps, c.linear_accel_mps2) +
+                          trapezoidTime(back, 0.0, v, c.linear_speed_mps, c.linear_accel_mps2);
+  EXPECT_NEAR(r.time_s, expected, 3e-3 * expected);
+  EXPECT_LE(r.time_s, 1.0 + t_ramp + 1e-9);  // the ramps' own schedule
+  int starts = 0;
+  for (const TimeOptimalPoint& p : r.points) starts += p.piece_start ? 1 : 0;
+  EXPECT_EQ(starts, 2);
+
+  const std::vector<Pose2> poses{Pose2::Zero(), Pose2(0.01, 0, 0), Pose2(0.03, 0, 0)};
+  EXPECT_EQ(timeOptimalTraversalOfPeriods(poses, Twist::Zero(), 0.0, provider).reason, "period_s: must be > 0");
+  EXPECT_EQ(timeOptimalTraversalOfPeriods({Pose2::Zero()}, Twist::Zero(), kPeriod, provider).reason, "poses: fewer than 2");
+  EXPECT_EQ(timeOptimalTraversalOfPeriods(poses, Twist(std::nan(""), 0, 0), kPeriod, provider).reason,
+            "twist_before: not finite");
+  EXPECT_EQ(timeOptimalTraversalOfRamps({}, provider).reason, "ramps: empty");
+  // Standing still the whole leg: feasible, no time.
+  const TimeOptimalResult still =
+      timeOptimalTraversalOfPeriods(std::vector<Pose2>(6, Pose2(1, 2, 3)), Twist::Zero(), kPeriod, provider);
+  EXPECT_TRUE(still.feasible);
+  EXPECT_EQ(still.time_s, 0.0);
+}
+
+TEST(TimeOptimal, StartAndEndTwistsSetTheBoundarySpeeds) {
+  // A straight line under the worst prism from v0 to at most v1: the closed form.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, limitsConfig(model, LimitMode::kConstantWorst));
+  const ConstantLimits& c = provider.constantLimits();
+  TimeOptimalParams p;
+  p.start_twist = Twist(0.3, 0.0, 0.0);
+  p.end_twist = Twist(0.0, 0.5, 0.0);  // only its metric norm counts
+  const TimeOptimalResult r = timeOptimalTraversal(straightLine({0, 0}, {2, 0}, 0.0), provider, p);
+  ASSERT_TRUE(r.feasible) << r.reason;
+  const double expected = trapezoidTime(2.0, 0.3, 0.5, c.linear_speed_mps, c.linear_accel_mps2);
+  EXPECT_NEAR(r.time_s, expected, 3e-3 * expected);
+  EXPECT_NEAR(r.points.front().sdot, 0.3, 1e-9);
+  EXPECT_NEAR(r.points.back().sdot, 0.5, 1e-3);
+  // Faster than the robot can brake from within the path: lowered, and said so.
+  p.start_twist = Twist(0.9, 0.0, 0.0);
+  p.end_twist = Twist::Zero();
+  const TimeOptimalResult short_one = timeOptimalTraversal(straightLine({0, 0}, {0.3, 0}, 0.0), provider, p);
+  ASSERT_TRUE(short_one.feasible) << short_one.reason;
+  EXPECT_TRUE(short_one.start_lowered);
+  EXPECT_NEAR(short_one.points.front().sdot, std::sqrt(2.0 * c.linear_accel_mps2 * 0.3), 5e-3);
+  p.start_twist = Twist(0.0, std::nan(""), 0.0);
+  EXPECT_EQ(timeOptimalTraversal(straightLine({0, 0}, {1, 0}, 0.0), provider, p).reason, "start_twist: not finite");
 }

@@ -21,15 +21,33 @@
 // Algorithm (TOPP-RA, Pham & Pham 2018, with the x-dependence of b handled by bisection):
 //  1. maximum velocity curve x_max(s_i): the largest x under the velocity rows with a
 //     non-empty u-interval (bisection; assumes the admissible x form an interval [0, x_max]);
-//  2. controllable sets K_i = [0, k_i] backward from k_N = 0 (the goal at rest): k_i is the
-//     largest x ≤ x_max(s_i) with some admissible u and 0 ≤ x + 2 u Δs ≤ k_{i+1} (bisection,
-//     same assumption);
-//  3. forward from x_0 = 0 with the largest admissible u that keeps x_{i+1} = x_i + 2 u Δs
-//     inside K_{i+1};
+//  2. controllable sets K_i = [0, k_i] backward from k_N = |end twist|² (0: the goal at
+//     rest): k_i is the largest x ≤ x_max(s_i) with some admissible u and
+//     0 ≤ x + 2 u Δs ≤ k_{i+1} (bisection, same assumption);
+//  3. forward from x_0 = |start twist|² (at most k_0) with the largest admissible u that
+//     keeps x_{i+1} = x_i + 2 u Δs inside K_{i+1};
 //  4. time Σ 2 Δs / (√x_i + √x_{i+1}) (exact for constant u on each step).
 //
-// Executed paths are noisy at the cm level, and a second derivative of raw samples 2 cm apart
-// would invent curvatures of tens of 1/m. So: (a) exact repeats are dropped and samples are
+// Two kinds of path. (1) timeOptimalTraversal: any pose sequence, fitted (below). (2)
+// timeOptimalTraversalOfPeriods: a leg driven in control periods — each period at one
+// constant twist, as the benchmark's kinematic robot follows each command. That staircase
+// is no continuous schedule (its twist jumps at every period's start, its path has a kink
+// there), so it is replaced by the continuous schedule it stands for: the twist of each
+// period at the period's middle, linear in between, from the twist the leg starts with to
+// the one it ends with. Its rates are the ones the planner checked, it takes the leg's time
+// and its geometry (J, J') follows exactly from the twists, so the optimum over its path is a
+// lower bound of the leg's time: actual / optimal ≥ 1 − ε. ε: the grid (≈ 0.2 %) and, in
+// phase mode, what a planner gains by checking each rate against φ_a at the period's start
+// twist only — the turning terms make the holdable twists a non-convex set, and a straight
+// ramp between two twists at the turning reserve leaves φ_a in between (the DWA's phase-mode
+// legs on the benchmark: 71 of 73 at ≥ 1.0017; 0.997 and 0.969 on two legs of 35 and 43 s
+// that circled at 1–2 rad/s, mid-period up to 14 % faster than φ_a allows there). Fitted to the staircase instead, a 2 cm fit
+// sees each kink as a 2 cm bend with a huge J', and a leg that starts and ends turning (the
+// DWA's goal check looks at the linear speed only) is made to start and stop at rest: 0.82–
+// 0.89 of the leg's time came out "optimal" on the benchmark, 0.96–0.99 with a 6 cm fit.
+//
+// Fitting. Executed paths are noisy at the cm level, and a second derivative of raw samples
+// 2 cm apart would invent curvatures of tens of 1/m. So: (a) exact repeats are dropped and samples are
 // thinned to min_sample_spacing_m (a robot standing still jitters in place); (b) the poses
 // are joined as a polyline in (x, y, r·θ); (c) it is fitted by a local cubic with Gaussian
 // weights of width σ (LOESS, exact on cubics: straight runs and arcs keep their shape), over
@@ -136,8 +154,7 @@ std::vector<TwistRamp> continuousScheduleOfPeriods(const std::vector<Pose2>& pos
 /// from| to at most |last to|. Uses ds_m, max_tangent_turn, rotation_radius_m and
 /// bisection_steps of `params`; its fit and end-twist fields do not apply. The schedule itself
 /// is one traversal of that path, so the result is at most its duration — up to the TOPP grid
-/// (≈ 0.2 %) and, in phase mode, φ_a changing with q along a ramp (a planner checks each rate
-/// at the ramp's start twist only).
+/// (≈ 0.2 %) and, in phase mode, φ_a changing with q along a ramp (see the top of this file).
 TimeOptimalResult timeOptimalTraversalOfRamps(const std::vector<TwistRamp>& ramps, const LimitsProvider& limits,
                                               const TimeOptimalParams& params = TimeOptimalParams());
 
