@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Regenerates the README/docs images in docs/images/ from the built workspace:
-#   the design-tool plots (kiwi_design plot on config/ethon.yaml) and an rviz screenshot of
+#   the design-tool plots (kiwi_design plot on config/ethon.yaml), an rviz screenshot of
 #   the live stack (test/phase_space/sim_rviz_test.py's own run: Xvfb, simulated_robot.launch rviz:=true —
 #   kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with config/kiwi.rviz — with
-#   the robot driving a circle under cmd_vel).
+#   the robot driving a circle under cmd_vel), and one of the navigation demo
+#   (test/phase_space/demo_rviz_screenshot.py: navigation_demo.launch rviz:=true, config/demo.rviz,
+#   after 25 s of the goal sequence) as docs/images/navigation_demo_rviz.png.
 # Usage: bash scripts/make_images.sh
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
@@ -30,4 +32,6 @@ set -u
   --screenshot "$work/rviz.png" >/dev/null
 # 256 colours keep the screenshot small (the meshes are smooth gradients).
 /usr/bin/convert "$work/rviz.png" -colors 256 "PNG8:$out/rviz_phase_space.png"
+/usr/bin/python3 "$KIWI_SRC_DIR/test/phase_space/demo_rviz_screenshot.py" --screenshot "$work/navigation.png" --drive-s 25
+/usr/bin/convert "$work/navigation.png" -colors 256 "PNG8:$out/navigation_demo_rviz.png"
 ls -l "$out"

@@ -7,7 +7,9 @@
 //
 // Parameters: ~robot (the robot YAML's `robot:` map, required), ~rate_hz (marker rate,
 // default 2), ~vary (default true: the requested twist turns slowly; false: ~twist fixed),
-// ~twist ([vx, vy, omega], default [0.6, 0.3, 0.8]), ~publish_odom_tf (default true).
+// ~twist ([vx, vy, omega], default [0.6, 0.3, 0.8]), ~publish_odom_tf (default true), and
+// the panel's placement as the controller's (docs/node.md): ~phase_space_frame,
+// ~phase_space_origin_m, ~phase_space_flat, ~phase_space_columns, ~phase_space_scale.
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
@@ -30,7 +32,8 @@ const char* const kUsage =
     "  The phase-space markers of a robot description for a slowly varying requested twist\n"
     "  (a perfect plant), so the rviz view works without the controller.\n"
     "  out: kiwi_controller/phase_space (visualization_msgs/MarkerArray), tf odom -> base_link\n"
-    "  Parameters: ~robot (required), ~rate_hz, ~vary, ~twist, ~publish_odom_tf:\n"
+    "  Parameters: ~robot (required), ~rate_hz, ~vary, ~twist, ~publish_odom_tf, ~phase_space_frame,\n"
+    "  ~phase_space_origin_m, ~phase_space_flat, ~phase_space_columns, ~phase_space_scale:\n"
     "  docs/design_tool.md \"The phase-space markers\".\n"
     "  With rviz: roslaunch kiwi_controller rviz.launch demo:=true\n";
 }  // namespace
@@ -65,6 +68,32 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  kc::PhaseSpaceMarkerOptions options;
+  std::vector<double> origin(options.origin_m.data(), options.origin_m.data() + 3);
+  private_nh.param("phase_space_frame", options.frame_id, options.frame_id);
+  XmlRpc::XmlRpcValue origin_param;  // a list of numbers; integers count (YAML's [10, 9, 0])
+  if (private_nh.getParam("phase_space_origin_m", origin_param)) {
+    origin.clear();
+    for (int i = 0; origin_param.getType() == XmlRpc::XmlRpcValue::TypeArray && i < origin_param.size(); ++i) {
+      XmlRpc::XmlRpcValue& v = origin_param[i];
+      if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) origin.push_back(static_cast<double>(v));
+      else if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) origin.push_back(static_cast<int>(v));
+    }
+  }
+  private_nh.param("phase_space_flat", options.flat, options.flat);
+  private_nh.param("phase_space_columns", options.columns, options.columns);
+  private_nh.param("phase_space_scale", options.scale, options.scale);
+  if (origin.size() != 3) {
+    ROS_FATAL("kiwi_phase_space_demo: ~phase_space_origin_m: expected a list of 3 numbers");
+    return 2;
+  }
+  options.origin_m = Eigen::Vector3d(origin[0], origin[1], origin[2]);
+  const std::string bad_options = kc::validatePhaseSpaceMarkerOptions(options, "~phase_space_");
+  if (!bad_options.empty()) {
+    ROS_FATAL("kiwi_phase_space_demo: %s", bad_options.c_str());
+    return 2;
+  }
+
   tf2_ros::StaticTransformBroadcaster tf_broadcaster;
   if (publish_odom_tf) {
     geometry_msgs::TransformStamped identity;
@@ -76,9 +105,12 @@ int main(int argc, char** argv) {
   }
 
   ros::Publisher publisher = nh.advertise<visualization_msgs::MarkerArray>("kiwi_controller/phase_space", 1);
-  const kc::PhaseSpaceMarkerBuilder builder(model);
-  ROS_INFO("kiwi_phase_space_demo: angular axes scaled by %.4f m (velocity) and %.4f m (acceleration)",
-           builder.velocityAngularScale(), builder.accelerationAngularScale());
+  const kc::PhaseSpaceMarkerBuilder builder(model, options);
+  ROS_INFO("kiwi_phase_space_demo: angular axes scaled by %.4f m (velocity) and %.4f m (acceleration); "
+           "panel of %d columns, cells %.2f m x %.2f m, from (%.2f, %.2f, %.2f) in %s",
+           builder.velocityAngularScale(), builder.accelerationAngularScale(), options.columns,
+           builder.layout().cell_width_m, builder.layout().cell_height_m, options.origin_m.x(), options.origin_m.y(),
+           options.origin_m.z(), options.frame_id.c_str());
 
   kc::LimiterWorkspace workspace(model);
   kc::LimiterInput input;

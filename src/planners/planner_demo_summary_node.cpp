@@ -13,16 +13,24 @@
 // as "REQUIRED process … has died!" even with exit code 0, so scripts/demo.sh sets
 // ~exit_after_summary false: the node stays after the summary until the launch is shut down
 // (demo.sh stops roslaunch with SIGINT when it sees the SUMMARY line and reads the result).
+// It also publishes the ground truth as a line for rviz: sim/ground_truth_path
+// (nav_msgs/Path, latched, in sim/ground_truth's frame), a pose whenever the robot has moved
+// ~path_min_spacing_m (default 0.02 m), at most ~path_max_poses (default 20000; beyond
+// that the path is thinned to every second pose), sent at most ~path_rate_hz (default 2,
+// wall time) and only when it changed.
 #include "kiwi_controller/common/cli_help.hpp"
+#include "kiwi_controller/phase_space/pose_trail.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <kiwi_controller/WheelSlip.h>
 #include <kiwi_controller/WheelStates.h>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <ros/ros.h>
 #include <std_msgs/Bool.h>
 #include <std_msgs/String.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -33,9 +41,11 @@ const char* const kUsage =
     "  speed, result completed|incomplete|timeout|interrupted) of a planner demo run, for headless use.\n"
     "  in:  sim/ground_truth, sim/wheel_slip, sim/collision, kiwi_controller/wheel_states,\n"
     "       the planner's status (~status_topic, default /kiwi_planner/status)\n"
-    "  out: lines on stdout; exit 0 when the goal sequence completed, else 1\n"
+    "  out: lines on stdout; exit 0 when the goal sequence completed, else 1;\n"
+    "       sim/ground_truth_path (nav_msgs/Path, latched): the ground truth as a line for rviz\n"
     "  Parameters: ~status_topic, ~report_period_s, ~timeout_s, ~exit_after_summary (default true;\n"
-    "  false: stay until shutdown): docs/planners.md \"Demo\". bash scripts/demo.sh runs it.\n";
+    "  false: stay until shutdown), ~path_min_spacing_m (0.02), ~path_max_poses (20000),\n"
+    "  ~path_rate_hz (2): docs/planners.md \"Demo\". bash scripts/demo.sh runs it.\n";
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -56,6 +66,21 @@ int main(int argc, char** argv) {
   pnh.param("timeout_s", timeout_s, 0.0);
   bool exit_after_summary = true;
   pnh.param("exit_after_summary", exit_after_summary, true);
+  double path_min_spacing_m = 0.02, path_rate_hz = 2.0;
+  int path_max_poses = 20000;
+  pnh.param("path_min_spacing_m", path_min_spacing_m, path_min_spacing_m);
+  pnh.param("path_max_poses", path_max_poses, path_max_poses);
+  pnh.param("path_rate_hz", path_rate_hz, path_rate_hz);
+  const std::string trail_error =
+      kiwi_controller::PoseTrail::validate(path_min_spacing_m, static_cast<std::size_t>(std::max(path_max_poses, 0)));
+  if (!trail_error.empty() || !(path_rate_hz > 0.0 && path_rate_hz <= 100.0)) {
+    ROS_FATAL("kiwi_demo_summary: ~path_%s", trail_error.empty() ? "rate_hz: must be within 0..100 Hz" : trail_error.c_str());
+    return 1;
+  }
+  kiwi_controller::PoseTrail trail(path_min_spacing_m, static_cast<std::size_t>(path_max_poses));
+  ros::Publisher path_pub = nh.advertise<nav_msgs::Path>("sim/ground_truth_path", 1, true);
+  nav_msgs::Path path_msg;
+  std::size_t published_version = 0;
 
   double distance_m = 0.0, slip_time_s = 0.0, peak_rim_mps = 0.0;
   int collisions = 0;
@@ -72,7 +97,31 @@ int main(int argc, char** argv) {
     last_x = x;
     last_y = y;
     last_pose_stamp = m->header.stamp;
+    const auto& q = m->pose.pose.orientation;
+    trail.add({x, y, std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z)),
+               m->header.stamp.toSec()});
+    path_msg.header.frame_id = m->header.frame_id;
   });
+  // The path, rebuilt from the trail when it changed (at most path_rate_hz: a long run's
+  // path is a few MB).
+  auto publishPath = [&] {
+    if (trail.version() == published_version) return;
+    published_version = trail.version();
+    const auto& poses = trail.poses();
+    path_msg.header.stamp = last_pose_stamp;
+    path_msg.poses.resize(poses.size());
+    for (std::size_t i = 0; i < poses.size(); ++i) {
+      geometry_msgs::PoseStamped& p = path_msg.poses[i];
+      p.header.frame_id = path_msg.header.frame_id;
+      p.header.stamp.fromSec(poses[i].stamp_s);
+      p.pose.position.x = poses[i].x_m;
+      p.pose.position.y = poses[i].y_m;
+      p.pose.orientation.z = std::sin(0.5 * poses[i].yaw_rad);
+      p.pose.orientation.w = std::cos(0.5 * poses[i].yaw_rad);
+    }
+    path_pub.publish(path_msg);
+  };
+  ros::WallTime last_path = ros::WallTime::now();
   auto sub_slip = nh.subscribe<kiwi_controller::WheelSlip>("sim/wheel_slip", 50, [&](const kiwi_controller::WheelSlip::ConstPtr& m) {
     bool any = false;
     for (bool s : m->slipping) any = any || s;
@@ -114,11 +163,16 @@ int main(int argc, char** argv) {
       summary("progress", "running");
       last_report = ros::WallTime::now();
     }
+    if ((ros::WallTime::now() - last_path).toSec() >= 1.0 / path_rate_hz) {
+      publishPath();
+      last_path = ros::WallTime::now();
+    }
     timed_out = timeout_s > 0.0 && elapsed() > timeout_s;
     rate.sleep();
   }
   const bool completed = done && status == "done: all goals reached";
   const char* result = completed ? "completed" : done ? "incomplete" : (timed_out ? "timeout" : "interrupted");
+  publishPath();  // the whole run, for a view that stays open
   summary("SUMMARY", result);
   if (!exit_after_summary) ros::waitForShutdown();  // the launch ends on its owner's SIGINT
   return completed ? 0 : 1;

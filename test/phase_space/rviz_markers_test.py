@@ -29,7 +29,9 @@ EXPECTED_NAMESPACES = ["velocity_space", "accel_all", "accel_slip", "accel_torqu
                        "requested", "limited", "wheel_forces", "axes"]
 TOPIC = "/kiwi_controller/phase_space"
 SPLASH_SATURATED_PIXELS = 2400
-MIN_SATURATED_PIXELS = 10 * SPLASH_SATURATED_PIXELS
+# The panel draws each space at a fixed size beside its labels (~20-25k saturated pixels in
+# config/kiwi.rviz's view, against ~60k when the meshes were drawn large, over each other).
+MIN_SATURATED_PIXELS = 5 * SPLASH_SATURATED_PIXELS
 TIMEOUT_S = 30.0
 
 
@@ -50,9 +52,9 @@ def require_program(name):
     return path
 
 
-def start_xvfb(log):
+def start_xvfb(log, screen="1280x800x24"):
     read_fd, write_fd = os.pipe()
-    process = subprocess.Popen([require_program("Xvfb"), "-displayfd", str(write_fd), "-screen", "0", "1280x800x24",
+    process = subprocess.Popen([require_program("Xvfb"), "-displayfd", str(write_fd), "-screen", "0", screen,
                                 "-nolisten", "tcp"], pass_fds=(write_fd,), stdout=log, stderr=log)
     os.close(write_fd)
     display = b""
