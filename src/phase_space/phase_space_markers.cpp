@@ -427,12 +427,16 @@ void PhaseSpaceMarkerBuilder::build(const Twist& measured_twist, const Twist& re
   const std_msgs::ColorRGBA axis_colour = rgba(0.8f, 0.8f, 0.8f, 1.0f);
   // A request far outside a space (a step in cmd_vel asks for Δv/dt) is drawn to the end
   // of the axes, and its line says "(cut)".
+  // On a flat panel (seen from straight above, where depth does not show) the vectors are
+  // drawn in front of the meshes, which would hide them; upright, where they are.
+  const Eigen::Vector3d arrow_lift = options_.flat ? Eigen::Vector3d(1.1 * L * normal_) : Eigen::Vector3d::Zero();
   auto vectorArrow = [&](const char* ns, int id, int cell, const Eigen::Vector3d& normalised, bool& cut) {
     Eigen::Vector3d tip = scale[cell] * normalised;
     cut = tip.norm() > L;
     if (cut) tip *= L / tip.norm();
-    return arrow(frame, ns, id, cellCentre(cell), cellCentre(cell) + display_to_frame_ * tip,
-                 ns[0] == 'r' ? requested_colour : limited_colour, 0.04 * options_.scale);
+    const Eigen::Vector3d from = cellCentre(cell) + arrow_lift;
+    return arrow(frame, ns, id, from, from + display_to_frame_ * tip, ns[0] == 'r' ? requested_colour : limited_colour,
+                 0.04 * options_.scale);
   };
   const double first_line_v = -layout_.cell_height_m + pad + kLinePitch * t + 0.5 * t;
   auto valueLine = [&](const char* ns, int id, int cell, int line, const std::string& content,

@@ -57,6 +57,9 @@ Window Geometry:
 
 
 def main():
+    if any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print(__doc__)
+        return 0
     texts = sys.argv[1:] or DEFAULT_TEXTS
     work = tempfile.mkdtemp(prefix="kiwi_rviz_text_")
     log = open(os.path.join(work, "processes.log"), "w")
