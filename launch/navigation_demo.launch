@@ -49,6 +49,16 @@
     <arg name="force_limits" value="$(arg force_limits)"/>
   </include>
 
+  <!-- The controller's phase-space panel beside the room, flat, for config/demo.rviz's top-down
+       view (docs/node.md, "The phase spaces in rviz"). -->
+  <group ns="kiwi_controller">
+    <param name="phase_space_frame" value="map"/>
+    <rosparam param="phase_space_origin_m">[10.6, 9.8, 0.0]</rosparam>
+    <param name="phase_space_flat" value="true"/>
+    <param name="phase_space_columns" value="2"/>
+    <param name="phase_space_scale" value="1.0"/>
+  </group>
+
   <node pkg="kiwi_controller" type="kiwi_world_sim" name="kiwi_world_sim" output="screen" required="true">
     <rosparam command="load" file="$(arg goals)"/>   <!-- ~start: odom's origin in map -->
     <param name="world_file" value="$(arg world)"/>

@@ -204,6 +204,14 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.integer("loop_cpu", p.loop_cpu, " (-1 = any CPU)", -1000000, 1000000);
   in.number("busy_wait_us", p.busy_wait_us, " us");
   in.number("phase_space_rate_hz", p.phase_space_rate_hz, " Hz (0 = off)");
+  in.text("phase_space_frame", p.phase_space.frame_id);
+  std::vector<double> ps_origin(p.phase_space.origin_m.data(), p.phase_space.origin_m.data() + 3);
+  if (in.numbers("phase_space_origin_m", ps_origin, 3))
+    p.phase_space.origin_m = Eigen::Vector3d(ps_origin[0], ps_origin[1], ps_origin[2]);
+  in.boolean("phase_space_flat", p.phase_space.flat);
+  in.integer("phase_space_columns", p.phase_space.columns, "", -1000000, 1000000);
+  in.number("phase_space_scale", p.phase_space.scale, "");
+  p.phase_space.robot_frame_id = p.base_frame;
   in.strings("wheel_joints", p.wheel_joints);
   in.text("timing_report_path", p.timing_report_path, true);
   return result;
@@ -233,6 +241,7 @@ std::vector<std::string> validate(const NodeParams& p) {
     errors.push_back("busy_wait_us: must be shorter than one control period (" + formatNumber(1e6 / p.drive.control_rate_hz) +
                      " us) (got " + formatNumber(p.busy_wait_us) + ")");
   check(within("phase_space_rate_hz", p.phase_space_rate_hz, 0.0, 100.0, " Hz"));
+  check(validatePhaseSpaceMarkerOptions(p.phase_space, "phase_space_"));
   if (p.wheel_joints.size() != 3)
     errors.push_back("wheel_joints: expected 3 names, a kiwi robot's (got " + std::to_string(p.wheel_joints.size()) + ")");
   return errors;

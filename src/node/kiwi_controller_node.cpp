@@ -163,7 +163,7 @@ class ControllerNode {
   // subscribes; a blocking copy is fine here (the loop only try-locks).
   void phaseSpaceLoop() {
     master::PeriodicSchedule schedule(1.0 / params_.phase_space_rate_hz);
-    PhaseSpaceMarkerBuilder builder(model_);
+    PhaseSpaceMarkerBuilder builder(model_, params_.phase_space);
     visualization_msgs::MarkerArray markers;
     node::NodeSnapshot s;
     std::uint64_t last_cycles = 0;

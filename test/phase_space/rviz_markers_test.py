@@ -29,9 +29,9 @@ EXPECTED_NAMESPACES = ["velocity_space", "accel_all", "accel_slip", "accel_torqu
                        "requested", "limited", "wheel_forces", "axes"]
 TOPIC = "/kiwi_controller/phase_space"
 SPLASH_SATURATED_PIXELS = 2400
-# The panel draws each space at a fixed size beside its labels (~20-25k saturated pixels in
-# config/kiwi.rviz's view, against ~60k when the meshes were drawn large, over each other).
-MIN_SATURATED_PIXELS = 5 * SPLASH_SATURATED_PIXELS
+# The panel draws each space at a fixed size beside its labels (at phase_space_scale 1, the
+# default, well above this in config/kiwi.rviz's view).
+MIN_SATURATED_PIXELS = 10 * SPLASH_SATURATED_PIXELS
 TIMEOUT_S = 30.0
 
 

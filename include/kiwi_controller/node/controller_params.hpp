@@ -6,6 +6,7 @@
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
+#include "kiwi_controller/phase_space/phase_space_markers.hpp"
 
 #include <ros/node_handle.h>
 
@@ -38,6 +39,9 @@ struct NodeParams {
   int loop_cpu = -1;                           ///< pin the control loop to this CPU; -1 = any
   double busy_wait_us = 0.0;                   ///< spin this long before each deadline
   double phase_space_rate_hz = 5.0;            ///< kiwi_controller/phase_space (only while subscribed); 0 = off
+  /// Where the phase-space panel is drawn: phase_space_frame, phase_space_origin_m,
+  /// phase_space_flat, phase_space_columns, phase_space_scale (robot_frame_id = base_frame).
+  PhaseSpaceMarkerOptions phase_space;
   std::vector<std::string> wheel_joints = {"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
   std::string timing_report_path;              ///< written at shutdown when set
 };

@@ -46,7 +46,7 @@ struct PhaseSpaceMarkerOptions {
   Eigen::Vector3d origin_m{-1.0, -5.45, 6.3};
   bool flat = false;                          ///< canvas on frame_id's x–y plane (else upright, facing +x)
   int columns = 3;                            ///< cells per row, 1..6
-  double scale = 0.8;                         ///< size of the panel (cells, meshes, texts), relative to the layout's
+  double scale = 1.0;                         ///< size of the panel (cells, meshes, texts), relative to the layout's
   double view_azimuth_deg = -55.0;            ///< direction the meshes are seen from
   double view_elevation_deg = 25.0;
   double wheel_force_display_m_per_N = 0.02;  ///< arrows at the wheels [m per N]
