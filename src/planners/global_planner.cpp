@@ -1,5 +1,7 @@
 #include "kiwi_controller/planners/global_planner.hpp"
 
+#include "kiwi_controller/common/field_check.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -95,22 +97,15 @@ double segmentBoxDistance(const Eigen::Vector2d& a, const Eigen::Vector2d& b, do
 }  // namespace
 
 std::string validate(const GlobalPlannerParams& p) {
-  std::ostringstream out;
-  if (!(p.robot_radius_m > 0.0 && std::isfinite(p.robot_radius_m)))
-    out << "global_planner/robot_radius_m: must be > 0 (got " << p.robot_radius_m << ")";
-  else if (!(p.inflation_radius_m > p.robot_radius_m && std::isfinite(p.inflation_radius_m)))
+  if (!(p.inflation_radius_m > p.robot_radius_m && std::isfinite(p.inflation_radius_m)) && p.robot_radius_m > 0.0) {
+    std::ostringstream out;
     out << "global_planner/inflation_radius_m: must exceed robot_radius_m (got " << p.inflation_radius_m << ")";
-  else if (!(p.cost_weight >= 0.0 && std::isfinite(p.cost_weight)))
-    out << "global_planner/cost_weight: must be >= 0 (got " << p.cost_weight << ")";
-  else if (p.occupied_threshold < 1 || p.occupied_threshold > 100)
-    out << "global_planner/occupied_threshold: must be in [1, 100] (got " << p.occupied_threshold << ")";
-  else if (!(p.shortcut_margin_m >= 0.0 && std::isfinite(p.shortcut_margin_m)))
-    out << "global_planner/shortcut_margin_m: must be >= 0 (got " << p.shortcut_margin_m << ")";
-  else if (!(p.max_start_escape_m >= 0.0 && std::isfinite(p.max_start_escape_m)))
-    out << "global_planner/max_start_escape_m: must be >= 0 (got " << p.max_start_escape_m << ")";
-  else if (!(p.waypoint_spacing_m >= 0.0 && std::isfinite(p.waypoint_spacing_m)))
-    out << "global_planner/waypoint_spacing_m: must be >= 0, 0 = no split (got " << p.waypoint_spacing_m << ")";
-  return out.str();
+    return out.str();
+  }
+  return checkFields("global_planner/", {positive("robot_radius_m", p.robot_radius_m),
+      nonNegative("cost_weight", p.cost_weight), inRange("occupied_threshold", p.occupied_threshold, 1, 100),
+      nonNegative("shortcut_margin_m", p.shortcut_margin_m), nonNegative("max_start_escape_m", p.max_start_escape_m),
+      nonNegative("waypoint_spacing_m", p.waypoint_spacing_m, ", 0 = no split")});
 }
 
 void GlobalPath::clear() {

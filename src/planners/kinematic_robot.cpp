@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <utility>
 
 namespace kiwi_controller {
@@ -20,6 +21,12 @@ PlannerStep dwaPlannerStep(DwaPlanner& dwa) {
     dwa.plan(input, r);
     out.command = r.command;
     out.goal_reached = r.goal_reached;
+    out.path = r.best_path;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%s, %d/%d samples admissible, cmd (%.2f, %.2f, %.2f)",
+                  r.found ? "moving" : (r.window_empty ? "window empty" : "braking"), r.samples_admissible,
+                  r.samples_inside, r.command.x(), r.command.y(), r.command.z());
+    out.detail = buf;
   };
 }
 

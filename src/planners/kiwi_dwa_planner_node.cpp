@@ -6,6 +6,7 @@
 // weight_clearance, weight_speed, weight_overspeed, weight_rotation, weight_facing,
 // braking_fraction, braking_margin.
 #include "kiwi_controller/planners/dwa_planner.hpp"
+#include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "planner_ros_common.hpp"
 
 #include <ros/ros.h>
@@ -13,16 +14,19 @@
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
+namespace {
+const char* const kSummary = R"(  The dynamic window approach inside the limits the controller publishes (velocity space,
+  acceleration space at the measured twist), driving a goal sequence along global paths.
+)";
+const char* const kOwnParams = R"(  ~dwa/* (horizon, samples_vx, robot_radius, ...): docs/planners.md "DWA".
+)";
+}  // namespace
+
 int main(int argc, char** argv) {
-  PlannerNodeStart start = startPlannerNode(argc, argv, PlannerNodeSpec{
-      "kiwi_dwa_planner",
-      "  The dynamic window approach inside the limits the controller publishes (velocity space,\n"
-      "  acceleration space at the measured twist), driving a goal sequence along global paths.\n",
-      "  ~dwa/* (horizon, samples_vx, robot_radius, ...): docs/planners.md \"DWA\".\n",
-      "dwa",
-      {{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
-       {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}},
-      DwaParams().robot_radius_m, DwaParams().safety_margin_m});
+  const RenamedParams renamed{{"horizon", "horizon_s"}, {"sim_step", "sim_step_s"}, {"robot_radius", "robot_radius_m"},
+                              {"safety_margin", "safety_margin_m"}, {"clearance_cap", "clearance_cap_m"}};
+  PlannerNodeStart start = startPlannerNode(
+      argc, argv, {"kiwi_dwa_planner", kSummary, kOwnParams, "dwa", renamed, DwaParams().robot_radius_m, DwaParams().safety_margin_m});
   if (start.exit_code >= 0) return start.exit_code;
   PlannerNodeIo& io = *start.io;
   DwaParams p;
@@ -53,23 +57,8 @@ int main(int argc, char** argv) {
   ROS_INFO("kiwi_dwa_planner: horizon %.2f s, %dx%dx%d samples, radius %.2f m + %.2f m margin", p.horizon_s,
            p.samples_vx, p.samples_vy, p.samples_w, p.robot_radius_m, p.safety_margin_m);
   DwaPlanner dwa(p);
-  io.run(
-      [&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) {
-        DwaResult r;
-        DwaInput input{in.pose, in.goal.head<2>(), in.limits, in.points};
-        input.final_goal = in.final_goal;
-        input.stop_distance_m = in.stop_distance_m;
-        input.facing = in.blind_sector;
-        dwa.plan(input, r);
-        out.command = r.command;
-        out.goal_reached = r.goal_reached;
-        out.path = r.best_path;
-        char buf[160];
-        std::snprintf(buf, sizeof buf, "%s, %d/%d samples admissible, cmd (%.2f, %.2f, %.2f)",
-                      r.found ? "moving" : (r.window_empty ? "window empty" : "braking"), r.samples_admissible,
-                      r.samples_inside, r.command.x(), r.command.y(), r.command.z());
-        out.detail = buf;
-      },
-      [](const std::string&) {});
+  PlannerStep step = dwaPlannerStep(dwa);
+  io.run([&](const PlannerNodeIo::Inputs& in, PlannerNodeIo::Outputs& out) { step(in, out); },
+         [](const std::string&) {});
   return 0;
 }

@@ -16,17 +16,21 @@
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
 
+namespace {
+const char* const kSummary = R"(  MRPT's reactive navigation (Nearness Diagram over a holonomic PTG) with the PTG's limits
+  updated every step from kiwi_controller/limits, driving a goal sequence along global paths.
+)";
+const char* const kOwnParams = R"(  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md "ND".
+)";
+}  // namespace
+
 int main(int argc, char** argv) {
-  PlannerNodeStart start = startPlannerNode(argc, argv, PlannerNodeSpec{
-      "kiwi_nd_navigator",
-      "  MRPT's reactive navigation (Nearness Diagram over a holonomic PTG) with the PTG's limits\n"
-      "  updated every step from kiwi_controller/limits, driving a goal sequence along global paths.\n",
-      "  ~nd/* (robot_radius, safety_margin, nav_period, mrpt_time_log, ...): docs/planners.md \"ND\".\n",
-      "nd",
-      {{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"}, {"ref_distance", "ref_distance_m"},
-       {"speed_cap", "speed_cap_mps"}, {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
-       {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}},
-      NdParams().robot_radius_m, NdParams().safety_margin_m});
+  const RenamedParams renamed{{"robot_radius", "robot_radius_m"}, {"safety_margin", "safety_margin_m"},
+                              {"ref_distance", "ref_distance_m"}, {"speed_cap", "speed_cap_mps"},
+                              {"t_ramp_min", "t_ramp_min_s"}, {"t_ramp_cap", "t_ramp_cap_s"},
+                              {"obstacle_max_age", "obstacle_max_age_s"}, {"nav_period", "nav_period_s"}};
+  PlannerNodeStart start = startPlannerNode(
+      argc, argv, {"kiwi_nd_navigator", kSummary, kOwnParams, "nd", renamed, NdParams().robot_radius_m, NdParams().safety_margin_m});
   if (start.exit_code >= 0) return start.exit_code;
   PlannerNodeIo& io = *start.io;
   ros::NodeHandle& pnh = *start.pnh;
@@ -70,8 +74,8 @@ int main(int argc, char** argv) {
         now_s = in.now.toSec();
         pose = in.pose;
         twist = in.twist;
-        points = *in.points;
-        scan_stamp_s = in.scan_stamp_s;
+        points = *in.obstacles_base;
+        scan_stamp_s = in.obstacles_stamp_s;
         if (!nav) {
           nav = std::make_unique<NdNavigator>(p, in.limits->velocity_space, cb);
           ROS_INFO("kiwi_nd_navigator: MRPT navigator ready (W_MAX %.3f rad/s)", nav->wMax());

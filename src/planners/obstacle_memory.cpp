@@ -1,5 +1,7 @@
 #include "kiwi_controller/planners/obstacle_memory.hpp"
 
+#include "kiwi_controller/common/field_check.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -23,18 +25,10 @@ double freeRange(const world::LaserParams& laser, float range) {
 }  // namespace
 
 std::string validate(const ObstacleMemoryParams& p) {
-  std::ostringstream out;
-  if (!(p.persistence_s >= 0.0 && std::isfinite(p.persistence_s)))
-    out << "obstacle_memory/persistence_s: must be >= 0 (got " << p.persistence_s << ")";
-  else if (!(p.cell_size_m > 0.0 && std::isfinite(p.cell_size_m)))
-    out << "obstacle_memory/cell_size_m: must be > 0 (got " << p.cell_size_m << ")";
-  else if (p.max_points < 1 || p.max_points > (1 << 24))
-    out << "obstacle_memory/max_points: must be in [1, 16777216] (got " << p.max_points << ")";
-  else if (!(p.clear_range_margin_m >= 0.0 && std::isfinite(p.clear_range_margin_m)))
-    out << "obstacle_memory/clear_range_margin_m: must be >= 0 (got " << p.clear_range_margin_m << ")";
-  else if (!(p.footprint_clear_radius_m >= 0.0 && std::isfinite(p.footprint_clear_radius_m)))
-    out << "obstacle_memory/footprint_clear_radius_m: must be >= 0 (got " << p.footprint_clear_radius_m << ")";
-  return out.str();
+  return checkFields("obstacle_memory/", {nonNegative("persistence_s", p.persistence_s),
+      positive("cell_size_m", p.cell_size_m), inRange("max_points", p.max_points, 1, 1 << 24),
+      nonNegative("clear_range_margin_m", p.clear_range_margin_m),
+      nonNegative("footprint_clear_radius_m", p.footprint_clear_radius_m)});
 }
 
 ObstacleMemory::ObstacleMemory(const ObstacleMemoryParams& params) : params_(params) {

@@ -494,9 +494,10 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
     }
     if (step.replanned) publishGlobalPath();
     publishMemory(now);
+    in.time_s = now.toSec();
     in.limits = &limits_;
-    in.points = step.obstacles_base;
-    in.scan_stamp_s = scan_.header.stamp.toSec();
+    in.obstacles_base = step.obstacles_base;
+    in.obstacles_stamp_s = scan_.header.stamp.toSec();
     in.goal = step.local_goal;
     in.target = goals_[goal_index_];
     in.new_goal = goal_changed_;

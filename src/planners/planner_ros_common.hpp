@@ -32,6 +32,7 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 }  // namespace kiwi_controller
 
+#include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/navigation_session.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
@@ -88,28 +89,14 @@ inline constexpr const char* kPlannerNodeIoHelp =
 /// Without fresh odometry, scan and limits it commands zero and says why on ~status.
 class PlannerNodeIo {
  public:
-  struct Inputs {
+  /// What the planner gets each period: PlannerStepInput (its time_s the ROS time), the
+  /// obstacles (latest scan and, in the laser's blind sector, the memory and the map) in
+  /// obstacles_base; `goal` is the carrot on the global path and `target` the goal itself.
+  struct Inputs : planners::PlannerStepInput {
     ros::Time now;
-    planners::Pose2 pose;
-    Twist twist;
-    const planners::PlannerLimits* limits;
-    const std::vector<Eigen::Vector2d>* points;  ///< base_link: obstacle memory and scan
-    double scan_stamp_s;
-    planners::Pose2 goal;                        ///< the carrot on the global path, or the goal
-    planners::Pose2 target;                      ///< the goal itself (odom)
-    bool new_goal;
-    bool final_goal;                             ///< `goal` is the goal itself
-    double stop_distance_m;                      ///< along the path to the goal [m]
-    const std::vector<Eigen::Vector2d>* path;    ///< global path in odom (empty without a map)
-    bool path_changed;                           ///< new goal or replan this period
-    bool blind_sector;                           ///< the scan does not cover 360°
   };
-  struct Outputs {
-    Twist command = Twist::Zero();
-    bool goal_reached = false;
-    std::string detail;                 ///< appended to ~status
-    std::vector<planners::Pose2> path;  ///< odom, for ~path
-  };
+  /// What it answers: the command, reached, its status detail and local path (odom).
+  using Outputs = planners::PlannerStepOutput;
   using Planner = std::function<void(const Inputs&, Outputs&)>;
   /// Called instead of the planner when inputs are missing or stale (to reset state).
   using Halt = std::function<void(const std::string& why)>;

@@ -45,16 +45,16 @@ int fail(const std::string& line) {
   return 1;
 }
 
-const char* const kUsage =
-    "usage: kiwi_sim [ROS remappings]\n"
-    "  The simulated kiwi robot: three amplifier firmware instances, motors, battery, encoders\n"
-    "  and a rigid body with wheel slip, on the controller's CAN bus (~can_interface).\n"
-    "  in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md)\n"
-    "  out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,\n"
-    "       /clock (with ~publish_clock)\n"
-    "  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,\n"
-    "  ~publish_rate_hz: docs/simulator.md \"ROS node kiwi_sim\". With the controller:\n"
-    "  roslaunch kiwi_controller simulated_robot.launch\n";
+const char* const kUsage = R"(usage: kiwi_sim [ROS remappings]
+  The simulated kiwi robot: three amplifier firmware instances, motors, battery, encoders
+  and a rigid body with wheel slip, on the controller's CAN bus (~can_interface).
+  in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md)
+  out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,
+       /clock (with ~publish_clock)
+  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,
+  ~publish_rate_hz: docs/simulator.md "ROS node kiwi_sim". With the controller:
+  roslaunch kiwi_controller simulated_robot.launch
+)";
 
 }  // namespace
 

@@ -38,6 +38,8 @@ struct PlannerStepInput {
 struct PlannerStepOutput {
   Twist command = Twist::Zero();
   bool goal_reached = false;
+  std::string detail;                 ///< one line on what the planner does (the nodes' ~status)
+  std::vector<Pose2> path;            ///< its local plan in odom (the nodes' ~path), may be empty
 };
 
 /// A planner under test: one call per control period.
