@@ -260,9 +260,9 @@ int main(int argc, char** argv) {
   }
 
   NavigationParams nav_params;
-  // The global path keeps the footprint plus the DWA's margin (a path the local planners
-  // can follow); the inflation cost keeps it farther where there is room.
-  nav_params.global.robot_radius_m = radius + DwaParams().safety_margin_m;
+  // The global path's clearance (globalPathRadius); the inflation cost keeps it farther
+  // where there is room.
+  nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
   nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
   nav_params.use_memory = opt.memory;
   nav_params.obstacle_range_m = laser_params.range_max_m;

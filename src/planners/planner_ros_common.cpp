@@ -107,12 +107,11 @@ PlannerNodeStart startPlannerNode(int argc, char** argv, const PlannerNodeSpec& 
   ros::init(argc, argv, spec.name);
   start.nh = std::make_unique<ros::NodeHandle>();
   start.pnh = std::make_unique<ros::NodeHandle>("~");
-  // The global path's clearance: the planner's footprint plus its margin, at most 0.08 m of
-  // it (more would close 1 m doors to a 0.35 m robot); ~global/robot_radius_m overrides.
+  // The global path's clearance (globalPathRadius); ~global/robot_radius_m overrides.
   double radius = spec.robot_radius_m, margin = spec.safety_margin_m;
   start.pnh->param(std::string(spec.params_ns) + "/robot_radius_m", radius, radius);
   start.pnh->param(std::string(spec.params_ns) + "/safety_margin_m", margin, margin);
-  radius += std::min(std::max(margin, 0.0), 0.08);
+  radius = planners::globalPathRadius(radius, margin);
   start.io = std::make_unique<PlannerNodeIo>(*start.nh, *start.pnh, spec.name);
   const std::string error = start.io->configure(spec.params_ns, spec.renamed, radius);
   if (!error.empty()) {

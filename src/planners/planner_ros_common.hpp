@@ -169,7 +169,7 @@ struct PlannerNodeSpec {
   const char* params_ns;      ///< its parameters' namespace under ~
   RenamedParams renamed;      ///< its parameters renamed with units (refused by old name)
   double robot_radius_m;      ///< its footprint default
-  double safety_margin_m;     ///< its margin default (the global path keeps ≤ 0.08 m of it too)
+  double safety_margin_m;     ///< its margin default (the global path keeps ≤ 0.03 m of it too)
 };
 
 /// --help (before ros::init: no master needed), ros::init, the node handles and the common

@@ -17,11 +17,19 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
 namespace kiwi_controller {
 namespace planners {
+
+/// The clearance the global path keeps: the local planner's footprint plus at most 0.03 m of
+/// its margin. More would close the 0.9 m doors of a 0.7 m robot on a 5 cm map (the raster
+/// costs up to a cell per side); the local planner keeps its full margin on the exact scan.
+inline double globalPathRadius(double footprint_m, double local_margin_m) {
+  return footprint_m + std::min(std::max(local_margin_m, 0.0), 0.03);
+}
 
 struct NavigationParams {
   GlobalPlannerParams global;
