@@ -68,12 +68,19 @@ Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpac
                                  const PlannerLimits* limits, double period_s) {
   if (!active_) return Twist::Zero();
   const double ramp = std::max(cmd_.ramp_time_s, 1e-3);
-  const double f = std::clamp((now_s - t0_) / ramp, 0.0, 1.0);
+  // The twist is held for the coming period: the blend at its midpoint gives the mean
+  // velocity over it, so the poses at the period ends lie on the PTG's path. (At `now_s`
+  // itself the first period after each command repeated the measured twist: with a
+  // command every second period the robot blended — and braked — at half the rate.)
+  const double t_mid = now_s + 0.5 * std::max(period_s, 0.0);
+  const double f = std::clamp((t_mid - t0_) / ramp, 0.0, 1.0);
   const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
   const double err = wrapPi(heading_target_ - pose.z());
   const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
   const double w = w0_ + f * (wf - w0_);
-  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  // The body turns while the twist is held: the odom velocity u at mid-period.
+  const double th = pose.z() + 0.5 * w * std::max(period_s, 0.0);
+  const double c = std::cos(th), s = std::sin(th);
   Twist q(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
   const RayResult r = castRay(velocity_space, q);
   if (r.scale < 1.0) {
@@ -168,6 +175,7 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
     if (!holo) return false;
     HoloCommandFollower::Command c{holo->vel, holo->dir_local, holo->ramp_time, holo->rot_speed};
     nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    issued_ = true;
     return true;
   }
 
@@ -229,6 +237,7 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   Twist last_twist_ = Twist::Zero();
   std::vector<Eigen::Vector2d> points_;
   bool stale_ = false;
+  bool issued_ = false;  ///< changeSpeeds() was called in this navigation step
   bool ended_ = false;
   bool error_event_ = false;
   double time_origin_s_ = 0.0;
@@ -378,7 +387,9 @@ void NdNavigator::step() {
   }
 
   const auto before = impl_->rnav.getCurrentState();
+  impl_->robot.issued_ = false;
   impl_->rnav.navigationStep();
+  if (impl_->robot.issued_) recordDecision();
   const auto after = impl_->rnav.getCurrentState();
   if (impl_->robot.stale_) {
     state_ = State::kStaleObstacles;
@@ -399,6 +410,33 @@ void NdNavigator::step() {
   }
   if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE)
     state_ = State::kReached;
+}
+
+void NdNavigator::recordDecision() {
+  NdDecision& d = decision_;
+  d.valid = true;
+  d.time_s = robot_.now_s();
+  d.pose = impl_->robot.last_pose_;
+  d.twist = impl_->robot.last_twist_;
+  d.command = follower_.command();
+  d.predicted_path.clear();
+  d.path_index = -1;
+  if (impl_->ptgs.empty()) return;
+  mrpt::nav::CPTG_Holo_Blend& ptg = *impl_->ptgs.front();
+  const uint16_t k = ptg.alpha2index(d.command.dir_local_rad);
+  d.path_index = k;
+  // Directions are quantised: the PTG's path k is what MRPT evaluated.
+  const auto cmd = ptg.directionToMotionCommand(k);
+  const auto* holo = dynamic_cast<const mrpt::kinematics::CVehicleVelCmd_Holo*>(cmd.get());
+  d.ptg_speed_mps = holo ? holo->vel : 0.0;
+  d.t_ramp_s = holo ? holo->ramp_time : 0.0;
+  const size_t n = ptg.getPathStepCount(k);
+  const double c = std::cos(d.pose.z()), s = std::sin(d.pose.z());
+  const size_t stride = std::max<size_t>(1, static_cast<size_t>(std::lround(0.05 / ptg.getPathStepDuration())));
+  for (size_t i = 0; i <= n; i += stride) {
+    const mrpt::math::TPose2D p = ptg.getPathPose(k, static_cast<uint32_t>(i));
+    d.predicted_path.emplace_back(d.pose.x() + c * p.x - s * p.y, d.pose.y() + s * p.x + c * p.y, d.pose.z() + p.phi);
+  }
 }
 
 Twist NdNavigator::command() {

@@ -108,6 +108,22 @@ double ndVelocityAlongDirection(const HalfSpaceSet& velocity_space, double dir_r
 /// The expr_V text for `velocity_space` (symbols dir, V_MAX, W_MAX).
 std::string ndVelocityExpression(const HalfSpaceSet& velocity_space, const NdParams& params);
 
+/// What MRPT decided at the last navigation step that issued a motion command: the command,
+/// the speed its PTG path assumes (expr_V at its direction, before MRPT scales the command),
+/// and that path in odom from the pose of that step — MRPT's prediction, which the follower
+/// is meant to execute.
+struct NdDecision {
+  bool valid = false;
+  double time_s = 0.0;
+  Pose2 pose = Pose2::Zero();
+  Twist twist = Twist::Zero();
+  HoloCommandFollower::Command command;
+  double ptg_speed_mps = 0.0;
+  double t_ramp_s = 0.0;
+  int path_index = -1;
+  std::vector<Pose2> predicted_path;  ///< PTG path every 0.05 s, odom
+};
+
 class NdNavigator {
  public:
   /// `velocity_space` is the robot's constant φ_v; it is compiled into expr_V.
@@ -133,8 +149,10 @@ class NdNavigator {
   double wMax() const { return w_max_; }
   double tRampMax() const { return t_ramp_max_; }
   const HoloCommandFollower& follower() const { return follower_; }
+  const NdDecision& lastDecision() const { return decision_; }
 
  private:
+  void recordDecision();
   struct Impl;
   std::unique_ptr<Impl> impl_;
   NdParams params_;
@@ -148,6 +166,7 @@ class NdNavigator {
   bool have_goal_ = false;
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
   std::string last_error_;
+  NdDecision decision_;
   friend struct NdRobotInterface;
 };
 
