@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 namespace kiwi_controller {
@@ -62,6 +63,11 @@ void HoloCommandFollower::issue(const Command& cmd, double now_s, const Pose2& p
   w0_ = body_twist.z();
   heading_target_ = pose.z() + cmd.dir_local_rad;
   uf_ = cmd.vel_mps * Eigen::Vector2d(std::cos(heading_target_), std::sin(heading_target_));
+}
+
+double HoloCommandFollower::stopEndTime() const {
+  if (!active_ || cmd_.vel_mps != 0.0 || cmd_.rot_speed_radps != 0.0) return std::numeric_limits<double>::infinity();
+  return t0_ + std::max(cmd_.ramp_time_s, 1e-3);
 }
 
 Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
@@ -192,8 +198,12 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   bool stop(bool is_emergency) override {
     // A stop is a blend to zero: as fast as φ_a allows (emergency), or at the usual ramp.
     const double ramp = is_emergency ? brakingTime() : std::max(nav_.t_ramp_max_, brakingTime());
+    // MRPT asks again at every step while no way is found: a stop under way that ends no
+    // later is kept (restarting it from the measured twist loses half a period each time).
+    const double now = nav_.robot_.now_s();
+    if (nav_.follower_.stopEndTime() <= now + ramp) return true;
     HoloCommandFollower::Command c{0.0, 0.0, ramp, 0.0};
-    nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    nav_.follower_.issue(c, now, last_pose_, last_twist_);
     return true;
   }
 

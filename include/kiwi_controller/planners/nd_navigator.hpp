@@ -86,6 +86,8 @@ class HoloCommandFollower {
   Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
               const PlannerLimits* limits = nullptr, double period_s = 0.1);
   bool active() const { return active_; }
+  /// When the stop being followed reaches zero; +inf when the command is not a stop.
+  double stopEndTime() const;
   const Command& command() const { return cmd_; }
   int guardScalings() const { return guard_scalings_; }
   int rateScalings() const { return rate_scalings_; }
