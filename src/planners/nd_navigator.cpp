@@ -49,6 +49,7 @@ std::string validate(const NdParams& p) {
   else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd/t_ramp_min_s, t_ramp_cap_s: need cap > min > 0";
   else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
   else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
+  else if (!(p.stop_clearance_m >= 0.0)) out << "nd/stop_clearance_m: must be >= 0";
   return out.str();
 }
 
@@ -185,15 +186,7 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
     return true;
   }
 
-  /// Shortest blend to zero inside φ_a: the twist scaled down along −q at the largest
-  /// rate the acceleration space allows (proportional braking keeps the path).
-  double brakingTime() const {
-    const Twist& q = nav_.limits_.measured_twist;
-    if (!nav_.have_limits_ || q.norm() < 1e-6) return nav_.params_.t_ramp_min_s;
-    const RayResult r = castRay(nav_.limits_.acceleration_space, -q);
-    const double t = r.entered && r.scale > 0.0 ? 1.0 / r.scale : nav_.params_.t_ramp_cap_s;
-    return std::clamp(t, nav_.params_.t_ramp_min_s, nav_.params_.t_ramp_cap_s);
-  }
+  double brakingTime() const { return nav_.brakingTime(nav_.limits_.measured_twist); }
 
   bool stop(bool is_emergency) override {
     // A stop is a blend to zero: as fast as φ_a allows (emergency), or at the usual ramp.
@@ -277,7 +270,19 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   impl_ = std::make_unique<Impl>(*this);
   const double omega_reserve = castRay(velocity_space_, Eigen::Vector3d(0, 0, 1)).scale;
   w_max_ = params_.angular_fraction * omega_reserve;
-  v_max_ = params_.speed_cap_mps;
+  // V_MAX: the fastest path's speed before the margin, not the cap. CPTG_Holo_Blend measures
+  // a path's length past its ramp as (t − T_ramp)·V_MAX, not at the path's own speed
+  // expr_V(dir): with V_MAX = 1.5 m/s over paths at 0.8–1 m/s, obstacles past the ramp looked
+  // up to 1.8× farther than they are (ND's distances, the secure-distance slow-down, the
+  // look-ahead). With V_MAX = max expr_V/margin the overstatement is the reserve's spread
+  // over directions. expr_V is unchanged: its min(V_MAX, …) never binds below this.
+  v_max_ = params_.speed_floor_mps;
+  for (int k = 0; k < params_.num_paths; ++k) {
+    const double dir = kPi * (-1.0 + 2.0 * (k + 0.5) / params_.num_paths);
+    v_max_ = std::max(v_max_, ndVelocityAlongDirection(velocity_space_, dir, w_max_, params_.speed_cap_mps, params_) /
+                                  params_.velocity_margin);
+  }
+  v_max_ = std::min(v_max_, params_.speed_cap_mps);
   t_ramp_max_ = params_.t_ramp_cap_s;
 
   mrpt::config::CConfigFileMemory cfg;
@@ -398,8 +403,19 @@ void NdNavigator::step() {
 
   const auto before = impl_->rnav.getCurrentState();
   impl_->robot.issued_ = false;
+  const double now = robot_.now_s();
+  // Until the next step: the measured interval between steps (2 periods before there is one).
+  const double hold_s = last_step_s_ > -1e8 && now - last_step_s_ < 1.0 ? now - last_step_s_ : 2.0 * params_.control_period_s;
+  last_step_s_ = now;
   impl_->rnav.navigationStep();
-  if (impl_->robot.issued_) recordDecision();
+  if (impl_->robot.issued_) {
+    recordDecision();
+    decision_.guard_stopped = !brakingPathClear(hold_s);
+    if (decision_.guard_stopped) {
+      ++guard_stops_;
+      impl_->robot.stop(true);
+    }
+  }
   const auto after = impl_->rnav.getCurrentState();
   if (impl_->robot.stale_) {
     state_ = State::kStaleObstacles;
@@ -420,6 +436,56 @@ void NdNavigator::step() {
   }
   if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE)
     state_ = State::kReached;
+}
+
+double NdNavigator::brakingTime(const Twist& q) const {
+  // Shortest blend to zero inside φ_a: the twist scaled down along −q at the largest rate
+  // the acceleration space allows (proportional braking keeps the path).
+  if (!have_limits_ || q.norm() < 1e-6) return params_.t_ramp_min_s;
+  const RayResult r = castRay(limits_.acceleration_space, -q);
+  const double t = r.entered && r.scale > 0.0 ? 1.0 / r.scale : params_.t_ramp_cap_s;
+  return std::clamp(t, params_.t_ramp_min_s, params_.t_ramp_cap_s);
+}
+
+bool NdNavigator::brakingPathClear(double hold_s) {
+  // The command just issued, followed until the next step, then a stop at the braking
+  // rate from there: the footprint (plus stop_clearance_m) must stay off every scan point.
+  // MRPT checks its paths' geometry only, as if the robot could stop at once; this keeps
+  // a way to stop without contact at every step (the next step may find no way).
+  const Pose2 pose0 = impl_->robot.last_pose_;
+  const double c0 = std::cos(pose0.z()), s0 = std::sin(pose0.z());
+  obstacles_odom_.clear();
+  for (const Eigen::Vector2d& o : impl_->robot.points_)
+    obstacles_odom_.emplace_back(pose0.x() + c0 * o.x() - s0 * o.y(), pose0.y() + s0 * o.x() + c0 * o.y());
+  // A point already closer than that may not come closer (so the robot can leave it).
+  const double r = params_.robot_radius_m + params_.stop_clearance_m;
+  allowed_sq_.resize(obstacles_odom_.size());
+  for (std::size_t i = 0; i < obstacles_odom_.size(); ++i)
+    allowed_sq_[i] = std::min(r * r, (obstacles_odom_[i] - pose0.head<2>()).squaredNorm() - 1e-9);
+  auto clear = [&](const Pose2& p) {
+    for (std::size_t i = 0; i < obstacles_odom_.size(); ++i)
+      if ((obstacles_odom_[i] - p.head<2>()).squaredNorm() < allowed_sq_[i]) return false;
+    return true;
+  };
+  const double dt = params_.control_period_s;
+  HoloCommandFollower sim = follower_;
+  Pose2 pose = pose0;
+  Twist q = impl_->robot.last_twist_;
+  double t = robot_.now_s();
+  const int hold = std::max(1, static_cast<int>(std::lround(hold_s / dt)));
+  for (int i = 0; i < hold; ++i, t += dt) {
+    q = sim.twist(t, pose, velocity_space_, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    if (!clear(pose)) return false;
+  }
+  const double tb = brakingTime(q);
+  sim.issue(HoloCommandFollower::Command{0.0, 0.0, tb, 0.0}, t, pose, q);
+  for (const double t_end = t + tb + dt; t < t_end; t += dt) {
+    q = sim.twist(t, pose, velocity_space_, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    if (!clear(pose)) return false;
+  }
+  return true;
 }
 
 void NdNavigator::recordDecision() {

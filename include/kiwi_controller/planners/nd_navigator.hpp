@@ -57,6 +57,9 @@ struct NdParams {
   double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
   double obstacle_max_age_s = 0.5; ///< older scans stop the robot
   double secure_distance_start = 0.05, secure_distance_end = 0.20;  ///< normalised, MRPT's
+  /// Clearance beyond the footprint that a command's braking path keeps from every scan
+  /// point (else the robot stops instead): laser noise and the control period's sampling.
+  double stop_clearance_m = 0.05;
   /// MRPT's time loggers (the navigator's profiler, its PTG/holonomic time log and its delays
   /// logger, which prints a report table whenever a navigator is destroyed): off unless asked.
   bool mrpt_time_log = false;
@@ -124,6 +127,8 @@ struct NdDecision {
   double t_ramp_s = 0.0;
   int path_index = -1;
   std::vector<Pose2> predicted_path;  ///< PTG path every 0.05 s, odom
+  /// The command's braking path was not clear: the robot was stopped instead.
+  bool guard_stopped = false;
 };
 
 class NdNavigator {
@@ -152,9 +157,14 @@ class NdNavigator {
   double tRampMax() const { return t_ramp_max_; }
   const HoloCommandFollower& follower() const { return follower_; }
   const NdDecision& lastDecision() const { return decision_; }
+  /// Commands replaced by a stop because their braking path was not clear.
+  int guardStops() const { return guard_stops_; }
+  /// Proportional braking time from `q` at the current φ_a, clamped to the ramp limits.
+  double brakingTime(const Twist& q) const;
 
  private:
   void recordDecision();
+  bool brakingPathClear(double hold_s);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   NdParams params_;
@@ -169,6 +179,10 @@ class NdNavigator {
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
   std::string last_error_;
   NdDecision decision_;
+  int guard_stops_ = 0;
+  double last_step_s_ = -1e9;
+  std::vector<Eigen::Vector2d> obstacles_odom_;
+  std::vector<double> allowed_sq_;
   friend struct NdRobotInterface;
 };
 
