@@ -7,6 +7,7 @@
 #include <mrpt/nav/holonomic/CHolonomicND.h>
 #include <mrpt/nav/reactive/CReactiveNavigationSystem.h>
 #include <mrpt/nav/reactive/CRobot2NavInterface.h>
+#include <mrpt/nav/reactive/TWaypoint.h>
 #include <mrpt/nav/tpspace/CPTG_Holo_Blend.h>
 #include <mrpt/system/datetime.h>
 
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace kiwi_controller {
@@ -50,6 +52,8 @@ std::string validate(const NdParams& p) {
   else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
   else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
   else if (!(p.stop_clearance_m >= 0.0)) out << "nd/stop_clearance_m: must be >= 0";
+  else if (!(p.waypoint_reached_m > 0.0)) out << "nd/waypoint_reached_m: must be > 0";
+  else if (p.waypoint_look_ahead < 0) out << "nd/waypoint_look_ahead: must be >= 0";
   return out.str();
 }
 
@@ -288,6 +292,14 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   mrpt::config::CConfigFileMemory cfg;
   cfg.write("CAbstractNavigator", "dist_to_target_for_sending_event", 0.0);
   cfg.write("CAbstractNavigator", "alarm_seems_not_approaching_target_timeout", 30.0);
+  // Waypoints: skip to any later one the PTGs see a free path to (confirmed at two steps
+  // running), never past the goal; look-ahead targets off: ND heads for the LAST target it
+  // is given, which around a corner is behind the wall.
+  const std::string wn = "CWaypointsNavigator";
+  cfg.write(wn, "max_distance_to_allow_skip_waypoint", params_.ref_distance_m);
+  cfg.write(wn, "min_timesteps_confirm_skip_waypoints", 1);
+  cfg.write(wn, "waypoint_angle_tolerance", 5.0);
+  cfg.write(wn, "multitarget_look_ahead", params_.waypoint_look_ahead);
   const std::string ab = "CAbstractPTGBasedReactive";
   cfg.write(ab, "robotMax_V_mps", params_.speed_cap_mps);
   cfg.write(ab, "robotMax_W_degps", w_max_ * 180.0 / kPi * 1.01);
@@ -358,6 +370,8 @@ void NdNavigator::setLimits(const PlannerLimits& limits) {
 void NdNavigator::navigate(const Pose2& goal) {
   goal_ = goal;
   have_goal_ = true;
+  path_.clear();
+  following_path_ = false;
   if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
   mrpt::nav::CAbstractNavigator::TNavigationParams np;
   np.target.target_coords = mrpt::math::TPose2D(goal.x(), goal.y(), goal.z());
@@ -369,9 +383,69 @@ void NdNavigator::navigate(const Pose2& goal) {
   state_ = State::kNavigating;
 }
 
+void NdNavigator::navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoints_odom, const Pose2& final_goal_odom) {
+  goal_ = final_goal_odom;
+  have_goal_ = true;
+  path_ = waypoints_odom;
+  following_path_ = true;
+  startWaypoints();
+}
+
+std::size_t NdNavigator::firstWaypointAhead(const Eigen::Vector2d& robot) const {
+  // The path's segments, the last one ending at the goal; the nearest to the robot ends at
+  // the first waypoint still ahead (the path up to the robot's projection is behind it).
+  std::size_t first = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double u = len2 > 1e-12 ? std::clamp((robot - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const double d = (a + u * ab - robot).norm();
+    if (d < best - 1e-9) {
+      best = d;
+      first = i + 1;
+    }
+  }
+  return first;
+}
+
+void NdNavigator::startWaypoints() {
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  const std::size_t first = robot_.pose_and_twist(pose, twist, stamp) ? firstWaypointAhead(pose.head<2>()) : 0;
+  mrpt::nav::TWaypointSequence seq;
+  for (std::size_t i = first; i < path_.size(); ++i) {
+    // A path point at the goal is the goal, which comes last.
+    if ((path_[i] - goal_.head<2>()).norm() <= params_.goal_tolerance_m) continue;
+    seq.waypoints.emplace_back(path_[i].x(), path_[i].y(), params_.waypoint_reached_m, true);
+  }
+  // The goal: never skipped (MRPT may head for it once it is reachable), approached slowly.
+  seq.waypoints.emplace_back(goal_.x(), goal_.y(), params_.goal_tolerance_m, false, std::nullopt, 0.0);
+  path_sent_ = seq.waypoints.size();
+  if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
+  impl_->robot.ended_ = false;
+  // A new sequence replaces the old one without a stop: MRPT keeps navigating and the
+  // follower keeps the last command until the next step chooses one for the new path.
+  impl_->rnav.navigateWaypoints(seq);
+  state_ = State::kNavigating;
+}
+
+int NdNavigator::waypointIndex() const {
+  if (!following_path_) return -1;
+  const mrpt::nav::TWaypointStatusSequence st = impl_->rnav.getWaypointNavStatus();
+  return st.waypoint_index_current_goal;
+}
+
+int NdNavigator::waypointCount() const { return following_path_ ? static_cast<int>(path_sent_) : 0; }
+
 void NdNavigator::cancel() {
   impl_->rnav.cancel();
   have_goal_ = false;
+  following_path_ = false;
+  path_.clear();
   state_ = State::kIdle;
 }
 
@@ -425,7 +499,8 @@ void NdNavigator::step() {
     return;
   }
   if (state_ == State::kStaleObstacles && have_goal_) {
-    navigate(goal_);
+    if (following_path_) startWaypoints();
+    else navigate(goal_);
     return;
   }
   if (after == mrpt::nav::CAbstractNavigator::NAV_ERROR) {
@@ -434,8 +509,10 @@ void NdNavigator::step() {
     impl_->robot.stop(true);
     return;
   }
-  if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE)
-    state_ = State::kReached;
+  if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE) {
+    // With waypoints only the final goal ends the navigation.
+    if (!following_path_ || impl_->rnav.getWaypointNavStatus().final_goal_reached) state_ = State::kReached;
+  }
 }
 
 double NdNavigator::brakingTime(const Twist& q) const {
@@ -528,7 +605,10 @@ std::string NdNavigator::status() const {
   std::ostringstream out;
   switch (state_) {
     case State::kIdle: out << "idle"; break;
-    case State::kNavigating: out << "navigating"; break;
+    case State::kNavigating:
+      out << "navigating";
+      if (following_path_) out << " waypoint " << waypointIndex() + 1 << "/" << waypointCount();
+      break;
     case State::kReached: out << "reached"; break;
     case State::kStaleObstacles: out << "stopped: obstacle data older than " << params_.obstacle_max_age_s << " s"; break;
     case State::kError: out << "error: " << last_error_; break;
@@ -558,6 +638,22 @@ NdPlannerStep::NdPlannerStep(const RobotModel& model, const NdParams& params, do
   nav_ = std::make_unique<NdNavigator>(params_, velocity_space_, cb);
 }
 
+void NdPlannerStep::setPathProvider(PathProvider provider, double replan_period_s) {
+  path_provider_ = std::move(provider);
+  replan_period_s_ = replan_period_s;
+}
+
+void NdPlannerStep::plan(const Pose2& goal) {
+  last_plan_s_ = now_s_;
+  path_.clear();
+  if (path_provider_ && path_provider_(pose_, goal, path_) && !path_.empty()) {
+    nav_->navigateWaypoints(path_, goal);
+    ++paths_fed_;
+  } else if (!nav_->followingPath() || nav_->state() != NdNavigator::State::kNavigating) {
+    nav_->navigate(goal);  // no path (yet): the goal alone; a path being followed is kept
+  }
+}
+
 PlannerStep NdPlannerStep::step() {
   return [this](const PlannerStepInput& in, PlannerStepOutput& out) {
     now_s_ = in.time_s;
@@ -567,8 +663,11 @@ PlannerStep NdPlannerStep::step() {
     points_stamp_s_ = in.obstacles_stamp_s;
     nav_->setLimits(*in.limits);
     if (in.new_goal) {
-      nav_->navigate(in.goal);
+      plan(in.goal);
       last_nav_s_ = -1e9;
+    } else if (path_provider_ && replan_period_s_ > 0.0 && nav_->state() == NdNavigator::State::kNavigating &&
+               in.time_s - last_plan_s_ >= replan_period_s_ - 1e-9) {
+      plan(in.goal);
     }
     if (in.time_s - last_nav_s_ >= nav_period_s_ - 1e-9) {
       nav_->step();

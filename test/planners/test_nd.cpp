@@ -115,3 +115,97 @@ TEST(NdNavigatorSim, GoesAroundAnObstacle) {
   EXPECT_EQ(r.outside_velocity_time_s, 0.0);
   EXPECT_GT(r.distance_m, 4.0);
 }
+
+// ---- The follower executes MRPT's predicted path; stops brake at the braking rate --------
+
+namespace {
+// CPTG_Holo_Blend's path model in closed form (odom): the velocity blends linearly from u0
+// to uf over T, then stays uf.
+Eigen::Vector2d blendPosition(const Eigen::Vector2d& u0, const Eigen::Vector2d& uf, double T, double t) {
+  if (t <= T) return u0 * t + (uf - u0) * (t * t / (2.0 * T));
+  return (u0 + uf) * (0.5 * T) + uf * (t - T);
+}
+}  // namespace
+
+TEST(NdFollower, PosesAtThePeriodEndsLieOnThePtgPath) {
+  const RobotModel model = kiwi_test::ethonModel();
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  // Moving at 0.5 m/s along +x (heading 0.2 rad, turning), asked for 0.7 m/s at 60° left
+  // of the heading over a 1.5 s ramp while turning towards it.
+  const double heading = 0.2, dt = 0.1, T = 1.5;
+  const Eigen::Vector2d u0(0.5, 0.0);
+  const double c = std::cos(heading), s = std::sin(heading);
+  Twist q(c * u0.x() + s * u0.y(), -s * u0.x() + c * u0.y(), 0.1);
+  HoloCommandFollower f;
+  f.issue(HoloCommandFollower::Command{0.7, 1.0472, T, 0.4}, 0.0, Pose2(0, 0, heading), q);
+  const Eigen::Vector2d uf = 0.7 * Eigen::Vector2d(std::cos(heading + 1.0472), std::sin(heading + 1.0472));
+  Pose2 pose(0, 0, heading);
+  double worst = 0.0;
+  for (int k = 0; k < 30; ++k) {
+    q = f.twist(k * dt, pose, vs, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    worst = std::max(worst, (pose.head<2>() - blendPosition(u0, uf, T, (k + 1) * dt)).norm());
+  }
+  // The twist held over each period is the blend's mean over it (the turn within the
+  // period bends it by ~1e-4 of a step): evaluated at the period's start instead, the
+  // poses lag the path by half a period's blend, ~4 cm here.
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_EQ(f.guardScalings(), 0);
+}
+
+TEST(NdNavigatorSim, StopsWithinTheBrakingDistanceWhenAskedAgainEveryStep) {
+  // Obstacle data go stale at 0.8 m/s: ND asks for an emergency stop at every navigation
+  // step (every 0.2 s). The robot must stop within the linear ramp's distance v·T_b/2,
+  // T_b the proportional braking time at φ_a: restarting the ramp at each request (from
+  // the measured twist, holding it for a period) took several times as far.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  double now = 0.0, scan_stamp = 0.0;
+  Pose2 pose = Pose2::Zero();
+  Twist q(0.8, 0.0, 0.0);
+  NdRobotCallbacks cb;
+  cb.now_s = [&] { return now; };
+  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
+    p = pose;
+    t = q;
+    stamp = now;
+    return true;
+  };
+  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
+    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
+    stamp = scan_stamp;
+    return true;
+  };
+  NdParams p;
+  NdNavigator nav(p, vs, cb);
+  PlannerLimits lim;
+  provider.update(q, lim);
+  nav.setLimits(lim);
+  // The ramp to zero from 0.8 m/s at the largest proportional rate φ_a(q) allows.
+  const RayResult brake = castRay(lim.acceleration_space, -q);
+  ASSERT_TRUE(brake.entered);
+  const double t_brake = 1.0 / brake.scale;
+  ASSERT_GT(t_brake, 0.3);
+  nav.navigate(Pose2(30.0, 0.0, 0.0));
+  now = 10.0;  // the scan (stamp 0) is 10 s old from now on
+  double travelled = 0.0;
+  for (int k = 0; k < 100 && (k < 2 || q.norm() > 1e-6); ++k, now += 0.1) {
+    provider.update(q, lim);
+    nav.setLimits(lim);
+    if (k % 2 == 0) nav.step();
+    const Twist next = nav.command();
+    const Pose2 after = integrateTwist(pose, next, 0.1);
+    travelled += (after.head<2>() - pose.head<2>()).norm();
+    pose = after;
+    q = next;
+  }
+  EXPECT_EQ(nav.state(), NdNavigator::State::kStaleObstacles);
+  EXPECT_LT(q.norm(), 1e-6);
+  // Piecewise-constant twists at the ramp's mid-period values cover exactly v·T_b/2 plus
+  // the last period's rounding; φ_a changes a little with the twist as it brakes.
+  EXPECT_LT(travelled, 1.1 * 0.8 * t_brake / 2.0 + 0.8 * 0.05);
+  EXPECT_GT(travelled, 0.8 * t_brake / 2.0 - 0.8 * 0.05);
+}

@@ -60,6 +60,10 @@ struct NdParams {
   /// Clearance beyond the footprint that a command's braking path keeps from every scan
   /// point (else the robot stops instead): laser noise and the control period's sampling.
   double stop_clearance_m = 0.05;
+  /// Waypoints (navigateWaypoints): an intermediate one counts as reached when the robot
+  /// passes this close; MRPT's multitarget_look_ahead (later waypoints also given to ND).
+  double waypoint_reached_m = 0.4;
+  int waypoint_look_ahead = 0;
   /// MRPT's time loggers (the navigator's profiler, its PTG/holonomic time log and its delays
   /// logger, which prints a report table whenever a navigator is destroyed): off unless asked.
   bool mrpt_time_log = false;
@@ -142,6 +146,19 @@ class NdNavigator {
   /// The latest limits (φ_a at the measured twist); applied at the next step().
   void setLimits(const PlannerLimits& limits);
   void navigate(const Pose2& goal);
+  /// Follows a path to `final_goal_odom` through MRPT's waypoint navigation
+  /// (CWaypointsNavigator): `waypoints_odom` are the path's points in order (odom); the
+  /// part behind the robot (up to its nearest point on the path) is dropped, a point
+  /// within goal_tolerance_m of the goal is the goal, and the goal comes last. MRPT skips
+  /// to any later waypoint it sees a free way to, never past the goal, which it must reach
+  /// (state kReached then, as with navigate()). Called again while navigating (a replan),
+  /// the new sequence replaces the old one without stopping the robot.
+  void navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoints_odom, const Pose2& final_goal_odom);
+  /// Index of the waypoint being headed for in the sequence given to MRPT (the goal is the
+  /// last, waypointCount() − 1); −1 when not following a path or before the first step.
+  int waypointIndex() const;
+  int waypointCount() const;
+  bool followingPath() const { return following_path_; }
   void cancel();
   /// One navigation step (MRPT's navigationStep) at the navigator's rate.
   void step();
@@ -165,6 +182,8 @@ class NdNavigator {
  private:
   void recordDecision();
   bool brakingPathClear(double hold_s);
+  void startWaypoints();
+  std::size_t firstWaypointAhead(const Eigen::Vector2d& robot) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   NdParams params_;
@@ -176,6 +195,9 @@ class NdNavigator {
   State state_ = State::kIdle;
   Pose2 goal_ = Pose2::Zero();
   bool have_goal_ = false;
+  std::vector<Eigen::Vector2d> path_;  ///< the path of navigateWaypoints()
+  bool following_path_ = false;
+  std::size_t path_sent_ = 0;
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
   std::string last_error_;
   NdDecision decision_;
@@ -191,8 +213,14 @@ class NdNavigator {
 class NdPlannerStep {
  public:
   NdPlannerStep(const RobotModel& model, const NdParams& params, double nav_period_s = 0.2);
+  /// A path from `from` to `goal` (the episode's frame); false when there is none.
+  using PathProvider = std::function<bool(const Pose2& from, const Pose2& goal, std::vector<Eigen::Vector2d>& path)>;
+  /// Each goal is then followed along the provider's path (navigateWaypoints), asked again
+  /// every `replan_period_s` (0: once per goal); without a path ND heads for the goal alone.
+  void setPathProvider(PathProvider provider, double replan_period_s = 0.0);
   PlannerStep step();
   NdNavigator& navigator() { return *nav_; }
+  int pathsFed() const { return paths_fed_; }
 
  private:
   NdParams params_;
@@ -206,6 +234,12 @@ class NdPlannerStep {
   std::vector<Eigen::Vector2d> points_;
   double points_stamp_s_ = -1e9;
   double last_nav_s_ = -1e9;
+  PathProvider path_provider_;
+  double replan_period_s_ = 0.0;
+  double last_plan_s_ = -1e9;
+  int paths_fed_ = 0;
+  std::vector<Eigen::Vector2d> path_;
+  void plan(const Pose2& goal);
 };
 
 }  // namespace planners
