@@ -415,7 +415,12 @@ void NdNavigator::startWaypoints() {
   Pose2 pose;
   Twist twist;
   double stamp;
-  const std::size_t first = robot_.pose_and_twist(pose, twist, stamp) ? firstWaypointAhead(pose.head<2>()) : 0;
+  std::size_t first = 0;
+  if (robot_.pose_and_twist(pose, twist, stamp)) {
+    first = firstWaypointAhead(pose.head<2>());
+    // Nor one the robot is at (a target at the robot is no direction).
+    while (first < path_.size() && (path_[first] - pose.head<2>()).norm() < params_.waypoint_reached_m) ++first;
+  }
   mrpt::nav::TWaypointSequence seq;
   for (std::size_t i = first; i < path_.size(); ++i) {
     // A path point at the goal is the goal, which comes last.

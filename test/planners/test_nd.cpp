@@ -209,3 +209,139 @@ TEST(NdNavigatorSim, StopsWithinTheBrakingDistanceWhenAskedAgainEveryStep) {
   EXPECT_LT(travelled, 1.1 * 0.8 * t_brake / 2.0 + 0.8 * 0.05);
   EXPECT_GT(travelled, 0.8 * t_brake / 2.0 - 0.8 * 0.05);
 }
+
+// ---- Waypoints ---------------------------------------------------------------------------
+
+namespace {
+// A wall across the straight line from (0, 0) to (4, 3.5): x ∈ [1.9, 2.1], y ∈ [−2.5, 2.5].
+world::World wallWorld() {
+  world::World w;
+  w.addBox({2.0, 0.0}, {0.2, 5.0}, 0.0, "wall");
+  return w;
+}
+// The L around its north end: up x = 0 to y = 3.5, then east to the goal, 0.5 m spacing.
+std::vector<Eigen::Vector2d> lPath(double leg_y) {
+  std::vector<Eigen::Vector2d> path;
+  for (double y = 0.0; y < leg_y - 1e-9; y += 0.5) path.emplace_back(0.0, y);
+  for (double x = 0.0; x <= 4.0 + 1e-9; x += 0.5) path.emplace_back(x, leg_y);
+  return path;
+}
+double distanceToPolyline(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& line) {
+  double best = 1e9;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Eigen::Vector2d ab = line[i + 1] - line[i];
+    const double u = std::clamp((p - line[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (line[i] + u * ab - p).norm());
+  }
+  return best;
+}
+}  // namespace
+
+TEST(NdWaypoints, FollowsAnLShapedPathAroundAWall) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  const Pose2 start(0, 0, 0), goal(4.0, 3.5, 0);
+  // The straight line is blocked (the footprint touches the wall on it).
+  bool blocked = false;
+  for (double u = 0.0; u <= 1.0; u += 0.01) blocked = blocked || w.collides(u * goal.head<2>(), 0.35);
+  ASSERT_TRUE(blocked);
+  world::LaserSimulator laser(exactLaser());
+  NdParams p;
+  p.robot_radius_m = 0.35;
+  NdPlannerStep nd(model, p);
+  const std::vector<Eigen::Vector2d> path = lPath(3.5);
+  nd.setPathProvider([&](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+    out = path;
+    return true;
+  });
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, start, {goal}, nd.step(), p.goal_tolerance_m);
+  ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  EXPECT_EQ(nd.pathsFed(), 1);
+  // The sequence sent: the path minus its start (at the robot) and its end (the goal), then
+  // the goal — 15 points in all; the navigation ended at the goal, the last of them.
+  EXPECT_EQ(nd.navigator().waypointCount(), static_cast<int>(path.size()) - 1);
+  EXPECT_EQ(nd.navigator().waypointIndex(), nd.navigator().waypointCount() - 1);
+  EXPECT_EQ(nd.navigator().state(), NdNavigator::State::kReached);
+  // Along the L: round the wall's north end, never far from the path (MRPT cuts corners
+  // to waypoints it sees a free way to: up to ~1 m at the L's corner).
+  ASSERT_EQ(r.goal_paths.size(), 1u);
+  double max_y = -1e9, min_y = 1e9, worst = 0.0;
+  for (const Pose2& q : r.goal_paths[0]) {
+    max_y = std::max(max_y, q.y());
+    min_y = std::min(min_y, q.y());
+    worst = std::max(worst, distanceToPolyline(q.head<2>(), path));
+  }
+  EXPECT_GT(max_y, 2.5 + 0.35);
+  EXPECT_GT(min_y, -0.3);
+  EXPECT_LT(worst, 1.2);
+  const Pose2& end = r.goal_paths[0].back();
+  EXPECT_LE((end.head<2>() - goal.head<2>()).norm(), p.goal_tolerance_m + 1e-9);
+}
+
+TEST(NdWaypoints, AReplanMidwayDoesNotStopTheRobot) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  const Pose2 start(0, 0, 0), goal(4.0, 3.5, 0);
+  world::LaserSimulator laser(exactLaser());
+  NdParams p;
+  p.robot_radius_m = 0.35;
+  NdPlannerStep nd(model, p);
+  // A new path every 1.05 s (between navigation steps too), alternating the L's leg
+  // between y = 3.5 and y = 3.8, each from the robot's pose (as a global planner's replan
+  // starts where the robot is).
+  double now = 0.0;
+  std::vector<double> replans_s;
+  nd.setPathProvider(
+      [&](const Pose2& from, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+        // The L's part ahead of the robot (after its nearest point), from the robot.
+        const std::vector<Eigen::Vector2d> l = lPath(replans_s.size() % 2 == 0 ? 3.5 : 3.8);
+        std::size_t nearest = 0;
+        for (std::size_t i = 1; i < l.size(); ++i)
+          if ((l[i] - from.head<2>()).norm() < (l[nearest] - from.head<2>()).norm()) nearest = i;
+        out.assign(1, from.head<2>());
+        out.insert(out.end(), l.begin() + static_cast<long>(nearest) + 1, l.end());
+        replans_s.push_back(now);
+        return true;
+      },
+      1.05);
+  PlannerStep inner = nd.step();
+  std::vector<double> speed_at;  // per control period, from the measured twist
+  int stopped_after_replan = 0;  // periods within 0.5 s of a replan: a stop followed, or not navigating
+  PlannerStep step = [&](const PlannerStepInput& in, PlannerStepOutput& out) {
+    now = in.time_s;
+    speed_at.push_back(in.twist.head<2>().norm());
+    inner(in, out);
+    // (MRPT stops on its own for a step when its PTG's inverse map misses the target — its
+    // Newton solve fails for ~0.06 % of targets — so only the periods after a replan count.)
+    const bool after_replan = replans_s.size() > 1 && now - replans_s.back() < 0.5;
+    if (after_replan && (std::isfinite(nd.navigator().follower().stopEndTime()) ||
+                         nd.navigator().state() != NdNavigator::State::kNavigating))
+      ++stopped_after_replan;
+  };
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, start, {goal}, step, p.goal_tolerance_m);
+  ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_GT(nd.pathsFed(), 5);
+  EXPECT_EQ(stopped_after_replan, 0);
+  // After every replan while moving (> 0.3 m/s), the next second keeps above half that speed.
+  int checked = 0;
+  for (double t : replans_s) {
+    const std::size_t k = static_cast<std::size_t>(std::lround(t / cfg.control_period_s));
+    if (k == 0 || k + 10 >= speed_at.size() || speed_at[k] < 0.3) continue;
+    double lowest = 1e9;
+    for (std::size_t j = k; j <= k + 10; ++j) lowest = std::min(lowest, speed_at[j]);
+    EXPECT_GT(lowest, 0.5 * speed_at[k]) << "replan at " << t << " s";
+    ++checked;
+  }
+  EXPECT_GT(checked, 3);
+}
