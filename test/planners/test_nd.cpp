@@ -2,6 +2,7 @@
 // rnav_unittest: reaches goals, and every command lies inside the velocity space.
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/world/world_yaml.hpp"
 
 #include "planners/planner_test_robot.hpp"
 
@@ -344,4 +345,94 @@ TEST(NdWaypoints, AReplanMidwayDoesNotStopTheRobot) {
     ++checked;
   }
   EXPECT_GT(checked, 3);
+}
+
+// ---- Grazing cases from the benchmark ----------------------------------------------------
+
+namespace {
+// config/demo_world.yaml as `kiwi_planner_bench` ran it when these cases grazed (kept here
+// so the cases stay what they were if the demo room changes).
+const char* const kDemoRoom = R"(
+world:
+  obstacles:
+    - {type: polyline, name: walls, points: [[0, 0], [10, 0], [10, 8], [0, 8]], closed: true, thickness: 0.1}
+    - {type: segment, name: partition, from: [5.0, 0.0], to: [5.0, 2.2], thickness: 0.1}
+    - {type: polyline, name: shelf, points: [[1.5, 8.0], [1.5, 7.0], [2.6, 7.0]], thickness: 0.05}
+    - {type: box, name: dining_table, center: [3.0, 5.5], size: [1.6, 0.9], yaw_deg: 0}
+    - {type: circle, name: chair_south, center: [3.0, 4.75], radius: 0.2}
+    - {type: box, name: desk, center: [7.2, 2.6], size: [1.2, 1.2], yaw_deg: 30}
+    - {type: box, name: sofa, center: [8.2, 6.4], size: [2.0, 0.8], yaw_deg: -20}
+    - {type: circle, name: pillar, center: [5.0, 4.2], radius: 0.3}
+    - {type: circle, name: bin, center: [2.2, 2.6], radius: 0.25}
+    - {type: circle, name: plant, center: [5.8, 6.9], radius: 0.35}
+laser:
+  fov_deg: 360
+  beam_count: 360
+  range_min: 0.05
+  range_max: 8.0
+  noise_stddev: 0.005
+  seed: 1
+  mount: [0.0, 0.0, 0.0]
+robot_radius: 0.35
+)";
+
+// One sequence of `kiwi_planner_bench --planner nd` (seed `bench_seed`, sequence
+// `sequence`): its 180-beam noisy laser, true and safe μ, footprint and ND parameters.
+EpisodeResult benchSequence(LimitMode mode, unsigned bench_seed, unsigned sequence, const Pose2& start,
+                            const std::vector<Pose2>& goals, int* guard_stops = nullptr) {
+  const RobotModel model = kiwi_test::ethonModel();
+  world::WorldFile wf;
+  EXPECT_EQ(world::parseWorldYaml(kDemoRoom, "demo room", wf), "");
+  world::LaserParams lp = wf.laser;
+  lp.beam_count = 180;
+  lp.angle_max_rad = lp.angle_min_rad + 2.0 * 3.14159265358979 * 179.0 / 180.0;
+  lp.seed = bench_seed + sequence;
+  world::LaserSimulator laser(lp);
+  LimitsConfig lc;
+  lc.mode = mode;
+  lc.friction = model.params.usableFriction();
+  const LimitsProvider provider(model, lc);
+  EpisodeConfig ecfg;
+  ecfg.robot_radius_m = wf.robot_radius_m;
+  ecfg.true_friction = model.params.friction_coefficient;
+  ecfg.safe_friction = model.params.usableFriction();
+  NdParams np;
+  np.robot_radius_m = wf.robot_radius_m;
+  NdPlannerStep nd(model, np);
+  const EpisodeResult r = runEpisode(model, provider, wf.world, laser, ecfg, start, goals, nd.step(), np.goal_tolerance_m);
+  if (guard_stops) *guard_stops = nd.navigator().guardStops();
+  return r;
+}
+}  // namespace
+
+TEST(NdGrazing, BenchSequenceThatTouchedTheTableCornerKeepsClear) {
+  // Seed 1, sequence 3, phase-space limits: before the follower's fix ND braked at half
+  // the rate (the first period after each of MRPT's stop requests repeated the measured
+  // twist) and coasted 0.9 m from 0.54 m/s into the dining table's corner at (4.10, 6.10)
+  // (clearance −0.077 m), then timed out on goal 1.
+  const EpisodeResult r = benchSequence(LimitMode::kPhaseSpace, 1, 3, Pose2(1.5292982259233132, 6.1819131467544857, 0),
+                                        {Pose2(4.7064080516744164, 5.6723401805124096, 0),
+                                         Pose2(0.70081494980799697, 4.4105995105409939, 0),
+                                         Pose2(0.91556440405357553, 1.8689802216816196, 0)});
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.goals_reached, 3) << r.failure;
+  EXPECT_EQ(r.slip_time_s, 0.0);
+}
+
+TEST(NdGrazing, ConstantLimitsBrakeBeforeTheWall) {
+  // Seed 1, sequence 13, constant worst-direction limits (0.29 m/s²: 1 m to brake from
+  // 0.75 m/s): with the follower fixed, ND still drove at the east wall at 0.75 m/s on
+  // paths that were free for MRPT (it checks their geometry, not the braking they need)
+  // and its stop came too late (clearance −0.34 m). The braking-path check stops it in time.
+  int guard_stops = 0;
+  const EpisodeResult r = benchSequence(LimitMode::kConstantWorst, 1, 13, Pose2(4.5815087834732324, 6.472617925193954, 0),
+                                        {Pose2(9.1749829723165313, 4.6182355734713285, 0),
+                                         Pose2(4.8006292681504918, 6.4418867153345536, 0),
+                                         Pose2(8.4141006208691671, 3.9005949826742374, 0)},
+                                        &guard_stops);
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_GE(r.goals_reached, 1) << r.failure;
+  EXPECT_GT(guard_stops, 0);
 }
