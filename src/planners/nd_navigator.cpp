@@ -66,12 +66,13 @@ void HoloCommandFollower::issue(const Command& cmd, double now_s, const Pose2& p
   const double c = std::cos(pose.z()), s = std::sin(pose.z());
   u0_ = Eigen::Vector2d(c * body_twist.x() - s * body_twist.y(), s * body_twist.x() + c * body_twist.y());
   w0_ = body_twist.z();
+  q0_ = body_twist;
   heading_target_ = pose.z() + cmd.dir_local_rad;
   uf_ = cmd.vel_mps * Eigen::Vector2d(std::cos(heading_target_), std::sin(heading_target_));
 }
 
 double HoloCommandFollower::stopEndTime() const {
-  if (!active_ || cmd_.vel_mps != 0.0 || cmd_.rot_speed_radps != 0.0) return std::numeric_limits<double>::infinity();
+  if (!isStop()) return std::numeric_limits<double>::infinity();
   return t0_ + std::max(cmd_.ramp_time_s, 1e-3);
 }
 
@@ -85,14 +86,23 @@ Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpac
   // command every second period the robot blended — and braked — at half the rate.)
   const double t_mid = now_s + 0.5 * std::max(period_s, 0.0);
   const double f = std::clamp((t_mid - t0_) / ramp, 0.0, 1.0);
-  const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
-  const double err = wrapPi(heading_target_ - pose.z());
-  const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
-  const double w = w0_ + f * (wf - w0_);
-  // The body turns while the twist is held: the odom velocity u at mid-period.
-  const double th = pose.z() + 0.5 * w * std::max(period_s, 0.0);
-  const double c = std::cos(th), s = std::sin(th);
-  Twist q(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
+  Twist q;
+  if (isStop()) {
+    // A stop scales the body twist down (proportional braking): it stays on the arc it
+    // was on, at the constant rate −q0/ramp that the braking time was chosen for. Blending
+    // the odom velocity instead would add ω × v to the body rate, which the rate check
+    // then cuts, braking slower than planned.
+    q = (1.0 - f) * q0_;
+  } else {
+    const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
+    const double err = wrapPi(heading_target_ - pose.z());
+    const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
+    const double w = w0_ + f * (wf - w0_);
+    // The body turns while the twist is held: the odom velocity u at mid-period.
+    const double th = pose.z() + 0.5 * w * std::max(period_s, 0.0);
+    const double c = std::cos(th), s = std::sin(th);
+    q = Twist(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
+  }
   const RayResult r = castRay(velocity_space, q);
   if (r.scale < 1.0) {
     q *= r.scale;
@@ -486,12 +496,15 @@ void NdNavigator::step() {
   // Until the next step: the measured interval between steps (2 periods before there is one).
   const double hold_s = last_step_s_ > -1e8 && now - last_step_s_ < 1.0 ? now - last_step_s_ : 2.0 * params_.control_period_s;
   last_step_s_ = now;
+  const HoloCommandFollower before_step = follower_;
   impl_->rnav.navigationStep();
   if (impl_->robot.issued_) {
     recordDecision();
     decision_.guard_stopped = !brakingPathClear(hold_s);
     if (decision_.guard_stopped) {
       ++guard_stops_;
+      // A stop under way goes on (stop() keeps it unless a fresh one ends sooner).
+      if (before_step.isStop()) follower_ = before_step;
       impl_->robot.stop(true);
     }
   }

@@ -93,6 +93,9 @@ class HoloCommandFollower {
   Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
               const PlannerLimits* limits = nullptr, double period_s = 0.1);
   bool active() const { return active_; }
+  /// A stop (vel 0, rot_speed 0) is being followed: the body twist at issue scaled to zero
+  /// over ramp_time (proportional braking, on the arc the robot was on).
+  bool isStop() const { return active_ && cmd_.vel_mps == 0.0 && cmd_.rot_speed_radps == 0.0; }
   /// When the stop being followed reaches zero; +inf when the command is not a stop.
   double stopEndTime() const;
   const Command& command() const { return cmd_; }
@@ -106,6 +109,7 @@ class HoloCommandFollower {
   double t0_ = 0.0;
   Eigen::Vector2d u0_ = Eigen::Vector2d::Zero(), uf_ = Eigen::Vector2d::Zero();
   double w0_ = 0.0, heading_target_ = 0.0;
+  Twist q0_ = Twist::Zero();  ///< body twist at issue
   int guard_scalings_ = 0;
   int rate_scalings_ = 0;
   int rate_infeasible_ = 0;
