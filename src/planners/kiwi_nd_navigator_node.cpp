@@ -81,7 +81,11 @@ int main(int argc, char** argv) {
           ROS_INFO("kiwi_nd_navigator: MRPT navigator ready (W_MAX %.3f rad/s)", nav->wMax());
         }
         nav->setLimits(*in.limits);
-        if (in.new_goal) {
+        if (in.path && !in.path->empty()) {
+          // The global path (odom) as MRPT waypoints; a replan replaces it without a stop.
+          if (in.new_goal || in.path_changed) nav->navigateWaypoints(*in.path, in.target);
+          if (in.new_goal) last_nav_s = -1e9;
+        } else if (in.new_goal) {
           nav->navigate(in.target);
           last_nav_s = -1e9;
         }

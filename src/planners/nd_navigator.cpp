@@ -7,12 +7,15 @@
 #include <mrpt/nav/holonomic/CHolonomicND.h>
 #include <mrpt/nav/reactive/CReactiveNavigationSystem.h>
 #include <mrpt/nav/reactive/CRobot2NavInterface.h>
+#include <mrpt/nav/reactive/TWaypoint.h>
 #include <mrpt/nav/tpspace/CPTG_Holo_Blend.h>
 #include <mrpt/system/datetime.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <optional>
 #include <sstream>
 
 namespace kiwi_controller {
@@ -48,6 +51,9 @@ std::string validate(const NdParams& p) {
   else if (!(p.t_ramp_min_s > 0.0 && p.t_ramp_cap_s > p.t_ramp_min_s)) out << "nd/t_ramp_min_s, t_ramp_cap_s: need cap > min > 0";
   else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
   else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
+  else if (!(p.stop_clearance_m >= 0.0)) out << "nd/stop_clearance_m: must be >= 0";
+  else if (!(p.waypoint_reached_m > 0.0)) out << "nd/waypoint_reached_m: must be > 0";
+  else if (p.waypoint_look_ahead < 0) out << "nd/waypoint_look_ahead: must be >= 0";
   return out.str();
 }
 
@@ -60,21 +66,43 @@ void HoloCommandFollower::issue(const Command& cmd, double now_s, const Pose2& p
   const double c = std::cos(pose.z()), s = std::sin(pose.z());
   u0_ = Eigen::Vector2d(c * body_twist.x() - s * body_twist.y(), s * body_twist.x() + c * body_twist.y());
   w0_ = body_twist.z();
+  q0_ = body_twist;
   heading_target_ = pose.z() + cmd.dir_local_rad;
   uf_ = cmd.vel_mps * Eigen::Vector2d(std::cos(heading_target_), std::sin(heading_target_));
+}
+
+double HoloCommandFollower::stopEndTime() const {
+  if (!isStop()) return std::numeric_limits<double>::infinity();
+  return t0_ + std::max(cmd_.ramp_time_s, 1e-3);
 }
 
 Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
                                  const PlannerLimits* limits, double period_s) {
   if (!active_) return Twist::Zero();
   const double ramp = std::max(cmd_.ramp_time_s, 1e-3);
-  const double f = std::clamp((now_s - t0_) / ramp, 0.0, 1.0);
-  const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
-  const double err = wrapPi(heading_target_ - pose.z());
-  const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
-  const double w = w0_ + f * (wf - w0_);
-  const double c = std::cos(pose.z()), s = std::sin(pose.z());
-  Twist q(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
+  // The twist is held for the coming period: the blend at its midpoint gives the mean
+  // velocity over it, so the poses at the period ends lie on the PTG's path. (At `now_s`
+  // itself the first period after each command repeated the measured twist: with a
+  // command every second period the robot blended — and braked — at half the rate.)
+  const double t_mid = now_s + 0.5 * std::max(period_s, 0.0);
+  const double f = std::clamp((t_mid - t0_) / ramp, 0.0, 1.0);
+  Twist q;
+  if (isStop()) {
+    // A stop scales the body twist down (proportional braking): it stays on the arc it
+    // was on, at the constant rate −q0/ramp that the braking time was chosen for. Blending
+    // the odom velocity instead would add ω × v to the body rate, which the rate check
+    // then cuts, braking slower than planned.
+    q = (1.0 - f) * q0_;
+  } else {
+    const Eigen::Vector2d u = u0_ + f * (uf_ - u0_);
+    const double err = wrapPi(heading_target_ - pose.z());
+    const double wf = sgn(err) * std::min(std::abs(cmd_.rot_speed_radps), std::abs(err) / ramp);
+    const double w = w0_ + f * (wf - w0_);
+    // The body turns while the twist is held: the odom velocity u at mid-period.
+    const double th = pose.z() + 0.5 * w * std::max(period_s, 0.0);
+    const double c = std::cos(th), s = std::sin(th);
+    q = Twist(c * u.x() + s * u.y(), -s * u.x() + c * u.y(), w);
+  }
   const RayResult r = castRay(velocity_space, q);
   if (r.scale < 1.0) {
     q *= r.scale;
@@ -168,24 +196,21 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
     if (!holo) return false;
     HoloCommandFollower::Command c{holo->vel, holo->dir_local, holo->ramp_time, holo->rot_speed};
     nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    issued_ = true;
     return true;
   }
 
-  /// Shortest blend to zero inside φ_a: the twist scaled down along −q at the largest
-  /// rate the acceleration space allows (proportional braking keeps the path).
-  double brakingTime() const {
-    const Twist& q = nav_.limits_.measured_twist;
-    if (!nav_.have_limits_ || q.norm() < 1e-6) return nav_.params_.t_ramp_min_s;
-    const RayResult r = castRay(nav_.limits_.acceleration_space, -q);
-    const double t = r.entered && r.scale > 0.0 ? 1.0 / r.scale : nav_.params_.t_ramp_cap_s;
-    return std::clamp(t, nav_.params_.t_ramp_min_s, nav_.params_.t_ramp_cap_s);
-  }
+  double brakingTime() const { return nav_.brakingTime(nav_.limits_.measured_twist); }
 
   bool stop(bool is_emergency) override {
     // A stop is a blend to zero: as fast as φ_a allows (emergency), or at the usual ramp.
     const double ramp = is_emergency ? brakingTime() : std::max(nav_.t_ramp_max_, brakingTime());
+    // MRPT asks again at every step while no way is found: a stop under way that ends no
+    // later is kept (restarting it from the measured twist loses half a period each time).
+    const double now = nav_.robot_.now_s();
+    if (nav_.follower_.stopEndTime() <= now + ramp) return true;
     HoloCommandFollower::Command c{0.0, 0.0, ramp, 0.0};
-    nav_.follower_.issue(c, nav_.robot_.now_s(), last_pose_, last_twist_);
+    nav_.follower_.issue(c, now, last_pose_, last_twist_);
     return true;
   }
 
@@ -229,6 +254,7 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   Twist last_twist_ = Twist::Zero();
   std::vector<Eigen::Vector2d> points_;
   bool stale_ = false;
+  bool issued_ = false;  ///< changeSpeeds() was called in this navigation step
   bool ended_ = false;
   bool error_event_ = false;
   double time_origin_s_ = 0.0;
@@ -258,12 +284,32 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   impl_ = std::make_unique<Impl>(*this);
   const double omega_reserve = castRay(velocity_space_, Eigen::Vector3d(0, 0, 1)).scale;
   w_max_ = params_.angular_fraction * omega_reserve;
-  v_max_ = params_.speed_cap_mps;
+  // V_MAX: the fastest path's speed before the margin, not the cap. CPTG_Holo_Blend measures
+  // a path's length past its ramp as (t − T_ramp)·V_MAX, not at the path's own speed
+  // expr_V(dir): with V_MAX = 1.5 m/s over paths at 0.8–1 m/s, obstacles past the ramp looked
+  // up to 1.8× farther than they are (ND's distances, the secure-distance slow-down, the
+  // look-ahead). With V_MAX = max expr_V/margin the overstatement is the reserve's spread
+  // over directions. expr_V is unchanged: its min(V_MAX, …) never binds below this.
+  v_max_ = params_.speed_floor_mps;
+  for (int k = 0; k < params_.num_paths; ++k) {
+    const double dir = kPi * (-1.0 + 2.0 * (k + 0.5) / params_.num_paths);
+    v_max_ = std::max(v_max_, ndVelocityAlongDirection(velocity_space_, dir, w_max_, params_.speed_cap_mps, params_) /
+                                  params_.velocity_margin);
+  }
+  v_max_ = std::min(v_max_, params_.speed_cap_mps);
   t_ramp_max_ = params_.t_ramp_cap_s;
 
   mrpt::config::CConfigFileMemory cfg;
   cfg.write("CAbstractNavigator", "dist_to_target_for_sending_event", 0.0);
   cfg.write("CAbstractNavigator", "alarm_seems_not_approaching_target_timeout", 30.0);
+  // Waypoints: skip to any later one the PTGs see a free path to (confirmed at two steps
+  // running), never past the goal; look-ahead targets off: ND heads for the LAST target it
+  // is given, which around a corner is behind the wall.
+  const std::string wn = "CWaypointsNavigator";
+  cfg.write(wn, "max_distance_to_allow_skip_waypoint", params_.ref_distance_m);
+  cfg.write(wn, "min_timesteps_confirm_skip_waypoints", 1);
+  cfg.write(wn, "waypoint_angle_tolerance", 5.0);
+  cfg.write(wn, "multitarget_look_ahead", params_.waypoint_look_ahead);
   const std::string ab = "CAbstractPTGBasedReactive";
   cfg.write(ab, "robotMax_V_mps", params_.speed_cap_mps);
   cfg.write(ab, "robotMax_W_degps", w_max_ * 180.0 / kPi * 1.01);
@@ -334,6 +380,8 @@ void NdNavigator::setLimits(const PlannerLimits& limits) {
 void NdNavigator::navigate(const Pose2& goal) {
   goal_ = goal;
   have_goal_ = true;
+  path_.clear();
+  following_path_ = false;
   if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
   mrpt::nav::CAbstractNavigator::TNavigationParams np;
   np.target.target_coords = mrpt::math::TPose2D(goal.x(), goal.y(), goal.z());
@@ -345,9 +393,74 @@ void NdNavigator::navigate(const Pose2& goal) {
   state_ = State::kNavigating;
 }
 
+void NdNavigator::navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoints_odom, const Pose2& final_goal_odom) {
+  goal_ = final_goal_odom;
+  have_goal_ = true;
+  path_ = waypoints_odom;
+  following_path_ = true;
+  startWaypoints();
+}
+
+std::size_t NdNavigator::firstWaypointAhead(const Eigen::Vector2d& robot) const {
+  // The path's segments, the last one ending at the goal; the nearest to the robot ends at
+  // the first waypoint still ahead (the path up to the robot's projection is behind it).
+  std::size_t first = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const Eigen::Vector2d ab = b - a;
+    const double len2 = ab.squaredNorm();
+    const double u = len2 > 1e-12 ? std::clamp((robot - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    const double d = (a + u * ab - robot).norm();
+    if (d < best - 1e-9) {
+      best = d;
+      first = i + 1;
+    }
+  }
+  return first;
+}
+
+void NdNavigator::startWaypoints() {
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  std::size_t first = 0;
+  if (robot_.pose_and_twist(pose, twist, stamp)) {
+    first = firstWaypointAhead(pose.head<2>());
+    // Nor one the robot is at (a target at the robot is no direction).
+    while (first < path_.size() && (path_[first] - pose.head<2>()).norm() < params_.waypoint_reached_m) ++first;
+  }
+  mrpt::nav::TWaypointSequence seq;
+  for (std::size_t i = first; i < path_.size(); ++i) {
+    // A path point at the goal is the goal, which comes last.
+    if ((path_[i] - goal_.head<2>()).norm() <= params_.goal_tolerance_m) continue;
+    seq.waypoints.emplace_back(path_[i].x(), path_[i].y(), params_.waypoint_reached_m, true);
+  }
+  // The goal: never skipped (MRPT may head for it once it is reachable), approached slowly.
+  seq.waypoints.emplace_back(goal_.x(), goal_.y(), params_.goal_tolerance_m, false, std::nullopt, 0.0);
+  path_sent_ = seq.waypoints.size();
+  if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
+  impl_->robot.ended_ = false;
+  // A new sequence replaces the old one without a stop: MRPT keeps navigating and the
+  // follower keeps the last command until the next step chooses one for the new path.
+  impl_->rnav.navigateWaypoints(seq);
+  state_ = State::kNavigating;
+}
+
+int NdNavigator::waypointIndex() const {
+  if (!following_path_) return -1;
+  const mrpt::nav::TWaypointStatusSequence st = impl_->rnav.getWaypointNavStatus();
+  return st.waypoint_index_current_goal;
+}
+
+int NdNavigator::waypointCount() const { return following_path_ ? static_cast<int>(path_sent_) : 0; }
+
 void NdNavigator::cancel() {
   impl_->rnav.cancel();
   have_goal_ = false;
+  following_path_ = false;
+  path_.clear();
   state_ = State::kIdle;
 }
 
@@ -378,7 +491,23 @@ void NdNavigator::step() {
   }
 
   const auto before = impl_->rnav.getCurrentState();
+  impl_->robot.issued_ = false;
+  const double now = robot_.now_s();
+  // Until the next step: the measured interval between steps (2 periods before there is one).
+  const double hold_s = last_step_s_ > -1e8 && now - last_step_s_ < 1.0 ? now - last_step_s_ : 2.0 * params_.control_period_s;
+  last_step_s_ = now;
+  const HoloCommandFollower before_step = follower_;
   impl_->rnav.navigationStep();
+  if (impl_->robot.issued_) {
+    recordDecision();
+    decision_.guard_stopped = !brakingPathClear(hold_s);
+    if (decision_.guard_stopped) {
+      ++guard_stops_;
+      // A stop under way goes on (stop() keeps it unless a fresh one ends sooner).
+      if (before_step.isStop()) follower_ = before_step;
+      impl_->robot.stop(true);
+    }
+  }
   const auto after = impl_->rnav.getCurrentState();
   if (impl_->robot.stale_) {
     state_ = State::kStaleObstacles;
@@ -388,7 +517,8 @@ void NdNavigator::step() {
     return;
   }
   if (state_ == State::kStaleObstacles && have_goal_) {
-    navigate(goal_);
+    if (following_path_) startWaypoints();
+    else navigate(goal_);
     return;
   }
   if (after == mrpt::nav::CAbstractNavigator::NAV_ERROR) {
@@ -397,8 +527,87 @@ void NdNavigator::step() {
     impl_->robot.stop(true);
     return;
   }
-  if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE)
-    state_ = State::kReached;
+  if (have_goal_ && before == mrpt::nav::CAbstractNavigator::NAVIGATING && after == mrpt::nav::CAbstractNavigator::IDLE) {
+    // With waypoints only the final goal ends the navigation.
+    if (!following_path_ || impl_->rnav.getWaypointNavStatus().final_goal_reached) state_ = State::kReached;
+  }
+}
+
+double NdNavigator::brakingTime(const Twist& q) const {
+  // Shortest blend to zero inside φ_a: the twist scaled down along −q at the largest rate
+  // the acceleration space allows (proportional braking keeps the path).
+  if (!have_limits_ || q.norm() < 1e-6) return params_.t_ramp_min_s;
+  const RayResult r = castRay(limits_.acceleration_space, -q);
+  const double t = r.entered && r.scale > 0.0 ? 1.0 / r.scale : params_.t_ramp_cap_s;
+  return std::clamp(t, params_.t_ramp_min_s, params_.t_ramp_cap_s);
+}
+
+bool NdNavigator::brakingPathClear(double hold_s) {
+  // The command just issued, followed until the next step, then a stop at the braking
+  // rate from there: the footprint (plus stop_clearance_m) must stay off every scan point.
+  // MRPT checks its paths' geometry only, as if the robot could stop at once; this keeps
+  // a way to stop without contact at every step (the next step may find no way).
+  const Pose2 pose0 = impl_->robot.last_pose_;
+  const double c0 = std::cos(pose0.z()), s0 = std::sin(pose0.z());
+  obstacles_odom_.clear();
+  for (const Eigen::Vector2d& o : impl_->robot.points_)
+    obstacles_odom_.emplace_back(pose0.x() + c0 * o.x() - s0 * o.y(), pose0.y() + s0 * o.x() + c0 * o.y());
+  // A point already closer than that may not come closer (so the robot can leave it).
+  const double r = params_.robot_radius_m + params_.stop_clearance_m;
+  allowed_sq_.resize(obstacles_odom_.size());
+  for (std::size_t i = 0; i < obstacles_odom_.size(); ++i)
+    allowed_sq_[i] = std::min(r * r, (obstacles_odom_[i] - pose0.head<2>()).squaredNorm() - 1e-9);
+  auto clear = [&](const Pose2& p) {
+    for (std::size_t i = 0; i < obstacles_odom_.size(); ++i)
+      if ((obstacles_odom_[i] - p.head<2>()).squaredNorm() < allowed_sq_[i]) return false;
+    return true;
+  };
+  const double dt = params_.control_period_s;
+  HoloCommandFollower sim = follower_;
+  Pose2 pose = pose0;
+  Twist q = impl_->robot.last_twist_;
+  double t = robot_.now_s();
+  const int hold = std::max(1, static_cast<int>(std::lround(hold_s / dt)));
+  for (int i = 0; i < hold; ++i, t += dt) {
+    q = sim.twist(t, pose, velocity_space_, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    if (!clear(pose)) return false;
+  }
+  const double tb = brakingTime(q);
+  sim.issue(HoloCommandFollower::Command{0.0, 0.0, tb, 0.0}, t, pose, q);
+  for (const double t_end = t + tb + dt; t < t_end; t += dt) {
+    q = sim.twist(t, pose, velocity_space_, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    if (!clear(pose)) return false;
+  }
+  return true;
+}
+
+void NdNavigator::recordDecision() {
+  NdDecision& d = decision_;
+  d.valid = true;
+  d.time_s = robot_.now_s();
+  d.pose = impl_->robot.last_pose_;
+  d.twist = impl_->robot.last_twist_;
+  d.command = follower_.command();
+  d.predicted_path.clear();
+  d.path_index = -1;
+  if (impl_->ptgs.empty()) return;
+  mrpt::nav::CPTG_Holo_Blend& ptg = *impl_->ptgs.front();
+  const uint16_t k = ptg.alpha2index(d.command.dir_local_rad);
+  d.path_index = k;
+  // Directions are quantised: the PTG's path k is what MRPT evaluated.
+  const auto cmd = ptg.directionToMotionCommand(k);
+  const auto* holo = dynamic_cast<const mrpt::kinematics::CVehicleVelCmd_Holo*>(cmd.get());
+  d.ptg_speed_mps = holo ? holo->vel : 0.0;
+  d.t_ramp_s = holo ? holo->ramp_time : 0.0;
+  const size_t n = ptg.getPathStepCount(k);
+  const double c = std::cos(d.pose.z()), s = std::sin(d.pose.z());
+  const size_t stride = std::max<size_t>(1, static_cast<size_t>(std::lround(0.05 / ptg.getPathStepDuration())));
+  for (size_t i = 0; i <= n; i += stride) {
+    const mrpt::math::TPose2D p = ptg.getPathPose(k, static_cast<uint32_t>(i));
+    d.predicted_path.emplace_back(d.pose.x() + c * p.x - s * p.y, d.pose.y() + s * p.x + c * p.y, d.pose.z() + p.phi);
+  }
 }
 
 Twist NdNavigator::command() {
@@ -414,7 +623,10 @@ std::string NdNavigator::status() const {
   std::ostringstream out;
   switch (state_) {
     case State::kIdle: out << "idle"; break;
-    case State::kNavigating: out << "navigating"; break;
+    case State::kNavigating:
+      out << "navigating";
+      if (following_path_) out << " waypoint " << waypointIndex() + 1 << "/" << waypointCount();
+      break;
     case State::kReached: out << "reached"; break;
     case State::kStaleObstacles: out << "stopped: obstacle data older than " << params_.obstacle_max_age_s << " s"; break;
     case State::kError: out << "error: " << last_error_; break;
@@ -444,6 +656,22 @@ NdPlannerStep::NdPlannerStep(const RobotModel& model, const NdParams& params, do
   nav_ = std::make_unique<NdNavigator>(params_, velocity_space_, cb);
 }
 
+void NdPlannerStep::setPathProvider(PathProvider provider, double replan_period_s) {
+  path_provider_ = std::move(provider);
+  replan_period_s_ = replan_period_s;
+}
+
+void NdPlannerStep::plan(const Pose2& goal) {
+  last_plan_s_ = now_s_;
+  path_.clear();
+  if (path_provider_ && path_provider_(pose_, goal, path_) && !path_.empty()) {
+    nav_->navigateWaypoints(path_, goal);
+    ++paths_fed_;
+  } else if (!nav_->followingPath() || nav_->state() != NdNavigator::State::kNavigating) {
+    nav_->navigate(goal);  // no path (yet): the goal alone; a path being followed is kept
+  }
+}
+
 PlannerStep NdPlannerStep::step() {
   return [this](const PlannerStepInput& in, PlannerStepOutput& out) {
     now_s_ = in.time_s;
@@ -452,9 +680,20 @@ PlannerStep NdPlannerStep::step() {
     points_ = *in.obstacles_base;
     points_stamp_s_ = in.obstacles_stamp_s;
     nav_->setLimits(*in.limits);
-    if (in.new_goal) {
-      nav_->navigate(in.target);
+    if (in.path && !in.path->empty()) {
+      // The navigation session's global path (odom): followed as MRPT waypoints, replaced on
+      // a replan without stopping.
+      if (in.new_goal || in.path_changed) {
+        nav_->navigateWaypoints(*in.path, in.target);
+        ++paths_fed_;
+      }
+      if (in.new_goal) last_nav_s_ = -1e9;
+    } else if (in.new_goal) {
+      plan(in.target);
       last_nav_s_ = -1e9;
+    } else if (path_provider_ && replan_period_s_ > 0.0 && nav_->state() == NdNavigator::State::kNavigating &&
+               in.time_s - last_plan_s_ >= replan_period_s_ - 1e-9) {
+      plan(in.target);
     }
     if (in.time_s - last_nav_s_ >= nav_period_s_ - 1e-9) {
       nav_->step();

@@ -2,6 +2,7 @@
 // rnav_unittest: reaches goals, and every command lies inside the velocity space.
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/world/world_yaml.hpp"
 
 #include "planners/planner_test_robot.hpp"
 
@@ -114,4 +115,324 @@ TEST(NdNavigatorSim, GoesAroundAnObstacle) {
   EXPECT_EQ(r.collisions, 0);
   EXPECT_EQ(r.outside_velocity_time_s, 0.0);
   EXPECT_GT(r.distance_m, 4.0);
+}
+
+// ---- The follower executes MRPT's predicted path; stops brake at the braking rate --------
+
+namespace {
+// CPTG_Holo_Blend's path model in closed form (odom): the velocity blends linearly from u0
+// to uf over T, then stays uf.
+Eigen::Vector2d blendPosition(const Eigen::Vector2d& u0, const Eigen::Vector2d& uf, double T, double t) {
+  if (t <= T) return u0 * t + (uf - u0) * (t * t / (2.0 * T));
+  return (u0 + uf) * (0.5 * T) + uf * (t - T);
+}
+}  // namespace
+
+TEST(NdFollower, PosesAtThePeriodEndsLieOnThePtgPath) {
+  const RobotModel model = kiwi_test::ethonModel();
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  // Moving at 0.5 m/s along +x (heading 0.2 rad, turning), asked for 0.7 m/s at 60° left
+  // of the heading over a 1.5 s ramp while turning towards it.
+  const double heading = 0.2, dt = 0.1, T = 1.5;
+  const Eigen::Vector2d u0(0.5, 0.0);
+  const double c = std::cos(heading), s = std::sin(heading);
+  Twist q(c * u0.x() + s * u0.y(), -s * u0.x() + c * u0.y(), 0.1);
+  HoloCommandFollower f;
+  f.issue(HoloCommandFollower::Command{0.7, 1.0472, T, 0.4}, 0.0, Pose2(0, 0, heading), q);
+  const Eigen::Vector2d uf = 0.7 * Eigen::Vector2d(std::cos(heading + 1.0472), std::sin(heading + 1.0472));
+  Pose2 pose(0, 0, heading);
+  double worst = 0.0;
+  for (int k = 0; k < 30; ++k) {
+    q = f.twist(k * dt, pose, vs, nullptr, dt);
+    pose = integrateTwist(pose, q, dt);
+    worst = std::max(worst, (pose.head<2>() - blendPosition(u0, uf, T, (k + 1) * dt)).norm());
+  }
+  // The twist held over each period is the blend's mean over it (the turn within the
+  // period bends it by ~1e-4 of a step): evaluated at the period's start instead, the
+  // poses lag the path by half a period's blend, ~4 cm here.
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_EQ(f.guardScalings(), 0);
+}
+
+TEST(NdNavigatorSim, StopsWithinTheBrakingDistanceWhenAskedAgainEveryStep) {
+  // Obstacle data go stale at 0.8 m/s: ND asks for an emergency stop at every navigation
+  // step (every 0.2 s). The robot must stop within the linear ramp's distance v·T_b/2,
+  // T_b the proportional braking time at φ_a: restarting the ramp at each request (from
+  // the measured twist, holding it for a period) took several times as far.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  double now = 0.0, scan_stamp = 0.0;
+  Pose2 pose = Pose2::Zero();
+  Twist q(0.8, 0.0, 0.0);
+  NdRobotCallbacks cb;
+  cb.now_s = [&] { return now; };
+  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
+    p = pose;
+    t = q;
+    stamp = now;
+    return true;
+  };
+  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
+    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
+    stamp = scan_stamp;
+    return true;
+  };
+  NdParams p;
+  NdNavigator nav(p, vs, cb);
+  PlannerLimits lim;
+  provider.update(q, lim);
+  nav.setLimits(lim);
+  // The ramp to zero from 0.8 m/s at the largest proportional rate φ_a(q) allows.
+  const RayResult brake = castRay(lim.acceleration_space, -q);
+  ASSERT_TRUE(brake.entered);
+  const double t_brake = 1.0 / brake.scale;
+  ASSERT_GT(t_brake, 0.3);
+  nav.navigate(Pose2(30.0, 0.0, 0.0));
+  now = 10.0;  // the scan (stamp 0) is 10 s old from now on
+  double travelled = 0.0;
+  for (int k = 0; k < 100 && (k < 2 || q.norm() > 1e-6); ++k, now += 0.1) {
+    provider.update(q, lim);
+    nav.setLimits(lim);
+    if (k % 2 == 0) nav.step();
+    const Twist next = nav.command();
+    const Pose2 after = integrateTwist(pose, next, 0.1);
+    travelled += (after.head<2>() - pose.head<2>()).norm();
+    pose = after;
+    q = next;
+  }
+  EXPECT_EQ(nav.state(), NdNavigator::State::kStaleObstacles);
+  EXPECT_LT(q.norm(), 1e-6);
+  // Piecewise-constant twists at the ramp's mid-period values cover exactly v·T_b/2 plus
+  // the last period's rounding; φ_a changes a little with the twist as it brakes.
+  EXPECT_LT(travelled, 1.1 * 0.8 * t_brake / 2.0 + 0.8 * 0.05);
+  EXPECT_GT(travelled, 0.8 * t_brake / 2.0 - 0.8 * 0.05);
+}
+
+// ---- Waypoints ---------------------------------------------------------------------------
+
+namespace {
+// A wall across the straight line from (0, 0) to (4, 3.5): x ∈ [1.9, 2.1], y ∈ [−2.5, 2.5].
+world::World wallWorld() {
+  world::World w;
+  w.addBox({2.0, 0.0}, {0.2, 5.0}, 0.0, "wall");
+  return w;
+}
+// The L around its north end: up x = 0 to y = 3.5, then east to the goal, 0.5 m spacing.
+std::vector<Eigen::Vector2d> lPath(double leg_y) {
+  std::vector<Eigen::Vector2d> path;
+  for (double y = 0.0; y < leg_y - 1e-9; y += 0.5) path.emplace_back(0.0, y);
+  for (double x = 0.0; x <= 4.0 + 1e-9; x += 0.5) path.emplace_back(x, leg_y);
+  return path;
+}
+double distanceToPolyline(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& line) {
+  double best = 1e9;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Eigen::Vector2d ab = line[i + 1] - line[i];
+    const double u = std::clamp((p - line[i]).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    best = std::min(best, (line[i] + u * ab - p).norm());
+  }
+  return best;
+}
+}  // namespace
+
+TEST(NdWaypoints, FollowsAnLShapedPathAroundAWall) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  const Pose2 start(0, 0, 0), goal(4.0, 3.5, 0);
+  // The straight line is blocked (the footprint touches the wall on it).
+  bool blocked = false;
+  for (double u = 0.0; u <= 1.0; u += 0.01) blocked = blocked || w.collides(u * goal.head<2>(), 0.35);
+  ASSERT_TRUE(blocked);
+  world::LaserSimulator laser(exactLaser());
+  NdParams p;
+  p.robot_radius_m = 0.35;
+  NdPlannerStep nd(model, p);
+  const std::vector<Eigen::Vector2d> path = lPath(3.5);
+  nd.setPathProvider([&](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+    out = path;
+    return true;
+  });
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, start, {goal}, nd.step(), p.goal_tolerance_m);
+  ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  EXPECT_EQ(nd.pathsFed(), 1);
+  // The sequence sent: the path minus its start (at the robot) and its end (the goal), then
+  // the goal — 15 points in all; the navigation ended at the goal, the last of them.
+  EXPECT_EQ(nd.navigator().waypointCount(), static_cast<int>(path.size()) - 1);
+  EXPECT_EQ(nd.navigator().waypointIndex(), nd.navigator().waypointCount() - 1);
+  EXPECT_EQ(nd.navigator().state(), NdNavigator::State::kReached);
+  // Along the L: round the wall's north end, never far from the path (MRPT cuts corners
+  // to waypoints it sees a free way to: up to ~1 m at the L's corner).
+  ASSERT_EQ(r.goal_paths.size(), 1u);
+  double max_y = -1e9, min_y = 1e9, worst = 0.0;
+  for (const Pose2& q : r.goal_paths[0]) {
+    max_y = std::max(max_y, q.y());
+    min_y = std::min(min_y, q.y());
+    worst = std::max(worst, distanceToPolyline(q.head<2>(), path));
+  }
+  EXPECT_GT(max_y, 2.5 + 0.35);
+  EXPECT_GT(min_y, -0.3);
+  EXPECT_LT(worst, 1.2);
+  const Pose2& end = r.goal_paths[0].back();
+  EXPECT_LE((end.head<2>() - goal.head<2>()).norm(), p.goal_tolerance_m + 1e-9);
+}
+
+TEST(NdWaypoints, AReplanMidwayDoesNotStopTheRobot) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  const Pose2 start(0, 0, 0), goal(4.0, 3.5, 0);
+  world::LaserSimulator laser(exactLaser());
+  NdParams p;
+  p.robot_radius_m = 0.35;
+  NdPlannerStep nd(model, p);
+  // A new path every 1.05 s (between navigation steps too), alternating the L's leg
+  // between y = 3.5 and y = 3.8, each from the robot's pose (as a global planner's replan
+  // starts where the robot is).
+  double now = 0.0;
+  std::vector<double> replans_s;
+  nd.setPathProvider(
+      [&](const Pose2& from, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+        // The L's part ahead of the robot (after its nearest point), from the robot.
+        const std::vector<Eigen::Vector2d> l = lPath(replans_s.size() % 2 == 0 ? 3.5 : 3.8);
+        std::size_t nearest = 0;
+        for (std::size_t i = 1; i < l.size(); ++i)
+          if ((l[i] - from.head<2>()).norm() < (l[nearest] - from.head<2>()).norm()) nearest = i;
+        out.assign(1, from.head<2>());
+        out.insert(out.end(), l.begin() + static_cast<long>(nearest) + 1, l.end());
+        replans_s.push_back(now);
+        return true;
+      },
+      1.05);
+  PlannerStep inner = nd.step();
+  std::vector<double> speed_at;  // per control period, from the measured twist
+  int stopped_after_replan = 0;  // periods within 0.5 s of a replan: a stop followed, or not navigating
+  PlannerStep step = [&](const PlannerStepInput& in, PlannerStepOutput& out) {
+    now = in.time_s;
+    speed_at.push_back(in.twist.head<2>().norm());
+    inner(in, out);
+    // (MRPT stops on its own for a step when its PTG's inverse map misses the target — its
+    // Newton solve fails for ~0.06 % of targets — so only the periods after a replan count.)
+    const bool after_replan = replans_s.size() > 1 && now - replans_s.back() < 0.5;
+    if (after_replan && (std::isfinite(nd.navigator().follower().stopEndTime()) ||
+                         nd.navigator().state() != NdNavigator::State::kNavigating))
+      ++stopped_after_replan;
+  };
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, start, {goal}, step, p.goal_tolerance_m);
+  ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_GT(nd.pathsFed(), 5);
+  EXPECT_EQ(stopped_after_replan, 0);
+  // After every replan while moving (> 0.3 m/s), the next second keeps above half that speed.
+  int checked = 0;
+  for (double t : replans_s) {
+    const std::size_t k = static_cast<std::size_t>(std::lround(t / cfg.control_period_s));
+    if (k == 0 || k + 10 >= speed_at.size() || speed_at[k] < 0.3) continue;
+    double lowest = 1e9;
+    for (std::size_t j = k; j <= k + 10; ++j) lowest = std::min(lowest, speed_at[j]);
+    EXPECT_GT(lowest, 0.5 * speed_at[k]) << "replan at " << t << " s";
+    ++checked;
+  }
+  EXPECT_GT(checked, 3);
+}
+
+// ---- Grazing cases from the benchmark ----------------------------------------------------
+
+namespace {
+// config/demo_world.yaml as `kiwi_planner_bench` ran it when these cases grazed (kept here
+// so the cases stay what they were if the demo room changes).
+const char* const kDemoRoom = R"(
+world:
+  obstacles:
+    - {type: polyline, name: walls, points: [[0, 0], [10, 0], [10, 8], [0, 8]], closed: true, thickness: 0.1}
+    - {type: segment, name: partition, from: [5.0, 0.0], to: [5.0, 2.2], thickness: 0.1}
+    - {type: polyline, name: shelf, points: [[1.5, 8.0], [1.5, 7.0], [2.6, 7.0]], thickness: 0.05}
+    - {type: box, name: dining_table, center: [3.0, 5.5], size: [1.6, 0.9], yaw_deg: 0}
+    - {type: circle, name: chair_south, center: [3.0, 4.75], radius: 0.2}
+    - {type: box, name: desk, center: [7.2, 2.6], size: [1.2, 1.2], yaw_deg: 30}
+    - {type: box, name: sofa, center: [8.2, 6.4], size: [2.0, 0.8], yaw_deg: -20}
+    - {type: circle, name: pillar, center: [5.0, 4.2], radius: 0.3}
+    - {type: circle, name: bin, center: [2.2, 2.6], radius: 0.25}
+    - {type: circle, name: plant, center: [5.8, 6.9], radius: 0.35}
+laser:
+  fov_deg: 360
+  beam_count: 360
+  range_min: 0.05
+  range_max: 8.0
+  noise_stddev: 0.005
+  seed: 1
+  mount: [0.0, 0.0, 0.0]
+robot_radius: 0.35
+)";
+
+// One sequence of `kiwi_planner_bench --planner nd` (seed `bench_seed`, sequence
+// `sequence`): its 180-beam noisy laser, true and safe μ, footprint and ND parameters.
+EpisodeResult benchSequence(LimitMode mode, unsigned bench_seed, unsigned sequence, const Pose2& start,
+                            const std::vector<Pose2>& goals, int* guard_stops = nullptr) {
+  const RobotModel model = kiwi_test::ethonModel();
+  world::WorldFile wf;
+  EXPECT_EQ(world::parseWorldYaml(kDemoRoom, "demo room", wf), "");
+  world::LaserParams lp = wf.laser;
+  lp.beam_count = 180;
+  lp.angle_max_rad = lp.angle_min_rad + 2.0 * 3.14159265358979 * 179.0 / 180.0;
+  lp.seed = bench_seed + sequence;
+  world::LaserSimulator laser(lp);
+  LimitsConfig lc;
+  lc.mode = mode;
+  lc.friction = model.params.usableFriction();
+  const LimitsProvider provider(model, lc);
+  EpisodeConfig ecfg;
+  ecfg.robot_radius_m = wf.robot_radius_m;
+  ecfg.true_friction = model.params.friction_coefficient;
+  ecfg.safe_friction = model.params.usableFriction();
+  NdParams np;
+  np.robot_radius_m = wf.robot_radius_m;
+  NdPlannerStep nd(model, np);
+  const EpisodeResult r = runEpisode(model, provider, wf.world, laser, ecfg, start, goals, nd.step(), np.goal_tolerance_m);
+  if (guard_stops) *guard_stops = nd.navigator().guardStops();
+  return r;
+}
+}  // namespace
+
+TEST(NdGrazing, BenchSequenceThatTouchedTheTableCornerKeepsClear) {
+  // Seed 1, sequence 3, phase-space limits: before the follower's fix ND braked at half
+  // the rate (the first period after each of MRPT's stop requests repeated the measured
+  // twist) and coasted 0.9 m from 0.54 m/s into the dining table's corner at (4.10, 6.10)
+  // (clearance −0.077 m), then timed out on goal 1.
+  const EpisodeResult r = benchSequence(LimitMode::kPhaseSpace, 1, 3, Pose2(1.5292982259233132, 6.1819131467544857, 0),
+                                        {Pose2(4.7064080516744164, 5.6723401805124096, 0),
+                                         Pose2(0.70081494980799697, 4.4105995105409939, 0),
+                                         Pose2(0.91556440405357553, 1.8689802216816196, 0)});
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.goals_reached, 3) << r.failure;
+  EXPECT_EQ(r.slip_time_s, 0.0);
+}
+
+TEST(NdGrazing, ConstantLimitsBrakeBeforeTheWall) {
+  // Seed 1, sequence 13, constant worst-direction limits (0.29 m/s²: 1 m to brake from
+  // 0.75 m/s): with the follower fixed, ND still drove at the east wall at 0.75 m/s on
+  // paths that were free for MRPT (it checks their geometry, not the braking they need)
+  // and its stop came too late (clearance −0.34 m). The braking-path check stops it in time.
+  int guard_stops = 0;
+  const EpisodeResult r = benchSequence(LimitMode::kConstantWorst, 1, 13, Pose2(4.5815087834732324, 6.472617925193954, 0),
+                                        {Pose2(9.1749829723165313, 4.6182355734713285, 0),
+                                         Pose2(4.8006292681504918, 6.4418867153345536, 0),
+                                         Pose2(8.4141006208691671, 3.9005949826742374, 0)},
+                                        &guard_stops);
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_GE(r.goals_reached, 1) << r.failure;
+  EXPECT_GT(guard_stops, 0);
 }

@@ -57,6 +57,13 @@ struct NdParams {
   double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
   double obstacle_max_age_s = 0.5; ///< older scans stop the robot
   double secure_distance_start = 0.05, secure_distance_end = 0.20;  ///< normalised, MRPT's
+  /// Clearance beyond the footprint that a command's braking path keeps from every scan
+  /// point (else the robot stops instead): laser noise and the control period's sampling.
+  double stop_clearance_m = 0.05;
+  /// Waypoints (navigateWaypoints): an intermediate one counts as reached when the robot
+  /// passes this close; MRPT's multitarget_look_ahead (later waypoints also given to ND).
+  double waypoint_reached_m = 0.4;
+  int waypoint_look_ahead = 0;
   /// MRPT's time loggers (the navigator's profiler, its PTG/holonomic time log and its delays
   /// logger, which prints a report table whenever a navigator is destroyed): off unless asked.
   bool mrpt_time_log = false;
@@ -86,6 +93,11 @@ class HoloCommandFollower {
   Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
               const PlannerLimits* limits = nullptr, double period_s = 0.1);
   bool active() const { return active_; }
+  /// A stop (vel 0, rot_speed 0) is being followed: the body twist at issue scaled to zero
+  /// over ramp_time (proportional braking, on the arc the robot was on).
+  bool isStop() const { return active_ && cmd_.vel_mps == 0.0 && cmd_.rot_speed_radps == 0.0; }
+  /// When the stop being followed reaches zero; +inf when the command is not a stop.
+  double stopEndTime() const;
   const Command& command() const { return cmd_; }
   int guardScalings() const { return guard_scalings_; }
   int rateScalings() const { return rate_scalings_; }
@@ -97,6 +109,7 @@ class HoloCommandFollower {
   double t0_ = 0.0;
   Eigen::Vector2d u0_ = Eigen::Vector2d::Zero(), uf_ = Eigen::Vector2d::Zero();
   double w0_ = 0.0, heading_target_ = 0.0;
+  Twist q0_ = Twist::Zero();  ///< body twist at issue
   int guard_scalings_ = 0;
   int rate_scalings_ = 0;
   int rate_infeasible_ = 0;
@@ -107,6 +120,24 @@ double ndVelocityAlongDirection(const HalfSpaceSet& velocity_space, double dir_r
                                 double v_max, const NdParams& params);
 /// The expr_V text for `velocity_space` (symbols dir, V_MAX, W_MAX).
 std::string ndVelocityExpression(const HalfSpaceSet& velocity_space, const NdParams& params);
+
+/// What MRPT decided at the last navigation step that issued a motion command: the command,
+/// the speed its PTG path assumes (expr_V at its direction, before MRPT scales the command),
+/// and that path in odom from the pose of that step — MRPT's prediction, which the follower
+/// is meant to execute.
+struct NdDecision {
+  bool valid = false;
+  double time_s = 0.0;
+  Pose2 pose = Pose2::Zero();
+  Twist twist = Twist::Zero();
+  HoloCommandFollower::Command command;
+  double ptg_speed_mps = 0.0;
+  double t_ramp_s = 0.0;
+  int path_index = -1;
+  std::vector<Pose2> predicted_path;  ///< PTG path every 0.05 s, odom
+  /// The command's braking path was not clear: the robot was stopped instead.
+  bool guard_stopped = false;
+};
 
 class NdNavigator {
  public:
@@ -119,6 +150,19 @@ class NdNavigator {
   /// The latest limits (φ_a at the measured twist); applied at the next step().
   void setLimits(const PlannerLimits& limits);
   void navigate(const Pose2& goal);
+  /// Follows a path to `final_goal_odom` through MRPT's waypoint navigation
+  /// (CWaypointsNavigator): `waypoints_odom` are the path's points in order (odom); the
+  /// part behind the robot (up to its nearest point on the path) is dropped, a point
+  /// within goal_tolerance_m of the goal is the goal, and the goal comes last. MRPT skips
+  /// to any later waypoint it sees a free way to, never past the goal, which it must reach
+  /// (state kReached then, as with navigate()). Called again while navigating (a replan),
+  /// the new sequence replaces the old one without stopping the robot.
+  void navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoints_odom, const Pose2& final_goal_odom);
+  /// Index of the waypoint being headed for in the sequence given to MRPT (the goal is the
+  /// last, waypointCount() − 1); −1 when not following a path or before the first step.
+  int waypointIndex() const;
+  int waypointCount() const;
+  bool followingPath() const { return following_path_; }
   void cancel();
   /// One navigation step (MRPT's navigationStep) at the navigator's rate.
   void step();
@@ -133,8 +177,17 @@ class NdNavigator {
   double wMax() const { return w_max_; }
   double tRampMax() const { return t_ramp_max_; }
   const HoloCommandFollower& follower() const { return follower_; }
+  const NdDecision& lastDecision() const { return decision_; }
+  /// Commands replaced by a stop because their braking path was not clear.
+  int guardStops() const { return guard_stops_; }
+  /// Proportional braking time from `q` at the current φ_a, clamped to the ramp limits.
+  double brakingTime(const Twist& q) const;
 
  private:
+  void recordDecision();
+  bool brakingPathClear(double hold_s);
+  void startWaypoints();
+  std::size_t firstWaypointAhead(const Eigen::Vector2d& robot) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   NdParams params_;
@@ -146,8 +199,16 @@ class NdNavigator {
   State state_ = State::kIdle;
   Pose2 goal_ = Pose2::Zero();
   bool have_goal_ = false;
+  std::vector<Eigen::Vector2d> path_;  ///< the path of navigateWaypoints()
+  bool following_path_ = false;
+  std::size_t path_sent_ = 0;
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
   std::string last_error_;
+  NdDecision decision_;
+  int guard_stops_ = 0;
+  double last_step_s_ = -1e9;
+  std::vector<Eigen::Vector2d> obstacles_odom_;
+  std::vector<double> allowed_sq_;
   friend struct NdRobotInterface;
 };
 
@@ -156,8 +217,14 @@ class NdNavigator {
 class NdPlannerStep {
  public:
   NdPlannerStep(const RobotModel& model, const NdParams& params, double nav_period_s = 0.2);
+  /// A path from `from` to `goal` (the episode's frame); false when there is none.
+  using PathProvider = std::function<bool(const Pose2& from, const Pose2& goal, std::vector<Eigen::Vector2d>& path)>;
+  /// Each goal is then followed along the provider's path (navigateWaypoints), asked again
+  /// every `replan_period_s` (0: once per goal); without a path ND heads for the goal alone.
+  void setPathProvider(PathProvider provider, double replan_period_s = 0.0);
   PlannerStep step();
   NdNavigator& navigator() { return *nav_; }
+  int pathsFed() const { return paths_fed_; }
 
  private:
   NdParams params_;
@@ -171,6 +238,12 @@ class NdPlannerStep {
   std::vector<Eigen::Vector2d> points_;
   double points_stamp_s_ = -1e9;
   double last_nav_s_ = -1e9;
+  PathProvider path_provider_;
+  double replan_period_s_ = 0.0;
+  double last_plan_s_ = -1e9;
+  int paths_fed_ = 0;
+  std::vector<Eigen::Vector2d> path_;
+  void plan(const Pose2& goal);
 };
 
 }  // namespace planners
