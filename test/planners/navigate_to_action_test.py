@@ -99,7 +99,9 @@ class NavigateToActionTest(unittest.TestCase):
         self.assertLess(abs(r.distance_m - driven), 0.3 * driven + 0.05,
                         "result distance %.2f m vs ground truth %.2f m" % (r.distance_m, driven))
 
-        # 2. too close to the pillar, and inside it: no path, no motion
+        # 2. too close to the pillar, and inside it: no path, no motion (from rest: a planner may
+        # end goal 1 still creeping below its stopped speed)
+        self.wait_for(lambda: self.truth[2] < 0.01, 10.0, "rest after goal 1")
         with self.lock:
             before = self.truth
         t0 = time.time()
