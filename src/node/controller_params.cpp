@@ -168,6 +168,24 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.number("force_limit_friction_fraction", p.drive.force_limit_friction_fraction, "");
   in.boolean("fault_aware_braking", p.drive.fault_aware_braking);
   in.text("can_interface", p.can_interface);
+  in.number("can_bitrate_bps", p.can_bitrate_bps, " bit/s");
+  in.number("can_bus_load_limit", p.can_bus_load_limit, "");
+  in.boolean("drive_commissioning", p.drive_commissioning);
+  int heartbeat_ms = p.commissioning.heartbeat_period_ms;
+  in.integer("drive_heartbeat_period_ms", heartbeat_ms, " ms", 0, 65535);
+  p.commissioning.heartbeat_period_ms = static_cast<std::uint16_t>(heartbeat_ms);
+  in.number("drive_sdo_timeout_s", p.commissioning.sdo_timeout_s, " s");
+  in.number("drive_boot_timeout_s", p.commissioning.boot_timeout_s, " s");
+  std::vector<double> vendors(3, -1.0), products(3, -1.0);  // -1 = not checked
+  if (in.numbers("drive_vendor_ids", vendors, 3) && in.numbers("drive_product_codes", products, 3)) {
+    p.commissioning.expected.resize(3);
+    for (std::size_t i = 0; i < 3; ++i) {
+      for (double v : {vendors[i], products[i]})
+        if (v != std::floor(v)) in.fail(v == vendors[i] ? "drive_vendor_ids" : "drive_product_codes",
+                                        "entry " + std::to_string(i) + " is not an integer (got " + formatNumber(v) + ")");
+      p.commissioning.expected[i] = {static_cast<std::int64_t>(vendors[i]), static_cast<std::int64_t>(products[i])};
+    }
+  }
   // The master's per-wheel fields, read as the node's lists.
   master::MasterConfig& m = p.master;
   std::vector<double> ids(m.node_ids.begin(), m.node_ids.end());
@@ -225,6 +243,12 @@ std::vector<std::string> validate(const NodeParams& p) {
   const std::string drive = master::validate(p.drive);
   check(drive);
   check(within("publish_rate_hz", p.publish_rate_hz, 0.1, 1000.0, " Hz"));
+  if (!(p.can_bitrate_bps == 0.0 || (p.can_bitrate_bps >= 10e3 && p.can_bitrate_bps <= 1e6)))
+    errors.push_back("can_bitrate_bps: must be 0 (not checked) or within 10000..1000000 bit/s (got " +
+                     formatNumber(p.can_bitrate_bps) + ")");
+  check(within("can_bus_load_limit", p.can_bus_load_limit, 0.05, 1.0, ""));
+  if (p.drive_commissioning)
+    check(master::validate(p.commissioning, p.master.node_ids.size(), p.master.heartbeat_timeout_s));
   check(within("limits_publish_rate_hz", p.limits_publish_rate_hz, 0.0, 2000.0, " Hz"));
   for (int i = 0; i < 6; ++i) {
     const double pose = p.pose_covariance_diagonal[i], twist = p.twist_covariance_diagonal[i];
@@ -366,6 +390,18 @@ master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams&
   // Feedback is stale after five control periods (at least 20 ms).
   c.feedback_timeout_s = std::max(0.02, 5.0 / node.drive.control_rate_hz);
   return c;
+}
+
+master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::MasterConfig& m) {
+  master::BusTrafficConfig t;
+  t.profile = master::DriveProfile::kKiwi;
+  t.drives = static_cast<int>(m.node_ids.size());
+  t.control_rate_hz = node.drive.control_rate_hz;
+  bool budget = node.drive.force_limits;
+  for (const auto& s : m.scaling) budget = budget && s.rated_torque_Nm > 0;
+  t.force_budget = budget;
+  t.sync_counter = m.sync_counter;
+  return t;
 }
 
 }  // namespace kiwi_controller

@@ -93,7 +93,8 @@ void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands,
          std::to_string(s.odom.x_m) + ", " + std::to_string(s.odom.y_m) + ", " + std::to_string(s.odom.yaw_rad));
 }
 
-void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st) {
+void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st,
+                   const master::DriveIdentity* identity) {
   static const char* const kStates[] = {"Not ready to switch on", "Switch on disabled", "Ready to switch on",
                                         "Switched on", "Operation enabled", "Quick stop active",
                                         "Fault reaction active", "Fault"};
@@ -113,6 +114,15 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
   st.add("measured [m/s]", w.rim_speed_mps);
   st.add("current [A]", w.current_A);
   st.add("bus voltage [V]", w.bus_voltage_V);
+  if (identity != nullptr && identity->identified) {
+    st.add("device name", identity->device_name);
+    st.add("device type", hex("0x%08X", identity->device_type));
+    st.add("vendor id", hex("0x%08X", identity->vendor_id));
+    st.add("product code", hex("0x%08X", identity->product_code));
+    st.add("revision", hex("0x%08X", identity->revision));
+    st.add("serial number", hex("0x%08X", identity->serial));
+    st.add("heartbeat period [ms]", identity->heartbeat_period_ms);
+  }
 }
 
 std::string wheelStatusName(int i, int node_id) {

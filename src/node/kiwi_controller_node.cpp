@@ -42,8 +42,10 @@ namespace {
 class ControllerNode {
  public:
   ControllerNode(ros::NodeHandle& nh, const NodeParams& params, const master::MasterConfig& master_config,
-                 const RobotModel& model, std::unique_ptr<can::Transport> transport)
+                 const RobotModel& model, std::unique_ptr<can::Transport> transport,
+                 std::vector<master::DriveIdentity> identities)
       : params_(params),
+        identities_(std::move(identities)),
         model_(model),
         transport_(std::move(transport)),
         drive_(model_, master_config, params.drive, *transport_),
@@ -72,7 +74,9 @@ class ControllerNode {
     });
     for (int i = 0; i < model_.wheel_count; ++i)
       updater_.add(node::wheelStatusName(i, master_config.node_ids[i]),
-                   [this, i](diagnostic_updater::DiagnosticStatusWrapper& st) { node::diagnoseWheel(diag_.wheels[i], st); });
+                   [this, i](diagnostic_updater::DiagnosticStatusWrapper& st) {
+                     node::diagnoseWheel(diag_.wheels[i], st, i < int(identities_.size()) ? &identities_[i] : nullptr);
+                   });
   }
 
   void start() {
@@ -237,6 +241,7 @@ class ControllerNode {
   ros::Subscriber cmd_sub_;
   tf2_ros::TransformBroadcaster tf_;
   diagnostic_updater::Updater updater_;
+  std::vector<master::DriveIdentity> identities_;  ///< from commissioning; empty without it
   nav_msgs::Odometry odom_msg_;
   geometry_msgs::TransformStamped tf_msg_;
   kiwi_controller::WheelStates wheels_msg_;
@@ -291,6 +296,10 @@ int main(int argc, char** argv) {
   const master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
   const std::string master_error = validateMaster(master_config);
   if (!master_error.empty()) refuse(ns + master_error);
+  const master::BusTrafficConfig traffic = makeBusTraffic(node.params, master_config);
+  const std::string bus_load_error =
+      master::checkBusLoad(traffic, node.params.can_bitrate_bps, node.params.can_bus_load_limit);
+  if (!bus_load_error.empty()) refuse(ns + bus_load_error);
 
   for (const auto& line : node.log_lines) ROS_INFO("parameter %s", line.c_str());
   for (const auto& line : robot.log_lines) ROS_INFO("robot %s", line.c_str());
@@ -301,7 +310,26 @@ int main(int argc, char** argv) {
   ROS_INFO("CAN: %s, nodes %d/%d/%d, control %.0f Hz", transport->describe().c_str(), master_config.node_ids[0],
            master_config.node_ids[1], master_config.node_ids[2], node.params.drive.control_rate_hz);
 
-  ControllerNode controller(nh, node.params, master_config, model, std::move(transport));
+  ROS_INFO("%s", master::describeBusLoad(traffic, node.params.can_bitrate_bps, node.params.can_bus_load_limit).c_str());
+
+  // SDO identification and configuration, before the loop starts (never inside it).
+  std::vector<master::DriveIdentity> identities;
+  if (node.params.drive_commissioning) {
+    master::DriveCommissioner commissioner(master_config, node.params.commissioning);
+    const auto steady_s = [] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
+    const std::string error = master::runCommissioning(commissioner, *transport, steady_s);
+    if (!error.empty()) refuse(error);
+    for (int i = 0; i < commissioner.wheelCount(); ++i) {
+      identities.push_back(commissioner.identity(i));
+      ROS_INFO("drive %s", master::describeIdentity(master_config.node_ids[i], identities.back()).c_str());
+    }
+  } else {
+    ROS_INFO("drive_commissioning false: the drives are not identified (no SDO)");
+  }
+
+  ControllerNode controller(nh, node.params, master_config, model, std::move(transport), std::move(identities));
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();

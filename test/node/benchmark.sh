@@ -57,6 +57,9 @@ rosparam set /kiwi_controller/robot/motor/gear_ratio 20.0       # the stack's re
 rosparam set /kiwi_controller/robot/motor/speed_constant 0.01
 rosparam set /kiwi_controller/can_interface "$bus"
 rosparam set /kiwi_controller/control_rate_hz "$rate"
+# The node's compute is timed at rates no classical CAN bus carries with this mapping (1 kHz
+# needs 124 % of 1 Mbit/s, docs/can_protocol.md "Bus load"): the userspace bus has no bitrate.
+rosparam set /kiwi_controller/can_bitrate_bps 0
 rosparam set /kiwi_controller/realtime_priority "$prio"
 rosparam set /kiwi_controller/timing_report_path "$out/timing.json"
 [ "${ISOLATE:-0}" = 1 ] && rosparam set /kiwi_controller/loop_cpu 1

@@ -246,6 +246,12 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
       {"publish_rate_hz", XmlRpc::XmlRpcValue(0.0), "publish_rate_hz: must be within 0.1..1000 Hz (got 0)"},
       {"absurd_command_factor", XmlRpc::XmlRpcValue(0.5), "absurd_command_factor: must be >= 1 (got 0.5)"},
       {"can_interface", XmlRpc::XmlRpcValue(std::string("can0")), "can_interface: "},
+      {"can_bitrate_bps", XmlRpc::XmlRpcValue(5.0), "can_bitrate_bps: must be 0 (not checked) or within 10000..1000000 bit/s (got 5)"},
+      {"can_bus_load_limit", XmlRpc::XmlRpcValue(0.0), "can_bus_load_limit: must be within 0.05..1 (got 0)"},
+      // 1 kHz with the force budget: 1585 bits per cycle, 158.7 % of 1 Mbit/s (docs/can_protocol.md).
+      {"control_rate_hz", XmlRpc::XmlRpcValue(1000.0),
+       "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 158.7 % exceeds can_bus_load_limit 80.0 % (at "
+       "most 503 Hz fit, kiwi profile)"},
   };
   int k = 0;
   for (const auto& c : cases) expectRefusedWithOneLine("bad_node_" + std::to_string(k++), c.key, c.value, c.expected);

@@ -4,7 +4,9 @@
 #pragma once
 
 #include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/master/bus_load.hpp"
 #include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
 
@@ -27,6 +29,15 @@ struct NodeParams {
   /// gear ratio are added by makeMasterConfig.
   master::MasterConfig master;
   std::string can_interface = "can0";
+  /// The bus's bitrate [bit/s] for the bus-load check (master/bus_load.hpp); 0 = not checked
+  /// (the userspace bus has no bitrate).
+  double can_bitrate_bps = 1e6;
+  double can_bus_load_limit = 0.8;             ///< refuse a worst-case load above this fraction
+  /// Identify and configure the drives by SDO before the loop starts (master/drive_commissioning.hpp):
+  /// drive_heartbeat_period_ms, drive_sdo_timeout_s, drive_boot_timeout_s, drive_vendor_ids,
+  /// drive_product_codes. false = no SDO (drives without an SDO server).
+  bool drive_commissioning = false;  // true once the in-tree firmware has its SDO server
+  master::CommissioningConfig commissioning;
   double publish_rate_hz = 50.0;               ///< odom, tf, wheel_states
   double limits_publish_rate_hz = 50.0;        ///< 0 = every control cycle
   std::string odom_frame = "odom";
@@ -89,5 +100,10 @@ RobotParamsResult loadRobotParams(const ros::NodeHandle& nh, const ros::NodeHand
 /// The master's configuration: the node's, with the robot's wheel radii and gear ratio and
 /// a feedback timeout of five control periods (at least 20 ms).
 master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams& robot);
+
+/// The cyclic frames the node's configuration puts on the bus, for the bus-load check
+/// (master/bus_load.hpp): one RPDO1 (and with force limits one RPDO3) per wheel, SYNC, the
+/// amplifiers' TPDO1 and TPDO2 on every SYNC, their 100 ms heartbeats.
+master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::MasterConfig& master);
 
 }  // namespace kiwi_controller

@@ -4,6 +4,7 @@
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/loop/control_loop.hpp"
+#include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/loop/realtime.hpp"
 #include "kiwi_controller/node/drive_cycle.hpp"
 
@@ -46,7 +47,9 @@ void diagnoseBus(const NodeSnapshot& s, const std::string& interface, const can:
 /// The drive mode: ERROR in fault stop, OK driving / waiting / timeout stop, else WARN.
 void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands, diagnostic_updater::DiagnosticStatusWrapper& st);
 /// One amplifier: ERROR with a fault, OK in Operation enabled, else WARN.
-void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st);
+/// With `identity` (from the start-up commissioning) also the drive's identity objects.
+void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st,
+                   const master::DriveIdentity* identity = nullptr);
 /// "wheel 1 amplifier (node 1)": the name of wheel i's (0-based) status.
 std::string wheelStatusName(int i, int node_id);
 

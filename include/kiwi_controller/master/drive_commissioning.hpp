@@ -1,0 +1,95 @@
+// Start-up identification and configuration of the drives by SDO (ROS-free, non-blocking;
+// docs/can_protocol.md, "Commissioning"). Before the control loop starts, for each node id:
+// 0x1000 must be a CiA 402 device type, 0x1018 the identity configured (when one is), 0x1008
+// the device name (optional object), then 0x1017 (heartbeat period) is written. A drive that
+// is not what the configuration expects is refused with one line naming the node and what it
+// found. Runs on any transport through runCommissioning(), or frame by frame in lockstep tests.
+#pragma once
+
+#include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/master/sdo_client.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace kiwi_controller {
+namespace master {
+
+/// What a drive says it is (0x1000, 0x1018, 0x1008).
+struct DriveIdentity {
+  bool identified = false;        ///< every mandatory object was read
+  std::uint32_t device_type = 0;  ///< 0x1000
+  std::uint32_t vendor_id = 0, product_code = 0, revision = 0, serial = 0;  ///< 0x1018:01..04
+  std::string device_name;        ///< 0x1008, empty when the drive has none
+  std::uint16_t heartbeat_period_ms = 0;  ///< written to 0x1017
+};
+
+/// A configured identity; a field < 0 is not checked.
+struct ExpectedIdentity {
+  std::int64_t vendor_id = -1;
+  std::int64_t product_code = -1;
+};
+
+struct CommissioningConfig {
+  std::uint16_t heartbeat_period_ms = 100;  ///< 0x1017; 0 = heartbeat off (refused by validate)
+  std::vector<ExpectedIdentity> expected;   ///< empty, or one per wheel
+  double sdo_timeout_s = 0.5;               ///< one response
+  double boot_timeout_s = 10.0;             ///< a drive that has not answered by then is refused
+};
+
+/// Empty when usable, else one line naming the field.
+std::string validate(const CommissioningConfig& config, std::size_t wheels, double heartbeat_timeout_s);
+
+class DriveCommissioner {
+ public:
+  DriveCommissioner(const MasterConfig& master, const CommissioningConfig& config);
+
+  /// Starts transfers, checks results; call with every new time (and after onFrame).
+  void step(double now_s);
+  bool nextFrame(kiwi_can_frame_t& out) { return sdo_.nextFrame(out); }
+  /// True when the frame was an SDO response for the transfer in progress.
+  bool onFrame(const kiwi_can_frame_t& frame, double now_s) { return sdo_.onFrame(frame, now_s); }
+
+  bool finished() const { return finished_; }
+  bool ok() const { return finished_ && error_.empty(); }
+  /// One line naming the node and what it found; empty while running or when ok.
+  const std::string& error() const { return error_; }
+  const DriveIdentity& identity(int wheel) const { return identities_[wheel]; }
+  int wheelCount() const { return static_cast<int>(identities_.size()); }
+
+ private:
+  enum class Op : std::uint8_t { kUpload, kDownload };
+  struct StepSpec {
+    Op op;
+    std::uint16_t index;
+    std::uint8_t subindex;
+    bool optional;  ///< "object does not exist" is accepted
+  };
+  void startStep(double now_s);
+  void finishStep(double now_s);
+  void fail(const std::string& line);
+
+  MasterConfig master_;
+  CommissioningConfig config_;
+  SdoClient sdo_;
+  std::vector<DriveIdentity> identities_;
+  std::vector<StepSpec> steps_;
+  int wheel_ = 0;
+  std::size_t step_ = 0;
+  bool started_ = false;
+  bool finished_ = false;
+  double start_s_ = -1.0;
+  std::string error_;
+};
+
+/// Runs the commissioner on a live transport until it finishes (start-up only). Frames that
+/// are not SDO responses are dropped: the master sees the next heartbeats. Returns error().
+std::string runCommissioning(DriveCommissioner& commissioner, can::Transport& transport,
+                             const std::function<double()>& now_s);
+
+/// "node 1: kiwi_servo, vendor 0x00000000 product 0x… revision … serial …" for logs and diagnostics.
+std::string describeIdentity(std::uint8_t node_id, const DriveIdentity& identity);
+
+}  // namespace master
+}  // namespace kiwi_controller

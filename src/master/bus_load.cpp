@@ -1,0 +1,149 @@
+#include "kiwi_controller/master/bus_load.hpp"
+#include "kiwi_controller/common/format_number.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+namespace kiwi_controller {
+namespace master {
+
+int classicFrameBits(int data_bytes, bool worst_case_stuffing) {
+  const int n = data_bytes < 0 ? 0 : (data_bytes > 8 ? 8 : data_bytes);
+  const int bits = 47 + 8 * n;
+  return worst_case_stuffing ? bits + (33 + 8 * n) / 4 : bits;
+}
+
+const char* toString(DriveProfile profile) {
+  switch (profile) {
+    case DriveProfile::kKiwi: return "kiwi";
+    case DriveProfile::kCia402: return "cia402";
+  }
+  return "?";
+}
+
+bool parseDriveProfile(const std::string& text, DriveProfile& out) {
+  if (text == "kiwi") out = DriveProfile::kKiwi;
+  else if (text == "cia402") out = DriveProfile::kCia402;
+  else return false;
+  return true;
+}
+
+namespace {
+
+// The cyclic frames of one control cycle, per drive unless named "SYNC".
+std::vector<FrameKind> cyclicFrames(const BusTrafficConfig& c) {
+  const double rate = c.control_rate_hz, drives = c.drives;
+  const double status_rate = rate / (c.status_pdo_sync_divider < 1 ? 1 : c.status_pdo_sync_divider);
+  std::vector<FrameKind> frames;
+  if (c.profile == DriveProfile::kKiwi) {
+    frames.push_back({"RPDO1 controlword, target velocity, mode", 7, rate * drives});
+    if (c.force_budget) frames.push_back({"RPDO3 torque offset, limits", 6, rate * drives});
+    frames.push_back({"SYNC", c.sync_counter ? 1 : 0, rate});
+    frames.push_back({"TPDO1 position, velocity, statusword", 8, rate * drives});
+    frames.push_back({"TPDO2 currents, bus voltage, fault bits", 8, status_rate * drives});
+  } else {
+    frames.push_back({"RPDO1 0x6040 controlword, 0x60FF target velocity", 6, rate * drives});
+    if (c.force_budget) frames.push_back({"RPDO2 0x60B2 torque offset, 0x60E0/0x60E1 limits", 6, rate * drives});
+    frames.push_back({"SYNC", c.sync_counter ? 1 : 0, rate});
+    frames.push_back({"TPDO1 0x6041 statusword, 0x606C velocity actual", 6, rate * drives});
+    frames.push_back({"TPDO2 0x6064 position actual", 4, rate * drives});
+  }
+  return frames;
+}
+
+std::string percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f %%", fraction * 100.0);
+  return text;
+}
+
+std::string kbits(double bitrate_bps) { return formatNumber(bitrate_bps / 1000.0) + " kbit/s"; }
+
+}  // namespace
+
+BusLoad computeBusLoad(const BusTrafficConfig& c, double bitrate_bps, double load_limit) {
+  BusLoad load;
+  load.frames = cyclicFrames(c);
+  const double rate = c.control_rate_hz > 0 ? c.control_rate_hz : 1.0;
+  for (const FrameKind& f : load.frames) {
+    load.bits_per_cycle_nominal += f.per_second / rate * classicFrameBits(f.data_bytes, false);
+    load.bits_per_cycle_worst += f.per_second / rate * classicFrameBits(f.data_bytes, true);
+    load.frames_per_s += f.per_second;
+  }
+  // Traffic that does not scale with the control rate.
+  double other_bits_per_s = 0.0, other_bits_per_s_nominal = 0.0;
+  if (c.heartbeat_period_s > 0) {
+    const FrameKind heartbeat{"heartbeat", 1, c.drives / c.heartbeat_period_s};
+    other_bits_per_s = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, true);
+    other_bits_per_s_nominal = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, false);
+    load.frames_per_s += heartbeat.per_second;
+    load.frames.push_back(heartbeat);
+  }
+  load.bits_per_s_worst = load.bits_per_cycle_worst * c.control_rate_hz + other_bits_per_s;
+  if (bitrate_bps > 0) {
+    load.load_worst = load.bits_per_s_worst / bitrate_bps;
+    load.load_nominal =
+        (load.bits_per_cycle_nominal * c.control_rate_hz + other_bits_per_s_nominal) / bitrate_bps;
+    const double budget = load_limit * bitrate_bps - other_bits_per_s;
+    load.max_control_rate_hz = budget > 0 ? std::floor(budget / load.bits_per_cycle_worst) : 0.0;
+  }
+  return load;
+}
+
+std::string checkBusLoad(const BusTrafficConfig& c, double bitrate_bps, double load_limit) {
+  if (!(bitrate_bps > 0)) return {};
+  const BusLoad load = computeBusLoad(c, bitrate_bps, load_limit);
+  if (load.load_worst <= load_limit) return {};
+  return "control_rate_hz " + formatNumber(c.control_rate_hz) + " Hz on a " + kbits(bitrate_bps) +
+         " bus: worst-case load " + percent(load.load_worst) + " exceeds can_bus_load_limit " +
+         percent(load_limit) + " (at most " + formatNumber(load.max_control_rate_hz) + " Hz fit, " +
+         toString(c.profile) + " profile)";
+}
+
+std::string describeBusLoad(const BusTrafficConfig& c, double bitrate_bps, double load_limit) {
+  const BusLoad load = computeBusLoad(c, bitrate_bps, load_limit);
+  std::string text = "CAN bus load (" + std::string(toString(c.profile)) + " profile): " +
+                     formatNumber(load.bits_per_cycle_worst) + " bits per cycle worst case (" +
+                     formatNumber(load.bits_per_cycle_nominal) + " without stuff bits)";
+  if (!(bitrate_bps > 0)) return text + "; no bitrate (can_bitrate_bps 0): not checked";
+  return text + " at " + formatNumber(c.control_rate_hz) + " Hz on " + kbits(bitrate_bps) + ": " +
+         percent(load.load_worst) + " worst case, " + percent(load.load_nominal) + " nominal; at most " +
+         formatNumber(load.max_control_rate_hz) + " Hz within " + percent(load_limit);
+}
+
+std::string busLoadTableMarkdown(double load_limit) {
+  struct Column {
+    const char* title;
+    DriveProfile profile;
+    bool force_budget;
+    int status_divider;
+  };
+  const Column columns[] = {
+      {"kiwi, force budget", DriveProfile::kKiwi, true, 1},
+      {"kiwi", DriveProfile::kKiwi, false, 1},
+      {"kiwi, force budget, TPDO2 every 10th SYNC", DriveProfile::kKiwi, true, 10},
+      {"cia402, force budget", DriveProfile::kCia402, true, 1},
+      {"cia402", DriveProfile::kCia402, false, 1},
+  };
+  std::string text = "| bitrate |";
+  for (const Column& c : columns) text += std::string(" ") + c.title + " |";
+  text += "\n|---|";
+  for (std::size_t i = 0; i < sizeof columns / sizeof columns[0]; ++i) text += "---|";
+  text += "\n";
+  for (double bitrate : {125e3, 250e3, 500e3, 1e6}) {
+    text += "| " + kbits(bitrate) + " |";
+    for (const Column& c : columns) {
+      BusTrafficConfig config;
+      config.profile = c.profile;
+      config.force_budget = c.force_budget;
+      config.status_pdo_sync_divider = c.status_divider;
+      const BusLoad load = computeBusLoad(config, bitrate, load_limit);
+      text += " " + formatNumber(load.max_control_rate_hz) + " Hz (" + formatNumber(load.bits_per_cycle_worst) + " bits) |";
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+}  // namespace master
+}  // namespace kiwi_controller

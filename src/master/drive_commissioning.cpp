@@ -1,0 +1,155 @@
+#include "kiwi_controller/master/drive_commissioning.hpp"
+#include "kiwi_controller/common/format_number.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+namespace kiwi_controller {
+namespace master {
+
+namespace {
+
+constexpr std::uint16_t kCia402Profile = 402;  // 0x1000 bits 0..15 of a drive (CiA 402)
+
+std::string hex32(std::uint32_t v) {
+  char text[16];
+  std::snprintf(text, sizeof text, "0x%08X", unsigned(v));
+  return text;
+}
+
+std::string nodeName(std::uint8_t node_id) { return "node " + std::to_string(node_id); }
+
+}  // namespace
+
+std::string validate(const CommissioningConfig& c, std::size_t wheels, double heartbeat_timeout_s) {
+  if (c.heartbeat_period_ms < 10 || c.heartbeat_period_ms > 5000)
+    return "drive_heartbeat_period_ms: must be within 10..5000 ms (got " + std::to_string(c.heartbeat_period_ms) + ")";
+  if (heartbeat_timeout_s * 1000.0 < 2.0 * c.heartbeat_period_ms)
+    return "drive_heartbeat_period_ms: " + std::to_string(c.heartbeat_period_ms) +
+           " ms leaves less than two heartbeats within heartbeat_timeout_s (" + formatNumber(heartbeat_timeout_s) + " s)";
+  if (!c.expected.empty() && c.expected.size() != wheels)
+    return "drive_vendor_ids, drive_product_codes: one entry per wheel (" + std::to_string(wheels) + ")";
+  for (std::size_t i = 0; i < c.expected.size(); ++i) {
+    const std::int64_t fields[2] = {c.expected[i].vendor_id, c.expected[i].product_code};
+    const char* names[2] = {"drive_vendor_ids", "drive_product_codes"};
+    for (int k = 0; k < 2; ++k)
+      if (fields[k] < -1 || fields[k] > 0xFFFFFFFFll)
+        return std::string(names[k]) + "[" + std::to_string(i) + "]: must be -1 (not checked) or a 32-bit value (got " +
+               std::to_string(fields[k]) + ")";
+  }
+  if (!(c.sdo_timeout_s >= 0.01 && c.sdo_timeout_s <= 10.0))
+    return "drive_sdo_timeout_s: must be within 0.01..10 s (got " + formatNumber(c.sdo_timeout_s) + ")";
+  if (!(c.boot_timeout_s >= c.sdo_timeout_s && c.boot_timeout_s <= 600.0))
+    return "drive_boot_timeout_s: must be within drive_sdo_timeout_s..600 s (got " + formatNumber(c.boot_timeout_s) + ")";
+  return {};
+}
+
+DriveCommissioner::DriveCommissioner(const MasterConfig& master, const CommissioningConfig& config)
+    : master_(master), config_(config), sdo_(config.sdo_timeout_s), identities_(master.node_ids.size()) {
+  steps_ = {
+      {Op::kUpload, 0x1000, 0, false},  // device type
+      {Op::kUpload, 0x1018, 1, false},  // vendor id (mandatory)
+      {Op::kUpload, 0x1018, 2, true},   // product code
+      {Op::kUpload, 0x1018, 3, true},   // revision
+      {Op::kUpload, 0x1018, 4, true},   // serial
+      {Op::kUpload, 0x1008, 0, true},   // device name
+      {Op::kDownload, 0x1017, 0, false},  // heartbeat period
+  };
+}
+
+void DriveCommissioner::fail(const std::string& line) {
+  error_ = line;
+  finished_ = true;
+}
+
+void DriveCommissioner::startStep(double now_s) {
+  const StepSpec& s = steps_[step_];
+  const std::uint8_t node = master_.node_ids[wheel_];
+  if (s.op == Op::kUpload) sdo_.startUpload(node, s.index, s.subindex, now_s);
+  else sdo_.startDownloadU32(node, s.index, s.subindex, config_.heartbeat_period_ms, 2, now_s);
+  started_ = true;
+}
+
+void DriveCommissioner::finishStep(double now_s) {
+  const StepSpec& s = steps_[step_];
+  const std::uint8_t node = master_.node_ids[wheel_];
+  DriveIdentity& id = identities_[wheel_];
+  started_ = false;
+  if (sdo_.state() == SdoState::kTimedOut) {
+    // A drive still booting answers nothing: ask again until the boot timeout.
+    if (step_ == 0 && now_s - start_s_ < config_.boot_timeout_s) return;
+    fail(step_ == 0 ? nodeName(node) + ": no SDO answer within drive_boot_timeout_s " + formatNumber(config_.boot_timeout_s) +
+                          " s (is it powered, at this node id, with an SDO server?)"
+                    : sdo_.describe());
+    return;
+  }
+  if (sdo_.state() == SdoState::kAborted) {
+    if (s.optional && (sdo_.abortCode() == KIWI_SDO_ABORT_NO_OBJECT || sdo_.abortCode() == KIWI_SDO_ABORT_NO_SUBINDEX)) {
+      ++step_;
+      return;
+    }
+    fail(sdo_.describe());
+    return;
+  }
+  const std::uint32_t v = sdo_.valueU32();
+  if (s.index == 0x1000) {
+    id.device_type = v;
+    if ((v & 0xFFFFu) != kCia402Profile) {
+      fail(nodeName(node) + ": device type 0x1000 = " + hex32(v) + " is not a CiA 402 drive (low 16 bits 0x0192 expected)");
+      return;
+    }
+  } else if (s.index == 0x1018) {
+    (s.subindex == 1 ? id.vendor_id : s.subindex == 2 ? id.product_code : s.subindex == 3 ? id.revision : id.serial) = v;
+    const ExpectedIdentity* e = config_.expected.empty() ? nullptr : &config_.expected[wheel_];
+    const std::int64_t want = !e ? -1 : s.subindex == 1 ? e->vendor_id : s.subindex == 2 ? e->product_code : -1;
+    if (want >= 0 && std::uint32_t(want) != v) {
+      fail(nodeName(node) + ": identity 0x1018:0" + std::to_string(s.subindex) + " (" +
+           (s.subindex == 1 ? "vendor id" : "product code") + ") = " + hex32(v) + ", configured " + hex32(std::uint32_t(want)));
+      return;
+    }
+  } else if (s.index == 0x1008) {
+    id.device_name.assign(sdo_.data().begin(), sdo_.data().end());
+    while (!id.device_name.empty() && id.device_name.back() == '\0') id.device_name.pop_back();
+  } else if (s.index == 0x1017) {
+    id.heartbeat_period_ms = config_.heartbeat_period_ms;
+    id.identified = true;
+  }
+  ++step_;
+}
+
+void DriveCommissioner::step(double now_s) {
+  if (finished_) return;
+  if (start_s_ < 0) start_s_ = now_s;
+  sdo_.onTime(now_s);
+  if (started_ && !sdo_.busy()) finishStep(now_s);
+  if (finished_) return;
+  if (step_ >= steps_.size()) {
+    step_ = 0;
+    if (++wheel_ >= wheelCount()) {
+      finished_ = true;
+      return;
+    }
+  }
+  if (!started_ && !sdo_.hasPendingFrame()) startStep(now_s);  // a timeout's abort goes out first
+}
+
+std::string runCommissioning(DriveCommissioner& c, can::Transport& transport, const std::function<double()>& now_s) {
+  kiwi_can_frame_t frame;
+  while (!c.finished()) {
+    c.step(now_s());
+    while (c.nextFrame(frame)) transport.send(frame);
+    if (transport.receive(frame, std::chrono::milliseconds(5)) == can::Status::kOk) c.onFrame(frame, now_s());
+  }
+  while (c.nextFrame(frame)) transport.send(frame);
+  return c.error();
+}
+
+std::string describeIdentity(std::uint8_t node_id, const DriveIdentity& id) {
+  return nodeName(node_id) + ": " + (id.device_name.empty() ? "(no device name)" : id.device_name) + ", device type " +
+         hex32(id.device_type) + ", vendor " + hex32(id.vendor_id) + " product " + hex32(id.product_code) +
+         " revision " + hex32(id.revision) + " serial " + hex32(id.serial) + ", heartbeat " +
+         std::to_string(id.heartbeat_period_ms) + " ms";
+}
+
+}  // namespace master
+}  // namespace kiwi_controller

@@ -1,0 +1,91 @@
+// Bus load of the master's configurations (master/bus_load.hpp): the frame lengths of CAN
+// 2.0A, the count for today's mapping, the refusal line and the highest rate.
+#include "kiwi_controller/master/bus_load.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+using namespace kiwi_controller::master;
+
+TEST(BusLoad, ClassicFrameBitsWithAndWithoutStuffing) {
+  EXPECT_EQ(classicFrameBits(0, false), 47);
+  EXPECT_EQ(classicFrameBits(8, false), 111);
+  EXPECT_EQ(classicFrameBits(0, true), 55);   // + ⌊33/4⌋ = 8
+  EXPECT_EQ(classicFrameBits(7, true), 125);  // 103 + ⌊89/4⌋ = 22
+  EXPECT_EQ(classicFrameBits(8, true), 135);  // 111 + ⌊97/4⌋ = 24
+  EXPECT_EQ(classicFrameBits(12, true), 135) << "a classical frame carries at most 8 bytes";
+}
+
+TEST(BusLoad, TodaysMappingAt1kHzDoesNotFitOneMegabit) {
+  BusTrafficConfig c;
+  c.control_rate_hz = 1000.0;
+  c.force_budget = false;
+  c.heartbeat_period_s = 0.0;
+  const BusLoad load = computeBusLoad(c, 1e6, 0.8);
+  // 3 RPDO1 (7 B), SYNC, 3 TPDO1 and 3 TPDO2 (8 B): 1022 bits, 1240 with worst-case stuffing.
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_nominal, 1022.0);
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_worst, 1240.0);
+  EXPECT_NEAR(load.load_nominal, 1.022, 1e-12);
+  EXPECT_NEAR(load.load_worst, 1.240, 1e-12);
+  EXPECT_DOUBLE_EQ(load.frames_per_s, 10000.0);
+  EXPECT_DOUBLE_EQ(load.max_control_rate_hz, 645.0);  // ⌊800000 / 1240⌋
+  EXPECT_NEAR(computeBusLoad(c, 500e3, 0.8).load_worst, 2.48, 1e-12);
+}
+
+TEST(BusLoad, HeartbeatsAndForceBudgetAddTheirFrames) {
+  BusTrafficConfig c;  // 100 Hz, force budget, 100 ms heartbeats
+  const BusLoad load = computeBusLoad(c, 1e6, 0.8);
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_worst, 1240.0 + 3 * classicFrameBits(6, true));
+  const double heartbeat_bits_per_s = 30.0 * classicFrameBits(1, true);
+  EXPECT_DOUBLE_EQ(load.bits_per_s_worst, 100.0 * load.bits_per_cycle_worst + heartbeat_bits_per_s);
+  EXPECT_DOUBLE_EQ(load.frames_per_s, 100.0 * 13 + 30.0);
+  EXPECT_DOUBLE_EQ(load.max_control_rate_hz, std::floor((800000.0 - heartbeat_bits_per_s) / load.bits_per_cycle_worst));
+}
+
+TEST(BusLoad, StatusDividerAndStandardProfile) {
+  BusTrafficConfig c;
+  c.force_budget = false;
+  c.heartbeat_period_s = 0.0;
+  c.status_pdo_sync_divider = 10;
+  EXPECT_DOUBLE_EQ(computeBusLoad(c, 1e6, 0.8).bits_per_cycle_worst, 3 * 125 + 55 + 3 * 135 + 0.3 * 135);
+  c.status_pdo_sync_divider = 1;
+  c.profile = DriveProfile::kCia402;  // RPDO 6 B; TPDO1 6 B; TPDO2 4 B
+  EXPECT_DOUBLE_EQ(computeBusLoad(c, 1e6, 0.8).bits_per_cycle_worst,
+                   3 * classicFrameBits(6, true) + 55 + 3 * classicFrameBits(6, true) + 3 * classicFrameBits(4, true));
+  DriveProfile p = DriveProfile::kKiwi;
+  EXPECT_TRUE(parseDriveProfile("cia402", p));
+  EXPECT_EQ(p, DriveProfile::kCia402);
+  EXPECT_FALSE(parseDriveProfile("CiA402", p));
+}
+
+TEST(BusLoad, RefusalNamesRateBitrateAndLoad) {
+  BusTrafficConfig c;
+  c.control_rate_hz = 1000.0;
+  c.force_budget = false;
+  c.heartbeat_period_s = 0.0;
+  EXPECT_EQ(checkBusLoad(c, 1e6, 0.8),
+            "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 124.0 % exceeds can_bus_load_limit "
+            "80.0 % (at most 645 Hz fit, kiwi profile)");
+  c.control_rate_hz = 645.0;
+  EXPECT_EQ(checkBusLoad(c, 1e6, 0.8), "");
+  c.control_rate_hz = 646.0;
+  EXPECT_NE(checkBusLoad(c, 1e6, 0.8), "");
+  EXPECT_EQ(checkBusLoad(c, 0.0, 0.8), "") << "bitrate 0: not checked";
+  EXPECT_EQ(describeBusLoad(c, 0.0, 0.8).find("not checked") != std::string::npos, true);
+}
+
+TEST(BusLoad, DocumentedTableIsTheToolsOutput) {
+  std::ifstream in(std::string(KIWI_SOURCE_DIR) + "/docs/can_protocol.md");
+  ASSERT_TRUE(in.good());
+  std::stringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str(), begin = "<!-- bus-load-table:begin -->\n", end = "<!-- bus-load-table:end -->";
+  const std::size_t b = text.find(begin), e = text.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  EXPECT_EQ(text.substr(b + begin.size(), e - b - begin.size()), busLoadTableMarkdown(0.8))
+      << "regenerate the table with kiwi_bus_load --table";
+}
