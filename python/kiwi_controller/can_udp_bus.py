@@ -1,0 +1,253 @@
+"""python-can interface for kiwi_controller's userspace CAN bus (docs/can_transport.md).
+
+The bus is UDP multicast on the loopback interface, one 32-byte datagram per frame, exactly
+as the C++ `UdpBusTransport` (src/can/udp_bus_transport.cpp) sends and reads it:
+
+    off size field
+      0   4  magic "KCAN"
+      4   1  version, 1
+      5   1  flags: bit 0 extended id, bit 1 RTR, bit 2 error frame
+      6   1  dlc 0..8
+      7   1  reserved, 0
+      8   8  sender id (random per endpoint, little-endian)
+     16   4  sequence number (per sender, +1 per datagram, wraps)
+     20   4  CAN id, without flag bits
+     24   8  data; bytes past dlc (all of them for RTR) are 0
+
+Registered for python-can as interface ``kiwi_udp`` (entry point group ``can.interface``),
+channel = the bus URL the ROS nodes take as ``can_interface``::
+
+    python3 -m can.viewer -i kiwi_udp -c udp://239.255.0.1:30000
+    bus = can.Bus(interface="kiwi_udp", channel="udp://239.255.0.1:30000")
+"""
+
+import errno
+import ipaddress
+import os
+import select
+import socket
+import struct
+import time
+from typing import Dict, Optional, Tuple
+
+import can
+
+DATAGRAM_SIZE = 32
+MAGIC = b"KCAN"
+VERSION = 1
+FLAG_EXTENDED = 0x01
+FLAG_RTR = 0x02
+FLAG_ERROR = 0x04
+KNOWN_FLAGS = FLAG_EXTENDED | FLAG_RTR | FLAG_ERROR
+SFF_MASK = 0x7FF
+EFF_MASK = 0x1FFFFFFF
+TRACKED_SENDERS = 32  # like UdpBusTransport: a fixed table of senders' last sequence numbers
+
+# Linux's IP_MULTICAST_ALL (not exported by the socket module of every Python).
+_IP_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49)
+# <magic 4s> <version B> <flags B> <dlc B> <reserved B> <sender Q> <sequence I> <id I> <data 8s>
+_LAYOUT = struct.Struct("<4sBBBBQII8s")
+
+
+def parse_bus_url(url: str) -> Tuple[str, int]:
+    """'udp://239.X.Y.Z:PORT' -> (group, port); ValueError with the C++ factory's message."""
+    def fail(reason: str) -> ValueError:
+        return ValueError(f"can_interface '{url}': {reason}")
+
+    scheme = "udp://"
+    if not isinstance(url, str) or not url.startswith(scheme):
+        raise fail("expected udp://239.X.Y.Z:PORT")
+    rest = url[len(scheme):]
+    host, colon, port_text = rest.rpartition(":")
+    if not colon:
+        raise fail("missing :PORT (expected udp://239.X.Y.Z:PORT)")
+    try:
+        group = ipaddress.IPv4Address(host)
+    except ValueError:
+        raise fail(f"'{host}' is not a dotted IPv4 address") from None
+    if int(group) >> 24 != 239:
+        raise fail("not a multicast group in 239.0.0.0/8")
+    if not port_text.isdigit() or len(port_text) > 5 or not 1 <= int(port_text) <= 65535:
+        raise fail(f"port '{port_text}' is not a number in 1..65535")
+    return str(group), int(port_text)
+
+
+def frame_is_valid(can_id: int, flags: int, dlc: int) -> bool:
+    """The C++ validateFrame(): what every kiwi transport accepts."""
+    if dlc > 8 or flags & ~KNOWN_FLAGS:
+        return False
+    if flags & FLAG_ERROR and flags & ~FLAG_ERROR:
+        return False  # a Linux error frame is its own kind: no EXT/RTR on it
+    mask = EFF_MASK if flags & (FLAG_EXTENDED | FLAG_ERROR) else SFF_MASK
+    return can_id & ~mask == 0
+
+
+def encode_datagram(sender_id: int, sequence: int, can_id: int, flags: int, dlc: int, data: bytes) -> bytes:
+    payload = b"" if flags & FLAG_RTR else bytes(data[:dlc])
+    return _LAYOUT.pack(MAGIC, VERSION, flags, dlc, 0, sender_id, sequence & 0xFFFFFFFF, can_id,
+                        payload.ljust(8, b"\0"))
+
+
+def decode_datagram(datagram: bytes) -> Optional[Tuple[int, int, int, int, int, bytes]]:
+    """-> (sender_id, sequence, can_id, flags, dlc, data) or None for a malformed datagram."""
+    if len(datagram) != DATAGRAM_SIZE:
+        return None
+    magic, version, flags, dlc, reserved, sender, sequence, can_id, data = _LAYOUT.unpack(datagram)
+    if magic != MAGIC or version != VERSION or reserved != 0 or not frame_is_valid(can_id, flags, dlc):
+        return None
+    return sender, sequence, can_id, flags, dlc, b"" if flags & FLAG_RTR else data[:dlc]
+
+
+def message_to_frame(msg: can.Message) -> Tuple[int, int, int, bytes]:
+    """-> (can_id, flags, dlc, data); ValueError naming what the bus cannot carry."""
+    if msg.is_fd:
+        raise ValueError("kiwi_udp: CAN FD frames are not carried (classic CAN only)")
+    flags = (FLAG_EXTENDED if msg.is_extended_id else 0) | (FLAG_RTR if msg.is_remote_frame else 0)
+    if msg.is_error_frame:
+        flags = FLAG_ERROR
+    data = bytes(msg.data or b"")
+    dlc = msg.dlc if msg.dlc is not None else len(data)
+    if not 0 <= dlc <= 8:
+        raise ValueError(f"kiwi_udp: dlc {dlc} is not in 0..8")
+    if not msg.is_remote_frame and not msg.is_error_frame and len(data) != dlc:
+        raise ValueError(f"kiwi_udp: dlc {dlc} does not match the {len(data)} data bytes")
+    if not frame_is_valid(msg.arbitration_id, flags, dlc):
+        kind = "an extended" if flags & (FLAG_EXTENDED | FLAG_ERROR) else "a standard"
+        raise ValueError(f"kiwi_udp: id 0x{msg.arbitration_id:X} is not {kind} CAN id")
+    return msg.arbitration_id, flags, dlc, data.ljust(dlc, b"\0")[:dlc]
+
+
+class KiwiUdpBus(can.BusABC):
+    """An endpoint on the userspace bus: every frame another endpoint sends reaches it.
+
+    Like SocketCAN's defaults (and UdpBusTransport), an endpoint does not receive its own
+    frames; ``receive_own_messages=True`` hands them back (``is_rx`` False), as python-can's
+    socketcan interface does. Counters: ``frames_sent``, ``frames_received``,
+    ``own_frames_dropped``, ``malformed_dropped``, ``sequence_gaps`` (datagrams missing in a
+    sender's sequence, ``TRACKED_SENDERS`` senders tracked).
+    """
+
+    def __init__(self, channel: str, can_filters=None, receive_own_messages: bool = False, **kwargs):
+        group, port = parse_bus_url(channel)
+        self.channel = channel
+        self._group_port = (group, port)
+        self._receive_own = bool(receive_own_messages)
+        # 0 marks an unused sender slot in UdpBusTransport: never use it as our id.
+        self.sender_id = 0
+        while self.sender_id == 0:
+            self.sender_id = int.from_bytes(os.urandom(8), "little")
+        self._sequence = 0
+        self._last_sequence: Dict[int, int] = {}
+        self.frames_sent = 0
+        self.frames_received = 0
+        self.own_frames_dropped = 0
+        self.malformed_dropped = 0
+        self.sequence_gaps = 0
+        self._socket = self._open_socket(channel, group, port)
+        self.channel_info = f"{channel} (kiwi userspace CAN bus on lo, sender {self.sender_id:016x})"
+        super().__init__(channel=channel, can_filters=can_filters, **kwargs)
+
+    @staticmethod
+    def _open_socket(url: str, group: str, port: int) -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        step = "socket options"
+        try:
+            # Several processes (and endpoints) share one group:port.
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
+            step = "bind"
+            # Bound to the group, not INADDR_ANY: unicast to the port and other groups stay out.
+            sock.bind((group, port))
+            step = "joining the group on 127.0.0.1"
+            loopback = socket.inet_aton("127.0.0.1")
+            membership = struct.pack("4s4si", socket.inet_aton(group), loopback, 0)  # ip_mreqn
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, membership)
+            step = "IP_MULTICAST_IF 127.0.0.1"
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, loopback)
+            step = "multicast options"
+            # Loop on (the other endpoints are on this host), TTL 0 (nothing reaches a wire),
+            # only the group joined here.
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+            sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+            sock.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
+            sock.setblocking(False)
+        except OSError as error:
+            sock.close()
+            raise can.CanInitializationError(f"can_interface '{url}': {step}: {error.strerror}") from None
+        return sock
+
+    def fileno(self) -> int:
+        return self._socket.fileno()
+
+    def send(self, msg: can.Message, timeout: Optional[float] = None) -> None:
+        can_id, flags, dlc, data = message_to_frame(msg)
+        datagram = encode_datagram(self.sender_id, self._sequence, can_id, flags, dlc, data)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            try:
+                self._socket.sendto(datagram, self._group_port)
+                break
+            except BlockingIOError:
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    raise can.CanOperationError("kiwi_udp: send buffer full", errno.EAGAIN) from None
+                select.select([], [self._socket], [], remaining)
+            except OSError as error:
+                raise can.CanOperationError(f"kiwi_udp: sendto: {error.strerror}", error.errno) from None
+        self._sequence = (self._sequence + 1) & 0xFFFFFFFF
+        self.frames_sent += 1
+
+    def _track_sequence(self, sender: int, sequence: int) -> None:
+        last = self._last_sequence.get(sender)
+        if last is None:
+            if len(self._last_sequence) < TRACKED_SENDERS:
+                self._last_sequence[sender] = sequence
+            return
+        missing = (sequence - last - 1) & 0xFFFFFFFF
+        # A huge jump is a reordered or repeated datagram, not ~4e9 lost ones.
+        if 0 < missing < (1 << 31):
+            self.sequence_gaps += missing
+        self._last_sequence[sender] = sequence
+
+    def _recv_internal(self, timeout: Optional[float]) -> Tuple[Optional[can.Message], bool]:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            try:
+                # One byte more than a datagram: a longer one shows as the wrong size.
+                datagram = self._socket.recv(DATAGRAM_SIZE + 1)
+            except BlockingIOError:
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    return None, False
+                readable, _, _ = select.select([self._socket], [], [], remaining)
+                if not readable:
+                    return None, False
+                continue
+            except OSError as error:
+                raise can.CanOperationError(f"kiwi_udp: recv: {error.strerror}", error.errno) from None
+            stamp = time.time()
+            decoded = decode_datagram(datagram)
+            if decoded is None:
+                self.malformed_dropped += 1
+                continue
+            sender, sequence, can_id, flags, dlc, data = decoded
+            own = sender == self.sender_id
+            if own and not self._receive_own:
+                self.own_frames_dropped += 1
+                continue
+            if not own:
+                self._track_sequence(sender, sequence)
+                self.frames_received += 1
+            # channel None: log writers put their default interface name (python-can's
+            # .log writer: vcan0), which canplayer and log2asc take; the URL is too long
+            # for their 21-character device field.
+            msg = can.Message(timestamp=stamp, arbitration_id=can_id,
+                              is_extended_id=bool(flags & FLAG_EXTENDED),
+                              is_remote_frame=bool(flags & FLAG_RTR),
+                              is_error_frame=bool(flags & FLAG_ERROR),
+                              dlc=dlc, data=data, is_rx=not own, channel=None)
+            return msg, False
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self._socket.close()
