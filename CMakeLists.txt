@@ -28,6 +28,10 @@ find_package(Threads REQUIRED)
 include_directories(include firmware/include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 
+# The package's Python modules (python/kiwi_controller/, setup.py): the python-can interface
+# for the userspace bus. Before generate_messages(), which then adds kiwi_controller.msg to it.
+catkin_python_setup()
+
 add_message_files(FILES HalfSpace.msg Limits.msg WheelStates.msg WheelSlip.msg TipOver.msg)
 add_action_files(FILES NavigateTo.action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
@@ -49,6 +53,7 @@ execute_process(COMMAND ${CMAKE_COMMAND} -E create_symlink ${PROJECT_SOURCE_DIR}
 
 # One folder per concern; each CMakeLists.txt defines exactly that folder's targets.
 add_subdirectory(firmware/src)    # servo-amplifier firmware (C99); its host tests: test/firmware
+add_subdirectory(python)          # Python modules' devel-space entry points (python-can interface)
 add_subdirectory(src/core)        # limits core: model, half-spaces, reserves, limiter (Eigen only)
 add_subdirectory(src/robot_yaml)  # robot YAML files → the core's flat config (yaml-cpp)
 add_subdirectory(src/can)         # CAN transports: SocketCAN, userspace UDP bus, in-process bus

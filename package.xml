@@ -43,6 +43,7 @@
   <exec_depend>rviz</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>  <!-- scripts/kiwi_design_plot.py -->
+  <exec_depend>python3-can</exec_depend>  <!-- kiwi_controller.can_udp_bus, the python-can interface -->
 
   <test_depend>gtest</test_depend>         <!-- libgtest-dev -->
   <test_depend>rostest</test_depend>
@@ -56,4 +57,5 @@
   <test_depend>python3-pil</test_depend>
   <test_depend>xvfb</test_depend>
   <test_depend>imagemagick</test_depend>
+  <test_depend>can-utils</test_depend>     <!-- log2asc reads python-can's logs -->
 </package>

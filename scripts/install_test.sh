@@ -7,6 +7,8 @@
 #   libraries  every installed ELF resolves its libraries, from install/lib, with and without
 #              LD_LIBRARY_PATH (RUNPATH); no RPATH or data path into the deleted trees
 #   launch     every installed launch file loads and finds its nodes in the install space
+#   python_can python-can finds the interface kiwi_udp (installed entry point and module) and
+#              two endpoints exchange a frame (test/install/python_can_check.py)
 #   design     kiwi_design report on the installed config (exit 0, Ψ_v = 0.805995977) and
 #              plot through the installed script (9 PNGs)
 #   tools      kiwi_core_bench, kiwi_planner_bench, kiwi_slip_test with their default config
@@ -178,6 +180,10 @@ check libraries libraries
 
 check launch clean_env --install /usr/bin/python3 "$checks/check_launch_files.py" "$install" \
   "$install"/share/kiwi_controller/launch/*.launch
+
+# The python-can interface kiwi_udp, found by name from install/setup.bash alone.
+check python_can clean_env --install /usr/bin/python3 "$checks/python_can_check.py" "$install" \
+  "udp://239.255.0.1:$(( 35000 + $$ % 1000 ))"
 
 # --- the tools, from the install space -----------------------------------------------------
 config="$install/share/kiwi_controller/config/ethon.yaml"

@@ -34,7 +34,13 @@ KIWI_DEBIAN_PACKAGES=(
   libpng-dev                          # map_server maps' PNG images (src/world)
   gcc-arm-none-eabi libnewlib-arm-none-eabi
   qemu-system-x86 xz-utils cpio  # the SocketCAN test VM (tools/vcan_vm)
+  python3-can can-utils python3-pip  # python-can tools on the userspace bus, log2asc; pip for pydeps
 )
+
+# PyPI packages for the tests (scripts/pydeps.txt: canopen, pinned by version and hash), kept
+# out of Debian's Python: pip --target into $KIWI_PYDEPS, which the tests put on their path.
+KIWI_PYDEPS="${KIWI_PYDEPS:-$KIWI_WS/pydeps}"
+export KIWI_PYDEPS
 
 kiwi_missing_packages() {
   local pkg
@@ -55,6 +61,17 @@ kiwi_install_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends $missing >&2
 }
 
+kiwi_install_pydeps() {
+  local list="$KIWI_SRC_DIR/scripts/pydeps.txt" stamp="$KIWI_PYDEPS/.kiwi_pydeps.sha256" want
+  want=$(sha256sum "$list" | cut -d' ' -f1)
+  [ "$(cat "$stamp" 2>/dev/null)" = "$want" ] && return 0
+  echo "setup: installing scripts/pydeps.txt (PyPI) into $KIWI_PYDEPS" >&2
+  rm -rf "$KIWI_PYDEPS"
+  /usr/bin/python3 -m pip install --quiet --disable-pip-version-check --no-warn-script-location \
+      --root-user-action=ignore --no-deps --require-hashes --target "$KIWI_PYDEPS" -r "$list" >&2
+  echo "$want" >"$stamp"
+}
+
 kiwi_build() {
   mkdir -p "$KIWI_WS/src"
   local link="$KIWI_WS/src/kiwi_controller"
@@ -65,7 +82,7 @@ kiwi_build() {
   [ -f "$KIWI_WS/src/CMakeLists.txt" ] || ln -sf /usr/share/catkin/cmake/toplevel.cmake "$KIWI_WS/src/CMakeLists.txt"
   # The python3 first on PATH may lack the ROS modules: catkin must use Debian's.
   (cd "$KIWI_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release \
-      -j"$(nproc)" "$@" >&2)
+      -DKIWI_PYDEPS_DIR="$KIWI_PYDEPS" -j"$(nproc)" "$@" >&2)
 }
 
 kiwi_source_workspace() {
@@ -77,6 +94,8 @@ kiwi_source_workspace() {
 
 kiwi_setup() {
   kiwi_install_packages
+  mkdir -p "$KIWI_WS"
+  kiwi_install_pydeps
   kiwi_build "$@"
   kiwi_source_workspace
 }

@@ -27,6 +27,7 @@ import os
 import select
 import socket
 import struct
+import threading
 import time
 from typing import Dict, Optional, Tuple
 
@@ -137,6 +138,9 @@ class KiwiUdpBus(can.BusABC):
         while self.sender_id == 0:
             self.sender_id = int.from_bytes(os.urandom(8), "little")
         self._sequence = 0
+        # python-can sends from several threads (periodic tasks, canopen's notifier): one
+        # sequence number per datagram, in sending order.
+        self._send_lock = threading.Lock()
         self._last_sequence: Dict[int, int] = {}
         self.frames_sent = 0
         self.frames_received = 0
@@ -181,21 +185,22 @@ class KiwiUdpBus(can.BusABC):
 
     def send(self, msg: can.Message, timeout: Optional[float] = None) -> None:
         can_id, flags, dlc, data = message_to_frame(msg)
-        datagram = encode_datagram(self.sender_id, self._sequence, can_id, flags, dlc, data)
         deadline = None if timeout is None else time.monotonic() + timeout
-        while True:
-            try:
-                self._socket.sendto(datagram, self._group_port)
-                break
-            except BlockingIOError:
-                remaining = None if deadline is None else deadline - time.monotonic()
-                if remaining is not None and remaining <= 0:
-                    raise can.CanOperationError("kiwi_udp: send buffer full", errno.EAGAIN) from None
-                select.select([], [self._socket], [], remaining)
-            except OSError as error:
-                raise can.CanOperationError(f"kiwi_udp: sendto: {error.strerror}", error.errno) from None
-        self._sequence = (self._sequence + 1) & 0xFFFFFFFF
-        self.frames_sent += 1
+        with self._send_lock:
+            datagram = encode_datagram(self.sender_id, self._sequence, can_id, flags, dlc, data)
+            while True:
+                try:
+                    self._socket.sendto(datagram, self._group_port)
+                    break
+                except BlockingIOError:
+                    remaining = None if deadline is None else deadline - time.monotonic()
+                    if remaining is not None and remaining <= 0:
+                        raise can.CanOperationError("kiwi_udp: send buffer full", errno.EAGAIN) from None
+                    select.select([], [self._socket], [], remaining)
+                except OSError as error:
+                    raise can.CanOperationError(f"kiwi_udp: sendto: {error.strerror}", error.errno) from None
+            self._sequence = (self._sequence + 1) & 0xFFFFFFFF
+            self.frames_sent += 1
 
     def _track_sequence(self, sender: int, sequence: int) -> None:
         last = self._last_sequence.get(sender)

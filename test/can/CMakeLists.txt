@@ -13,3 +13,11 @@ add_dependencies(tests kiwi_can_socketcan_test)
 catkin_run_tests_target("gtest" "socketcan_vcan" "gtest-socketcan_vcan.xml"
   COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/run_socketcan_test.sh $<TARGET_FILE:kiwi_can_socketcan_test> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-socketcan_vcan.xml"
   DEPENDENCIES kiwi_can_socketcan_test)
+
+# The python-can interface kiwi_udp (python/kiwi_controller/can_udp_bus.py) against the C++
+# UdpBusTransport (the echo endpoint), and python-can's logger and viewer on the bus. Not
+# installed: "test" in the echo's name is how catkin_lint tells a test-only program.
+add_executable(kiwi_test_udp_bus_echo EXCLUDE_FROM_ALL udp_bus_echo.cpp)
+target_link_libraries(kiwi_test_udp_bus_echo kiwi_can)
+add_dependencies(tests kiwi_test_udp_bus_echo)
+add_rostest(kiwi_udp_bus.test DEPENDENCIES kiwi_test_udp_bus_echo)

@@ -16,3 +16,12 @@ add_rostest(kiwi_sim.test DEPENDENCIES kiwi_sim_rostest_master kiwi_sim)
 # The amplifier bank alone (ROS- and Eigen-free): its lock-step and real-time drivers.
 catkin_add_gtest(kiwi_sim_bank_test test_amplifier_bank.cpp)
 target_link_libraries(kiwi_sim_bank_test kiwi_sim_bank GTest::gtest_main)
+
+# CANopen conformance with the PyPI canopen package (scripts/pydeps.txt, installed by
+# scripts/setup.sh with pip --target into KIWI_PYDEPS_DIR, default <workspace>/pydeps) as the
+# master, through the python-can interface kiwi_udp, against kiwi_sim's amplifiers.
+get_filename_component(_kiwi_pydeps_default "${CMAKE_BINARY_DIR}/../pydeps" ABSOLUTE)
+set(KIWI_PYDEPS_DIR "${_kiwi_pydeps_default}" CACHE PATH "pip --target folder with the tests' PyPI packages")
+set(KIWI_SERVO_EDS "${PROJECT_SOURCE_DIR}/firmware/kiwi_servo.eds")
+configure_file(canopen_conformance.test.in ${CMAKE_CURRENT_BINARY_DIR}/canopen_conformance.test @ONLY)
+add_rostest(${CMAKE_CURRENT_BINARY_DIR}/canopen_conformance.test DEPENDENCIES kiwi_sim)
