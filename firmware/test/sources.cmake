@@ -6,4 +6,5 @@ set(KIWI_FIRMWARE_TEST_SOURCES
   test_servo_faults.cpp
   test_servo_control.cpp
   test_servo_force_budget.cpp
+  test_sdo_codec.cpp
 )
