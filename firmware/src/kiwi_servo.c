@@ -3,6 +3,9 @@
 #include "kiwi_servo/kiwi_servo.h"
 
 #include <stddef.h>
+#include <string.h>
+
+#include "kiwi_protocol/kiwi_sdo.h"
 
 #define KIWI_TWO_PI_F 6.28318530718f
 
@@ -34,6 +37,10 @@ void kiwi_servo_default_config(kiwi_servo_config_t *c, uint8_t node_id) {
   c->heartbeat_period_ms = 100u;
   c->rpdo_timeout_ms = 100u;
   c->tpdo2_sync_divider = 1u;
+  c->sdo_timeout_ms = 1000u;
+  c->product_code = 0x0001u;       /* object dictionary defaults (src/kiwi_od.c) */
+  c->revision_number = 0x00010001u;
+  c->serial_number = 0u;
 
   /* Reference motor: R = 1.0 ohm, L = 0.2 mH. PI zero on the electrical pole
    * (ki/kp = R/L), closed-loop bandwidth kp/L = 5000 rad/s. */
@@ -96,6 +103,7 @@ static kiwi_servo_status_t validate(const kiwi_servo_config_t *c, const kiwi_ser
   if (c->pwm_rate_hz < 4u * c->control_rate_hz || c->pwm_rate_hz > KIWI_SERVO_PWM_RATE_MAX_HZ)
     return KIWI_SERVO_ERR_PWM_RATE;
   if (c->tpdo2_sync_divider < 1u || c->tpdo2_sync_divider > 240u) return KIWI_SERVO_ERR_CONFIG;
+  if (c->heartbeat_period_ms > 0xFFFFu) return KIWI_SERVO_ERR_CONFIG; /* 0x1017 is UNSIGNED16 */
   if (!(c->current_kp_V_per_A >= 0.0f) || !(c->current_ki_V_per_As >= 0.0f) ||
       !(c->current_limit_A > 0.0f) || !(c->overcurrent_trip_A > c->current_limit_A) ||
       !(c->max_modulation > 0.0f && c->max_modulation <= 1.0f) ||
@@ -147,15 +155,31 @@ static void send_heartbeat(kiwi_servo_t *ctx, uint8_t state) {
   if (kiwi_co_heartbeat_encode(&f, ctx->config.node_id, state) == KIWI_CO_OK) transmit(ctx, &f);
 }
 
+/* 0x1003 (newest first, code | fault bits << 16) and 0x603F record every fault's EMCY code,
+ * also one that NMT Stopped keeps off the bus. */
+static void record_error(kiwi_servo_t *ctx, uint16_t code) {
+  uint8_t i;
+  ctx->error_code = code;
+  if (code == KIWI_CO_EMCY_NO_ERROR) return;
+  for (i = KIWI_OD_ERROR_HISTORY - 1u; i > 0u; --i) ctx->error_history[i] = ctx->error_history[i - 1u];
+  ctx->error_history[0] = (uint32_t)code | ((uint32_t)ctx->fault_bits << 16);
+  if (ctx->error_count < KIWI_OD_ERROR_HISTORY) ctx->error_count++;
+}
+
 static void send_emcy(kiwi_servo_t *ctx, uint16_t code) {
   kiwi_can_frame_t f;
   kiwi_co_emcy_t e;
+  record_error(ctx, code);
   /* CiA 301: no EMCY in NMT Stopped; the fault stays latched and visible */
   if (ctx->nmt_state == KIWI_CO_NMT_STATE_STOPPED) return;
+  if (ctx->cob_id_emcy & 0x80000000u) return; /* 0x1014 bit 31: EMCY not valid */
   e.error_code = code;
   e.error_register = kiwi_servo_error_register(ctx->fault_bits);
   e.fault_bits = ctx->fault_bits;
-  if (kiwi_co_emcy_encode(&f, ctx->config.node_id, &e) == KIWI_CO_OK) transmit(ctx, &f);
+  if (kiwi_co_emcy_encode(&f, ctx->config.node_id, &e) == KIWI_CO_OK) {
+    f.id = ctx->cob_id_emcy & KIWI_CAN_SFF_MASK;
+    transmit(ctx, &f);
+  }
 }
 
 static float counts_to_rad(const kiwi_servo_t *ctx, int32_t counts) {
@@ -347,6 +371,11 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->last_controlword = 0u;
   ctx->mode_of_operation = KIWI_CO_MODE_CSV;
   ctx->target_velocity_rad_s = 0.0f;
+  ctx->target_velocity_mrad_s = 0;
+  ctx->velocity_offset_mrad_s = 0;
+  ctx->torque_offset_permille = 0;
+  ctx->positive_torque_limit_permille = 0xFFFFu; /* 0x60E0/0x60E1 default: no limit */
+  ctx->negative_torque_limit_permille = 0xFFFFu;
   ctx->target_start_rad_s = 0.0f;
   ctx->target_received_us = now_us(ctx);
   ctx->target_period_s = 0.0f;
@@ -371,8 +400,65 @@ static void reset_application(kiwi_servo_t *ctx) {
   ctx->hal.set_fault_line(ctx->hal.user, ctx->fault_bits != 0u);
 }
 
+/* Mapping of one PDO as its table rows: every entry must be an existing object, mappable in
+ * the PDO's direction, mapped with its full length; together at most 64 bits. */
+static uint32_t check_mapping(const kiwi_servo_pdo_t *pdo, bool transmit_pdo, uint8_t count,
+                              uint16_t *rows, uint8_t *bytes) {
+  uint16_t table_rows;
+  const kiwi_od_entry_t *table = kiwi_od_table(&table_rows);
+  uint32_t bits = 0u;
+  uint8_t i;
+  for (i = 0u; i < count; ++i) {
+    const uint32_t entry = pdo->map[i];
+    const kiwi_od_entry_t *e = kiwi_od_find((uint16_t)(entry >> 16), (uint8_t)(entry >> 8), NULL);
+    if (e == NULL) return KIWI_SDO_ABORT_NO_OBJECT;
+    if (!(e->flags & (transmit_pdo ? KIWI_OD_FLAG_TPDO : KIWI_OD_FLAG_RPDO)) ||
+        (entry & 0xFFu) != 8u * kiwi_od_type_size(e->data_type))
+      return KIWI_SDO_ABORT_NOT_MAPPABLE;
+    bits += entry & 0xFFu;
+    if (rows) rows[i] = (uint16_t)(e - table);
+  }
+  (void)table_rows;
+  if (bits > KIWI_OD_PDO_MAX_BITS) return KIWI_SDO_ABORT_MAP_LENGTH;
+  if (bytes) *bytes = (uint8_t)(bits / 8u);
+  return 0u;
+}
+
+static bool pdo_is_transmit(uint8_t instance) { return instance >= KIWI_OD_RPDO_COUNT; }
+
+/* CiA 301 reset communication: the communication objects (0x1005, 0x1014, 0x1017, the PDOs)
+ * take their power-on values; the PDO defaults are the table's. */
+static void restore_communication_objects(kiwi_servo_t *ctx) {
+  uint16_t n, i;
+  const kiwi_od_entry_t *table = kiwi_od_table(&n);
+  for (i = 0u; i < n; ++i) {
+    const kiwi_od_entry_t *e = &table[i];
+    kiwi_servo_pdo_t *pdo = &ctx->pdo[e->instance < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT ? e->instance : 0u];
+    switch (e->var) {
+      case KIWI_OD_VAR_PDO_COB_ID: pdo->cob_id = e->default_value + ctx->config.node_id; break;
+      case KIWI_OD_VAR_PDO_TRANSMISSION: pdo->transmission_type = (uint8_t)e->default_value; break;
+      case KIWI_OD_VAR_PDO_MAP_COUNT: pdo->count = (uint8_t)e->default_value; break;
+      case KIWI_OD_VAR_PDO_MAP_ENTRY: pdo->map[e->subindex - 1u] = e->default_value; break;
+      default: break;
+    }
+  }
+  for (i = 0u; i < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT; ++i) {
+    kiwi_servo_pdo_t *pdo = &ctx->pdo[i];
+    pdo->sync_count = 0u;
+    if (check_mapping(pdo, pdo_is_transmit((uint8_t)i), pdo->count, pdo->row, &pdo->bytes) != 0u) {
+      pdo->count = 0u; /* cannot happen with the table's defaults (test ObjectDictionary.*) */
+      pdo->bytes = 0u;
+    }
+  }
+  ctx->pdo[KIWI_OD_RPDO_COUNT + 1u].transmission_type = ctx->power_on_config.tpdo2_sync_divider;
+  ctx->cob_id_sync = KIWI_CO_COB_SYNC;
+  ctx->cob_id_emcy = KIWI_CO_COB_EMCY + ctx->config.node_id;
+  ctx->config.heartbeat_period_ms = ctx->power_on_config.heartbeat_period_ms;
+  ctx->sdo.state = 0u;
+}
+
 static void reset_communication(kiwi_servo_t *ctx) {
-  ctx->sync_count = 0u;
+  restore_communication_objects(ctx);
   ctx->rpdo_link_alive = false;
   ctx->last_rpdo_us = now_us(ctx);
   send_heartbeat(ctx, KIWI_CO_NMT_STATE_BOOTUP);
@@ -390,6 +476,7 @@ kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t
   if (rc != KIWI_SERVO_OK) return rc;
 
   ctx->config = *config;
+  ctx->power_on_config = *config;
   ctx->hal = *hal;
   ctx->control_dt_s = 1.0f / (float)config->control_rate_hz;
   ctx->pwm_dt_s = 1.0f / (float)config->pwm_rate_hz;
@@ -398,6 +485,10 @@ kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t
   ctx->tx_dropped = 0u;
   ctx->rpdo3_ignored = 0u;
   ctx->fault_bits = 0u;
+  ctx->error_count = 0u;
+  ctx->error_code = 0u;
+  memset(ctx->error_history, 0, sizeof ctx->error_history);
+  memset(&ctx->sdo, 0, sizeof ctx->sdo);
   ctx->overcurrent_tripped = false;
   ctx->drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   ctx->nmt_state = KIWI_CO_NMT_STATE_BOOTUP;
@@ -423,6 +514,7 @@ static void handle_nmt(kiwi_servo_t *ctx, const kiwi_co_nmt_t *nmt) {
   if (nmt->node_id != 0u && nmt->node_id != ctx->config.node_id) return;
   if (next != KIWI_CO_NMT_STATE_OPERATIONAL) leave_operational(ctx);
   if (nmt->command == KIWI_CO_NMT_RESET_NODE) {
+    ctx->config = ctx->power_on_config; /* gains written by SDO return to their power-on values */
     reset_application(ctx);
     reset_communication(ctx);
   } else if (nmt->command == KIWI_CO_NMT_RESET_COMMUNICATION) {
@@ -432,7 +524,7 @@ static void handle_nmt(kiwi_servo_t *ctx, const kiwi_co_nmt_t *nmt) {
   }
 }
 
-/* ---- PDOs ----------------------------------------------------------------- */
+/* ---- Process objects (RPDOs and SDO writes) -------------------------------- */
 
 static void note_rpdo(kiwi_servo_t *ctx) {
   const uint32_t now = now_us(ctx);
@@ -457,41 +549,40 @@ static void note_target(kiwi_servo_t *ctx, float target_rad_s) {
   ctx->target_velocity_rad_s = target_rad_s;
 }
 
-static void handle_rpdo1(kiwi_servo_t *ctx, const kiwi_co_rpdo1_t *p) {
-  const bool reset_edge = (p->controlword & KIWI_CW_FAULT_RESET) &&
-                          !(ctx->last_controlword & KIWI_CW_FAULT_RESET);
-  kiwi_co402_command_t cmd;
-  note_rpdo(ctx);
-  ctx->last_controlword = p->controlword;
-  note_target(ctx, (float)p->target_velocity_mrad_s * 0.001f);
-  if ((p->mode_of_operation == KIWI_CO_MODE_CSV || p->mode_of_operation == KIWI_CO_MODE_CSP) &&
-      p->mode_of_operation != ctx->mode_of_operation) {
-    ctx->mode_of_operation = p->mode_of_operation;
-    /* bumpless mode change: csp starts by holding the present position */
-    ctx->target_position_inc = kiwi_co_u32_to_i32(ctx->position_inc);
-    ctx->velocity_offset_rad_s = 0.0f;
-    pid_reset(&ctx->position_pid, 0.0f);
-  }
-  cmd = kiwi_co402_command_from_controlword(p->controlword);
+/* Values one RPDO (or one SDO write) brings, and which of them it brings. */
+enum {
+  RX_CONTROLWORD = 1u << 0,
+  RX_TARGET_VELOCITY = 1u << 1,
+  RX_MODE = 1u << 2,
+  RX_TARGET_POSITION = 1u << 3,
+  RX_VELOCITY_OFFSET = 1u << 4,
+  RX_TORQUE = 1u << 5 /* 0x60B2, 0x60E0 or 0x60E1: the force budget */
+};
+
+typedef struct rx_values {
+  uint8_t present;
+  uint16_t controlword;
+  int32_t target_velocity_mrad_s;
+  int8_t mode;
+  int32_t target_position_inc;
+  int32_t velocity_offset_mrad_s;
+} rx_values_t;
+
+static void apply_controlword(kiwi_servo_t *ctx, uint16_t controlword) {
+  const bool reset_edge = (controlword & KIWI_CW_FAULT_RESET) && !(ctx->last_controlword & KIWI_CW_FAULT_RESET);
+  const kiwi_co402_command_t cmd = kiwi_co402_command_from_controlword(controlword);
+  ctx->last_controlword = controlword;
   if (cmd == KIWI_CO402_CMD_FAULT_RESET) {
     if (reset_edge && ctx->drive_state == KIWI_CO402_FAULT) fault_reset(ctx);
     return;
   }
-  if (ctx->drive_state == KIWI_CO402_FAULT || ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE)
-    return;
+  if (ctx->drive_state == KIWI_CO402_FAULT || ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) return;
   set_drive_state(ctx, kiwi_co402_next_state(ctx->drive_state, cmd));
 }
 
-static void handle_rpdo2(kiwi_servo_t *ctx, const kiwi_co_rpdo2_t *p) {
-  note_rpdo(ctx);
-  ctx->target_position_inc = p->target_position_inc;
-  ctx->velocity_offset_rad_s = (float)p->velocity_offset_mrad_s * 0.001f;
-}
-
 /* Held only in Operation enabled: the budget is for the node's plan, which the drive follows
- * only there. Not a watchdog feed: RPDO1 carries the commands the watchdog guards. Limits
- * and offset beyond current_limit_A mean no more than the limit itself. */
-static void handle_rpdo3(kiwi_servo_t *ctx, const kiwi_co_rpdo3_t *p) {
+ * only there. Limits and offset beyond current_limit_A mean no more than the limit itself. */
+static void apply_torque_budget(kiwi_servo_t *ctx) {
   const float limit = ctx->config.current_limit_A;
   const float k = ctx->current_per_permille_A;
   if (ctx->config.rated_torque_mNm == 0u) {
@@ -499,54 +590,561 @@ static void handle_rpdo3(kiwi_servo_t *ctx, const kiwi_co_rpdo3_t *p) {
     return;
   }
   if (ctx->drive_state != KIWI_CO402_OPERATION_ENABLED) return;
-  ctx->torque_offset_A = clampf((float)p->torque_offset_permille * k, -limit, limit);
-  ctx->positive_current_limit_A = minf((float)p->positive_torque_limit_permille * k, limit);
-  ctx->negative_current_limit_A = minf((float)p->negative_torque_limit_permille * k, limit);
+  ctx->torque_offset_A = clampf((float)ctx->torque_offset_permille * k, -limit, limit);
+  ctx->positive_current_limit_A = minf((float)ctx->positive_torque_limit_permille * k, limit);
+  ctx->negative_current_limit_A = minf((float)ctx->negative_torque_limit_permille * k, limit);
   ctx->torque_budget_held = true;
 }
 
-static void handle_sync(kiwi_servo_t *ctx) {
-  kiwi_can_frame_t f;
-  kiwi_co_tpdo1_t t1;
-  t1.position_actual_inc = kiwi_co_u32_to_i32(ctx->position_inc);
-  t1.velocity_actual_drad_s = kiwi_co_round_sat_i16(measured_velocity_rad_s(ctx) * 10.0f);
-  t1.statusword = kiwi_servo_statusword(ctx);
-  if (kiwi_co_tpdo1_encode(&f, ctx->config.node_id, &t1) == KIWI_CO_OK) transmit(ctx, &f);
+/* The effect of received process values, in the order of the default frames: RPDO1
+ * (target, mode, then the controlword's transition), RPDO2, then RPDO3's budget (after the
+ * controlword, so a budget in the enabling frame is kept). Only PDOs feed the watchdog, and
+ * a budget alone does not: RPDO1/RPDO2 carry the commands it guards. */
+static void apply_rx(kiwi_servo_t *ctx, const rx_values_t *rx, bool from_pdo) {
+  if (from_pdo && (rx->present & (uint8_t)~RX_TORQUE)) note_rpdo(ctx);
+  if (rx->present & RX_TARGET_VELOCITY) {
+    ctx->target_velocity_mrad_s = rx->target_velocity_mrad_s;
+    note_target(ctx, (float)rx->target_velocity_mrad_s * 0.001f);
+  }
+  if ((rx->present & RX_MODE) && (rx->mode == KIWI_CO_MODE_CSV || rx->mode == KIWI_CO_MODE_CSP) &&
+      rx->mode != ctx->mode_of_operation) {
+    ctx->mode_of_operation = rx->mode;
+    /* bumpless mode change: csp starts by holding the present position */
+    ctx->target_position_inc = kiwi_co_u32_to_i32(ctx->position_inc);
+    ctx->velocity_offset_rad_s = 0.0f;
+    pid_reset(&ctx->position_pid, 0.0f);
+  }
+  if (rx->present & RX_TARGET_POSITION) ctx->target_position_inc = rx->target_position_inc;
+  if (rx->present & RX_VELOCITY_OFFSET) {
+    ctx->velocity_offset_mrad_s = rx->velocity_offset_mrad_s;
+    ctx->velocity_offset_rad_s = (float)rx->velocity_offset_mrad_s * 0.001f;
+  }
+  if (rx->present & RX_CONTROLWORD) apply_controlword(ctx, rx->controlword);
+  if (rx->present & RX_TORQUE) apply_torque_budget(ctx);
+}
 
-  ctx->sync_count++;
-  if (ctx->sync_count >= ctx->config.tpdo2_sync_divider) {
-    kiwi_co_tpdo2_t t2;
-    ctx->sync_count = 0u;
-    t2.current_actual_mA = kiwi_co_round_sat_i16(ctx->current_measured_A * 1000.0f);
-    t2.bus_voltage_mV = kiwi_co_round_sat_u16(ctx->bus_voltage_filtered_V * 1000.0f);
-    t2.fault_bits = ctx->fault_bits;
-    t2.current_demand_mA = kiwi_co_round_sat_i16(ctx->current_reference_A * 1000.0f);
-    if (kiwi_co_tpdo2_encode(&f, ctx->config.node_id, &t2) == KIWI_CO_OK) transmit(ctx, &f);
+/* ---- Object dictionary values ------------------------------------------------ */
+
+static uint32_t float_bits(float x) {
+  uint32_t u;
+  memcpy(&u, &x, sizeof u);
+  return u;
+}
+
+static float bits_float(uint32_t u) {
+  float x;
+  memcpy(&x, &u, sizeof x);
+  return x;
+}
+
+static bool type_signed(uint16_t t) {
+  return t == KIWI_OD_TYPE_INTEGER8 || t == KIWI_OD_TYPE_INTEGER16 || t == KIWI_OD_TYPE_INTEGER32;
+}
+
+/* A raw value of the row's size as a signed number (sign-extended) */
+static int32_t raw_to_i32(uint16_t t, uint32_t raw) {
+  switch (t) {
+    case KIWI_OD_TYPE_INTEGER8: return (int32_t)(raw & 0xFFu) - ((raw & 0x80u) ? 256 : 0);
+    case KIWI_OD_TYPE_INTEGER16: return kiwi_co_u16_to_i16((uint16_t)raw);
+    default: return kiwi_co_u32_to_i32(raw);
   }
 }
 
+static kiwi_servo_pid_gains_t *gains_of(kiwi_servo_t *ctx, uint8_t var) {
+  return var == KIWI_OD_VAR_POSITION_GAINS ? &ctx->config.position_gains : &ctx->config.velocity_gains;
+}
+
+/* The value of a row, raw (the low bytes of its size count). Strings are not read here. */
+static uint32_t od_get(kiwi_servo_t *ctx, const kiwi_od_entry_t *e) {
+  const kiwi_servo_pdo_t *pdo = &ctx->pdo[e->instance < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT ? e->instance : 0u];
+  switch ((kiwi_od_var_t)e->var) {
+    case KIWI_OD_VAR_CONST: return e->default_value;
+    case KIWI_OD_VAR_ERROR_REGISTER: return kiwi_servo_error_register(ctx->fault_bits);
+    case KIWI_OD_VAR_ERROR_COUNT: return ctx->error_count;
+    case KIWI_OD_VAR_ERROR_FIELD:
+      return e->instance < ctx->error_count ? ctx->error_history[e->instance] : 0u;
+    case KIWI_OD_VAR_COB_SYNC: return ctx->cob_id_sync;
+    case KIWI_OD_VAR_COB_EMCY: return ctx->cob_id_emcy;
+    case KIWI_OD_VAR_HEARTBEAT_MS: return ctx->config.heartbeat_period_ms;
+    case KIWI_OD_VAR_PRODUCT_CODE: return ctx->config.product_code;
+    case KIWI_OD_VAR_REVISION: return ctx->config.revision_number;
+    case KIWI_OD_VAR_SERIAL: return ctx->config.serial_number;
+    case KIWI_OD_VAR_PDO_COB_ID: return pdo->cob_id;
+    case KIWI_OD_VAR_PDO_TRANSMISSION: return pdo->transmission_type;
+    case KIWI_OD_VAR_PDO_MAP_COUNT: return pdo->count;
+    case KIWI_OD_VAR_PDO_MAP_ENTRY: return pdo->map[(e->subindex - 1u) % KIWI_OD_PDO_MAX_ENTRIES];
+    case KIWI_OD_VAR_RESTORE_PDO: return 0u; /* write-only: the server never reads it */
+    case KIWI_OD_VAR_FAULT_BITS: return ctx->fault_bits;
+    case KIWI_OD_VAR_CURRENT_ACTUAL: return (uint16_t)kiwi_co_round_sat_i16(ctx->current_measured_A * 1000.0f);
+    case KIWI_OD_VAR_CURRENT_DEMAND: return (uint16_t)kiwi_co_round_sat_i16(ctx->current_reference_A * 1000.0f);
+    case KIWI_OD_VAR_VELOCITY_GAINS:
+    case KIWI_OD_VAR_POSITION_GAINS: {
+      const kiwi_servo_pid_gains_t *g = gains_of(ctx, e->var);
+      switch (e->instance) {
+        case 1: return (uint32_t)g->type;
+        case 2: return float_bits(g->kp);
+        case 3: return float_bits(g->ki);
+        default: return float_bits(g->kd);
+      }
+    }
+    case KIWI_OD_VAR_CURRENT_GAINS:
+      return float_bits(e->instance == 1u ? ctx->config.current_kp_V_per_A : ctx->config.current_ki_V_per_As);
+    case KIWI_OD_VAR_ERROR_CODE: return ctx->error_code;
+    case KIWI_OD_VAR_CONTROLWORD: return ctx->last_controlword;
+    case KIWI_OD_VAR_STATUSWORD: return kiwi_servo_statusword(ctx);
+    case KIWI_OD_VAR_MODE:
+    case KIWI_OD_VAR_MODE_DISPLAY: return (uint8_t)ctx->mode_of_operation;
+    case KIWI_OD_VAR_POSITION_ACTUAL: return ctx->position_inc;
+    case KIWI_OD_VAR_VELOCITY_ACTUAL:
+      return (uint16_t)kiwi_co_round_sat_i16(measured_velocity_rad_s(ctx) * 10.0f);
+    case KIWI_OD_VAR_RATED_TORQUE: return ctx->config.rated_torque_mNm;
+    case KIWI_OD_VAR_DC_LINK_VOLTAGE: return kiwi_co_round_sat_u16(ctx->bus_voltage_filtered_V * 1000.0f);
+    case KIWI_OD_VAR_TARGET_POSITION: return (uint32_t)ctx->target_position_inc;
+    case KIWI_OD_VAR_VELOCITY_OFFSET: return (uint32_t)ctx->velocity_offset_mrad_s;
+    case KIWI_OD_VAR_TORQUE_OFFSET: return (uint16_t)ctx->torque_offset_permille;
+    case KIWI_OD_VAR_POSITIVE_TORQUE_LIMIT: return ctx->positive_torque_limit_permille;
+    case KIWI_OD_VAR_NEGATIVE_TORQUE_LIMIT: return ctx->negative_torque_limit_permille;
+    case KIWI_OD_VAR_TARGET_VELOCITY: return (uint32_t)ctx->target_velocity_mrad_s;
+  }
+  return 0u;
+}
+
+/* A process value of an RPDO or SDO write into rx (no effect yet). false: not a process value. */
+static bool stage_rx(kiwi_servo_t *ctx, rx_values_t *rx, const kiwi_od_entry_t *e, uint32_t raw) {
+  switch (e->var) {
+    case KIWI_OD_VAR_CONTROLWORD: rx->controlword = (uint16_t)raw; rx->present |= RX_CONTROLWORD; return true;
+    case KIWI_OD_VAR_TARGET_VELOCITY:
+      rx->target_velocity_mrad_s = kiwi_co_u32_to_i32(raw);
+      rx->present |= RX_TARGET_VELOCITY;
+      return true;
+    case KIWI_OD_VAR_MODE: rx->mode = (int8_t)raw_to_i32(KIWI_OD_TYPE_INTEGER8, raw); rx->present |= RX_MODE; return true;
+    case KIWI_OD_VAR_TARGET_POSITION:
+      rx->target_position_inc = kiwi_co_u32_to_i32(raw);
+      rx->present |= RX_TARGET_POSITION;
+      return true;
+    case KIWI_OD_VAR_VELOCITY_OFFSET:
+      rx->velocity_offset_mrad_s = kiwi_co_u32_to_i32(raw);
+      rx->present |= RX_VELOCITY_OFFSET;
+      return true;
+    /* the budget's parts are kept as received: a mapping may bring only some of them */
+    case KIWI_OD_VAR_TORQUE_OFFSET:
+      ctx->torque_offset_permille = kiwi_co_u16_to_i16((uint16_t)raw);
+      rx->present |= RX_TORQUE;
+      return true;
+    case KIWI_OD_VAR_POSITIVE_TORQUE_LIMIT:
+      ctx->positive_torque_limit_permille = (uint16_t)raw;
+      rx->present |= RX_TORQUE;
+      return true;
+    case KIWI_OD_VAR_NEGATIVE_TORQUE_LIMIT:
+      ctx->negative_torque_limit_permille = (uint16_t)raw;
+      rx->present |= RX_TORQUE;
+      return true;
+    default: return false;
+  }
+}
+
+static bool cob_id_standard(uint32_t v) { return (v & 0x3FFFF800u) == 0u; } /* no bit 29, no 11..28 */
+
+static uint32_t set_pdo_cob_id(kiwi_servo_pdo_t *pdo, uint32_t v) {
+  const bool valid_now = (pdo->cob_id & 0x80000000u) == 0u;
+  const bool valid_next = (v & 0x80000000u) == 0u;
+  if (!cob_id_standard(v) || (v & KIWI_CAN_SFF_MASK) == 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
+  /* CiA 301: the identifier of a valid PDO changes only through "not valid" */
+  if (valid_now && valid_next && ((v ^ pdo->cob_id) & KIWI_CAN_SFF_MASK) != 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
+  pdo->cob_id = v;
+  return 0u;
+}
+
+static void restore_default_pdos(kiwi_servo_t *ctx) {
+  /* the communication objects other than the PDOs keep their values */
+  const uint32_t sync = ctx->cob_id_sync, emcy = ctx->cob_id_emcy, heartbeat = ctx->config.heartbeat_period_ms;
+  restore_communication_objects(ctx);
+  ctx->cob_id_sync = sync;
+  ctx->cob_id_emcy = emcy;
+  ctx->config.heartbeat_period_ms = heartbeat;
+}
+
+/* Write a checked value (size and range already checked); 0 or the abort code. */
+static uint32_t od_set(kiwi_servo_t *ctx, const kiwi_od_entry_t *e, uint32_t raw) {
+  kiwi_servo_pdo_t *pdo = &ctx->pdo[e->instance < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT ? e->instance : 0u];
+  rx_values_t rx;
+  rx.present = 0u;
+  if (stage_rx(ctx, &rx, e, raw)) {
+    if ((rx.present & RX_MODE) && rx.mode != KIWI_CO_MODE_CSV && rx.mode != KIWI_CO_MODE_CSP)
+      return KIWI_SDO_ABORT_VALUE_RANGE;
+    apply_rx(ctx, &rx, false);
+    return 0u;
+  }
+  switch (e->var) {
+    case KIWI_OD_VAR_ERROR_COUNT: /* only 0 passes the range: clear the history */
+      ctx->error_count = 0u;
+      memset(ctx->error_history, 0, sizeof ctx->error_history);
+      return 0u;
+    case KIWI_OD_VAR_COB_SYNC:
+      /* bit 30 would make this device the SYNC producer: it is not one */
+      if (!cob_id_standard(raw) || (raw & 0xC0000000u) != 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
+      ctx->cob_id_sync = raw;
+      return 0u;
+    case KIWI_OD_VAR_COB_EMCY:
+      if (!cob_id_standard(raw) || (raw & 0x40000000u) != 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
+      ctx->cob_id_emcy = raw;
+      return 0u;
+    case KIWI_OD_VAR_HEARTBEAT_MS:
+      ctx->config.heartbeat_period_ms = raw & 0xFFFFu;
+      ctx->last_heartbeat_us = now_us(ctx); /* the new period starts now */
+      return 0u;
+    case KIWI_OD_VAR_PDO_COB_ID: return set_pdo_cob_id(pdo, raw);
+    case KIWI_OD_VAR_PDO_TRANSMISSION:
+      pdo->transmission_type = (uint8_t)raw;
+      pdo->sync_count = 0u;
+      return 0u;
+    case KIWI_OD_VAR_PDO_MAP_COUNT: {
+      /* CiA 301 dynamic mapping, step 4: the entries must form a valid mapping */
+      uint16_t rows[KIWI_OD_PDO_MAX_ENTRIES];
+      uint8_t bytes = 0u;
+      uint32_t rc;
+      if ((pdo->cob_id & 0x80000000u) == 0u) return KIWI_SDO_ABORT_UNSUPPORTED; /* step 1 first */
+      rc = check_mapping(pdo, pdo_is_transmit(e->instance), (uint8_t)raw, rows, &bytes);
+      if (rc != 0u) return rc;
+      memcpy(pdo->row, rows, sizeof rows);
+      pdo->count = (uint8_t)raw;
+      pdo->bytes = bytes;
+      return 0u;
+    }
+    case KIWI_OD_VAR_PDO_MAP_ENTRY: {
+      kiwi_servo_pdo_t probe = *pdo;
+      uint32_t rc;
+      /* steps 1 and 2 first: the PDO not valid, its count 0 */
+      if ((pdo->cob_id & 0x80000000u) == 0u || pdo->count != 0u) return KIWI_SDO_ABORT_UNSUPPORTED;
+      probe.map[0] = raw;
+      rc = check_mapping(&probe, pdo_is_transmit(e->instance), 1u, NULL, NULL);
+      if (rc != 0u) return rc;
+      pdo->map[e->subindex - 1u] = raw;
+      return 0u;
+    }
+    case KIWI_OD_VAR_RESTORE_PDO:
+      if (raw != KIWI_OD_RESTORE_SIGNATURE) return KIWI_SDO_ABORT_STORE;
+      restore_default_pdos(ctx);
+      return 0u;
+    case KIWI_OD_VAR_VELOCITY_GAINS:
+    case KIWI_OD_VAR_POSITION_GAINS: {
+      kiwi_servo_pid_gains_t *g = gains_of(ctx, e->var);
+      const float x = bits_float(raw);
+      if (e->instance == 1u) {
+        g->type = (kiwi_servo_controller_t)raw;
+        return 0u;
+      }
+      if (!(x >= 0.0f && x < 1e30f)) return KIWI_SDO_ABORT_VALUE_RANGE; /* also NaN */
+      if (e->instance == 2u) g->kp = x;
+      else if (e->instance == 3u) g->ki = x;
+      else g->kd = x;
+      return 0u;
+    }
+    case KIWI_OD_VAR_CURRENT_GAINS: {
+      const float x = bits_float(raw);
+      if (!(x >= 0.0f && x < 1e30f)) return KIWI_SDO_ABORT_VALUE_RANGE;
+      if (e->instance == 1u) ctx->config.current_kp_V_per_A = x;
+      else ctx->config.current_ki_V_per_As = x;
+      return 0u;
+    }
+    default: return KIWI_SDO_ABORT_READ_ONLY; /* unreachable: the table marks these ro */
+  }
+}
+
+/* A write as the SDO server checks it: access, NMT state, range; then od_set. */
+static uint32_t od_write(kiwi_servo_t *ctx, const kiwi_od_entry_t *e, uint32_t raw) {
+  if (e->flags & KIWI_OD_FLAG_RANGE) {
+    if (type_signed(e->data_type) ? (raw_to_i32(e->data_type, raw) < e->low || raw_to_i32(e->data_type, raw) > e->high)
+                                  : (raw < (uint32_t)e->low || raw > (uint32_t)e->high))
+      return KIWI_SDO_ABORT_VALUE_RANGE;
+  }
+  return od_set(ctx, e, raw);
+}
+
+static uint32_t od_write_allowed(const kiwi_servo_t *ctx, const kiwi_od_entry_t *e) {
+  if (e->access == KIWI_OD_RO || e->access == KIWI_OD_CONST) return KIWI_SDO_ABORT_READ_ONLY;
+  if ((e->flags & KIWI_OD_FLAG_PREOP) && ctx->nmt_state != KIWI_CO_NMT_STATE_PRE_OPERATIONAL)
+    return KIWI_SDO_ABORT_STATE;
+  if ((e->flags & KIWI_OD_FLAG_OPERATIONAL) && ctx->nmt_state != KIWI_CO_NMT_STATE_OPERATIONAL)
+    return KIWI_SDO_ABORT_STATE;
+  return 0u;
+}
+
+/* ---- SDO server ---------------------------------------------------------------- */
+
+enum { SDO_IDLE = 0, SDO_DOWNLOAD = 1, SDO_UPLOAD = 2 };
+
+static void sdo_abort(kiwi_servo_t *ctx, uint16_t index, uint8_t subindex, uint32_t code) {
+  kiwi_can_frame_t f;
+  ctx->sdo.state = SDO_IDLE;
+  if (kiwi_sdo_encode_abort(&f, KIWI_SDO_COB_RESPONSE, ctx->config.node_id, index, subindex, code) == KIWI_CO_OK)
+    transmit(ctx, &f);
+}
+
+static const kiwi_od_entry_t *sdo_find(kiwi_servo_t *ctx, uint16_t index, uint8_t subindex) {
+  int index_exists = 0;
+  const kiwi_od_entry_t *e = kiwi_od_find(index, subindex, &index_exists);
+  if (e == NULL)
+    sdo_abort(ctx, index, subindex, index_exists ? KIWI_SDO_ABORT_NO_SUBINDEX : KIWI_SDO_ABORT_NO_OBJECT);
+  return e;
+}
+
+static uint16_t row_of(const kiwi_od_entry_t *e) {
+  uint16_t n;
+  return (uint16_t)(e - kiwi_od_table(&n));
+}
+
+static void sdo_upload_initiate(kiwi_servo_t *ctx, const kiwi_sdo_msg_t *m) {
+  const kiwi_od_entry_t *e = sdo_find(ctx, m->index, m->subindex);
+  kiwi_can_frame_t f;
+  uint8_t data[4];
+  uint8_t size, i;
+  uint32_t raw;
+  if (e == NULL) return;
+  if (e->access == KIWI_OD_WO) {
+    sdo_abort(ctx, m->index, m->subindex, KIWI_SDO_ABORT_WRITE_ONLY);
+    return;
+  }
+  if (e->data_type == KIWI_OD_TYPE_VISIBLE_STRING) {
+    const uint32_t length = (uint32_t)strlen(e->text);
+    if (length <= KIWI_SDO_EXPEDITED_MAX && length > 0u) {
+      if (kiwi_sdo_encode_upload_expedited(&f, ctx->config.node_id, m->index, m->subindex,
+                                           (const uint8_t *)e->text, (uint8_t)length) == KIWI_CO_OK)
+        transmit(ctx, &f);
+      ctx->sdo.state = SDO_IDLE;
+      return;
+    }
+    ctx->sdo.state = SDO_UPLOAD;
+    ctx->sdo.toggle = 0u;
+    ctx->sdo.index = m->index;
+    ctx->sdo.subindex = m->subindex;
+    ctx->sdo.row = row_of(e);
+    ctx->sdo.size = length;
+    ctx->sdo.offset = 0u;
+    if (kiwi_sdo_encode_upload_initiate_response(&f, ctx->config.node_id, m->index, m->subindex, length) == KIWI_CO_OK)
+      transmit(ctx, &f);
+    return;
+  }
+  size = kiwi_od_type_size(e->data_type);
+  raw = od_get(ctx, e);
+  for (i = 0u; i < size; ++i) data[i] = (uint8_t)(raw >> (8u * i));
+  ctx->sdo.state = SDO_IDLE;
+  if (kiwi_sdo_encode_upload_expedited(&f, ctx->config.node_id, m->index, m->subindex, data, size) == KIWI_CO_OK)
+    transmit(ctx, &f);
+}
+
+static void sdo_upload_segment(kiwi_servo_t *ctx, const kiwi_sdo_msg_t *m) {
+  uint16_t n;
+  const kiwi_od_entry_t *e = &kiwi_od_table(&n)[ctx->sdo.row];
+  kiwi_can_frame_t f;
+  uint32_t left;
+  uint8_t len, last;
+  if (ctx->sdo.state != SDO_UPLOAD) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_COMMAND);
+    return;
+  }
+  if (m->toggle != ctx->sdo.toggle) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_TOGGLE);
+    return;
+  }
+  left = ctx->sdo.size - ctx->sdo.offset;
+  len = (uint8_t)(left > KIWI_SDO_SEGMENT_MAX ? KIWI_SDO_SEGMENT_MAX : left);
+  last = (uint8_t)(left <= KIWI_SDO_SEGMENT_MAX);
+  if (kiwi_sdo_encode_upload_segment(&f, ctx->config.node_id, ctx->sdo.toggle,
+                                     (const uint8_t *)e->text + ctx->sdo.offset, len, last) == KIWI_CO_OK)
+    transmit(ctx, &f);
+  ctx->sdo.offset += len;
+  ctx->sdo.toggle ^= 1u;
+  if (last) ctx->sdo.state = SDO_IDLE;
+}
+
+/* Write the downloaded bytes; answer with `response` or the abort. */
+static void sdo_finish_download(kiwi_servo_t *ctx, const kiwi_od_entry_t *e, const uint8_t *data,
+                                const kiwi_can_frame_t *response) {
+  uint32_t raw = 0u, rc;
+  uint8_t i;
+  for (i = 0u; i < kiwi_od_type_size(e->data_type); ++i) raw |= (uint32_t)data[i] << (8u * i);
+  ctx->sdo.state = SDO_IDLE;
+  rc = od_write(ctx, e, raw);
+  if (rc != 0u) {
+    sdo_abort(ctx, e->index, e->subindex, rc);
+    return;
+  }
+  transmit(ctx, response);
+}
+
+static void sdo_download_initiate(kiwi_servo_t *ctx, const kiwi_sdo_msg_t *m) {
+  const kiwi_od_entry_t *e = sdo_find(ctx, m->index, m->subindex);
+  kiwi_can_frame_t f;
+  uint32_t rc;
+  uint8_t size;
+  if (e == NULL) return;
+  rc = od_write_allowed(ctx, e);
+  if (rc != 0u) {
+    sdo_abort(ctx, m->index, m->subindex, rc);
+    return;
+  }
+  size = kiwi_od_type_size(e->data_type);
+  if ((m->size_indicated && m->size != size) || (m->expedited && m->len < size)) {
+    sdo_abort(ctx, m->index, m->subindex, KIWI_SDO_ABORT_LENGTH);
+    return;
+  }
+  if (kiwi_sdo_encode_download_response(&f, ctx->config.node_id, m->index, m->subindex) != KIWI_CO_OK) return;
+  if (m->expedited) {
+    sdo_finish_download(ctx, e, m->data, &f);
+    return;
+  }
+  ctx->sdo.state = SDO_DOWNLOAD;
+  ctx->sdo.toggle = 0u;
+  ctx->sdo.index = m->index;
+  ctx->sdo.subindex = m->subindex;
+  ctx->sdo.row = row_of(e);
+  ctx->sdo.size = m->size_indicated ? m->size : 0u;
+  ctx->sdo.offset = 0u;
+  transmit(ctx, &f);
+}
+
+static void sdo_download_segment(kiwi_servo_t *ctx, const kiwi_sdo_msg_t *m) {
+  uint16_t n;
+  const kiwi_od_entry_t *e = &kiwi_od_table(&n)[ctx->sdo.row];
+  kiwi_can_frame_t f;
+  uint8_t i;
+  if (ctx->sdo.state != SDO_DOWNLOAD) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_COMMAND);
+    return;
+  }
+  if (m->toggle != ctx->sdo.toggle) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_TOGGLE);
+    return;
+  }
+  if (ctx->sdo.offset + m->len > kiwi_od_type_size(e->data_type)) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_LENGTH);
+    return;
+  }
+  for (i = 0u; i < m->len; ++i) ctx->sdo.buffer[ctx->sdo.offset + i] = m->data[i];
+  ctx->sdo.offset += m->len;
+  if (kiwi_sdo_encode_download_segment_response(&f, ctx->config.node_id, ctx->sdo.toggle) != KIWI_CO_OK) return;
+  ctx->sdo.toggle ^= 1u;
+  if (!m->last) {
+    transmit(ctx, &f);
+    return;
+  }
+  if (ctx->sdo.offset != kiwi_od_type_size(e->data_type)) {
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_LENGTH);
+    return;
+  }
+  sdo_finish_download(ctx, e, ctx->sdo.buffer, &f);
+}
+
+static void handle_sdo(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame) {
+  kiwi_sdo_msg_t m;
+  const int rc = kiwi_sdo_decode_request(frame, ctx->config.node_id, &m);
+  if (rc == KIWI_CO_ERR_VALUE) { /* block transfer or reserved command specifier */
+    sdo_abort(ctx, kiwi_co_get_u16(&frame->data[1]), frame->data[3], KIWI_SDO_ABORT_COMMAND);
+    return;
+  }
+  if (rc != KIWI_CO_OK) return; /* not an SDO frame (RTR, DLC other than 8) */
+  ctx->sdo.last_us = now_us(ctx);
+  switch (m.kind) {
+    case KIWI_SDO_ABORT: ctx->sdo.state = SDO_IDLE; break; /* the client gave up: no answer */
+    case KIWI_SDO_REQ_UPLOAD_INITIATE: sdo_upload_initiate(ctx, &m); break;
+    case KIWI_SDO_REQ_UPLOAD_SEGMENT: sdo_upload_segment(ctx, &m); break;
+    case KIWI_SDO_REQ_DOWNLOAD_INITIATE: sdo_download_initiate(ctx, &m); break;
+    case KIWI_SDO_REQ_DOWNLOAD_SEGMENT: sdo_download_segment(ctx, &m); break;
+    default: break;
+  }
+}
+
+static void check_sdo_timeout(kiwi_servo_t *ctx, uint32_t now) {
+  if (ctx->sdo.state != SDO_IDLE && ctx->config.sdo_timeout_ms != 0u &&
+      (uint32_t)(now - ctx->sdo.last_us) > ctx->config.sdo_timeout_ms * 1000u)
+    sdo_abort(ctx, ctx->sdo.index, ctx->sdo.subindex, KIWI_SDO_ABORT_TIMEOUT);
+}
+
+/* ---- PDOs (table driven: the mapping objects decide the frames) ---------------- */
+
+static bool frame_matches(const kiwi_can_frame_t *f, uint32_t cob_id) {
+  return (f->flags & (KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_RTR | KIWI_CAN_FLAG_ERROR)) == 0u &&
+         f->id == (cob_id & KIWI_CAN_SFF_MASK);
+}
+
+/* An RPDO whose length is not the mapped one is ignored (CiA 301 would also send an EMCY). */
+static bool handle_rpdos(kiwi_servo_t *ctx, const kiwi_can_frame_t *f) {
+  uint16_t n;
+  const kiwi_od_entry_t *table = kiwi_od_table(&n);
+  uint8_t k, i, j;
+  for (k = 0u; k < KIWI_OD_RPDO_COUNT; ++k) {
+    const kiwi_servo_pdo_t *pdo = &ctx->pdo[k];
+    rx_values_t rx;
+    uint8_t offset = 0u;
+    if ((pdo->cob_id & 0x80000000u) || !frame_matches(f, pdo->cob_id)) continue;
+    if (f->dlc != pdo->bytes) return true;
+    rx.present = 0u;
+    for (i = 0u; i < pdo->count; ++i) {
+      const kiwi_od_entry_t *e = &table[pdo->row[i]];
+      const uint8_t size = kiwi_od_type_size(e->data_type);
+      uint32_t raw = 0u;
+      for (j = 0u; j < size; ++j) raw |= (uint32_t)f->data[offset + j] << (8u * j);
+      offset = (uint8_t)(offset + size);
+      (void)stage_rx(ctx, &rx, e, raw);
+    }
+    apply_rx(ctx, &rx, true);
+    return true;
+  }
+  return false;
+}
+
+static void handle_sync(kiwi_servo_t *ctx) {
+  uint16_t n;
+  const kiwi_od_entry_t *table = kiwi_od_table(&n);
+  uint8_t k, i, j;
+  for (k = KIWI_OD_RPDO_COUNT; k < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT; ++k) {
+    kiwi_servo_pdo_t *pdo = &ctx->pdo[k];
+    kiwi_can_frame_t f;
+    uint8_t offset = 0u;
+    if (pdo->cob_id & 0x80000000u) continue;
+    if (++pdo->sync_count < pdo->transmission_type) continue;
+    pdo->sync_count = 0u;
+    kiwi_co_frame_init(&f, pdo->cob_id & KIWI_CAN_SFF_MASK, pdo->bytes);
+    for (i = 0u; i < pdo->count; ++i) {
+      const kiwi_od_entry_t *e = &table[pdo->row[i]];
+      const uint8_t size = kiwi_od_type_size(e->data_type);
+      const uint32_t raw = od_get(ctx, e);
+      for (j = 0u; j < size; ++j) f.data[offset + j] = (uint8_t)(raw >> (8u * j));
+      offset = (uint8_t)(offset + size);
+    }
+    transmit(ctx, &f);
+  }
+}
+
+static bool is_sync(const kiwi_servo_t *ctx, const kiwi_can_frame_t *f) {
+  kiwi_can_frame_t probe;
+  if (!frame_matches(f, ctx->cob_id_sync)) return false;
+  probe = *f;
+  probe.id = KIWI_CO_COB_SYNC; /* the codec's checks of DLC and counter, on 0x1005's id */
+  return kiwi_co_sync_decode(&probe, NULL) == KIWI_CO_OK;
+}
+
 void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame) {
-  const uint8_t node = ctx ? ctx->config.node_id : 0u;
   kiwi_co_nmt_t nmt;
-  kiwi_co_rpdo1_t rpdo1;
-  kiwi_co_rpdo2_t rpdo2;
-  kiwi_co_rpdo3_t rpdo3;
   if (ctx == NULL || frame == NULL || !ctx->initialised) return;
 
   if (kiwi_co_nmt_decode(frame, &nmt) == KIWI_CO_OK) {
     handle_nmt(ctx, &nmt);
     return;
   }
+  /* SDO in Pre-operational and Operational (CiA 301: not in Stopped) */
+  if (frame->id == (uint32_t)KIWI_SDO_COB_REQUEST + ctx->config.node_id &&
+      (ctx->nmt_state == KIWI_CO_NMT_STATE_PRE_OPERATIONAL || ctx->nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL)) {
+    handle_sdo(ctx, frame);
+    return;
+  }
   /* PDOs and SYNC exist only in Operational */
   if (ctx->nmt_state != KIWI_CO_NMT_STATE_OPERATIONAL) return;
-  if (kiwi_co_sync_decode(frame, NULL) == KIWI_CO_OK) {
+  if (is_sync(ctx, frame)) {
     handle_sync(ctx);
-  } else if (kiwi_co_rpdo1_decode(frame, node, &rpdo1) == KIWI_CO_OK) {
-    handle_rpdo1(ctx, &rpdo1);
-  } else if (kiwi_co_rpdo2_decode(frame, node, &rpdo2) == KIWI_CO_OK) {
-    handle_rpdo2(ctx, &rpdo2);
-  } else if (kiwi_co_rpdo3_decode(frame, node, &rpdo3) == KIWI_CO_OK) {
-    handle_rpdo3(ctx, &rpdo3);
+  } else {
+    (void)handle_rpdos(ctx, frame);
   }
 }
 
@@ -730,6 +1328,7 @@ void kiwi_servo_control_tick(kiwi_servo_t *ctx) {
   if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && !ctx->power_enabled)
     ctx->drive_state = KIWI_CO402_FAULT;
 
+  check_sdo_timeout(ctx, now);
   update_encoder(ctx);
   if (ctx->overcurrent_tripped) latch_fault(ctx, KIWI_FAULT_OVERCURRENT);
   if (ctx->encoder_cause_present) latch_fault(ctx, KIWI_FAULT_ENCODER);

@@ -18,6 +18,7 @@
 
 #include "kiwi_protocol/can_frame.h"
 #include "kiwi_protocol/kiwi_canopen.h"
+#include "kiwi_servo/kiwi_od.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -84,9 +85,13 @@ typedef struct kiwi_servo_config {
   uint8_t node_id;                 /* CANopen node id 1..127 */
   uint32_t pwm_rate_hz;            /* kiwi_servo_pwm_tick() call rate */
   uint32_t control_rate_hz;        /* kiwi_servo_control_tick() rate, 500..3000 */
-  uint32_t heartbeat_period_ms;    /* 0 = no heartbeat (boot-up is always sent) */
+  uint32_t heartbeat_period_ms;    /* 0x1017 at power-on, 0..65535; 0 = no heartbeat (boot-up is always sent) */
   uint32_t rpdo_timeout_ms;        /* watchdog while Operation enabled, 0 = off */
-  uint8_t tpdo2_sync_divider;      /* TPDO2 on every n-th SYNC, 1..240 */
+  uint8_t tpdo2_sync_divider;      /* TPDO2 on every n-th SYNC, 1..240 (0x1801 sub 2 at power-on) */
+  uint32_t sdo_timeout_ms;         /* a segmented SDO transfer idle this long is aborted, 0 = never */
+  uint32_t product_code;           /* 0x1018 sub 2 */
+  uint32_t revision_number;        /* 0x1018 sub 3 */
+  uint32_t serial_number;          /* 0x1018 sub 4 */
 
   /* Power stage and current loop */
   float current_kp_V_per_A;        /* current PI, proportional */
@@ -148,10 +153,35 @@ typedef struct kiwi_servo_pid_state {
   float previous_measurement;
 } kiwi_servo_pid_state_t;
 
+/* One PDO's communication and mapping parameters (0x1400../0x1800.., 0x1600../0x1A00..). */
+typedef struct kiwi_servo_pdo {
+  uint32_t cob_id;                 /* sub 1: bit 31 = not valid, bits 0..10 the identifier */
+  uint8_t transmission_type;       /* sub 2 */
+  uint8_t count;                   /* mapping sub 0: entries in use */
+  uint8_t bytes;                   /* DLC of the mapped objects */
+  uint8_t sync_count;              /* TPDO: SYNCs since the last transmission */
+  uint32_t map[KIWI_OD_PDO_MAX_ENTRIES];  /* 0xIIIISSLL */
+  uint16_t row[KIWI_OD_PDO_MAX_ENTRIES];  /* table row of each entry in use */
+} kiwi_servo_pdo_t;
+
+/* SDO server: the segmented transfer in progress. */
+typedef struct kiwi_servo_sdo {
+  uint8_t state;                   /* 0 idle, 1 segmented download, 2 segmented upload */
+  uint8_t toggle;                  /* toggle bit the next segment must carry */
+  uint16_t index;
+  uint8_t subindex;
+  uint16_t row;                    /* table row */
+  uint32_t size;                   /* download: indicated size (0 = none); upload: total */
+  uint32_t offset;                 /* bytes transferred so far */
+  uint8_t buffer[4];               /* download: data so far (writable objects are <= 4 bytes) */
+  uint32_t last_us;                /* last request, for sdo_timeout_ms */
+} kiwi_servo_sdo_t;
+
 /* The whole amplifier. Treat as opaque; read it through the accessors. */
 typedef struct kiwi_servo {
   bool initialised;
-  kiwi_servo_config_t config;
+  kiwi_servo_config_t config;      /* running configuration (SDO writes gains, 0x1017 here) */
+  kiwi_servo_config_t power_on_config; /* as passed to init: restored by NMT resets */
   kiwi_servo_hal_t hal;
   float control_dt_s;
   float pwm_dt_s;
@@ -163,11 +193,22 @@ typedef struct kiwi_servo {
   int8_t mode_of_operation;
   uint32_t last_rpdo_us;
   uint32_t last_heartbeat_us;
-  uint8_t sync_count;
   uint32_t tx_dropped;             /* frames the HAL refused */
+  uint32_t cob_id_sync;            /* 0x1005 */
+  uint32_t cob_id_emcy;            /* 0x1014, bit 31 = no EMCY */
+  kiwi_servo_pdo_t pdo[KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT]; /* RPDO1..3, TPDO1..2 */
+  kiwi_servo_sdo_t sdo;
+  uint32_t error_history[KIWI_OD_ERROR_HISTORY]; /* 0x1003, newest first: code | fault bits << 16 */
+  uint8_t error_count;
+  uint16_t error_code;             /* 0x603F: last EMCY code, 0 after the fault reset */
 
   /* References */
   float target_velocity_rad_s;     /* from RPDO1 */
+  int32_t target_velocity_mrad_s;  /* 0x60FF as received */
+  int32_t velocity_offset_mrad_s;  /* 0x60B1 as received */
+  int16_t torque_offset_permille;  /* 0x60B2 as received */
+  uint16_t positive_torque_limit_permille; /* 0x60E0 */
+  uint16_t negative_torque_limit_permille; /* 0x60E1 */
   int32_t target_position_inc;     /* from RPDO2 */
   float velocity_offset_rad_s;     /* from RPDO2 */
   float velocity_reference_rad_s;  /* after clamps / quick-stop ramp */
@@ -223,7 +264,8 @@ void kiwi_servo_default_config(kiwi_servo_config_t *config, uint8_t node_id);
 kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t *config,
                                     const kiwi_servo_hal_t *hal);
 
-/* CAN receive interrupt: NMT, SYNC, RPDO1, RPDO2, RPDO3 for this node; others ignored. */
+/* CAN receive interrupt: NMT, SDO requests (Pre-operational and Operational), SYNC and the
+ * RPDOs (Operational) for this node; others ignored. */
 void kiwi_servo_on_can_frame(kiwi_servo_t *ctx, const kiwi_can_frame_t *frame);
 
 /* Current loop, once per PWM period. */
