@@ -7,4 +7,5 @@ set(KIWI_FIRMWARE_TEST_SOURCES
   test_servo_control.cpp
   test_servo_force_budget.cpp
   test_sdo_codec.cpp
+  test_sdo_server.cpp
 )
