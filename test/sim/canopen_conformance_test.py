@@ -34,7 +34,7 @@ import rostest
 PKG = "kiwi_controller"
 NODES = (1, 2, 3)
 HEARTBEAT_STATES = {0x00: "BOOT-UP", 0x04: "STOPPED", 0x05: "OPERATIONAL", 0x7F: "PRE-OPERATIONAL"}
-CSV_MODE = 9  # CiA 402 0x6060: cyclic synchronous velocity
+CSV_MODE, CSP_MODE = 9, 8  # CiA 402 0x6060: cyclic synchronous velocity, position
 
 
 def import_pinned_canopen(pydeps):
@@ -263,6 +263,9 @@ class CanopenConformanceTest(unittest.TestCase):
             self.network.sync.start(0.01)
             rpdo = node.rpdo_pointers[0x6040].pdo_parent
             rpdo.start(0.02)  # feeds the drive's 100 ms RPDO watchdog
+            # csp first, so that the switch to csv is seen (csv is the drive's default).
+            node.op_mode = "CYCLIC SYNCHRONOUS POSITION"
+            self.assertEqual(node.sdo[0x6061].raw, CSP_MODE)
             node.op_mode = "CYCLIC SYNCHRONOUS VELOCITY"
             self.assertEqual(node.sdo[0x6061].raw, CSV_MODE)
             self.assertEqual(node.sdo[0x6060].raw, CSV_MODE)
