@@ -23,6 +23,13 @@ if(NOT GTest_FOUND)
   message(FATAL_ERROR "firmware: GoogleTest not found (Debian: libgtest-dev); the standalone build is the library and its tests")
 endif()
 
+# The EDS generator: firmware/kiwi_servo.eds and the dictionary table of docs/can_protocol.md
+# (firmware/README.md, "Object dictionary").
+add_executable(kiwi_servo_eds tools/kiwi_servo_eds.cpp tools/eds_writer.cpp)
+target_link_libraries(kiwi_servo_eds kiwi_firmware)
+target_compile_options(kiwi_servo_eds PRIVATE -Wall -Wextra -Werror)
+set_target_properties(kiwi_servo_eds PROPERTIES CXX_STANDARD 14 CXX_STANDARD_REQUIRED ON)
+
 include(test/sources.cmake)
 set(test_sources)
 foreach(source ${KIWI_FIRMWARE_TEST_SOURCES})
