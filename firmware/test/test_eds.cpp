@@ -75,8 +75,19 @@ const char *expectedAccess(uint8_t a) {
 }  // namespace
 
 TEST(EdsFile, CommittedFileIsTheGeneratedOne) {
-  EXPECT_EQ(readFile(here() + "/../kiwi_servo.eds"), kiwi_eds::edsText())
-      << "regenerate: kiwi_servo_eds --eds firmware/kiwi_servo.eds (firmware/README.md)";
+  std::istringstream committed(readFile(here() + "/../kiwi_servo.eds")), generated(kiwi_eds::edsText());
+  std::string a, b;
+  int line = 0;
+  for (;;) {
+    const bool more_a = static_cast<bool>(std::getline(committed, a));
+    const bool more_b = static_cast<bool>(std::getline(generated, b));
+    ++line;
+    if (!more_a && !more_b) break;
+    ASSERT_TRUE(more_a == more_b && a == b)
+        << "firmware/kiwi_servo.eds line " << line << ": '" << a << "', generated: '" << b
+        << "'; regenerate with kiwi_servo_eds --eds firmware/kiwi_servo.eds (firmware/README.md)";
+  }
+  EXPECT_GT(line, 500);
 }
 
 TEST(EdsFile, EveryObjectAgreesWithTheTable) {
