@@ -429,26 +429,23 @@ static bool pdo_is_transmit(uint8_t instance) { return instance >= KIWI_OD_RPDO_
 /* CiA 301 reset communication: the communication objects (0x1005, 0x1014, 0x1017, the PDOs)
  * take their power-on values; the PDO defaults are the table's. */
 static void restore_communication_objects(kiwi_servo_t *ctx) {
-  uint16_t n, i;
-  const kiwi_od_entry_t *table = kiwi_od_table(&n);
-  for (i = 0u; i < n; ++i) {
-    const kiwi_od_entry_t *e = &table[i];
-    kiwi_servo_pdo_t *pdo = &ctx->pdo[e->instance < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT ? e->instance : 0u];
-    switch (e->var) {
-      case KIWI_OD_VAR_PDO_COB_ID: pdo->cob_id = e->default_value + ctx->config.node_id; break;
-      case KIWI_OD_VAR_PDO_TRANSMISSION: pdo->transmission_type = (uint8_t)e->default_value; break;
-      case KIWI_OD_VAR_PDO_MAP_COUNT: pdo->count = (uint8_t)e->default_value; break;
-      case KIWI_OD_VAR_PDO_MAP_ENTRY: pdo->map[e->subindex - 1u] = e->default_value; break;
-      default: break;
-    }
-  }
+  uint8_t i, k;
   for (i = 0u; i < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT; ++i) {
     kiwi_servo_pdo_t *pdo = &ctx->pdo[i];
+    const bool tx = pdo_is_transmit(i);
+    const uint16_t number = (uint16_t)(tx ? i - KIWI_OD_RPDO_COUNT : i);
+    /* the table's rows of one object are contiguous, sorted by subindex (sub 1, 2 / 0..8) */
+    const kiwi_od_entry_t *comm = kiwi_od_find((uint16_t)((tx ? 0x1800u : 0x1400u) + number), 1u, NULL);
+    const kiwi_od_entry_t *map = kiwi_od_find((uint16_t)((tx ? 0x1A00u : 0x1600u) + number), 0u, NULL);
     pdo->sync_count = 0u;
-    if (check_mapping(pdo, pdo_is_transmit((uint8_t)i), pdo->count, pdo->row, &pdo->bytes) != 0u) {
-      pdo->count = 0u; /* cannot happen with the table's defaults (test ObjectDictionary.*) */
-      pdo->bytes = 0u;
-    }
+    pdo->count = 0u;
+    pdo->bytes = 0u;
+    if (comm == NULL || map == NULL) continue; /* cannot happen (test ObjectDictionary.*) */
+    pdo->cob_id = comm[0].default_value + ctx->config.node_id;
+    pdo->transmission_type = (uint8_t)comm[1].default_value;
+    for (k = 0u; k < KIWI_OD_PDO_MAX_ENTRIES; ++k) pdo->map[k] = map[k + 1u].default_value;
+    if (check_mapping(pdo, tx, (uint8_t)map[0].default_value, pdo->row, &pdo->bytes) == 0u)
+      pdo->count = (uint8_t)map[0].default_value;
   }
   ctx->pdo[KIWI_OD_RPDO_COUNT + 1u].transmission_type = ctx->power_on_config.tpdo2_sync_divider;
   ctx->cob_id_sync = KIWI_CO_COB_SYNC;
