@@ -2,7 +2,6 @@
 
 #include "kiwi_controller/loop/loop_timing.hpp"
 
-#include <poll.h>
 
 #include <algorithm>
 #include <chrono>
@@ -12,11 +11,10 @@ namespace kiwi_controller {
 namespace sim {
 
 bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out) {
-  const int fd = bus.pollFd();
-  if (fd >= 0) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 0) <= 0 || !(p.revents & POLLIN)) return false;
-  }
+  // No poll() of pollFd() first: a transport may hold frames it has already read (the UDP
+  // bus reads up to 16 datagrams per recvmmsg), and those never show on the descriptor, so
+  // a second frame that arrived with the first would wait for the next datagram.
+  // receive() with a zero timeout never waits either.
   return bus.receive(out, std::chrono::microseconds(0)) == can::Status::kOk;
 }
 

@@ -3,6 +3,7 @@
 // Frames are written by hand here (kiwi_canopen.h); the master's use of the bank is in
 // test/master/.
 #include "kiwi_controller/can/in_process_bus.h"
+#include "kiwi_controller/can/udp_bus_transport.h"
 #include "kiwi_controller/loop/loop_timing.hpp"
 #include "kiwi_controller/sim/amplifier_bank.hpp"
 #include "kiwi_protocol/kiwi_canopen.h"
@@ -202,4 +203,23 @@ TEST(RealtimeAmplifierBank, StepsAtTheControlRateOnItsOwnThread) {
     EXPECT_LE(heartbeats[i], 7) << i;
   }
   EXPECT_EQ(amps->transport().stats().send_errors, 0u);
+}
+
+// Frames that arrive together on the UDP bus are read by one recvmmsg: the second is held by
+// the transport, not the socket. tryReceive() must still hand out every one (a poll() of the
+// descriptor first left an SDO request that came right after an NMT command waiting for the
+// next datagram: the canopen conformance test's lost SDO answers).
+TEST(TryReceive, DrainsFramesTheUdpBusAlreadyRead) {
+  std::string error;
+  auto sender = can::UdpBusTransport::open("udp://239.255.0.1:30571", &error);
+  ASSERT_TRUE(sender) << error;
+  auto receiver = can::UdpBusTransport::open("udp://239.255.0.1:30571", &error);
+  ASSERT_TRUE(receiver) << error;
+  for (std::uint32_t id : {0x000u, 0x601u, 0x602u}) ASSERT_EQ(sender->send(can::makeFrame(id, 0, 2)), can::Status::kOk);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // all three are in the socket
+  std::vector<std::uint32_t> ids;
+  kiwi_can_frame_t frame;
+  while (sim::tryReceive(*receiver, frame)) ids.push_back(frame.id);
+  EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x000u, 0x601u, 0x602u}));
+  EXPECT_FALSE(sim::tryReceive(*receiver, frame));
 }

@@ -86,9 +86,10 @@ std::string validate(const AmplifierBankConfig& config);
 /// two's-complement wrapped.
 std::uint32_t encoderCounts(double motor_angle_rad, double counts_per_rev);
 
-/// Non-blocking read of one frame: checks pollFd() first (when the transport has one), so
-/// an empty bus costs one poll() and never a timed wait (whose timer slack would dominate a
-/// simulation stepped at 1 kHz). Returns true when `out` holds a frame.
+/// Non-blocking read of one frame: receive() with a zero timeout, which never waits (a timed
+/// wait's timer slack would dominate a simulation stepped at 1 kHz). Not gated by poll() on
+/// pollFd(): frames the transport has already read (the UDP bus's recvmmsg batch) do not
+/// show there. Returns true when `out` holds a frame.
 bool tryReceive(can::Transport& bus, kiwi_can_frame_t& out);
 
 /// What the fault injections did so far.
