@@ -17,6 +17,7 @@ tool"). The cases run in their numbered order; each sets up the NMT state it nee
   09 CiA 402      BaseNode402 takes node 1 to OPERATION ENABLED in csv (0x6060/0x6061 = 9,
                   CiA 402's code for cyclic synchronous velocity) and 0x606C follows 0x60FF
 """
+import logging
 import os
 import re
 import signal
@@ -47,6 +48,14 @@ def import_pinned_canopen(pydeps):
     if not os.path.realpath(canopen.__file__).startswith(os.path.realpath(pydeps)):
         raise AssertionError("canopen imported from %s, not from ~pydeps %s" % (canopen.__file__, pydeps))
     return canopen
+
+
+class QuietModeFallback(logging.Filter):
+    """canopen logs this on every poll of 0x6061 by SDO (the drive maps it into no TPDO);
+    its other warnings stay."""
+
+    def filter(self, record):
+        return "is not a configured TPDO, fallback to SDO" not in record.getMessage()
 
 
 class HeartbeatLog:
@@ -87,6 +96,7 @@ class CanopenConformanceTest(unittest.TestCase):
         cls.url = rospy.get_param("~bus")
         cls.eds = rospy.get_param("~eds")
         cls.canopen = import_pinned_canopen(rospy.get_param("~pydeps"))
+        logging.getLogger("canopen.profiles.p402").addFilter(QuietModeFallback())
         cls.network = cls.canopen.Network()
         cls.network.connect(interface="kiwi_udp", channel=cls.url)
         cls.heartbeats = HeartbeatLog(cls.network)
