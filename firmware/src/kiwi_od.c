@@ -43,10 +43,10 @@
       type_low, type_high, "Transmission type")
 
 #define MAP_ENTRY(index, sub, instance, def) \
-  ROW(index, sub, ARR, T_U32, KIWI_OD_RW, PREOP, V(PDO_MAP_ENTRY), instance, def, 0, 0, "Mapped object " #sub)
-/* PDO mapping parameter: count (0..8) and eight entries 0xIIIISSLL. */
+  ROW(index, sub, REC, T_U32, KIWI_OD_RW, PREOP, V(PDO_MAP_ENTRY), instance, def, 0, 0, "Mapped object " #sub)
+/* PDO mapping parameter (a RECORD in CiA 301): count (0..8) and eight entries 0xIIIISSLL. */
 #define PDO_MAP(index, instance, name, count, e1, e2, e3, e4)                                              \
-  ROW(index, 0, ARR, T_U8, KIWI_OD_RW, PREOP | RANGE, V(PDO_MAP_COUNT), instance, count, 0,                \
+  ROW(index, 0, REC, T_U8, KIWI_OD_RW, PREOP | RANGE, V(PDO_MAP_COUNT), instance, count, 0,                \
       KIWI_OD_PDO_MAX_ENTRIES, name),                                                                      \
   MAP_ENTRY(index, 1, instance, e1), MAP_ENTRY(index, 2, instance, e2), MAP_ENTRY(index, 3, instance, e3), \
   MAP_ENTRY(index, 4, instance, e4), MAP_ENTRY(index, 5, instance, 0), MAP_ENTRY(index, 6, instance, 0),   \
