@@ -1081,6 +1081,7 @@ static bool handle_rpdos(kiwi_servo_t *ctx, const kiwi_can_frame_t *f) {
       const kiwi_od_entry_t *e = &table[pdo->row[i]];
       const uint8_t size = kiwi_od_type_size(e->data_type);
       uint32_t raw = 0u;
+      if (offset + size > KIWI_CAN_MAX_DLC) break; /* cannot happen: mappings are <= 64 bits */
       for (j = 0u; j < size; ++j) raw |= (uint32_t)f->data[offset + j] << (8u * j);
       offset = (uint8_t)(offset + size);
       (void)stage_rx(ctx, &rx, e, raw);
@@ -1106,7 +1107,9 @@ static void handle_sync(kiwi_servo_t *ctx) {
     for (i = 0u; i < pdo->count; ++i) {
       const kiwi_od_entry_t *e = &table[pdo->row[i]];
       const uint8_t size = kiwi_od_type_size(e->data_type);
-      const uint32_t raw = od_get(ctx, e);
+      uint32_t raw;
+      if (offset + size > KIWI_CAN_MAX_DLC) break; /* cannot happen: mappings are <= 64 bits */
+      raw = od_get(ctx, e);
       for (j = 0u; j < size; ++j) f.data[offset + j] = (uint8_t)(raw >> (8u * j));
       offset = (uint8_t)(offset + size);
     }
