@@ -46,26 +46,23 @@ bool transmit(void* u, const kiwi_can_frame_t* f) {
 void setFaultLine(void*, bool) {}
 uint32_t now(void* u) { return static_cast<FakeHardware*>(u)->now_us; }
 
-// Everything of the amplifier except the SDO server's transfer state.
+// Everything of the amplifier except the SDO server's transfer state, kept between calls
+// (static: no 1 kB copies poisoned and unpoisoned on the stack per request).
+constexpr std::size_t kSdoBegin = offsetof(kiwi_servo_t, sdo);
+constexpr std::size_t kSdoEnd = kSdoBegin + sizeof(kiwi_servo_sdo_t);
 struct Snapshot {
-  uint8_t before[offsetof(kiwi_servo_t, sdo)];
-  uint8_t after[sizeof(kiwi_servo_t) - offsetof(kiwi_servo_t, sdo) - sizeof(kiwi_servo_sdo_t)];
-  void take(const kiwi_servo_t& s) {
-    const auto* p = reinterpret_cast<const uint8_t*>(&s);
-    std::memcpy(before, p, sizeof before);
-    std::memcpy(after, p + offsetof(kiwi_servo_t, sdo) + sizeof(kiwi_servo_sdo_t), sizeof after);
-  }
+  uint8_t bytes[sizeof(kiwi_servo_t)];
+  void take(const kiwi_servo_t& s) { std::memcpy(bytes, &s, sizeof bytes); }
   bool same(const kiwi_servo_t& s) const {
-    Snapshot now;
-    now.take(s);
-    return std::memcmp(before, now.before, sizeof before) == 0 && std::memcmp(after, now.after, sizeof after) == 0;
+    const auto* p = reinterpret_cast<const uint8_t*>(&s);
+    return std::memcmp(bytes, p, kSdoBegin) == 0 &&
+           std::memcmp(bytes + kSdoEnd, p + kSdoEnd, sizeof bytes - kSdoEnd) == 0;
   }
 };
 
 // Deliver one SDO request and check the invariants.
 void sdoRequest(kiwi_servo_t& servo, FakeHardware& hw, const kiwi_can_frame_t& f) {
-  static_assert(sizeof(Snapshot) > 0, "");
-  Snapshot snapshot;
+  static Snapshot snapshot;
   snapshot.take(servo);
   const kiwi_co402_state_t state = kiwi_servo_drive_state(&servo);
   const uint8_t cs = f.data[0] >> 5;
