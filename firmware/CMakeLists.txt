@@ -39,5 +39,7 @@ enable_testing()
 add_executable(firmware_test ${test_sources})
 target_link_libraries(firmware_test kiwi_firmware GTest::GTest GTest::Main)
 target_compile_options(firmware_test PRIVATE -Wall -Wextra -Werror)
+# the EdsFile tests compare firmware/kiwi_servo.eds and docs/can_protocol.md with the table
+target_compile_definitions(firmware_test PRIVATE KIWI_FIRMWARE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(firmware_test PROPERTIES CXX_STANDARD 14 CXX_STANDARD_REQUIRED ON)
 add_test(NAME firmware_test COMMAND firmware_test)

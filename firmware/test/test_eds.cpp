@@ -19,10 +19,12 @@
 
 namespace {
 
-std::string here() {
-  const std::string file = __FILE__;
-  return file.substr(0, file.find_last_of('/'));
-}
+#ifndef KIWI_FIRMWARE_SOURCE_DIR
+#error "KIWI_FIRMWARE_SOURCE_DIR (the firmware/ folder) must be defined by the build"
+#endif
+
+// firmware/test, from the build's definition (__FILE__ is relative in some builds)
+std::string here() { return std::string(KIWI_FIRMWARE_SOURCE_DIR) + "/test"; }
 
 std::string readFile(const std::string &path) {
   std::ifstream in(path, std::ios::binary);
