@@ -8,7 +8,7 @@ pdo.save() (CiA 301 procedure), enables the drive through the remapped RPDO1 and
 remapped TPDO1 after a SYNC.
 
 Manual: canopen is not a Debian package, so this is not a registered test.
-Usage: PYTHONPATH=<dir with canopen and python-can> firmware/tools/canopen_check.py
+Usage: PYTHONPATH=<dir with canopen and python-can> python3 firmware/tools/canopen_check.py
 Exit 0 = every check passed, 1 = a check failed (the line says which), 2 = setup failed."""
 import ctypes
 import os
