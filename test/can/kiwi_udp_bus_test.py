@@ -14,8 +14,9 @@ heard a frame), and python-can's own tools on the bus:
                 receive_own_messages they come back with is_rx False
   bad input     FD, dlc 9, a standard id above 0x7FF, dlc != data length, a bad URL: one line each,
                 nothing sent
-  can.logger    `python3 -m can.logger -i kiwi_udp` writes a .log that log2asc converts: the
-                frames' count, ids and data
+  can.logger    `python3 -m can.logger -i kiwi_udp` writes a .log that log2asc converts (the
+                frames' count, ids and data) and canplayer replays onto vcan0 (in the qemu VM of
+                tools/vcan_vm when this kernel has no CAN): candump sees the same frames
   can.viewer    `python3 -m can.viewer -i kiwi_udp` in a pseudo-terminal shows the frames' ids
 """
 import os
@@ -258,7 +259,7 @@ class KiwiUdpBusTest(unittest.TestCase):
                 can.Bus(interface="kiwi_udp", channel=url)
             self.assertEqual(str(caught.exception), text)
 
-    def test_can_logger_file_read_by_log2asc(self):
+    def test_can_logger_file_read_by_log2asc_and_canplayer(self):
         with tempfile.TemporaryDirectory() as folder:
             log = os.path.join(folder, "bus.log")
             logger = subprocess.Popen([sys.executable, "-m", "can.logger", "-i", "kiwi_udp", "-c", self.url,
@@ -298,6 +299,17 @@ class KiwiUdpBusTest(unittest.TestCase):
             self.assertEqual(sorted(" ".join(f[2:]) for f in frames),
                              sorted(["181 Rx d 8 01 02 03 04 05 06 07 08", "701 Rx d 1 7F", "601 Rx r 0",
                                      "18DAF110x Rx d 2 DE AD", "0 Rx d 2 01 00"] * 2))
+            # canplayer replays it onto vcan0 (here: inside the qemu VM with vcan, as the
+            # SocketCAN test); candump -L on vcan0 sees the same frames in the log's order.
+            replayed = os.path.join(folder, "replayed.log")
+            replay = subprocess.run(["bash", os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                          "canplayer_replay.sh"), log, replayed],
+                                    capture_output=True, text=True, timeout=200)
+            print(replay.stdout.strip())
+            self.assertEqual(replay.returncode, 0, replay.stdout + replay.stderr)
+            with open(replayed) as f:
+                dumped = [re.sub(r"^\(\d+\.\d{6}\) ", "", line.rstrip("\n")) for line in f if line.startswith("(")]
+            self.assertEqual(dumped, [b[:-2] for b in body])  # without the " R" direction mark
 
     def test_can_viewer_shows_frames(self):
         pid, fd = pty.fork()
