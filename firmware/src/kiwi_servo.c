@@ -742,10 +742,16 @@ static bool stage_rx(kiwi_servo_t *ctx, rx_values_t *rx, const kiwi_od_entry_t *
 
 static bool cob_id_standard(uint32_t v) { return (v & 0x3FFFF800u) == 0u; } /* no bit 29, no 11..28 */
 
+/* CiA 301's restricted identifiers (NMT, node guarding, SDO, heartbeat, ...): no PDO there. */
+static bool cob_id_restricted(uint32_t id) {
+  return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+         (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
+
 static uint32_t set_pdo_cob_id(kiwi_servo_pdo_t *pdo, uint32_t v) {
   const bool valid_now = (pdo->cob_id & 0x80000000u) == 0u;
   const bool valid_next = (v & 0x80000000u) == 0u;
-  if (!cob_id_standard(v) || (v & KIWI_CAN_SFF_MASK) == 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
+  if (!cob_id_standard(v) || cob_id_restricted(v & KIWI_CAN_SFF_MASK)) return KIWI_SDO_ABORT_VALUE_RANGE;
   /* CiA 301: the identifier of a valid PDO changes only through "not valid" */
   if (valid_now && valid_next && ((v ^ pdo->cob_id) & KIWI_CAN_SFF_MASK) != 0u) return KIWI_SDO_ABORT_VALUE_RANGE;
   pdo->cob_id = v;

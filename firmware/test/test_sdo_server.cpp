@@ -562,6 +562,10 @@ TEST(SdoServer, RemapProcedureErrors) {
   // a valid PDO's identifier changes only through "not valid"
   EXPECT_EQ(download(a, 0x1400, 1, 0x222, 4), 0x06090030u);
   EXPECT_EQ(download(a, 0x1400, 1, 0x20000201u, 4), 0x06090030u);  // extended
+  // CiA 301's restricted identifiers: SDO, heartbeat, NMT
+  EXPECT_EQ(download(a, 0x1400, 1, 0x80000601u, 4), 0x06090030u);
+  EXPECT_EQ(download(a, 0x1400, 1, 0x80000701u, 4), 0x06090030u);
+  EXPECT_EQ(download(a, 0x1400, 1, 0x80000000u, 4), 0x06090030u);
   ASSERT_EQ(download(a, 0x1400, 1, 0x80000201u, 4), 0u);
   // count not 0 yet
   EXPECT_EQ(download(a, 0x1600, 1, 0x60400010, 4), 0x06010000u);
