@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, with AddressSanitizer and UBSan: test/fuzz/CMakeLists.txt,
 # built in $KIWI_WS/fuzz) and runs each for a bounded time: the CAN frame decoders of the
-# protocol header, the userspace bus's datagram decoder, and the amplifier firmware's frame
-# handling. Writes one JUnit XML per target into $1 (default: the catkin test results) so
-# catkin_test_results counts them; a build that fails is a failing fuzz-build test.
+# protocol header, the userspace bus's datagram decoder, the amplifier firmware's frame
+# handling and its SDO server. Writes one JUnit XML per target into $1 (default: the catkin
+# test results) so catkin_test_results counts them; a build that fails is a failing
+# fuzz-build test.
 # Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_SECONDS (default 20 per target)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
@@ -47,6 +48,12 @@ for target in "${targets[@]}"; do
   junit_begin fuzz
   if [ "$status" -eq 0 ]; then
     echo "fuzz: $target: $runs inputs in ${elapsed} s, no crash, no sanitizer report"
+    # The wanted rate is 10^6 inputs per 20 s; a slower target (or a busy machine) is named
+    # here, not failed: the rate depends on the machine's load.
+    wanted=$(( 50000 * seconds ))
+    if [ "$runs" -lt "$wanted" ]; then
+      echo "fuzz: note: $target ran $runs inputs, fewer than the $wanted wanted (50000 per second)"
+    fi
     junit_case "$target" "$elapsed"
   else
     failed=1
