@@ -711,3 +711,12 @@ TEST(ObjectDictionary, DefaultsMatchAFreshAmplifier) {
   }
   EXPECT_GT(compared, 80);
 }
+
+TEST(SdoServer, HeartbeatPeriodMustFitUnsigned16) {
+  SimAmplifier a(kNode);
+  a.config.heartbeat_period_ms = 65536;
+  EXPECT_EQ(a.init(), KIWI_SERVO_ERR_CONFIG);
+  a.config.heartbeat_period_ms = 65535;
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  EXPECT_EQ(upload(a, 0x1017, 0).value, 65535u);
+}

@@ -8,7 +8,7 @@
  * negative KIWI_CO_ERR_* without writing *out when the frame is not theirs.
  * All multi-byte fields are little-endian, as in CANopen.
  *
- * Units on the wire (fixed PDO mapping, see docs/can_protocol.md):
+ * Units on the wire (default PDO mapping, see docs/can_protocol.md; SDO frames: kiwi_sdo.h):
  *   position          int32, encoder increments (quadrature counts) at the motor
  *   target velocity   int32, mrad/s (0.001 rad/s) at the motor shaft
  *   actual velocity   int16, drad/s (0.1 rad/s) at the motor shaft, saturating
@@ -67,8 +67,8 @@ enum {
   KIWI_CO_TPDO2_DLC = 8
 };
 
-/* ---- Object dictionary indices we implement (documentation and SDO-free
- *      identification of the PDO contents) ---------------------------------- */
+/* ---- Object dictionary indices of the default PDO contents (the whole dictionary
+ *      is the amplifier's table, kiwi_servo/kiwi_od.h) --------------------------- */
 enum {
   KIWI_CO_OD_ERROR_REGISTER = 0x1001,
   KIWI_CO_OD_FAULT_BITS = 0x2001, /* manufacturer: latched kiwi fault bits */
