@@ -36,7 +36,7 @@ struct NodeParams {
   /// Identify and configure the drives by SDO before the loop starts (master/drive_commissioning.hpp):
   /// drive_heartbeat_period_ms, drive_sdo_timeout_s, drive_boot_timeout_s, drive_vendor_ids,
   /// drive_product_codes. false = no SDO (drives without an SDO server).
-  bool drive_commissioning = false;  // true once the in-tree firmware has its SDO server
+  bool drive_commissioning = true;
   master::CommissioningConfig commissioning;
   double publish_rate_hz = 50.0;               ///< odom, tf, wheel_states
   double limits_publish_rate_hz = 50.0;        ///< 0 = every control cycle
