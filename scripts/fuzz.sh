@@ -2,10 +2,11 @@
 # Builds the libFuzzer targets (clang, with AddressSanitizer and UBSan: test/fuzz/CMakeLists.txt,
 # built in $KIWI_WS/fuzz) and runs each for a bounded time: the CAN frame decoders of the
 # protocol header, the userspace bus's datagram decoder, the amplifier firmware's frame
-# handling and its SDO server. Writes one JUnit XML per target into $1 (default: the catkin
-# test results) so catkin_test_results counts them; a build that fails is a failing
-# fuzz-build test.
-# Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_SECONDS (default 20 per target)
+# handling and its SDO server, the master's SDO client. Each target runs KIWI_FUZZ_RUNS inputs
+# (default 10^6); one that has not reached them within KIWI_FUZZ_MAX_SECONDS (default 240)
+# fails, like a crash. Writes one JUnit XML per target into $1 (default: the catkin test
+# results) so catkin_test_results counts them; a build that fails is a failing fuzz-build test.
+# Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_RUNS, KIWI_FUZZ_MAX_SECONDS
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
 kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
@@ -13,7 +14,8 @@ src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$src/scripts/junit.sh"
 ws="${KIWI_WS:?run through scripts/test.sh, or set KIWI_WS to the catkin workspace}"
 results="${1:-$ws/build/test_results/kiwi_controller}"
-seconds="${KIWI_FUZZ_SECONDS:-20}"
+wanted_runs="${KIWI_FUZZ_RUNS:-1000000}"
+seconds="${KIWI_FUZZ_MAX_SECONDS:-240}"
 out="$ws/fuzz"
 mkdir -p "$out" "$results"
 rm -f "$results/fuzz-build.xml"
@@ -37,7 +39,7 @@ for target in "${targets[@]}"; do
   log="$out/$target.log"
   start=$(date +%s)
   # A crashing input goes next to the log (-artifact_prefix), not into the current directory.
-  if "$out/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if "$out/$target" -runs="$wanted_runs" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
        -artifact_prefix="$out/$target-" "$corpus" >"$log" 2>&1; then
     status=0
   else
@@ -46,14 +48,12 @@ for target in "${targets[@]}"; do
   elapsed=$(( $(date +%s) - start ))
   runs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' || echo 0)
   junit_begin fuzz
-  if [ "$status" -eq 0 ]; then
+  if [ "$status" -eq 0 ] && [ "$runs" -lt "$wanted_runs" ]; then
+    failed=1
+    echo "fuzz: $target FAILED: $runs inputs in ${elapsed} s, fewer than the $wanted_runs wanted within $seconds s"
+    junit_case "$target" "$elapsed" "$runs inputs, fewer than $wanted_runs within $seconds s"
+  elif [ "$status" -eq 0 ]; then
     echo "fuzz: $target: $runs inputs in ${elapsed} s, no crash, no sanitizer report"
-    # The wanted rate is 10^6 inputs per 20 s; a slower target (or a busy machine) is named
-    # here, not failed: the rate depends on the machine's load.
-    wanted=$(( 50000 * seconds ))
-    if [ "$runs" -lt "$wanted" ]; then
-      echo "fuzz: note: $target ran $runs inputs, fewer than the $wanted wanted (50000 per second)"
-    fi
     junit_case "$target" "$elapsed"
   else
     failed=1

@@ -31,7 +31,7 @@ find_package(Threads REQUIRED)
 add_library(kiwi_can STATIC ${KIWI_CAN_PATHS})
 target_link_libraries(kiwi_can PUBLIC Threads::Threads)
 
-set(KIWI_FUZZ_TARGETS fuzz_canopen_decode fuzz_udp_datagram fuzz_servo_frames fuzz_sdo_server)
+set(KIWI_FUZZ_TARGETS fuzz_canopen_decode fuzz_udp_datagram fuzz_servo_frames fuzz_sdo_server fuzz_sdo_client)
 foreach(target ${KIWI_FUZZ_TARGETS})
   add_executable(${target} ${target}.cpp)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
@@ -42,3 +42,7 @@ file(WRITE ${CMAKE_BINARY_DIR}/fuzz_targets.txt "${KIWI_FUZZ_TARGET_LINES}\n")
 target_link_libraries(fuzz_udp_datagram kiwi_can)
 target_link_libraries(fuzz_servo_frames kiwi_firmware)
 target_link_libraries(fuzz_sdo_server kiwi_firmware)
+# The master's SDO client and commissioning, compiled from src/master like the code above.
+target_sources(fuzz_sdo_client PRIVATE ${KIWI_SOURCE_DIR}/src/master/sdo_client.cpp
+  ${KIWI_SOURCE_DIR}/src/master/drive_commissioning.cpp)
+target_link_libraries(fuzz_sdo_client kiwi_can)
