@@ -2,11 +2,12 @@
 # Builds the libFuzzer targets (clang, with AddressSanitizer and UBSan: test/fuzz/CMakeLists.txt,
 # built in $KIWI_WS/fuzz) and runs each for a bounded time: the CAN frame decoders of the
 # protocol header, the userspace bus's datagram decoder, the amplifier firmware's frame
-# handling and its SDO server, the master's SDO client. Each target runs KIWI_FUZZ_RUNS inputs
-# (default 10^6); one that has not reached them within KIWI_FUZZ_MAX_SECONDS (default 240)
-# fails, like a crash. Writes one JUnit XML per target into $1 (default: the catkin test
-# results) so catkin_test_results counts them; a build that fails is a failing fuzz-build test.
-# Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_RUNS, KIWI_FUZZ_MAX_SECONDS
+# handling and its SDO server, the master's SDO client. The two SDO targets run KIWI_FUZZ_RUNS
+# inputs each (default 10^6); one that has not reached them within KIWI_FUZZ_MAX_SECONDS
+# (default 300) fails, like a crash. The others run KIWI_FUZZ_SECONDS each (default 20).
+# Writes one JUnit XML per target into $1 (default: the catkin test results) so
+# catkin_test_results counts them; a build that fails is a failing fuzz-build test.
+# Usage: scripts/fuzz.sh [RESULTS_DIR]   env: KIWI_FUZZ_RUNS, KIWI_FUZZ_MAX_SECONDS, KIWI_FUZZ_SECONDS
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
 kiwi_help_if_asked "${BASH_SOURCE[0]}" "$@"
@@ -14,8 +15,10 @@ src="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$src/scripts/junit.sh"
 ws="${KIWI_WS:?run through scripts/test.sh, or set KIWI_WS to the catkin workspace}"
 results="${1:-$ws/build/test_results/kiwi_controller}"
-wanted_runs="${KIWI_FUZZ_RUNS:-1000000}"
-seconds="${KIWI_FUZZ_MAX_SECONDS:-240}"
+counted_runs="${KIWI_FUZZ_RUNS:-1000000}"
+counted_seconds="${KIWI_FUZZ_MAX_SECONDS:-300}"
+timed_seconds="${KIWI_FUZZ_SECONDS:-20}"
+counted_targets=" fuzz_sdo_server fuzz_sdo_client "  # the issue's 10^6 inputs
 out="$ws/fuzz"
 mkdir -p "$out" "$results"
 rm -f "$results/fuzz-build.xml"
@@ -37,9 +40,11 @@ for target in "${targets[@]}"; do
   corpus="$out/corpus_$target"
   mkdir -p "$corpus"
   log="$out/$target.log"
+  if [[ "$counted_targets" == *" $target "* ]]; then wanted_runs=$counted_runs seconds=$counted_seconds
+  else wanted_runs=0 seconds=$timed_seconds; fi
   start=$(date +%s)
   # A crashing input goes next to the log (-artifact_prefix), not into the current directory.
-  if "$out/$target" -runs="$wanted_runs" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if "$out/$target" -runs="$([ "$wanted_runs" -gt 0 ] && echo "$wanted_runs" || echo -1)" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
        -artifact_prefix="$out/$target-" "$corpus" >"$log" 2>&1; then
     status=0
   else

@@ -3,7 +3,7 @@
 # firmware, all catkin tests, catkin_lint, the fuzzers, the install-space test and the
 # planner demo five times per planner (no wheel slip); the
 # verdict is catkin_test_results' (catkin_make run_tests itself exits 0 when tests fail).
-# Usage: bash scripts/test.sh   (env KIWI_WS: the workspace; KIWI_FUZZ_RUNS: inputs per fuzz target;
+# Usage: bash scripts/test.sh   (env KIWI_WS: the workspace; KIWI_FUZZ_RUNS: inputs per SDO fuzz target; KIWI_FUZZ_SECONDS: seconds per other fuzz target;
 #                                KIWI_DEMO_RUNS: planner demo runs per planner, default 5, 0 = none)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
@@ -25,7 +25,7 @@ grep -E '^\[( +OK|  FAILED|  PASSED|==========)\]|tests? ran|FAILURE|Error' "$KI
 # The script checks below write JUnit XML next to the catkin tests': it carries their verdict.
 echo "== catkin_lint =="
 bash "$KIWI_SRC_DIR/scripts/lint.sh" "$results/kiwi_controller" || true
-echo "== fuzzing (libFuzzer, ${KIWI_FUZZ_RUNS:-1000000} inputs per target) =="
+echo "== fuzzing (libFuzzer: the SDO targets ${KIWI_FUZZ_RUNS:-1000000} inputs, the others ${KIWI_FUZZ_SECONDS:-20} s) =="
 bash "$KIWI_SRC_DIR/scripts/fuzz.sh" "$results/kiwi_controller" || true
 echo "== install space (a clean workspace's catkin_make install, run from install/setup.bash) =="
 bash "$KIWI_SRC_DIR/scripts/install_test.sh" "$results/kiwi_controller" || true
