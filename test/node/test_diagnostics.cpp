@@ -212,6 +212,27 @@ TEST(NodeDiagnostics, AmplifierFaultEnabledAndNoFeedback) {
   EXPECT_EQ(enabled.level, DiagnosticStatus::OK);
   EXPECT_EQ(enabled.message, "Operation enabled");
   EXPECT_EQ(value(enabled, "heartbeat lost"), "no");
+  for (const auto& kv : enabled.values) EXPECT_NE(kv.key, "vendor id") << "no identity without commissioning";
+
+  // The identity the start-up commissioning read (0x1000, 0x1018, 0x1008) and the 0x1017 written.
+  master::DriveIdentity identity;
+  identity.identified = true;
+  identity.device_type = 0x00020192;
+  identity.vendor_id = 0x4B495749;
+  identity.product_code = 0x402;
+  identity.revision = 0x00010002;
+  identity.serial = 1002;
+  identity.device_name = "kiwi_servo";
+  identity.heartbeat_period_ms = 100;
+  diagnostic_updater::DiagnosticStatusWrapper identified;
+  diagnoseWheel(w, identified, &identity);
+  EXPECT_EQ(value(identified, "device name"), "kiwi_servo");
+  EXPECT_EQ(value(identified, "device type"), "0x00020192");
+  EXPECT_EQ(value(identified, "vendor id"), "0x4B495749");
+  EXPECT_EQ(value(identified, "product code"), "0x00000402");
+  EXPECT_EQ(value(identified, "revision"), "0x00010002");
+  EXPECT_EQ(value(identified, "serial number"), "0x000003EA");
+  EXPECT_EQ(value(identified, "heartbeat period [ms]"), "100");
 
   w.drive_state = KIWI_CO402_SWITCHED_ON;
   diagnostic_updater::DiagnosticStatusWrapper switched_on;
