@@ -9,3 +9,13 @@ catkin_run_tests_target("gtest" "master_socketcan_vcan" "gtest-master_socketcan_
   COMMAND "${PROJECT_SOURCE_DIR}/test/can/run_socketcan_test.sh $<TARGET_FILE:kiwi_master_socketcan_test> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-master_socketcan_vcan.xml"
   DEPENDENCIES kiwi_master_socketcan_test)
 target_compile_definitions(kiwi_master_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The master's start-up and driving on a kernel CAN bus, recorded by candump and decoded by
+# test/can/canopen_trace_check.py, independently of the package's codec (host vcan0, else the VM).
+add_executable(kiwi_test_master_bus_run EXCLUDE_FROM_ALL master_bus_run.cpp)
+target_link_libraries(kiwi_test_master_bus_run kiwi_master)
+add_dependencies(tests kiwi_test_master_bus_run kiwi_amplifier_stack)
+set(KIWI_BUS_TRACE_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/canopen-bus_trace_vcan.xml)
+catkin_run_tests_target("canopen" "bus_trace_vcan" "canopen-bus_trace_vcan.xml"
+  COMMAND "${PROJECT_SOURCE_DIR}/test/can/bus_trace_test.sh --junit ${KIWI_BUS_TRACE_XML} $<TARGET_FILE:kiwi_test_master_bus_run> $<TARGET_FILE:kiwi_amplifier_stack>"
+  DEPENDENCIES kiwi_test_master_bus_run kiwi_amplifier_stack)

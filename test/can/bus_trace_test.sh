@@ -1,0 +1,117 @@
+#!/bin/bash
+# bus_trace_test.sh --junit FILE MASTER_BIN STACK_BIN
+#
+# The master and three firmware amplifiers on a kernel CAN bus, recorded by can-utils:
+# `candump -L vcan0` runs while STACK_BIN (kiwi_amplifier_stack) boots the amplifiers and
+# MASTER_BIN (kiwi_test_master_bus_run) commissions them by SDO, maps their PDOs and drives
+# them at 100 Hz SYNC. Then test/can/canopen_trace_check.py decodes the log on its own
+# (CiA 301 / 402, not the package's codec) and writes the JUnit FILE, one case per check.
+# Where vcan0 exists: on this host if its kernel has vcan, else inside the qemu VM of
+# tools/vcan_vm (never a silent skip: a VM that cannot run fails the test, exit 124/125).
+# The log, the programs' output and the decoder's report stay in FILE's folder, bus_trace_vcan/.
+# Env: KIWI_BUS_TRACE_DRIVE_S (default 2) seconds of driving.
+set -u
+HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+REPO=$(cd "$HERE/../.." && pwd)
+interface=vcan0
+drive_s=${KIWI_BUS_TRACE_DRIVE_S:-2}
+heartbeat_ms=50
+rate_hz=100
+
+# --- inside: record the bus (on the host's vcan0 or in the VM) ------------------------------
+if [ "${1:-}" = --record ]; then
+  [ $# -eq 4 ] || { echo "usage: $0 --record DIR MASTER_BIN STACK_BIN" >&2; exit 2; }
+  dir=$2 master=$3 stack=$4
+  ip link set "$interface" up 2>/dev/null || true
+  # In the VM (its own kernel, nothing else runs there) the amplifiers and the master get
+  # real-time priority over the guest's housekeeping, candump above them: it must not lose
+  # frames (8 MiB socket buffer; -d reports drops as DROPCOUNT lines, which fail the check).
+  # On a host, no priorities.
+  realtime=() recorder=()
+  if [ "${KIWI_IN_VCAN_VM:-0}" = 1 ] && command -v chrt >/dev/null; then
+    realtime=(chrt -f 50) recorder=(chrt -f 60)
+  fi
+  # The log is written line by line to a local file (in the VM: RAM, not the 9p share),
+  # so the runner sees how far candump has got.
+  work=$(mktemp -d /tmp/kiwi_bus_trace.XXXXXX)
+  log=$work/candump.log
+  "${recorder[@]}" stdbuf -oL candump -d -r 8388608 -L "$interface" >"$log" 2>"$dir/candump.err" &
+  dump=$!
+  wait_for_line() {  # $1 = regex, $2 = seconds: until candump has written a matching line
+    local tries=$(($2 * 20))
+    while [ "$tries" -gt 0 ]; do
+      grep -qE "$1" "$log" && return 0
+      sleep 0.05; tries=$((tries - 1))
+    done
+    return 1
+  }
+  sleep 0.3                                     # candump's socket is bound
+  "${realtime[@]}" "$stack" "$interface" >"$dir/stack.out" 2>&1 &
+  stack_pid=$!
+  # The master starts once the three boot-ups are on the bus (the CANopen start-up order).
+  for node in 1 2 3; do
+    wait_for_line " 70$node#00\$" 20 || echo "no boot-up of node $node within 20 s" >>"$dir/candump.err"
+  done
+  timeout 60 "${realtime[@]}" "$master" "$interface" --rate-hz "$rate_hz" --drive-s "$drive_s" --heartbeat-ms "$heartbeat_ms" \
+    >"$dir/master.out" 2>&1
+  echo $? >"$dir/master.rc"
+  sleep 0.2                                     # the amplifiers' last heartbeats
+  kill "$stack_pid" 2>/dev/null; wait "$stack_pid"; echo $? >"$dir/stack.rc"
+  # The end marker (0x7FF, no node's COB-ID, after both programs ended): once candump has
+  # written it, it has written every frame before it.
+  cansend "$interface" 7FF#
+  wait_for_line " 7FF#\$" 20 || echo "candump did not log the end marker within 20 s" >>"$dir/candump.err"
+  kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null
+  cp "$log" "$dir/candump.log" && rm -rf "$work"
+  exit 0
+fi
+
+# --- outside: run the recording where vcan0 is, then decode ---------------------------------
+[ $# -eq 4 ] && [ "$1" = --junit ] || { echo "usage: $0 --junit FILE MASTER_BIN STACK_BIN" >&2; exit 2; }
+junit=$(realpath -m "$2")
+source "$REPO/scripts/junit.sh"
+fail_junit() {  # $1 = message: the whole test fails with it (no log to decode)
+  echo "bus trace test: FAILED: $1" >&2
+  junit_begin canopen_bus_trace
+  junit_case vcan_environment 0 "$1"
+  junit_end "$junit"
+  exit 1
+}
+master=$(realpath -e "$3") || fail_junit "master binary '$3' not found"
+stack=$(realpath -e "$4") || fail_junit "amplifier stack '$4' not found"
+command -v candump >/dev/null || fail_junit "candump not found (Debian package can-utils, scripts/setup.sh)"
+dir=$(dirname "$junit")/bus_trace_vcan
+rm -rf "$dir" && mkdir -p "$dir"
+start_s=$SECONDS
+
+host_vcan=0
+if ip -d link show "$interface" 2>/dev/null | grep -q ' vcan '; then
+  host_vcan=1
+elif [ "$(id -u)" -eq 0 ] && { modprobe vcan 2>/dev/null; ip link add dev "$interface" type vcan 2>/dev/null; }; then
+  host_vcan=2                                   # created here, deleted after
+fi
+if [ "$host_vcan" != 0 ]; then
+  bash "$HERE/bus_trace_test.sh" --record "$dir" "$master" "$stack"
+  rc=$?
+  [ "$host_vcan" = 2 ] && ip link delete "$interface" 2>/dev/null
+  where="on host $interface"
+else
+  VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=120 \
+    bash "$REPO/tools/vcan_vm/run_in_vm.sh" bash "$HERE/bus_trace_test.sh" --record "$dir" "$master" "$stack"
+  rc=$?
+  where="inside qemu VM (host kernel has no CAN)"
+fi
+record_s=$((SECONDS - start_s))
+if [ "$rc" -ne 0 ]; then
+  fail_junit "recording the bus $where exited $rc (124/125: the VM timed out or could not run); nothing was tested"
+fi
+echo "bus trace test: recorded $where in ${record_s} s: $(wc -l <"$dir/candump.log") frames; master exit $(cat "$dir/master.rc")"
+sed 's/^/  master: /' "$dir/master.out"
+[ -s "$dir/candump.err" ] && sed 's/^/  recording: /' "$dir/candump.err"
+# Real time in an emulated VM depends on what else the host runs: the timing checks' numbers
+# come with the host's load.
+echo "  host: load average $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) CPUs"
+/usr/bin/python3 "$HERE/canopen_trace_check.py" "$dir/candump.log" --junit "$junit" --nodes 1,2,3 \
+  --sync-period-ms "$(awk "BEGIN {print 1000 / $rate_hz}")" --heartbeat-ms "$heartbeat_ms" --drive-s "$drive_s" \
+  --master-rc "$(cat "$dir/master.rc")" --stack-rc "$(cat "$dir/stack.rc")" --master-output "$dir/master.out" | tee "$dir/check.txt"
+exit "${PIPESTATUS[0]}"
