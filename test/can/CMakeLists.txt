@@ -21,3 +21,9 @@ add_executable(kiwi_test_udp_bus_echo EXCLUDE_FROM_ALL udp_bus_echo.cpp)
 target_link_libraries(kiwi_test_udp_bus_echo kiwi_can)
 add_dependencies(tests kiwi_test_udp_bus_echo)
 add_rostest(kiwi_udp_bus.test DEPENDENCIES kiwi_test_udp_bus_echo)
+
+# The bus-trace decoder (canopen_trace_check.py, used by bus_trace_vcan in test/master/) on a
+# recorded trace and on ten broken copies of it: each break fails exactly its check. No bus.
+set(KIWI_TRACE_CHECK_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/canopen-trace_check_mutations.xml)
+catkin_run_tests_target("canopen" "trace_check_mutations" "canopen-trace_check_mutations.xml"
+  COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canopen_trace_check_test.py --junit ${KIWI_TRACE_CHECK_XML}")
