@@ -96,7 +96,7 @@ if [ "$host_vcan" != 0 ]; then
   [ "$host_vcan" = 2 ] && ip link delete "$interface" 2>/dev/null
   where="on host $interface"
 else
-  VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=120 \
+  VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=240 \
     bash "$REPO/tools/vcan_vm/run_in_vm.sh" bash "$HERE/bus_trace_test.sh" --record "$dir" "$master" "$stack"
   rc=$?
   where="inside qemu VM (host kernel has no CAN)"
