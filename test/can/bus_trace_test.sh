@@ -95,11 +95,13 @@ if [ "$host_vcan" != 0 ]; then
   rc=$?
   [ "$host_vcan" = 2 ] && ip link delete "$interface" 2>/dev/null
   where="on host $interface"
+  emulated=()
 else
   VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=240 \
     bash "$REPO/tools/vcan_vm/run_in_vm.sh" bash "$HERE/bus_trace_test.sh" --record "$dir" "$master" "$stack"
   rc=$?
   where="inside qemu VM (host kernel has no CAN)"
+  emulated=(--emulated)
 fi
 record_s=$((SECONDS - start_s))
 if [ "$rc" -ne 0 ]; then
@@ -113,5 +115,5 @@ sed 's/^/  master: /' "$dir/master.out"
 echo "  host: load average $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) CPUs"
 /usr/bin/python3 "$HERE/canopen_trace_check.py" "$dir/candump.log" --junit "$junit" --nodes 1,2,3 \
   --sync-period-ms "$(awk "BEGIN {print 1000 / $rate_hz}")" --heartbeat-ms "$heartbeat_ms" --drive-s "$drive_s" \
-  --master-rc "$(cat "$dir/master.rc")" --stack-rc "$(cat "$dir/stack.rc")" --master-output "$dir/master.out" | tee "$dir/check.txt"
+  --master-rc "$(cat "$dir/master.rc")" --stack-rc "$(cat "$dir/stack.rc")" --master-output "$dir/master.out" "${emulated[@]}" | tee "$dir/check.txt"
 exit "${PIPESTATUS[0]}"

@@ -48,6 +48,13 @@ SYNC_MEDIAN_TOLERANCE = 0.10   # median within ±10 %
 SYNC_IN_BAND_FRACTION = 0.80   # at least 80 % of the periods within 0.5 .. 1.5 × nominal
 PDO_COUNT_TOLERANCE = 2        # TPDO1 / RPDO1 count per node vs SYNC count (issue #14)
 TPDO_LATENCY_MEDIAN_S = 0.005  # SYNC → TPDO1, the amplifiers run at 1 kHz
+# In an emulated VM (qemu TCG, --emulated) nothing runs in real time: the master skips the
+# deadlines it cannot keep and the amplifiers answer late. There the rate checks keep what
+# holds on any clock: no SYNC faster than its rate (a loop that misses deadlines skips them,
+# it never bursts), the log's SYNC count the master's own, every TPDO1 after its SYNC, at
+# most EMULATED_LATE_FRACTION after the SYNC after next, and the median within one period.
+EMULATED_MIN_PERIOD_FRACTION = 0.3
+EMULATED_LATE_FRACTION = 0.15
 HEARTBEAT_MEAN_TOLERANCE = 0.15
 HEARTBEAT_GAP_LIMIT_S = 1.0    # the master's heartbeat timeout (kiwi_test_master_bus_run)
 SDO_RESPONSE_LIMIT_S = 0.5     # the master's SDO timeout
@@ -424,6 +431,8 @@ def check_sync_rate(tr):
 
 
 def _sync_rate(tr):
+    if tr.args.emulated:
+        return _sync_rate_emulated(tr)
     nominal = tr.args.sync_period_ms / 1000.0
     require(len(tr.sync) >= 20, "%d SYNC frames (at least 20 expected)" % len(tr.sync))
     bad = [f for f in tr.sync if len(f.data) > 1]
@@ -445,6 +454,24 @@ def _sync_rate(tr):
     if tr.args.master_sync_count is not None:
         require(tr.args.master_sync_count == len(tr.sync), "the master sent %d SYNC, the log has %d" %
                 (tr.args.master_sync_count, len(tr.sync)))
+
+
+def _sync_rate_emulated(tr):
+    nominal = tr.args.sync_period_ms / 1000.0
+    require(len(tr.sync) >= 20, "%d SYNC frames (at least 20 expected)" % len(tr.sync))
+    bad = [f for f in tr.sync if len(f.data) > 1]
+    require(not bad, "SYNC with DLC > 1: %r" % bad[0] if bad else "")
+    p = periods([f.t for f in tr.sync])
+    shortest = min(p)
+    tr.facts.append("sync (emulated VM): %d frames, period mean %.3f ms, median %.3f ms, shortest %.3f ms" %
+                    (len(tr.sync), (tr.sync[-1].t - tr.sync[0].t) / len(p) * 1e3, statistics.median(p) * 1e3,
+                     shortest * 1e3))
+    require(shortest >= EMULATED_MIN_PERIOD_FRACTION * nominal,
+            "a SYNC period of %.3f ms, shorter than %.0f %% of %.1f ms" %
+            (shortest * 1e3, EMULATED_MIN_PERIOD_FRACTION * 100, nominal * 1e3))
+    require(tr.args.master_sync_count is not None, "the master's SYNC count is not in its output")
+    require(tr.args.master_sync_count == len(tr.sync), "the master sent %d SYNC, the log has %d" %
+            (tr.args.master_sync_count, len(tr.sync)))
 
 
 def sync_window(tr, node):
@@ -472,10 +499,13 @@ def check_tpdo_per_sync(tr):
         median_latency = statistics.median(latency)
         tr.facts.append("tpdo node %d: %d TPDO1 / %d SYNC, SYNC -> TPDO1 median %.2f ms, max %.2f ms, %d after the "
                         "SYNC after next" % (n, len(tpdos), len(syncs), median_latency * 1e3, max(latency) * 1e3, late))
-        require(early == 0 and late <= PDO_COUNT_TOLERANCE,
-                "node %d: %d TPDO1 before their SYNC, %d after the SYNC after next" % (n, early, late))
-        require(median_latency <= TPDO_LATENCY_MEDIAN_S, "node %d: median SYNC → TPDO1 %.2f ms (limit %.1f ms)" %
-                (n, median_latency * 1e3, TPDO_LATENCY_MEDIAN_S * 1e3))
+        late_allowed = int(EMULATED_LATE_FRACTION * len(syncs)) if tr.args.emulated else PDO_COUNT_TOLERANCE
+        median_allowed = tr.args.sync_period_ms / 1000.0 if tr.args.emulated else TPDO_LATENCY_MEDIAN_S
+        require(early == 0 and late <= late_allowed,
+                "node %d: %d TPDO1 before their SYNC, %d after the SYNC after next (at most %d)" %
+                (n, early, late, late_allowed))
+        require(median_latency <= median_allowed, "node %d: median SYNC → TPDO1 %.2f ms (limit %.1f ms)" %
+                (n, median_latency * 1e3, median_allowed * 1e3))
 
 
 
@@ -648,6 +678,8 @@ def main():
     parser.add_argument("--drive-s", type=float, default=2.0, help="seconds the master drives with references")
     parser.add_argument("--master-rc", type=int)
     parser.add_argument("--stack-rc", type=int)
+    parser.add_argument("--emulated", action="store_true",
+                        help="recorded in an emulated VM: rate checks that hold without real time (see above)")
     parser.add_argument("--master-output", help="the master's stdout+stderr (MASTER_SYNC_COUNT=, last line)")
     args = parser.parse_args()
     args.master_sync_count, args.master_last_line, args.master_overruns = None, "(no output)", None

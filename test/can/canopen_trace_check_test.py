@@ -103,7 +103,7 @@ def run_case(mutation, folder):
     with open(path, "w") as f:
         f.write("\n".join(mutation(lines())) + "\n")
     args = argparse.Namespace(log=path, nodes=[1, 2, 3], sync_period_ms=10.0, heartbeat_ms=50, drive_s=0.6,
-                              master_rc=0, stack_rc=0, master_sync_count=None, master_last_line="")
+                              master_rc=0, stack_rc=0, master_sync_count=None, master_last_line="", emulated=False)
     results, _ = check.run(args)
     return {name: message for name, message, _ in results}
 
