@@ -5,6 +5,8 @@
  * subindex (kiwi_od_find relies on it; test ObjectDictionary.TableIsSorted). */
 #include "kiwi_servo/kiwi_od.h"
 
+#include "kiwi_protocol/kiwi_canopen.h"
+
 #include <stddef.h>
 
 #define T_B KIWI_OD_TYPE_BOOLEAN
@@ -85,19 +87,29 @@ static const kiwi_od_entry_t kiwi_od_rows[] = {
   PDO_COMM(0x1400, 0, 0x200, 254, 255, 255, "RPDO1 communication parameter"),
   PDO_COMM(0x1401, 1, 0x300, 254, 255, 255, "RPDO2 communication parameter"),
   PDO_COMM(0x1402, 2, 0x400, 254, 255, 255, "RPDO3 communication parameter"),
-  PDO_MAP(0x1600, 0, "RPDO1 mapping parameter", 3, 0x60400010, 0x60FF0020, 0x60600008, 0),
-  PDO_MAP(0x1601, 1, "RPDO2 mapping parameter", 2, 0x607A0020, 0x60B10020, 0, 0),
-  PDO_MAP(0x1602, 2, "RPDO3 mapping parameter", 3, 0x60B20010, 0x60E00010, 0x60E10010, 0),
+  /* defaults: the shared protocol header's KIWI_CO_MAP_* (the master checks against them) */
+  PDO_MAP(0x1600, 0, "RPDO1 mapping parameter", KIWI_CO_MAP_RPDO1_COUNT, KIWI_CO_MAP_RPDO1_1, KIWI_CO_MAP_RPDO1_2,
+          KIWI_CO_MAP_RPDO1_3, 0),
+  PDO_MAP(0x1601, 1, "RPDO2 mapping parameter", KIWI_CO_MAP_RPDO2_COUNT, KIWI_CO_MAP_RPDO2_1, KIWI_CO_MAP_RPDO2_2, 0,
+          0),
+  PDO_MAP(0x1602, 2, "RPDO3 mapping parameter", KIWI_CO_MAP_RPDO3_COUNT, KIWI_CO_MAP_RPDO3_1, KIWI_CO_MAP_RPDO3_2,
+          KIWI_CO_MAP_RPDO3_3, 0),
   /* TPDOs on every n-th SYNC: transmission type n = 1..240 (TPDO2: tpdo2_sync_divider) */
   PDO_COMM(0x1800, 3, 0x180, 1, 240, 1, "TPDO1 communication parameter"),
   PDO_COMM(0x1801, 4, 0x280, 1, 240, 1, "TPDO2 communication parameter"),
-  PDO_MAP(0x1A00, 3, "TPDO1 mapping parameter", 3, 0x60640020, 0x606C0010, 0x60410010, 0),
-  PDO_MAP(0x1A01, 4, "TPDO2 mapping parameter", 4, 0x20020010, 0x60790010, 0x20010010, 0x20030010),
+  PDO_MAP(0x1A00, 3, "TPDO1 mapping parameter", KIWI_CO_MAP_TPDO1_COUNT, KIWI_CO_MAP_TPDO1_1, KIWI_CO_MAP_TPDO1_2,
+          KIWI_CO_MAP_TPDO1_3, 0),
+  PDO_MAP(0x1A01, 4, "TPDO2 mapping parameter", KIWI_CO_MAP_TPDO2_COUNT, KIWI_CO_MAP_TPDO2_1, KIWI_CO_MAP_TPDO2_2,
+          KIWI_CO_MAP_TPDO2_3, KIWI_CO_MAP_TPDO2_4),
 
   /* Manufacturer objects */
   ROW(0x2001, 0, VAR, T_U16, KIWI_OD_RO, TPDO, V(FAULT_BITS), 0, 0, 0, 0, "Latched fault bits"),
   ROW(0x2002, 0, VAR, T_I16, KIWI_OD_RO, TPDO, V(CURRENT_ACTUAL), 0, 0, 0, 0, "Current actual mA"),
   ROW(0x2003, 0, VAR, T_I16, KIWI_OD_RO, TPDO, V(CURRENT_DEMAND), 0, 0, 0, 0, "Current demand mA"),
+  /* the 16-bit forms of 0x606C and 0x6079 that the default TPDOs carry */
+  ROW(0x2004, 0, VAR, T_I16, KIWI_OD_RO, TPDO, V(VELOCITY_ACTUAL_DRAD_S), 0, 0, 0, 0,
+      "Velocity actual value 0.1 rad/s"),
+  ROW(0x2005, 0, VAR, T_U16, KIWI_OD_RO, TPDO, V(DC_LINK_VOLTAGE_MV16), 0, 0, 0, 0, "DC link circuit voltage mV"),
   GAINS(0x2010, V(VELOCITY_GAINS), "Velocity loop gains A per rad/s", 1, 0x3DCCCCCD, 0x40000000, 0),
   GAINS(0x2011, V(POSITION_GAINS), "Position loop gains rad/s per rad", 0, 0x42200000, 0, 0),
   SUB0(0x2012, REC, 2, "Current loop gains V per A"),
@@ -114,9 +126,9 @@ static const kiwi_od_entry_t kiwi_od_rows[] = {
   ROW(0x6060, 0, VAR, T_I8, KIWI_OD_RW, RPDO | OPER, V(MODE), 0, 9, 0, 0, "Modes of operation"),
   ROW(0x6061, 0, VAR, T_I8, KIWI_OD_RO, TPDO, V(MODE_DISPLAY), 0, 9, 0, 0, "Modes of operation display"),
   ROW(0x6064, 0, VAR, T_I32, KIWI_OD_RO, TPDO, V(POSITION_ACTUAL), 0, 0, 0, 0, "Position actual value"),
-  ROW(0x606C, 0, VAR, T_I16, KIWI_OD_RO, TPDO, V(VELOCITY_ACTUAL), 0, 0, 0, 0, "Velocity actual value"),
+  ROW(0x606C, 0, VAR, T_I32, KIWI_OD_RO, TPDO, V(VELOCITY_ACTUAL), 0, 0, 0, 0, "Velocity actual value"),
   ROW(0x6076, 0, VAR, T_U32, KIWI_OD_RO, 0, V(RATED_TORQUE), 0, 150, 0, 0, "Motor rated torque"),
-  ROW(0x6079, 0, VAR, T_U16, KIWI_OD_RO, TPDO, V(DC_LINK_VOLTAGE), 0, 0, 0, 0, "DC link circuit voltage"),
+  ROW(0x6079, 0, VAR, T_U32, KIWI_OD_RO, TPDO, V(DC_LINK_VOLTAGE), 0, 0, 0, 0, "DC link circuit voltage"),
   ROW(0x607A, 0, VAR, T_I32, KIWI_OD_RW, RPDO | OPER, V(TARGET_POSITION), 0, 0, 0, 0, "Target position"),
   ROW(0x60B1, 0, VAR, T_I32, KIWI_OD_RW, RPDO | OPER, V(VELOCITY_OFFSET), 0, 0, 0, 0, "Velocity offset"),
   ROW(0x60B2, 0, VAR, T_I16, KIWI_OD_RW, RPDO | OPER, V(TORQUE_OFFSET), 0, 0, 0, 0, "Torque offset"),

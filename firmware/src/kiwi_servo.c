@@ -693,9 +693,12 @@ static uint32_t od_get(kiwi_servo_t *ctx, const kiwi_od_entry_t *e) {
     case KIWI_OD_VAR_MODE_DISPLAY: return (uint8_t)ctx->mode_of_operation;
     case KIWI_OD_VAR_POSITION_ACTUAL: return ctx->position_inc;
     case KIWI_OD_VAR_VELOCITY_ACTUAL:
+      return (uint32_t)kiwi_co_round_sat_i32(measured_velocity_rad_s(ctx) * 1000.0f);
+    case KIWI_OD_VAR_VELOCITY_ACTUAL_DRAD_S:
       return (uint16_t)kiwi_co_round_sat_i16(measured_velocity_rad_s(ctx) * 10.0f);
     case KIWI_OD_VAR_RATED_TORQUE: return ctx->config.rated_torque_mNm;
-    case KIWI_OD_VAR_DC_LINK_VOLTAGE: return kiwi_co_round_sat_u16(ctx->bus_voltage_filtered_V * 1000.0f);
+    case KIWI_OD_VAR_DC_LINK_VOLTAGE: return kiwi_co_round_sat_u32(ctx->bus_voltage_filtered_V * 1000.0f);
+    case KIWI_OD_VAR_DC_LINK_VOLTAGE_MV16: return kiwi_co_round_sat_u16(ctx->bus_voltage_filtered_V * 1000.0f);
     case KIWI_OD_VAR_TARGET_POSITION: return (uint32_t)ctx->target_position_inc;
     case KIWI_OD_VAR_VELOCITY_OFFSET: return (uint32_t)ctx->velocity_offset_mrad_s;
     case KIWI_OD_VAR_TORQUE_OFFSET: return (uint16_t)ctx->torque_offset_permille;

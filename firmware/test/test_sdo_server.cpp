@@ -115,7 +115,7 @@ TEST(SdoServer, ExpeditedUploadEachSize) {
   kiwi_sdo_encode_upload_initiate(&f, kNode, 0x1018, 1);
   expect_frame(send(a, f), 0x581, {0x43, 0x18, 0x10, 0x01, 0x49, 0x57, 0x49, 0x4B});  // "KIWI"
   kiwi_sdo_encode_upload_initiate(&f, kNode, 0x1A00, 2);
-  expect_frame(send(a, f), 0x581, {0x43, 0x00, 0x1A, 0x02, 0x10, 0x00, 0x6C, 0x60});  // 0x606C0010
+  expect_frame(send(a, f), 0x581, {0x43, 0x00, 0x1A, 0x02, 0x10, 0x00, 0x04, 0x20});  // 0x20040010
   EXPECT_EQ(upload(a, 0x6041, 0).value, kiwi_servo_statusword(&a.servo));
   EXPECT_EQ(upload(a, 0x2010, 2).value, bits(0.1f));
   EXPECT_EQ(upload(a, 0x1014, 0).value, 0x81u);
@@ -452,8 +452,8 @@ TEST(SdoServer, DefaultMappingIsTodaysFrames) {
       {0x1600, {0x60400010, 0x60FF0020, 0x60600008}},
       {0x1601, {0x607A0020, 0x60B10020}},
       {0x1602, {0x60B20010, 0x60E00010, 0x60E10010}},
-      {0x1A00, {0x60640020, 0x606C0010, 0x60410010}},
-      {0x1A01, {0x20020010, 0x60790010, 0x20010010, 0x20030010}}};
+      {0x1A00, {0x60640020, 0x20040010, 0x60410010}},
+      {0x1A01, {0x20020010, 0x20050010, 0x20010010, 0x20030010}}};
   for (const auto &m : maps) {
     EXPECT_EQ(upload(a, m.first, 0).value, m.second.size()) << std::hex << m.first;
     for (size_t i = 0; i < m.second.size(); ++i)
@@ -467,14 +467,50 @@ TEST(SdoServer, DefaultMappingIsTodaysFrames) {
   EXPECT_EQ(upload(a, 0x1005, 0).value, 0x80u);
 }
 
+TEST(SdoServer, Cia402ActualValuesAre32BitsAndThe16BitFormsAreManufacturerObjects) {
+  SimAmplifier a(kNode);
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  a.nmt(KIWI_CO_NMT_START, kNode);
+  a.rpdo1(KIWI_CW_CMD_SHUTDOWN);
+  a.rpdo1(KIWI_CW_CMD_SWITCH_ON);
+  a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION);
+  for (int k = 0; k < 300; ++k) {
+    a.rpdo1(KIWI_CW_CMD_ENABLE_OPERATION, -15000);
+    a.run_control_ticks(1);
+  }
+  const float w_rad_s = kiwi_servo_velocity_rad_s(&a.servo);
+  ASSERT_NEAR(w_rad_s, -15.0f, 0.5f);
+  // the expedited upload's command byte tells the size: 0x43 four bytes, 0x4B two
+  auto command_byte = [&a](uint16_t index) {
+    kiwi_can_frame_t f;
+    kiwi_sdo_encode_upload_initiate(&f, kNode, index, 0);
+    return send(a, f).data[0];
+  };
+  EXPECT_EQ(command_byte(0x606C), 0x43u);
+  EXPECT_EQ(command_byte(0x2004), 0x4Bu);
+  EXPECT_EQ(command_byte(0x6079), 0x43u);
+  EXPECT_EQ(command_byte(0x2005), 0x4Bu);
+  const auto v32 = upload(a, 0x606C, 0);
+  EXPECT_EQ(v32.abort_code, 0u);
+  EXPECT_EQ(kiwi_co_u32_to_i32(v32.value), kiwi_co_round_sat_i32(w_rad_s * 1000.0f));
+  EXPECT_NEAR(kiwi_co_u32_to_i32(v32.value), -15000, 500);  // mrad/s, the unit of 0x60FF
+  EXPECT_EQ(kiwi_co_u16_to_i16(static_cast<uint16_t>(upload(a, 0x2004, 0).value)),
+            kiwi_co_round_sat_i16(w_rad_s * 10.0f));
+  const auto u32 = upload(a, 0x6079, 0);
+  EXPECT_EQ(u32.value, upload(a, 0x2005, 0).value);  // below 65.535 V both forms agree
+  EXPECT_NEAR(static_cast<double>(u32.value), 24000.0, 500.0);
+}
+
 TEST(SdoServer, RemapRpdo1AndTpdo1EndToEnd) {
   SimAmplifier a(kNode);
   ASSERT_EQ(a.init(), KIWI_SERVO_OK);
-  // RPDO1: controlword + target velocity (6 bytes); TPDO1: statusword, velocity, position
+  // CiA 402's csv layout: RPDO1 controlword + target velocity (6 bytes); TPDO1 statusword +
+  // velocity actual (INTEGER32, mrad/s like 0x60FF); TPDO2 position actual
   ASSERT_EQ(remap(a, 0x1400, 0x1600, 0x201, {0x60400010, 0x60FF0020}), 0u);
-  ASSERT_EQ(remap(a, 0x1800, 0x1A00, 0x181, {0x60410010, 0x606C0010, 0x60640020}), 0u);
+  ASSERT_EQ(remap(a, 0x1800, 0x1A00, 0x181, {0x60410010, 0x606C0020}), 0u);
+  ASSERT_EQ(remap(a, 0x1801, 0x1A01, 0x281, {0x60640020}), 0u);
   EXPECT_EQ(upload(a, 0x1600, 0).value, 2u);
-  EXPECT_EQ(upload(a, 0x1A00, 3).value, 0x60640020u);
+  EXPECT_EQ(upload(a, 0x1A00, 2).value, 0x606C0020u);
   a.nmt(KIWI_CO_NMT_START, kNode);
 
   auto rpdo = [&a](uint16_t controlword, int32_t velocity_mrad_s) {
@@ -503,15 +539,17 @@ TEST(SdoServer, RemapRpdo1AndTpdo1EndToEnd) {
   a.sync();
   const auto t1 = a.frames_with_id(0x181);
   ASSERT_EQ(t1.size(), 1u);
-  ASSERT_EQ(t1[0].dlc, 8u);
+  ASSERT_EQ(t1[0].dlc, 6u);
   EXPECT_EQ(kiwi_co_get_u16(&t1[0].data[0]), kiwi_servo_statusword(&a.servo));
   EXPECT_EQ(kiwi_co_get_u16(&t1[0].data[0]) & 0x6Fu, 0x27u);  // Operation enabled
-  EXPECT_EQ(kiwi_co_u16_to_i16(kiwi_co_get_u16(&t1[0].data[2])),
-            kiwi_co_round_sat_i16(kiwi_servo_velocity_rad_s(&a.servo) * 10.0f));
-  EXPECT_NEAR(kiwi_co_u16_to_i16(kiwi_co_get_u16(&t1[0].data[2])), 200, 5);
-  EXPECT_EQ(kiwi_co_u32_to_i32(kiwi_co_get_u32(&t1[0].data[4])), kiwi_servo_position_inc(&a.servo));
+  EXPECT_EQ(kiwi_co_u32_to_i32(kiwi_co_get_u32(&t1[0].data[2])),
+            kiwi_co_round_sat_i32(kiwi_servo_velocity_rad_s(&a.servo) * 1000.0f));
+  EXPECT_NEAR(kiwi_co_u32_to_i32(kiwi_co_get_u32(&t1[0].data[2])), 20000, 500);  // mrad/s
+  const auto t2 = a.frames_with_id(0x281);
+  ASSERT_EQ(t2.size(), 1u);
+  ASSERT_EQ(t2[0].dlc, 4u);
+  EXPECT_EQ(kiwi_co_u32_to_i32(kiwi_co_get_u32(&t2[0].data[0])), kiwi_servo_position_inc(&a.servo));
   EXPECT_GT(kiwi_servo_position_inc(&a.servo), 3000);  // ~5.5 rad travelled
-  EXPECT_EQ(a.frames_with_id(0x281).size(), 1u);  // TPDO2 unchanged
 
   // reset communication brings today's mapping back
   a.nmt(KIWI_CO_NMT_RESET_COMMUNICATION, kNode);

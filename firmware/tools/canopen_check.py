@@ -104,9 +104,9 @@ try:
     node.tpdo.read()
     node.rpdo.read()
     check("default TPDO1", [v.name for v in node.tpdo[1].map],
-          ["Position actual value", "Velocity actual value", "Statusword"])
+          ["Position actual value", "Velocity actual value 0.1 rad/s", "Statusword"])
     node.tpdo[1].clear()
-    for name in ("Statusword", "Velocity actual value", "Position actual value"):
+    for name in ("Statusword", "Velocity actual value"):  # CiA 402's 0x606C, 32 bits
         node.tpdo[1].add_variable(name)
     node.tpdo[1].enabled = True
     node.tpdo[1].save()
@@ -115,8 +115,8 @@ try:
     node.rpdo[1].add_variable("Target velocity")
     node.rpdo[1].enabled = True
     node.rpdo[1].save()
-    check("0x1A00 after pdo.save()", [node.sdo[0x1A00][k].raw for k in range(4)],
-          [3, 0x60410010, 0x606C0010, 0x60640020])
+    check("0x1A00 after pdo.save()", [node.sdo[0x1A00][k].raw for k in range(3)],
+          [2, 0x60410010, 0x606C0020])
     check("0x1600 after pdo.save()", [node.sdo[0x1600][k].raw for k in range(3)], [2, 0x60400010, 0x60FF0020])
 
     node.nmt.state = "OPERATIONAL"

@@ -372,7 +372,7 @@ TEST(CanMaster, SendsMotorShaftTargetsUnscaledAndDecodesTheRawFeedback) {
   EXPECT_NEAR(b.master->wheel(1).reference_rim_speed_mps, 50.0 / 20.0 * 0.05, 1e-12);
   EXPECT_EQ(b.master->wheel(2).reference_rim_speed_mps, 0.0);
   // The amplifiers follow (0.3 s; the reference motor's loop settles within 0.1 s), and
-  // TPDO1's 0x606C arrives unscaled in 0.1 rad/s steps.
+  // TPDO1's 0x2004 (0x606C in 0.1 rad/s) arrives unscaled in 0.1 rad/s steps.
   EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s, 123.4567, 1.0);
   EXPECT_NEAR(b.master->wheel(1).motor_speed_rad_s, -50.0, 1.0);
   EXPECT_NEAR(b.master->wheel(0).motor_speed_rad_s * 10.0, std::round(b.master->wheel(0).motor_speed_rad_s * 10.0), 1e-9);

@@ -286,13 +286,15 @@ class CanopenConformanceTest(unittest.TestCase):
             node.rpdo_pointers[0x60FF].raw = target_mrad_s
             node.rpdo_pointers[0x60FF].pdo_parent.update()
             deadline = time.monotonic() + 5.0
-            expected = target_mrad_s / 100.0  # 0x606C in 0.1 rad/s
+            # the default TPDO1 carries 0x2004 (0x606C in 0.1 rad/s, 16 bits); 0x606C
+            # itself is CiA 402's INTEGER32 in the unit of 0x60FF (mrad/s)
+            expected = target_mrad_s / 100.0
             tolerance = 0.02 * expected + 2   # 2 % + 0.2 rad/s
-            while time.monotonic() < deadline and abs(node.tpdo_values.get(0x606C, 0) - expected) > tolerance:
+            while time.monotonic() < deadline and abs(node.tpdo_values.get(0x2004, 0) - expected) > tolerance:
                 time.sleep(0.05)
             time.sleep(0.5)  # settled, not passing through
-            self.assertAlmostEqual(node.tpdo_values[0x606C], expected, delta=tolerance)
-            self.assertAlmostEqual(node.sdo[0x606C].raw, expected, delta=tolerance)
+            self.assertAlmostEqual(node.tpdo_values[0x2004], expected, delta=tolerance)
+            self.assertAlmostEqual(node.sdo[0x606C].raw, target_mrad_s, delta=100 * tolerance)
             self.assertEqual(node.sdo[0x60FF].raw, target_mrad_s)
             self.assertEqual(node.state, "OPERATION ENABLED")
             node.rpdo_pointers[0x60FF].raw = 0

@@ -72,12 +72,17 @@ enum {
 enum {
   KIWI_CO_OD_ERROR_REGISTER = 0x1001,
   KIWI_CO_OD_FAULT_BITS = 0x2001, /* manufacturer: latched kiwi fault bits */
+  KIWI_CO_OD_CURRENT_ACTUAL = 0x2002,      /* manufacturer: mA, INTEGER16 */
+  KIWI_CO_OD_CURRENT_DEMAND = 0x2003,      /* manufacturer: mA, INTEGER16 */
+  KIWI_CO_OD_VELOCITY_ACTUAL_DRAD_S = 0x2004, /* manufacturer: 0.1 rad/s, INTEGER16 (TPDO1) */
+  KIWI_CO_OD_DC_LINK_VOLTAGE_MV16 = 0x2005,   /* manufacturer: mV, UNSIGNED16 (TPDO2) */
   KIWI_CO_OD_CONTROLWORD = 0x6040,
   KIWI_CO_OD_STATUSWORD = 0x6041,
   KIWI_CO_OD_MODES_OF_OPERATION = 0x6060,
   KIWI_CO_OD_POSITION_ACTUAL = 0x6064,
-  KIWI_CO_OD_VELOCITY_ACTUAL = 0x606C,
-  KIWI_CO_OD_DC_LINK_VOLTAGE = 0x6079,
+  KIWI_CO_OD_VELOCITY_ACTUAL = 0x606C,  /* CiA 402 INTEGER32, unit of 0x60FF (mrad/s here) */
+  KIWI_CO_OD_DC_LINK_VOLTAGE = 0x6079,  /* CiA 402 UNSIGNED32, mV */
+  KIWI_CO_OD_SUPPORTED_DRIVE_MODES = 0x6502,
   KIWI_CO_OD_TARGET_POSITION = 0x607A,
   KIWI_CO_OD_VELOCITY_OFFSET = 0x60B1,
   KIWI_CO_OD_TORQUE_OFFSET = 0x60B2,
@@ -86,6 +91,32 @@ enum {
   KIWI_CO_OD_NEGATIVE_TORQUE_LIMIT = 0x60E1,
   KIWI_CO_OD_TARGET_VELOCITY = 0x60FF
 };
+
+/* ---- Default PDO mapping (CiA 301 entries 0xIIIISSLL: index, subindex, bit length).
+ *      The amplifier's dictionary (firmware/src/kiwi_od.c) uses these as its defaults and
+ *      the master's commissioning checks a drive against them (kiwi profile). ---------- */
+#define KIWI_CO_MAP_ENTRY(index, sub, bits) \
+  ((uint32_t)(((uint32_t)(index) << 16) | ((uint32_t)(sub) << 8) | (uint32_t)(bits)))
+#define KIWI_CO_MAP_RPDO1_1 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_CONTROLWORD, 0, 16)
+#define KIWI_CO_MAP_RPDO1_2 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_TARGET_VELOCITY, 0, 32)
+#define KIWI_CO_MAP_RPDO1_3 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_MODES_OF_OPERATION, 0, 8)
+#define KIWI_CO_MAP_RPDO1_COUNT 3
+#define KIWI_CO_MAP_RPDO2_1 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_TARGET_POSITION, 0, 32)
+#define KIWI_CO_MAP_RPDO2_2 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_VELOCITY_OFFSET, 0, 32)
+#define KIWI_CO_MAP_RPDO2_COUNT 2
+#define KIWI_CO_MAP_RPDO3_1 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_TORQUE_OFFSET, 0, 16)
+#define KIWI_CO_MAP_RPDO3_2 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_POSITIVE_TORQUE_LIMIT, 0, 16)
+#define KIWI_CO_MAP_RPDO3_3 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_NEGATIVE_TORQUE_LIMIT, 0, 16)
+#define KIWI_CO_MAP_RPDO3_COUNT 3
+#define KIWI_CO_MAP_TPDO1_1 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_POSITION_ACTUAL, 0, 32)
+#define KIWI_CO_MAP_TPDO1_2 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_VELOCITY_ACTUAL_DRAD_S, 0, 16)
+#define KIWI_CO_MAP_TPDO1_3 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_STATUSWORD, 0, 16)
+#define KIWI_CO_MAP_TPDO1_COUNT 3
+#define KIWI_CO_MAP_TPDO2_1 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_CURRENT_ACTUAL, 0, 16)
+#define KIWI_CO_MAP_TPDO2_2 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_DC_LINK_VOLTAGE_MV16, 0, 16)
+#define KIWI_CO_MAP_TPDO2_3 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_FAULT_BITS, 0, 16)
+#define KIWI_CO_MAP_TPDO2_4 KIWI_CO_MAP_ENTRY(KIWI_CO_OD_CURRENT_DEMAND, 0, 16)
+#define KIWI_CO_MAP_TPDO2_COUNT 4
 
 /* Modes of operation (0x6060) the amplifier accepts. */
 enum {
@@ -179,13 +210,13 @@ typedef struct kiwi_co_rpdo3 {
 
 typedef struct kiwi_co_tpdo1 {
   int32_t position_actual_inc;     /* 0x6064, encoder increments */
-  int16_t velocity_actual_drad_s;  /* 0x606C, 0.1 rad/s at the motor shaft */
+  int16_t velocity_actual_drad_s;  /* 0x2004, 0.1 rad/s at the motor shaft */
   uint16_t statusword;             /* 0x6041 */
 } kiwi_co_tpdo1_t;
 
 typedef struct kiwi_co_tpdo2 {
   int16_t current_actual_mA;       /* measured motor current */
-  uint16_t bus_voltage_mV;         /* 0x6079 DC link voltage */
+  uint16_t bus_voltage_mV;         /* 0x2005 DC link voltage */
   uint16_t fault_bits;             /* 0x2001, KIWI_FAULT_* */
   int16_t current_demand_mA;       /* current loop reference */
 } kiwi_co_tpdo2_t;
@@ -240,6 +271,12 @@ static inline uint16_t kiwi_co_round_sat_u16(float x) {
   if (!(x == x) || x <= 0.0f) return 0;
   if (x >= 65535.0f) return UINT16_MAX;
   return (uint16_t)(x + 0.5f);
+}
+
+static inline uint32_t kiwi_co_round_sat_u32(float x) {
+  if (!(x == x) || x <= 0.0f) return 0;
+  if (x >= 4294967040.0f) return UINT32_MAX; /* largest float below 2^32 */
+  return (uint32_t)(x + 0.5f);
 }
 
 static inline int kiwi_co_node_id_valid(uint8_t node_id) {
