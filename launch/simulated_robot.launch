@@ -5,6 +5,7 @@
      roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
                                                       [rviz:=false] [control_rate_hz:=100]
                                                       [publish_clock:=false] [real_time_factor:=1.0] [force_limits:=true]
+                                                      [drive_profile:=kiwi]
      robot_description comes from `urdf`, so the node takes the wheel layout, wheel radius,
      mass, inertia and CoG from the URDF and the rest from node_config's `robot:` section; the
      simulator uses `config` (the same robot).
@@ -18,7 +19,10 @@
        publish_clock     true: simulated time (/clock from kiwi_sim); default false
        real_time_factor  with publish_clock: simulated s per wall s; default 1.0
        force_limits      false: the node sends rim speeds only, no force budget (docs/node.md,
-                         Force limits), for comparison; default true -->
+                         Force limits), for comparison; default true
+       drive_profile     the PDO layout (docs/can_protocol.md, Drive profiles): kiwi, the in-tree
+                         amplifier's default mapping, or cia402, the standard objects mapped by
+                         SDO at start-up; default kiwi -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
@@ -29,6 +33,7 @@
   <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
   <arg name="real_time_factor" default="1.0"/>
   <arg name="force_limits" default="true"/>
+  <arg name="drive_profile" default="kiwi"/>
 
   <param name="robot_description" textfile="$(arg urdf)"/>
 
@@ -44,6 +49,7 @@
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
     <param name="force_limits" value="$(arg force_limits)"/>
+    <param name="drive_profile" value="$(arg drive_profile)"/>
   </node>
 
   <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->

@@ -123,7 +123,7 @@ static const kiwi_od_entry_t kiwi_od_rows[] = {
   ROW(0x6041, 0, VAR, T_U16, KIWI_OD_RO, TPDO, V(STATUSWORD), 0, 0, 0, 0, "Statusword"),
   ROW(0x605A, 0, VAR, T_I16, KIWI_OD_CONST, 0, V(CONST), 0, 6, 0, 0, "Quick stop option code"),
   ROW(0x605E, 0, VAR, T_I16, KIWI_OD_CONST, 0, V(CONST), 0, 2, 0, 0, "Fault reaction option code"),
-  ROW(0x6060, 0, VAR, T_I8, KIWI_OD_RW, RPDO | OPER, V(MODE), 0, 9, 0, 0, "Modes of operation"),
+  ROW(0x6060, 0, VAR, T_I8, KIWI_OD_RW, RPDO, V(MODE), 0, 9, 0, 0, "Modes of operation"),
   ROW(0x6061, 0, VAR, T_I8, KIWI_OD_RO, TPDO, V(MODE_DISPLAY), 0, 9, 0, 0, "Modes of operation display"),
   ROW(0x6064, 0, VAR, T_I32, KIWI_OD_RO, TPDO, V(POSITION_ACTUAL), 0, 0, 0, 0, "Position actual value"),
   ROW(0x606C, 0, VAR, T_I32, KIWI_OD_RO, TPDO, V(VELOCITY_ACTUAL), 0, 0, 0, 0, "Velocity actual value"),

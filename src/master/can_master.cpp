@@ -45,6 +45,12 @@ std::string validate(const MasterConfig& c) {
     if (s.direction != 1.0 && s.direction != -1.0) return sat + ".direction: must be +1 or -1" + gotValue(s.direction);
     if (!(s.rated_torque_Nm >= 0) || !std::isfinite(s.rated_torque_Nm))
       return sat + ".rated_torque_Nm: must be >= 0 (0 = no force budget)" + gotValue(s.rated_torque_Nm);
+    if (!within(s.velocity_unit_rad_s, 1e-9, 1e3))
+      return sat + ".velocity_unit_rad_s: must be within 1e-9..1000 rad/s per unit" + gotValue(s.velocity_unit_rad_s);
+    // the kiwi profile's frames carry mrad/s; another unit needs the standard mapping
+    if (c.profile == DriveProfile::kKiwi && s.velocity_unit_rad_s != 0.001)
+      return sat + ".velocity_unit_rad_s: the kiwi profile's 0x60FF is 0.001 rad/s (set the cia402 profile for another unit)" +
+             gotValue(s.velocity_unit_rad_s);
   }
   if (!within(c.heartbeat_timeout_s, 0.01, 10.0))
     return "heartbeat_timeout_s: must be within 0.01..10 s" + gotValue(c.heartbeat_timeout_s);
@@ -89,7 +95,7 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
     ++rx_.bad_flags;
     return;
   }
-  const std::uint32_t function = kiwi_co_cob_function(frame.id);
+  std::uint32_t function = kiwi_co_cob_function(frame.id);
   const std::uint8_t node = kiwi_co_cob_node(frame.id);
   const int index = (frame.id > KIWI_CAN_SFF_MASK) ? -1 : wheelIndexOfNode(node);
   // Our own frame types (NMT, SYNC, RPDOs) from another master are not ours to use.
@@ -101,21 +107,17 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
   WheelFeedback& w = wheels_[index];
   const WheelScaling& s = config_.scaling[index];
   int rc = KIWI_CO_ERR_ID;
+  if (config_.profile == DriveProfile::kCia402 &&
+      (function == KIWI_CO_COB_TPDO1 || function == KIWI_CO_COB_TPDO2)) {
+    rc = decodeCia402Tpdo(frame, function, index, now_s);
+    function = 0;  // decoded
+  }
   switch (function) {
     case KIWI_CO_COB_TPDO1: {
       kiwi_co_tpdo1_t p;
       rc = kiwi_co_tpdo1_decode(&frame, node, &p);
       if (rc != KIWI_CO_OK) break;
-      if (w.has_tpdo1) {
-        // Wrap-safe: the 32-bit counter difference is the motion since the last TPDO1.
-        const std::int32_t delta = static_cast<std::int32_t>(
-            static_cast<std::uint32_t>(p.position_actual_inc) - static_cast<std::uint32_t>(w.position_inc));
-        position_unwrapped_inc_[index] += delta;
-      } else {
-        position_unwrapped_inc_[index] = p.position_actual_inc;
-      }
-      w.position_inc = p.position_actual_inc;
-      w.position_rad = s.incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
+      updatePosition(index, p.position_actual_inc);
       w.rim_speed_mps = s.motorDradPerSToRimSpeed(p.velocity_actual_drad_s);
       w.motor_speed_rad_s = 0.1 * p.velocity_actual_drad_s;
       w.statusword = p.statusword;
@@ -168,6 +170,45 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
   } else {
     ++rx_.bad_value;
   }
+}
+
+void CanMaster::updatePosition(int index, std::int32_t position_inc) {
+  WheelFeedback& w = wheels_[index];
+  if (has_position_[index]) {
+    // Wrap-safe: the 32-bit counter difference is the motion since the last position.
+    const std::int32_t delta =
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(position_inc) - static_cast<std::uint32_t>(w.position_inc));
+    position_unwrapped_inc_[index] += delta;
+  } else {
+    position_unwrapped_inc_[index] = position_inc;
+  }
+  has_position_[index] = true;
+  w.position_inc = position_inc;
+  w.position_rad = config_.scaling[index].incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
+}
+
+// The standard layout commissioning mapped (can_master.hpp, MasterConfig::profile):
+// TPDO1 = 0x6041 statusword (2 bytes) + 0x606C velocity actual (4), TPDO2 = 0x6064 (4).
+int CanMaster::decodeCia402Tpdo(const kiwi_can_frame_t& frame, std::uint32_t function, int index, double now_s) {
+  WheelFeedback& w = wheels_[index];
+  const WheelScaling& s = config_.scaling[index];
+  if (function == KIWI_CO_COB_TPDO1) {
+    if (frame.dlc != 6) return KIWI_CO_ERR_DLC;
+    w.statusword = kiwi_co_get_u16(&frame.data[0]);
+    const std::int32_t velocity = kiwi_co_u32_to_i32(kiwi_co_get_u32(&frame.data[2]));
+    w.motor_speed_rad_s = velocity * s.velocity_unit_rad_s;
+    w.rim_speed_mps = s.motorRadPerSToRimSpeed(w.motor_speed_rad_s);
+    w.drive_state = kiwi_co402_state_from_statusword(w.statusword);
+    if (w.drive_state == KIWI_CO402_OPERATION_ENABLED) restart_pending_[index] = false;
+    w.has_tpdo1 = true;
+    w.tpdo1_time_s = now_s;
+    ++w.tpdo1_count;
+    return KIWI_CO_OK;
+  }
+  if (frame.dlc != 4) return KIWI_CO_ERR_DLC;
+  updatePosition(index, kiwi_co_u32_to_i32(kiwi_co_get_u32(&frame.data[0])));
+  ++w.tpdo2_count;
+  return KIWI_CO_OK;
 }
 
 void CanMaster::updateSupervision(double now_s) {
@@ -275,6 +316,8 @@ void CanMaster::sendForceBudget(WheelFeedback& w, const WheelScaling& s, const W
   pdo.negative_torque_limit_permille = limit(negative);
   kiwi_can_frame_t frame;
   kiwi_co_rpdo3_encode(&frame, w.node_id, &pdo);
+  // cia402: the same three objects in the same order, mapped to RPDO2
+  if (config_.profile == DriveProfile::kCia402) frame.id = KIWI_CO_COB_RPDO2 + w.node_id;
   send(frame);
   ++tx_.rpdo3;
   w.torque_offset_permille_sent = pdo.torque_offset_permille;
@@ -316,11 +359,24 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     pdo.controlword = controlword;
     pdo.target_velocity_mrad_s = kiwi_co_round_sat_i32(static_cast<float>(target_mrad_s));
     pdo.mode_of_operation = KIWI_CO_MODE_CSV;
-    kiwi_co_rpdo1_encode(&frame, w.node_id, &pdo);
+    std::int32_t target_units = pdo.target_velocity_mrad_s;
+    if (config_.profile == DriveProfile::kCia402) {
+      // RPDO1 = 0x6040 controlword + 0x60FF target velocity in the drive's unit (6 bytes)
+      target_units = static_cast<std::int32_t>(std::lround(
+          std::max(-2147483648.0, std::min(2147483647.0, target_mrad_s * 0.001 / s.velocity_unit_rad_s))));
+      frame = kiwi_can_frame_t{};
+      frame.id = KIWI_CO_COB_RPDO1 + w.node_id;
+      frame.dlc = 6;
+      kiwi_co_put_u16(&frame.data[0], controlword);
+      kiwi_co_put_u32(&frame.data[2], static_cast<std::uint32_t>(target_units));
+    } else {
+      kiwi_co_rpdo1_encode(&frame, w.node_id, &pdo);
+    }
     send(frame);
     ++tx_.rpdo1;
     w.controlword_sent = controlword;
     w.target_mrad_s_sent = pdo.target_velocity_mrad_s;
+    w.target_velocity_sent = target_units;
     w.reference_rim_speed_mps = ref;
     // Only a drive that follows the node's plan gets its budget (in Fault reaction active
     // the amplifier ramps on its own, at its own current limit), after its RPDO1: an

@@ -46,6 +46,10 @@ std::string validate(const CommissioningConfig& c, std::size_t wheels, double he
 
 DriveCommissioner::DriveCommissioner(const MasterConfig& master, const CommissioningConfig& config)
     : master_(master), config_(config), sdo_(config.sdo_timeout_s), identities_(master.node_ids.size()) {
+  if (!master_.node_ids.empty()) buildSteps(master_.node_ids[0]);
+}
+
+void DriveCommissioner::buildSteps(std::uint8_t node) {
   steps_ = {
       {Op::kUpload, 0x1000, 0, false},  // device type
       {Op::kUpload, 0x1018, 1, false},  // vendor id (mandatory)
@@ -53,8 +57,54 @@ DriveCommissioner::DriveCommissioner(const MasterConfig& master, const Commissio
       {Op::kUpload, 0x1018, 3, true},   // revision
       {Op::kUpload, 0x1018, 4, true},   // serial
       {Op::kUpload, 0x1008, 0, true},   // device name
-      {Op::kDownload, 0x1017, 0, false},  // heartbeat period
+      {Op::kDownload, 0x1017, 0, false, config_.heartbeat_period_ms, 2},  // heartbeat period
   };
+  auto add = [this](Op op, std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
+                    bool optional = false) { steps_.push_back({op, index, sub, optional, value, size}); };
+  if (master_.profile == DriveProfile::kKiwi) {
+    // Read the mapping objects the master's frames rely on: the kiwi default or refuse.
+    auto check = [&add](std::uint16_t index, std::initializer_list<std::uint32_t> entries) {
+      add(Op::kCheck, index, 0, static_cast<std::uint32_t>(entries.size()), 1);
+      std::uint8_t sub = 1;
+      for (std::uint32_t e : entries) add(Op::kCheck, index, sub++, e, 4);
+    };
+    check(0x1600, {KIWI_CO_MAP_RPDO1_1, KIWI_CO_MAP_RPDO1_2, KIWI_CO_MAP_RPDO1_3});
+    if (config_.force_budget) check(0x1602, {KIWI_CO_MAP_RPDO3_1, KIWI_CO_MAP_RPDO3_2, KIWI_CO_MAP_RPDO3_3});
+    check(0x1A00, {KIWI_CO_MAP_TPDO1_1, KIWI_CO_MAP_TPDO1_2, KIWI_CO_MAP_TPDO1_3});
+    check(0x1A01, {KIWI_CO_MAP_TPDO2_1, KIWI_CO_MAP_TPDO2_2, KIWI_CO_MAP_TPDO2_3, KIWI_CO_MAP_TPDO2_4});
+    return;
+  }
+  // cia402: the standard layout, mapped in Pre-operational by CiA 301's procedure.
+  constexpr std::uint32_t kNotValid = 0x80000000u;
+  add(Op::kPreOperational, 0, 0, 0, 0);
+  add(Op::kModes, 0x6502, 0, 0, 4);
+  auto map = [&add, node](std::uint16_t comm, std::uint32_t cob, int transmission,
+                          std::initializer_list<std::uint32_t> entries) {
+    const std::uint16_t mapping = static_cast<std::uint16_t>(comm + 0x200);
+    add(Op::kDownload, comm, 1, kNotValid | (cob + node), 4);
+    if (transmission >= 0) add(Op::kDownload, comm, 2, static_cast<std::uint32_t>(transmission), 1);
+    add(Op::kDownload, mapping, 0, 0, 1);
+    std::uint8_t sub = 1;
+    for (std::uint32_t e : entries) add(Op::kDownload, mapping, sub++, e, 4);
+    add(Op::kDownload, mapping, 0, static_cast<std::uint32_t>(entries.size()), 1);
+    add(Op::kDownload, comm, 1, cob + node, 4);
+  };
+  auto disable = [&add, node](std::uint16_t comm, std::uint32_t cob) {
+    add(Op::kDownload, comm, 1, kNotValid | (cob + node), 4, true);  // absent PDO: fine
+  };
+  map(0x1400, KIWI_CO_COB_RPDO1, -1, {KIWI_CO_MAP_ENTRY(0x6040, 0, 16), KIWI_CO_MAP_ENTRY(0x60FF, 0, 32)});
+  if (config_.force_budget)
+    map(0x1401, KIWI_CO_COB_RPDO2, -1,
+        {KIWI_CO_MAP_ENTRY(0x60B2, 0, 16), KIWI_CO_MAP_ENTRY(0x60E0, 0, 16), KIWI_CO_MAP_ENTRY(0x60E1, 0, 16)});
+  else
+    disable(0x1401, KIWI_CO_COB_RPDO2);
+  disable(0x1402, KIWI_CO_COB_RPDO3);
+  disable(0x1403, 0x500u);  // RPDO4
+  map(0x1800, KIWI_CO_COB_TPDO1, 1, {KIWI_CO_MAP_ENTRY(0x6041, 0, 16), KIWI_CO_MAP_ENTRY(0x606C, 0, 32)});
+  map(0x1801, KIWI_CO_COB_TPDO2, 1, {KIWI_CO_MAP_ENTRY(0x6064, 0, 32)});
+  disable(0x1802, 0x380u);  // TPDO3
+  disable(0x1803, 0x480u);  // TPDO4
+  add(Op::kDownload, 0x6060, 0, KIWI_CO_MODE_CSV, 1);
 }
 
 void DriveCommissioner::fail(const std::string& line) {
@@ -65,8 +115,14 @@ void DriveCommissioner::fail(const std::string& line) {
 void DriveCommissioner::startStep(double now_s) {
   const StepSpec& s = steps_[step_];
   const std::uint8_t node = master_.node_ids[wheel_];
-  if (s.op == Op::kUpload) sdo_.startUpload(node, s.index, s.subindex, now_s);
-  else sdo_.startDownloadU32(node, s.index, s.subindex, config_.heartbeat_period_ms, 2, now_s);
+  if (s.op == Op::kPreOperational) {
+    kiwi_co_nmt_encode(&nmt_frame_, KIWI_CO_NMT_ENTER_PRE_OPERATIONAL, node);
+    nmt_pending_ = true;
+    ++step_;
+    return;
+  }
+  if (s.op == Op::kDownload) sdo_.startDownloadU32(node, s.index, s.subindex, s.value, s.size, now_s);
+  else sdo_.startUpload(node, s.index, s.subindex, now_s);
   started_ = true;
 }
 
@@ -92,7 +148,22 @@ void DriveCommissioner::finishStep(double now_s) {
     return;
   }
   const std::uint32_t v = sdo_.valueU32();
-  if (s.index == 0x1000) {
+  if (s.op == Op::kCheck) {
+    if (v != s.value) {
+      char at[16];
+      std::snprintf(at, sizeof at, "0x%04X:%02X", unsigned(s.index), unsigned(s.subindex));
+      fail(nodeName(node) + ": PDO mapping " + at + " = " + hex32(v) + ", the kiwi default is " + hex32(s.value) +
+           " (drive_profile kiwi needs the default mapping; drive_profile cia402 maps the standard objects)");
+      return;
+    }
+  } else if (s.op == Op::kModes) {
+    id.supported_modes = v;
+    if (!(v & (1u << 8))) {
+      fail(nodeName(node) + ": supported drive modes 0x6502 = " + hex32(v) +
+           " has no cyclic synchronous velocity (bit 8), which drive_profile cia402 needs");
+      return;
+    }
+  } else if (s.index == 0x1000) {
     id.device_type = v;
     if ((v & 0xFFFFu) != kCia402Profile) {
       fail(nodeName(node) + ": device type 0x1000 = " + hex32(v) + " is not a CiA 402 drive (low 16 bits 0x0192 expected)");
@@ -114,7 +185,7 @@ void DriveCommissioner::finishStep(double now_s) {
     id.heartbeat_period_ms = config_.heartbeat_period_ms;
     id.identified = true;
   }
-  ++step_;
+  if (++step_ >= steps_.size()) id.pdos_configured = true;
 }
 
 void DriveCommissioner::step(double now_s) {
@@ -129,6 +200,7 @@ void DriveCommissioner::step(double now_s) {
       finished_ = true;
       return;
     }
+    buildSteps(master_.node_ids[wheel_]);
   }
   if (!started_ && !sdo_.hasPendingFrame()) startStep(now_s);  // a timeout's abort goes out first
 }
@@ -148,7 +220,7 @@ std::string describeIdentity(std::uint8_t node_id, const DriveIdentity& id) {
   return nodeName(node_id) + ": " + (id.device_name.empty() ? "(no device name)" : id.device_name) + ", device type " +
          hex32(id.device_type) + ", vendor " + hex32(id.vendor_id) + " product " + hex32(id.product_code) +
          " revision " + hex32(id.revision) + " serial " + hex32(id.serial) + ", heartbeat " +
-         std::to_string(id.heartbeat_period_ms) + " ms";
+         std::to_string(id.heartbeat_period_ms) + " ms" + (id.supported_modes ? ", modes 0x6502 " + hex32(id.supported_modes) : "");
 }
 
 }  // namespace master

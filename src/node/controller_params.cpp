@@ -171,6 +171,11 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.number("can_bitrate_bps", p.can_bitrate_bps, " bit/s");
   in.number("can_bus_load_limit", p.can_bus_load_limit, "");
   in.boolean("drive_commissioning", p.drive_commissioning);
+  std::string profile = master::toString(p.master.profile);
+  in.text("drive_profile", profile);
+  if (!master::parseDriveProfile(profile, p.master.profile))
+    in.fail("drive_profile", "must be 'kiwi' (the in-tree amplifier's default PDOs) or 'cia402' (standard objects "
+                             "mapped by SDO) (got '" + profile + "')");
   int heartbeat_ms = p.commissioning.heartbeat_period_ms;
   in.integer("drive_heartbeat_period_ms", heartbeat_ms, " ms", 0, 65535);
   p.commissioning.heartbeat_period_ms = static_cast<std::uint16_t>(heartbeat_ms);
@@ -203,9 +208,13 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   std::vector<double> direction;
   for (const auto& s : m.scaling) direction.push_back(s.direction);
   in.numbers("motor_direction", direction, m.scaling.size());
+  std::vector<double> velocity_unit;
+  for (const auto& s : m.scaling) velocity_unit.push_back(s.velocity_unit_rad_s);
+  in.numbers("drive_velocity_unit_rad_s", velocity_unit, m.scaling.size());
   for (std::size_t i = 0; i < m.scaling.size(); ++i) {
     m.scaling[i].encoder_counts_per_rev = counts;
     m.scaling[i].direction = direction[i];
+    m.scaling[i].velocity_unit_rad_s = velocity_unit[i];
   }
   in.number("publish_rate_hz", p.publish_rate_hz, " Hz");
   in.number("limits_publish_rate_hz", p.limits_publish_rate_hz, " Hz (0 = every cycle)");
@@ -249,6 +258,8 @@ std::vector<std::string> validate(const NodeParams& p) {
   check(within("can_bus_load_limit", p.can_bus_load_limit, 0.05, 1.0, ""));
   if (p.drive_commissioning)
     check(master::validate(p.commissioning, p.master.node_ids.size(), p.master.heartbeat_timeout_s));
+  else if (p.master.profile == master::DriveProfile::kCia402)
+    errors.push_back("drive_profile: 'cia402' needs drive_commissioning true (its PDOs are mapped by SDO at start-up)");
   check(within("limits_publish_rate_hz", p.limits_publish_rate_hz, 0.0, 2000.0, " Hz"));
   for (int i = 0; i < 6; ++i) {
     const double pose = p.pose_covariance_diagonal[i], twist = p.twist_covariance_diagonal[i];
@@ -283,6 +294,7 @@ std::string validateMaster(const master::MasterConfig& config) {
   const std::string field = error.substr(close + 2, colon - close - 2);
   if (field == "encoder_counts_per_rev") return "encoder_counts_per_rev" + error.substr(colon);
   if (field == "direction") return "motor_direction[" + index + "]" + error.substr(colon);
+  if (field == "velocity_unit_rad_s") return "drive_velocity_unit_rad_s[" + index + "]" + error.substr(colon);
   return error;  // radius and gear ratio: the robot's, validated with the robot
 }
 
@@ -392,14 +404,18 @@ master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams&
   return c;
 }
 
-master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::MasterConfig& m) {
-  master::BusTrafficConfig t;
-  t.profile = master::DriveProfile::kKiwi;
-  t.drives = static_cast<int>(m.node_ids.size());
-  t.control_rate_hz = node.drive.control_rate_hz;
+bool forceBudgetOn(const NodeParams& node, const master::MasterConfig& m) {
   bool budget = node.drive.force_limits;
   for (const auto& s : m.scaling) budget = budget && s.rated_torque_Nm > 0;
-  t.force_budget = budget;
+  return budget;
+}
+
+master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::MasterConfig& m) {
+  master::BusTrafficConfig t;
+  t.profile = m.profile;
+  t.drives = static_cast<int>(m.node_ids.size());
+  t.control_rate_hz = node.drive.control_rate_hz;
+  t.force_budget = forceBudgetOn(node, m);
   t.sync_counter = m.sync_counter;
   return t;
 }

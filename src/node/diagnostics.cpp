@@ -114,6 +114,7 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
   st.add("measured [m/s]", w.rim_speed_mps);
   st.add("current [A]", w.current_A);
   st.add("bus voltage [V]", w.bus_voltage_V);
+  st.add("target velocity sent [drive unit]", w.target_velocity_sent);  // 0x60FF as on the wire
   if (identity != nullptr && identity->identified) {
     st.add("device name", identity->device_name);
     st.add("device type", hex("0x%08X", identity->device_type));
@@ -122,6 +123,7 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
     st.add("revision", hex("0x%08X", identity->revision));
     st.add("serial number", hex("0x%08X", identity->serial));
     st.add("heartbeat period [ms]", identity->heartbeat_period_ms);
+    if (identity->supported_modes != 0) st.add("supported drive modes", hex("0x%08X", identity->supported_modes));
   }
 }
 

@@ -315,7 +315,9 @@ int main(int argc, char** argv) {
   // SDO identification and configuration, before the loop starts (never inside it).
   std::vector<master::DriveIdentity> identities;
   if (node.params.drive_commissioning) {
-    master::DriveCommissioner commissioner(master_config, node.params.commissioning);
+    master::CommissioningConfig commissioning = node.params.commissioning;
+    commissioning.force_budget = traffic.force_budget;  // the PDO the budget needs is checked / mapped
+    master::DriveCommissioner commissioner(master_config, commissioning);
     const auto steady_s = [] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
     };

@@ -97,6 +97,16 @@ TestServer driveServer(std::uint8_t node_id) {
   s.setText(0x1008, 0, "kiwi_servo test drive");
   s.setU32(0x1017, 0, 100, 2);
   s.writable[{0x1017, 0}] = true;
+  // the kiwi default mapping the kiwi profile checks (kiwi_canopen.h KIWI_CO_MAP_*)
+  const std::vector<std::pair<int, std::vector<std::uint32_t>>> maps = {
+      {0x1600, {0x60400010, 0x60FF0020, 0x60600008}},
+      {0x1602, {0x60B20010, 0x60E00010, 0x60E10010}},
+      {0x1A00, {0x60640020, 0x20040010, 0x60410010}},
+      {0x1A01, {0x20020010, 0x20050010, 0x20010010, 0x20030010}}};
+  for (const auto& m : maps) {
+    s.setU32(m.first, 0, static_cast<std::uint32_t>(m.second.size()), 1);
+    for (std::size_t i = 0; i < m.second.size(); ++i) s.setU32(m.first, static_cast<int>(i + 1), m.second[i]);
+  }
   return s;
 }
 
@@ -310,6 +320,36 @@ TEST(Commissioning, MissingOptionalObjectsAreAccepted) {
   DriveCommissioner strict(threeDrives(), CommissioningConfig{});
   run(strict, {&a, &b, &c}, t);
   EXPECT_EQ(strict.error(), "node 2 0x1018:01: abort 0x06020000 (object does not exist in the object dictionary)");
+}
+
+TEST(Commissioning, KiwiProfileRefusesARemappedDriveWithOneLine) {
+  TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+  c.setU32(0x1A00, 2, 0x606C0020);  // TPDO1 carries the 32-bit 0x606C
+  CommissioningConfig config;
+  config.force_budget = true;
+  DriveCommissioner commissioner(threeDrives(), config);
+  double t = 0.0;
+  run(commissioner, {&a, &b, &c}, t);
+  EXPECT_TRUE(commissioner.finished());
+  EXPECT_EQ(commissioner.error(),
+            "node 3: PDO mapping 0x1A00:02 = 0x606C0020, the kiwi default is 0x20040010 (drive_profile kiwi needs the "
+            "default mapping; drive_profile cia402 maps the standard objects)");
+  EXPECT_TRUE(commissioner.identity(1).pdos_configured);
+  EXPECT_FALSE(commissioner.identity(2).pdos_configured);
+  // RPDO3's mapping is read only with the force budget
+  int rpdo3_reads = 0;
+  for (const auto& f : a.requests) rpdo3_reads += f.data[0] == 0x40 && kiwi_co_get_u16(&f.data[1]) == 0x1602;
+  EXPECT_EQ(rpdo3_reads, 4);  // count + 3 entries
+  TestServer d = driveServer(1);
+  d.objects.erase({0x1602, 0});
+  config.force_budget = false;
+  MasterConfig one;
+  one.node_ids = {1};
+  one.scaling.resize(1);
+  DriveCommissioner no_budget(one, config);
+  t = 0.0;
+  run(no_budget, {&d}, t);
+  EXPECT_TRUE(no_budget.ok()) << no_budget.error();
 }
 
 TEST(Commissioning, ValidateNamesTheParameter) {

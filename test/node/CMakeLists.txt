@@ -28,3 +28,7 @@ add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
 add_rostest_gtest(kiwi_fullstack_test fullstack.test test_fullstack.cpp)
 target_link_libraries(kiwi_fullstack_test kiwi_node_params kiwi_master kiwi_can)
 add_dependencies(kiwi_fullstack_test kiwi_controller_node kiwi_sim)
+
+# The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
+# the odometry follows a twist (cia402_profile_test.py).
+add_rostest(cia402_profile.test DEPENDENCIES kiwi_controller_node kiwi_sim)

@@ -12,6 +12,7 @@
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/master/bus_load.hpp"
 #include "kiwi_protocol/kiwi_canopen.h"
 
 #include <array>
@@ -34,6 +35,9 @@ struct WheelScaling {
   /// The amplifier's rated torque 0x6076 [N m at the motor]: the unit of RPDO3's torque
   /// offset and limits. 0 = the amplifier takes no force budget (no RPDO3 is sent).
   double rated_torque_Nm = 0.0;
+  /// cia402 profile: rad/s at the motor shaft per unit of 0x60FF / 0x606C (0.001 = the
+  /// in-tree amplifier's mrad/s; 2π/60 = rpm). The kiwi profile's wire is mrad/s / 0.1 rad/s.
+  double velocity_unit_rad_s = 0.001;
 
   /// Rim speed [m/s] → target velocity at the motor shaft [mrad/s] (RPDO1 0x60FF).
   double rimSpeedToMotorMradPerS(double rim_speed_mps) const {
@@ -42,6 +46,10 @@ struct WheelScaling {
   /// Actual velocity [0.1 rad/s at the motor] (TPDO1 0x606C) → rim speed [m/s].
   double motorDradPerSToRimSpeed(double velocity_drad_s) const {
     return direction * velocity_drad_s * 0.1 / gear_ratio * wheel_radius_m;
+  }
+  /// Motor-shaft velocity [rad/s] → rim speed [m/s].
+  double motorRadPerSToRimSpeed(double motor_rad_s) const {
+    return direction * motor_rad_s / gear_ratio * wheel_radius_m;
   }
   /// Rim force [N] → motor torque in per mille of the rated torque (RPDO3), unrounded.
   double rimForceToPermille(double rim_force_N) const {
@@ -54,6 +62,11 @@ struct WheelScaling {
 };
 
 struct MasterConfig {
+  /// Which objects the cyclic PDOs carry: kKiwi the in-tree amplifier's default mapping,
+  /// kCia402 the standard layout that commissioning maps by SDO (docs/can_protocol.md,
+  /// "Drive profiles"): RPDO1 0x6040 + 0x60FF, RPDO2 0x60B2 + 0x60E0 + 0x60E1 (force
+  /// budget), TPDO1 0x6041 + 0x606C, TPDO2 0x6064.
+  DriveProfile profile = DriveProfile::kKiwi;
   /// CANopen node id of wheel i (1-based wheels → index i); a kiwi robot's three by default.
   std::vector<std::uint8_t> node_ids = {1, 2, 3};
   /// Same size as node_ids. The node sets encoder counts and direction from its parameters,
@@ -123,7 +136,7 @@ struct WheelFeedback {
   std::uint16_t statusword = 0;
   kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   std::uint32_t tpdo1_count = 0;
-  // TPDO2
+  // TPDO2 (kiwi profile: currents, bus voltage, fault bits; cia402: position, has_tpdo2 false)
   bool has_tpdo2 = false;
   double current_A = 0.0;
   double bus_voltage_V = 0.0;
@@ -141,6 +154,8 @@ struct WheelFeedback {
   std::uint32_t faults = kFaultNone;  ///< DriveFault bits
   std::uint16_t controlword_sent = 0;
   std::int32_t target_mrad_s_sent = 0;
+  /// The 0x60FF value sent, in the drive's unit (kiwi: mrad/s; cia402: velocity_unit_rad_s).
+  std::int32_t target_velocity_sent = 0;
   /// The last RPDO3 sent (per mille of rated torque, motor shaft); all 0 before the first.
   std::int16_t torque_offset_permille_sent = 0;
   std::uint16_t positive_torque_limit_permille_sent = 0;
@@ -161,7 +176,7 @@ struct RxCounters {
 };
 
 struct TxCounters {
-  std::uint64_t nmt = 0, rpdo1 = 0, rpdo3 = 0, sync = 0;
+  std::uint64_t nmt = 0, rpdo1 = 0, rpdo3 = 0, sync = 0;  ///< rpdo3: the force budget (cia402: RPDO2)
   std::uint64_t send_errors = 0;      ///< transport refused a frame
   int consecutive_error_cycles = 0;   ///< cycles in a row with at least one refused frame
 };
@@ -222,6 +237,8 @@ class CanMaster {
 
  private:
   void handleFrame(const kiwi_can_frame_t& frame, double now_s);
+  int decodeCia402Tpdo(const kiwi_can_frame_t& frame, std::uint32_t function, int index, double now_s);
+  void updatePosition(int index, std::int32_t position_inc);
   int wheelIndexOfNode(std::uint8_t node_id) const;
   std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
   void updateSupervision(double now_s);
@@ -237,6 +254,7 @@ class CanMaster {
   std::array<double, kMaxDrives> last_nmt_start_s_{};
   std::array<double, kMaxDrives> last_fault_reset_s_{};
   std::array<std::int64_t, kMaxDrives> position_unwrapped_inc_{};
+  std::array<bool, kMaxDrives> has_position_{};
   std::array<bool, kMaxDrives> fault_reset_high_{};
   std::array<bool, kMaxDrives> restart_pending_{};  ///< boot-up seen, not Operation enabled since
   std::uint32_t transport_fault_ = kTransportOk;

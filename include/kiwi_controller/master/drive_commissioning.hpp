@@ -1,7 +1,12 @@
 // Start-up identification and configuration of the drives by SDO (ROS-free, non-blocking;
 // docs/can_protocol.md, "Commissioning"). Before the control loop starts, for each node id:
 // 0x1000 must be a CiA 402 device type, 0x1018 the identity configured (when one is), 0x1008
-// the device name (optional object), then 0x1017 (heartbeat period) is written. A drive that
+// the device name (optional object), then 0x1017 (heartbeat period) is written, then the PDO
+// mapping of MasterConfig::profile: kiwi reads the mapping objects the master uses and
+// refuses anything but the kiwi default (KIWI_CO_MAP_* of kiwi_canopen.h); cia402 puts the
+// drive in NMT Pre-operational, checks csv in 0x6502, maps the standard layout with CiA 301's
+// procedure (COB-ID not valid, count 0, entries, count, COB-ID valid), disables the other
+// PDOs and writes 0x6060 = 9 (csv). A drive that
 // is not what the configuration expects is refused with one line naming the node and what it
 // found. Runs on any transport through runCommissioning(), or frame by frame in lockstep tests.
 #pragma once
@@ -23,6 +28,8 @@ struct DriveIdentity {
   std::uint32_t vendor_id = 0, product_code = 0, revision = 0, serial = 0;  ///< 0x1018:01..04
   std::string device_name;        ///< 0x1008, empty when the drive has none
   std::uint16_t heartbeat_period_ms = 0;  ///< written to 0x1017
+  std::uint32_t supported_modes = 0;      ///< 0x6502 (cia402 profile; 0 = not read)
+  bool pdos_configured = false;           ///< the profile's mapping was checked (kiwi) or written (cia402)
 };
 
 /// A configured identity; a field < 0 is not checked.
@@ -36,6 +43,9 @@ struct CommissioningConfig {
   std::vector<ExpectedIdentity> expected;   ///< empty, or one per wheel
   double sdo_timeout_s = 0.5;               ///< one response
   double boot_timeout_s = 10.0;             ///< a drive that has not answered by then is refused
+  /// The master sends the force budget (kiwi: RPDO3 0x1602 is checked; cia402: RPDO2 is
+  /// mapped to 0x60B2 + 0x60E0 + 0x60E1, else disabled).
+  bool force_budget = false;
 };
 
 /// Empty when usable, else one line naming the field.
@@ -47,7 +57,14 @@ class DriveCommissioner {
 
   /// Starts transfers, checks results; call with every new time (and after onFrame).
   void step(double now_s);
-  bool nextFrame(kiwi_can_frame_t& out) { return sdo_.nextFrame(out); }
+  bool nextFrame(kiwi_can_frame_t& out) {
+    if (nmt_pending_) {  // before the SDO requests that follow it
+      out = nmt_frame_;
+      nmt_pending_ = false;
+      return true;
+    }
+    return sdo_.nextFrame(out);
+  }
   /// True when the frame was an SDO response for the transfer in progress.
   bool onFrame(const kiwi_can_frame_t& frame, double now_s) { return sdo_.onFrame(frame, now_s); }
 
@@ -59,13 +76,22 @@ class DriveCommissioner {
   int wheelCount() const { return static_cast<int>(identities_.size()); }
 
  private:
-  enum class Op : std::uint8_t { kUpload, kDownload };
+  enum class Op : std::uint8_t {
+    kUpload,      ///< identity objects
+    kDownload,    ///< value of `size` bytes
+    kCheck,       ///< upload, must equal value (kiwi profile's mapping)
+    kModes,       ///< upload 0x6502, needs csv (bit 8)
+    kPreOperational,  ///< NMT enter Pre-operational, no SDO
+  };
   struct StepSpec {
     Op op;
     std::uint16_t index;
     std::uint8_t subindex;
     bool optional;  ///< "object does not exist" is accepted
+    std::uint32_t value = 0;
+    std::uint8_t size = 4;
   };
+  void buildSteps(std::uint8_t node);
   void startStep(double now_s);
   void finishStep(double now_s);
   void fail(const std::string& line);
@@ -81,6 +107,8 @@ class DriveCommissioner {
   bool finished_ = false;
   double start_s_ = -1.0;
   std::string error_;
+  bool nmt_pending_ = false;
+  kiwi_can_frame_t nmt_frame_{};
 };
 
 /// Runs the commissioner on a live transport until it finishes (start-up only). Frames that

@@ -24,8 +24,8 @@ namespace kiwi_controller {
 struct NodeParams {
   /// control_rate_hz, cmd_vel_timeout_s, absurd_command_factor, tracking_tolerance_mps
   master::DriveControllerConfig drive;
-  /// node_ids, heartbeat_timeout_s, fault_reset_retry_s; per wheel the parameters
-  /// encoder_counts_per_rev and motor_direction (scaling[i]). The robot's wheel radius and
+  /// node_ids, heartbeat_timeout_s, fault_reset_retry_s, drive_profile (profile); per wheel
+  /// the parameters encoder_counts_per_rev, motor_direction and drive_velocity_unit_rad_s (scaling[i]). The robot's wheel radius and
   /// gear ratio are added by makeMasterConfig.
   master::MasterConfig master;
   std::string can_interface = "can0";
@@ -105,5 +105,7 @@ master::MasterConfig makeMasterConfig(const NodeParams& node, const RobotParams&
 /// (master/bus_load.hpp): one RPDO1 (and with force limits one RPDO3) per wheel, SYNC, the
 /// amplifiers' TPDO1 and TPDO2 on every SYNC, their 100 ms heartbeats.
 master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::MasterConfig& master);
+/// The master sends the force budget each cycle (force_limits and a rated torque for every wheel).
+bool forceBudgetOn(const NodeParams& node, const master::MasterConfig& master);
 
 }  // namespace kiwi_controller
