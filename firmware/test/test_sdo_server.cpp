@@ -509,6 +509,7 @@ TEST(SdoServer, RemapRpdo1AndTpdo1EndToEnd) {
   ASSERT_EQ(remap(a, 0x1400, 0x1600, 0x201, {0x60400010, 0x60FF0020}), 0u);
   ASSERT_EQ(remap(a, 0x1800, 0x1A00, 0x181, {0x60410010, 0x606C0020}), 0u);
   ASSERT_EQ(remap(a, 0x1801, 0x1A01, 0x281, {0x60640020}), 0u);
+  EXPECT_EQ(download(a, 0x6060, 0, KIWI_CO_MODE_CSV, 1), 0u);  // the mode by SDO in Pre-operational
   EXPECT_EQ(upload(a, 0x1600, 0).value, 2u);
   EXPECT_EQ(upload(a, 0x1A00, 2).value, 0x606C0020u);
   a.nmt(KIWI_CO_NMT_START, kNode);
