@@ -137,6 +137,21 @@ TEST(Cia402Profile, CommissioningMapsTheStandardObjectsAndTheDrivesFollow) {
   EXPECT_EQ(m.rxCounters().bad_dlc, 0u);
 }
 
+TEST(Cia402Profile, KiwiProfileRefusesTheRemappedAmplifiers) {
+  Bench b;
+  DriveCommissioner kiwi_first(kiwi_test::rigMasterConfig(), CommissioningConfig{});
+  b.commission(kiwi_first, 5.0);
+  ASSERT_TRUE(kiwi_first.ok()) << kiwi_first.error();  // the firmware's default mapping
+  DriveCommissioner remap(cia402Config(), CommissioningConfig{});
+  b.commission(remap, 5.0);
+  ASSERT_TRUE(remap.ok()) << remap.error();
+  DriveCommissioner kiwi(kiwi_test::rigMasterConfig(), CommissioningConfig{});
+  b.commission(kiwi, 5.0);
+  EXPECT_EQ(kiwi.error(),
+            "node 1: PDO mapping 0x1600:00 = 0x00000002, the kiwi default is 0x00000003 (drive_profile kiwi needs the "
+            "default mapping; drive_profile cia402 maps the standard objects)");
+}
+
 TEST(Cia402Profile, ForceBudgetGoesToRpdo2) {
   Bench b;
   MasterConfig config = cia402Config();

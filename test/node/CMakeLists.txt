@@ -32,3 +32,10 @@ add_dependencies(kiwi_fullstack_test kiwi_controller_node kiwi_sim)
 # The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
 # the odometry follows a twist (cia402_profile_test.py).
 add_rostest(cia402_profile.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+
+# A drive that is not ours: CiA 402 drives emulated with the PyPI canopen package
+# (KIWI_PYDEPS_DIR, test/sim/CMakeLists.txt) and an EDS of their own, the node in the cia402 profile.
+get_filename_component(_kiwi_pydeps_default "${CMAKE_BINARY_DIR}/../pydeps" ABSOLUTE)
+set(KIWI_PYDEPS_DIR "${_kiwi_pydeps_default}" CACHE PATH "pip --target folder with the tests' PyPI packages")
+configure_file(foreign_drive.test.in ${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test @ONLY)
+add_rostest(${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test DEPENDENCIES kiwi_controller_node)
