@@ -256,7 +256,9 @@ std::vector<std::string> validate(const NodeParams& p) {
     errors.push_back("can_bitrate_bps: must be 0 (not checked) or within 10000..1000000 bit/s (got " +
                      formatNumber(p.can_bitrate_bps) + ")");
   check(within("can_bus_load_limit", p.can_bus_load_limit, 0.05, 1.0, ""));
-  if (p.drive_commissioning)
+  // a bad heartbeat_timeout_s is the master's line (validateMaster), not also the commissioning's
+  const bool heartbeat_timeout_valid = p.master.heartbeat_timeout_s >= 0.01 && p.master.heartbeat_timeout_s <= 10.0;
+  if (p.drive_commissioning && heartbeat_timeout_valid)
     check(master::validate(p.commissioning, p.master.node_ids.size(), p.master.heartbeat_timeout_s));
   else if (p.master.profile == master::DriveProfile::kCia402)
     errors.push_back("drive_profile: 'cia402' needs drive_commissioning true (its PDOs are mapped by SDO at start-up)");

@@ -233,7 +233,17 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
   XmlRpc::XmlRpcValue two;
   two[0] = 1;
   two[1] = 2;
+  XmlRpc::XmlRpcValue rpm;
+  rpm[0] = 0.1;
+  rpm[1] = 0.001;
+  rpm[2] = 0.001;
   const std::vector<Case> cases = {
+      {"drive_profile", XmlRpc::XmlRpcValue(std::string("epos")),
+       "drive_profile: must be 'kiwi' (the in-tree amplifier's default PDOs) or 'cia402' (standard objects mapped by "
+       "SDO) (got 'epos')"},
+      {"drive_velocity_unit_rad_s", rpm,
+       "drive_velocity_unit_rad_s[0]: the kiwi profile's 0x60FF is 0.001 rad/s (set the cia402 profile for another "
+       "unit) (got 0.1)"},
       {"control_rate_hz", XmlRpc::XmlRpcValue(0.0), "control_rate_hz: must be within 1..2000 Hz (got 0)"},
       {"control_rate_hz", XmlRpc::XmlRpcValue(std::string("fast")), "control_rate_hz: expected a number"},
       {"cmd_vel_timeout_s", XmlRpc::XmlRpcValue(-0.5), "cmd_vel_timeout_s: must be > 0 s (got -0.5)"},

@@ -20,6 +20,8 @@ TEST(NodeValidate, DefaultsAreTheMastersAndPass) {
   EXPECT_EQ(p.master.scaling[2].encoder_counts_per_rev, 4096.0);
   EXPECT_EQ(p.master.scaling[2].direction, 1.0);
   EXPECT_EQ(p.master.heartbeat_timeout_s, 0.3);
+  EXPECT_EQ(p.master.profile, master::DriveProfile::kKiwi);
+  EXPECT_EQ(p.master.scaling[0].velocity_unit_rad_s, 0.001);
   EXPECT_EQ(p.master.fault_reset_retry_s, 0.2);
   EXPECT_EQ(p.drive.control_rate_hz, d.control_rate_hz);
   EXPECT_EQ(p.drive.control_rate_hz, 100.0);
@@ -58,6 +60,11 @@ TEST(NodeValidate, EachBadValueGivesOneLineNamingItsParameter) {
        "busy_wait_us: must be shorter than one control period (500 us) (got 600)"},
       {[](NodeParams& p) { p.pose_covariance_diagonal[5] = -1; }, "pose_covariance_diagonal[5]: must be >= 0 (got -1)"},
       {[](NodeParams& p) { p.wheel_joints.pop_back(); }, "wheel_joints: expected 3 names, a kiwi robot's (got 2)"},
+      {[](NodeParams& p) {
+         p.master.profile = master::DriveProfile::kCia402;
+         p.drive_commissioning = false;
+       },
+       "drive_profile: 'cia402' needs drive_commissioning true (its PDOs are mapped by SDO at start-up)"},
   };
   for (const Case& c : cases) {
     NodeParams p;
@@ -89,6 +96,14 @@ TEST(NodeValidate, MasterErrorsNameTheNodesParameters) {
        },
        "encoder_counts_per_rev: must be an integer >= 1 (got 0.5)"},
       {[](master::MasterConfig& m) { m.scaling[1].direction = 2; }, "motor_direction[1]: must be +1 or -1 (got 2)"},
+      {[](master::MasterConfig& m) {
+         m.profile = master::DriveProfile::kCia402;
+         m.scaling[2].velocity_unit_rad_s = -1;
+       },
+       "drive_velocity_unit_rad_s[2]: must be within 1e-9..1000 rad/s per unit (got -1)"},
+      {[](master::MasterConfig& m) { m.scaling[0].velocity_unit_rad_s = 0.10471975511965977; },
+       "drive_velocity_unit_rad_s[0]: the kiwi profile's 0x60FF is 0.001 rad/s (set the cia402 profile for another unit) "
+       "(got 0.10472)"},
   };
   for (const Case& c : cases) {
     NodeParams p;
