@@ -233,3 +233,25 @@ TEST(NodeDiagnostics, StatusNamesAndTheMeasuredRate) {
   EXPECT_DOUBLE_EQ(meter.update(1100, 11.0), 1000.0);
   EXPECT_DOUBLE_EQ(meter.update(1600, 12.0), 500.0);
 }
+
+TEST(Diagnostics, WheelShowsTheRawTargetAndTheCia402Modes) {
+  master::WheelFeedback w;
+  w.node_id = 2;
+  w.has_tpdo1 = true;
+  w.drive_state = KIWI_CO402_OPERATION_ENABLED;
+  w.target_velocity_sent = -955;  // rpm of a foreign drive
+  master::DriveIdentity id;
+  id.identified = true;
+  id.vendor_id = 0xABC;
+  id.supported_modes = 0x385;
+  diagnostic_updater::DiagnosticStatusWrapper st;
+  diagnoseWheel(w, st, &id);
+  EXPECT_EQ(value(st, "target velocity sent [drive unit]"), "-955");
+  EXPECT_EQ(value(st, "vendor id"), "0x00000ABC");
+  EXPECT_EQ(value(st, "supported drive modes"), "0x00000385");
+  // the kiwi profile reads no 0x6502: no such key
+  id.supported_modes = 0;
+  diagnostic_updater::DiagnosticStatusWrapper kiwi;
+  diagnoseWheel(w, kiwi, &id);
+  for (const auto& kv : kiwi.values) EXPECT_NE(kv.key, "supported drive modes");
+}
