@@ -1,8 +1,9 @@
 // libFuzzer target: the master's SDO response handling (src/master/sdo_client.cpp and the
 // start-up commissioning over it, drive_commissioning.cpp). Arbitrary frames arrive as the
-// servers' responses during an upload, a segmented download and a whole commissioning run.
-// Checked beyond crashes and sanitizer reports: the client only ever sends SDO requests to the
-// node it talks to (0x600 + n, DLC 8); an upload never holds more than its bound; a finished
+// servers' responses during an upload, a segmented download and a whole commissioning run
+// (kiwi and cia402 drive profiles). Checked beyond crashes and sanitizer reports: the client
+// only ever sends SDO requests to the node it talks to (0x600 + n, DLC 8), the cia402
+// commissioning also NMT "enter Pre-operational" to one of its nodes; an upload never holds more than its bound; a finished
 // commissioning is either ok or has one error line; a finished transfer sends no more frames
 // until the next one starts.
 #include "kiwi_controller/master/drive_commissioning.hpp"
@@ -77,9 +78,11 @@ void fuzzTransfer(const std::uint8_t* data, std::size_t size, bool upload) {
   }
 }
 
-void fuzzCommissioning(const std::uint8_t* data, std::size_t size) {
+void fuzzCommissioning(const std::uint8_t* data, std::size_t size, DriveProfile profile) {
   MasterConfig master;
+  master.profile = profile;
   CommissioningConfig config;
+  config.force_budget = (data[0] & 0x10) != 0;
   config.boot_timeout_s = 2.0;
   config.expected = {{-1, -1}, {0x4B495749, -1}, {-1, 0x402}};
   DriveCommissioner c(master, config);
@@ -93,6 +96,11 @@ void fuzzCommissioning(const std::uint8_t* data, std::size_t size) {
     c.step(t);
     kiwi_can_frame_t out;
     while (c.nextFrame(out)) {
+      // cia402: an NMT "enter Pre-operational" for one of our nodes before its mapping
+      if (profile == DriveProfile::kCia402 && out.id == 0x000u) {
+        require(out.dlc == 2 && out.data[0] == 0x80 && out.data[1] >= 1 && out.data[1] <= 3);
+        continue;
+      }
       require(out.id >= 0x601u && out.id <= 0x603u && out.dlc == 8);
       node = std::uint8_t(out.id - 0x600u);
     }
@@ -107,10 +115,11 @@ void fuzzCommissioning(const std::uint8_t* data, std::size_t size) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  switch (data[0] % 3) {
+  switch (data[0] % 4) {
     case 0: fuzzTransfer(data, size, true); break;
     case 1: fuzzTransfer(data, size, false); break;
-    default: fuzzCommissioning(data, size); break;
+    case 2: fuzzCommissioning(data, size, DriveProfile::kKiwi); break;
+    default: fuzzCommissioning(data, size, DriveProfile::kCia402); break;
   }
   return 0;
 }
