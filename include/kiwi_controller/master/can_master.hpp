@@ -43,7 +43,7 @@ struct WheelScaling {
   double rimSpeedToMotorMradPerS(double rim_speed_mps) const {
     return direction * rim_speed_mps / wheel_radius_m * gear_ratio * 1000.0;
   }
-  /// Actual velocity [0.1 rad/s at the motor] (TPDO1 0x606C) → rim speed [m/s].
+  /// Actual velocity [0.1 rad/s at the motor] (kiwi TPDO1 0x2004) → rim speed [m/s].
   double motorDradPerSToRimSpeed(double velocity_drad_s) const {
     return direction * velocity_drad_s * 0.1 / gear_ratio * wheel_radius_m;
   }
@@ -131,8 +131,8 @@ struct WheelFeedback {
   double tpdo1_time_s = 0.0;
   std::int32_t position_inc = 0;
   double position_rad = 0.0;          ///< wheel angle, unwrapped from position_inc
-  double rim_speed_mps = 0.0;         ///< from the actual velocity 0x606C
-  double motor_speed_rad_s = 0.0;     ///< the actual velocity 0x606C unscaled: motor shaft [rad/s]
+  double rim_speed_mps = 0.0;         ///< from the actual velocity (kiwi 0x2004, cia402 0x606C)
+  double motor_speed_rad_s = 0.0;     ///< the actual velocity at the motor shaft [rad/s]
   std::uint16_t statusword = 0;
   kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   std::uint32_t tpdo1_count = 0;
