@@ -35,6 +35,17 @@ if [ "${1:-}" = --record ]; then
   # so the runner sees how far candump has got.
   work=$(mktemp -d /tmp/kiwi_bus_trace.XXXXXX)
   log=$work/candump.log
+  dump="" stack_pid=""
+  # However the recording ends (a timeout's signal included): no candump or amplifier stack
+  # left running, whatever was logged kept in DIR, the scratch folder removed.
+  cleanup() {
+    [ -n "$stack_pid" ] && kill "$stack_pid" 2>/dev/null
+    [ -n "$dump" ] && kill "$dump" 2>/dev/null
+    [ -f "$log" ] && [ ! -f "$dir/candump.log" ] && cp "$log" "$dir/candump.log"
+    rm -rf "$work"
+  }
+  trap cleanup EXIT
+  trap 'exit 143' TERM INT
   "${recorder[@]}" stdbuf -oL candump -d -r 8388608 -L "$interface" >"$log" 2>"$dir/candump.err" &
   dump=$!
   wait_for_line() {  # $1 = regex, $2 = seconds: until candump has written a matching line
@@ -56,14 +67,14 @@ if [ "${1:-}" = --record ]; then
     >"$dir/master.out" 2>&1
   echo $? >"$dir/master.rc"
   sleep 0.2                                     # the amplifiers' last heartbeats
-  kill "$stack_pid" 2>/dev/null; wait "$stack_pid"; echo $? >"$dir/stack.rc"
+  kill "$stack_pid" 2>/dev/null; wait "$stack_pid"; echo $? >"$dir/stack.rc"; stack_pid=""
   # The end marker (0x7FF, no node's COB-ID, after both programs ended): once candump has
   # written it, it has written every frame before it.
   cansend "$interface" 7FF#
   wait_for_line " 7FF#\$" 20 || echo "candump did not log the end marker within 20 s" >>"$dir/candump.err"
-  kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null
-  cp "$log" "$dir/candump.log" && rm -rf "$work"
-  exit 0
+  kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null; dump=""
+  cp "$log" "$dir/candump.log"
+  exit 0  # the checks run outside, on what was recorded (master.rc, stack.rc, the log)
 fi
 
 # --- outside: run the recording where vcan0 is, then decode ---------------------------------
