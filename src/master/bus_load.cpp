@@ -1,5 +1,6 @@
 #include "kiwi_controller/master/bus_load.hpp"
 #include "kiwi_controller/common/format_number.hpp"
+#include "kiwi_protocol/kiwi_canopen.h"
 
 #include <cmath>
 #include <cstdio>
@@ -36,11 +37,11 @@ std::vector<FrameKind> cyclicFrames(const BusTrafficConfig& c) {
   const double status_rate = rate / (c.status_pdo_sync_divider < 1 ? 1 : c.status_pdo_sync_divider);
   std::vector<FrameKind> frames;
   if (c.profile == DriveProfile::kKiwi) {
-    frames.push_back({"RPDO1 controlword, target velocity, mode", 7, rate * drives});
-    if (c.force_budget) frames.push_back({"RPDO3 torque offset, limits", 6, rate * drives});
+    frames.push_back({"RPDO1 controlword, target velocity, mode", KIWI_CO_RPDO1_DLC, rate * drives});
+    if (c.force_budget) frames.push_back({"RPDO3 torque offset, limits", KIWI_CO_RPDO3_DLC, rate * drives});
     frames.push_back({"SYNC", c.sync_counter ? 1 : 0, rate});
-    frames.push_back({"TPDO1 position, velocity, statusword", 8, rate * drives});
-    frames.push_back({"TPDO2 currents, bus voltage, fault bits", 8, status_rate * drives});
+    frames.push_back({"TPDO1 position, velocity, statusword", KIWI_CO_TPDO1_DLC, rate * drives});
+    frames.push_back({"TPDO2 currents, bus voltage, fault bits", KIWI_CO_TPDO2_DLC, status_rate * drives});
   } else {
     frames.push_back({"RPDO1 0x6040 controlword, 0x60FF target velocity", 6, rate * drives});
     if (c.force_budget) frames.push_back({"RPDO2 0x60B2 torque offset, 0x60E0/0x60E1 limits", 6, rate * drives});
@@ -73,7 +74,7 @@ BusLoad computeBusLoad(const BusTrafficConfig& c, double bitrate_bps, double loa
   // Traffic that does not scale with the control rate.
   double other_bits_per_s = 0.0, other_bits_per_s_nominal = 0.0;
   if (c.heartbeat_period_s > 0) {
-    const FrameKind heartbeat{"heartbeat", 1, c.drives / c.heartbeat_period_s};
+    const FrameKind heartbeat{"heartbeat", KIWI_CO_HEARTBEAT_DLC, c.drives / c.heartbeat_period_s};
     other_bits_per_s = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, true);
     other_bits_per_s_nominal = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, false);
     load.frames_per_s += heartbeat.per_second;
