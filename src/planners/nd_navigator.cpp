@@ -2,6 +2,7 @@
 #include "kiwi_controller/common/format_number.hpp"
 
 #include <mrpt/config/CConfigFileMemory.h>
+#include <mrpt/core/Clock.h>
 #include <mrpt/kinematics/CVehicleVelCmd_Holo.h>
 #include <mrpt/maps/CSimplePointsMap.h>
 #include <mrpt/nav/holonomic/CHolonomicND.h>
@@ -191,6 +192,12 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
     return true;
   }
 
+  // MRPT chose to keep the last command (a PTG continuation): the movement assert rules it out.
+  bool changeSpeedsNOP() override {
+    ++continuations_;
+    return true;
+  }
+
   bool changeSpeeds(const mrpt::kinematics::CVehicleVelCmd& cmd) override {
     const auto* holo = dynamic_cast<const mrpt::kinematics::CVehicleVelCmd_Holo*>(&cmd);
     if (!holo) return false;
@@ -255,6 +262,7 @@ struct NdRobotInterface : public mrpt::nav::CRobot2NavInterface {
   std::vector<Eigen::Vector2d> points_;
   bool stale_ = false;
   bool issued_ = false;  ///< changeSpeeds() was called in this navigation step
+  int continuations_ = 0;  ///< changeSpeedsNOP() calls
   bool ended_ = false;
   bool error_event_ = false;
   double time_origin_s_ = 0.0;
@@ -321,9 +329,6 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   cfg.write(ab, "secure_distance_end", params_.secure_distance_end);
   cfg.write(ab, "use_delays_model", false);
   cfg.write(ab, "max_distance_predicted_actual_path", 0.15);
-  // No "keep the last command" (NOP) continuations: every step issues a command computed
-  // with that step's limits.
-  cfg.write(ab, "min_normalized_free_space_for_ptg_continuation", 2.0);
   cfg.write(ab, "enable_obstacle_filtering", false);
   cfg.write(ab, "evaluate_clearance", false);
   const std::string nd = "CHolonomicND";
@@ -341,6 +346,10 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   cfg.write(mo, "score2_formula", std::string("1/(1+dist_eucl_min^2)"));
   cfg.write(mo, "score3_name", std::string("ptg_priority_score"));
   cfg.write(mo, "score3_formula", std::string("ptg_priority"));
+  // No "keep the last command" (NOP) continuations: every step issues a command computed
+  // with that step's limits. (MRPT 2.5 has no min_normalized_free_space_for_ptg_continuation
+  // any more; an assert on the candidate's is_PTG_cont drops the continuation candidate.)
+  cfg.write(mo, "movement_assert1", std::string("is_PTG_cont == 0"));
   cfg.write("CMultiObjMotionOpt_Scalarization", "scalar_score_formula",
             std::string("ptg_priority_score*(0.5*collision_free_distance_score + euclidean_nearness)"));
   const std::string rn = "CReactiveNavigationSystem";
@@ -372,6 +381,18 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
 
 NdNavigator::~NdNavigator() = default;
 
+int NdNavigator::continuations() const { return impl_->robot.continuations_; }
+
+// MRPT's navigator reads mrpt::Clock::now() (its "not approaching the target" alarm, the
+// iteration's timestamp matched against the pose stamps given to it, the PTG-continuation
+// age): on the wall clock those mix two clocks whenever the robot's clock is not the wall's
+// (a simulation running slower or faster than real time, sim time, bag replay). Every call
+// into MRPT runs on the robot's clock instead, as MRPT's own navigator tests do.
+void NdNavigator::useRobotClock() {
+  mrpt::Clock::setSimulatedTime(mrpt::Clock::fromDouble(robot_.now_s()));
+  mrpt::Clock::setActiveClock(mrpt::Clock::Simulated);
+}
+
 void NdNavigator::setLimits(const PlannerLimits& limits) {
   limits_ = limits;
   have_limits_ = true;
@@ -389,6 +410,7 @@ void NdNavigator::navigate(const Pose2& goal) {
   np.target.targetIsRelative = false;
   np.target.targetDesiredRelSpeed = 0.0;  // ND slows down approaching the target
   impl_->robot.ended_ = false;
+  useRobotClock();
   impl_->rnav.navigate(&np);
   state_ = State::kNavigating;
 }
@@ -444,6 +466,7 @@ void NdNavigator::startWaypoints() {
   impl_->robot.ended_ = false;
   // A new sequence replaces the old one without a stop: MRPT keeps navigating and the
   // follower keeps the last command until the next step chooses one for the new path.
+  useRobotClock();
   impl_->rnav.navigateWaypoints(seq);
   state_ = State::kNavigating;
 }
@@ -497,6 +520,7 @@ void NdNavigator::step() {
   const double hold_s = last_step_s_ > -1e8 && now - last_step_s_ < 1.0 ? now - last_step_s_ : 2.0 * params_.control_period_s;
   last_step_s_ = now;
   const HoloCommandFollower before_step = follower_;
+  useRobotClock();
   impl_->rnav.navigationStep();
   if (impl_->robot.issued_) {
     recordDecision();

@@ -22,10 +22,8 @@ add_dependencies(kiwi_planner_stack_test ${PROJECT_NAME}_generate_messages_cpp)
 add_dependencies(tests kiwi_planner_stack_test)
 add_rostest(planner_dwa_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa_planner
   kiwi_world_sim kiwi_sim kiwi_controller_node)
-# planner_nd_stack.test is NOT registered: on this session's machine ND fails it reproducibly
-# (18-105 collision messages, command rates outside phi_a), and the last landed commit (8212fb2),
-# built here, fails it the same way: not this change's regression, cause not yet found (README,
-# Not done). `rostest kiwi_controller planner_nd_stack.test` runs it.
+add_rostest(planner_nd_stack.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
+  kiwi_world_sim kiwi_sim kiwi_controller_node)
 
 # Parameters renamed with their unit: refused by name in every node of the navigation demo.
 add_rostest_gtest(kiwi_renamed_params_test renamed_params.test test_renamed_params.cpp)

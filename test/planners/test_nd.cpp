@@ -211,6 +211,48 @@ TEST(NdNavigatorSim, StopsWithinTheBrakingDistanceWhenAskedAgainEveryStep) {
   EXPECT_GT(travelled, 0.8 * t_brake / 2.0 - 0.8 * 0.05);
 }
 
+TEST(NdNavigatorSim, NotApproachingAlarmRunsOnTheRobotsClock) {
+  // A robot that cannot move (its wheels commanded, the pose never changing) and a goal in
+  // free space: MRPT's "not approaching the target" alarm (30 s) must fire after 30 s of the
+  // robot's clock — here a clock far from the wall's, stepped in a few milliseconds of wall
+  // time. On the wall clock the alarm never fired in this test, and in a simulation slower
+  // than real time it fired after less than 30 s of robot time (ND demo runs aborted).
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  double now = 5000.0;
+  NdRobotCallbacks cb;
+  cb.now_s = [&] { return now; };
+  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
+    p = Pose2::Zero();
+    t = Twist::Zero();
+    stamp = now;
+    return true;
+  };
+  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
+    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
+    stamp = now;
+    return true;
+  };
+  NdParams p;
+  NdNavigator nav(p, vs, cb);
+  PlannerLimits lim;
+  provider.update(Twist::Zero(), lim);
+  nav.setLimits(lim);
+  nav.navigate(Pose2(5.0, 0.0, 0.0));
+  const double start = now;
+  double error_after_s = -1.0;
+  for (int k = 0; k < 200 && error_after_s < 0.0; ++k) {
+    now += 0.2;
+    nav.step();
+    if (nav.state() == NdNavigator::State::kError) error_after_s = now - start;
+  }
+  EXPECT_GT(error_after_s, 30.0 - 1e-9) << nav.status();
+  EXPECT_LE(error_after_s, 30.0 + 2 * 0.2 + 1e-9) << nav.status();
+  EXPECT_NE(nav.status().find("Timeout approaching the target"), std::string::npos) << nav.status();
+}
+
 // ---- Waypoints ---------------------------------------------------------------------------
 
 namespace {
@@ -334,6 +376,9 @@ TEST(NdWaypoints, AReplanMidwayDoesNotStopTheRobot) {
   EXPECT_GE(r.min_clearance_m, 0.0);
   EXPECT_GT(nd.pathsFed(), 5);
   EXPECT_EQ(stopped_after_replan, 0);
+  // Every step computed its command afresh (with the robot's clock MRPT could otherwise
+  // continue the last one, and it did: 3 stops after replans).
+  EXPECT_EQ(nd.navigator().continuations(), 0);
   // After every replan while moving (> 0.3 m/s), the next second keeps above half that speed.
   int checked = 0;
   for (double t : replans_s) {

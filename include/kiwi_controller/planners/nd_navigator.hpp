@@ -180,10 +180,13 @@ class NdNavigator {
   const NdDecision& lastDecision() const { return decision_; }
   /// Commands replaced by a stop because their braking path was not clear.
   int guardStops() const { return guard_stops_; }
+  /// Steps at which MRPT kept the previous command (PTG continuation, "NOP"); 0 by design.
+  int continuations() const;
   /// Proportional braking time from `q` at the current φ_a, clamped to the ramp limits.
   double brakingTime(const Twist& q) const;
 
  private:
+  void useRobotClock();
   void recordDecision();
   bool brakingPathClear(double hold_s);
   void startWaypoints();
