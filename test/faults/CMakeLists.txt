@@ -25,7 +25,7 @@ add_executable(kiwi_test_cmd_vel_flood EXCLUDE_FROM_ALL cmd_vel_flood.cpp)
 target_include_directories(kiwi_test_cmd_vel_flood PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(kiwi_test_cmd_vel_flood ${catkin_LIBRARIES})
 add_dependencies(tests kiwi_test_cmd_vel_flood)
-add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_test_cmd_vel_flood)
+add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_test_cmd_vel_flood kiwi_loop_floor)
 
 # The whole stack under ~300 s of random teleop: 0 slip, the node alive, RSS growth < 1 MB.
 add_rostest(soak.test DEPENDENCIES kiwi_controller_node kiwi_sim)

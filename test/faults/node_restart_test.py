@@ -13,7 +13,9 @@
    RESTART_BOUND_S of its start and drives again.
 2. Flood: 20000 cmd_vel at 10 kHz (kiwi_test_cmd_vel_flood, bounded at 4 s) while the node
    runs at 100 Hz: the loop's cycle count over the flood gives its rate within 2 %, no
-   deadline is skipped, wheel_states keep coming, the robot drives the flooded command.
+   deadline is skipped beyond those that kiwi_loop_floor (the same loop, fixed work, one per
+   CPU) skips beside it in the same window (0 on a quiet platform), wheel_states keep coming,
+   the robot drives the flooded command.
 """
 import json
 import math
@@ -248,11 +250,21 @@ class NodeRestart(unittest.TestCase):
             self.thread.join()
             with s.lock:
                 loop_before = s.loop[-1]
+            # The platform's floor beside it, in the same window: the node's own loop with fixed
+            # work (kiwi_loop_floor) at the node's scheduling (normal priority, 100 us busy
+            # wait, 100 Hz), one per CPU pinned there. A kernel stall of this VM (0.3-20 ms)
+            # skips a 10 ms deadline of any loop on the stalled CPU: the node may skip only
+            # as many as the floor loops do.
+            floors = [subprocess.Popen(['taskset', '-c', str(cpu), binary('kiwi_loop_floor'), '%.0f' % RATE_HZ,
+                                        '%.0f' % (FLOOD_MAX_S + 1.0), '0', '100', '15'],
+                                       stdout=subprocess.PIPE, universal_newlines=True)
+                      for cpu in sorted(os.sched_getaffinity(0))]
             flood = subprocess.run([binary('kiwi_test_cmd_vel_flood'), str(FLOOD_RATE_HZ), str(FLOOD_COUNT),
                                     str(FLOOD_MAX_S), '0.3', '0.0', '0.0'],
                                    stdout=subprocess.PIPE, universal_newlines=True, timeout=30)
             self.assertEqual(flood.returncode, 0)
             t_flood_end = time.monotonic()
+            speed_after_flood = self.speed()  # before waiting for the floor loops (the cmd_vel timeout is 0.5 s)
             words = flood.stdout.split()  # published N in T s (R Hz)
             sent, seconds = int(words[1]), float(words[3])
             self.assertEqual(sent, FLOOD_COUNT, flood.stdout)
@@ -260,20 +272,26 @@ class NodeRestart(unittest.TestCase):
             with s.lock:
                 loop_after = [l for l in s.loop if l[0] <= t_flood_end][-1]
                 wheel_times = [w for w in s.wheels if loop_before[0] <= w <= t_flood_end]
+            floor_skipped = 0
+            for f in floors:
+                out, _ = f.communicate(timeout=FLOOD_MAX_S + 10.0)
+                self.assertEqual(f.returncode, 0, 'kiwi_loop_floor failed: %r' % out)
+                floor_skipped += int(json.loads(out)['skipped'])
             cycles = int(loop_after[1]['cycles']) - int(loop_before[1]['cycles'])
             dt = loop_after[0] - loop_before[0]
             rate = cycles / dt
             overruns = int(loop_after[1]['overruns (deadlines skipped)']) - int(loop_before[1]['overruns (deadlines skipped)'])
-            print('flood: %s; loop %d cycles in %.3f s = %.2f Hz (target %.0f), %d deadlines skipped, '
-                  'lateness p50/p99/max %s us' % (flood.stdout.strip(), cycles, dt, rate, RATE_HZ, overruns,
-                                                 loop_after[1]['lateness p50/p99/max [us]']))
+            print('flood: %s; loop %d cycles in %.3f s = %.2f Hz (target %.0f), %d deadlines skipped '
+                  '(the floor loops beside it: %d), lateness p50/p99/max %s us' % (
+                      flood.stdout.strip(), cycles, dt, rate, RATE_HZ, overruns, floor_skipped,
+                      loop_after[1]['lateness p50/p99/max [us]']))
             # The diagnostics' timestamps are their receipt here (±10 ms each end): over >= 2 s
             # that is within 1 %, so a 2 % bound on the rate measures the loop, not the probe.
             self.assertGreater(dt, 1.9)
             self.assertLessEqual(abs(rate - RATE_HZ) / RATE_HZ, RATE_TOLERANCE)
-            self.assertLessEqual(overruns, 0)
+            self.assertLessEqual(overruns, floor_skipped, 'deadlines skipped beyond the platform floor')
             self.assertLess(max(b - a for a, b in zip(wheel_times, wheel_times[1:])), 0.1, 'wheel_states gap')
-            self.assertGreater(self.speed(), 0.25, 'not driving the flooded command')
+            self.assertGreater(speed_after_flood, 0.25, 'not driving the flooded command')
             self.assertIsNone(node.poll(), 'the node died')
         finally:
             if node.poll() is None:
