@@ -41,10 +41,12 @@ add_rostest(navigate_to_action.test ARGS planner:=nd port:=32112 DEPENDENCIES ki
 
 # Each planner through a doorway (global path) and to a goal behind a 270° laser's blind sector
 # (global path + obstacle memory), on the real stack.
-# ND's two (planner_nd_doorway.test, planner_nd_blind_sector.test) fail today — MRPT times out
-# approaching the goal along the waypoints (docs/planners.md, Not done) — and are not
-# registered until they pass: `rostest kiwi_controller planner_nd_doorway.test` runs them.
+# ND's doorway run (planner_nd_doorway.test) fails today — ND stays at the doorway's waypoint
+# (docs/planners.md, Not done) — and is not registered until it passes:
+# `rostest kiwi_controller planner_nd_doorway.test` runs it.
 foreach(_scenario doorway blind_sector)
   add_rostest(planner_dwa_${_scenario}.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa_planner
     kiwi_world_sim kiwi_sim kiwi_controller_node)
 endforeach()
+add_rostest(planner_nd_blind_sector.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
+  kiwi_world_sim kiwi_sim kiwi_controller_node)
