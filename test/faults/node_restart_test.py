@@ -38,6 +38,7 @@ from kiwi_controller.msg import WheelSlip, WheelStates
 from nav_msgs.msg import Odometry
 
 RATE_HZ = 100.0
+RT_PRIORITY = 80             # the node's realtime_priority in node_restart.test
 # Process start and parameter loading (~0.3 s measured), fault reset edge + enable sequence
 # (<= 0.2 s + 5 SYNCs), one diagnostics period; 3 s leaves room for a loaded CI machine.
 # No fault-reaction hold in it: the node is restarted only after every drive's reaction is
@@ -251,12 +252,12 @@ class NodeRestart(unittest.TestCase):
             with s.lock:
                 loop_before = s.loop[-1]
             # The platform's floor beside it, in the same window: the node's own loop with fixed
-            # work (kiwi_loop_floor) at the node's scheduling (normal priority, 100 us busy
-            # wait, 100 Hz), one per CPU pinned there. A kernel stall of this VM (0.3-20 ms)
+            # work (kiwi_loop_floor) at the node's scheduling (SCHED_FIFO 80, 100 us busy
+            # wait, 100 Hz: node_restart.test), one per CPU pinned there. A kernel stall of this VM (0.3-20 ms)
             # skips a 10 ms deadline of any loop on the stalled CPU: the node may skip only
             # as many as the floor loops do.
             floors = [subprocess.Popen(['taskset', '-c', str(cpu), binary('kiwi_loop_floor'), '%.0f' % RATE_HZ,
-                                        '%.0f' % (FLOOD_MAX_S + 1.0), '0', '100', '15'],
+                                        '%.0f' % (FLOOD_MAX_S + 1.0), str(RT_PRIORITY), '100', '15'],
                                        stdout=subprocess.PIPE, universal_newlines=True)
                       for cpu in sorted(os.sched_getaffinity(0))]
             flood = subprocess.run([binary('kiwi_test_cmd_vel_flood'), str(FLOOD_RATE_HZ), str(FLOOD_COUNT),
@@ -272,18 +273,20 @@ class NodeRestart(unittest.TestCase):
             with s.lock:
                 loop_after = [l for l in s.loop if l[0] <= t_flood_end][-1]
                 wheel_times = [w for w in s.wheels if loop_before[0] <= w <= t_flood_end]
-            floor_skipped = 0
+            floor_skipped, floor_max_us = 0, 0
             for f in floors:
                 out, _ = f.communicate(timeout=FLOOD_MAX_S + 10.0)
                 self.assertEqual(f.returncode, 0, 'kiwi_loop_floor failed: %r' % out)
-                floor_skipped += int(json.loads(out)['skipped'])
+                floor = json.loads(out)
+                floor_skipped += int(floor['skipped'])
+                floor_max_us = max(floor_max_us, int(floor['lateness_max_us']))
             cycles = int(loop_after[1]['cycles']) - int(loop_before[1]['cycles'])
             dt = loop_after[0] - loop_before[0]
             rate = cycles / dt
             overruns = int(loop_after[1]['overruns (deadlines skipped)']) - int(loop_before[1]['overruns (deadlines skipped)'])
             print('flood: %s; loop %d cycles in %.3f s = %.2f Hz (target %.0f), %d deadlines skipped '
-                  '(the floor loops beside it: %d), lateness p50/p99/max %s us' % (
-                      flood.stdout.strip(), cycles, dt, rate, RATE_HZ, overruns, floor_skipped,
+                  '(the floor loops beside it: %d, their max lateness %d us), lateness p50/p99/max %s us' % (
+                      flood.stdout.strip(), cycles, dt, rate, RATE_HZ, overruns, floor_skipped, floor_max_us,
                       loop_after[1]['lateness p50/p99/max [us]']))
             # The diagnostics' timestamps are their receipt here (±10 ms each end): over >= 2 s
             # that is within 1 %, so a 2 % bound on the rate measures the loop, not the probe.
