@@ -14,7 +14,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
 
 # ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
-# ros_common); core, can, master, loop, firmware and the tools below are ROS-free.
+# ros_common); core, urdf_model, can, master, loop, firmware and the tools below are ROS-free.
 set(KIWI_ROS_COMPONENTS roscpp std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs
   diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros actionlib actionlib_msgs)
 find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generation)
@@ -56,6 +56,7 @@ add_subdirectory(firmware/src)    # servo-amplifier firmware (C99); its host tes
 add_subdirectory(python)          # Python modules' devel-space entry points (python-can interface)
 add_subdirectory(src/core)        # limits core: model, half-spaces, reserves, limiter (Eigen only)
 add_subdirectory(src/robot_yaml)  # robot YAML files → the core's flat config (yaml-cpp)
+add_subdirectory(src/urdf_model)  # URDF → the core's kinematic tree for mass properties (urdfdom)
 add_subdirectory(src/can)         # CAN transports: SocketCAN, userspace UDP bus, in-process bus
 add_subdirectory(src/testing)     # test doubles: scripted and fault-injecting transports
 add_subdirectory(src/master)      # CANopen master and the drive controller (limiter → wheels)

@@ -4,6 +4,8 @@
      - base_link: REP-103 (x forward, y left, z up), origin at the geometric centre ON THE
        FLOOR. Its <inertial> is the whole robot as one rigid body: mass 37 kg, I_z 20 kg m^2
        about the vertical through the CoG, CoG at the inertial origin (-0.02, 0.02, 0.35) m.
+       ixx = iyy = 12 (chosen, not the thesis's): a physical tensor needs ixx + iyy >= izz
+       (src/urdf_model, docs/mass_properties.md).
        The wheel links carry no inertial: their mass is part of base_link's.
      - wheel_i_joint: continuous, parent base_link, origin AT THE WHEEL'S CONTACT POINT
        (z = 0); axis = the wheel's spin axis; the drive direction e_i (where a positive
@@ -16,7 +18,7 @@
     <inertial>
       <origin xyz="-0.02 0.02 0.35" rpy="0 0 0"/>
       <mass value="37.0"/>
-      <inertia ixx="4.0" ixy="0" ixz="0" iyy="4.0" iyz="0" izz="20.0"/>
+      <inertia ixx="12.0" ixy="0" ixz="0" iyy="12.0" iyz="0" izz="20.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0.35" rpy="0 0 0"/>

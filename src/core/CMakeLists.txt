@@ -1,5 +1,5 @@
 # The limits core: robot model, kinematics, dynamics, half-spaces, reserves, the limiter,
-# polytopes, phase-space meshes and design metrics. Eigen only: no ROS, no I/O.
+# polytopes, phase-space meshes, design metrics and mass properties. Eigen only: no ROS, no I/O.
 add_library(kiwi_core
   robot_params.cpp
   robot_config.cpp
@@ -11,6 +11,7 @@ add_library(kiwi_core
   polytope.cpp
   design_metrics.cpp
   phase_space_mesh.cpp
+  mass_properties.cpp
 )
 target_link_libraries(kiwi_core PUBLIC Eigen3::Eigen)
 

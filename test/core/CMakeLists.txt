@@ -7,6 +7,7 @@ catkin_add_gtest(core_test
   test_design_metrics.cpp
   test_robot_config.cpp
   test_properties.cpp
+  test_mass_properties.cpp
 )
 target_link_libraries(core_test kiwi_core kiwi_robot_yaml GTest::gtest_main)
 
