@@ -21,8 +21,10 @@ class UrdfParserMessages : public console_bridge::OutputHandler {
     for (char& c : flat)
       if (c == '\n' || c == '\r') c = ' ';
     text += (text.empty() ? "" : "; ") + flat;
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) errors = true;
   }
   std::string text;
+  bool errors = false;  // urdfdom drops an element it cannot parse and may still return a model
 };
 
 Eigen::Isometry3d isometry(const urdf::Pose& pose) {
@@ -68,6 +70,11 @@ UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::str
   if (!model) {
     out.error = "robot_description: not a valid URDF (urdfdom: " +
                 (messages.text.empty() ? std::string("could not parse it") : messages.text) + ")";
+    return out;
+  }
+  // E.g. a mass urdfdom cannot read: it drops that <inertial> and returns the model anyway.
+  if (messages.errors) {
+    out.error = "robot_description: urdfdom dropped an element it could not parse (" + messages.text + ")";
     return out;
   }
   const urdf::LinkConstSharedPtr base = model->getLink(base_link);

@@ -1,5 +1,7 @@
-// The limiter step must not touch the heap (support/count_allocations.hpp counts the calls).
+// The limiter step and the mass-properties update must not touch the heap (support/count_allocations.hpp counts the calls).
 #include "kiwi_controller/core/limiter.hpp"
+#include "kiwi_controller/core/mass_properties.hpp"
+#include "support/serial_arm.hpp"
 #include "support/count_allocations.hpp"
 #include "test_robots.hpp"
 
@@ -42,4 +44,34 @@ TEST(NoAllocation, LimiterStepAllocatesNothing) {
   });
   EXPECT_EQ(n, 0);
   EXPECT_TRUE(saw_projection);
+}
+
+TEST(NoAllocation, MassPropertiesUpdateAllocatesNothing) {
+  // A 10-link arm moving through joint_states, payloads added, the result onto RobotParams'
+  // fields: the update the node runs off the loop thread.
+  const KinematicTree tree = kiwi_test::serialArm(10);
+  ASSERT_EQ(validate(tree), "");
+  MassPropertiesWorkspace workspace(tree);
+  PayloadSet payloads;
+  RigidBody box;
+  box.mass_kg = 2.0;
+  Eigen::Isometry3d at = Eigen::Isometry3d::Identity();
+  at.translation() = Eigen::Vector3d(0.1, 0.0, 0.8);
+  ASSERT_EQ(payloads.set("tray", box, at), "");
+  std::vector<double> q(10, 0.0);
+  const std::vector<std::string> names = tree.joint_names;
+  std::vector<double> positions(10, 0.0);
+  RigidBody whole, loaded;
+  double mass_sum = 0.0;
+  const long n = allocationsDuring([&] {
+    for (int k = 0; k < 1000; ++k) {
+      for (int j = 0; j < 10; ++j) positions[j] = 0.001 * k * (j + 1);
+      if (!applyJointStates(tree, names, positions, q).empty()) return;
+      if (!computeMassProperties(tree, q, workspace, whole)) return;
+      loaded = payloads.addTo(whole);
+      mass_sum += loaded.mass_kg;
+    }
+  });
+  EXPECT_EQ(n, 0);
+  EXPECT_NEAR(mass_sum, 1000 * 42.0, 1e-6);  // every update ran: 30 + 10 · 1 + 2 kg
 }
