@@ -2,9 +2,11 @@
 // and the pieces it is made of. Run: bash scripts/bench.sh (docs/benchmarks.md).
 #include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/core/limiter.hpp"
+#include "kiwi_controller/core/mass_properties.hpp"
 #include "kiwi_controller/core/robot_config.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
+#include "support/serial_arm.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -67,6 +69,41 @@ void BM_Reserve(benchmark::State& state) {
   }
 }
 
+// The whole robot's mass properties for a base and a 10-link revolute arm (11 links), the
+// joints moving between calls: target <= 20 us (docs/mass_properties.md).
+void BM_MassProperties_Arm10(benchmark::State& state) {
+  const KinematicTree tree = kiwi_test::serialArm(10);
+  MassPropertiesWorkspace workspace(tree);
+  std::vector<double> q(tree.joint_names.size(), 0.0);
+  RigidBody whole;
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 1e-3;
+    for (std::size_t j = 0; j < q.size(); ++j) q[j] = t * static_cast<double>(j + 1);
+    computeMassProperties(tree, q, workspace, whole);
+    benchmark::DoNotOptimize(whole.inertia_about_com_kgm2.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+// The same with the joint_states message applied first (names looked up each time).
+void BM_MassProperties_Arm10_JointStates(benchmark::State& state) {
+  const KinematicTree tree = kiwi_test::serialArm(10);
+  MassPropertiesWorkspace workspace(tree);
+  const std::vector<std::string> names = tree.joint_names;
+  std::vector<double> positions(names.size(), 0.0), q(names.size(), 0.0);
+  RigidBody whole;
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 1e-3;
+    for (std::size_t j = 0; j < positions.size(); ++j) positions[j] = t * static_cast<double>(j + 1);
+    applyJointStates(tree, names, positions, q);
+    computeMassProperties(tree, q, workspace, whole);
+    benchmark::DoNotOptimize(whole.inertia_about_com_kgm2.data());
+    benchmark::ClobberMemory();
+  }
+}
+
 }  // namespace
 
 BENCHMARK(BM_LimiterStep_Feasible);
@@ -74,12 +111,15 @@ BENCHMARK(BM_LimiterStep_Scaled);
 BENCHMARK(BM_LimiterStep_Projected);
 BENCHMARK(BM_AccelerationSpace);
 BENCHMARK(BM_Reserve);
+BENCHMARK(BM_MassProperties_Arm10);
+BENCHMARK(BM_MassProperties_Arm10_JointStates);
 
 // BENCHMARK_MAIN with the package's --help / -h: this usage, then Google Benchmark's flags.
 int main(int argc, char** argv) {
   if (cli::printHelpIfAsked(argc, argv,
                             "usage: kiwi_core_bench [Google Benchmark flags, below]\n"
-                            "  The limiter step and its pieces on config/ethon.yaml, ns per call\n"
+                            "  The limiter step and its pieces on config/ethon.yaml, and the mass properties of a\n"
+                            "  base with a 10-link arm, ns per call\n"
                             "  (README \"Benchmarks\", docs/performance.md, scripts/bench.sh).\n")) {
     char help[] = "--help";
     char* help_argv[] = {argv[0], help};

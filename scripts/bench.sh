@@ -39,6 +39,8 @@ what = {
     'BM_LimiterStep_Projected': 'limiter step, projection path (zero rate outside φ_a: cornering beyond friction)',
     'BM_AccelerationSpace': 'building the acceleration space (15 half-spaces)',
     'BM_Reserve': 'one exact reserve (ray cast over 15 half-spaces)',
+    'BM_MassProperties_Arm10': 'whole-robot mass, CoG and inertia: base + 10-link revolute arm (docs/mass_properties.md)',
+    'BM_MassProperties_Arm10_JointStates': 'the same, a 10-name joint_states applied first',
 }
 medians = {}
 for r in json.load(open('%s/core.json' % work))['benchmarks']:
