@@ -189,3 +189,47 @@ TEST(UrdfMassProperties, RefusalLines) {
             "joint_states: unknown joint 'elbow' (not a moving joint of the robot's tree)");
   EXPECT_EQ(q[0], 0.0);
 }
+
+TEST(UrdfMassProperties, EthonArmAtTwoConfigurations) {
+  // config/ethon_arm.urdf: Ethon (37 kg, CoG (−0.02, 0.02, 0.35), I_z 20) with a 4 kg upper arm
+  // on a shoulder yaw at (0.1, 0, 0.6) and a 4 kg forearm on an elbow (about y) 0.3 m out.
+  const RobotParams yaml = kiwi_test::ethonParams();
+  const UrdfTreeResult r = kinematicTreeFromUrdf(kiwi_test::readFile(kiwi_test::sourcePath("config/ethon_arm.urdf")));
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(r.tree.joint_names, (std::vector<std::string>{"shoulder_yaw_joint", "wheel_1_joint", "wheel_2_joint",
+                                                          "wheel_3_joint", "elbow_joint"}));
+  const Eigen::Vector2d base_xy(-0.02, 0.02);
+  // Horizontal parallel-axis terms about the combined CoG (x, y), for the CoMs listed.
+  const auto spread = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& upper, const Eigen::Vector2d& fore) {
+    return 37.0 * (base_xy - c).squaredNorm() + 4.0 * (upper - c).squaredNorm() + 4.0 * (fore - c).squaredNorm();
+  };
+  {
+    // Stretched forward: upper arm CoM (0.25, 0, 0.6), forearm CoM (0.55, 0, 0.6).
+    const RigidBody whole = at(r.tree, {"shoulder_yaw_joint", "elbow_joint"}, {0.0, 0.0});
+    const RobotParams p = applyMassProperties(yaml, whole);
+    EXPECT_NEAR(p.mass_kg, 45.0, kTol);
+    EXPECT_NEAR(p.cog_m.x(), 2.46 / 45.0, kTol);  // (−0.74 + 1.0 + 2.2) / 45 = 0.05467
+    EXPECT_NEAR(p.cog_m.y(), 0.74 / 45.0, kTol);
+    EXPECT_NEAR(p.cog_m.z(), 17.75 / 45.0, kTol);  // (12.95 + 8 · 0.6) / 45
+    const Eigen::Vector2d c(2.46 / 45.0, 0.74 / 45.0);
+    // Own I_z: 20, 4 (0.3² + 0.08²)/12, 4 (0.3² + 0.06²)/12; the arm adds 1.343 about the CoG.
+    EXPECT_NEAR(p.inertia_z_kgm2, 20.0 + 0.0321333333333333 + 0.0312 + spread(c, {0.25, 0.0}, {0.55, 0.0}), 1e-9);
+    EXPECT_NEAR(p.inertia_z_kgm2, 21.4062844444444, 1e-9);
+    EXPECT_EQ(validate(p), "");
+    EXPECT_TRUE(buildRobotModel(p).ok());
+  }
+  {
+    // Shoulder 90° (to the left), elbow −90° (forearm up): upper arm CoM (0.1, 0.15, 0.6),
+    // forearm CoM (0.1, 0.3, 0.75), its long axis vertical (own I_z 4 (0.06² + 0.06²)/12).
+    const RigidBody whole = at(r.tree, {"shoulder_yaw_joint", "elbow_joint", "wheel_1_joint"}, {M_PI / 2, -M_PI / 2, 2.0});
+    const RobotParams p = applyMassProperties(yaml, whole);
+    EXPECT_NEAR(p.mass_kg, 45.0, kTol);
+    EXPECT_NEAR(p.cog_m.x(), 0.06 / 45.0, kTol);   // (−0.74 + 0.4 + 0.4) / 45
+    EXPECT_NEAR(p.cog_m.y(), 2.54 / 45.0, kTol);   // (0.74 + 0.6 + 1.2) / 45
+    EXPECT_NEAR(p.cog_m.z(), 18.35 / 45.0, kTol);  // (12.95 + 2.4 + 3.0) / 45
+    const Eigen::Vector2d c(0.06 / 45.0, 2.54 / 45.0);
+    EXPECT_NEAR(p.inertia_z_kgm2, 20.0 + 0.0321333333333333 + 0.0024 + spread(c, {0.1, 0.15}, {0.1, 0.3}), 1e-9);
+    EXPECT_NEAR(p.inertia_z_kgm2, 20.4506844444444, 1e-9);
+    EXPECT_EQ(validate(p), "");
+  }
+}
