@@ -207,6 +207,10 @@ TEST(MassProperties, RefusalLines) {
   tree = liftTree();
   tree.links[1].position_index = 1;
   EXPECT_EQ(validate(tree), "joint lift_joint: position index 1 outside 0..0");
+  tree = liftTree();
+  tree.links[1].parent = 1;
+  EXPECT_EQ(validate(tree), "link lift: parent index 1 must name an earlier link");
+  tree = liftTree();
 
   // joint_states: an unknown joint, a NaN position, mismatched sizes; a refusal changes nothing.
   std::vector<double> q = {0.1};
@@ -237,6 +241,13 @@ TEST(MassProperties, RefusalLines) {
   EXPECT_EQ(payloads.set("", body(2.0, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()), Eigen::Isometry3d::Identity()),
             "payload: frame_id must not be empty");
   EXPECT_EQ(payloads.size(), 0);
+  for (int i = 0; i < PayloadSet::kMaxPayloads; ++i)
+    ASSERT_EQ(payloads.set("p" + std::to_string(i), body(1.0, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()),
+                           Eigen::Isometry3d::Identity()),
+              "");
+  EXPECT_EQ(payloads.set("p16", body(1.0, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero()), Eigen::Isometry3d::Identity()),
+            "payload p16: at most 16 payloads");
+  EXPECT_NEAR(payloads.addTo(RigidBody{}).mass_kg, 16.0, kTol);
 }
 
 TEST(MassProperties, SerialArmStretchedAndFolded) {
