@@ -1,11 +1,9 @@
 # kiwi_controller_node: ROS wiring over the master, the drive controller and the loop.
-find_package(urdfdom REQUIRED)
-find_package(console_bridge REQUIRED)  # urdfdom's logger: its reasons go into our line
 
 # Parameters: the node's own, and the robot's from the URDF and the robot YAML.
 add_library(kiwi_node_params controller_params.cpp controller_urdf.cpp)
-target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master kiwi_phase_space_markers urdfdom::urdfdom_model
-  console_bridge::console_bridge ${catkin_LIBRARIES})
+target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master kiwi_phase_space_markers kiwi_urdf_model
+  ${catkin_LIBRARIES})
 add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 
 # The cycle the loop runs (ROS-free): command → DriveController → snapshot.

@@ -1,14 +1,10 @@
 #include "kiwi_controller/node/controller_urdf.hpp"
 #include "kiwi_controller/common/format_number.hpp"
-
-#include <urdf_parser/urdf_parser.h>
+#include "kiwi_controller/urdf_model/urdf_tree.hpp"
 
 #include <Eigen/Geometry>
 
-#include <console_bridge/console.h>
-
 #include <cmath>
-#include <mutex>
 #include <cstdio>
 
 namespace kiwi_controller {
@@ -26,39 +22,17 @@ Eigen::Matrix3d rotation(const urdf::Rotation& r) {
   return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
 }
 
-// Joins urdfdom's error and warning messages into one line.
-class UrdfParserMessages : public console_bridge::OutputHandler {
- public:
-  void log(const std::string& message, console_bridge::LogLevel level, const char*, int) override {
-    if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
-    std::string flat = message;
-    for (char& c : flat)
-      if (c == '\n' || c == '\r') c = ' ';
-    text += (text.empty() ? "" : "; ") + flat;
-  }
-  std::string text;
-};
-
 }  // namespace
 
 UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<std::string>& wheel_joints,
                                 const std::string& base_link) {
   UrdfRobotKeys out;
   // urdfdom explains a value it cannot parse through console_bridge, on lines of its own;
-  // collect them instead, so the refusal stays one line and names the element.
-  // console_bridge's handler is process-global: one parse at a time.
-  static std::mutex parse_mutex;
-  UrdfParserMessages messages;
-  urdf::ModelInterfaceSharedPtr model;
-  {
-    std::lock_guard<std::mutex> lock(parse_mutex);
-    console_bridge::useOutputHandler(&messages);
-    model = urdf::parseURDF(urdf_xml);
-    console_bridge::restorePreviousOutputHandler();
-  }
+  // parseUrdf collects them, so the refusal stays one line and names the element.
+  const UrdfParse parsed = parseUrdf(urdf_xml);
+  const urdf::ModelInterfaceSharedPtr& model = parsed.model;
   if (!model) {
-    out.error = "robot_description: not a valid URDF (urdfdom: " +
-                (messages.text.empty() ? std::string("could not parse it") : messages.text) + ")";
+    out.error = parsed.refusal();
     return out;
   }
   const urdf::LinkConstSharedPtr base = model->getLink(base_link);

@@ -12,21 +12,6 @@ namespace kiwi_controller {
 
 namespace {
 
-// Joins urdfdom's error and warning messages into one line.
-class UrdfParserMessages : public console_bridge::OutputHandler {
- public:
-  void log(const std::string& message, console_bridge::LogLevel level, const char*, int) override {
-    if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
-    std::string flat = message;
-    for (char& c : flat)
-      if (c == '\n' || c == '\r') c = ' ';
-    text += (text.empty() ? "" : "; ") + flat;
-    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) errors = true;
-  }
-  std::string text;
-  bool errors = false;  // urdfdom drops an element it cannot parse and may still return a model
-};
-
 Eigen::Isometry3d isometry(const urdf::Pose& pose) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
@@ -55,26 +40,46 @@ bool isMoving(int type) {
 
 }  // namespace
 
-UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::string& base_link) {
-  UrdfTreeResult out;
-  // console_bridge's handler is process-global: one parse at a time, its lines collected.
+UrdfParse parseUrdf(const std::string& urdf_xml) {
+  // Joins urdfdom's error and warning messages into one line.
+  class Messages : public console_bridge::OutputHandler {
+   public:
+    void log(const std::string& message, console_bridge::LogLevel level, const char*, int) override {
+      if (level < console_bridge::CONSOLE_BRIDGE_LOG_WARN) return;
+      std::string flat = message;
+      for (char& c : flat)
+        if (c == '\n' || c == '\r') c = ' ';
+      text += (text.empty() ? "" : "; ") + flat;
+      if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) errors = true;
+    }
+    std::string text;
+    bool errors = false;
+  };
   static std::mutex parse_mutex;
-  UrdfParserMessages messages;
-  urdf::ModelInterfaceSharedPtr model;
+  Messages messages;
+  UrdfParse out;
   {
     std::lock_guard<std::mutex> lock(parse_mutex);
     console_bridge::useOutputHandler(&messages);
-    model = urdf::parseURDF(urdf_xml);
+    out.model = urdf::parseURDF(urdf_xml);
     console_bridge::restorePreviousOutputHandler();
   }
+  out.messages = messages.text;
+  out.errors = messages.errors;
+  return out;
+}
+
+UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::string& base_link) {
+  UrdfTreeResult out;
+  const UrdfParse parsed = parseUrdf(urdf_xml);
+  const urdf::ModelInterfaceSharedPtr& model = parsed.model;
   if (!model) {
-    out.error = "robot_description: not a valid URDF (urdfdom: " +
-                (messages.text.empty() ? std::string("could not parse it") : messages.text) + ")";
+    out.error = parsed.refusal();
     return out;
   }
   // E.g. a mass urdfdom cannot read: it drops that <inertial> and returns the model anyway.
-  if (messages.errors) {
-    out.error = "robot_description: urdfdom dropped an element it could not parse (" + messages.text + ")";
+  if (parsed.errors) {
+    out.error = "robot_description: urdfdom dropped an element it could not parse (" + parsed.messages + ")";
     return out;
   }
   const urdf::LinkConstSharedPtr base = model->getLink(base_link);

@@ -13,9 +13,27 @@
 
 #include "kiwi_controller/core/mass_properties.hpp"
 
+#include <urdf_model/model.h>
+#include <urdf_world/types.h>
+
 #include <string>
 
 namespace kiwi_controller {
+
+/// urdfdom's parse with its console_bridge lines collected into one (console_bridge's handler
+/// is process-global: one parse at a time). `model` is null when urdfdom refused the text;
+/// `errors`: it logged an error, e.g. dropped an <inertial> it could not read, and may still
+/// have returned a model.
+struct UrdfParse {
+  urdf::ModelInterfaceSharedPtr model;
+  std::string messages;  ///< urdfdom's warnings and errors, "; "-joined, newlines flattened
+  bool errors = false;
+  /// The one-line refusal when `model` is null: "robot_description: not a valid URDF (urdfdom: …)".
+  std::string refusal() const {
+    return "robot_description: not a valid URDF (urdfdom: " + (messages.empty() ? std::string("could not parse it") : messages) + ")";
+  }
+};
+UrdfParse parseUrdf(const std::string& urdf_xml);
 
 struct UrdfTreeResult {
   KinematicTree tree;
