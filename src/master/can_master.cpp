@@ -1,5 +1,6 @@
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/common/format_number.hpp"
+#include "kiwi_controller/master/drive_commissioning.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -73,6 +74,60 @@ CanMaster::CanMaster(const MasterConfig& config, can::Transport& transport)
   }
 }
 
+CanMaster::~CanMaster() = default;
+
+// Re-commissioning runs in the control loop, stepped once per cycle, not on a thread of its
+// own: the SdoClient never blocks, one transfer per drive is in flight (at most one request
+// plus one NMT frame go out per cycle, its response is one of the frames poll() drains
+// anyway), so a cycle's extra work is a few comparisons; and the frames share the loop's
+// transport and clock, with no second reader racing poll() for the 0x580 + n responses and
+// no lock between the loop and another thread. The price: one transfer per control period
+// (about 20 cycles in the kiwi profile, 33 in cia402, plus the name's segments).
+void CanMaster::enableRecommissioning(const CommissioningConfig& config, const std::vector<DriveIdentity>& start_up) {
+  for (int i = 0; i < wheelCount(); ++i) {
+    MasterConfig one = config_;
+    one.node_ids = {config_.node_ids[i]};
+    one.scaling = {config_.scaling[i]};
+    CommissioningConfig c = config;
+    ExpectedIdentity e = config.expected.empty() ? ExpectedIdentity{} : config.expected[i];
+    // Not configured: the drive must still be the one found at start-up.
+    if (i < static_cast<int>(start_up.size()) && start_up[i].identified) {
+      if (e.vendor_id < 0) e = {start_up[i].vendor_id, e.product_code, true};
+      if (e.product_code < 0) e = {e.vendor_id, start_up[i].product_code, true};
+    }
+    c.expected = {e};
+    recommissioners_[i].reset(new DriveCommissioner(one, c));
+    recommissioners_[i]->restart();  // sizes the step list once, here, not in the loop
+  }
+}
+
+void CanMaster::startRecommissioning(int i) {
+  if (!recommissioners_[i]) return;
+  WheelFeedback& w = wheels_[i];
+  recommissioners_[i]->restart();
+  recommission_failed_[i] = false;
+  w.recommissioning = true;
+}
+
+void CanMaster::stepRecommissioning(double now_s) {
+  for (int i = 0; i < wheelCount(); ++i) {
+    WheelFeedback& w = wheels_[i];
+    if (!w.recommissioning) continue;
+    DriveCommissioner& c = *recommissioners_[i];
+    c.step(now_s);
+    if (!c.finished()) continue;
+    w.recommissioning = false;
+    if (c.ok()) {
+      ++w.recommissionings;
+      last_nmt_start_s_[i] = -1e9;  // NMT start in this cycle's sendCycle
+    } else {
+      recommission_failed_[i] = true;
+      ++w.recommission_failures;
+      std::snprintf(w.recommission_error, sizeof w.recommission_error, "%s", c.error().c_str());
+    }
+  }
+}
+
 int CanMaster::wheelIndexOfNode(std::uint8_t node_id) const {
   return node_id < wheel_of_node_.size() ? wheel_of_node_[node_id] : -1;
 }
@@ -85,6 +140,7 @@ int CanMaster::poll(double now_s) {
     handleFrame(frame, now_s);
     ++count;
   }
+  stepRecommissioning(now_s);
   updateSupervision(now_s);
   return count;
 }
@@ -98,6 +154,12 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
   std::uint32_t function = kiwi_co_cob_function(frame.id);
   const std::uint8_t node = kiwi_co_cob_node(frame.id);
   const int index = (frame.id > KIWI_CAN_SFF_MASK) ? -1 : wheelIndexOfNode(node);
+  // An SDO response of a drive being commissioned again goes to its commissioner.
+  if (index >= 0 && function == KIWI_SDO_COB_RESPONSE && wheels_[index].recommissioning &&
+      recommissioners_[index]->onFrame(frame, now_s)) {
+    ++rx_.used;
+    return;
+  }
   // Our own frame types (NMT, SYNC, RPDOs) from another master are not ours to use.
   if (index < 0 || (function != KIWI_CO_COB_TPDO1 && function != KIWI_CO_COB_TPDO2 &&
                     function != KIWI_CO_COB_HEARTBEAT && function != KIWI_CO_COB_EMCY)) {
@@ -144,7 +206,14 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
       rc = kiwi_co_heartbeat_decode(&frame, node, &state);
       if (rc != KIWI_CO_OK) break;
       // A boot-up after this drive has sent feedback: it restarted under us.
-      if (state == KIWI_CO_NMT_STATE_BOOTUP && w.has_tpdo1) restart_pending_[index] = true;
+      if (state == KIWI_CO_NMT_STATE_BOOTUP && w.has_tpdo1) {
+        restart_pending_[index] = true;
+        // Its state machine starts over; its position counter may too (odometry continues
+        // from where the drive was last heard, the motion while it was off is unknown).
+        w.drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
+        rebase_position_[index] = true;
+        startRecommissioning(index);
+      }
       w.nmt_state = state;
       w.has_heartbeat = true;
       w.heartbeat_time_s = now_s;
@@ -174,7 +243,9 @@ void CanMaster::handleFrame(const kiwi_can_frame_t& frame, double now_s) {
 
 void CanMaster::updatePosition(int index, std::int32_t position_inc) {
   WheelFeedback& w = wheels_[index];
-  if (has_position_[index]) {
+  if (rebase_position_[index]) {
+    rebase_position_[index] = false;
+  } else if (has_position_[index]) {
     // Wrap-safe: the 32-bit counter difference is the motion since the last position.
     const std::int32_t delta =
         static_cast<std::int32_t>(static_cast<std::uint32_t>(position_inc) - static_cast<std::uint32_t>(w.position_inc));
@@ -224,6 +295,7 @@ void CanMaster::updateSupervision(double now_s) {
       faults |= kFaultDriveState;
     if (w.fault_bits != 0) faults |= kFaultBits;
     if (restart_pending_[i]) faults |= kFaultRestarted;
+    if (recommission_failed_[i]) faults |= kFaultRecommissioning;
     w.faults = faults;
     any_fault |= faults != kFaultNone;
     all_enabled &= w.has_tpdo1 && w.drive_state == KIWI_CO402_OPERATION_ENABLED &&
@@ -336,6 +408,13 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     // Operational) arrived after its last heartbeat; otherwise start it.
     const bool operational = (w.has_heartbeat && w.nmt_state == KIWI_CO_NMT_STATE_OPERATIONAL) ||
                              (w.has_tpdo1 && w.tpdo1_time_s >= w.heartbeat_time_s);
+    if (heldForCommissioning(i)) {
+      // CiA 301: a drive being configured stays in Pre-operational (SDO, no PDO); NMT start
+      // follows the last transfer. Bounded: one SDO request (+ one NMT) per drive and cycle.
+      if (w.recommissioning)
+        while (recommissioners_[i]->nextFrame(frame)) send(frame);
+      continue;
+    }
     if (!operational && now_s - last_nmt_start_s_[i] >= config_.nmt_retry_s) {
       kiwi_co_nmt_encode(&frame, KIWI_CO_NMT_START, w.node_id);
       send(frame);
@@ -345,6 +424,13 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
   }
   for (int i = 0; i < wheelCount(); ++i) {
     WheelFeedback& w = wheels_[i];
+    if (heldForCommissioning(i)) {
+      w.controlword_sent = 0;
+      w.target_mrad_s_sent = 0;
+      w.target_velocity_sent = 0;
+      w.reference_rim_speed_mps = 0.0;
+      continue;
+    }
     const std::uint16_t controlword = nextControlword(w, i, now_s, drive_enabled);
     // A drive in Fault reaction active ramps itself to standstill, and takes the target
     // when it is nearer standstill (firmware): the limiter's braking reference keeps the
@@ -408,10 +494,16 @@ void CanMaster::describeFault(const WheelFeedback* wheels, int count, std::uint3
   for (int i = 0; i < count; ++i) {
     const WheelFeedback& w = wheels[i];
     if (w.faults == kFaultNone) continue;
-    char line[160];
+    char line[320];
+    if (w.faults & kFaultRecommissioning) {
+      std::snprintf(line, sizeof line, "wheel %d (node %u): restarted, re-commissioning failed: %s", i + 1,
+                    static_cast<unsigned>(w.node_id), w.recommission_error);
+      out.append(line);
+      return;
+    }
     std::snprintf(line, sizeof line, "wheel %d (node %u):%s%s%s%s%s EMCY 0x%04X fault bits 0x%02X", i + 1,
                   static_cast<unsigned>(w.node_id), (w.faults & kFaultHeartbeatLost) ? " heartbeat lost" : "",
-                  (w.faults & kFaultRestarted) ? " restarted" : "",
+                  (w.faults & kFaultRestarted) ? (w.recommissioning ? " restarted, re-commissioning" : " restarted") : "",
                   (w.faults & kFaultEmcy) ? " EMCY" : "", (w.faults & kFaultDriveState) ? " drive in Fault" : "",
                   (w.faults & kFaultBits) ? " fault bits set" : "", static_cast<unsigned>(w.last_emcy_code),
                   static_cast<unsigned>(w.fault_bits));

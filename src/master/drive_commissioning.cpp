@@ -107,6 +107,19 @@ void DriveCommissioner::buildSteps(std::uint8_t node) {
   add(Op::kDownload, 0x6060, 0, KIWI_CO_MODE_CSV, 1);
 }
 
+void DriveCommissioner::restart() {
+  sdo_ = SdoClient(config_.sdo_timeout_s);
+  for (DriveIdentity& id : identities_) id = DriveIdentity{};
+  wheel_ = 0;
+  step_ = 0;
+  started_ = false;
+  finished_ = false;
+  start_s_ = -1.0;
+  error_.clear();
+  nmt_pending_ = false;
+  if (!master_.node_ids.empty()) buildSteps(master_.node_ids[0]);
+}
+
 void DriveCommissioner::fail(const std::string& line) {
   error_ = line;
   finished_ = true;
@@ -175,7 +188,8 @@ void DriveCommissioner::finishStep(double now_s) {
     const std::int64_t want = !e ? -1 : s.subindex == 1 ? e->vendor_id : s.subindex == 2 ? e->product_code : -1;
     if (want >= 0 && std::uint32_t(want) != v) {
       fail(nodeName(node) + ": identity 0x1018:0" + std::to_string(s.subindex) + " (" +
-           (s.subindex == 1 ? "vendor id" : "product code") + ") = " + hex32(v) + ", configured " + hex32(std::uint32_t(want)));
+           (s.subindex == 1 ? "vendor id" : "product code") + ") = " + hex32(v) + (e->from_start_up ? ", at start-up " : ", configured ") +
+           hex32(std::uint32_t(want)));
       return;
     }
   } else if (s.index == 0x1008) {

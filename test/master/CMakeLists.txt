@@ -1,5 +1,5 @@
 catkin_add_gtest(kiwi_master_test test_can_master.cpp test_drive_controller.cpp test_bus_load.cpp test_sdo_client.cpp
-  test_cia402_profile.cpp)
+  test_cia402_profile.cpp test_recommissioning.cpp)
 target_link_libraries(kiwi_master_test kiwi_master kiwi_sim_bank GTest::gtest_main)
 
 # The master over SocketCAN to firmware amplifiers (host vcan0, else inside the VM).

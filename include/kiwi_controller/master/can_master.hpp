@@ -18,11 +18,16 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace kiwi_controller {
 namespace master {
+
+class DriveCommissioner;  // drive_commissioning.hpp (which includes this header)
+struct CommissioningConfig;
+struct DriveIdentity;
 
 constexpr int kMaxDrives = 8;
 
@@ -114,6 +119,9 @@ enum DriveFault : std::uint32_t {
   /// NMT reset): its power stage was off for an unknown time. Cleared when the drive
   /// reports Operation enabled again.
   kFaultRestarted = 1u << 4,
+  /// The restarted drive could not be commissioned again (identity changed, SDO abort or
+  /// timeout): it stays in Pre-operational, without PDOs, until it boots again.
+  kFaultRecommissioning = 1u << 5,
 };
 
 /// Why the bus as a whole is unusable; bits.
@@ -162,6 +170,13 @@ struct WheelFeedback {
   std::uint16_t negative_torque_limit_permille_sent = 0;
   double reference_rim_speed_mps = 0.0;
   std::uint32_t fault_resets_sent = 0;
+  // Re-commissioning after a restart (CanMaster::enableRecommissioning)
+  bool recommissioning = false;          ///< SDO transfers to this drive in progress
+  std::uint32_t recommissionings = 0;    ///< completed: identity matched, mapping and 0x1017 written
+  std::uint32_t recommission_failures = 0;
+  /// The last failure's line ("node 2: identity 0x1018:01 (vendor id) = …"), NUL-terminated;
+  /// a fixed array so the feedback stays plain data copied without allocation.
+  char recommission_error[200] = {};
 };
 
 /// Frames the master received but did not use, by reason.
@@ -192,6 +207,17 @@ class CanMaster {
  public:
   /// `config` must pass validate(); the transport must outlive the master.
   CanMaster(const MasterConfig& config, can::Transport& transport);
+  ~CanMaster();
+  CanMaster(const CanMaster&) = delete;
+  CanMaster& operator=(const CanMaster&) = delete;
+
+  /// From now on a drive that boots again while the master runs (a boot-up heartbeat after
+  /// its feedback) is commissioned again: the start-up's steps (drive_commissioning.hpp) for
+  /// that node only, its identity checked against `config.expected` where configured, else
+  /// against `start_up` (the identities the start-up found; may be empty = not checked).
+  /// While that runs the drive gets no PDO and no NMT start; afterwards NMT start and the
+  /// enable sequence as at start-up. Call before the loop starts (it allocates).
+  void enableRecommissioning(const CommissioningConfig& config, const std::vector<DriveIdentity>& start_up);
 
   /// Drains received frames and updates feedback and supervision. Returns the number
   /// of frames read.
@@ -246,6 +272,10 @@ class CanMaster {
   void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled,
                        const WheelForceCommand* forces);
   void sendForceBudget(WheelFeedback& w, const WheelScaling& s, const WheelForceCommand& force);
+  void startRecommissioning(int index);
+  void stepRecommissioning(double now_s);
+  /// The drive gets no PDO and no NMT start: being commissioned again, or refused.
+  bool heldForCommissioning(int index) const { return wheels_[index].recommissioning || recommission_failed_[index]; }
 
   MasterConfig config_;
   can::Transport& transport_;
@@ -257,6 +287,10 @@ class CanMaster {
   std::array<bool, kMaxDrives> has_position_{};
   std::array<bool, kMaxDrives> fault_reset_high_{};
   std::array<bool, kMaxDrives> restart_pending_{};  ///< boot-up seen, not Operation enabled since
+  std::array<bool, kMaxDrives> rebase_position_{};  ///< restarted: the next position is the new origin
+  std::array<bool, kMaxDrives> recommission_failed_{};
+  /// One single-node commissioner per wheel, built by enableRecommissioning(); null = off.
+  std::array<std::unique_ptr<DriveCommissioner>, kMaxDrives> recommissioners_;
   std::uint32_t transport_fault_ = kTransportOk;
   bool cycle_send_failed_ = false;
   double start_time_s_ = -1.0;

@@ -36,6 +36,9 @@ struct DriveIdentity {
 struct ExpectedIdentity {
   std::int64_t vendor_id = -1;
   std::int64_t product_code = -1;
+  /// The values are what the drive reported at start-up (re-commissioning after a restart),
+  /// not parameters: the error line says "at start-up" instead of "configured".
+  bool from_start_up = false;
 };
 
 struct CommissioningConfig {
@@ -57,6 +60,10 @@ class DriveCommissioner {
 
   /// Starts transfers, checks results; call with every new time (and after onFrame).
   void step(double now_s);
+  /// Starts over from the first node's first object (a drive that booted again): the
+  /// identities are cleared, a transfer in progress is forgotten. Reuses the step list's
+  /// storage, so a commissioner built once commissions again without growing.
+  void restart();
   bool nextFrame(kiwi_can_frame_t& out) {
     if (nmt_pending_) {  // before the SDO requests that follow it
       out = nmt_frame_;
