@@ -115,6 +115,11 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
   st.add("current [A]", w.current_A);
   st.add("bus voltage [V]", w.bus_voltage_V);
   st.add("target velocity sent [drive unit]", w.target_velocity_sent);  // 0x60FF as on the wire
+  // A drive that booted again while the node ran (CanMaster::enableRecommissioning)
+  st.add("re-commissioned", w.recommissionings);
+  st.add("re-commissioning", w.recommissioning ? "in progress" : "no");
+  st.add("re-commissioning failures", w.recommission_failures);
+  if (w.recommission_failures != 0) st.add("re-commissioning error", std::string(w.recommission_error));
   if (identity != nullptr && identity->identified) {
     st.add("device name", identity->device_name);
     st.add("device type", hex("0x%08X", identity->device_type));

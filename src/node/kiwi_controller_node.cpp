@@ -29,6 +29,7 @@
 #include <ros/ros.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <array>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
@@ -77,6 +78,11 @@ class ControllerNode {
                    [this, i](diagnostic_updater::DiagnosticStatusWrapper& st) {
                      node::diagnoseWheel(diag_.wheels[i], st, i < int(identities_.size()) ? &identities_[i] : nullptr);
                    });
+  }
+
+  void enableRecommissioning(const master::CommissioningConfig& config,
+                             const std::vector<master::DriveIdentity>& start_up) {
+    drive_.enableRecommissioning(config, start_up);
   }
 
   void start() {
@@ -132,6 +138,26 @@ class ControllerNode {
     drive_.park();
   }
 
+  // One line per re-commissioning of a restarted drive, from the counters the loop keeps
+  // (the loop itself does not log).
+  void logRecommissioning(const node::NodeSnapshot& s) {
+    if (!s.valid) return;
+    for (int i = 0; i < s.wheel_count; ++i) {
+      const master::WheelFeedback& w = s.wheels[i];
+      if (w.recommissionings != recommissionings_logged_[i]) {
+        recommissionings_logged_[i] = w.recommissionings;
+        ROS_WARN("wheel %d (node %u) restarted while running: commissioned again (identity, heartbeat 0x1017, "
+                 "PDO mapping), NMT start sent; %u re-commissioning(s) so far",
+                 i + 1, static_cast<unsigned>(w.node_id), static_cast<unsigned>(w.recommissionings));
+      }
+      if (w.recommission_failures != failures_logged_[i]) {
+        failures_logged_[i] = w.recommission_failures;
+        ROS_ERROR("wheel %d (node %u) restarted while running and was not commissioned again, it stays in fault: %s",
+                  i + 1, static_cast<unsigned>(w.node_id), w.recommission_error);
+      }
+    }
+  }
+
   void publisherLoop() {
     master::PeriodicSchedule schedule(1.0 / params_.publish_rate_hz);
     const double limits_period = params_.limits_publish_rate_hz > 0 ? 1.0 / params_.limits_publish_rate_hz : 0.0;
@@ -141,6 +167,7 @@ class ControllerNode {
       schedule.waitNext();
       drive_.snapshots().read(s);
       diag_ = s;
+      logRecommissioning(s);
       updater_.update();
       if (!s.valid) continue;
       // The cycle's steady-clock time as ROS time.
@@ -235,6 +262,7 @@ class ControllerNode {
   std::atomic<int> pinned_cpu_{-1};
   std::atomic<std::uint64_t> phase_space_published_{0};
   std::thread loop_thread_, publisher_thread_, phase_space_thread_;
+  std::array<std::uint32_t, master::kMaxDrives> recommissionings_logged_{}, failures_logged_{};
   node::NodeSnapshot diag_;  // the publisher thread's copy its diagnostics describe
   node::CycleRateMeter rate_meter_;
   ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_;
@@ -314,8 +342,8 @@ int main(int argc, char** argv) {
 
   // SDO identification and configuration, before the loop starts (never inside it).
   std::vector<master::DriveIdentity> identities;
+  master::CommissioningConfig commissioning = node.params.commissioning;
   if (node.params.drive_commissioning) {
-    master::CommissioningConfig commissioning = node.params.commissioning;
     commissioning.force_budget = traffic.force_budget;  // the PDO the budget needs is checked / mapped
     master::DriveCommissioner commissioner(master_config, commissioning);
     const auto steady_s = [] {
@@ -331,7 +359,9 @@ int main(int argc, char** argv) {
     ROS_INFO("drive_commissioning false: the drives are not identified (no SDO)");
   }
 
-  ControllerNode controller(nh, node.params, master_config, model, std::move(transport), std::move(identities));
+  ControllerNode controller(nh, node.params, master_config, model, std::move(transport), identities);
+  // A drive that boots again while the loop runs gets the same commissioning, in the loop.
+  if (node.params.drive_commissioning) controller.enableRecommissioning(commissioning, identities);
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();

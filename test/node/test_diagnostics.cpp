@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 using namespace kiwi_controller;
 using namespace kiwi_controller::node;
 using diagnostic_msgs::DiagnosticStatus;
@@ -244,6 +246,41 @@ TEST(NodeDiagnostics, AmplifierFaultEnabledAndNoFeedback) {
   diagnoseWheel(master::WheelFeedback(), silent);
   EXPECT_EQ(silent.level, DiagnosticStatus::WARN);
   EXPECT_EQ(silent.message, "no feedback");
+}
+
+TEST(NodeDiagnostics, WheelCountsReCommissioningsAndNamesTheRefusal) {
+  master::WheelFeedback w;
+  w.node_id = 2;
+  w.has_tpdo1 = true;
+  w.drive_state = KIWI_CO402_OPERATION_ENABLED;
+  diagnostic_updater::DiagnosticStatusWrapper never;
+  diagnoseWheel(w, never);
+  EXPECT_EQ(value(never, "re-commissioned"), "0");
+  EXPECT_EQ(value(never, "re-commissioning"), "no");
+  EXPECT_EQ(value(never, "re-commissioning failures"), "0");
+  for (const auto& kv : never.values) EXPECT_NE(kv.key, "re-commissioning error");
+
+  w.recommissionings = 2;
+  w.recommissioning = true;
+  w.drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
+  w.faults = master::kFaultRestarted;
+  diagnostic_updater::DiagnosticStatusWrapper running;
+  diagnoseWheel(w, running);
+  EXPECT_EQ(running.level, DiagnosticStatus::ERROR);
+  EXPECT_EQ(value(running, "re-commissioned"), "2");
+  EXPECT_EQ(value(running, "re-commissioning"), "in progress");
+
+  w.recommissioning = false;
+  w.recommission_failures = 1;
+  w.faults = master::kFaultRestarted | master::kFaultRecommissioning;
+  std::snprintf(w.recommission_error, sizeof w.recommission_error, "%s",
+                "node 2: identity 0x1018:01 (vendor id) = 0x4B495749, at start-up 0x12345678");
+  diagnostic_updater::DiagnosticStatusWrapper refused;
+  diagnoseWheel(w, refused);
+  EXPECT_EQ(refused.level, DiagnosticStatus::ERROR);
+  EXPECT_EQ(value(refused, "re-commissioning failures"), "1");
+  EXPECT_EQ(value(refused, "re-commissioning error"),
+            "node 2: identity 0x1018:01 (vendor id) = 0x4B495749, at start-up 0x12345678");
 }
 
 TEST(NodeDiagnostics, StatusNamesAndTheMeasuredRate) {

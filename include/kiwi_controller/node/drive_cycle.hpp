@@ -6,6 +6,7 @@
 #include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/loop/snapshot_exchange.hpp"
 #include "kiwi_controller/loop/timed_transport.hpp"
+#include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 
 #include <array>
@@ -38,6 +39,13 @@ class DriveCycle final : public loop::CycleWork {
 
   void cycle(double start_s, loop::CycleTiming& timing) override;
   void afterCycle(std::uint64_t cycles) override;
+
+  /// Before the loop starts: a drive that boots again is commissioned again
+  /// (CanMaster::enableRecommissioning; allocates).
+  void enableRecommissioning(const master::CommissioningConfig& config,
+                             const std::vector<master::DriveIdentity>& start_up) {
+    master_.enableRecommissioning(config, start_up);
+  }
 
   /// After the loop: the drives parked (Switched on, power stage off) over a few cycles.
   void park();
