@@ -29,6 +29,9 @@ add_rostest(node_restart.test DEPENDENCIES kiwi_controller_node kiwi_sim kiwi_te
 
 # The whole stack under ~300 s of random teleop: 0 slip, the node alive, RSS growth < 1 MB.
 add_rostest(soak.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# An amplifier power-cycles while driving in the cia402 profile: the node commissions it again
+# (amplifier_restart_cia402_test.py).
+add_rostest(amplifier_restart_cia402.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 
 # Bad parameters: every robot YAML / URDF field × {negative, zero, NaN, wrong type, missing}.
 add_rostest_gtest(kiwi_bad_params_test bad_params.test test_bad_params.cpp)
