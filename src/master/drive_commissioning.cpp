@@ -108,8 +108,14 @@ void DriveCommissioner::buildSteps(std::uint8_t node) {
 }
 
 void DriveCommissioner::restart() {
-  sdo_ = SdoClient(config_.sdo_timeout_s);
-  for (DriveIdentity& id : identities_) id = DriveIdentity{};
+  // Runs in the control loop (CanMaster): nothing here allocates once built.
+  sdo_.cancel();
+  for (DriveIdentity& id : identities_) {
+    DriveIdentity blank;
+    blank.device_name.swap(id.device_name);  // keeps the name's storage
+    blank.device_name.clear();
+    id = std::move(blank);
+  }
   wheel_ = 0;
   step_ = 0;
   started_ = false;

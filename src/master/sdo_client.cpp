@@ -19,6 +19,13 @@ const char* toString(SdoState state) {
 
 SdoClient::SdoClient(double timeout_s) : timeout_s_(timeout_s) { data_.reserve(64); }
 
+void SdoClient::cancel() {
+  state_ = SdoState::kIdle;
+  have_frame_ = false;
+  in_segments_ = false;
+  data_.clear();
+}
+
 void SdoClient::begin(std::uint8_t node_id, std::uint16_t index, std::uint8_t subindex, double now_s) {
   node_id_ = node_id;
   index_ = index;

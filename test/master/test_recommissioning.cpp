@@ -8,6 +8,7 @@
 #include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "support/amplifier_rig.hpp"
+#include "support/count_allocations.hpp"
 
 #include <gtest/gtest.h>
 
@@ -45,6 +46,7 @@ struct Rig {
   std::vector<Spied> spied;
   double now_s = 0.0;
   int cycles = 0;
+  long cycle_allocations = 0;  ///< heap allocations inside the controller's (and master's) cycles
 
   explicit Rig(DriveProfile profile) {
     config.profile = profile;
@@ -78,7 +80,8 @@ struct Rig {
     controller = std::make_unique<DriveController>(model, dc, *master);
   }
   void cycle() {
-    controller->cycle(now_s, slot.read());
+    const CommandSlot::Command command = slot.read();
+    cycle_allocations += kiwi_test::allocationsDuring([&] { controller->cycle(now_s, command); });
     amps->step(kAmplifierStepsPerCycle);
     spy();
     now_s += kPeriod_s;
@@ -156,6 +159,7 @@ TEST_P(Recommissioning, RestartedDriveIsCommissionedAgainAndTheRobotFollowsAFres
   ASSERT_EQ(r.amps->amplifier(1).config.heartbeat_period_ms, kCommissionedHeartbeat_ms);
 
   r.spied.clear();
+  r.cycle_allocations = 0;
   const int restart_cycle = r.cycles;
   r.powerCycle(1);
   bool fault_stopped = false, drove_after_stop = false, others_enabled = true;
@@ -195,6 +199,8 @@ TEST_P(Recommissioning, RestartedDriveIsCommissionedAgainAndTheRobotFollowsAFres
   EXPECT_EQ(r.master->wheel(0).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(2).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(1).recommission_failures, 0u);
+  // the loop's cycles stayed allocation-free through the boot-up, the SDO and the enable
+  EXPECT_EQ(r.cycle_allocations, 0);
 
   // SDO: node 2 only, the start-up's transfers.
   EXPECT_TRUE(sdoRequests(r.spied, 1).empty());
@@ -319,6 +325,55 @@ TEST_P(Recommissioning, ReplacedDriveWithAnotherIdentityStaysInFault) {
   EXPECT_EQ(w.nmt_state, KIWI_CO_NMT_STATE_PRE_OPERATIONAL);
   EXPECT_EQ(r.master->wheel(0).drive_state, KIWI_CO402_OPERATION_ENABLED);
   EXPECT_EQ(r.master->wheel(2).drive_state, KIWI_CO402_OPERATION_ENABLED);
+}
+
+TEST_P(Recommissioning, ASecondRestartDuringReCommissioningStartsItOver) {
+  const bool cia402 = GetParam() == DriveProfile::kCia402;
+  Rig r(GetParam());
+  r.startUp();
+  ASSERT_TRUE(r.master);
+  r.master->enableRecommissioning(r.commissioning, r.identities);
+  r.drive(0.0, 0.4, 0.0, 150);
+  ASSERT_EQ(r.controller->result().mode, DriveMode::kDriving);
+  r.spied.clear();
+  r.powerCycle(1);
+  int k = 0;
+  for (; k < 100 && !r.master->wheel(1).recommissioning; ++k) r.run(1);
+  ASSERT_TRUE(r.master->wheel(1).recommissioning);
+  r.run(10);  // ten transfers in: the drive loses power again, one answer outstanding
+  ASSERT_TRUE(r.master->wheel(1).recommissioning);
+  const int second_cut = r.cycles;
+  r.powerCycle(1);
+  // the same bound as one restart, from the second power cut
+  const int transfers = (cia402 ? kCia402Transfers : kKiwiTransfers) + 3;
+  const int bound = static_cast<int>(std::lround(kPowerOff_s / kPeriod_s)) + 1 + transfers + 1 + 2 * 5;
+  int done = -1;
+  for (int n = 0; n < bound + 50 && done < 0; ++n) {
+    r.run(1);
+    if (r.master->wheel(1).recommissionings == 1 && r.master->allOperational()) done = r.cycles - second_cut;
+  }
+  ASSERT_GT(done, 0);
+  EXPECT_LE(done, bound);
+  EXPECT_EQ(r.amps->faultCounters().restarts, 2u);
+  EXPECT_EQ(r.master->wheel(1).recommissionings, 1u);
+  EXPECT_EQ(r.master->wheel(1).recommission_failures, 0u);
+  EXPECT_EQ(countRequests(sdoRequests(r.spied, 2), 2, 0x1000, 0), 2);  // started twice
+  // after the second boot-up: every transfer from the first again, none left over from before
+  std::vector<Spied> after_second_boot;
+  int boots = 0;
+  for (const auto& f : r.spied) {
+    boots += f.frame.id == 0x702 && f.frame.dlc == 1 && f.frame.data[0] == KIWI_CO_NMT_STATE_BOOTUP;
+    if (boots == 2) after_second_boot.push_back(f);
+  }
+  EXPECT_EQ(boots, 2);
+  const std::vector<SdoRequest> q = sdoRequests(after_second_boot, 2);
+  ASSERT_FALSE(q.empty());
+  EXPECT_EQ(q.front().index, 0x1000);
+  EXPECT_EQ(static_cast<int>(q.size()), cia402 ? kCia402Transfers : kKiwiTransfers);
+  EXPECT_EQ(r.amps->amplifier(1).config.heartbeat_period_ms, kCommissionedHeartbeat_ms);
+  r.drive(0.4, 0.0, 0.0, 200);
+  ASSERT_EQ(r.controller->result().mode, DriveMode::kDriving);
+  EXPECT_NEAR(r.master->wheel(1).rim_speed_mps, -0.2, 0.01);
 }
 
 INSTANTIATE_TEST_SUITE_P(Profiles, Recommissioning, ::testing::Values(DriveProfile::kKiwi, DriveProfile::kCia402),

@@ -45,6 +45,9 @@ class SdoClient {
   bool onFrame(const kiwi_can_frame_t& frame, double now_s);
   /// Ends a transfer whose server has not answered within the timeout.
   void onTime(double now_s);
+  /// Forgets the transfer in progress and any frame not yet sent, without an abort (the
+  /// server restarted). Keeps the buffer's storage.
+  void cancel();
 
   SdoState state() const { return state_; }
   bool busy() const { return state_ == SdoState::kBusy; }
