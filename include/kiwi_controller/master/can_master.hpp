@@ -3,7 +3,8 @@
 // One CanMaster drives N amplifiers (one per wheel) over a can::Transport. It is called
 // from the control loop, twice per cycle:
 //   poll(now)           drains every received frame (TPDO1/2, heartbeat, EMCY), decodes it
-//                       with kiwi_canopen.h into WheelFeedback, supervises heartbeats;
+//                       with kiwi_canopen.h into WheelFeedback, supervises heartbeats,
+//                       steps the re-commissioning of a drive that booted again (SDO);
 //   sendCycle(now, ...) runs NMT start and the CiA 402 enable / fault-reset sequence per
 //                       drive, sends one RPDO1 per wheel (controlword + target velocity)
 //                       and then one SYNC, so SYNC goes out at the control rate.

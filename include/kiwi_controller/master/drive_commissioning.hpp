@@ -8,7 +8,8 @@
 // procedure (COB-ID not valid, count 0, entries, count, COB-ID valid), disables the other
 // PDOs and writes 0x6060 = 9 (csv). A drive that
 // is not what the configuration expects is refused with one line naming the node and what it
-// found. Runs on any transport through runCommissioning(), or frame by frame in lockstep tests.
+// found. Runs on any transport through runCommissioning(), or frame by frame in lockstep tests
+// and in CanMaster, for one restarted drive at a time (CanMaster::enableRecommissioning).
 #pragma once
 
 #include "kiwi_controller/master/can_master.hpp"

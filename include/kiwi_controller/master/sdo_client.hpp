@@ -3,7 +3,8 @@
 // amplifiers' server uses). The caller owns the transport and the clock: it sends what
 // nextFrame() gives, feeds every received frame to onFrame() and calls onTime(); so the same
 // client runs in lockstep tests and, through runSdoTransfer(), on a real bus before the
-// control loop starts. SDO never runs inside the control loop.
+// control loop starts. Inside the loop it is only ever stepped (CanMaster's re-commissioning of a
+// restarted drive), never waited on.
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
