@@ -3,7 +3,8 @@
 // amplifiers' server uses). The caller owns the transport and the clock: it sends what
 // nextFrame() gives, feeds every received frame to onFrame() and calls onTime(); so the same
 // client runs in lockstep tests and, through runSdoTransfer(), on a real bus before the
-// control loop starts. SDO never runs inside the control loop.
+// control loop starts. Inside the loop it is only ever stepped (CanMaster's re-commissioning of a
+// restarted drive), never waited on.
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
@@ -45,6 +46,9 @@ class SdoClient {
   bool onFrame(const kiwi_can_frame_t& frame, double now_s);
   /// Ends a transfer whose server has not answered within the timeout.
   void onTime(double now_s);
+  /// Forgets the transfer in progress and any frame not yet sent, without an abort (the
+  /// server restarted). Keeps the buffer's storage.
+  void cancel();
 
   SdoState state() const { return state_; }
   bool busy() const { return state_ == SdoState::kBusy; }
