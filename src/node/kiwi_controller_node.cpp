@@ -46,11 +46,11 @@ class ControllerNode {
                  const RobotModel& model, std::unique_ptr<can::Transport> transport,
                  std::vector<master::DriveIdentity> identities)
       : params_(params),
-        identities_(std::move(identities)),
         model_(model),
         transport_(std::move(transport)),
         drive_(model_, master_config, params.drive, *transport_),
         loop_({params.drive.control_rate_hz, params.busy_wait_us * 1e-6}),
+        identities_(std::move(identities)),
         odom_msg_(node::odometryTemplate(params)),
         tf_msg_(node::transformTemplate(params)),
         wheels_msg_(node::wheelStatesTemplate(model.wheel_count)),
