@@ -5,4 +5,5 @@ set(KIWI_CAN_SOURCES
   udp_bus_transport.cpp
   socketcan_transport.cpp
   in_process_bus.cpp
+  wire_model.cpp
 )

@@ -3,8 +3,10 @@
 #include <arpa/inet.h>
 #include <linux/filter.h>
 #include <netinet/in.h>
+#include <sys/epoll.h>
 #include <sys/random.h>
 #include <sys/socket.h>
+#include <sys/timerfd.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -56,6 +58,52 @@ bool randomSenderId(uint64_t* out) {
 
 std::string errnoText(int errno_value) { return std::strerror(errno_value); }
 
+int64_t monotonicNs() {
+  timespec now{};
+  ::clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+}
+
+int64_t realtimeNs() {
+  timespec now{};
+  ::clock_gettime(CLOCK_REALTIME, &now);
+  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+}
+
+// "bitrate=N&..." after the '?': only bitrate is known, once, N digits in range.
+bool parseUdpBusOptions(const std::string& url, const std::string& options, UdpBusAddress* address,
+                        std::string* error) {
+  const std::string range = std::to_string(kUdpBusMinBitrateBps) + ".." + std::to_string(kUdpBusMaxBitrateBps);
+  bool have_bitrate = false;
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t end = options.find('&', begin);
+    const std::string option = options.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    const std::size_t equals = option.find('=');
+    const std::string key = option.substr(0, equals);
+    if (key != "bitrate" || equals == std::string::npos) {
+      *error = urlError(url, "unknown option '" + option + "' (expected ?bitrate=N with N in " + range + " bit/s)");
+      return false;
+    }
+    if (have_bitrate) {
+      *error = urlError(url, "bitrate given twice");
+      return false;
+    }
+    const std::string value = option.substr(equals + 1);
+    unsigned long bitrate = 0;
+    const bool digits = !value.empty() && value.size() <= 7 && value.find_first_not_of("0123456789") == std::string::npos;
+    if (digits) bitrate = std::stoul(value);
+    if (!digits || bitrate < kUdpBusMinBitrateBps || bitrate > kUdpBusMaxBitrateBps) {
+      *error = urlError(url, "bitrate '" + value + "' is not a whole number of bit/s in " + range);
+      return false;
+    }
+    address->bitrate_bps = static_cast<uint32_t>(bitrate);
+    have_bitrate = true;
+    if (end == std::string::npos) return true;
+    begin = end + 1;
+  }
+}
+
 }  // namespace
 
 bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string* error) {
@@ -64,7 +112,13 @@ bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string*
     *error = urlError(url, "expected udp://239.X.Y.Z:PORT");
     return false;
   }
-  const std::string rest = url.substr(scheme.size());
+  std::string rest = url.substr(scheme.size());
+  std::string options;
+  const std::size_t question = rest.find('?');
+  if (question != std::string::npos) {
+    options = rest.substr(question + 1);
+    rest = rest.substr(0, question);
+  }
   const std::size_t colon = rest.rfind(':');
   if (colon == std::string::npos) {
     *error = urlError(url, "missing :PORT (expected udp://239.X.Y.Z:PORT)");
@@ -91,6 +145,8 @@ bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string*
     *error = urlError(url, "port '" + port_text + "' is not a number in 1..65535");
     return false;
   }
+  address->bitrate_bps = 0;
+  if (question != std::string::npos && !parseUdpBusOptions(url, options, address, error)) return false;
   address->group_host_order = group_host_order;
   address->port = static_cast<uint16_t>(port);
   return true;
@@ -184,8 +240,38 @@ std::unique_ptr<UdpBusTransport> UdpBusTransport::open(const std::string& url, s
 
   uint64_t sender_id = 0;
   if (!randomSenderId(&sender_id)) return fail(fd, "getrandom");
+  if (address.bitrate_bps == 0) {
+    std::unique_ptr<UdpBusTransport> transport(new UdpBusTransport(fd, address, sender_id, url));
+    transport->own_filter_in_kernel_ = attachOwnSenderFilter(fd, sender_id);
+    return transport;
+  }
+  // With a bitrate our own frames stay in: they contend for the wire like everyone's, and
+  // receive() drops them once they are through. Arrival stamps from the kernel, so a frame
+  // read late still goes on the wire when it came.
+  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on)) != 0) return fail(fd, "SO_TIMESTAMPNS");
+  const int timer_fd = ::timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (timer_fd < 0) return fail(fd, "timerfd_create");
+  const int epoll_fd = ::epoll_create1(EPOLL_CLOEXEC);
+  if (epoll_fd < 0) {
+    ::close(timer_fd);
+    return fail(fd, "epoll_create1");
+  }
+  epoll_event socket_event{};
+  socket_event.events = EPOLLIN;
+  socket_event.data.fd = fd;
+  epoll_event timer_event{};
+  timer_event.events = EPOLLIN;
+  timer_event.data.fd = timer_fd;
+  if (::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, fd, &socket_event) != 0 ||
+      ::epoll_ctl(epoll_fd, EPOLL_CTL_ADD, timer_fd, &timer_event) != 0) {
+    ::close(timer_fd);
+    ::close(epoll_fd);
+    return fail(fd, "epoll_ctl");
+  }
   std::unique_ptr<UdpBusTransport> transport(new UdpBusTransport(fd, address, sender_id, url));
-  transport->own_filter_in_kernel_ = attachOwnSenderFilter(fd, sender_id);
+  transport->wire_ = std::make_unique<WireBus>(makeWireBus(address.bitrate_bps, true));
+  transport->timer_fd_ = timer_fd;
+  transport->epoll_fd_ = epoll_fd;
   return transport;
 }
 
@@ -224,7 +310,11 @@ UdpBusTransport::UdpBusTransport(int socket_fd, const UdpBusAddress& address, ui
   }
 }
 
-UdpBusTransport::~UdpBusTransport() { ::close(socket_fd_); }
+UdpBusTransport::~UdpBusTransport() {
+  if (epoll_fd_ >= 0) ::close(epoll_fd_);
+  if (timer_fd_ >= 0) ::close(timer_fd_);
+  ::close(socket_fd_);
+}
 
 Status UdpBusTransport::send(const kiwi_can_frame_t& frame) {
   if (validateFrame(frame) != Status::kOk) {
@@ -274,6 +364,7 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
 }
 
 Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  if (wire_) return receiveOnWire(out, timeout);
   const detail::Deadline deadline = detail::Deadline::after(timeout);
   for (;;) {
     if (rx_next_ == rx_count_) {
@@ -307,10 +398,111 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
   }
 }
 
+int UdpBusTransport::drainIntoWire() {
+  for (;;) {
+    for (std::size_t k = 0; k < kBatch; ++k) {
+      rx_messages_[k].msg_hdr.msg_control = rx_control_[k].data();
+      rx_messages_[k].msg_hdr.msg_controllen = rx_control_[k].size();
+    }
+    const int got = ::recvmmsg(socket_fd_, rx_messages_.data(), kBatch, MSG_DONTWAIT, nullptr);
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      return (errno == EAGAIN || errno == EWOULDBLOCK) ? 0 : errno;
+    }
+    if (got == 0) return 0;
+    const int64_t now_ns = monotonicNs();
+    const int64_t realtime_minus_monotonic_ns = realtimeNs() - now_ns;
+    for (int k = 0; k < got; ++k) {
+      const msghdr& header = rx_messages_[k].msg_hdr;
+      const std::size_t size = (header.msg_flags & MSG_TRUNC) ? rx_buffers_[k].size() + 1 : rx_messages_[k].msg_len;
+      udp_wire::Datagram datagram;
+      if (udp_wire::decode(rx_buffers_[k].data(), size, &datagram) != udp_wire::DecodeResult::kOk) {
+        bump(counters_.malformed_dropped);
+        continue;
+      }
+      int64_t arrived_ns = now_ns;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&header); c != nullptr; c = CMSG_NXTHDR(const_cast<msghdr*>(&header), c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec stamp{};
+          std::memcpy(&stamp, CMSG_DATA(c), sizeof(stamp));
+          const int64_t stamp_ns = static_cast<int64_t>(stamp.tv_sec) * 1000000000 + stamp.tv_nsec;
+          arrived_ns = std::min(now_ns, stamp_ns - realtime_minus_monotonic_ns);
+        }
+      }
+      const bool own = datagram.sender_id == sender_id_;
+      if (!own) trackSequence(datagram.sender_id, datagram.sequence);
+      bump(wire_frames_offered_);
+      if (!wireOffer(*wire_, datagram.frame, arrived_ns, own)) {
+        bump(wire_overflow_dropped_);
+        bump(counters_.receive_overflow_dropped);
+      }
+    }
+    if (static_cast<std::size_t>(got) < kBatch) return 0;
+  }
+}
+
+void UdpBusTransport::armTimer() {
+  const int64_t next_ns = wireNextEventNs(*wire_);
+  itimerspec setting{};  // all zero: disarmed
+  if (next_ns != INT64_MAX) {
+    const int64_t at_ns = std::max<int64_t>(next_ns, 1);  // 0 would disarm; a past time fires at once
+    setting.it_value.tv_sec = static_cast<time_t>(at_ns / 1000000000);
+    setting.it_value.tv_nsec = static_cast<long>(at_ns % 1000000000);
+  }
+  ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &setting, nullptr);
+}
+
+Status UdpBusTransport::receiveOnWire(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  const bool unbounded = timeout.count() < 0;
+  const int64_t deadline_ns = monotonicNs() + std::max<int64_t>(timeout.count(), 0) * 1000;
+  uint64_t expirations = 0;
+  while (::read(timer_fd_, &expirations, sizeof(expirations)) < 0 && errno == EINTR) {
+  }
+  for (;;) {
+    const int drain_errno = drainIntoWire();
+    if (drain_errno != 0) {
+      armTimer();
+      return countReceiveErrno(drain_errno);
+    }
+    const int64_t now_ns = monotonicNs();
+    wireAdvance(*wire_, now_ns);
+    WireEntry entry;
+    while (wirePopDue(*wire_, now_ns, &entry)) {
+      if (entry.own) {
+        bump(own_frames_dropped_);
+        continue;
+      }
+      if (entry.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
+      bump(counters_.frames_received);
+      out = entry.frame;
+      armTimer();
+      return Status::kOk;
+    }
+    if (!unbounded && now_ns >= deadline_ns) {
+      armTimer();
+      return timeout.count() == 0 ? Status::kWouldBlock : Status::kTimeout;
+    }
+    // Sleep until a datagram comes, the next frame is due or the deadline passes.
+    const int64_t wake_ns = std::min(wireNextEventNs(*wire_), unbounded ? INT64_MAX : deadline_ns);
+    detail::Deadline wake{wake_ns == INT64_MAX, {}};
+    if (!wake.unbounded)  // steady_clock is CLOCK_MONOTONIC
+      wake.at = std::chrono::steady_clock::time_point(
+          std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::nanoseconds(wake_ns)));
+    if (detail::waitReadable(socket_fd_, wake) == detail::WaitResult::kError) {
+      const int wait_errno = errno;
+      armTimer();
+      return countReceiveErrno(wait_errno);
+    }
+  }
+}
+
 UdpBusStats UdpBusTransport::udpStats() const {
   UdpBusStats out;
   out.own_frames_dropped = own_frames_dropped_.load(std::memory_order_relaxed);
   out.sequence_gaps = sequence_gaps_.load(std::memory_order_relaxed);
+  out.bitrate_bps = address_.bitrate_bps;
+  out.wire_overflow_dropped = wire_overflow_dropped_.load(std::memory_order_relaxed);
+  out.wire_frames_offered = wire_frames_offered_.load(std::memory_order_relaxed);
   return out;
 }
 

@@ -1,4 +1,5 @@
 #include "kiwi_controller/master/bus_load.hpp"
+#include "kiwi_controller/can/wire_model.h"
 #include "kiwi_controller/common/format_number.hpp"
 #include "kiwi_protocol/kiwi_canopen.h"
 
@@ -9,9 +10,7 @@ namespace kiwi_controller {
 namespace master {
 
 int classicFrameBits(int data_bytes, bool worst_case_stuffing) {
-  const int n = data_bytes < 0 ? 0 : (data_bytes > 8 ? 8 : data_bytes);
-  const int bits = 47 + 8 * n;
-  return worst_case_stuffing ? bits + (33 + 8 * n) / 4 : bits;
+  return can::classicFrameBits(data_bytes, false, worst_case_stuffing);
 }
 
 const char* toString(DriveProfile profile) {

@@ -4,6 +4,11 @@ catkin_add_gtest(kiwi_can_factory_test factory_test.cpp test_main.cpp)
 target_link_libraries(kiwi_can_udp_bus_test kiwi_can)
 target_link_libraries(kiwi_can_test_transports_test kiwi_can kiwi_testing)
 target_link_libraries(kiwi_can_factory_test kiwi_can)
+# The bus's own physics: the wire model by hand, and the UDP bus with ?bitrate=.
+catkin_add_gtest(kiwi_can_wire_model_test wire_model_test.cpp test_main.cpp)
+target_link_libraries(kiwi_can_wire_model_test kiwi_can)
+catkin_add_gtest(kiwi_can_udp_bus_bitrate_test udp_bus_bitrate_test.cpp test_main.cpp)
+target_link_libraries(kiwi_can_udp_bus_bitrate_test kiwi_can)
 
 # The SocketCAN test needs a real vcan0, so it is not a plain catkin_add_gtest: the runner
 # decides between host and VM (tools/vcan_vm/), and the XML goes to the usual place.

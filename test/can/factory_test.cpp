@@ -41,6 +41,47 @@ TEST(OpenTransport, BadUdpUrlsAreRejectedWithTheReason) {
   EXPECT_EQ(openError("udp://239.1.2:30000"), "can_interface 'udp://239.1.2:30000': '239.1.2' is not a dotted IPv4 address");
 }
 
+TEST(OpenTransport, BitrateOptionIsParsedStrictly) {
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate=abc"),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=abc': bitrate 'abc' is not a whole number of bit/s in "
+            "10000..1000000");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate="),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=': bitrate '' is not a whole number of bit/s in 10000..1000000");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate=125000.5"),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=125000.5': bitrate '125000.5' is not a whole number of bit/s "
+            "in 10000..1000000");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate=9999"),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=9999': bitrate '9999' is not a whole number of bit/s in "
+            "10000..1000000");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate=1000001"),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=1000001': bitrate '1000001' is not a whole number of bit/s "
+            "in 10000..1000000");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?rate=125000"),
+            "can_interface 'udp://239.1.2.3:30000?rate=125000': unknown option 'rate=125000' (expected ?bitrate=N "
+            "with N in 10000..1000000 bit/s)");
+  EXPECT_EQ(openError("udp://239.1.2.3:30000?bitrate=125000&bitrate=250000"),
+            "can_interface 'udp://239.1.2.3:30000?bitrate=125000&bitrate=250000': bitrate given twice");
+  EXPECT_EQ(openError("udp://239.1.2.3:30x?bitrate=125000"),
+            "can_interface 'udp://239.1.2.3:30x?bitrate=125000': port '30x' is not a number in 1..65535");
+
+  kc::UdpBusAddress address;
+  std::string error;
+  ASSERT_TRUE(kc::parseUdpBusUrl("udp://239.1.2.3:30000?bitrate=125000", &address, &error)) << error;
+  EXPECT_EQ(address.port, 30000);
+  EXPECT_EQ(address.bitrate_bps, 125000u);
+  ASSERT_TRUE(kc::parseUdpBusUrl("udp://239.1.2.3:30000", &address, &error)) << error;
+  EXPECT_EQ(address.bitrate_bps, 0u);
+
+  auto transport = kc::openTransport("udp://239.255.77.1:30999?bitrate=1000000", &error);
+  ASSERT_NE(transport, nullptr) << error;
+  auto* udp = dynamic_cast<kc::UdpBusTransport*>(transport.get());
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->udpStats().bitrate_bps, 1000000u);
+  EXPECT_FALSE(udp->ownFramesFilteredInKernel()) << "own frames take part in arbitration";
+  EXPECT_EQ(transport->describe().rfind("udp://239.255.77.1:30999?bitrate=1000000 (udp multicast bus on lo, sender ", 0), 0u)
+      << transport->describe();
+}
+
 TEST(OpenTransport, UnknownSchemeAndBadNamesAreRejected) {
   EXPECT_EQ(openError("tcp://239.1.2.3:4"),
             "can_interface 'tcp://239.1.2.3:4': unknown scheme (expected udp://239.X.Y.Z:PORT or a CAN interface name)");

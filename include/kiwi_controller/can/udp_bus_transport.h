@@ -6,6 +6,7 @@
 
 #include <sys/socket.h>
 #include <sys/uio.h>
+#include <time.h>
 
 #include <array>
 #include <cstddef>
@@ -14,6 +15,7 @@
 #include <string>
 
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/can/wire_model.h"
 
 namespace kiwi_controller {
 namespace can {
@@ -21,10 +23,15 @@ namespace can {
 struct UdpBusAddress {
   uint32_t group_host_order = 0;  // 239.0.0.0/8
   uint16_t port = 0;              // 1..65535
+  uint32_t bitrate_bps = 0;       // ?bitrate=N (10000..1000000); 0 = no wire model
 };
 
-// Parses "udp://239.X.Y.Z:PORT". On failure returns false and sets *error to
-// "can_interface '<url>': <reason>".
+// The lowest and highest ?bitrate= accepted (CiA 301's range of classical CAN bitrates).
+constexpr uint32_t kUdpBusMinBitrateBps = 10000;
+constexpr uint32_t kUdpBusMaxBitrateBps = 1000000;
+
+// Parses "udp://239.X.Y.Z:PORT" or "udp://239.X.Y.Z:PORT?bitrate=N" (N bit/s, digits
+// only). On failure returns false and sets *error to "can_interface '<url>': <reason>".
 bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string* error);
 
 // Fixed 32-byte datagram, all integers little-endian:
@@ -59,6 +66,11 @@ DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out);
 struct UdpBusStats {
   uint64_t own_frames_dropped = 0;  // our own looped-back datagrams dropped by receive()
   uint64_t sequence_gaps = 0;       // datagrams missing in a sender's sequence
+  // With ?bitrate=: frames that found the wire model's queue (WireBus::kCapacity, this
+  // endpoint's view of the bus) full; they are in stats().receive_overflow_dropped too.
+  uint64_t wire_overflow_dropped = 0;
+  uint64_t wire_frames_offered = 0;  // frames (own looped-back copies included) offered to it
+  uint32_t bitrate_bps = 0;          // 0: no wire model
 };
 
 class UdpBusTransport : public Transport {
@@ -72,8 +84,12 @@ class UdpBusTransport : public Transport {
 
   Status send(const kiwi_can_frame_t& frame) override;
   // One thread receives: the datagrams of one recvmmsg are handed out one per call.
+  // With ?bitrate=, a frame is handed out at its wire end time (wire_model.h), not before.
   Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
-  int pollFd() const override { return socket_fd_; }
+  // Without a bitrate the socket; with one an epoll descriptor over the socket and a
+  // timer armed at the next wire event, so it is readable when a datagram arrived or a
+  // held frame became due, and not while a held frame waits for its time.
+  int pollFd() const override { return epoll_fd_ >= 0 ? epoll_fd_ : socket_fd_; }
   std::string describe() const override;
 
   uint64_t senderId() const { return sender_id_; }
@@ -84,6 +100,11 @@ class UdpBusTransport : public Transport {
 
  private:
   UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
+  // The wire model's receive path (bitrate set).
+  Status receiveOnWire(kiwi_can_frame_t& out, std::chrono::microseconds timeout);
+  // Reads every queued datagram into the wire model at its kernel arrival time; 0 or errno.
+  int drainIntoWire();
+  void armTimer();
   // Tracks the last sequence number per peer to count lost datagrams; a fixed
   // table keeps receive() allocation-free (peers beyond it are simply not tracked).
   void trackSequence(uint64_t sender_id, uint32_t sequence);
@@ -112,6 +133,14 @@ class UdpBusTransport : public Transport {
   std::array<mmsghdr, kBatch> rx_messages_{};  // recvmmsg's headers over rx_vectors_
   std::array<std::size_t, kBatch> rx_sizes_{};
   std::size_t rx_count_ = 0, rx_next_ = 0;
+  // Bitrate only: the arrival stamps (SO_TIMESTAMPNS), the model, the timer and epoll fds.
+  using ControlBuffer = std::array<char, CMSG_SPACE(sizeof(timespec))>;
+  std::array<ControlBuffer, kBatch> rx_control_{};
+  std::unique_ptr<WireBus> wire_;
+  int timer_fd_ = -1;
+  int epoll_fd_ = -1;
+  std::atomic<uint64_t> wire_overflow_dropped_{0};
+  std::atomic<uint64_t> wire_frames_offered_{0};
   std::atomic<uint32_t> next_sequence_{0};
   std::atomic<uint64_t> own_frames_dropped_{0};
   std::atomic<uint64_t> sequence_gaps_{0};

@@ -2,8 +2,9 @@
 //
 // A classical CAN bus carries at most its bitrate, and a control cycle's frames must fit in
 // a fraction of it: the rest is for heartbeats, EMCYs, SDOs and the jitter of arbitration.
-// The userspace bus has no bitrate, so a configuration that cannot exist on a real bus would
-// run there unnoticed; the node computes the load at start-up and refuses what cannot fit.
+// The userspace bus has no bitrate unless its interface asks for one (`?bitrate=`), so a
+// configuration that cannot exist on a real bus could run there unnoticed; the node
+// computes the load at start-up and refuses what cannot fit.
 #pragma once
 
 #include <string>
@@ -16,7 +17,8 @@ namespace master {
 /// interframe space included: 47 + 8n without stuff bits; with the worst case of bit
 /// stuffing (one stuff bit per 4 bits of the 34 + 8n stuffed bits, Davis et al., "Controller
 /// Area Network (CAN) schedulability analysis", Real-Time Systems 35, 2007, eq. 1) 47 + 8n +
-/// ⌊(33 + 8n) / 4⌋. n = 0..8 data bytes.
+/// ⌊(33 + 8n) / 4⌋. n = 0..8 data bytes. The formula lives in kiwi_can (can/wire_model.h,
+/// which the userspace bus's bitrate model uses too); this is its standard-frame case.
 int classicFrameBits(int data_bytes, bool worst_case_stuffing);
 
 /// Which objects the cyclic PDOs carry (docs/can_protocol.md).

@@ -1,0 +1,109 @@
+#include "kiwi_controller/can/wire_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace kiwi_controller {
+namespace can {
+
+int classicFrameBits(int data_bytes, bool extended, bool worst_case_stuffing) {
+  const int n = data_bytes < 0 ? 0 : (data_bytes > 8 ? 8 : data_bytes);
+  const int bits = (extended ? 67 : 47) + 8 * n;
+  const int stuffed = (extended ? 54 : 34) + 8 * n;
+  return worst_case_stuffing ? bits + (stuffed - 1) / 4 : bits;
+}
+
+int frameWireBits(const kiwi_can_frame_t& frame, bool worst_case_stuffing) {
+  const bool error = (frame.flags & KIWI_CAN_FLAG_ERROR) != 0;
+  const bool extended = !error && (frame.flags & KIWI_CAN_FLAG_EXTENDED) != 0;
+  const int data_bytes = (frame.flags & KIWI_CAN_FLAG_RTR) ? 0 : frame.dlc;
+  return classicFrameBits(data_bytes, extended, worst_case_stuffing);
+}
+
+uint32_t arbitrationKey(const kiwi_can_frame_t& frame) {
+  const uint32_t rtr = (frame.flags & KIWI_CAN_FLAG_RTR) ? 1u : 0u;
+  if ((frame.flags & KIWI_CAN_FLAG_EXTENDED) && !(frame.flags & KIWI_CAN_FLAG_ERROR)) {
+    const uint32_t id = frame.id & 0x1FFFFFFFu;
+    const uint32_t base = id >> 18, extension = id & 0x3FFFFu;
+    return (base << 21) | (1u << 20) /* SRR */ | (1u << 19) /* IDE */ | (extension << 1) | rtr;
+  }
+  return ((frame.id & 0x7FFu) << 21) | (rtr << 20);
+}
+
+int64_t wireTimeNs(int bits, double bitrate_bps) {
+  return static_cast<int64_t>(std::llround(static_cast<double>(bits) * 1e9 / bitrate_bps));
+}
+
+WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing) {
+  WireBus bus;
+  bus.bitrate_bps = bitrate_bps;
+  bus.worst_case_stuffing = worst_case_stuffing;
+  return bus;
+}
+
+bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, bool own) {
+  ++bus.frames_offered;
+  if (wireQueued(bus) >= WireBus::kCapacity) {
+    ++bus.overflow_dropped;
+    return false;
+  }
+  WireEntry& entry = bus.waiting[bus.waiting_count++];
+  entry = WireEntry{};
+  entry.frame = frame;
+  entry.offered_ns = offered_ns;
+  entry.sequence = bus.next_sequence++;
+  entry.key = arbitrationKey(frame);
+  entry.bits = frameWireBits(frame, bus.worst_case_stuffing);
+  entry.own = own;
+  return true;
+}
+
+void wireAdvance(WireBus& bus, int64_t now_ns) {
+  while (bus.waiting_count > 0) {
+    int64_t earliest = INT64_MAX;
+    for (std::size_t i = 0; i < bus.waiting_count; ++i) earliest = std::min(earliest, bus.waiting[i].offered_ns);
+    const int64_t arbitration_ns = std::max(bus.idle_at_ns, earliest);
+    if (arbitration_ns > now_ns) return;
+    std::size_t winner = bus.waiting_count;
+    for (std::size_t i = 0; i < bus.waiting_count; ++i) {
+      const WireEntry& e = bus.waiting[i];
+      if (e.offered_ns > arbitration_ns) continue;
+      if (winner == bus.waiting_count) {
+        winner = i;
+        continue;
+      }
+      const WireEntry& w = bus.waiting[winner];
+      if (e.key < w.key || (e.key == w.key && (e.offered_ns < w.offered_ns ||
+                                                (e.offered_ns == w.offered_ns && e.sequence < w.sequence))))
+        winner = i;
+    }
+    WireEntry entry = bus.waiting[winner];
+    bus.waiting[winner] = bus.waiting[--bus.waiting_count];
+    entry.start_ns = arbitration_ns;
+    entry.end_ns = arbitration_ns + wireTimeNs(entry.bits, bus.bitrate_bps);
+    bus.idle_at_ns = entry.end_ns;
+    bus.scheduled[(bus.scheduled_head + bus.scheduled_count) % WireBus::kCapacity] = entry;
+    ++bus.scheduled_count;
+  }
+}
+
+bool wirePopDue(WireBus& bus, int64_t now_ns, WireEntry* out) {
+  if (bus.scheduled_count == 0) return false;
+  const WireEntry& head = bus.scheduled[bus.scheduled_head];
+  if (head.end_ns > now_ns) return false;
+  *out = head;
+  bus.scheduled_head = (bus.scheduled_head + 1) % WireBus::kCapacity;
+  --bus.scheduled_count;
+  return true;
+}
+
+int64_t wireNextEventNs(const WireBus& bus) {
+  if (bus.scheduled_count > 0) return bus.scheduled[bus.scheduled_head].end_ns;
+  if (bus.waiting_count == 0) return INT64_MAX;
+  int64_t earliest = INT64_MAX;
+  for (std::size_t i = 0; i < bus.waiting_count; ++i) earliest = std::min(earliest, bus.waiting[i].offered_ns);
+  return std::max(bus.idle_at_ns, earliest);
+}
+
+}  // namespace can
+}  // namespace kiwi_controller
