@@ -1,6 +1,7 @@
 #include "kiwi_controller/node/controller_params.hpp"
 
 #include "kiwi_controller/node/controller_urdf.hpp"
+#include "kiwi_controller/can/udp_bus_transport.h"
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
 #include "kiwi_controller/common/format_number.hpp"
 
@@ -149,6 +150,22 @@ std::string within(const std::string& key, double value, double low, double high
 
 }  // namespace
 
+std::string bitrateFromInterface(const std::string& can_interface, bool can_bitrate_bps_set, double& can_bitrate_bps) {
+  if (can_interface.rfind("udp://", 0) != 0) return "";
+  can::UdpBusAddress address;
+  std::string parse_error;
+  // A bad URL is openTransport's to refuse, with its own message.
+  if (!can::parseUdpBusUrl(can_interface, &address, &parse_error) || address.bitrate_bps == 0) return "";
+  const double interface_bps = address.bitrate_bps;
+  if (!can_bitrate_bps_set) {
+    can_bitrate_bps = interface_bps;
+    return "";
+  }
+  if (can_bitrate_bps == interface_bps) return "";
+  return formatNumber(can_bitrate_bps) + " bit/s disagrees with can_interface '" + can_interface + "' (" +
+         formatNumber(interface_bps) + " bit/s): set one of them, or both the same";
+}
+
 NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   NodeParamsResult result;
   NodeParams& p = result.params;
@@ -170,6 +187,11 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.text("can_interface", p.can_interface);
   in.number("can_bitrate_bps", p.can_bitrate_bps, " bit/s");
   in.number("can_bus_load_limit", p.can_bus_load_limit, "");
+  const double bitrate_before = p.can_bitrate_bps;
+  const std::string bitrate_error = bitrateFromInterface(p.can_interface, pnh.hasParam("can_bitrate_bps"), p.can_bitrate_bps);
+  if (!bitrate_error.empty()) in.fail("can_bitrate_bps", bitrate_error);
+  else if (p.can_bitrate_bps != bitrate_before)
+    result.log_lines.push_back(in.name("can_bitrate_bps") + " = " + formatNumber(p.can_bitrate_bps) + " bit/s (from can_interface)");
   in.boolean("drive_commissioning", p.drive_commissioning);
   std::string profile = master::toString(p.master.profile);
   in.text("drive_profile", profile);

@@ -131,3 +131,29 @@ TEST(NodeValidate, MasterConfigTakesTheRobotsRadiusAndGearAndFiveControlPeriods)
   EXPECT_DOUBLE_EQ(makeMasterConfig(p, model.params).feedback_timeout_s, 0.05);
   EXPECT_EQ(validateMaster(m), "");
 }
+
+TEST(NodeValidate, BitrateComesFromTheInterfaceOrMustAgreeWithIt) {
+  const std::string url = "udp://239.255.0.1:30000?bitrate=125000";
+  double bps = 1e6;  // the default, not set: the interface's bitrate is taken
+  EXPECT_EQ(bitrateFromInterface(url, false, bps), "");
+  EXPECT_EQ(bps, 125000.0);
+  bps = 125000.0;  // set to the same value: fine
+  EXPECT_EQ(bitrateFromInterface(url, true, bps), "");
+  EXPECT_EQ(bps, 125000.0);
+  bps = 250000.0;  // set to another value: refused, the value kept
+  EXPECT_EQ(bitrateFromInterface(url, true, bps),
+            "250000 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=125000' (125000 bit/s): set one "
+            "of them, or both the same");
+  EXPECT_EQ(bps, 250000.0);
+  bps = 0.0;  // "not checked" on a bus that has a bitrate: refused too
+  EXPECT_EQ(bitrateFromInterface(url, true, bps),
+            "0 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=125000' (125000 bit/s): set one of "
+            "them, or both the same");
+  // No bitrate in the interface, SocketCAN, or a URL openTransport will refuse: unchanged.
+  for (const std::string other : {"udp://239.255.0.1:30000", "can0", "udp://239.255.0.1:30000?bitrate=abc"}) {
+    bps = 500000.0;
+    EXPECT_EQ(bitrateFromInterface(other, true, bps), "") << other;
+    EXPECT_EQ(bitrateFromInterface(other, false, bps), "") << other;
+    EXPECT_EQ(bps, 500000.0) << other;
+  }
+}

@@ -29,8 +29,8 @@ struct NodeParams {
   /// gear ratio are added by makeMasterConfig.
   master::MasterConfig master;
   std::string can_interface = "can0";
-  /// The bus's bitrate [bit/s] for the bus-load check (master/bus_load.hpp); 0 = not checked
-  /// (the userspace bus has no bitrate).
+  /// The bus's bitrate [bit/s] for the bus-load check (master/bus_load.hpp); 0 = not checked.
+  /// A `?bitrate=` in can_interface sets it (bitrateFromInterface).
   double can_bitrate_bps = 1e6;
   double can_bus_load_limit = 0.8;             ///< refuse a worst-case load above this fraction
   /// Identify and configure the drives by SDO before the loop starts (master/drive_commissioning.hpp):
@@ -68,6 +68,12 @@ struct NodeParamsResult {
 /// checked here, ranges by validate(). A parameter set under its name from before the units
 /// were in the names (`control_rate`) is refused with its new name.
 NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh);
+
+/// A `?bitrate=N` in a udp:// can_interface is the bus's bitrate (the userspace bus models it,
+/// docs/can_transport.md), so the start-up bus-load check uses it too: can_bitrate_bps takes
+/// N when it was not set; set to another value (0 included) it is refused. Returns the
+/// reason (without the parameter's name), "" when they agree or the interface has no bitrate.
+std::string bitrateFromInterface(const std::string& can_interface, bool can_bitrate_bps_set, double& can_bitrate_bps);
 
 /// The range checks, each in one place: the drive controller's (master::validate), then the
 /// node's own fields. One line per bad parameter, "control_rate_hz: must be …" (the
