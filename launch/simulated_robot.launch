@@ -13,7 +13,8 @@
        config            the simulator's robot YAML, default config/ethon.yaml
        node_config       the node's parameters, default config/controller.yaml
        urdf              robot_description, default config/ethon.urdf
-       can_interface     the bus both use, default udp://239.255.0.1:30000
+       can_interface     the bus both use, default udp://239.255.0.1:30000; append ?bitrate=N to
+                         give it a bitrate (frames take their wire time, arbitration by id)
        control_rate_hz   the node's control loop [Hz], default 100
        rviz              true: also rviz on config/kiwi.rviz; default false
        publish_clock     true: simulated time (/clock from kiwi_sim); default false

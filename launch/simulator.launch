@@ -6,7 +6,7 @@
      Args:
        config            robot YAML (~robot), default config/ethon.yaml
        sim_config        simulator YAML (~sim), default config/sim.yaml
-       can_interface     the bus: udp://239.X.Y.Z:PORT (userspace) or a SocketCAN name; default udp://239.255.0.1:30000
+       can_interface     the bus: udp://239.X.Y.Z:PORT[?bitrate=N] (userspace) or a SocketCAN name; default udp://239.255.0.1:30000
        publish_clock     true: simulated time on /clock and /use_sim_time set; default false (wall clock)
        real_time_factor  with publish_clock: simulated s per wall s, <= 0 as fast as possible; default 1.0 -->
 <launch>
