@@ -150,6 +150,14 @@ std::string within(const std::string& key, double value, double low, double high
 
 }  // namespace
 
+namespace {
+// Bit rates as written in a launch file, "1000000" rather than "1e+06".
+std::string bitsPerSecond(double value) {
+  if (value == std::floor(value) && std::fabs(value) < 1e15) return std::to_string(static_cast<long long>(value));
+  return formatNumber(value, 12);
+}
+}  // namespace
+
 std::string bitrateFromInterface(const std::string& can_interface, bool can_bitrate_bps_set, double& can_bitrate_bps) {
   if (can_interface.rfind("udp://", 0) != 0) return "";
   can::UdpBusAddress address;
@@ -162,8 +170,8 @@ std::string bitrateFromInterface(const std::string& can_interface, bool can_bitr
     return "";
   }
   if (can_bitrate_bps == interface_bps) return "";
-  return formatNumber(can_bitrate_bps) + " bit/s disagrees with can_interface '" + can_interface + "' (" +
-         formatNumber(interface_bps) + " bit/s): set one of them, or both the same";
+  return bitsPerSecond(can_bitrate_bps) + " bit/s disagrees with can_interface '" + can_interface + "' (" +
+         bitsPerSecond(interface_bps) + " bit/s): set one of them, or both the same";
 }
 
 NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
@@ -191,7 +199,7 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   const std::string bitrate_error = bitrateFromInterface(p.can_interface, pnh.hasParam("can_bitrate_bps"), p.can_bitrate_bps);
   if (!bitrate_error.empty()) in.fail("can_bitrate_bps", bitrate_error);
   else if (p.can_bitrate_bps != bitrate_before)
-    result.log_lines.push_back(in.name("can_bitrate_bps") + " = " + formatNumber(p.can_bitrate_bps) + " bit/s (from can_interface)");
+    result.log_lines.push_back(in.name("can_bitrate_bps") + " = " + bitsPerSecond(p.can_bitrate_bps) + " bit/s (from can_interface)");
   in.boolean("drive_commissioning", p.drive_commissioning);
   std::string profile = master::toString(p.master.profile);
   in.text("drive_profile", profile);

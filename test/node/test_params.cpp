@@ -276,6 +276,25 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
   EXPECT_EQ(r.stderr_lines[1], "kiwi_controller_node: /bad_node_two/publish_rate_hz: must be within 0.1..1000 Hz (got -5)");
 }
 
+TEST(NodeStartup, TheInterfacesBitrateIsTheBusLoadChecksOrMustAgreeWithIt) {
+  ros::param::del("/robot_description");
+  // can_bitrate_bps not set: the interface's 125 kbit/s is checked. 100 Hz with the force
+  // budget is 1585 bits per cycle + 30 heartbeats of 65 bits a second: 128.4 % of 125 kbit/s.
+  expectRefusedWithOneLine("slow_bus", "can_interface", std::string("udp://239.255.0.1:30977?bitrate=125000"),
+                           "control_rate_hz 100 Hz on a 125 kbit/s bus: worst-case load 128.4 % exceeds "
+                           "can_bus_load_limit 80.0 % (at most 61 Hz fit, kiwi profile)");
+  // Both given and different: one line naming can_bitrate_bps.
+  loadEthon("/bitrate_disagrees");
+  ros::param::set("/bitrate_disagrees/can_interface", std::string("udp://239.255.0.1:30977?bitrate=500000"));
+  ros::param::set("/bitrate_disagrees/can_bitrate_bps", 1000000.0);
+  const NodeRun r = runNode("bitrate_disagrees");
+  EXPECT_EQ(r.exit_code, 2);
+  ASSERT_EQ(r.stderr_lines.size(), 1u);
+  EXPECT_EQ(r.stderr_lines[0],
+            "kiwi_controller_node: /bitrate_disagrees/can_bitrate_bps: 1000000 bit/s disagrees with can_interface "
+            "'udp://239.255.0.1:30977?bitrate=500000' (500000 bit/s): set one of them, or both the same");
+}
+
 TEST(NodeStartup, AParameterUnderItsOldNameIsRefusedWithTheNewName) {
   ros::param::del("/robot_description");
   // An old launch file must not run on the default in silence: each old name, set to a

@@ -149,6 +149,14 @@ TEST(NodeValidate, BitrateComesFromTheInterfaceOrMustAgreeWithIt) {
   EXPECT_EQ(bitrateFromInterface(url, true, bps),
             "0 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=125000' (125000 bit/s): set one of "
             "them, or both the same");
+  bps = 1e6;
+  EXPECT_EQ(bitrateFromInterface(url, true, bps),
+            "1000000 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=125000' (125000 bit/s): set "
+            "one of them, or both the same");
+  bps = 125000.5;
+  EXPECT_EQ(bitrateFromInterface(url, true, bps),
+            "125000.5 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=125000' (125000 bit/s): set "
+            "one of them, or both the same");
   // No bitrate in the interface, SocketCAN, or a URL openTransport will refuse: unchanged.
   for (const std::string other : {"udp://239.255.0.1:30000", "can0", "udp://239.255.0.1:30000?bitrate=abc"}) {
     bps = 500000.0;
