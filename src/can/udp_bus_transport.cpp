@@ -432,7 +432,7 @@ int UdpBusTransport::drainIntoWire() {
       const bool own = datagram.sender_id == sender_id_;
       if (!own) trackSequence(datagram.sender_id, datagram.sequence);
       bump(wire_frames_offered_);
-      if (!wireOffer(*wire_, datagram.frame, arrived_ns, own)) {
+      if (!wireOffer(*wire_, datagram.frame, arrived_ns, datagram.sender_id, own)) {
         bump(wire_overflow_dropped_);
         bump(counters_.receive_overflow_dropped);
       }

@@ -41,7 +41,7 @@ WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing) {
   return bus;
 }
 
-bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, bool own) {
+bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, uint64_t sender, bool own) {
   ++bus.frames_offered;
   if (wireQueued(bus) >= WireBus::kCapacity) {
     ++bus.overflow_dropped;
@@ -52,6 +52,7 @@ bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, 
   entry.frame = frame;
   entry.offered_ns = offered_ns;
   entry.sequence = bus.next_sequence++;
+  entry.sender = sender;
   entry.key = arbitrationKey(frame);
   entry.bits = frameWireBits(frame, bus.worst_case_stuffing);
   entry.own = own;
@@ -64,8 +65,20 @@ void wireAdvance(WireBus& bus, int64_t now_ns) {
     for (std::size_t i = 0; i < bus.waiting_count; ++i) earliest = std::min(earliest, bus.waiting[i].offered_ns);
     const int64_t arbitration_ns = std::max(bus.idle_at_ns, earliest);
     if (arbitration_ns > now_ns) return;
-    std::size_t winner = bus.waiting_count;
+    // Each sender's oldest waiting frame (its transmit queue's head); a sender's later
+    // frames are offered later, so its head is offered by the arbitration if any is.
+    std::array<std::size_t, WireBus::kCapacity> heads;
+    std::size_t head_count = 0;
     for (std::size_t i = 0; i < bus.waiting_count; ++i) {
+      const WireEntry& e = bus.waiting[i];
+      std::size_t h = 0;
+      while (h < head_count && bus.waiting[heads[h]].sender != e.sender) ++h;
+      if (h == head_count) heads[head_count++] = i;
+      else if (e.sequence < bus.waiting[heads[h]].sequence) heads[h] = i;
+    }
+    std::size_t winner = bus.waiting_count;
+    for (std::size_t h = 0; h < head_count; ++h) {
+      const std::size_t i = heads[h];
       const WireEntry& e = bus.waiting[i];
       if (e.offered_ns > arbitration_ns) continue;
       if (winner == bus.waiting_count) {

@@ -63,13 +63,14 @@ struct Delivered {
 
 }  // namespace
 
-// A blocker from A takes the bus; while it is on the wire A and B each offer three frames
-// (out of order). The third endpoint C gets the blocker, then the six in identifier order,
+// A blocker from A takes the bus; while it is on the wire A queues 0x110, 0x330, 0x050 and
+// B 0x120, 0x130, 0x310. The third endpoint C gets the blocker, then the senders' next
+// frames by identifier, each sender's in its order (A's 0x050 waits behind its 0x330),
 // each no earlier than the blocker's offer plus (its place + 1) wire times. The burst must
 // be sent within the blocker's 1.08 ms for that order to be the bus's; an attempt whose
 // sending took longer (a VM stall) is repeated on a fresh bus, up to kAttempts.
 TEST(UdpBusBitrate, BurstFromTwoEndpointsArrivesInArbitrationOrderAtWireTime) {
-  const std::vector<uint32_t> expected = {0x7F0, 0x110, 0x120, 0x130, 0x310, 0x320, 0x330};
+  const std::vector<uint32_t> expected = {0x7F0, 0x110, 0x120, 0x130, 0x310, 0x330, 0x050};
   bool valid_attempt = false;
   for (int attempt = 0; attempt < kAttempts && !valid_attempt; ++attempt) {
     const std::string url = uniqueBusUrl("?bitrate=125000");
@@ -80,8 +81,8 @@ TEST(UdpBusBitrate, BurstFromTwoEndpointsArrivesInArbitrationOrderAtWireTime) {
 
     const int64_t blocker_sent_ns = monotonicNs();
     ASSERT_EQ(a->send(kc::makeFrame(0x7F0, 0, 8, kBytes)), kc::Status::kOk);
-    for (uint32_t id : {0x330u, 0x310u, 0x320u}) ASSERT_EQ(a->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
-    for (uint32_t id : {0x130u, 0x110u, 0x120u}) ASSERT_EQ(b->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
+    for (uint32_t id : {0x110u, 0x330u, 0x050u}) ASSERT_EQ(a->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
+    for (uint32_t id : {0x120u, 0x130u, 0x310u}) ASSERT_EQ(b->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
     const int64_t burst_sent_ns = monotonicNs();
     if (burst_sent_ns - blocker_sent_ns > kFrameAt125kNs / 2) continue;  // not the premise: try again
     valid_attempt = true;

@@ -59,7 +59,7 @@ TEST(WireModel, ArbitrationFieldOrder) {
 
 TEST(WireModel, OneFrameEndsAfterItsBitCount) {
   kc::WireBus bus = kc::makeWireBus(1e6, true);
-  ASSERT_TRUE(kc::wireOffer(bus, standard8(0x181), 0));
+  ASSERT_TRUE(kc::wireOffer(bus, standard8(0x181), 0, 1));
   EXPECT_EQ(kc::wireNextEventNs(bus), 0) << "an idle bus arbitrates at the offer";
   kc::wireAdvance(bus, 0);
   EXPECT_EQ(kc::wireNextEventNs(bus), kStandard8WorstNs);
@@ -72,15 +72,15 @@ TEST(WireModel, OneFrameEndsAfterItsBitCount) {
   EXPECT_EQ(kc::wireNextEventNs(bus), INT64_MAX);
 
   kc::WireBus nominal = kc::makeWireBus(1e6, false);
-  kc::wireOffer(nominal, standard8(0x181), 0);
+  kc::wireOffer(nominal, standard8(0x181), 0, 1);
   kc::wireAdvance(nominal, 0);
   EXPECT_EQ(popOrFail(nominal, INT64_MAX).end_ns, 111000) << "without stuff bits: 111 bits";
 }
 
 TEST(WireModel, TwoFramesAtOnceLowerIdFirst) {
   kc::WireBus bus = kc::makeWireBus(1e6, true);
-  kc::wireOffer(bus, standard8(0x200), 1000);  // offered first, loses arbitration
-  kc::wireOffer(bus, standard8(0x100), 1000);
+  kc::wireOffer(bus, standard8(0x200), 1000, 1);  // offered first, loses arbitration
+  kc::wireOffer(bus, standard8(0x100), 1000, 2);
   kc::wireAdvance(bus, 1000);
   EXPECT_EQ(kc::wireQueued(bus), 2u);
   EXPECT_EQ(kc::wireNextEventNs(bus), 136000) << "the winner's end; the loser's arbitration is not yet committed";
@@ -95,8 +95,8 @@ TEST(WireModel, TwoFramesAtOnceLowerIdFirst) {
 
   // Standard beats extended with the same base id.
   kc::WireBus mixed = kc::makeWireBus(1e6, true);
-  kc::wireOffer(mixed, kc::makeFrame(0x123u << 18, KIWI_CAN_FLAG_EXTENDED, 8, kBytes), 0);
-  kc::wireOffer(mixed, standard8(0x123), 0);
+  kc::wireOffer(mixed, kc::makeFrame(0x123u << 18, KIWI_CAN_FLAG_EXTENDED, 8, kBytes), 0, 1);
+  kc::wireOffer(mixed, standard8(0x123), 0, 2);
   kc::wireAdvance(mixed, INT64_MAX);
   EXPECT_EQ(popOrFail(mixed, INT64_MAX).frame.flags, 0);
   EXPECT_EQ(popOrFail(mixed, INT64_MAX).end_ns, 135000 + 160000);
@@ -104,12 +104,12 @@ TEST(WireModel, TwoFramesAtOnceLowerIdFirst) {
 
 TEST(WireModel, FrameOfferedWhileBusyWaits) {
   kc::WireBus bus = kc::makeWireBus(1e6, true);
-  kc::wireOffer(bus, standard8(0x300), 0);
+  kc::wireOffer(bus, standard8(0x300), 0, 1);
   kc::wireAdvance(bus, 10000);
   // A lower id arriving mid-frame does not preempt: it waits for the bus to be idle,
   // and then beats the other waiting frame offered earlier.
-  kc::wireOffer(bus, standard8(0x050), 50000);
-  kc::wireOffer(bus, standard8(0x010), 130000);
+  kc::wireOffer(bus, standard8(0x050), 50000, 2);
+  kc::wireOffer(bus, standard8(0x010), 130000, 3);
   kc::wireAdvance(bus, 130000);
   EXPECT_EQ(kc::wireNextEventNs(bus), 135000);
   kc::wireAdvance(bus, INT64_MAX);
@@ -126,6 +126,27 @@ TEST(WireModel, FrameOfferedWhileBusyWaits) {
   EXPECT_EQ(c.end_ns - c.offered_ns, 355000) << "waited 220 us, then its own 135 us";
 }
 
+TEST(WireModel, EachSenderInOrderTheirNextFramesContend) {
+  // Sender 1 queues 0x110, 0x330, 0x050 behind its blocker, sender 2 0x120, 0x130, 0x310:
+  // the heads contend by id, each sender's frames leave in its order (0x050 last).
+  kc::WireBus bus = kc::makeWireBus(125000.0, true);
+  kc::wireOffer(bus, standard8(0x7F0), 0, 1);
+  for (uint32_t id : {0x110u, 0x330u, 0x050u}) kc::wireOffer(bus, standard8(id), 1000, 1);
+  for (uint32_t id : {0x120u, 0x130u, 0x310u}) kc::wireOffer(bus, standard8(id), 2000, 2);
+  kc::wireAdvance(bus, INT64_MAX);
+  const uint32_t expected[] = {0x7F0, 0x110, 0x120, 0x130, 0x310, 0x330, 0x050};
+  for (int k = 0; k < 7; ++k) {
+    const kc::WireEntry entry = popOrFail(bus, INT64_MAX);
+    EXPECT_EQ(entry.frame.id, expected[k]) << "place " << k;
+    EXPECT_EQ(entry.end_ns, (k + 1) * 1080000) << "place " << k;
+  }
+  // One sender alone: strictly its order, whatever the ids.
+  kc::WireBus one = kc::makeWireBus(1e6, true);
+  for (uint32_t id : {0x300u, 0x200u, 0x100u}) kc::wireOffer(one, standard8(id), 0, 7);
+  kc::wireAdvance(one, INT64_MAX);
+  for (uint32_t id : {0x300u, 0x200u, 0x100u}) EXPECT_EQ(popOrFail(one, INT64_MAX).frame.id, id);
+}
+
 TEST(WireModel, OverloadDelayGrowsLinearly) {
   // One 135 us frame offered every 112.5 us: 120 % load. Frame k is offered at k·P, starts
   // at k·W, ends at (k + 1)·W: its delay W + k·(W − P) grows by 22.5 us per frame.
@@ -136,7 +157,7 @@ TEST(WireModel, OverloadDelayGrowsLinearly) {
   int popped = 0;
   for (int k = 0; k < kFrames; ++k) {
     const int64_t now_ns = k * kPeriodNs;
-    ASSERT_TRUE(kc::wireOffer(bus, standard8(0x181), now_ns));
+    ASSERT_TRUE(kc::wireOffer(bus, standard8(0x181), now_ns, 1));
     kc::wireAdvance(bus, now_ns);
     kc::WireEntry entry;
     while (kc::wirePopDue(bus, now_ns, &entry)) ++popped;
@@ -161,7 +182,7 @@ TEST(WireModel, OverloadDelayGrowsLinearly) {
   // At 60 % load (every 225 us) no frame waits: every delay is the wire time.
   kc::WireBus light = kc::makeWireBus(1e6, true);
   for (int k = 0; k < kFrames; ++k) {
-    kc::wireOffer(light, standard8(0x181), k * 225000);
+    kc::wireOffer(light, standard8(0x181), k * 225000, 1);
     kc::wireAdvance(light, k * 225000);
   }
   kc::wireAdvance(light, INT64_MAX);
@@ -176,8 +197,8 @@ TEST(WireModel, OverloadDelayGrowsLinearly) {
 TEST(WireModel, QueueOverflowIsCounted) {
   kc::WireBus bus = kc::makeWireBus(1e6, true);
   for (std::size_t k = 0; k < kc::WireBus::kCapacity; ++k)
-    ASSERT_TRUE(kc::wireOffer(bus, standard8(static_cast<uint32_t>(0x7FF - k)), 0)) << k;
-  EXPECT_FALSE(kc::wireOffer(bus, standard8(0x001), 0));
+    ASSERT_TRUE(kc::wireOffer(bus, standard8(static_cast<uint32_t>(0x7FF - k)), 0, k + 1)) << k;  // 256 senders
+  EXPECT_FALSE(kc::wireOffer(bus, standard8(0x001), 0, 1000));
   EXPECT_EQ(bus.overflow_dropped, 1u);
   EXPECT_EQ(bus.frames_offered, 257u);
   EXPECT_EQ(kc::wireQueued(bus), 256u);
@@ -194,6 +215,6 @@ TEST(WireModel, QueueOverflowIsCounted) {
   EXPECT_EQ(entry.end_ns, 256 * kStandard8WorstNs);
   EXPECT_EQ(previous_id, 0x7FFu);
   // Room again: the same offer is accepted.
-  EXPECT_TRUE(kc::wireOffer(bus, standard8(0x001), 0));
+  EXPECT_TRUE(kc::wireOffer(bus, standard8(0x001), 0, 1000));
   EXPECT_EQ(bus.overflow_dropped, 1u);
 }

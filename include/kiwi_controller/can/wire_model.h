@@ -1,7 +1,8 @@
 // The bus's own physics, ROS-free: how long a classical CAN frame occupies the wire, and
 // when each of a set of offered frames finishes on a bus of a given bitrate (one frame on
-// the wire at a time; when the bus becomes idle, the waiting frame with the lowest
-// arbitration field wins). Plain data and pure functions over a fixed-capacity queue: no
+// the wire at a time; when the bus becomes idle, the lowest arbitration field among the
+// senders' next frames wins; each sender transmits its own frames in the order offered, as
+// a SocketCAN interface's FIFO transmit queue does). Plain data and pure functions over a fixed-capacity queue: no
 // allocation after construction, an offer beyond the capacity is counted and dropped.
 // Used by the userspace bus's `?bitrate=` option (docs/can_transport.md, "Bitrate").
 #ifndef KIWI_CONTROLLER_CAN_WIRE_MODEL_H
@@ -42,7 +43,8 @@ struct WireEntry {
   int64_t offered_ns = 0;  ///< when the frame was offered to the bus
   int64_t start_ns = 0;    ///< when it won arbitration (valid once scheduled)
   int64_t end_ns = 0;      ///< when its last bit (interframe space included) left the wire
-  uint64_t sequence = 0;   ///< order of offer: breaks ties between equal arbitration fields
+  uint64_t sequence = 0;   ///< order of offer: a sender's frames go in it; breaks ties
+  uint64_t sender = 0;     ///< who offered it (the UDP bus: the datagram's sender id)
   uint32_t key = 0;        ///< arbitrationKey(frame)
   int bits = 0;            ///< frameWireBits(frame)
   bool own = false;        ///< caller's tag (the UDP bus: our own looped-back frame)
@@ -68,15 +70,15 @@ struct WireBus {
 
 WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing = true);
 
-/// Offers a frame at `offered_ns`. False (and overflow_dropped + 1) when the queue is full.
+/// Offers `sender`'s frame at `offered_ns` (a sender's offers in time order). False (and overflow_dropped + 1) when the queue is full.
 /// Offers need not come in time order, but an offer older than an arbitration already
 /// committed by wireAdvance only takes part in the following ones.
-bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, bool own = false);
+bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, uint64_t sender, bool own = false);
 
 /// Commits every arbitration that happens at or before `now_ns`: while frames wait, the
-/// bus's next arbitration is at max(idle_at, earliest offer); among the frames offered by
-/// then the lowest arbitrationKey wins (equal keys: the earlier offer), starts then and
-/// ends after its wire time.
+/// bus's next arbitration is at max(idle_at, earliest offer); each sender's oldest frame
+/// offered by then contends, the lowest arbitrationKey wins (equal keys, two senders with
+/// the same id: the earlier offer), starts then and ends after its wire time.
 void wireAdvance(WireBus& bus, int64_t now_ns);
 
 /// The next scheduled frame whose end_ns <= now_ns, removed into *out; false if none.
