@@ -28,6 +28,8 @@ add_dependencies(kiwi_node_bus_test kiwi_controller_node kiwi_amplifier_stack)
 add_rostest_gtest(kiwi_fullstack_test fullstack.test test_fullstack.cpp)
 target_link_libraries(kiwi_fullstack_test kiwi_node_params kiwi_master kiwi_can)
 add_dependencies(kiwi_fullstack_test kiwi_controller_node kiwi_sim)
+# The same on a 1 Mbit/s bus (can_interface ...?bitrate=1000000): frames take their wire time.
+add_rostest(fullstack_bitrate.test DEPENDENCIES kiwi_fullstack_test)
 
 # The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
 # the odometry follows a twist (cia402_profile_test.py).
