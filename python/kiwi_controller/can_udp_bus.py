@@ -59,6 +59,10 @@ def parse_bus_url(url: str) -> Tuple[str, int]:
     if not isinstance(url, str) or not url.startswith(scheme):
         raise fail("expected udp://239.X.Y.Z:PORT")
     rest = url[len(scheme):]
+    if "?" in rest:
+        # The C++ bus's wire model (docs/can_transport.md, "Bitrate") is not here; the
+        # same bus without the option shows every frame as sent.
+        raise fail("the kiwi_udp interface does not model ?bitrate= (open the same bus without the option)")
     host, colon, port_text = rest.rpartition(":")
     if not colon:
         raise fail("missing :PORT (expected udp://239.X.Y.Z:PORT)")

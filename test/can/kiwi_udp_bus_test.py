@@ -254,6 +254,9 @@ class KiwiUdpBusTest(unittest.TestCase):
             ("udp://239.1.2.3:0", "can_interface 'udp://239.1.2.3:0': port '0' is not a number in 1..65535"),
             ("udp://239.1.2:7", "can_interface 'udp://239.1.2:7': '239.1.2' is not a dotted IPv4 address"),
             ("can0", "can_interface 'can0': expected udp://239.X.Y.Z:PORT"),
+            ("udp://239.1.2.3:30000?bitrate=125000",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=125000': the kiwi_udp interface does not model ?bitrate= "
+             "(open the same bus without the option)"),
         ]:
             with self.assertRaises(ValueError) as caught:
                 can.Bus(interface="kiwi_udp", channel=url)
