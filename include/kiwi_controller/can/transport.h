@@ -116,7 +116,8 @@ class Transport {
 };
 
 // Opens the transport named by the `can_interface` parameter:
-//   "udp://239.X.Y.Z:PORT"  userspace bus over loopback multicast (UdpBusTransport)
+//   "udp://239.X.Y.Z:PORT"  userspace bus over loopback multicast (UdpBusTransport);
+//                           "...?bitrate=N" gives it a wire of N bit/s (can/wire_model.h)
 //   anything else           a SocketCAN interface name such as "can0" or "vcan0"
 // Returns nullptr and a one-line reason in *error (if error is not null) on failure.
 std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error);
