@@ -10,6 +10,7 @@ target_link_libraries(kiwi_sim_bank PUBLIC kiwi_can kiwi_firmware Threads::Threa
 
 add_library(kiwi_sim_core
   plant.cpp
+  mass_truth.cpp
   sim_params.cpp
   simulated_robot.cpp
   lockstep_stack.cpp
@@ -22,7 +23,7 @@ add_executable(kiwi_slip_test kiwi_slip_test.cpp)
 target_link_libraries(kiwi_slip_test kiwi_sim_core kiwi_robot_yaml)
 
 add_executable(kiwi_sim kiwi_sim_node.cpp)
-target_link_libraries(kiwi_sim kiwi_sim_core kiwi_ros_common ${catkin_LIBRARIES})
+target_link_libraries(kiwi_sim kiwi_sim_core kiwi_urdf_model kiwi_ros_common ${catkin_LIBRARIES})
 add_dependencies(kiwi_sim ${PROJECT_NAME}_generate_messages_cpp)
 
 add_executable(kiwi_amplifier_stack kiwi_amplifier_stack.cpp)

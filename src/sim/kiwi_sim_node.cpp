@@ -10,26 +10,41 @@
 //   ~real_time_factor   with publish_clock: simulated seconds per wall second; <= 0 = as fast
 //                       as possible (default 1.0)
 //   ~publish_rate_hz    ground truth and wheel slip rate in simulated time (default 100)
+//   ~mass_from_urdf     true: the plant's mass, CoG and I_z come from robot_description's
+//                       links (and its arm's joints), not from ~robot (default false)
+//   ~wheel_joints       robot_description's wheel joints, not part of the arm
+//                       (default [wheel_1_joint, wheel_2_joint, wheel_3_joint])
+//   ~arm_trajectory     with mass_from_urdf: [{t: s, positions: {joint: value}}, ...], linear
+//                       in simulated time from the start, held before the first and after the last
 // Publishes sim/ground_truth (nav_msgs/Odometry, odom → base_link; NOT on tf),
 // sim/wheel_slip (kiwi_controller/WheelSlip), sim/tip_over (kiwi_controller/TipOver, latched),
 // /clock (rosgraph_msgs/Clock) when publish_clock is true.
+// With mass_from_urdf: joint_states (sensor_msgs/JointState, the arm's joints only; the node
+// publishes the wheels' under the same topic and robot_state_publisher merges by name).
+// sim/payload (geometry_msgs/InertiaStamped, frame base_link or a link of the simulator's tree,
+// mass 0 removes) changes the true rigid body between two steps.
 // Fault injection (docs/faults.md): std_msgs/String commands on sim/inject_fault
 // ("silence wheel=2 duration=1", syntax in include/kiwi_controller/sim/fault_injection.hpp);
 // each applied command is echoed on sim/fault_applied in its canonical form, a refused one
 // is logged as an error with the reason and not echoed.
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
+#include "kiwi_controller/sim/mass_truth.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
+#include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <kiwi_controller/TipOver.h>
 #include <kiwi_controller/WheelSlip.h>
+#include <geometry_msgs/InertiaStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -48,13 +63,50 @@ int fail(const std::string& line) {
 const char* const kUsage = R"(usage: kiwi_sim [ROS remappings]
   The simulated kiwi robot: three amplifier firmware instances, motors, battery, encoders
   and a rigid body with wheel slip, on the controller's CAN bus (~can_interface).
-  in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md)
+  in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md);
+       sim/payload (geometry_msgs/InertiaStamped)
   out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,
-       /clock (with ~publish_clock)
+       /clock (with ~publish_clock), joint_states (the arm's, with ~mass_from_urdf)
   Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,
-  ~publish_rate_hz: docs/simulator.md "ROS node kiwi_sim". With the controller:
+  ~publish_rate_hz, ~mass_from_urdf, ~wheel_joints, ~arm_trajectory: docs/simulator.md
+  "ROS node kiwi_sim". With the controller:
   roslaunch kiwi_controller simulated_robot.launch
 )";
+
+double asNumber(const XmlRpc::XmlRpcValue& v, bool* ok) {
+  *ok = true;
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
+  *ok = false;
+  return 0.0;
+}
+
+// ~arm_trajectory: a list of {t: seconds, positions: {joint_name: value}}.
+std::string parseArmTrajectory(XmlRpc::XmlRpcValue& value, std::vector<sim::ArmWaypoint>& out) {
+  if (value.getType() != XmlRpc::XmlRpcValue::TypeArray)
+    return "~arm_trajectory: must be a list of {t: seconds, positions: {joint: value}}";
+  for (int k = 0; k < value.size(); ++k) {
+    const std::string where = "~arm_trajectory[" + std::to_string(k) + "]";
+    XmlRpc::XmlRpcValue& w = value[k];
+    if (w.getType() != XmlRpc::XmlRpcValue::TypeStruct || !w.hasMember("t") || !w.hasMember("positions"))
+      return where + ": must be {t: seconds, positions: {joint: value}}";
+    for (auto it = w.begin(); it != w.end(); ++it)
+      if (it->first != "t" && it->first != "positions") return where + ": unknown key '" + it->first + "'";
+    sim::ArmWaypoint waypoint;
+    bool ok = false;
+    waypoint.t_s = asNumber(w["t"], &ok);
+    if (!ok) return where + " t: must be a number";
+    XmlRpc::XmlRpcValue& positions = w["positions"];
+    if (positions.getType() != XmlRpc::XmlRpcValue::TypeStruct) return where + " positions: must be {joint: value}";
+    for (auto it = positions.begin(); it != positions.end(); ++it) {
+      const double v = asNumber(it->second, &ok);
+      if (!ok) return where + " positions " + it->first + ": must be a number";
+      waypoint.positions.emplace_back(it->first, v);
+    }
+    out.push_back(waypoint);
+  }
+  return {};
+}
 
 }  // namespace
 
@@ -96,11 +148,48 @@ int main(int argc, char** argv) {
   if (!(publish_rate_hz > 0.0 && publish_rate_hz <= sim_params.params.physics_rate_hz))
     return fail("~publish_rate_hz: must be in (0, sim.physics_rate_hz]");
 
+  // The true mass distribution: robot_description's tree with its arm, or the YAML's body.
+  bool mass_from_urdf = false;
+  pnh.param("mass_from_urdf", mass_from_urdf, false);
+  std::vector<std::string> wheel_joints{"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
+  pnh.param("wheel_joints", wheel_joints, wheel_joints);
+  KinematicTree tree = sim::singleBodyTree(built.model.params);
+  std::vector<std::string> arm_joints;
+  sim::ArmTrajectory arm_trajectory;
+  if (mass_from_urdf) {
+    std::string urdf_xml;
+    if (!nh.getParam("robot_description", urdf_xml) || urdf_xml.empty())
+      return fail("~mass_from_urdf: true needs robot_description (a URDF)");
+    UrdfTreeResult parsed = kinematicTreeFromUrdf(urdf_xml);
+    if (!parsed.ok()) return fail(parsed.error);
+    tree = parsed.tree;
+    arm_joints = sim::armJointNames(tree, wheel_joints);
+    if (pnh.hasParam("arm_trajectory")) {
+      XmlRpc::XmlRpcValue value;
+      pnh.getParam("arm_trajectory", value);
+      std::vector<sim::ArmWaypoint> waypoints;
+      std::string bad = parseArmTrajectory(value, waypoints);
+      if (bad.empty()) bad = sim::buildArmTrajectory(tree, arm_joints, waypoints, arm_trajectory);
+      if (!bad.empty()) return fail(bad.front() == '~' ? bad : "~" + bad);
+    }
+  } else if (pnh.hasParam("arm_trajectory")) {
+    return fail("~arm_trajectory: needs ~mass_from_urdf: true (the arm's links come from robot_description)");
+  }
+  sim::MassTruth truth(tree);
+  truth.followTrajectory(arm_trajectory, 0.0);
+  truth.update();
+  RobotModel model = built.model;
+  if (mass_from_urdf) {
+    const RobotModelResult with_arm = buildRobotModel(truth.robotParams(robot.params));
+    if (!with_arm.ok()) return fail("robot_description (mass properties at t = 0): " + with_arm.error);
+    model = with_arm.model;
+  }
+
   std::string error;
   std::unique_ptr<can::Transport> bus = can::openTransport(can_interface, &error);
   if (!bus) return fail("~can_interface: " + error);
   std::unique_ptr<sim::SimulatedRobot> robot_sim =
-      sim::SimulatedRobot::create(built.model, sim_params.params, bus.get(), &error);
+      sim::SimulatedRobot::create(model, sim_params.params, bus.get(), &error);
   if (!robot_sim) return fail(error);
 
   ros::Publisher clock_pub;
@@ -126,6 +215,37 @@ int main(int argc, char** argv) {
         fault_applied_pub.publish(applied);
         ROS_WARN_STREAM("kiwi_sim: fault injected at t = " << robot_ptr->timeS() << " s: " << applied.data);
       });
+  ros::Subscriber payload_sub = nh.subscribe<geometry_msgs::InertiaStamped>(
+      "sim/payload", 20, [&truth, robot_ptr](const geometry_msgs::InertiaStamped::ConstPtr& msg) {
+        RigidBody body;
+        body.mass_kg = msg->inertia.m;
+        body.com_m << msg->inertia.com.x, msg->inertia.com.y, msg->inertia.com.z;
+        const geometry_msgs::Inertia& i = msg->inertia;
+        body.inertia_about_com_kgm2 << i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz;
+        const std::string frame = msg->header.frame_id;
+        const std::string error = truth.setPayload(frame, body);
+        if (!error.empty()) {
+          ROS_ERROR_STREAM("kiwi_sim: sim/payload refused: " << error);
+          return;
+        }
+        ROS_INFO_STREAM("kiwi_sim: payload " << frame << " " << body.mass_kg << " kg at t = " << robot_ptr->timeS()
+                        << " s (" << truth.payloadCount() << " payloads)");
+      });
+  ros::Publisher joints_pub;
+  sensor_msgs::JointState joints;
+  if (!arm_joints.empty()) {
+    joints_pub = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
+    joints.name = arm_joints;
+    joints.position.resize(arm_joints.size());
+  }
+  std::vector<int> arm_index;
+  for (const std::string& name : arm_joints)
+    arm_index.push_back(static_cast<int>(std::find(tree.joint_names.begin(), tree.joint_names.end(), name) -
+                                         tree.joint_names.begin()));
+  if (mass_from_urdf)
+    ROS_INFO_STREAM("kiwi_sim: mass properties from robot_description: " << truth.whole().mass_kg << " kg, "
+                    << arm_joints.size() << " arm joints, trajectory "
+                    << (arm_trajectory.empty() ? std::string("none") : "until t = " + std::to_string(arm_trajectory.endS()) + " s"));
   ROS_INFO_STREAM("kiwi_sim: " << bus->describe() << ", " << sim_params.params.physics_rate_hz
                   << " Hz physics, " << (publish_clock ? "simulated time on /clock" : "wall-clock time")
                   << ", node ids " << int(sim_params.params.first_node_id) << ".."
@@ -151,6 +271,10 @@ int main(int argc, char** argv) {
   const double pace = publish_clock ? real_time_factor : 1.0;  // simulated s per wall s
   std::uint64_t step_count = 0;
   while (ros::ok()) {
+    // Between two steps: the arm at this step's start time, payloads from the last spinOnce.
+    truth.followTrajectory(arm_trajectory, robot_sim->timeS());
+    const std::string mass_error = truth.updatePlant(robot_sim->plant());
+    if (!mass_error.empty()) ROS_ERROR_STREAM_THROTTLE(1.0, "kiwi_sim: mass properties refused: " << mass_error);
     robot_sim->step();
     ++step_count;
     const ros::Time stamp = ros_start + ros::Duration().fromNSec(robot_sim->timeNs());
@@ -197,6 +321,11 @@ int main(int argc, char** argv) {
       }
       slip.tipped_over = plant.tippedOver();
       slip_pub.publish(slip);
+      if (!arm_joints.empty()) {
+        joints.header.stamp = stamp;
+        for (std::size_t j = 0; j < arm_index.size(); ++j) joints.position[j] = truth.jointPositions()[arm_index[j]];
+        joints_pub.publish(joints);
+      }
     }
     // Pace: simulated time t is due at wall time start + t / pace.
     if (pace > 0.0) {

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <string>
 
 namespace kiwi_controller {
 namespace sim {
@@ -25,6 +26,11 @@ constexpr int kMaxActiveSetIterations = 3 * kSimWheels * kMaxSwitchesPerWheel + 
 
 RigidBodyPlant::RigidBodyPlant(const RobotModel& model, const PlantParams& params)
     : model_(model), params_(params) {
+  updateLoadGeometry();
+  setState(PlantState{});
+}
+
+void RigidBodyPlant::updateLoadGeometry() {
   const RobotParams& p = model_.params;
   const Eigen::Vector2d c = p.cog_m.head<2>();
   const double h = p.cog_m.z();
@@ -39,8 +45,25 @@ RigidBodyPlant::RigidBodyPlant(const RobotModel& model, const PlantParams& param
   load_static_N_ = inv * Eigen::Vector3d(p.mass_kg * p.gravity_mps2, 0.0, 0.0);
   load_per_force_x_ = inv * Eigen::Vector3d(0.0, -h, 0.0);
   load_per_force_y_ = inv * Eigen::Vector3d(0.0, 0.0, -h);
-  setState(PlantState{});
 }
+
+std::string RigidBodyPlant::setMassProperties(double mass_kg, const Eigen::Vector3d& cog_m,
+                                              double inertia_z_kgm2) {
+  if (!(std::isfinite(mass_kg) && mass_kg > 0.0))
+    return "plant mass: must be a finite number > 0 (got " + std::to_string(mass_kg) + ")";
+  if (!cog_m.allFinite()) return "plant cog: must be finite";
+  if (!(cog_m.z() >= 0.0)) return "plant cog z: must be >= 0 (height above the floor, got " + std::to_string(cog_m.z()) + ")";
+  if (!(std::isfinite(inertia_z_kgm2) && inertia_z_kgm2 > 0.0))
+    return "plant inertia_z: must be a finite number > 0 (got " + std::to_string(inertia_z_kgm2) + ")";
+  RobotParams& p = model_.params;
+  p.mass_kg = mass_kg;
+  p.cog_m = cog_m;
+  p.inertia_z_kgm2 = inertia_z_kgm2;
+  updateLoadGeometry();
+  return std::string();
+}
+
+Eigen::Vector3d RigidBodyPlant::staticLoads_N() const { return load_static_N_; }
 
 void RigidBodyPlant::setState(const PlantState& state) {
   state_ = state;

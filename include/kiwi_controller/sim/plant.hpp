@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <string>
 
 namespace kiwi_controller {
 namespace sim {
@@ -86,6 +87,15 @@ class RigidBodyPlant {
   int tipWheel() const { return tip_wheel_; }
   const Eigen::Vector3d& tipCogAcceleration() const { return tip_cog_acceleration_; }
 
+  /// Changes the body's mass, CoG (base_link: x, y from the geometric centre, z above the
+  /// floor) and I_z about the CoG between two steps, as a moving arm or a payload does. The
+  /// twist of base_link and the wheel speeds are kept (the arm's own reaction forces are not
+  /// modelled: the mass distribution is quasi-static). No allocation when valid; otherwise a
+  /// one-line reason and nothing changes.
+  std::string setMassProperties(double mass_kg, const Eigen::Vector3d& cog_m, double inertia_z_kgm2);
+  /// The wheel loads N_i at rest [N] for the present mass properties.
+  Eigen::Vector3d staticLoads_N() const;
+
   /// Kinetic energy of body and wheel spin [J].
   double kineticEnergy() const;
   /// m·V_cog in odom [kg m/s].
@@ -104,7 +114,9 @@ class RigidBodyPlant {
   int tip_wheel_ = -1;
   Eigen::Vector3d tip_cog_acceleration_ = Eigen::Vector3d::Zero();
 
-  // Constant geometry.
+  void updateLoadGeometry();
+
+  // Geometry of the loads; changes with the mass properties.
   std::array<Eigen::Vector2d, kSimWheels> e_;
   std::array<double, kSimWheels> k_;  // (d_i × e_i)_z
   Eigen::Vector3d load_static_N_;     // loads at rest
