@@ -165,7 +165,10 @@ bool MassTruth::update() {
 }
 
 std::string MassTruth::updatePlant(RigidBodyPlant& plant) {
-  if (!update()) return {};
+  update();
+  const RobotParams& p = plant.model().params;
+  if (p.mass_kg == whole_.mass_kg && p.cog_m == whole_.com_m && p.inertia_z_kgm2 == whole_.inertia_about_com_kgm2(2, 2))
+    return {};
   return plant.setMassProperties(whole_.mass_kg, whole_.com_m, whole_.inertia_about_com_kgm2(2, 2));
 }
 

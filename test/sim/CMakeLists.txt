@@ -5,6 +5,10 @@ foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test)
   target_link_libraries(${_t} kiwi_sim_core kiwi_robot_yaml GTest::gtest_main)
   target_compile_definitions(${_t} PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The true mass distribution (arm trajectory, payloads) and the plant's changing mass properties.
+catkin_add_gtest(kiwi_sim_mass_truth_test test_mass_truth.cpp)
+target_link_libraries(kiwi_sim_mass_truth_test kiwi_sim_core kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_sim_mass_truth_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(kiwi_sim_rostest_master EXCLUDE_FROM_ALL kiwi_sim_rostest.cpp)
 target_include_directories(kiwi_sim_rostest_master PRIVATE ${catkin_INCLUDE_DIRS})

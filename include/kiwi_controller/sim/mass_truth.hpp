@@ -85,7 +85,8 @@ class MassTruth {
   const RigidBody& whole() const { return whole_; }
   /// `base` with the whole body's mass, cog_m and inertia_z_kgm2.
   RobotParams robotParams(const RobotParams& base) const { return applyMassProperties(base, whole_); }
-  /// update(), and on a change the plant's mass properties; empty or the plant's reason.
+  /// update(), then the plant's mass properties when they differ from whole(); empty or the
+  /// plant's reason. No allocation when valid.
   std::string updatePlant(RigidBodyPlant& plant);
 
  private:
