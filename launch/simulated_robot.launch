@@ -22,7 +22,10 @@
                          Force limits), for comparison; default true
        drive_profile     the PDO layout (docs/can_protocol.md, Drive profiles): kiwi, the in-tree
                          amplifier's default mapping, or cia402, the standard objects mapped by
-                         SDO at start-up; default kiwi -->
+                         SDO at start-up; default kiwi
+       sim_mass_from_urdf  true: the simulator's true mass, CoG and I_z from `urdf` and its arm
+                         (simulator.launch's mass_from_urdf); default false
+       arm_config        the simulated arm's trajectory (simulator.launch); default none -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
@@ -34,6 +37,8 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="force_limits" default="true"/>
   <arg name="drive_profile" default="kiwi"/>
+  <arg name="sim_mass_from_urdf" default="false"/>
+  <arg name="arm_config" default=""/>
 
   <param name="robot_description" textfile="$(arg urdf)"/>
 
@@ -42,6 +47,8 @@
     <arg name="can_interface" value="$(arg can_interface)"/>
     <arg name="publish_clock" value="$(arg publish_clock)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="mass_from_urdf" value="$(arg sim_mass_from_urdf)"/>
+    <arg name="arm_config" value="$(arg arm_config)"/>
   </include>
 
   <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">

@@ -8,13 +8,19 @@
        sim_config        simulator YAML (~sim), default config/sim.yaml
        can_interface     the bus: udp://239.X.Y.Z:PORT (userspace) or a SocketCAN name; default udp://239.255.0.1:30000
        publish_clock     true: simulated time on /clock and /use_sim_time set; default false (wall clock)
-       real_time_factor  with publish_clock: simulated s per wall s, <= 0 as fast as possible; default 1.0 -->
+       real_time_factor  with publish_clock: simulated s per wall s, <= 0 as fast as possible; default 1.0
+       mass_from_urdf    true: the plant's mass, CoG and I_z from robot_description's links and
+                         arm joints (set robot_description first); default false (the YAML's)
+       arm_config        a YAML with `arm_trajectory:` (e.g. config/ethon_arm_trajectory.yaml),
+                         loaded as ~arm_trajectory; needs mass_from_urdf; default none -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="sim_config" default="$(find kiwi_controller)/config/sim.yaml"/>
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
   <arg name="publish_clock" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
+  <arg name="mass_from_urdf" default="false"/>
+  <arg name="arm_config" default=""/>
 
   <!-- Other nodes follow the simulated clock when the simulator publishes it. -->
   <param name="/use_sim_time" value="$(arg publish_clock)"/>
@@ -25,5 +31,7 @@
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="publish_clock" value="$(arg publish_clock)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="mass_from_urdf" value="$(arg mass_from_urdf)"/>
+    <rosparam if="$(eval arg('arm_config') != '')" command="load" file="$(arg arm_config)"/>  <!-- ~arm_trajectory -->
   </node>
 </launch>

@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
           ROS_ERROR_STREAM("kiwi_sim: sim/payload refused: " << error);
           return;
         }
-        ROS_INFO_STREAM("kiwi_sim: payload " << frame << " " << body.mass_kg << " kg at t = " << robot_ptr->timeS()
+        ROS_INFO_STREAM("kiwi_sim: payload " << frame << (body.mass_kg == 0.0 ? std::string(" removed") : " " + std::to_string(body.mass_kg) + " kg") << " at t = " << robot_ptr->timeS()
                         << " s (" << truth.payloadCount() << " payloads)");
       });
   ros::Publisher joints_pub;
