@@ -3,8 +3,8 @@
 if(NOT PYTHON_EXECUTABLE)
   set(PYTHON_EXECUTABLE /usr/bin/python3)
 endif()
-add_executable(kiwi_design kiwi_design.cpp design_commands.cpp)
-target_link_libraries(kiwi_design kiwi_robot_yaml kiwi_core)
+add_executable(kiwi_design kiwi_design.cpp design_commands.cpp joint_configurations.cpp)
+target_link_libraries(kiwi_design kiwi_robot_yaml kiwi_urdf_model kiwi_core)
 target_compile_definitions(kiwi_design PRIVATE KIWI_PYTHON_EXECUTABLE="${PYTHON_EXECUTABLE}")
 
 install(TARGETS kiwi_design RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

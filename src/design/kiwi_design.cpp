@@ -40,10 +40,13 @@ const Command kCommands[] = {
      "  reserves: λ of the body twist VX VY WZ [m/s, m/s, rad/s]; σ_slip, σ_torque, σ_tip of the\n"
      "            requested twist rate AX AY ALPHA [m/s², m/s², rad/s²] at that twist; and one\n"
      "            limiter step of length dt (default 0.01 s) towards twist + rate·dt.\n"},
-    {"report", "--config FILE [--v0 V]",
+    {"report", "--config FILE [--v0 V] [--urdf FILE [--joint NAME=VALUE ...] [--sweep-joint NAME:FROM:TO:N]]",
      "  report:   Ψ of the velocity and slip spaces, extreme accelerations of the ξ = 0\n"
      "            section at rest, braking distance from V (default 1 m/s), climbing angle,\n"
-     "            Thesis 1 marginal distance.\n"},
+     "            Thesis 1 marginal distance. With --urdf: the URDF's links give mass, CoG\n"
+     "            and I_z (the YAML the rest), one object per joint configuration (--joint\n"
+     "            values, other joints 0; --sweep-joint: N steps of one joint) with its mass,\n"
+     "            cog, inertia_z and tip_over_braking_decel.\n"},
     {"plot", "--config FILE --out DIR [--script PY] [--python EXE]",
      "  plot:     PNGs of the ξ = 0 sections (slip, tip-over, torque, all), the polar velocity\n"
      "            limits at several ω, Ψ_f(h) for h = 0.1 r … 4.5 r, 3D views of the spaces\n"
@@ -137,6 +140,10 @@ int runReserves(Arguments& args) {
 }
 
 int runReport(Arguments& args) {
+  if (args.has("--urdf") || args.has("--joint") || args.has("--sweep-joint")) {
+    if (!args.has("--urdf")) throw UsageError{"--joint and --sweep-joint need --urdf"};
+    return kc::cli::runReportUrdf(args);
+  }
   args.rejectUnknown({"--config", "--v0"});
   const kc::RobotModel model = loadModel(args);
   const double v0 = args.has("--v0") ? args.numbers("--v0", 1)[0] : 1.0;

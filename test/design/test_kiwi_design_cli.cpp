@@ -9,6 +9,7 @@
 #include <fstream>
 #include <regex>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 
 using namespace kiwi_cli_test;
@@ -96,6 +97,70 @@ TEST(KiwiDesignCli, ReportOfEthon) {
   EXPECT_NEAR(number(v2.out, "braking_distance"), 4.0 / (2 * a_min), 1e-6);
 }
 
+// config/ethon_arm.urdf's whole body at (shoulder, elbow), by hand: 37 kg at (−0.02, 0.02,
+// 0.35), the 4 kg upper arm's CoM 0.15 m along the shoulder's heading at z 0.6, the 4 kg
+// forearm's 0.15 m from the elbow (0.3 m out) along (cos s cos e, sin s cos e, −sin e).
+std::array<double, 3> ethonArmCog(double s, double e) {
+  const double ux = 0.1 + 0.15 * std::cos(s), uy = 0.15 * std::sin(s), uz = 0.6;
+  const double fx = 0.1 + 0.3 * std::cos(s) + 0.15 * std::cos(s) * std::cos(e);
+  const double fy = 0.3 * std::sin(s) + 0.15 * std::sin(s) * std::cos(e);
+  const double fz = 0.6 - 0.15 * std::sin(e);
+  return {(37 * -0.02 + 4 * ux + 4 * fx) / 45, (37 * 0.02 + 4 * uy + 4 * fy) / 45, (37 * 0.35 + 4 * uz + 4 * fz) / 45};
+}
+
+// Braking from forward drive tips over the edge wheel 1 – wheel 3 (0.866 x + 0.5 y = 0.15):
+// the loads' centre moves forward by h a / g, so a = g ((0.15 − 0.5 c_y) / cos 30° − c_x) / h.
+double tipBrakingByHand(const std::array<double, 3>& c) {
+  return 9.81 * ((0.15 - 0.5 * c[1]) / std::cos(M_PI / 6) - c[0]) / c[2];
+}
+
+const std::string kEthonArm = std::string(KIWI_SOURCE_DIR) + "/config/ethon_arm.urdf";
+
+TEST(KiwiDesignCli, ReportOfOneArmConfiguration) {
+  const CliRun r = run("report --config " + kEthon + " --urdf " + kEthonArm +
+                       " --joint shoulder_yaw_joint=0.5 --joint elbow_joint=-1.0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NEAR(number(r.out, "shoulder_yaw_joint"), 0.5, 1e-12);
+  EXPECT_NEAR(number(r.out, "elbow_joint"), -1.0, 1e-12);
+  EXPECT_NEAR(number(r.out, "mass"), 45.0, 1e-9);
+  const auto cog = triple(r.out, "cog");
+  const auto hand = ethonArmCog(0.5, -1.0);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(cog[k], hand[k], 1e-9) << k;
+  EXPECT_NEAR(number(r.out, "tip_over_braking_decel"), tipBrakingByHand(hand), 1e-8);
+  // The report's figures for that robot: braking distance from 1 m/s at its accel_min.
+  EXPECT_NEAR(number(r.out, "braking_distance"), 1.0 / (2 * number(r.out, "accel_min")), 1e-6);
+  // At q = 0 the I_z of test/urdf_model (21.40628444).
+  const CliRun zero = run("report --config " + kEthon + " --urdf " + kEthonArm + " --joint elbow_joint=0");
+  ASSERT_EQ(zero.exit_code, 0) << zero.err;
+  EXPECT_NEAR(number(zero.out, "inertia_z"), 21.4062844444444, 1e-8);
+}
+
+TEST(KiwiDesignCli, SweepOfTheElbowLowersTheTipOverBrakingWhenStretched) {
+  const CliRun r = run("report --config " + kEthon + " --urdf " + kEthonArm + " --sweep-joint elbow_joint:-1.5:1.5:7");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // One object per configuration, in sweep order: elbow −1.5, −1, …, 1.5.
+  std::vector<double> elbow, tip;
+  const std::regex elbow_re("\"elbow_joint\": (-?[0-9.eE+-]+)"), tip_re("\"tip_over_braking_decel\": (-?[0-9.eE+-]+)");
+  for (std::sregex_iterator it(r.out.begin(), r.out.end(), elbow_re), end; it != end; ++it) elbow.push_back(std::stod((*it)[1]));
+  for (std::sregex_iterator it(r.out.begin(), r.out.end(), tip_re), end; it != end; ++it) tip.push_back(std::stod((*it)[1]));
+  ASSERT_EQ(elbow.size(), 7u);
+  ASSERT_EQ(tip.size(), 7u);
+  for (int i = 0; i < 7; ++i) {
+    SCOPED_TRACE(i);
+    EXPECT_NEAR(elbow[i], -1.5 + 0.5 * i, 1e-12);
+    EXPECT_NEAR(tip[i], tipBrakingByHand(ethonArmCog(0.0, elbow[i])), 1e-8);
+  }
+  // Stretched forward (elbow 0): 2.712 m/s²; folded up (−1.5): 2.922; hanging down (+1.5): 3.126.
+  EXPECT_NEAR(tip[3], 2.711975569, 1e-8);
+  EXPECT_NEAR(tip[0], 2.921612992, 1e-8);
+  EXPECT_NEAR(tip[6], 3.125510759, 1e-8);
+  EXPECT_LT(tip[3], tip[0] - 0.2);
+  EXPECT_LT(tip[3], tip[6] - 0.4);
+  // Each object carries the plain report's figures too.
+  EXPECT_NE(r.out.find("\"psi_velocity\""), std::string::npos);
+  EXPECT_NE(r.out.find("\"configurations\""), std::string::npos);
+}
+
 class KiwiDesignCliBad : public ::testing::TestWithParam<BadInput> {};
 
 TEST_P(KiwiDesignCliBad, ExitTwoWithOneLine) { expectRefusedWithOneLine(GetParam()); }
@@ -118,5 +183,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"NotANumber", "reserves --config " + kEthon + " --velocity 1 x 0 --accel 1 0 0",
                  "--velocity: 'x' is not a finite number"},
         BadInput{"UnknownOption", "report --config " + kEthon + " --frobnicate", "unknown option --frobnicate"},
-        BadInput{"UnknownCommand", "plott --config " + kEthon, "unknown command 'plott'"}),
+        BadInput{"UnknownCommand", "plott --config " + kEthon, "unknown command 'plott'"},
+        BadInput{"JointWithoutUrdf", "report --config " + kEthon + " --joint elbow_joint=1",
+                 "--joint and --sweep-joint need --urdf"},
+        BadInput{"UnknownJoint", "report --config " + kEthon + " --urdf " + kEthonArm + " --joint wrist=1",
+                 "--joint: unknown joint 'wrist' (the URDF's moving joints: shoulder_yaw_joint, wheel_1_joint"},
+        BadInput{"JointNotANumber", "report --config " + kEthon + " --urdf " + kEthonArm + " --joint elbow_joint=x",
+                 "--joint elbow_joint: 'x' is not a finite number"},
+        BadInput{"ShortSweep", "report --config " + kEthon + " --urdf " + kEthonArm + " --sweep-joint elbow_joint:-1:1",
+                 "--sweep-joint: expected NAME:FROM:TO:STEPS, got 'elbow_joint:-1:1'"},
+        BadInput{"SweepAndJoint",
+                 "report --config " + kEthon + " --urdf " + kEthonArm +
+                     " --joint elbow_joint=1 --sweep-joint elbow_joint:-1:1:3",
+                 "--sweep-joint: elbow_joint is also given by --joint"},
+        BadInput{"MissingUrdf", "report --config " + kEthon + " --urdf /nonexistent/arm.urdf",
+                 "--urdf /nonexistent/arm.urdf: cannot read"}),
     [](const ::testing::TestParamInfo<BadInput>& info) { return std::string(info.param.name); });

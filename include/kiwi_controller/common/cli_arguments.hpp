@@ -38,6 +38,13 @@ class Arguments {
     const std::vector<std::string>& values = get(name, 1);
     return values[0];
   }
+  /// Every value of `name` (a repeated option collects them all); at least one.
+  std::vector<std::string> texts(const std::string& name) {
+    auto it = options_.find(name);
+    if (it == options_.end()) throw UsageError{"missing " + name};
+    if (it->second.empty()) throw UsageError{name + ": expected a value"};
+    return it->second;
+  }
   std::vector<double> numbers(const std::string& name, std::size_t count) {
     const std::vector<std::string>& values = get(name, count);
     std::vector<double> out;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "kiwi_controller/core/halfspaces.hpp"
+#include "kiwi_controller/core/mass_properties.hpp"
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/common/cli_arguments.hpp"
 
@@ -26,7 +27,21 @@ const char* designSpaceName(DesignSpace space);  ///< file stem: velocity_space,
 /// slip space so it can be drawn and measured.
 HalfSpaceSet designSpaceSet(const RobotModel& model, DesignSpace space);
 
+/// One configuration of a URDF's moving joints: the tree's position vector.
+struct JointConfiguration {
+  std::vector<double> q;
+};
+/// `joints` ("NAME=VALUE", the others 0) and, when `sweep` ("NAME:FROM:TO:STEPS") is given,
+/// one configuration per step of that joint; bad input throws cli::UsageError (one line).
+std::vector<JointConfiguration> jointConfigurations(const KinematicTree& tree, const std::vector<std::string>& joints,
+                                                    const std::string& sweep);
+/// The tip-over limit [m/s²] of braking from forward drive: the ray along −x of the tip-over
+/// set at rest (the CoG decelerating while the robot moves along +x).
+double tipOverBrakingDecel(const RobotModel& model);
+
 namespace cli {
+/// report --urdf FILE [--joint NAME=VALUE …] [--sweep-joint NAME:FROM:TO:STEPS].
+int runReportUrdf(Arguments& args);
 int runPlot(Arguments& args);
 int runMesh(Arguments& args);
 int runSweep(Arguments& args);
