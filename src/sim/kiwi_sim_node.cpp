@@ -152,7 +152,9 @@ int main(int argc, char** argv) {
   bool mass_from_urdf = false;
   pnh.param("mass_from_urdf", mass_from_urdf, false);
   std::vector<std::string> wheel_joints{"wheel_1_joint", "wheel_2_joint", "wheel_3_joint"};
-  pnh.param("wheel_joints", wheel_joints, wheel_joints);
+  const bool wheel_joints_given = pnh.hasParam("wheel_joints");
+  if (wheel_joints_given && !pnh.getParam("wheel_joints", wheel_joints))
+    return fail("~wheel_joints: must be a list of joint names");
   KinematicTree tree = sim::singleBodyTree(built.model.params);
   std::vector<std::string> arm_joints;
   sim::ArmTrajectory arm_trajectory;
@@ -163,6 +165,11 @@ int main(int argc, char** argv) {
     UrdfTreeResult parsed = kinematicTreeFromUrdf(urdf_xml);
     if (!parsed.ok()) return fail(parsed.error);
     tree = parsed.tree;
+    for (const std::string& name : wheel_joints) {
+      if (std::find(tree.joint_names.begin(), tree.joint_names.end(), name) != tree.joint_names.end()) continue;
+      if (wheel_joints_given) return fail("~wheel_joints: '" + name + "' is not a moving joint of robot_description");
+      ROS_WARN_STREAM("kiwi_sim: robot_description has no wheel joint '" << name << "' (set ~wheel_joints)");
+    }
     arm_joints = sim::armJointNames(tree, wheel_joints);
     if (pnh.hasParam("arm_trajectory")) {
       XmlRpc::XmlRpcValue value;
