@@ -5,6 +5,10 @@ foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test)
   target_link_libraries(${_t} kiwi_sim_core kiwi_robot_yaml GTest::gtest_main)
   target_compile_definitions(${_t} PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The true mass distribution (arm trajectory, payloads) and the plant's changing mass properties.
+catkin_add_gtest(kiwi_sim_mass_truth_test test_mass_truth.cpp)
+target_link_libraries(kiwi_sim_mass_truth_test kiwi_sim_core kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_sim_mass_truth_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(kiwi_sim_rostest_master EXCLUDE_FROM_ALL kiwi_sim_rostest.cpp)
 target_include_directories(kiwi_sim_rostest_master PRIVATE ${catkin_INCLUDE_DIRS})
@@ -12,6 +16,9 @@ target_link_libraries(kiwi_sim_rostest_master kiwi_sim_core kiwi_ros_common ${ca
 add_dependencies(kiwi_sim_rostest_master ${PROJECT_NAME}_generate_messages_cpp)
 add_dependencies(tests kiwi_sim_rostest_master kiwi_sim)
 add_rostest(kiwi_sim.test DEPENDENCIES kiwi_sim_rostest_master kiwi_sim)
+# The simulated arm (joint_states along ~arm_trajectory) and sim/payload (wheel loads).
+add_rostest(kiwi_sim_arm.test DEPENDENCIES kiwi_sim)
+add_rostest(kiwi_sim_bad_params.test DEPENDENCIES kiwi_sim)
 
 # The amplifier bank alone (ROS- and Eigen-free): its lock-step and real-time drivers.
 catkin_add_gtest(kiwi_sim_bank_test test_amplifier_bank.cpp)
