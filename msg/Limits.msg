@@ -28,3 +28,9 @@ HalfSpace acceleration_binding   # the limit that bounds sigma
 float64 max_speed_in_commanded_direction  # min(lambda, lambda_turn) * |requested linear velocity| [m/s]
 bool zero_accel_feasible  # false: turning faster than friction allows at this twist
 bool projected            # the command was projected onto the limits, not scaled
+
+# The mass properties of the model in use (live from the URDF's joints and the payloads when
+# live_mass_properties is on; docs/node.md "Live mass properties").
+float64 mass              # [kg]
+geometry_msgs/Vector3 cog # [m] base_link: x, y from the geometric centre, z above the floor
+float64 inertia_z         # [kg m^2] about the vertical through the CoG

@@ -15,6 +15,7 @@ const char* toString(DriveMode mode) {
     case DriveMode::kDriving: return "driving";
     case DriveMode::kTimeoutStop: return "cmd_vel timeout stop";
     case DriveMode::kFaultStop: return "fault stop";
+    case DriveMode::kSupportStop: return "CoG outside the support polygon: stop";
   }
   return "?";
 }
@@ -73,7 +74,7 @@ CommandSlot::Command CommandSlot::read() const {
 }
 
 DriveController::DriveController(const RobotModel& model, const DriveControllerConfig& config, CanMaster& master)
-    : model_(model), config_(config), master_(master), period_s_(1.0 / config.control_rate_hz), workspace_(model) {
+    : model_(&model), config_(config), master_(master), period_s_(1.0 / config.control_rate_hz), workspace_(model) {
   // The robot's own top speeds, for the absurd-command bound: ray casts through φ_v.
   for (int deg = 0; deg < 360; ++deg) {
     const double a = deg * M_PI / 180.0;
@@ -95,8 +96,8 @@ void DriveController::addFaultedWheelRows() {
   faulted_wheel_rows_.clear();
   const Twist& twist = input_.measured_twist;
   Eigen::Vector3d drive0, load0;
-  wheelForces(model_, cogAcceleration(model_, twist, Twist::Zero()), drive0, load0);
-  for (int k = 0; k < model_.wheel_count; ++k) {
+  wheelForces(*model_, cogAcceleration(*model_, twist, Twist::Zero()), drive0, load0);
+  for (int k = 0; k < model_->wheel_count; ++k) {
     const kiwi_co402_state_t state = master_.wheel(k).drive_state;
     if (state == KIWI_CO402_OPERATION_ENABLED) continue;  // follows the plan
     // In Fault reaction active the wheel takes the node's target whenever that is nearer
@@ -109,10 +110,10 @@ void DriveController::addFaultedWheelRows() {
     Eigen::Vector3d gradient;
     for (int axis = 0; axis < 3; ++axis) {
       Eigen::Vector3d drive, load;
-      wheelForces(model_, cogAcceleration(model_, twist, Twist::Unit(axis)), drive, load);
+      wheelForces(*model_, cogAcceleration(*model_, twist, Twist::Unit(axis)), drive, load);
       gradient(axis) = drive(k) - drive0(k);
     }
-    const double tolerance_N = 0.01 * model_.static_load_N(k);
+    const double tolerance_N = 0.01 * model_->static_load_N(k);
     faulted_wheel_rows_.add(gradient, tolerance_N - drive0(k), ConstraintKind::kNone, k);
     faulted_wheel_rows_.add(-gradient, tolerance_N + drive0(k), ConstraintKind::kNone, k);
   }
@@ -127,6 +128,13 @@ const char* DriveController::rejectCommand(const Twist& twist) const {
   return nullptr;
 }
 
+void DriveController::setModel(const RobotModel& model) { model_ = &model; }
+
+void DriveController::setSupportStop(bool stop, double now_s) {
+  if (support_stop_ && !stop) support_clear_since_s_ = now_s;
+  support_stop_ = stop;
+}
+
 void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   const double poll_start_s = monotonicNow_s();
   master_.poll(now_s);
@@ -136,12 +144,16 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   if (master_.anyFault()) {
     fault_latched_ = true;
     mode = DriveMode::kFaultStop;
+  } else if (support_stop_) {
+    mode = DriveMode::kSupportStop;
   } else if (!master_.allOperational()) {
     mode = fault_latched_ ? DriveMode::kFaultStop : DriveMode::kStarting;
   } else {
     // Only a command received after the bus (re)became operational may drive: no
     // surprise start from a command that was sent before a fault or before start-up.
-    const bool fresh = latest.sequence != 0 && latest.receipt_time_s >= master_.operationalSince_s();
+    // Likewise after a support stop: only a command received after the CoG came back inside.
+    const bool fresh = latest.sequence != 0 && latest.receipt_time_s >= master_.operationalSince_s() &&
+                       latest.receipt_time_s >= support_clear_since_s_;
     if (fresh) fault_latched_ = false;
     if (!fresh) {
       mode = fault_latched_ ? DriveMode::kFaultStop : DriveMode::kWaitingForCommand;
@@ -160,11 +172,11 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     // Zeroed to its full capacity, then sized: GCC 12 cannot see that the product reads only
     // wheel_count entries and warns (-Wmaybe-uninitialized) about the others.
     WheelVector rim = WheelVector::Zero(kMaxWheels);
-    rim.conservativeResize(model_.wheel_count);
-    WheelVector deviation = WheelVector::Zero(model_.wheel_count);
-    for (int i = 0; i < model_.wheel_count; ++i) rim[i] = master_.wheel(i).rim_speed_mps;
-    result_.feedback_twist = forwardKinematics(model_, rim);
-    inverseKinematics(model_, result_.feedback_twist - last_limited_twist_, deviation);
+    rim.conservativeResize(model_->wheel_count);
+    WheelVector deviation = WheelVector::Zero(model_->wheel_count);
+    for (int i = 0; i < model_->wheel_count; ++i) rim[i] = master_.wheel(i).rim_speed_mps;
+    result_.feedback_twist = forwardKinematics(*model_, rim);
+    inverseKinematics(*model_, result_.feedback_twist - last_limited_twist_, deviation);
     closed_loop = deviation.cwiseAbs().maxCoeff() > config_.tracking_tolerance_mps;
   }
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
@@ -173,15 +185,15 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     addFaultedWheelRows();
     if (faulted_wheel_rows_.size > 0) input_.extra_rows = &faulted_wheel_rows_;
   }
-  limiterStep(model_, input_, workspace_, result_.limiter);
+  limiterStep(*model_, input_, workspace_, result_.limiter);
   last_limited_twist_ = result_.limiter.limited_twist;
-  for (int i = 0; i < model_.wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
+  for (int i = 0; i < model_->wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
   result_.force_budget_sent = config_.force_limits;
   if (config_.force_limits) {
-    wheelForceBudget(model_, input_.measured_twist, result_.limiter.limited_accel,
-                     config_.force_limit_friction_fraction * model_.params.friction_coefficient,
+    wheelForceBudget(*model_, input_.measured_twist, result_.limiter.limited_accel,
+                     config_.force_limit_friction_fraction * model_->params.friction_coefficient,
                      result_.force_budget);
-    for (int i = 0; i < model_.wheel_count; ++i)
+    for (int i = 0; i < model_->wheel_count; ++i)
       forces_[i] = {result_.force_budget.planned_force_N[i], result_.force_budget.min_force_N[i],
                     result_.force_budget.max_force_N[i]};
   }
@@ -208,7 +220,7 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
 }
 
 void DriveController::integrateOdometry() {
-  const int n = model_.wheel_count;
+  const int n = model_->wheel_count;
   for (int i = 0; i < n; ++i)
     if (!master_.wheel(i).has_tpdo1) return;
   if (!odom_initialised_) {
@@ -226,12 +238,12 @@ void DriveController::integrateOdometry() {
   WheelVector ds = WheelVector::Zero(n), rim = WheelVector::Zero(n);
   for (int i = 0; i < n; ++i) {
     const WheelFeedback& w = master_.wheel(i);
-    ds[i] = (w.position_rad - odom_position_rad_[i]) * model_.params.wheels[i].radius_m;
+    ds[i] = (w.position_rad - odom_position_rad_[i]) * model_->params.wheels[i].radius_m;
     rim[i] = w.rim_speed_mps;
     odom_position_rad_[i] = w.position_rad;
     odom_tpdo1_count_[i] = w.tpdo1_count;
   }
-  const Twist dq = forwardKinematics(model_, ds);  // body displacement of this step
+  const Twist dq = forwardKinematics(*model_, ds);  // body displacement of this step
   const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();
   const double c = std::cos(mid_yaw), s = std::sin(mid_yaw);
   odom_.x_m += c * dq.x() - s * dq.y();
@@ -240,7 +252,7 @@ void DriveController::integrateOdometry() {
   odom_.distance_m += std::hypot(dq.x(), dq.y());
   // The twist from the amplifiers' velocity estimate: one increment per period would be
   // tens of mm/s of quantisation noise at 1 kHz.
-  odom_.twist = forwardKinematics(model_, rim);
+  odom_.twist = forwardKinematics(*model_, rim);
   ++odom_.updates;
 }
 

@@ -9,7 +9,7 @@ target_link_libraries(kiwi_node_params PUBLIC kiwi_ros_common kiwi_master kiwi_p
 add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 
 # The cycle the loop runs (ROS-free): command → DriveController → snapshot.
-add_library(kiwi_node_cycle drive_cycle.cpp)
+add_library(kiwi_node_cycle drive_cycle.cpp live_model.cpp)
 target_link_libraries(kiwi_node_cycle PUBLIC kiwi_master kiwi_loop)
 
 # Snapshot → messages and diagnostic statuses, as functions (no ROS master needed).
@@ -19,7 +19,8 @@ add_dependencies(kiwi_node_messages ${PROJECT_NAME}_generate_messages_cpp)
 
 # The node: ROS wiring of the pieces above.
 add_executable(kiwi_controller_node kiwi_controller_node.cpp)
-target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_phase_space_markers ${catkin_LIBRARIES})
+target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_phase_space_markers kiwi_urdf_model
+  ${catkin_LIBRARIES})
 add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp)
 
 install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_messages kiwi_controller_node

@@ -221,6 +221,7 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.text("odom_frame", p.odom_frame);
   in.text("base_frame", p.base_frame);
   in.boolean("publish_tf", p.publish_tf);
+  in.boolean("live_mass_properties", p.live_mass_properties);
   std::vector<double> pose(p.pose_covariance_diagonal.begin(), p.pose_covariance_diagonal.end());
   if (in.numbers("pose_covariance_diagonal", pose, 6)) std::copy(pose.begin(), pose.end(), p.pose_covariance_diagonal.begin());
   std::vector<double> twist(p.twist_covariance_diagonal.begin(), p.twist_covariance_diagonal.end());

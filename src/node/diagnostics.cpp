@@ -80,7 +80,8 @@ void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands,
   const master::DriveMode mode = s.valid ? s.result.mode : master::DriveMode::kStarting;
   const bool fine = mode == master::DriveMode::kDriving || mode == master::DriveMode::kWaitingForCommand ||
                     mode == master::DriveMode::kTimeoutStop;
-  const int level = mode == master::DriveMode::kFaultStop ? DiagnosticStatus::ERROR
+  const bool error = mode == master::DriveMode::kFaultStop || mode == master::DriveMode::kSupportStop;
+  const int level = error                                  ? DiagnosticStatus::ERROR
                     : fine                                 ? DiagnosticStatus::OK
                                                            : DiagnosticStatus::WARN;
   st.summary(level, master::toString(mode));

@@ -11,6 +11,9 @@ DriveCycle::DriveCycle(const RobotModel& model, const master::MasterConfig& conf
     : transport_(transport), master_(config, transport_), controller_(model, drive, master_) {}
 
 void DriveCycle::cycle(double start_s, loop::CycleTiming& timing) {
+  // A new model switches here, between two cycles, never inside one.
+  if (handoff_)
+    if (const LiveModel* m = applyModelHandoff(*handoff_, controller_, start_s)) model_version_ = m->version;
   const master::CommandSlot::Command cmd = commands_.read();
   transport_.takeSpent_s();  // the time since the last cycle (parking, start-up) is not this cycle's
   controller_.cycle(start_s, cmd);
@@ -37,6 +40,12 @@ void DriveCycle::afterCycle(std::uint64_t cycles) {
     s.tx = master_.txCounters();
     s.transport_fault = master_.transportFault();
     s.cycles = cycles;
+    const RobotParams& p = controller_.model().params;
+    s.mass_kg = p.mass_kg;
+    s.cog_m = p.cog_m;
+    s.inertia_z_kgm2 = p.inertia_z_kgm2;
+    s.model_version = model_version_;
+    s.support_stop = controller_.supportStop();
     s.valid = true;
   });
 }

@@ -13,31 +13,70 @@
 //  - phase space: at phase_space_rate_hz, only while kiwi_controller/phase_space has a
 //    subscriber, copies the snapshot and builds the rviz markers (meshes: milliseconds and
 //    allocations, so neither in the loop nor in the odometry publisher).
-//  - ROS spinner: the cmd_vel callback validates and writes the lock-free CommandSlot.
+//  - ROS spinner: the cmd_vel callback validates and writes the lock-free CommandSlot; with
+//    live_mass_properties the joint_states and payload callbacks (and a timer re-reading
+//    the payloads' tf frames) compute the robot's mass properties, build the model and hand
+//    it to the loop through the ModelHandoff (node/live_model.hpp): the loop switches
+//    between two cycles, without a lock or an allocation.
 #include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/loop/realtime.hpp"
 #include "kiwi_controller/loop/timing_report.hpp"
 #include "kiwi_controller/node/controller_params.hpp"
 #include "kiwi_controller/node/diagnostics.hpp"
 #include "kiwi_controller/node/drive_cycle.hpp"
+#include "kiwi_controller/node/live_model.hpp"
+#include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "kiwi_controller/node/messages.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/InertiaStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
 #include <atomic>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 using namespace kiwi_controller;
 
 namespace {
+
+// One warning per distinct line per second: a NaN and an unknown frame in the same second
+// both reach the log; a flood of one bad message does not.
+class LineThrottle {
+ public:
+  bool allow(const std::string& line, double now_s) {
+    auto it = last_s_.find(line);
+    if (it != last_s_.end() && now_s - it->second < 1.0) return false;
+    if (last_s_.size() > 64) last_s_.clear();
+    last_s_[line] = now_s;
+    return true;
+  }
+
+ private:
+  std::map<std::string, double> last_s_;
+};
+
+// What the mass-properties callbacks computed last, for diagnostics.
+struct LiveStatus {
+  bool enabled = false;
+  RigidBody whole;
+  double support_margin_m = 0.0;
+  bool supported = true;
+  std::string model_error;
+  std::uint64_t updates = 0, rejected = 0;
+  int payloads = 0;
+};
 
 class ControllerNode {
  public:
@@ -62,6 +101,7 @@ class ControllerNode {
     if (params_.phase_space_rate_hz > 0)
       phase_space_pub_ = nh.advertise<visualization_msgs::MarkerArray>("kiwi_controller/phase_space", 1);
     cmd_sub_ = nh.subscribe("cmd_vel", 1, &ControllerNode::onCommand, this, ros::TransportHints().tcpNoDelay());
+    updater_.add("mass properties", [this](diagnostic_updater::DiagnosticStatusWrapper& st) { diagnoseMass(st); });
     updater_.setHardwareID(transport_->describe());
     updater_.add("control loop", [this](diagnostic_updater::DiagnosticStatusWrapper& st) {
       node::diagnoseLoop(loopDiagnostics(), st);
@@ -77,6 +117,31 @@ class ControllerNode {
                    [this, i](diagnostic_updater::DiagnosticStatusWrapper& st) {
                      node::diagnoseWheel(diag_.wheels[i], st, i < int(identities_.size()) ? &identities_[i] : nullptr);
                    });
+  }
+
+  /// Live mass properties from `tree` (the URDF's) and the payloads; before start().
+  /// Returns "" or why the start-up model cannot be built.
+  std::string enableLiveMassProperties(ros::NodeHandle& nh, const RobotParams& base, KinematicTree tree) {
+    live_ = std::make_unique<node::LiveMassModel>(base, std::move(tree));
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+    const RigidBody whole = live_->whole(resolver());
+    node::LiveModel& slot = handoff_.back();
+    const std::string error = live_->fill(whole, slot);
+    if (!error.empty()) return error;
+    handoff_.publish();
+    last_whole_ = whole;
+    recordStatus(whole, slot, error);
+    drive_.setModelHandoff(&handoff_);
+    joint_states_sub_ = nh.subscribe("joint_states", 10, &ControllerNode::onJointStates, this);
+    payload_sub_ = nh.subscribe("kiwi_controller/payload", 10, &ControllerNode::onPayload, this);
+    // Payloads in moving frames: their poses re-read from tf.
+    payload_timer_ = nh.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) {
+      if (live_->payloadCount() > 0) recompute();
+    });
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    status_.enabled = true;
+    return {};
   }
 
   void start() {
@@ -114,6 +179,119 @@ class ControllerNode {
       return;
     }
     drive_.commands().write(twist, now);
+  }
+
+  node::FrameResolver resolver() {
+    return [this](const std::string& frame, Eigen::Isometry3d& pose, std::string& why) {
+      if (frame == params_.base_frame) {
+        pose = Eigen::Isometry3d::Identity();
+        return true;
+      }
+      try {
+        const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(params_.base_frame, frame, ros::Time(0));
+        const auto& r = t.transform.rotation;
+        const auto& p = t.transform.translation;
+        pose = Eigen::Isometry3d::Identity();
+        pose.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+        pose.translation() = Eigen::Vector3d(p.x, p.y, p.z);
+        return true;
+      } catch (const tf2::TransformException& e) {
+        why = e.what();
+        for (char& c : why)
+          if (c == '\n') c = ' ';
+        return false;
+      }
+    };
+  }
+
+  void warnRejected(const std::string& line) {
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      ++status_.rejected;
+    }
+    if (throttle_.allow(line, loop::monotonicNow_s())) ROS_WARN("%s; the last good model holds", line.c_str());
+  }
+
+  void onJointStates(const ros::MessageEvent<const sensor_msgs::JointState>& event) {
+    if (event.getPublisherName() == ros::this_node::getName()) return;  // our own wheels
+    const sensor_msgs::JointState& msg = *event.getConstMessage();
+    bool changed = false;
+    const std::string error = live_->applyJointStates(msg.name, msg.position, changed);
+    if (!error.empty()) return warnRejected(error);
+    if (changed) recompute();
+  }
+
+  void onPayload(const geometry_msgs::InertiaStamped::ConstPtr& msg) {
+    const geometry_msgs::Inertia& in = msg->inertia;
+    RigidBody body;
+    std::string error = node::payloadFromFields(in.m, Eigen::Vector3d(in.com.x, in.com.y, in.com.z), in.ixx, in.ixy,
+                                                in.ixz, in.iyy, in.iyz, in.izz, body);
+    if (error.empty()) error = live_->setPayload(msg->header.frame_id, body, resolver());
+    if (!error.empty()) return warnRejected("kiwi_controller/payload: " + error);
+    ROS_INFO("kiwi_controller/payload: %g kg in '%s' at (%g, %g, %g)", in.m, msg->header.frame_id.c_str(), in.com.x,
+             in.com.y, in.com.z);
+    recompute();
+  }
+
+  // The callbacks' thread (one spinner thread: one writer of the hand-off).
+  void recompute() {
+    const RigidBody whole = live_->whole(resolver());
+    if (whole.mass_kg == last_whole_.mass_kg && whole.com_m == last_whole_.com_m &&
+        whole.inertia_about_com_kgm2 == last_whole_.inertia_about_com_kgm2)
+      return;
+    last_whole_ = whole;
+    node::LiveModel& slot = handoff_.back();
+    const std::string error = live_->fill(whole, slot);
+    const bool was_supported = status_.supported;
+    handoff_.publish();
+    recordStatus(whole, slot, error);
+    if (!slot.supported && was_supported) ROS_ERROR("mass properties: %s; stopping, no driving until it is back", error.c_str());
+    if (slot.supported && !was_supported) ROS_INFO("mass properties: the CoG is back inside the support polygon");
+  }
+
+  void recordStatus(const RigidBody& whole, const node::LiveModel& slot, const std::string& error) {
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      status_.whole = whole;
+      status_.support_margin_m = slot.support_margin_m;
+      status_.supported = slot.supported;
+      status_.model_error = error;
+      status_.payloads = live_->payloadCount();
+      ++status_.updates;
+    }
+    std::lock_guard<std::mutex> lock(display_mutex_);
+    display_model_ = std::make_shared<const RobotModel>(slot.model);
+    display_version_ = slot.version;
+  }
+
+  void diagnoseMass(diagnostic_updater::DiagnosticStatusWrapper& st) {
+    LiveStatus s;
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      s = status_;
+    }
+    const node::NodeSnapshot& snap = diag_;
+    char line[256];
+    if (!s.enabled) {
+      st.summary(diagnostic_msgs::DiagnosticStatus::OK, "live mass properties off: the start-up model");
+    } else if (!s.supported) {
+      std::snprintf(line, sizeof line, "%s: stopped, no driving until it is back inside", s.model_error.c_str());
+      st.summary(diagnostic_msgs::DiagnosticStatus::ERROR, line);
+    } else {
+      std::snprintf(line, sizeof line, "live: %.3f kg, CoG (%.4f, %.4f, %.4f) m, I_z %.4f kg m^2", s.whole.mass_kg,
+                    s.whole.com_m.x(), s.whole.com_m.y(), s.whole.com_m.z(), s.whole.inertia_about_com_kgm2(2, 2));
+      st.summary(diagnostic_msgs::DiagnosticStatus::OK, line);
+    }
+    st.add("model in use: mass [kg]", snap.mass_kg);
+    st.add("model in use: CoG x, y, z [m]", std::to_string(snap.cog_m.x()) + ", " + std::to_string(snap.cog_m.y()) +
+                                                ", " + std::to_string(snap.cog_m.z()));
+    st.add("model in use: I_z [kg m^2]", snap.inertia_z_kgm2);
+    st.add("model version", snap.model_version);
+    st.add("support stop", snap.support_stop ? "yes" : "no");
+    st.add("CoG margin to the support polygon [m]", s.support_margin_m);
+    st.add("payloads", s.payloads);
+    st.add("updates", s.updates);
+    st.add("rejected inputs", s.rejected);
   }
 
   void controlLoop() {
@@ -167,7 +345,15 @@ class ControllerNode {
   // subscribes; a blocking copy is fine here (the loop only try-locks).
   void phaseSpaceLoop() {
     master::PeriodicSchedule schedule(1.0 / params_.phase_space_rate_hz);
-    PhaseSpaceMarkerBuilder builder(model_, params_.phase_space);
+    std::shared_ptr<const RobotModel> display_model;
+    std::uint64_t display_version = 0;
+    {
+      std::lock_guard<std::mutex> lock(display_mutex_);
+      display_model = display_model_;
+      display_version = display_version_;
+    }
+    if (!display_model) display_model = std::make_shared<const RobotModel>(model_);
+    auto builder = std::make_unique<PhaseSpaceMarkerBuilder>(*display_model, params_.phase_space);
     visualization_msgs::MarkerArray markers;
     node::NodeSnapshot s;
     std::uint64_t last_cycles = 0;
@@ -177,15 +363,26 @@ class ControllerNode {
       drive_.snapshots().read(s);
       if (!s.valid || s.cycles == last_cycles) continue;  // nothing new since the last build
       last_cycles = s.cycles;
+      {
+        // The spaces of the model in use: rebuilt when a new one arrived.
+        std::lock_guard<std::mutex> lock(display_mutex_);
+        if (display_model_ && display_version_ != display_version) {
+          display_model = display_model_;
+          display_version = display_version_;
+          builder = std::make_unique<PhaseSpaceMarkerBuilder>(*display_model, params_.phase_space);
+        }
+      }
       const LimiterOutput& out = s.result.limiter;
       // The wheels' forces for the rate the limiter commanded, at the twist it started from.
       Eigen::Vector3d drive_N, load_N;
-      wheelForces(model_, cogAcceleration(model_, s.result.measured_twist, out.limited_accel), drive_N, load_N);
+      wheelForces(*display_model, cogAcceleration(*display_model, s.result.measured_twist, out.limited_accel), drive_N,
+                  load_N);
       // Stamp 0: rviz draws the markers at the latest odom → base_link it has. With the
       // cycle's own stamp they arrive before the tf of that cycle (tf goes out at
       // publish_rate_hz) and rviz reports the transform as an error until it catches up.
       const ros::Time stamp(0, 0);
-      builder.build(s.result.measured_twist, s.result.requested_twist, out, drive_N, load_N, stamp, markers);
+      builder->build(s.result.measured_twist, s.result.requested_twist, out, drive_N, load_N, stamp, markers);
+      appendCogMarkers(s.cog_m, !s.support_stop, params_.base_frame, stamp, markers);
       phase_space_pub_.publish(markers);
       phase_space_published_.fetch_add(1, std::memory_order_relaxed);
     }
@@ -238,7 +435,19 @@ class ControllerNode {
   node::NodeSnapshot diag_;  // the publisher thread's copy its diagnostics describe
   node::CycleRateMeter rate_meter_;
   ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_;
-  ros::Subscriber cmd_sub_;
+  ros::Subscriber cmd_sub_, joint_states_sub_, payload_sub_;
+  ros::WallTimer payload_timer_;
+  std::unique_ptr<node::LiveMassModel> live_;  // the callbacks' thread only
+  node::ModelHandoff handoff_;
+  RigidBody last_whole_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  LineThrottle throttle_;
+  std::mutex status_mutex_;
+  LiveStatus status_;
+  std::mutex display_mutex_;
+  std::shared_ptr<const RobotModel> display_model_;
+  std::uint64_t display_version_ = 0;
   tf2_ros::TransformBroadcaster tf_;
   diagnostic_updater::Updater updater_;
   std::vector<master::DriveIdentity> identities_;  ///< from commissioning; empty without it
@@ -332,6 +541,21 @@ int main(int argc, char** argv) {
   }
 
   ControllerNode controller(nh, node.params, master_config, model, std::move(transport), std::move(identities));
+  if (node.params.live_mass_properties) {
+    std::string urdf_xml;
+    nh.getParam("robot_description", urdf_xml);
+    KinematicTree tree;
+    if (!urdf_xml.empty()) {
+      UrdfTreeResult t = kinematicTreeFromUrdf(urdf_xml, node.params.base_frame);
+      if (t.ok()) tree = std::move(t.tree);
+      else ROS_WARN("live_mass_properties: %s; only the payloads change the model", t.error.c_str());
+    }
+    const std::string error = controller.enableLiveMassProperties(nh, model.params, std::move(tree));
+    if (!error.empty()) refuse(pnh.resolveName("live_mass_properties") + ": the start-up model: " + error);
+    ROS_INFO("live_mass_properties: on (joint_states, kiwi_controller/payload)");
+  } else {
+    ROS_INFO("live_mass_properties: off (the start-up model throughout)");
+  }
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();

@@ -164,6 +164,9 @@ void fillLimits(const NodeSnapshot& s, const ros::Time& stamp, kiwi_controller::
   m.max_speed_in_commanded_direction = maxSpeedInCommandedDirection(r, s.result.requested_twist);
   m.zero_accel_feasible = r.zero_accel_feasible;
   m.projected = out.projected;
+  m.mass = s.mass_kg;
+  fillVector(m.cog, s.cog_m);
+  m.inertia_z = s.inertia_z_kgm2;
 }
 
 }  // namespace node

@@ -560,3 +560,35 @@ void buildPhaseSpaceMarkers(const RobotModel& model, const Twist& measured_twist
 }
 
 }  // namespace kiwi_controller
+
+namespace kiwi_controller {
+
+const char* const kCogMarkerNamespace = "cog";
+
+void appendCogMarkers(const Eigen::Vector3d& cog_m, bool supported, const std::string& frame_id,
+                      const ros::Time& stamp, visualization_msgs::MarkerArray& out) {
+  const std_msgs::ColorRGBA colour = supported ? rgba(0.1f, 0.85f, 0.2f, 1.0f) : rgba(0.95f, 0.1f, 0.1f, 1.0f);
+  visualization_msgs::Marker sphere = baseMarker(frame_id, kCogMarkerNamespace, 0, visualization_msgs::Marker::SPHERE);
+  sphere.header.stamp = stamp;
+  sphere.pose.position = point(cog_m);
+  sphere.scale.x = sphere.scale.y = sphere.scale.z = 0.08;
+  sphere.color = colour;
+  out.markers.push_back(sphere);
+  // Its projection on the floor (z = 0 in base_link), where the support polygon is.
+  visualization_msgs::Marker disc = baseMarker(frame_id, kCogMarkerNamespace, 1, visualization_msgs::Marker::CYLINDER);
+  disc.header.stamp = stamp;
+  disc.pose.position = point(Eigen::Vector3d(cog_m.x(), cog_m.y(), 0.002));
+  disc.scale.x = disc.scale.y = 0.08;
+  disc.scale.z = 0.004;
+  disc.color = colour;
+  out.markers.push_back(disc);
+  visualization_msgs::Marker plumb = baseMarker(frame_id, kCogMarkerNamespace, 2, visualization_msgs::Marker::LINE_LIST);
+  plumb.header.stamp = stamp;
+  plumb.scale.x = 0.01;
+  plumb.color = colour;
+  plumb.points.push_back(point(cog_m));
+  plumb.points.push_back(point(Eigen::Vector3d(cog_m.x(), cog_m.y(), 0.0)));
+  out.markers.push_back(plumb);
+}
+
+}  // namespace kiwi_controller

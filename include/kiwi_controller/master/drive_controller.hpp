@@ -70,6 +70,9 @@ enum class DriveMode : std::uint8_t {
   kDriving,
   kTimeoutStop,       ///< last command older than cmd_vel_timeout_s: braking to zero
   kFaultStop,         ///< a drive faulted: braking to zero, driving locked out
+  /// The CoG left the support polygon (live mass properties): braking to zero with the last
+  /// model that held, driving locked out until it is back inside and a fresh command arrives.
+  kSupportStop,
 };
 const char* toString(DriveMode mode);
 
@@ -117,6 +120,16 @@ class DriveController {
   /// The whole cycle: master.poll, gating, limiter, master.sendCycle, odometry.
   void cycle(double now_s, const CommandSlot::Command& latest);
 
+  /// The model the next cycles use (a live mass-properties update): same wheels and
+  /// kinematics, so the velocity space and the workspace stay; `model` must outlive its use.
+  /// Call between cycles, from the loop's thread. No allocation.
+  void setModel(const RobotModel& model);
+  const RobotModel& model() const { return *model_; }
+  /// true: the support stop (DriveMode::kSupportStop) from the next cycle on; false ends it,
+  /// and only commands received after `now_s` drive again.
+  void setSupportStop(bool stop, double now_s);
+  bool supportStop() const { return support_stop_; }
+
   const CycleResult& result() const { return result_; }
   const Odometry& odometry() const { return odom_; }
   const LimiterWorkspace& workspace() const { return workspace_; }
@@ -127,8 +140,10 @@ class DriveController {
  private:
   void integrateOdometry();
 
-  const RobotModel& model_;
+  const RobotModel* model_;
   DriveControllerConfig config_;
+  bool support_stop_ = false;
+  double support_clear_since_s_ = -1e300;
   CanMaster& master_;
   double period_s_;
   double max_linear_speed_mps_ = 0.0;

@@ -43,6 +43,9 @@ struct NodeParams {
   std::string odom_frame = "odom";
   std::string base_frame = "base_link";
   bool publish_tf = true;
+  /// The limiter's mass, CoG and I_z follow the URDF's moving joints (joint_states) and the
+  /// payloads (kiwi_controller/payload); false = the start-up model throughout.
+  bool live_mass_properties = true;
   std::array<double, 6> pose_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   std::array<double, 6> twist_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   int realtime_priority = 0;                   ///< SCHED_FIFO priority of the loop; 0 = none

@@ -44,7 +44,7 @@ void diagnoseLoop(const LoopDiagnostics& in, diagnostic_updater::DiagnosticStatu
 /// ERROR naming the faulted wheel, WARN while starting or before the first cycle, else OK.
 void diagnoseBus(const NodeSnapshot& s, const std::string& interface, const can::TransportStats& transport,
                  diagnostic_updater::DiagnosticStatusWrapper& st);
-/// The drive mode: ERROR in fault stop, OK driving / waiting / timeout stop, else WARN.
+/// The drive mode: ERROR in fault stop and support stop, OK driving / waiting / timeout stop, else WARN.
 void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands, diagnostic_updater::DiagnosticStatusWrapper& st);
 /// One amplifier: ERROR with a fault, OK in Operation enabled, else WARN.
 /// With `identity` (from the start-up commissioning) also the drive's identity objects.

@@ -7,6 +7,7 @@
 #include "kiwi_controller/loop/snapshot_exchange.hpp"
 #include "kiwi_controller/loop/timed_transport.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
+#include "kiwi_controller/node/live_model.hpp"
 
 #include <array>
 #include <cstdint>
@@ -26,6 +27,13 @@ struct NodeSnapshot {
   master::TxCounters tx;
   std::uint32_t transport_fault = 0;  ///< CanMaster::transportFault()
   std::uint64_t cycles = 0;           ///< the loop's cycle count at this snapshot
+  /// The model in use this cycle: mass [kg], CoG (base_link, z above the floor) [m], I_z
+  /// about the CoG [kg m^2], and the hand-off's version (0 = the start-up model).
+  double mass_kg = 0.0;
+  Eigen::Vector3d cog_m = Eigen::Vector3d::Zero();
+  double inertia_z_kgm2 = 0.0;
+  std::uint64_t model_version = 0;
+  bool support_stop = false;
   bool valid = false;                 ///< false until the first cycle
 };
 
@@ -42,6 +50,10 @@ class DriveCycle final : public loop::CycleWork {
   /// After the loop: the drives parked (Switched on, power stage off) over a few cycles.
   void park();
 
+  /// Live mass properties: before each cycle the newest model of `handoff` (if any) becomes
+  /// the controller's (applyModelHandoff). nullptr = the start-up model throughout.
+  void setModelHandoff(ModelHandoff* handoff) { handoff_ = handoff; }
+
   master::CommandSlot& commands() { return commands_; }
   const loop::SnapshotExchange<NodeSnapshot>& snapshots() const { return snapshots_; }
   const master::DriveController& controller() const { return controller_; }
@@ -54,6 +66,8 @@ class DriveCycle final : public loop::CycleWork {
   master::CommandSlot commands_;
   loop::SnapshotExchange<NodeSnapshot> snapshots_;
   std::uint64_t last_sequence_ = 0;
+  ModelHandoff* handoff_ = nullptr;
+  std::uint64_t model_version_ = 0;
 };
 
 }  // namespace node

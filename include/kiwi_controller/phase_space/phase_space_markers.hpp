@@ -124,6 +124,14 @@ class PhaseSpaceMarkerBuilder {
   visualization_msgs::Marker velocity_mesh_;  ///< constant; restamped per build
 };
 
+/// The namespace of appendCogMarkers' markers.
+extern const char* const kCogMarkerNamespace;
+/// Appends the robot's CoG (the model in use) as markers in `frame_id` (base_link): a sphere
+/// at `cog_m`, a disc at its floor projection (z = 0) and the plumb line between; green
+/// while `supported`, red when the CoG is outside the support polygon.
+void appendCogMarkers(const Eigen::Vector3d& cog_m, bool supported, const std::string& frame_id,
+                      const ros::Time& stamp, visualization_msgs::MarkerArray& out);
+
 /// One-shot convenience (computes the angular scales every call; prefer the builder).
 void buildPhaseSpaceMarkers(const RobotModel& model, const Twist& measured_twist, const Twist& requested_twist,
                             const LimiterOutput& limiter, const Eigen::Vector3d& drive_force_N,
