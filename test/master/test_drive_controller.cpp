@@ -1,6 +1,8 @@
 // DriveController (the node's cycle, ROS-free) with CanMaster and three firmware
 // amplifiers on an InProcessBus, lockstep at 1 kHz.
 #include "kiwi_controller/can/in_process_bus.h"
+#include "kiwi_controller/core/limits.hpp"
+#include "kiwi_controller/core/mass_properties.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "support/amplifier_rig.hpp"
 
@@ -207,4 +209,97 @@ TEST(CommandSlot, ReadsTheLatestWriteWithItsSequence) {
   EXPECT_EQ(c.sequence, 2u);
   EXPECT_EQ(c.twist, Twist(0.4, 0.5, 0.6));
   EXPECT_EQ(c.receipt_time_s, 6.0);
+}
+
+namespace {
+
+// The rig robot carrying 20 kg at (0, 0, 0.8) in base_link: 57 kg, the CoG raised to 28.95/57 m.
+RobotModel withTopPayload(const RobotParams& base) {
+  RigidBody robot;
+  robot.mass_kg = base.mass_kg;
+  robot.com_m = base.cog_m;
+  robot.inertia_about_com_kgm2 = Eigen::Vector3d(12.0, 12.0, base.inertia_z_kgm2).asDiagonal();
+  RigidBody payload;
+  payload.mass_kg = 20.0;
+  Eigen::Isometry3d at = Eigen::Isometry3d::Identity();
+  at.translation() = Eigen::Vector3d(0.0, 0.0, 0.8);
+  PayloadSet set;
+  EXPECT_EQ(set.set("base_link", payload, at), "");
+  const RobotModelResult built = buildRobotModel(applyMassProperties(base, set.addTo(robot)));
+  EXPECT_TRUE(built.ok()) << built.error;
+  return built.model;
+}
+
+}  // namespace
+
+TEST(DriveController, ModelSwitchWhoseTwistIsNotHoldableBrakesInsideTheNewSpace) {
+  Loop l;
+  const RobotModel heavy = withTopPayload(l.model.params);
+  EXPECT_NEAR(heavy.params.mass_kg, 57.0, 1e-12);
+  EXPECT_NEAR(heavy.params.cog_m.z(), 28.95 / 57.0, 1e-12);
+  // (0.8 m/s, 0, 1 rad/s): holdable with the rig robot, not with the payload on top.
+  const Twist turn(0.8, 0.0, 1.0);
+  const double usable = l.model.params.usableFriction();
+  const double before = turningReserve(l.model, turn, usable);
+  const double after = turningReserve(heavy, turn, usable);
+  EXPECT_NEAR(before, 1.0098, 1e-4);
+  EXPECT_NEAR(after, 0.9551, 1e-4);
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  // The ramp slows near the turning boundary: within 1 mm/s after 8 s.
+  l.drive(turn.x(), turn.y(), turn.z(), 8.0);
+  ASSERT_NEAR((l.controller->result().limiter.limited_twist - turn).norm(), 0.0, 1e-3);
+  EXPECT_TRUE(l.controller->result().limiter.reserves.zero_accel_feasible);
+
+  // Between two cycles: the next one limits with the heavy model.
+  l.controller->setModel(heavy);
+  EXPECT_EQ(&l.controller->model(), &heavy);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  const CycleResult& first = l.controller->result();
+  EXPECT_FALSE(first.limiter.reserves.zero_accel_feasible);  // the twist is no longer holdable
+  EXPECT_TRUE(first.limiter.projected);
+  // The rate lies in the new acceleration space (the limiter's own rows at this twist) ...
+  EXPECT_LE(l.controller->workspace().acceleration_space.violation(first.limiter.limited_accel), 1e-9);
+  // ... and slows the robot: the twist's norm drops.
+  EXPECT_LT(first.limiter.limited_twist.norm(), turn.norm());
+  // For 3 s every cycle's rate stays inside the new space (never more friction than the new
+  // model allows). The projection takes the feasible rate closest to the request: it slides
+  // along the boundary rather than braking hard, so after 3 s the twist is still not
+  // holdable (0 outside the space) but 0.05 slower in norm (1.2806 → 1.2244).
+  for (int k = 0; k < 3000; ++k) {
+    l.command(turn.x(), turn.y(), turn.z());
+    l.cycle();
+    EXPECT_LE(l.controller->workspace().acceleration_space.violation(l.controller->result().limiter.limited_accel), 1e-9);
+  }
+  EXPECT_LT(l.controller->result().limiter.limited_twist.norm(), turn.norm() - 0.05);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
+}
+
+TEST(DriveController, SupportStopBrakesToZeroAndNeedsACommandReceivedAfterIt) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.drive(0.4, 0.0, 0.0, 1.5);
+  EXPECT_NEAR(l.controller->result().limiter.limited_twist.x(), 0.4, 1e-9);
+  l.controller->setSupportStop(true, l.now_s);
+  EXPECT_TRUE(l.controller->supportStop());
+  // The command stream goes on, the robot stops: no more than v / a_min, a_min the smallest
+  // deceleration along -x in the robot's space at rest (slip-limited, ≥ 0.5 m/s² here).
+  l.drive(0.4, 0.0, 0.0, 0.01);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kSupportStop);
+  EXPECT_STREQ(toString(DriveMode::kSupportStop), "CoG outside the support polygon: stop");
+  EXPECT_DOUBLE_EQ(l.controller->result().requested_twist.norm(), 0.0);
+  ASSERT_TRUE(l.runUntil(0.8, [&] {
+    l.command(0.4, 0.0, 0.0);
+    return l.controller->result().limiter.limited_twist.norm() < 1e-9;
+  }));
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kSupportStop);
+  // Back inside: commands sent before do not drive; one received after does.
+  l.run(0.01);
+  l.controller->setSupportStop(false, l.now_s);
+  l.run(0.05);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kWaitingForCommand);
+  EXPECT_EQ(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
+  l.drive(0.4, 0.0, 0.0, 0.01);
+  EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
+  EXPECT_GT(maxAbs(l.controller->result().limiter.wheel_speeds_mps), 0.0);
 }

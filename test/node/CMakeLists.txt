@@ -39,3 +39,9 @@ get_filename_component(_kiwi_pydeps_default "${CMAKE_BINARY_DIR}/../pydeps" ABSO
 set(KIWI_PYDEPS_DIR "${_kiwi_pydeps_default}" CACHE PATH "pip --target folder with the tests' PyPI packages")
 configure_file(foreign_drive.test.in ${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test @ONLY)
 add_rostest(${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test DEPENDENCIES kiwi_controller_node)
+
+# Live mass properties without a roscore: the support margin, the payload fields, payloads by
+# frame, joint_states, the hand-off and the loop's model switch.
+catkin_add_gtest(kiwi_node_live_model_test test_live_model.cpp)
+target_link_libraries(kiwi_node_live_model_test kiwi_node_cycle kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_node_live_model_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
