@@ -187,7 +187,7 @@ TEST(LiveModel, FillKeepsTheLastGoodModelWhenTheCogLeavesTheSupport) {
   EXPECT_EQ(why.rfind("CoG (0.8408, 0.003122) m is outside the support polygon", 0), 0u) << why;
   EXPECT_FALSE(slot.supported);
   EXPECT_LT(slot.support_margin_m, 0.0);
-  EXPECT_NEAR(slot.whole.mass_kg, 257.0, kTol);
+  EXPECT_NEAR(slot.whole.mass_kg, 237.0, kTol);  // replaced the 20 kg (same frame id)
   EXPECT_NEAR(slot.model.params.mass_kg, 57.0, kTol);  // the last good model, to brake with
 
   ASSERT_EQ(live.setPayload("base_link", pointMass(0.0), resolve), "");
