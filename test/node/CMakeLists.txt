@@ -45,3 +45,9 @@ add_rostest(${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test DEPENDENCIES kiwi_con
 catkin_add_gtest(kiwi_node_live_model_test test_live_model.cpp)
 target_link_libraries(kiwi_node_live_model_test kiwi_node_cycle kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
 target_compile_definitions(kiwi_node_live_model_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Live mass properties on the simulated robot: payloads → Limits (mass, CoG, I_z, reserves),
+# bad payloads refused, a CoG outside the support polygon stops the robot (live_mass_test.py).
+add_rostest(live_mass.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The same with live_mass_properties false: the stale start-up model drives on.
+add_rostest(live_mass_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)

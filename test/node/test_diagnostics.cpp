@@ -153,6 +153,7 @@ TEST(NodeDiagnostics, CommandLevelFollowsTheDriveMode) {
       {master::DriveMode::kTimeoutStop, DiagnosticStatus::OK, "cmd_vel timeout stop"},
       {master::DriveMode::kStarting, DiagnosticStatus::WARN, "starting"},
       {master::DriveMode::kFaultStop, DiagnosticStatus::ERROR, "fault stop"},
+      {master::DriveMode::kSupportStop, DiagnosticStatus::ERROR, "CoG outside the support polygon: stop"},
   };
   for (const Case& c : cases) {
     NodeSnapshot s = operational();

@@ -2,6 +2,7 @@
 // polygon's margin with the CoG inside, on an edge and outside; the payload message's field
 // checks; the bookkeeping of payloads through a frame resolver (tf in the node); joint_states
 // with foreign names and NaN; the triple-buffer hand-off and the loop's switch.
+#include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/node/live_model.hpp"
 #include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "support/amplifier_rig.hpp"
@@ -247,4 +248,25 @@ TEST(LiveModel, TheLoopSwitchesModelAndSupportStopBetweenCycles) {
   ASSERT_NE(used, nullptr);
   EXPECT_TRUE(controller.supportStop());
   EXPECT_NEAR(controller.model().params.mass_kg, 57.0, kTol);  // brakes with the last good one
+}
+
+// The numbers live_mass.test asserts on the node: Ethon's acceleration space at rest along
+// +x, -x and +y, alone and with 20 kg at (0, 0, 0.8) in base_link (reserve of a unit rate).
+TEST(LiveModel, TopPayloadShrinksTheAccelerationSpaceAtRest) {
+  const RobotParams ethon = kiwi_test::ethonParams();
+  LiveMassModel live(ethon, treeOf("config/ethon.urdf"));
+  LiveModel alone, loaded;
+  ASSERT_EQ(live.fill(live.whole(resolve), alone), "");
+  ASSERT_EQ(live.setPayload("base_link", pointMass(20.0, Eigen::Vector3d(0, 0, 0.8)), resolve), "");
+  ASSERT_EQ(live.fill(live.whole(resolve), loaded), "");
+  HalfSpaceSet a, b;
+  buildAccelerationSpace(alone.model, Twist::Zero(), ethon.usableFriction(), AccelerationSets{}, a);
+  buildAccelerationSpace(loaded.model, Twist::Zero(), ethon.usableFriction(), AccelerationSets{}, b);
+  // Tip-over and slip with the CoG 0.158 m higher and 20 kg more: the x reserve drops by 0.76203,
+  // the y reserve by 0.87590 (live_mass_test.py checks the node's Limits against these).
+  EXPECT_NEAR(castRay(a, Eigen::Vector3d::UnitX()).scale, 0.8112553548, 1e-9);
+  EXPECT_NEAR(castRay(b, Eigen::Vector3d::UnitX()).scale, 0.6182026331, 1e-9);
+  EXPECT_NEAR(castRay(b, -Eigen::Vector3d::UnitX()).scale / castRay(a, -Eigen::Vector3d::UnitX()).scale, 0.7620321141, 1e-9);
+  EXPECT_NEAR(castRay(a, Eigen::Vector3d::UnitY()).scale, 0.8123157882, 1e-9);
+  EXPECT_NEAR(castRay(b, Eigen::Vector3d::UnitY()).scale, 0.7115077094, 1e-9);
 }
