@@ -531,7 +531,8 @@ TEST_F(Fixture, NonFiniteCommandsAreRejectedAndTheLastGoodCommandHolds) {
 }
 
 // joint_states for the URDF's wheel joints (encoder angles), robot_state_publisher's wheel
-// frames, and kiwi_controller/phase_space: in base_link, all nine namespaces, at
+// frames, and kiwi_controller/phase_space: in base_link, all nine phase-space namespaces and
+// the CoG's (live mass properties), at
 // phase_space_rate_hz (5) while subscribed, and not built at all without a subscriber.
 TEST_F(Fixture, JointStatesWheelFramesAndPhaseSpaceMarkers) {
   ASSERT_TRUE(waitFor(5.0, [] {
@@ -588,7 +589,8 @@ TEST_F(Fixture, JointStatesWheelFramesAndPhaseSpaceMarkers) {
       EXPECT_EQ(m.header.frame_id, "base_link");
       ns.insert(m.ns);
     }
-    EXPECT_EQ(ns.size(), 9u);
+    EXPECT_EQ(ns.size(), 10u);
+    EXPECT_EQ(ns.count("cog"), 1u);
   }
   // Unsubscribed: the node stops building (its counter in /diagnostics stays put).
   // The diagnostics come once a second (diagnostic_period): take the count one report after
