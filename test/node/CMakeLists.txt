@@ -51,3 +51,5 @@ target_compile_definitions(kiwi_node_live_model_test PRIVATE KIWI_SOURCE_DIR="${
 add_rostest(live_mass.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # The same with live_mass_properties false: the stale start-up model drives on.
 add_rostest(live_mass_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The arm's joint_states move the CoG (config/ethon_arm.urdf).
+add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)

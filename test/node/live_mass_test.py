@@ -25,6 +25,7 @@ from geometry_msgs.msg import InertiaStamped, Twist
 from kiwi_controller.msg import Limits
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
+from sensor_msgs.msg import JointState
 
 READY_TIMEOUT_S = 20.0
 ETHON_MASS, ETHON_COG, ETHON_IZ = 37.0, (-0.02, 0.02, 0.35), 20.0
@@ -133,8 +134,11 @@ class LiveMass(unittest.TestCase):
             self.assertAlmostEqual(m.inertia_z, iz, delta=1e-9)
 
     def test_payloads_change_the_model(self):
-        if not rospy.get_param('~live_mass_properties', True):
+        mode = rospy.get_param('~mode', 'payload')
+        if mode == 'off':
             return self.stale_model()
+        if mode == 'arm':
+            return self.arm_joints()
         self.assertTrue(self.wait(lambda: self.limits is not None and self.payload.get_num_connections() > 0,
                                   READY_TIMEOUT_S), 'no Limits / payload subscriber')
         start = self.latest_after(self.limits_count)
@@ -214,6 +218,37 @@ class LiveMass(unittest.TestCase):
             time.sleep(0.02)
         self.assertEqual(self.latest_after(self.limits_count).mass, ETHON_MASS)
         self.assertEqual(self.mass_status.level, DiagnosticStatus.OK)
+
+    def arm_joints(self):
+        """config/ethon_arm.urdf: the arm's joint_states move the CoG; foreign names ignored,
+        NaN refused. q = 0: 45 kg, CoG (2.46, 0.74, 17.75) / 45 (the arm along +x at 0.6 m);
+        shoulder yaw 90 deg: CoG (0.06, 3.14, 17.75) / 45. I_z = sum(own izz + m |r_xy|^2) - M |c_xy|^2:
+        q = 0: 21.5529333 - 6.5992 / 45 = 21.40628444; yawed: 20 + 0.0633333 + 37 * 0.0008
+        + 4 * 0.0325 + 4 * 0.2125 - 9.8632 / 45 = 20.85375111 (the shoulder axis is 0.1 m forward)."""
+        joints = rospy.Publisher('joint_states', JointState, queue_size=10)
+        self.assertTrue(self.wait(lambda: self.limits is not None and joints.get_num_connections() >= 2,
+                                  READY_TIMEOUT_S), 'no Limits / joint_states subscribers')
+        start = self.latest_after(self.limits_count)
+        self.assert_model(start, 45.0, (2.46 / 45.0, 0.74 / 45.0, 17.75 / 45.0), start.inertia_z)
+        self.assertAlmostEqual(start.inertia_z, 21.40628444, delta=1e-8)
+
+        def publish(names, positions):
+            m = JointState()
+            m.header.stamp = rospy.Time.now()
+            m.name, m.position = names, positions
+            joints.publish(m)
+
+        publish(['camera_pan', 'shoulder_yaw_joint', 'elbow_joint'], [0.3, math.pi / 2, 0.0])
+        self.assertTrue(self.wait(lambda: abs(self.limits.cog.y - 3.14 / 45.0) < 1e-9, 2.0), self.limits.cog)
+        turned = self.latest_after(self.limits_count)
+        yawed_iz = 20.0 + 0.0321333333333333 + 0.0312 + 37 * 0.0008 + 4 * 0.0325 + 4 * 0.2125 - 9.8632 / 45.0
+        self.assertAlmostEqual(yawed_iz, 20.85375111, delta=1e-8)
+        self.assert_model(turned, 45.0, (0.06 / 45.0, 3.14 / 45.0, 17.75 / 45.0), yawed_iz)
+        publish(['shoulder_yaw_joint', 'elbow_joint'], [0.0, float('nan')])
+        self.assertTrue(self.wait(lambda: any('joint elbow_joint position: must be finite (got nan)' in w
+                                              for w in self.warnings), 3.0), self.warnings)
+        self.assert_model(self.latest_after(self.limits_count), 45.0, (0.06 / 45.0, 3.14 / 45.0, 17.75 / 45.0),
+                          yawed_iz)
 
 
 if __name__ == '__main__':
