@@ -6,6 +6,7 @@
 #include "kiwi_controller/node/live_model.hpp"
 #include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "support/amplifier_rig.hpp"
+#include "support/count_allocations.hpp"
 #include "support/ethon.hpp"
 
 #include "kiwi_controller/can/in_process_bus.h"
@@ -269,4 +270,30 @@ TEST(LiveModel, TopPayloadShrinksTheAccelerationSpaceAtRest) {
   EXPECT_NEAR(castRay(b, -Eigen::Vector3d::UnitX()).scale / castRay(a, -Eigen::Vector3d::UnitX()).scale, 0.7620321141, 1e-9);
   EXPECT_NEAR(castRay(a, Eigen::Vector3d::UnitY()).scale, 0.8123157882, 1e-9);
   EXPECT_NEAR(castRay(b, Eigen::Vector3d::UnitY()).scale, 0.7115077094, 1e-9);
+}
+
+// The loop's side of the switch allocates nothing: 1000 switches, each model published by the
+// writer (outside the count), taken and applied between two controller cycles.
+TEST(LiveModel, TheLoopsSwitchAllocatesNothing) {
+  can::InProcessBus bus;
+  std::unique_ptr<can::Transport> end = bus.connect();
+  const RobotModel start = kiwi_test::buildOrDie(kiwi_test::rigRobotParams());
+  master::CanMaster can_master(kiwi_test::rigMasterConfig(), *end);
+  master::DriveController controller(start, master::DriveControllerConfig{}, can_master);
+  LiveMassModel live(kiwi_test::rigRobotParams(), KinematicTree{});
+  ModelHandoff h;
+  long allocations = 0;
+  int switched = 0;
+  for (int k = 0; k < 1000; ++k) {
+    const double z = 0.3 + 0.5 * (k % 10) / 10.0;
+    ASSERT_EQ(live.setPayload("base_link", pointMass(1.0 + k % 7, Eigen::Vector3d(0, 0, z)), resolve), "");
+    ASSERT_EQ(live.fill(live.whole(resolve), h.back()), "");
+    h.publish();
+    allocations += kiwi_test::allocationsDuring([&] {
+      if (applyModelHandoff(h, controller, 0.001 * k)) ++switched;
+    });
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(switched, 1000);
+  EXPECT_NEAR(controller.model().params.mass_kg, 37.0 + 1.0 + 999 % 7, 1e-12);
 }
