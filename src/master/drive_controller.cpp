@@ -128,7 +128,10 @@ const char* DriveController::rejectCommand(const Twist& twist) const {
   return nullptr;
 }
 
-void DriveController::setModel(const RobotModel& model) { model_ = &model; }
+void DriveController::setModel(const RobotModel& model) {
+  if (&model != model_) brake_to_holdable_ = true;  // checked against the new model next cycle
+  model_ = &model;
+}
 
 void DriveController::setSupportStop(bool stop, double now_s) {
   if (support_stop_ && !stop) support_clear_since_s_ = now_s;
@@ -180,6 +183,19 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     closed_loop = deviation.cwiseAbs().maxCoeff() > config_.tracking_tolerance_mps;
   }
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
+  // After a model switch: while the new model cannot hold the twist (0 outside its
+  // acceleration space), the request is a stop, so the limiter brakes with the largest safe
+  // deceleration of the new space; the command resumes once the twist is holdable.
+  result_.braking_to_holdable = false;
+  if (brake_to_holdable_) {
+    if (mode != DriveMode::kDriving ||
+        turningReserve(*model_, input_.measured_twist, model_->params.usableFriction()) >= 1.0) {
+      brake_to_holdable_ = false;
+    } else {
+      input_.requested_twist = Twist::Zero();
+      result_.braking_to_holdable = true;
+    }
+  }
   input_.extra_rows = nullptr;
   if (mode == DriveMode::kFaultStop && config_.fault_aware_braking) {
     addFaultedWheelRows();

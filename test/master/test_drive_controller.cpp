@@ -256,22 +256,45 @@ TEST(DriveController, ModelSwitchWhoseTwistIsNotHoldableBrakesInsideTheNewSpace)
   l.command(turn.x(), turn.y(), turn.z());
   l.cycle();
   const CycleResult& first = l.controller->result();
-  EXPECT_FALSE(first.limiter.reserves.zero_accel_feasible);  // the twist is no longer holdable
+  // The twist is no longer holdable: the controller requests a stop, and the limiter brakes
+  // with the largest safe deceleration of the new space (projected: 0 is outside it).
+  EXPECT_TRUE(first.braking_to_holdable);
+  EXPECT_EQ(first.requested_twist, Twist::Zero());
+  EXPECT_FALSE(first.limiter.reserves.zero_accel_feasible);
   EXPECT_TRUE(first.limiter.projected);
-  // The rate lies in the new acceleration space (the limiter's own rows at this twist) ...
+  EXPECT_EQ(first.mode, DriveMode::kDriving);
   EXPECT_LE(l.controller->workspace().acceleration_space.violation(first.limiter.limited_accel), 1e-9);
-  // ... and slows the robot: the twist's norm drops.
   EXPECT_LT(first.limiter.limited_twist.norm(), turn.norm());
-  // For 3 s every cycle's rate stays inside the new space (never more friction than the new
-  // model allows). The projection takes the feasible rate closest to the request: it slides
-  // along the boundary rather than braking hard, so after 3 s the twist is still not
-  // holdable (0 outside the space) but 0.05 slower in norm (1.2806 → 1.2244).
-  for (int k = 0; k < 3000; ++k) {
+  // Within 0.5 s the twist is holdable in the new model and the command is back; from then on
+  // every twist stays holdable, below the request scaled by the new turning reserve.
+  int braking_cycles = 1;
+  while (l.controller->result().braking_to_holdable && braking_cycles < 500) {
     l.command(turn.x(), turn.y(), turn.z());
     l.cycle();
     EXPECT_LE(l.controller->workspace().acceleration_space.violation(l.controller->result().limiter.limited_accel), 1e-9);
+    if (l.controller->result().braking_to_holdable) ++braking_cycles;
   }
-  EXPECT_LT(l.controller->result().limiter.limited_twist.norm(), turn.norm() - 0.05);
+  // 67 cycles here (deterministic lockstep): a real braking phase, well within the bound.
+  EXPECT_GT(braking_cycles, 10);
+  EXPECT_LT(braking_cycles, 100);
+  EXPECT_GE(turningReserve(heavy, l.controller->result().measured_twist, usable), 1.0);
+  const double error_at_resume = (l.controller->result().limiter.limited_twist - after * turn).norm();
+  double lowest_reserve = kUnbounded;
+  for (int k = 0; k < 3000; ++k) {
+    l.command(turn.x(), turn.y(), turn.z());
+    l.cycle();
+    const CycleResult& r = l.controller->result();
+    EXPECT_FALSE(r.braking_to_holdable);
+    EXPECT_LE(l.controller->workspace().acceleration_space.violation(r.limiter.limited_accel), 1e-9);
+    lowest_reserve = std::min(lowest_reserve, turningReserve(heavy, r.limiter.limited_twist, usable));
+  }
+  EXPECT_GE(lowest_reserve, 1.0 - 1e-9);
+  // The braking's direction is the projection's, not the twist's: the robot resumes off the
+  // commanded direction (≈ 0.06 away) and the ramp closes in on after · turn slowly.
+  const double error_after_3s = (l.controller->result().limiter.limited_twist - after * turn).norm();
+  EXPECT_LT(error_after_3s, error_at_resume);
+  std::printf("braking %d cycles; distance to the scaled command %.5f at resume, %.5f 3 s later\n", braking_cycles,
+              error_at_resume, error_after_3s);
   EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
 }
 

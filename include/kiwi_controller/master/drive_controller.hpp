@@ -101,6 +101,9 @@ struct CycleResult {
   /// The wheels' force budget of this cycle (computed when force_limits is on).
   WheelForceBudget force_budget;
   bool force_budget_sent = false;
+  /// A model switch left the twist unholdable: this cycle requested a stop instead of the
+  /// command (DriveController::setModel).
+  bool braking_to_holdable = false;
   std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
   double command_age_s = -1.0;
   /// Steady-clock durations of the cycle's parts: reading the bus (CanMaster::poll), the
@@ -122,7 +125,9 @@ class DriveController {
 
   /// The model the next cycles use (a live mass-properties update): same wheels and
   /// kinematics, so the velocity space and the workspace stay; `model` must outlive its use.
-  /// Call between cycles, from the loop's thread. No allocation.
+  /// Call between cycles, from the loop's thread. No allocation. While driving, if the new
+  /// model cannot hold the measured twist (turningReserve < 1), the controller requests a
+  /// stop (the largest safe deceleration of the new space) until it can, then the command.
   void setModel(const RobotModel& model);
   const RobotModel& model() const { return *model_; }
   /// true: the support stop (DriveMode::kSupportStop) from the next cycle on; false ends it,
@@ -143,6 +148,7 @@ class DriveController {
   const RobotModel* model_;
   DriveControllerConfig config_;
   bool support_stop_ = false;
+  bool brake_to_holdable_ = false;
   double support_clear_since_s_ = -1e300;
   CanMaster& master_;
   double period_s_;
