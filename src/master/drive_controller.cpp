@@ -189,7 +189,8 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   result_.braking_to_holdable = false;
   if (brake_to_holdable_) {
     if (mode != DriveMode::kDriving ||
-        turningReserve(*model_, input_.measured_twist, model_->params.usableFriction()) >= 1.0) {
+        // (a twist the limiter scaled onto the turning boundary has a reserve of 1 within rounding)
+        turningReserve(*model_, input_.measured_twist, model_->params.usableFriction()) >= 1.0 - 1e-9) {
       brake_to_holdable_ = false;
     } else {
       input_.requested_twist = Twist::Zero();

@@ -277,7 +277,7 @@ TEST(DriveController, ModelSwitchWhoseTwistIsNotHoldableBrakesInsideTheNewSpace)
   // 67 cycles here (deterministic lockstep): a real braking phase, well within the bound.
   EXPECT_GT(braking_cycles, 10);
   EXPECT_LT(braking_cycles, 100);
-  EXPECT_GE(turningReserve(heavy, l.controller->result().measured_twist, usable), 1.0);
+  EXPECT_GE(turningReserve(heavy, l.controller->result().measured_twist, usable), 1.0 - 1e-9);
   const double error_at_resume = (l.controller->result().limiter.limited_twist - after * turn).norm();
   double lowest_reserve = kUnbounded;
   for (int k = 0; k < 3000; ++k) {
@@ -295,6 +295,12 @@ TEST(DriveController, ModelSwitchWhoseTwistIsNotHoldableBrakesInsideTheNewSpace)
   EXPECT_LT(error_after_3s, error_at_resume);
   std::printf("braking %d cycles; distance to the scaled command %.5f at resume, %.5f 3 s later\n", braking_cycles,
               error_at_resume, error_after_3s);
+  // Back to the light model: it holds the twist, the command goes on without braking.
+  l.controller->setModel(l.model);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  EXPECT_FALSE(l.controller->result().braking_to_holdable);
+  EXPECT_EQ(l.controller->result().requested_twist, turn);
   EXPECT_EQ(l.controller->result().mode, DriveMode::kDriving);
 }
 
