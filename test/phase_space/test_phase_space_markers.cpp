@@ -395,3 +395,47 @@ TEST(PhaseSpaceMarkers, BadOptionsNameTheirField) {
     EXPECT_EQ(error.find('\n'), std::string::npos) << error;
   }
 }
+
+// The CoG of the model in use: a sphere at it, a disc at its floor projection, the plumb line
+// between, in the given frame; green while supported, red outside the support polygon.
+TEST(PhaseSpaceMarkers, CogSphereAndItsFloorProjection) {
+  visualization_msgs::MarkerArray out;
+  const Eigen::Vector3d cog(-0.74 / 57.0, 0.74 / 57.0, 28.95 / 57.0);
+  kc::appendCogMarkers(cog, true, "base_link", ros::Time(0, 0), out);
+  ASSERT_EQ(out.markers.size(), 3u);
+  for (const auto& m : out.markers) {
+    EXPECT_EQ(m.ns, kc::kCogMarkerNamespace);
+    EXPECT_EQ(m.header.frame_id, "base_link");
+    EXPECT_EQ(m.action, visualization_msgs::Marker::ADD);
+    EXPECT_GT(m.color.a, 0.0f);
+    EXPECT_GT(m.color.g, 0.5f);  // green: supported
+    EXPECT_LT(m.color.r, 0.5f);
+  }
+  const auto& sphere = out.markers[0];
+  EXPECT_EQ(sphere.type, visualization_msgs::Marker::SPHERE);
+  EXPECT_EQ(sphere.pose.position.x, cog.x());
+  EXPECT_EQ(sphere.pose.position.y, cog.y());
+  EXPECT_EQ(sphere.pose.position.z, cog.z());
+  EXPECT_EQ(sphere.scale.x, 0.08);
+  const auto& disc = out.markers[1];
+  EXPECT_EQ(disc.type, visualization_msgs::Marker::CYLINDER);
+  EXPECT_EQ(disc.pose.position.x, cog.x());
+  EXPECT_EQ(disc.pose.position.y, cog.y());
+  EXPECT_EQ(disc.pose.position.z, 0.002);  // on the floor (base_link z = 0), just above it
+  const auto& plumb = out.markers[2];
+  EXPECT_EQ(plumb.type, visualization_msgs::Marker::LINE_LIST);
+  ASSERT_EQ(plumb.points.size(), 2u);
+  EXPECT_EQ(plumb.points[0].z, cog.z());
+  EXPECT_EQ(plumb.points[1].z, 0.0);
+  EXPECT_EQ(plumb.points[1].x, cog.x());
+  EXPECT_NE(out.markers[0].id, out.markers[1].id);
+  EXPECT_NE(out.markers[1].id, out.markers[2].id);
+
+  visualization_msgs::MarkerArray outside;
+  kc::appendCogMarkers(Eigen::Vector3d(0.84, 0.003, 0.2), false, "base_link", ros::Time(0, 0), outside);
+  ASSERT_EQ(outside.markers.size(), 3u);
+  for (const auto& m : outside.markers) {
+    EXPECT_GT(m.color.r, 0.5f);  // red: outside the support polygon
+    EXPECT_LT(m.color.g, 0.5f);
+  }
+}
