@@ -41,3 +41,17 @@ get_filename_component(_kiwi_pydeps_default "${CMAKE_BINARY_DIR}/../pydeps" ABSO
 set(KIWI_PYDEPS_DIR "${_kiwi_pydeps_default}" CACHE PATH "pip --target folder with the tests' PyPI packages")
 configure_file(foreign_drive.test.in ${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test @ONLY)
 add_rostest(${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test DEPENDENCIES kiwi_controller_node)
+
+# Live mass properties without a roscore: the support margin, the payload fields, payloads by
+# frame, joint_states, the hand-off and the loop's model switch.
+catkin_add_gtest(kiwi_node_live_model_test test_live_model.cpp)
+target_link_libraries(kiwi_node_live_model_test kiwi_node_cycle kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(kiwi_node_live_model_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Live mass properties on the simulated robot: payloads → Limits (mass, CoG, I_z, reserves),
+# bad payloads refused, a CoG outside the support polygon stops the robot (live_mass_test.py).
+add_rostest(live_mass.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The same with live_mass_properties false: the stale start-up model drives on.
+add_rostest(live_mass_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The arm's joint_states move the CoG (config/ethon_arm.urdf).
+add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)
