@@ -517,6 +517,12 @@ static void handle_nmt(kiwi_servo_t *ctx, const kiwi_co_nmt_t *nmt) {
   } else if (nmt->command == KIWI_CO_NMT_RESET_COMMUNICATION) {
     reset_communication(ctx);
   } else {
+    /* CiA 301 synchronous TPDOs (type n): counted from the first SYNC after entering
+     * Operational, so TPDO n goes out on the n-th, 2n-th, ... SYNC of each Operational run */
+    if (next == KIWI_CO_NMT_STATE_OPERATIONAL && ctx->nmt_state != KIWI_CO_NMT_STATE_OPERATIONAL) {
+      uint8_t k;
+      for (k = KIWI_OD_RPDO_COUNT; k < KIWI_OD_RPDO_COUNT + KIWI_OD_TPDO_COUNT; ++k) ctx->pdo[k].sync_count = 0u;
+    }
     ctx->nmt_state = (uint8_t)next;
   }
 }

@@ -759,3 +759,49 @@ TEST(SdoServer, HeartbeatPeriodMustFitUnsigned16) {
   ASSERT_EQ(a.init(), KIWI_SERVO_OK);
   EXPECT_EQ(upload(a, 0x1017, 0).value, 65535u);
 }
+
+// CiA 301 transmission type n (1..240) in 0x1801:02: TPDO2 on every n-th SYNC, counted from
+// the first SYNC after entering Operational (SYNC numbers 5, 10, 15, 20 for n = 5), TPDO1
+// (type 1) on every SYNC; a new Operational run counts again from its first SYNC.
+TEST(SdoServer, Tpdo2TransmissionTypeNIsEveryNthSyncFromOperational) {
+  SimAmplifier a(kNode);
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  EXPECT_EQ(upload(a, 0x1801, 2).value, 1u);  // power-on default: every SYNC
+  EXPECT_EQ(download(a, 0x1801, 2, 0, 1), 0x06090030u);    // 0: acyclic, not supported
+  EXPECT_EQ(download(a, 0x1801, 2, 241, 1), 0x06090030u);  // 241..251 reserved
+  ASSERT_EQ(download(a, 0x1801, 2, 5, 1), 0u);
+  EXPECT_EQ(upload(a, 0x1801, 2).value, 5u);
+  a.sync();  // Pre-operational: no PDO, and not counted
+  a.sync();
+  auto run = [&a](int syncs, std::vector<int>& tpdo1_at, std::vector<int>& tpdo2_at) {
+    for (int k = 1; k <= syncs; ++k) {
+      a.tx.clear();
+      a.sync();
+      if (!a.frames_with_id(0x180 + kNode).empty()) tpdo1_at.push_back(k);
+      if (!a.frames_with_id(0x280 + kNode).empty()) tpdo2_at.push_back(k);
+      EXPECT_LE(a.frames_with_id(0x280 + kNode).size(), 1u);
+    }
+  };
+  a.nmt(KIWI_CO_NMT_START, kNode);
+  std::vector<int> t1, t2;
+  run(23, t1, t2);
+  EXPECT_EQ(t1.size(), 23u);
+  EXPECT_EQ(t2, (std::vector<int>{5, 10, 15, 20}));
+  EXPECT_EQ(download(a, 0x1801, 2, 2, 1), 0x08000022u);  // only in Pre-operational
+  // Pre-operational after 3 SYNCs of the next period, then Operational again: 5, 10 again.
+  a.nmt(KIWI_CO_NMT_ENTER_PRE_OPERATIONAL, kNode);
+  a.nmt(KIWI_CO_NMT_START, kNode);
+  t1.clear();
+  t2.clear();
+  run(12, t1, t2);
+  EXPECT_EQ(t1.size(), 12u);
+  EXPECT_EQ(t2, (std::vector<int>{5, 10}));
+  // NMT start while Operational is no new run: the count goes on (11, 12 done; 15 next).
+  a.nmt(KIWI_CO_NMT_START, kNode);
+  t2.clear();
+  run(3, t1, t2);
+  EXPECT_EQ(t2, (std::vector<int>{3}));
+  // Reset communication restores the power-on type 1 (tpdo2_sync_divider).
+  a.nmt(KIWI_CO_NMT_RESET_COMMUNICATION, kNode);
+  EXPECT_EQ(upload(a, 0x1801, 2).value, 1u);
+}

@@ -46,7 +46,7 @@ std::vector<FrameKind> cyclicFrames(const BusTrafficConfig& c) {
     if (c.force_budget) frames.push_back({"RPDO2 0x60B2 torque offset, 0x60E0/0x60E1 limits", 6, rate * drives});
     frames.push_back({"SYNC", c.sync_counter ? 1 : 0, rate});
     frames.push_back({"TPDO1 0x6041 statusword, 0x606C velocity actual", 6, rate * drives});
-    frames.push_back({"TPDO2 0x6064 position actual", 4, rate * drives});
+    frames.push_back({"TPDO2 0x6064 position actual", 4, status_rate * drives});
   }
   return frames;
 }
@@ -121,9 +121,10 @@ std::string busLoadTableMarkdown(double load_limit) {
   const Column columns[] = {
       {"kiwi, force budget", DriveProfile::kKiwi, true, 1},
       {"kiwi", DriveProfile::kKiwi, false, 1},
-      {"kiwi, force budget, TPDO2 every 10th SYNC", DriveProfile::kKiwi, true, 10},
+      {"kiwi, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kKiwi, true, 10},
       {"cia402, force budget", DriveProfile::kCia402, true, 1},
       {"cia402", DriveProfile::kCia402, false, 1},
+      {"cia402, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kCia402, true, 10},
   };
   std::string text = "| bitrate |";
   for (const Column& c : columns) text += std::string(" ") + c.title + " |";

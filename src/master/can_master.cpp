@@ -60,6 +60,9 @@ std::string validate(const MasterConfig& c) {
   if (!(c.nmt_retry_s > 0) || !std::isfinite(c.nmt_retry_s)) return "nmt_retry_s: must be > 0";
   if (!(c.feedback_timeout_s > 0) || !std::isfinite(c.feedback_timeout_s)) return "feedback_timeout_s: must be > 0";
   if (c.send_error_cycles < 1) return "send_error_cycles: must be >= 1";
+  if (c.tpdo2_sync_divider < 1 || c.tpdo2_sync_divider > 240)
+    return "tpdo2_sync_divider: must be within 1..240 (CiA 301 transmission type) (got " +
+           std::to_string(c.tpdo2_sync_divider) + ")";
   return {};
 }
 
@@ -254,6 +257,7 @@ void CanMaster::updatePosition(int index, std::int32_t position_inc) {
     position_unwrapped_inc_[index] = position_inc;
   }
   has_position_[index] = true;
+  ++w.position_count;
   w.position_inc = position_inc;
   w.position_rad = config_.scaling[index].incrementsToWheelRad(static_cast<double>(position_unwrapped_inc_[index]));
 }

@@ -10,6 +10,7 @@ namespace master {
 namespace {
 
 constexpr std::uint16_t kCia402Profile = 402;  // 0x1000 bits 0..15 of a drive (CiA 402)
+constexpr std::uint32_t kEventDriven = 255;     // RPDO transmission type: act on arrival (CiA 301)
 
 std::string hex32(std::uint32_t v) {
   char text[16];
@@ -61,7 +62,22 @@ void DriveCommissioner::buildSteps(std::uint8_t node) {
   };
   auto add = [this](Op op, std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
                     bool optional = false) { steps_.push_back({op, index, sub, optional, value, size}); };
+  const std::uint32_t divider = static_cast<std::uint32_t>(master_.tpdo2_sync_divider);
   if (master_.profile == DriveProfile::kKiwi) {
+    // TPDO2's transmission type is written in Pre-operational (CiA 301), then the PDO
+    // communication objects the master's frames rely on are read: the kiwi defaults or refuse.
+    add(Op::kPreOperational, 0, 0, 0, 0);
+    add(Op::kCheck, 0x1400, 1, KIWI_CO_COB_RPDO1 + node, 4);
+    add(Op::kCheck, 0x1400, 2, kEventDriven, 1);
+    if (config_.force_budget) {
+      add(Op::kCheck, 0x1402, 1, KIWI_CO_COB_RPDO3 + node, 4);
+      add(Op::kCheck, 0x1402, 2, kEventDriven, 1);
+    }
+    add(Op::kCheck, 0x1800, 1, KIWI_CO_COB_TPDO1 + node, 4);
+    add(Op::kCheck, 0x1800, 2, 1, 1);  // TPDO1 on every SYNC: the limiter's feedback
+    add(Op::kCheck, 0x1801, 1, KIWI_CO_COB_TPDO2 + node, 4);
+    add(Op::kDownload, 0x1801, 2, divider, 1);
+    add(Op::kCheck, 0x1801, 2, divider, 1);
     // Read the mapping objects the master's frames rely on: the kiwi default or refuse.
     auto check = [&add](std::uint16_t index, std::initializer_list<std::uint32_t> entries) {
       add(Op::kCheck, index, 0, static_cast<std::uint32_t>(entries.size()), 1);
@@ -101,7 +117,7 @@ void DriveCommissioner::buildSteps(std::uint8_t node) {
   disable(0x1402, KIWI_CO_COB_RPDO3);
   disable(0x1403, 0x500u);  // RPDO4
   map(0x1800, KIWI_CO_COB_TPDO1, 1, {KIWI_CO_MAP_ENTRY(0x6041, 0, 16), KIWI_CO_MAP_ENTRY(0x606C, 0, 32)});
-  map(0x1801, KIWI_CO_COB_TPDO2, 1, {KIWI_CO_MAP_ENTRY(0x6064, 0, 32)});
+  map(0x1801, KIWI_CO_COB_TPDO2, static_cast<int>(divider), {KIWI_CO_MAP_ENTRY(0x6064, 0, 32)});
   disable(0x1802, 0x380u);  // TPDO3
   disable(0x1803, 0x480u);  // TPDO4
   add(Op::kDownload, 0x6060, 0, KIWI_CO_MODE_CSV, 1);
@@ -163,11 +179,25 @@ void DriveCommissioner::finishStep(double now_s) {
       ++step_;
       return;
     }
-    fail(sdo_.describe());
+    std::string line = sdo_.describe();
+    if (s.op == Op::kDownload && s.index == 0x1801 && s.subindex == 2)
+      line += ": the drive refuses TPDO2 transmission type " + std::to_string(s.value) + " (feedback_tpdo2_divider)";
+    fail(line);
     return;
   }
   const std::uint32_t v = sdo_.valueU32();
-  if (s.op == Op::kCheck) {
+  if (s.op == Op::kCheck && (s.index & 0xF000u) == 0x1000u && (s.index & 0x0F00u) != 0x0600u &&
+      (s.index & 0x0F00u) != 0x0A00u) {
+    // 0x14xx / 0x18xx: a PDO's COB-ID (sub 1) or transmission type (sub 2)
+    if (v != s.value) {
+      char at[16];
+      std::snprintf(at, sizeof at, "0x%04X:%02X", unsigned(s.index), unsigned(s.subindex));
+      const bool cob = s.subindex == 1;
+      fail(nodeName(node) + ": PDO communication " + at + (cob ? " (COB-ID) = " + hex32(v) : " (transmission type) = " + std::to_string(v)) +
+           ", drive_profile kiwi needs " + (cob ? hex32(s.value) : std::to_string(s.value)));
+      return;
+    }
+  } else if (s.op == Op::kCheck) {
     if (v != s.value) {
       char at[16];
       std::snprintf(at, sizeof at, "0x%04X:%02X", unsigned(s.index), unsigned(s.subindex));

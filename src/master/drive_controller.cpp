@@ -210,26 +210,27 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
 void DriveController::integrateOdometry() {
   const int n = model_.wheel_count;
   for (int i = 0; i < n; ++i)
-    if (!master_.wheel(i).has_tpdo1) return;
+    if (!master_.wheel(i).has_tpdo1 || master_.wheel(i).position_count == 0) return;
   if (!odom_initialised_) {
     for (int i = 0; i < n; ++i) {
-      odom_tpdo1_count_[i] = master_.wheel(i).tpdo1_count;
+      odom_position_count_[i] = master_.wheel(i).position_count;
       odom_position_rad_[i] = master_.wheel(i).position_rad;
     }
     odom_initialised_ = true;
     return;
   }
-  // Integrate only when every wheel has a new sample: the positions are absolute, so a
-  // wheel whose TPDO1 was late is caught up on the next step without losing motion.
+  // Integrate only when every wheel has a new position (kiwi: each TPDO1; cia402: each TPDO2,
+  // every tpdo2_sync_divider-th cycle): the positions are absolute, so a wheel whose sample
+  // was late is caught up on the next step without losing motion.
   for (int i = 0; i < n; ++i)
-    if (master_.wheel(i).tpdo1_count == odom_tpdo1_count_[i]) return;
+    if (master_.wheel(i).position_count == odom_position_count_[i]) return;
   WheelVector ds = WheelVector::Zero(n), rim = WheelVector::Zero(n);
   for (int i = 0; i < n; ++i) {
     const WheelFeedback& w = master_.wheel(i);
     ds[i] = (w.position_rad - odom_position_rad_[i]) * model_.params.wheels[i].radius_m;
     rim[i] = w.rim_speed_mps;
     odom_position_rad_[i] = w.position_rad;
-    odom_tpdo1_count_[i] = w.tpdo1_count;
+    odom_position_count_[i] = w.position_count;
   }
   const Twist dq = forwardKinematics(model_, ds);  // body displacement of this step
   const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();

@@ -2,6 +2,7 @@
 // control rate per bitrate (docs/can_protocol.md, "Bus load"). ROS-free.
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/master/bus_load.hpp"
+#include "kiwi_controller/master/can_master.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -15,7 +16,7 @@ const char kUsage[] = R"(usage: kiwi_bus_load [--rate HZ] [--bitrate BPS] [--pro
                      [--status-divider N] [--limit FRACTION] | --table
   The worst-case CAN 2.0A load of the node's cyclic frames (RPDOs, SYNC, TPDOs, heartbeats),
   as the node computes it at start-up. Defaults: 100 Hz, 1000000 bit/s, kiwi, force budget on,
-  status TPDO on every SYNC, limit 0.8.
+  TPDO2 on every 10th SYNC (the node's feedback_tpdo2_divider), limit 0.8.
   --table  the highest control rate within the limit for 125k..1M bit/s and both drive
            profiles, as a markdown table (docs/can_protocol.md)
   Exit code 0, or 1 when the load exceeds the limit; 2 for a bad argument.
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   using namespace kiwi_controller::master;
   if (kiwi_controller::cli::printHelpIfAsked(argc, argv, kUsage)) return 0;
   BusTrafficConfig config;
+  config.status_pdo_sync_divider = MasterConfig().tpdo2_sync_divider;  // the node's default
   double bitrate_bps = 1e6, limit = 0.8;
   for (int i = 1; i < argc; ++i) {
     const std::string option = argv[i];

@@ -231,6 +231,7 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
     if (result.ok()) m.node_ids.assign(ids.begin(), ids.end());
   }
   m.scaling.resize(m.node_ids.size());
+  in.integer("feedback_tpdo2_divider", m.tpdo2_sync_divider, " (TPDO2 on every n-th SYNC)", -1000000, 1000000);
   in.number("heartbeat_timeout_s", m.heartbeat_timeout_s, " s");
   in.number("fault_reset_retry_s", m.fault_reset_retry_s, " s");
   double counts = m.scaling[0].encoder_counts_per_rev;
@@ -318,7 +319,8 @@ std::string validateMaster(const master::MasterConfig& config) {
   const std::string error = master::validate(config);
   // "scaling[i].<field>": the node sets encoder counts for every wheel at once and the
   // direction per wheel.
-  const std::string prefix = "scaling[";
+  const std::string prefix = "scaling[", divider = "tpdo2_sync_divider:";
+  if (error.compare(0, divider.size(), divider) == 0) return "feedback_tpdo2_divider:" + error.substr(divider.size());
   if (error.compare(0, prefix.size(), prefix) != 0) return error;
   const std::size_t close = error.find("].");
   const std::string index = error.substr(prefix.size(), close - prefix.size());
@@ -449,6 +451,8 @@ master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::Ma
   t.control_rate_hz = node.drive.control_rate_hz;
   t.force_budget = forceBudgetOn(node, m);
   t.sync_counter = m.sync_counter;
+  // Without commissioning nothing writes 0x1801:02: the drives keep their power-on type (1).
+  t.status_pdo_sync_divider = node.drive_commissioning ? m.tpdo2_sync_divider : 1;
   return t;
 }
 

@@ -92,6 +92,7 @@ TEST(Cia402Profile, CommissioningMapsTheStandardObjectsAndTheDrivesFollow) {
   EXPECT_EQ(b.upload(2, 0x1A00, 1), 0x60410010u);
   EXPECT_EQ(b.upload(2, 0x1A00, 2), 0x606C0020u);
   EXPECT_EQ(b.upload(2, 0x1800, 2), 1u);  // every SYNC
+  EXPECT_EQ(b.upload(2, 0x1801, 2), 10u);  // every 10th SYNC (tpdo2_sync_divider)
   EXPECT_EQ(b.upload(2, 0x1A01, 0), 1u);
   EXPECT_EQ(b.upload(2, 0x1A01, 1), 0x60640020u);
   EXPECT_EQ(b.upload(2, 0x6060, 0), 9u);
@@ -128,7 +129,10 @@ TEST(Cia402Profile, CommissioningMapsTheStandardObjectsAndTheDrivesFollow) {
   EXPECT_NEAR(m.wheel(1).motor_speed_rad_s, -100.0, 1.0);
   EXPECT_NEAR(m.wheel(0).rim_speed_mps, 0.25, 0.003);
   EXPECT_NEAR(m.wheel(2).motor_speed_rad_s, 0.0, 0.5);
-  EXPECT_GT(m.wheel(0).tpdo2_count, 500u);
+  // TPDO2 (the position) on every 10th of the 600 SYNCs, counted from the first after NMT start
+  EXPECT_GE(m.wheel(0).tpdo2_count, 55u);
+  EXPECT_LE(m.wheel(0).tpdo2_count, 60u);
+  EXPECT_EQ(m.wheel(0).position_count, m.wheel(0).tpdo2_count);
   EXPECT_FALSE(m.wheel(0).has_tpdo2);  // no currents, bus voltage or fault bits in this layout
   EXPECT_EQ(m.wheel(0).drive_state, KIWI_CO402_OPERATION_ENABLED);
   // ~0.5 s at up to 100 rad/s: the wheel turned forward, wheel 2 backward

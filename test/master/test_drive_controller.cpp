@@ -1,6 +1,7 @@
 // DriveController (the node's cycle, ROS-free) with CanMaster and three firmware
 // amplifiers on an InProcessBus, lockstep at 1 kHz.
 #include "kiwi_controller/can/in_process_bus.h"
+#include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "support/amplifier_rig.hpp"
 
@@ -25,12 +26,25 @@ struct Loop {
   double now_s = 0.0;
   std::vector<CycleResult> history;
 
-  explicit Loop(double rate_hz = 1000.0) {
+  explicit Loop(double rate_hz = 1000.0, const MasterConfig* commissioned = nullptr) {
     rig = kiwi_test::rigAmplifiers(*amplifiers_end);
     auto built = buildRobotModel(kiwi_test::rigRobotParams());
     EXPECT_TRUE(built.ok()) << built.error;
     model = built.model;
-    master = std::make_unique<CanMaster>(kiwi_test::rigMasterConfig(), *master_end);
+    if (commissioned) {
+      // The start-up's SDO commissioning (profile mapping, TPDO2 divider), lockstep at 1 kHz.
+      DriveCommissioner c(*commissioned, CommissioningConfig{});
+      kiwi_can_frame_t f;
+      for (int k = 0; k < 5000 && !c.finished(); ++k, now_s += 0.001) {
+        c.step(now_s);
+        while (c.nextFrame(f)) master_end->send(f);
+        rig->step();
+        while (master_end->receive(f, std::chrono::microseconds(0)) == can::Status::kOk) c.onFrame(f, now_s);
+      }
+      while (c.nextFrame(f)) master_end->send(f);
+      EXPECT_TRUE(c.ok()) << c.error();
+    }
+    master = std::make_unique<CanMaster>(commissioned ? *commissioned : kiwi_test::rigMasterConfig(), *master_end);
     DriveControllerConfig c;
     c.control_rate_hz = rate_hz;
     controller = std::make_unique<DriveController>(model, c, *master);
@@ -207,4 +221,53 @@ TEST(CommandSlot, ReadsTheLatestWriteWithItsSequence) {
   EXPECT_EQ(c.sequence, 2u);
   EXPECT_EQ(c.twist, Twist(0.4, 0.5, 0.6));
   EXPECT_EQ(c.receipt_time_s, 6.0);
+}
+
+// TPDO2 on every 10th SYNC (the default feedback_tpdo2_divider, written by commissioning) in
+// both profiles: TPDO1 still arrives every cycle, so supervision raises no fault and the
+// feedback is fresh in every cycle; odometry takes each position when it comes (kiwi: TPDO1;
+// cia402: TPDO2, so one update per 10 cycles) and ends on the encoders' truth.
+TEST(DriveController, Tpdo2EveryTenthSyncIsNoMissingFeedbackAndOdometryFollowsTheEncoders) {
+  for (DriveProfile profile : {DriveProfile::kKiwi, DriveProfile::kCia402}) {
+    SCOPED_TRACE(toString(profile));
+    MasterConfig config = kiwi_test::rigMasterConfig();
+    config.profile = profile;
+    ASSERT_EQ(config.tpdo2_sync_divider, 10);
+    Loop l(1000.0, &config);
+    ASSERT_TRUE(l.runUntil(0.2, [&] { return l.master->allOperational(); }));
+    // Operational needs TPDO1 only: the first position of cia402 (the 10th SYNC after NMT
+    // start) may come later, and starts the odometry.
+    l.run(0.02);
+    ASSERT_GT(l.master->wheel(0).position_count, 0u);
+    const std::uint32_t tpdo1_before = l.master->wheel(0).tpdo1_count, tpdo2_before = l.master->wheel(0).tpdo2_count;
+    const std::uint32_t updates_before = l.controller->odometry().updates;
+    const std::size_t from = l.history.size();
+    l.drive(0.3, 0.2, 0.0, 1.5);
+    for (std::size_t k = from; k < l.history.size(); ++k) {
+      ASSERT_EQ(l.history[k].bus_state, BusState::kOperational) << "cycle " << k;
+      ASSERT_TRUE(l.history[k].feedback_fresh) << "cycle " << k;
+      ASSERT_EQ(l.history[k].mode, DriveMode::kDriving) << "cycle " << k;
+    }
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(l.master->wheel(i).faults, kFaultNone);
+    const int cycles = static_cast<int>(l.history.size() - from);
+    EXPECT_EQ(cycles, 1500);
+    EXPECT_EQ(static_cast<int>(l.master->wheel(0).tpdo1_count - tpdo1_before), cycles);
+    EXPECT_EQ(static_cast<int>(l.master->wheel(0).tpdo2_count - tpdo2_before), cycles / 10);
+    const int updates = static_cast<int>(l.controller->odometry().updates - updates_before);
+    EXPECT_EQ(updates, profile == DriveProfile::kKiwi ? cycles : cycles / 10);
+    // Settle to the next position sample, then compare with the encoders (pure translation:
+    // the pose is FK of the total wheel travel).
+    l.drive(0.3, 0.2, 0.0, 0.01);
+    WheelVector ds(3);
+    for (int i = 0; i < 3; ++i)
+      ds[i] = l.rig->wheelAngle_rad(i) / kiwi_test::kRigGearRatio * kiwi_test::kRigWheelRadius_m;
+    const Twist truth = forwardKinematics(l.model, ds);
+    const Odometry& odom = l.controller->odometry();
+    EXPECT_GT(truth.x(), 0.3);
+    EXPECT_NEAR(odom.x_m, truth.x(), 0.004);
+    EXPECT_NEAR(odom.y_m, truth.y(), 0.004);
+    EXPECT_NEAR(odom.yaw_rad, truth.z(), 0.004);
+    EXPECT_NEAR(odom.twist.x(), 0.3, 0.01);
+    EXPECT_NEAR(odom.twist.y(), 0.2, 0.01);
+  }
 }

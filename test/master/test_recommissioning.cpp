@@ -140,7 +140,9 @@ bool isNmtStart(const kiwi_can_frame_t& f, std::uint8_t node) {
 // 0x1000, 0x1018:01..04, 0x1008, 0x1017, then kiwi: 3 + 4 + 5 mapping reads; cia402: 1 mode
 // read, RPDO1 6, RPDO2..4 off 3, TPDO1 7, TPDO2 6, TPDO3..4 off 2, 0x6060 1.
 constexpr int kIdentityTransfers = 7;
-constexpr int kKiwiTransfers = kIdentityTransfers + 4 + 4 + 5;         // 20
+// kiwi: the identity, 0x1400:01/02, 0x1800:01/02, 0x1801:01, 0x1801:02 written (the TPDO2
+// divider) and read back, then the mapping 0x1600, 0x1A00, 0x1A01
+constexpr int kKiwiTransfers = kIdentityTransfers + 7 + 4 + 4 + 5;     // 27
 constexpr int kCia402Transfers = kIdentityTransfers + 1 + 6 + 3 + 7 + 6 + 2 + 1;  // 33
 
 class Recommissioning : public ::testing::TestWithParam<DriveProfile> {};
@@ -224,10 +226,14 @@ TEST_P(Recommissioning, RestartedDriveIsCommissionedAgainAndTheRobotFollowsAFres
     EXPECT_TRUE(downloaded(q, 0x6060, 0, KIWI_CO_MODE_CSV));
     EXPECT_EQ(countRequests(q, 1, 0x1600), 4);
   } else {
-    EXPECT_EQ(countRequests(q, 1, 0x1017), 1);  // the only download
+    EXPECT_EQ(countRequests(q, 1, 0x1017), 1);  // the downloads: heartbeat and TPDO2's type
+    EXPECT_TRUE(downloaded(q, 0x1801, 2, 10));
     int downloads = 0;
     for (const auto& s : q) downloads += s.command == 1;
-    EXPECT_EQ(downloads, 1);
+    EXPECT_EQ(downloads, 2);
+    EXPECT_EQ(countRequests(q, 2, 0x1400), 2);
+    EXPECT_EQ(countRequests(q, 2, 0x1800), 2);
+    EXPECT_EQ(countRequests(q, 2, 0x1801), 2);
     EXPECT_EQ(countRequests(q, 2, 0x1600), 4);
     EXPECT_EQ(countRequests(q, 2, 0x1A00), 4);
     EXPECT_EQ(countRequests(q, 2, 0x1A01), 5);

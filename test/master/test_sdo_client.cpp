@@ -107,6 +107,14 @@ TestServer driveServer(std::uint8_t node_id) {
     s.setU32(m.first, 0, static_cast<std::uint32_t>(m.second.size()), 1);
     for (std::size_t i = 0; i < m.second.size(); ++i) s.setU32(m.first, static_cast<int>(i + 1), m.second[i]);
   }
+  // the PDO communication objects: default COB-IDs, RPDOs event driven (255), TPDOs type 1
+  const std::vector<std::pair<int, std::uint32_t>> comms = {
+      {0x1400, 0x200}, {0x1401, 0x300}, {0x1402, 0x400}, {0x1800, 0x180}, {0x1801, 0x280}};
+  for (const auto& c : comms) {
+    s.setU32(c.first, 1, c.second + node_id);
+    s.setU32(c.first, 2, c.first < 0x1800 ? 255 : 1, 1);
+  }
+  s.writable[{0x1801, 2}] = true;
   return s;
 }
 
@@ -350,6 +358,91 @@ TEST(Commissioning, KiwiProfileRefusesARemappedDriveWithOneLine) {
   t = 0.0;
   run(no_budget, {&d}, t);
   EXPECT_TRUE(no_budget.ok()) << no_budget.error();
+}
+
+// kiwi profile: in Pre-operational 0x1801:02 = tpdo2_sync_divider (default 10) is written and
+// read back, and the COB-IDs and transmission types of RPDO1 (RPDO3 with the force budget),
+// TPDO1 and TPDO2 are read and must be the defaults.
+TEST(Commissioning, KiwiProfileWritesTheTpdo2DividerAndChecksTheCommunicationObjects) {
+  TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+  CommissioningConfig config;
+  config.force_budget = true;
+  MasterConfig master = threeDrives();
+  EXPECT_EQ(master.tpdo2_sync_divider, 10);
+  DriveCommissioner commissioner(master, config);
+  double t = 0.0;
+  run(commissioner, {&a, &b, &c}, t);
+  ASSERT_TRUE(commissioner.ok()) << commissioner.error();
+  for (TestServer* s : {&a, &b, &c}) {
+    EXPECT_EQ((s->objects[std::make_pair(0x1801, 2)]), std::vector<std::uint8_t>{10});
+    int uploads_1400 = 0, uploads_1402 = 0, uploads_1800 = 0, uploads_1801 = 0, downloads_1801 = 0;
+    for (const auto& f : s->requests) {
+      const int index = kiwi_co_get_u16(&f.data[1]);
+      if (f.data[0] == 0x40) {
+        uploads_1400 += index == 0x1400;
+        uploads_1402 += index == 0x1402;
+        uploads_1800 += index == 0x1800;
+        uploads_1801 += index == 0x1801;
+      } else if (f.data[0] == 0x2F && index == 0x1801 && f.data[3] == 2) {  // expedited, 1 byte
+        ++downloads_1801;
+        EXPECT_EQ(f.data[4], 10);
+      }
+    }
+    EXPECT_EQ(uploads_1400, 2);  // sub 1 COB-ID, sub 2 transmission type
+    EXPECT_EQ(uploads_1402, 2);
+    EXPECT_EQ(uploads_1800, 2);
+    EXPECT_EQ(uploads_1801, 2);  // sub 1, and sub 2 read back
+    EXPECT_EQ(downloads_1801, 1);
+  }
+  master.tpdo2_sync_divider = 1;  // every SYNC, as the power-on default
+  DriveCommissioner every_sync(master, config);
+  run(every_sync, {&a, &b, &c}, t);
+  ASSERT_TRUE(every_sync.ok()) << every_sync.error();
+  EXPECT_EQ((b.objects[std::make_pair(0x1801, 2)]), std::vector<std::uint8_t>{1});
+  master.tpdo2_sync_divider = 0;
+  EXPECT_EQ(validate(master), "tpdo2_sync_divider: must be within 1..240 (CiA 301 transmission type) (got 0)");
+  master.tpdo2_sync_divider = 241;
+  EXPECT_EQ(validate(master), "tpdo2_sync_divider: must be within 1..240 (CiA 301 transmission type) (got 241)");
+}
+
+TEST(Commissioning, KiwiProfileRefusesOtherCobIdsOrTransmissionTypesWithOneLine) {
+  {
+    TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+    c.setU32(0x1800, 1, 0x193);  // TPDO1 moved to another identifier
+    DriveCommissioner commissioner(threeDrives(), CommissioningConfig{});
+    double t = 0.0;
+    run(commissioner, {&a, &b, &c}, t);
+    EXPECT_EQ(commissioner.error(), "node 3: PDO communication 0x1800:01 (COB-ID) = 0x00000193, drive_profile kiwi needs 0x00000183");
+  }
+  {
+    TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+    a.setU32(0x1800, 2, 2, 1);  // TPDO1 on every 2nd SYNC: the limiter would miss feedback
+    DriveCommissioner commissioner(threeDrives(), CommissioningConfig{});
+    double t = 0.0;
+    run(commissioner, {&a, &b, &c}, t);
+    EXPECT_EQ(commissioner.error(), "node 1: PDO communication 0x1800:02 (transmission type) = 2, drive_profile kiwi needs 1");
+  }
+  {
+    TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+    b.setU32(0x1400, 1, 0x80000202);  // RPDO1 not valid
+    DriveCommissioner commissioner(threeDrives(), CommissioningConfig{});
+    double t = 0.0;
+    run(commissioner, {&a, &b, &c}, t);
+    EXPECT_EQ(commissioner.error(), "node 2: PDO communication 0x1400:01 (COB-ID) = 0x80000202, drive_profile kiwi needs 0x00000202");
+  }
+  {
+    TestServer a = driveServer(1), b = driveServer(2), c = driveServer(3);
+    b.setU32(0x1801, 2, 7, 1);
+    b.writable[{0x1801, 2}] = false;  // a drive that refuses the write
+    DriveCommissioner commissioner(threeDrives(), CommissioningConfig{});
+    double t = 0.0;
+    run(commissioner, {&a, &b, &c}, t);
+    EXPECT_EQ(commissioner.error(),
+              "node 2 0x1801:02: abort 0x06010002 (attempt to write a read only object): the drive refuses TPDO2 "
+              "transmission type 10 (feedback_tpdo2_divider)");
+    EXPECT_TRUE(commissioner.identity(0).pdos_configured);
+    EXPECT_FALSE(commissioner.identity(1).pdos_configured);
+  }
 }
 
 TEST(Commissioning, ValidateNamesTheParameter) {

@@ -37,7 +37,9 @@ struct BusTrafficConfig {
   double control_rate_hz = 100.0;   ///< RPDOs and SYNC per second
   bool force_budget = true;         ///< a torque-budget RPDO per drive each cycle
   bool sync_counter = false;        ///< SYNC with a counter byte
-  int status_pdo_sync_divider = 1;  ///< the status TPDO (kiwi: TPDO2) on every n-th SYNC
+  /// TPDO2 (kiwi: currents, voltage, fault bits; cia402: position) on every n-th SYNC:
+  /// n / divider frames per cycle on average (the node's default is 10, MasterConfig).
+  int status_pdo_sync_divider = 1;
   double heartbeat_period_s = 0.1;  ///< each drive's heartbeat; 0 = none
 };
 
@@ -72,8 +74,8 @@ std::string checkBusLoad(const BusTrafficConfig& config, double bitrate_bps, dou
 std::string describeBusLoad(const BusTrafficConfig& config, double bitrate_bps, double load_limit);
 
 /// The highest control rate within `load_limit` for 125, 250, 500 and 1000 kbit/s, for both
-/// profiles with and without the force budget and the kiwi profile's status TPDO at every
-/// 10th SYNC: a markdown table (docs/can_protocol.md; `kiwi_bus_load --table`).
+/// profiles with and without the force budget, and with the force budget and TPDO2 at every
+/// 10th SYNC (the node's default): a markdown table (docs/can_protocol.md; `kiwi_bus_load --table`).
 std::string busLoadTableMarkdown(double load_limit);
 
 }  // namespace master

@@ -91,6 +91,13 @@ struct MasterConfig {
   double feedback_timeout_s = 0.05;
   /// Send SYNC with a counter byte (1..240) instead of DLC 0.
   bool sync_counter = false;
+  /// TPDO2 (kiwi: currents, bus voltage, fault bits; cia402: position actual) on every n-th
+  /// SYNC, 1..240: CiA 301 transmission type n in 0x1801:02, written by commissioning. TPDO1
+  /// (everything the limiter needs each cycle) stays on every SYNC. Not supervised: only
+  /// TPDO1 is feedback that can be stale; odometry integrates each new position.
+  /// 10: at 1 Mbit/s with the force budget 653 Hz fit instead of 503 (docs/can_protocol.md,
+  /// "Bus load"); 1 = TPDO2 on every SYNC.
+  int tpdo2_sync_divider = 10;
   /// This many consecutive cycles in which the transport refused a frame → transport fault
   /// (docs/faults.md). One full TX queue (ENOBUFS) is transient; three cycles (30 ms at
   /// 100 Hz) stay below the amplifiers' 100 ms RPDO watchdog, so the fault is reported
@@ -145,6 +152,8 @@ struct WheelFeedback {
   std::uint16_t statusword = 0;
   kiwi_co402_state_t drive_state = KIWI_CO402_NOT_READY_TO_SWITCH_ON;
   std::uint32_t tpdo1_count = 0;
+  /// Positions received (kiwi: each TPDO1; cia402: each TPDO2, every tpdo2_sync_divider-th SYNC).
+  std::uint32_t position_count = 0;
   // TPDO2 (kiwi profile: currents, bus voltage, fault bits; cia402: position, has_tpdo2 false)
   bool has_tpdo2 = false;
   double current_A = 0.0;

@@ -139,7 +139,7 @@ class DriveController {
   Odometry odom_;
   Twist last_limited_twist_ = Twist::Zero();
   bool fault_latched_ = false;
-  std::array<std::uint32_t, kMaxDrives> odom_tpdo1_count_{};
+  std::array<std::uint32_t, kMaxDrives> odom_position_count_{};
   std::array<double, kMaxDrives> odom_position_rad_{};
   bool odom_initialised_ = false;
   double odom_last_time_s_ = 0.0;
