@@ -1,6 +1,7 @@
 // Bus load of the master's configurations (master/bus_load.hpp): the frame lengths of CAN
 // 2.0A, the count for today's mapping, the refusal line and the highest rate.
 #include "kiwi_controller/master/bus_load.hpp"
+#include "kiwi_controller/master/can_master.hpp"
 
 #include <gtest/gtest.h>
 
@@ -88,4 +89,27 @@ TEST(BusLoad, DocumentedTableIsTheToolsOutput) {
   ASSERT_NE(e, std::string::npos);
   EXPECT_EQ(text.substr(b + begin.size(), e - b - begin.size()), busLoadTableMarkdown(0.8))
       << "regenerate the table with kiwi_bus_load --table";
+}
+
+// The node's default (TPDO2 on every 10th SYNC, MasterConfig::tpdo2_sync_divider) by hand:
+// frame bits with worst-case stuffing 6 B = 115, 4 B = 95, 7 B = 125, 8 B = 135, SYNC 55,
+// heartbeat 65; 30 heartbeats a second; 80 % of 1 Mbit/s.
+TEST(BusLoad, TheDefaultTpdo2DividerByHandInBothProfiles) {
+  BusTrafficConfig c;  // force budget, 100 ms heartbeats
+  c.status_pdo_sync_divider = 10;
+  c.profile = DriveProfile::kCia402;
+  // 3 RPDO1 + 3 RPDO2 (6 B) + SYNC + 3 TPDO1 (6 B) + 3/10 TPDO2 (4 B)
+  BusLoad load = computeBusLoad(c, 1e6, 0.8);
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_worst, 3 * 115 + 3 * 115 + 55 + 3 * 115 + 0.3 * 95);  // 1118.5
+  EXPECT_DOUBLE_EQ(load.max_control_rate_hz, 713.0);  // ⌊(800000 − 30 · 65) / 1118.5⌋ = ⌊713.5⌋
+  EXPECT_DOUBLE_EQ(load.frames_per_s, 100.0 * (3 + 3 + 1 + 3 + 0.3) + 30.0);
+  c.profile = DriveProfile::kKiwi;
+  load = computeBusLoad(c, 1e6, 0.8);
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_worst, 3 * 125 + 3 * 115 + 55 + 3 * 135 + 0.3 * 135);  // 1220.5
+  EXPECT_DOUBLE_EQ(load.max_control_rate_hz, 653.0);  // ⌊798050 / 1220.5⌋ = ⌊653.9⌋; 503 at divider 1
+  c.control_rate_hz = 500.0;  // 61.2 % instead of 79.4 % on every SYNC
+  EXPECT_NEAR(computeBusLoad(c, 1e6, 0.8).load_worst, (500.0 * 1220.5 + 1950.0) / 1e6, 1e-12);
+  c.status_pdo_sync_divider = 1;
+  EXPECT_NEAR(computeBusLoad(c, 1e6, 0.8).load_worst, (500.0 * 1585.0 + 1950.0) / 1e6, 1e-12);
+  EXPECT_EQ(MasterConfig().tpdo2_sync_divider, 10);
 }

@@ -55,6 +55,7 @@ class EmulatedDrive:
         self.velocity_rpm = 0.0
         self.position = 0.0
         self.last_t = None
+        self.syncs = {0x1800: 0, 0x1801: 0}  # SYNCs since the TPDO's last transmission
         self.rpdo1 = []  # (controlword, 0x60FF) as received
         network.subscribe(0x200 + node_id, self.on_rpdo1)
         network.subscribe(0x80, self.on_sync)
@@ -94,6 +95,7 @@ class EmulatedDrive:
 
     def on_sync(self, can_id, data, timestamp):
         if self.node.nmt.state != 'OPERATIONAL':
+            self.syncs = {0x1800: 0, 0x1801: 0}  # CiA 301: counted from Operational's first SYNC
             return
         now = time.monotonic()
         with self.lock:
@@ -106,8 +108,13 @@ class EmulatedDrive:
                       0x606C: struct.pack('<i', int(round(self.velocity_rpm))),
                       0x6064: struct.pack('<i', (int(round(self.position)) + (1 << 31)) % (1 << 32) - (1 << 31))}
         for comm, cob in ((0x1800, 0x180), (0x1801, 0x280)):
-            if self.raw(comm, 1) & 0x80000000 or self.raw(comm, 2) != 1:
+            every = self.raw(comm, 2)  # transmission type n: every n-th SYNC
+            if self.raw(comm, 1) & 0x80000000 or not 1 <= every <= 240:
                 continue
+            self.syncs[comm] += 1
+            if self.syncs[comm] < every:
+                continue
+            self.syncs[comm] = 0
             payload = b''
             for entry in self.mapping(comm + 0x200):
                 payload += values.get(entry >> 16, b'\0' * ((entry & 0xFF) // 8))
@@ -169,7 +176,7 @@ class ForeignDrive(unittest.TestCase):
             self.assertEqual(d.raw(0x1800, 1), 0x180 + n)
             self.assertEqual(d.raw(0x1801, 1), 0x280 + n)
             self.assertEqual(d.raw(0x1800, 2), 1)
-            self.assertEqual(d.raw(0x1801, 2), 1)
+            self.assertEqual(d.raw(0x1801, 2), 10)  # feedback_tpdo2_divider's default
             self.assertEqual(d.raw(0x1402, 1), 0x80000400 + n)  # RPDO3 off
             self.assertEqual(d.raw(0x6060), 9)
             self.assertEqual(d.raw(0x1017), 100)

@@ -258,10 +258,13 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
       {"can_interface", XmlRpc::XmlRpcValue(std::string("can0")), "can_interface: "},
       {"can_bitrate_bps", XmlRpc::XmlRpcValue(5.0), "can_bitrate_bps: must be 0 (not checked) or within 10000..1000000 bit/s (got 5)"},
       {"can_bus_load_limit", XmlRpc::XmlRpcValue(0.0), "can_bus_load_limit: must be within 0.05..1 (got 0)"},
-      // 1 kHz with the force budget: 1585 bits per cycle, 158.7 % of 1 Mbit/s (docs/can_protocol.md).
+      // 1 kHz with the force budget and TPDO2 on every 10th SYNC (the default): 1220.5 bits per
+      // cycle, 122.2 % of 1 Mbit/s (docs/can_protocol.md); on every SYNC 1585 bits, 158.7 %.
       {"control_rate_hz", XmlRpc::XmlRpcValue(1000.0),
-       "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 158.7 % exceeds can_bus_load_limit 80.0 % (at "
-       "most 503 Hz fit, kiwi profile)"},
+       "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 122.2 % exceeds can_bus_load_limit 80.0 % (at "
+       "most 653 Hz fit, kiwi profile)"},
+      {"feedback_tpdo2_divider", XmlRpc::XmlRpcValue(0),
+       "feedback_tpdo2_divider: must be within 1..240 (CiA 301 transmission type) (got 0)"},
   };
   int k = 0;
   for (const auto& c : cases) expectRefusedWithOneLine("bad_node_" + std::to_string(k++), c.key, c.value, c.expected);
@@ -279,10 +282,21 @@ TEST(NodeStartup, EachBadNodeParameterHasItsOwnMessage) {
 TEST(NodeStartup, TheInterfacesBitrateIsTheBusLoadChecksOrMustAgreeWithIt) {
   ros::param::del("/robot_description");
   // can_bitrate_bps not set: the interface's 125 kbit/s is checked. 100 Hz with the force
-  // budget is 1585 bits per cycle + 30 heartbeats of 65 bits a second: 128.4 % of 125 kbit/s.
+  // budget and TPDO2 on every 10th SYNC is 1220.5 bits per cycle + 30 heartbeats of 65 bits a
+  // second: 99.2 % of 125 kbit/s (on every SYNC 1585 bits, 128.4 %, at most 61 Hz).
   expectRefusedWithOneLine("slow_bus", "can_interface", std::string("udp://239.255.0.1:30977?bitrate=125000"),
-                           "control_rate_hz 100 Hz on a 125 kbit/s bus: worst-case load 128.4 % exceeds "
-                           "can_bus_load_limit 80.0 % (at most 61 Hz fit, kiwi profile)");
+                           "control_rate_hz 100 Hz on a 125 kbit/s bus: worst-case load 99.2 % exceeds "
+                           "can_bus_load_limit 80.0 % (at most 80 Hz fit, kiwi profile)");
+  // 600 Hz fits 1 Mbit/s with TPDO2 on every 10th SYNC (73.4 %), not on every SYNC.
+  loadEthon("/every_sync");
+  ros::param::set("/every_sync/control_rate_hz", 600.0);
+  ros::param::set("/every_sync/feedback_tpdo2_divider", 1);
+  const NodeRun every = runNode("every_sync");
+  EXPECT_EQ(every.exit_code, 2);
+  ASSERT_EQ(every.stderr_lines.size(), 1u);
+  EXPECT_EQ(every.stderr_lines[0],
+            "kiwi_controller_node: /every_sync/control_rate_hz 600 Hz on a 1000 kbit/s bus: worst-case load 95.3 % "
+            "exceeds can_bus_load_limit 80.0 % (at most 503 Hz fit, kiwi profile)");
   // Both given and different: one line naming can_bitrate_bps.
   loadEthon("/bitrate_disagrees");
   ros::param::set("/bitrate_disagrees/can_interface", std::string("udp://239.255.0.1:30977?bitrate=500000"));
