@@ -30,6 +30,11 @@ target_link_libraries(kiwi_fullstack_test kiwi_node_params kiwi_master kiwi_can)
 add_dependencies(kiwi_fullstack_test kiwi_controller_node kiwi_sim)
 # The same on a 1 Mbit/s bus (can_interface ...?bitrate=1000000): frames take their wire time.
 add_rostest(fullstack_bitrate.test DEPENDENCIES kiwi_fullstack_test)
+# The whole stack on a 1 Mbit/s bus at 600 Hz, which fits with TPDO2 on every 10th SYNC (the
+# default): every SYNC answered by three TPDO1 within a period, seen by the test's own endpoint.
+add_rostest_gtest(kiwi_bus_cycle_test tpdo_divider_bitrate.test test_bus_cycle.cpp)
+target_link_libraries(kiwi_bus_cycle_test kiwi_can ${catkin_LIBRARIES})
+add_dependencies(kiwi_bus_cycle_test kiwi_controller_node kiwi_sim)
 
 # The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
 # the odometry follows a twist (cia402_profile_test.py).
