@@ -9,6 +9,7 @@
 // false only prints the figures (the measurement of a configuration that does not fit).
 // `~report_path` appends the figures' line to that file.
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/can/udp_bus_transport.h"
 #include "kiwi_protocol/kiwi_canopen.h"
 
 #include <gtest/gtest.h>
@@ -60,6 +61,8 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
         enabled[n - 1] = kiwi_co402_state_from_statusword(t.statusword) == KIWI_CO402_OPERATION_ENABLED;
   }
   ASSERT_TRUE(enabled[0] && enabled[1] && enabled[2]) << "the drives did not reach Operation enabled in 30 s";
+  const auto* udp = dynamic_cast<const can::UdpBusTransport*>(bus.get());
+  const can::UdpBusStats before = udp ? udp->udpStats() : can::UdpBusStats{};
   long syncs = 0, tpdo1[3] = {0, 0, 0}, tpdo2[3] = {0, 0, 0}, late = 0, missing = 0;
   std::vector<double> latency_s;
   double sync_s = -1.0;
@@ -84,14 +87,17 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
     }
   }
   const double elapsed_s = nowS() - start_s;
-  char summary[600];
+  const can::UdpBusStats after = udp ? udp->udpStats() : can::UdpBusStats{};
+  char summary[700];
   std::snprintf(summary, sizeof summary,
                 "bus cycle on %s at %g Hz for %.2f s: %ld SYNC (%.1f/s), TPDO1 %ld/%ld/%ld, TPDO2 %ld/%ld/%ld, "
                 "cycles without all 3 TPDO1 before the next SYNC %ld, SYNC -> 3rd TPDO1 p50/p99/max %.0f/%.0f/%.0f us, "
-                "later than one period %ld",
+                "later than one period %ld; wire model: %llu frames offered, %llu dropped (queue full)",
                 interface.c_str(), rate_hz, elapsed_s, syncs, syncs / elapsed_s, tpdo1[0], tpdo1[1], tpdo1[2], tpdo2[0],
                 tpdo2[1], tpdo2[2], missing, percentile(latency_s, 0.5) * 1e6, percentile(latency_s, 0.99) * 1e6,
-                percentile(latency_s, 1.0) * 1e6, late);
+                percentile(latency_s, 1.0) * 1e6, late,
+                static_cast<unsigned long long>(after.wire_frames_offered - before.wire_frames_offered),
+                static_cast<unsigned long long>(after.wire_overflow_dropped - before.wire_overflow_dropped));
   std::printf("%s\n", summary);
   std::fflush(stdout);
   std::string report_path;
