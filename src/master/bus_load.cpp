@@ -13,6 +13,23 @@ int classicFrameBits(int data_bytes, bool worst_case_stuffing) {
   return can::classicFrameBits(data_bytes, false, worst_case_stuffing);
 }
 
+double fdFrameBits(int data_bytes, double data_ratio, bool worst_case_stuffing) {
+  const int n = data_bytes < 0 ? 0 : data_bytes > 16 ? 16 : data_bytes;
+  const int dynamic_stuffing = (4 + 8 * n) / 4;  // ESI, DLC and data: ⌊(5 + 8n − 1)/4⌋
+  const double nominal = 29 + (worst_case_stuffing ? 4 : 0);  // 17 arbitration/control + 12 ACK..IFS
+  const double data = 33 + 8 * n + (worst_case_stuffing ? dynamic_stuffing : 0);
+  return nominal + data / data_ratio;
+}
+
+namespace {
+
+double frameBits(const BusTrafficConfig& c, int data_bytes, bool worst_case_stuffing) {
+  return c.fd_data_ratio > 0 ? fdFrameBits(data_bytes, c.fd_data_ratio, worst_case_stuffing)
+                             : classicFrameBits(data_bytes, worst_case_stuffing);
+}
+
+}  // namespace
+
 const char* toString(DriveProfile profile) {
   switch (profile) {
     case DriveProfile::kKiwi: return "kiwi";
@@ -66,16 +83,16 @@ BusLoad computeBusLoad(const BusTrafficConfig& c, double bitrate_bps, double loa
   load.frames = cyclicFrames(c);
   const double rate = c.control_rate_hz > 0 ? c.control_rate_hz : 1.0;
   for (const FrameKind& f : load.frames) {
-    load.bits_per_cycle_nominal += f.per_second / rate * classicFrameBits(f.data_bytes, false);
-    load.bits_per_cycle_worst += f.per_second / rate * classicFrameBits(f.data_bytes, true);
+    load.bits_per_cycle_nominal += f.per_second / rate * frameBits(c, f.data_bytes, false);
+    load.bits_per_cycle_worst += f.per_second / rate * frameBits(c, f.data_bytes, true);
     load.frames_per_s += f.per_second;
   }
   // Traffic that does not scale with the control rate.
   double other_bits_per_s = 0.0, other_bits_per_s_nominal = 0.0;
   if (c.heartbeat_period_s > 0) {
     const FrameKind heartbeat{"heartbeat", KIWI_CO_HEARTBEAT_DLC, c.drives / c.heartbeat_period_s};
-    other_bits_per_s = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, true);
-    other_bits_per_s_nominal = heartbeat.per_second * classicFrameBits(heartbeat.data_bytes, false);
+    other_bits_per_s = heartbeat.per_second * frameBits(c, heartbeat.data_bytes, true);
+    other_bits_per_s_nominal = heartbeat.per_second * frameBits(c, heartbeat.data_bytes, false);
     load.frames_per_s += heartbeat.per_second;
     load.frames.push_back(heartbeat);
   }
@@ -117,14 +134,17 @@ std::string busLoadTableMarkdown(double load_limit) {
     DriveProfile profile;
     bool force_budget;
     int status_divider;
+    double fd_data_ratio;
   };
   const Column columns[] = {
-      {"kiwi, force budget", DriveProfile::kKiwi, true, 1},
-      {"kiwi", DriveProfile::kKiwi, false, 1},
-      {"kiwi, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kKiwi, true, 10},
-      {"cia402, force budget", DriveProfile::kCia402, true, 1},
-      {"cia402", DriveProfile::kCia402, false, 1},
-      {"cia402, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kCia402, true, 10},
+      {"kiwi, force budget", DriveProfile::kKiwi, true, 1, 0.0},
+      {"kiwi", DriveProfile::kKiwi, false, 1, 0.0},
+      {"kiwi, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kKiwi, true, 10, 0.0},
+      {"cia402, force budget", DriveProfile::kCia402, true, 1, 0.0},
+      {"cia402", DriveProfile::kCia402, false, 1, 0.0},
+      {"cia402, force budget, TPDO2 every 10th SYNC (default)", DriveProfile::kCia402, true, 10, 0.0},
+      {"kiwi, default, CAN FD (data phase at 4 × the bitrate)", DriveProfile::kKiwi, true, 10, 4.0},
+      {"cia402, default, CAN FD (data phase at 4 × the bitrate)", DriveProfile::kCia402, true, 10, 4.0},
   };
   std::string text = "| bitrate |";
   for (const Column& c : columns) text += std::string(" ") + c.title + " |";
@@ -138,6 +158,7 @@ std::string busLoadTableMarkdown(double load_limit) {
       config.profile = c.profile;
       config.force_budget = c.force_budget;
       config.status_pdo_sync_divider = c.status_divider;
+      config.fd_data_ratio = c.fd_data_ratio;
       const BusLoad load = computeBusLoad(config, bitrate, load_limit);
       text += " " + formatNumber(load.max_control_rate_hz) + " Hz (" + formatNumber(load.bits_per_cycle_worst) + " bits) |";
     }

@@ -13,10 +13,12 @@
 namespace {
 
 const char kUsage[] = R"(usage: kiwi_bus_load [--rate HZ] [--bitrate BPS] [--profile kiwi|cia402] [--no-force-budget]
-                     [--status-divider N] [--limit FRACTION] | --table
+                     [--status-divider N] [--fd-data-ratio R] [--limit FRACTION] | --table
   The worst-case CAN 2.0A load of the node's cyclic frames (RPDOs, SYNC, TPDOs, heartbeats),
   as the node computes it at start-up. Defaults: 100 Hz, 1000000 bit/s, kiwi, force budget on,
   TPDO2 on every 10th SYNC (the node's feedback_tpdo2_divider), limit 0.8.
+  --fd-data-ratio R  every frame CAN FD with bit-rate switch, the data phase at R (1..16) times
+           the bitrate: a planning figure, the transports carry classical CAN only
   --table  the highest control rate within the limit for 125k..1M bit/s and both drive
            profiles, as a markdown table (docs/can_protocol.md)
   Exit code 0, or 1 when the load exceeds the limit; 2 for a bad argument.
@@ -64,7 +66,9 @@ int main(int argc, char** argv) {
     else if (option == "--bitrate" && x > 0) bitrate_bps = x;
     else if (option == "--limit" && x > 0 && x <= 1) limit = x;
     else if (option == "--status-divider" && x >= 1 && x <= 240 && x == std::floor(x)) config.status_pdo_sync_divider = int(x);
-    else if (option == "--rate" || option == "--bitrate" || option == "--limit" || option == "--status-divider")
+    else if (option == "--fd-data-ratio" && x >= 1 && x <= 16) config.fd_data_ratio = x;
+    else if (option == "--rate" || option == "--bitrate" || option == "--limit" || option == "--status-divider" ||
+             option == "--fd-data-ratio")
       return usageError(option + ": " + value + " is out of range (see --help)");
     else return usageError("unknown option " + option);
   }

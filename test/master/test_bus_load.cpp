@@ -113,3 +113,21 @@ TEST(BusLoad, TheDefaultTpdo2DividerByHandInBothProfiles) {
   EXPECT_NEAR(computeBusLoad(c, 1e6, 0.8).load_worst, (500.0 * 1585.0 + 1950.0) / 1e6, 1e-12);
   EXPECT_EQ(MasterConfig().tpdo2_sync_divider, 10);
 }
+
+// CAN FD (planning only): 33 nominal-rate bits + (33 + 8n + ⌊(4 + 8n)/4⌋) data-phase bits
+// worst case, at 4 × the bitrate; the default configuration then fits 1 kHz at 1 Mbit/s.
+TEST(BusLoad, CanFdFrameLengthAndTheDefaultAt1MbitWithA4MbitDataPhase) {
+  EXPECT_DOUBLE_EQ(fdFrameBits(8, 4.0, true), 33 + (33 + 64 + 17) / 4.0);  // 61.5
+  EXPECT_DOUBLE_EQ(fdFrameBits(0, 4.0, true), 33 + (33 + 1) / 4.0);       // 41.5
+  EXPECT_DOUBLE_EQ(fdFrameBits(8, 4.0, false), 29 + (33 + 64) / 4.0);     // 53.25
+  EXPECT_DOUBLE_EQ(fdFrameBits(8, 1.0, true), 33 + 33 + 64 + 17);         // 147 > classical 135
+  BusTrafficConfig c;  // kiwi, force budget
+  c.status_pdo_sync_divider = 10;
+  c.fd_data_ratio = 4.0;
+  const BusLoad load = computeBusLoad(c, 1e6, 0.8);
+  // 3 RPDO1 (7 B) 59 + 3 RPDO3 (6 B) 56.5 + SYNC 41.5 + 3 TPDO1 61.5 + 0.3 TPDO2 61.5
+  EXPECT_DOUBLE_EQ(load.bits_per_cycle_worst, 3 * 59.0 + 3 * 56.5 + 41.5 + 3 * 61.5 + 0.3 * 61.5);  // 590.95
+  EXPECT_DOUBLE_EQ(load.max_control_rate_hz, 1351.0);  // ⌊(800000 − 30 · 44) / 590.95⌋
+  c.control_rate_hz = 1000.0;
+  EXPECT_EQ(checkBusLoad(c, 1e6, 0.8), "");
+}

@@ -21,6 +21,16 @@ namespace master {
 /// which the userspace bus's bitrate model uses too); this is its standard-frame case.
 int classicFrameBits(int data_bytes, bool worst_case_stuffing);
 
+/// One CAN FD frame (11-bit identifier, bit-rate switch on, n = 0..16 data bytes) in bits at
+/// the nominal bitrate, the data phase counted at `data_ratio` = data bitrate / nominal
+/// bitrate (> 0). ISO 11898-1:2015 field by field: 33 nominal-rate bits (SOF, identifier,
+/// RRS, IDE, FDF, res, BRS, 4 worst-case dynamic stuff bits among them; ACK slot and
+/// delimiter, EOF, 3-bit interframe space) + 33 + 8n + ⌊(4 + 8n)/4⌋ data-rate bits (ESI, DLC,
+/// data with worst-case dynamic stuffing, stuff count, 17-bit CRC, 6 fixed stuff bits, CRC
+/// delimiter); without stuffing the 4 + ⌊(4 + 8n)/4⌋ dynamic stuff bits are left out (the
+/// fixed ones stay). A planning figure: the transports carry classical frames only.
+double fdFrameBits(int data_bytes, double data_ratio, bool worst_case_stuffing);
+
 /// Which objects the cyclic PDOs carry (docs/can_protocol.md).
 enum class DriveProfile {
   kKiwi,    ///< the in-tree amplifier's default mapping (today's frames)
@@ -41,6 +51,9 @@ struct BusTrafficConfig {
   /// n / divider frames per cycle on average (the node's default is 10, MasterConfig).
   int status_pdo_sync_divider = 1;
   double heartbeat_period_s = 0.1;  ///< each drive's heartbeat; 0 = none
+  /// 0: classical CAN; > 0: every frame (heartbeats included) is a CAN FD frame with bit-rate
+  /// switch, the data phase at this multiple of the bitrate (fdFrameBits). Planning only.
+  double fd_data_ratio = 0.0;
 };
 
 /// One kind of frame: its data length and how many go out per second (all drives).
