@@ -85,7 +85,7 @@ CanMaster::~CanMaster() = default;
 // anyway), so a cycle's extra work is a few comparisons; and the frames share the loop's
 // transport and clock, with no second reader racing poll() for the 0x580 + n responses and
 // no lock between the loop and another thread. The price: one transfer per control period
-// (about 20 cycles in the kiwi profile, 33 in cia402, plus the name's segments).
+// (about 27 cycles in the kiwi profile, 33 in cia402, plus the name's segments).
 void CanMaster::enableRecommissioning(const CommissioningConfig& config, const std::vector<DriveIdentity>& start_up) {
   for (int i = 0; i < wheelCount(); ++i) {
     MasterConfig one = config_;

@@ -2,8 +2,10 @@
 // docs/can_protocol.md, "Commissioning"). Before the control loop starts, for each node id:
 // 0x1000 must be a CiA 402 device type, 0x1018 the identity configured (when one is), 0x1008
 // the device name (optional object), then 0x1017 (heartbeat period) is written, then the PDO
-// mapping of MasterConfig::profile: kiwi reads the mapping objects the master uses and
-// refuses anything but the kiwi default (KIWI_CO_MAP_* of kiwi_canopen.h); cia402 puts the
+// mapping of MasterConfig::profile: kiwi puts the drive in NMT Pre-operational, reads the
+// PDO COB-IDs and transmission types (0x1400/0x1402/0x1800 sub 1, 2; 0x1801 sub 1), writes
+// 0x1801:02 = tpdo2_sync_divider and reads it back, reads the mapping objects the master uses
+// and refuses anything but the kiwi defaults (KIWI_CO_MAP_* of kiwi_canopen.h); cia402 puts the
 // drive in NMT Pre-operational, checks csv in 0x6502, maps the standard layout with CiA 301's
 // procedure (COB-ID not valid, count 0, entries, count, COB-ID valid), disables the other
 // PDOs and writes 0x6060 = 9 (csv). A drive that
