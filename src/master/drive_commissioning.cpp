@@ -186,9 +186,9 @@ void DriveCommissioner::finishStep(double now_s) {
     return;
   }
   const std::uint32_t v = sdo_.valueU32();
-  if (s.op == Op::kCheck && (s.index & 0xF000u) == 0x1000u && (s.index & 0x0F00u) != 0x0600u &&
-      (s.index & 0x0F00u) != 0x0A00u) {
-    // 0x14xx / 0x18xx: a PDO's COB-ID (sub 1) or transmission type (sub 2)
+  const bool communication = (s.index >= 0x1400 && s.index < 0x1600) || (s.index >= 0x1800 && s.index < 0x1A00);
+  if (s.op == Op::kCheck && communication) {
+    // a PDO's COB-ID (sub 1) or transmission type (sub 2)
     if (v != s.value) {
       char at[16];
       std::snprintf(at, sizeof at, "0x%04X:%02X", unsigned(s.index), unsigned(s.subindex));

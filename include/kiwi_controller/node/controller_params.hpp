@@ -24,7 +24,8 @@ namespace kiwi_controller {
 struct NodeParams {
   /// control_rate_hz, cmd_vel_timeout_s, absurd_command_factor, tracking_tolerance_mps
   master::DriveControllerConfig drive;
-  /// node_ids, heartbeat_timeout_s, fault_reset_retry_s, drive_profile (profile); per wheel
+  /// node_ids, heartbeat_timeout_s, fault_reset_retry_s, drive_profile (profile),
+  /// feedback_tpdo2_divider (tpdo2_sync_divider); per wheel
   /// the parameters encoder_counts_per_rev, motor_direction and drive_velocity_unit_rad_s (scaling[i]). The robot's wheel radius and
   /// gear ratio are added by makeMasterConfig.
   master::MasterConfig master;
