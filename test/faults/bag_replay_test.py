@@ -83,6 +83,9 @@ FAULT_BOUNDS = {  # kind: (seconds to ERROR after injection, seconds to recovery
 # nearer standstill), RPDO watchdog, following error.
 REACTION_SLACK_S = 0.01 + 0.02  # injection applied (<= 10 ms); TPDO1 one SYNC behind + one period
 SW_STATE_MASK, SW_FAULT, SW_FAULT_REACTION_ACTIVE = 0x4F, 0x08, 0x0F  # kiwi_canopen.h
+# statusword & 0x6F of Fault and of the states a fault reset leads through (CiA 402): Fault,
+# Switch on disabled (0x40, mask 0x4F), Ready to switch on, Switched on, Operation enabled.
+AFTER_REACTION_STATES = (0x08, 0x28, 0x40, 0x60, 0x21, 0x23, 0x27)
 
 
 def fault_reaction_hold_s(top_rim_speed_mps, a_min):
@@ -225,6 +228,13 @@ class BagReplay(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('bag_replay_test', anonymous=True)
         cls.robot_yaml = rospy.get_param('~robot_yaml')
+        cls.control_rate_hz = float(rospy.get_param(NODE + '/control_rate_hz'))
+        # A restarted drive is commissioned again before it is enabled (docs/can_protocol.md,
+        # Commissioning): in the kiwi profile the start-up's 27 SDO transfers
+        # (test_recommissioning.cpp, kKiwiTransfers), 0x1008's 3 segments and the NMT start, one
+        # per control period.
+        recommissioning = rospy.get_param(NODE + '/drive_commissioning', True)
+        cls.recommissioning_periods = 27 + 3 + 1 if recommissioning else 0
         report = json.loads(subprocess.check_output([kiwi_design(), 'report', '--config', cls.robot_yaml]))
         cls.a_min = report['accel_min']
         cls.v_max = rospy.get_param(NODE + '/robot/max_wheel_speed')
@@ -336,6 +346,9 @@ class BagReplay(unittest.TestCase):
                 t_ok = first(bus, lambda b: b[0] > t_err[0] and b[1] == DiagnosticStatus.OK)
                 self.assertIsNotNone(t_ok, 'no recovery after ' + detail)
                 recovery_bound = cause_s + to_recovery
+                if f == 'restart' and self.recommissioning_periods:
+                    # The node commissions the restarted drive again, one SDO transfer per period.
+                    recovery_bound += self.recommissioning_periods / self.control_rate_hz
                 line = '%s at %.2f s: ERROR after %.3f s ("%s")' % (detail, t_bag, t_err[0] - t_ev, t_err[2])
                 if f == 'encoder':
                     # The drive's reaction, from its statusword: Fault reaction active first (the
@@ -350,8 +363,14 @@ class BagReplay(unittest.TestCase):
                     # last 50 ms: the amplifier's interpolated target lags by <= one period).
                     rim0 = max(abs(w[1][wheel - 1]) for w in wheels if t_ev - 0.05 <= w[0] <= t_ev)
                     ramp_s = rim0 / self.a_min
-                    in_fault = first(wheels, lambda w: w[0] > faulted[0] and sw(w) == SW_FAULT)
+                    # The first sample out of Fault reaction active. CiA 402 leaves it only for
+                    # Fault; the master resets a drive in Fault within a period or two, so on a
+                    # busy machine wheel_states (100 Hz) can miss that state and see the reset's
+                    # Switch on disabled or later first — still out of the reaction, as the bridge.
+                    in_fault = first(wheels, lambda w: w[0] > faulted[0] and sw(w) != SW_FAULT_REACTION_ACTIVE)
                     self.assertIsNotNone(in_fault, 'wheel %d never left Fault reaction active' % wheel)
+                    self.assertIn(in_fault[2][wheel - 1] & 0x6F, AFTER_REACTION_STATES,
+                                  'wheel %d statusword 0x%04x after Fault reaction active' % (wheel, in_fault[2][wheel - 1]))
                     reaction_s = in_fault[0] - t_ev
                     line += ', Fault reaction active for %.3f s (ramp %.3f s from %.3f m/s + hold %.3f s)' % (
                         reaction_s, ramp_s, rim0, self.hold_s)
