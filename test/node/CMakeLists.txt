@@ -55,3 +55,7 @@ add_rostest(live_mass.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 add_rostest(live_mass_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # The arm's joint_states move the CoG (config/ethon_arm.urdf).
 add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The mobile manipulator driven hard, the arm swinging out, 20 kg appearing high mid-run
+# (mobile_manipulator_scenario_test.py): live mass properties 0 slip, the stale model slips.
+add_rostest(mobile_manipulator_live.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+add_rostest(mobile_manipulator_stale.test DEPENDENCIES kiwi_controller_node kiwi_sim)

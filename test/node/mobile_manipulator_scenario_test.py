@@ -2,24 +2,31 @@
 """The mobile manipulator driven hard while its mass moves (mobile_manipulator_live.test,
 mobile_manipulator_stale.test): launch/mobile_manipulator.launch, the arm on
 config/ethon_arm_trajectory.yaml (swings out left, folds, stretches right, forward again),
-wall-clock time.
+the robot's own μ 0.26 and friction_safety 0.58, wall-clock time.
 
 The drive: a seeded sequence of segments, each a twist beyond the limits (|v| = 1.5 m/s, the
-robot's top speed is 1.155; |omega| <= 1.5 rad/s) held 0.7-1.5 s, and every second segment
-the reversal of the one before (hard braking through zero), so the limiter rides the
-acceleration-space boundary. PAYLOAD_AT_S into the drive a payload appears high on the
-robot, published on sim/payload (the simulator's truth) and kiwi_controller/payload (what
-the node is told; with live_mass_properties false it does not listen).
+robot's top speed is 1.155; |omega| <= 1.5 rad/s, random heading) held 0.7-1.5 s, and every
+second segment the reversal of the one before (hard braking through zero), so the limiter
+rides the acceleration-space boundary. payload_at_s (6 s) into the drive 20 kg appear high on
+the robot at (0, -0.15, 1.0) in base_link, published on sim/payload (the simulator's truth) and
+kiwi_controller/payload (what the node is told; with live_mass_properties false it does not
+listen). Why there: off-centre towards the edge between wheels 2 and 3 (the side the arm
+stretches to) it unloads wheel 1, which carries 2/3 of any x force. 20 kg at
+(0.05, -0.05, 0.8) is hidden by the safety factor: the stale model used at most 0.79 of μ
+(0.84 with friction_safety 0.9), no slip.
 
 Measured: slipping samples on sim/wheel_slip and the slip time (the sum of the sample
-periods with a wheel slipping), tip-overs (sim/tip_over and the flag), the model in
-kiwi_controller/limits, the share of Limits samples with the acceleration scaled
-(sigma < 1: the limiter at the boundary). Printed as "SCENARIO: ...".
+periods with a wheel slipping), tip-overs (sim/tip_over and the flag), the friction used
+(max |drive force| / (μ load)), the model in kiwi_controller/limits, the share of Limits
+samples with the acceleration scaled (sigma < 1: the limiter at the boundary), the top
+ground-truth speed. Printed as "SCENARIO: ...".
 
-~expect live: 0 slipping samples, no tip-over, Limits mass 65 (45 + the payload) and the CoG
-with the arm forward at the end = (2.46 + m px, 0.74 + m py, 17.75 + m pz) / 65 (1e-9).
+Both: > 50 wheel_slip samples per second, top speed > 0.6 m/s, > 20 % of Limits scaled.
+~expect live: 0 slipping samples, no tip-over, Limits masses exactly {45, 65} (45 + the payload)
+and the CoG at the end (the arm forward again) (2.46 + m px, 0.74 + m py, 17.75 + m pz) / 65
+(1e-9).
 ~expect stale: the same seed slips or tips (slip time > 0 or a tip-over), the model stays
-the start-up one (mass 45 throughout).
+the start-up one (base_link's <inertial>, 37 kg, throughout).
 """
 import math
 import random
