@@ -5,7 +5,10 @@
 #   kiwi_sim, kiwi_controller_node, robot_state_publisher, rviz with config/kiwi.rviz — with
 #   the robot driving a circle under cmd_vel), and one of the navigation demo
 #   (test/phase_space/demo_rviz_screenshot.py: navigation_demo.launch rviz:=true, config/demo.rviz,
-#   after 25 s of the goal sequence) as docs/images/navigation_demo_rviz.png.
+#   after 25 s of the goal sequence) as docs/images/navigation_demo_rviz.png, and the mobile
+#   manipulator's pair (test/phase_space/mobile_manipulator_screenshot.py: mobile_manipulator.launch
+#   rviz:=true, the arm held folded / stretched to the right, 5 kg in the gripper, driving 0.3 m/s)
+#   as docs/images/mobile_manipulator_phase_space_{in,out}.png.
 # Usage: bash scripts/make_images.sh
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
@@ -34,4 +37,9 @@ set -u
 /usr/bin/convert "$work/rviz.png" -colors 256 "PNG8:$out/rviz_phase_space.png"
 /usr/bin/python3 "$KIWI_SRC_DIR/test/phase_space/demo_rviz_screenshot.py" --screenshot "$work/navigation.png" --drive-s 25
 /usr/bin/convert "$work/navigation.png" -colors 256 "PNG8:$out/navigation_demo_rviz.png"
+/usr/bin/python3 "$KIWI_SRC_DIR/test/phase_space/mobile_manipulator_screenshot.py" --out-dir "$work"
+for pose in in out; do
+  /usr/bin/convert "$work/mobile_manipulator_phase_space_$pose.png" -colors 256 \
+    "PNG8:$out/mobile_manipulator_phase_space_$pose.png"
+done
 ls -l "$out"
