@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """The mobile manipulator driven hard while its mass moves (mobile_manipulator_live.test,
 mobile_manipulator_stale.test): launch/mobile_manipulator.launch, the arm on
-config/ethon_arm_trajectory.yaml (swings out left, folds, stretches right, forward again),
+test/node/mobile_manipulator_arm_trajectory.yaml (held forward 6 s; the drive starts as the
+arm starts to swing: out to the right over 4 s, the forearm folded up and stretched again,
+held, forward again 13-17 s into the drive),
 the robot's own μ 0.26 and friction_safety 0.58, wall-clock time.
 
 The drive: a seeded sequence of segments, each a twist beyond the limits (|v| = 1.5 m/s, the
@@ -37,11 +39,12 @@ import unittest
 import rospy
 import rostest
 from geometry_msgs.msg import InertiaStamped, Twist
-from kiwi_controller.msg import Limits, TipOver, WheelSlip
+from kiwi_controller.msg import Limits, TipOver, WheelSlip, WheelStates
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
 READY_TIMEOUT_S = 25.0
+ARM_HOLD_S = 6.0  # test/node/mobile_manipulator_arm_trajectory.yaml: held stretched forward until then
 ARM_MASS = 45.0                      # config/ethon_arm.urdf
 ARM_FORWARD_MOMENT = (2.46, 0.74, 17.75)  # sum m r at q = 0 [kg m] (live_mass_test.py)
 
@@ -69,6 +72,8 @@ class Scenario(unittest.TestCase):
         rospy.Subscriber('kiwi_controller/limits', Limits, self.on_limits, queue_size=200)
         rospy.Subscriber('sim/ground_truth', Odometry, self.on_truth, queue_size=200)
         rospy.Subscriber('joint_states', JointState, self.on_joints, queue_size=200)
+        self.enabled = False
+        rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=10)
         self.cmd = rospy.Publisher('cmd_vel', Twist, queue_size=10)
         self.sim_payload = rospy.Publisher('sim/payload', InertiaStamped, queue_size=10)
         self.node_payload = rospy.Publisher('kiwi_controller/payload', InertiaStamped, queue_size=10)
@@ -117,6 +122,10 @@ class Scenario(unittest.TestCase):
             self.arm_t = m.header.stamp.to_sec()
             self.arm_q = dict(zip(m.name, m.position))
 
+    def on_wheels(self, m):
+        # CiA 402 "Operation enabled" on all three drives (statusword & 0x6F == 0x27).
+        self.enabled = len(m.statusword) == 3 and all((w & 0x6F) == 0x27 for w in m.statusword)
+
     def wait(self, condition, timeout_s):
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not rospy.is_shutdown():
@@ -158,7 +167,13 @@ class Scenario(unittest.TestCase):
         start_mass = self.limits.mass
         if expect == 'live':
             self.assertAlmostEqual(start_mass, ARM_MASS, delta=1e-9)
-        time.sleep(1.0)  # the drives' enable sequence (as soak_test.py)
+        self.assertTrue(self.wait(lambda: self.enabled, 10.0), 'the drives are not Operation enabled')
+        # The drive starts as the arm starts to swing (its trajectory's 6 s hold ends), so the
+        # arm's phase in the drive is the same whatever the start-up took.
+        self.assertLess(abs(self.arm_q['shoulder_yaw_joint']), 1e-9,
+                        'the arm moved before the stack was up: %s' % self.arm_q)
+        self.assertTrue(self.wait(lambda: abs(self.arm_q['shoulder_yaw_joint']) > 1e-3, ARM_HOLD_S + 2.0),
+                        'the arm did not start to swing')
 
         rng = random.Random(seed)
         plan = self.segments(rng, duration_s)
