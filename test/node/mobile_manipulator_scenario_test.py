@@ -14,8 +14,9 @@ the robot at (0, -0.15, 1.0) in base_link, published on sim/payload (the simulat
 kiwi_controller/payload (what the node is told; with live_mass_properties false it does not
 listen). Why there: off-centre towards the edge between wheels 2 and 3 (the side the arm
 stretches to) it unloads wheel 1, which carries 2/3 of any x force. 20 kg at
-(0.05, -0.05, 0.8) is hidden by the safety factor: the stale model used at most 0.79 of μ
-(0.84 with friction_safety 0.9), no slip.
+(0.05, -0.05, 0.8) is hidden by the motors and the safety factor: the stale model used at
+most 0.77 of μ (0.81 with friction_safety 0.9), no slip; the motors' 24 N per wheel bind
+before friction at any but a light wheel.
 
 Measured: slipping samples on sim/wheel_slip and the slip time (the sum of the sample
 periods with a wheel slipping), tip-overs (sim/tip_over and the flag), the friction used
