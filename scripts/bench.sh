@@ -71,6 +71,9 @@ load = lambda when: when.split('load average ')[1].split()[0]
 limiter = [medians.get('BM_LimiterStep_' + k) for k in ('Feasible', 'Scaled', 'Projected')]
 if all(v is not None for v in limiter):
     w('<!-- figure: Limiter step (median): request feasible / scaled onto the boundary / projected | %s / %s / %s (load %s) -->' % (tuple(ns(v) for v in limiter) + (load(read('core.when')),)))
+mass = [medians.get('BM_MassProperties_Arm10' + k) for k in ('', '_JointStates')]
+if all(v is not None for v in mass):
+    w('<!-- figure: Mass properties update, base + 10-link arm (median; target 20 us): tree / with joint_states | %s / %s (load %s) -->' % (tuple(ns(v) for v in mass) + (load(read('core.when')),)))
 w('<!-- figure: `kiwi_design report` on Ethon, whole process (mean of %d) | %.1f ms (load %s) -->' % (runs, design_ms, load(read('design.when'))))
 print('\n'.join(out))
 PY
