@@ -6,6 +6,8 @@ sends NMT start and enables it. Asserted: wheel 2's diagnostics count one re-com
 no failure, wheels 1 and 3 none; all three Operation enabled again within 10 s; the fault stop
 holds without a command (odometry twist below 0.02 m/s after 1 s); a fresh 0.3 m/s command is
 followed by the odometry within 0.05 m/s after 1.5 s."""
+import os
+import sys
 import time
 import unittest
 
@@ -15,6 +17,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+from ros_test_support import amplifier_statuses, wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 RECOMMISSION_TIMEOUT_S = 10.0
@@ -37,17 +41,8 @@ class AmplifierRestartCia402(unittest.TestCase):
         self.odom = m
 
     def on_diagnostics(self, m):
-        for s in m.status:
-            if ' amplifier (node ' in s.name:
-                self.wheels[s.name] = dict((kv.key, kv.value) for kv in s.values)
-
-    def wait(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if condition():
-                return True
-            time.sleep(0.05)
-        return condition()
+        for name, _, values in amplifier_statuses(m):
+            self.wheels[name] = values
 
     def drive(self, seconds):
         t = Twist()
@@ -66,15 +61,15 @@ class AmplifierRestartCia402(unittest.TestCase):
         return next((w for name, w in self.wheels.items() if name.endswith(suffix)), {})
 
     def test_restarted_amplifier_is_commissioned_again(self):
-        self.assertTrue(self.wait(self.enabled, READY_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
+        self.assertTrue(wait_for(self.enabled, READY_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
         for n in (1, 2, 3):
             self.assertEqual(self.wheel(n).get('re-commissioned'), '0', self.wheel(n))
         self.drive(1.0)
         self.assertAlmostEqual(self.odom.twist.twist.linear.x, VX_MPS, delta=0.05)
         self.inject.publish(String(data=RESTART))
-        self.assertTrue(self.wait(lambda: RESTART in self.applied, 5.0), 'fault not applied: %r' % self.applied)
+        self.assertTrue(wait_for(lambda: RESTART in self.applied, 5.0), 'fault not applied: %r' % self.applied)
         back = lambda: self.wheel(2).get('re-commissioned') == '1' and self.enabled()
-        self.assertTrue(self.wait(back, RECOMMISSION_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
+        self.assertTrue(wait_for(back, RECOMMISSION_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
         self.assertEqual(self.wheel(2).get('re-commissioning failures'), '0')
         for n in (1, 3):
             self.assertEqual(self.wheel(n).get('re-commissioned'), '0', self.wheel(n))

@@ -6,6 +6,8 @@ commissioned (0x6502 = 0x180 read) and Operation enabled; a commanded twist of 0
 forward, 0.4 rad/s is followed by the odometry (twist within 0.05 m/s / 0.1 rad/s after 1.5 s)
 and the robot moves 0.3 m/s * held time (within 25 %)."""
 import math
+import os
+import sys
 import time
 import unittest
 
@@ -14,6 +16,8 @@ import rostest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+from ros_test_support import amplifier_statuses, wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 VX_MPS, WZ_RAD_S = 0.3, 0.4
@@ -31,17 +35,8 @@ class Cia402Profile(unittest.TestCase):
         self.odom = m
 
     def on_diagnostics(self, m):
-        for s in m.status:
-            if ' amplifier (node ' in s.name:
-                self.wheels[s.name] = dict((kv.key, kv.value) for kv in s.values)
-
-    def wait(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if condition():
-                return True
-            time.sleep(0.05)
-        return condition()
+        for name, _, values in amplifier_statuses(m):
+            self.wheels[name] = values
 
     def drive(self, seconds):
         t = Twist()
@@ -54,10 +49,10 @@ class Cia402Profile(unittest.TestCase):
     def test_odometry_follows_a_twist(self):
         enabled = lambda: len(self.wheels) == 3 and all(
             w.get('drive state') == 'Operation enabled' for w in self.wheels.values())
-        self.assertTrue(self.wait(enabled, READY_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
+        self.assertTrue(wait_for(enabled, READY_TIMEOUT_S), 'wheel diagnostics: %r' % self.wheels)
         for name, w in self.wheels.items():
             self.assertEqual(w.get('supported drive modes'), '0x00000180', name)
-        self.assertTrue(self.wait(lambda: self.odom is not None, 5.0), 'no odom')
+        self.assertTrue(wait_for(lambda: self.odom is not None, 5.0), 'no odom')
         x0 = self.odom.pose.pose.position.x
         y0 = self.odom.pose.pose.position.y
         self.drive(1.5)

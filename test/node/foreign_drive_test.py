@@ -22,6 +22,8 @@ import rostest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+from ros_test_support import amplifier_statuses, wait_for  # noqa: E402
 
 NODES = (1, 2, 3)
 COUNTS_PER_REV = 16384  # encoder_counts_per_rev of config/controller.yaml
@@ -145,23 +147,13 @@ class ForeignDrive(unittest.TestCase):
         self.odom = m
 
     def on_diagnostics(self, m):
-        for s in m.status:
-            if ' amplifier (node ' in s.name:
-                node = int(s.name.split('(node ')[1].rstrip(')'))
-                self.wheels[node] = dict((kv.key, kv.value) for kv in s.values)
-
-    def wait(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if condition():
-                return True
-            time.sleep(0.05)
-        return condition()
+        for _, node, values in amplifier_statuses(m):
+            self.wheels[node] = values
 
     def test_identify_map_enable_drive(self):
         enabled = lambda: len(self.wheels) == 3 and all(
             w.get('drive state') == 'Operation enabled' for w in self.wheels.values())
-        self.assertTrue(self.wait(enabled, 25.0), 'wheel diagnostics: %r' % self.wheels)
+        self.assertTrue(wait_for(enabled, 25.0), 'wheel diagnostics: %r' % self.wheels)
         for n, d in self.drives.items():
             w = self.wheels[n]
             self.assertEqual(w.get('vendor id'), '0x00000ABC', n)
@@ -207,7 +199,7 @@ class ForeignDrive(unittest.TestCase):
         # a pure translation on three wheels 120 deg apart: the rim speeds sum to zero
         self.assertAlmostEqual(sum(rims), 0.0, delta=0.01)
         self.assertGreater(max(abs(r) for r in rims), 0.15)  # 0.2 m/s * cos 30 deg = 0.173
-        self.assertTrue(self.wait(lambda: self.odom is not None, 2.0))
+        self.assertTrue(wait_for(lambda: self.odom is not None, 2.0))
         self.assertAlmostEqual(self.odom.twist.twist.linear.x, 0.2, delta=0.03)
         self.assertAlmostEqual(self.odom.twist.twist.linear.y, 0.0, delta=0.03)
         self.assertAlmostEqual(self.odom.twist.twist.angular.z, 0.0, delta=0.05)

@@ -14,6 +14,8 @@ Asserted (hand-computed; the reserves are test_live_model.cpp's core numbers):
     (ground truth < 0.02 m/s within 1.0 s: 0.3 m/s at the x reserve 0.811 m/s^2 is 0.37 s, plus
     the amplifiers' lag) and stays stopped under cmd_vel; mass 0 -> it drives again."""
 import math
+import os
+import sys
 import threading
 import time
 import unittest
@@ -26,6 +28,8 @@ from kiwi_controller.msg import Limits
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import JointState
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+from ros_test_support import wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 ETHON_MASS, ETHON_COG, ETHON_IZ = 37.0, (-0.02, 0.02, 0.35), 20.0
@@ -96,14 +100,6 @@ class LiveMass(unittest.TestCase):
                 self.cmd.publish(t)
             time.sleep(0.05)
 
-    def wait(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if condition():
-                return True
-            time.sleep(0.01)
-        return condition()
-
     def send(self, m, com, frame='base_link'):
         p = InertiaStamped()
         p.header.frame_id = frame
@@ -113,12 +109,12 @@ class LiveMass(unittest.TestCase):
 
     def latest_after(self, count):
         """A Limits message received after the `count`-th."""
-        self.assertTrue(self.wait(lambda: self.limits_count > count + 2, 2.0), 'no Limits')
+        self.assertTrue(wait_for(lambda: self.limits_count > count + 2, 2.0), 'no Limits')
         with self.lock:
             return self.limits
 
     def wait_mass(self, mass, timeout_s=2.0):
-        ok = self.wait(lambda: self.limits is not None and abs(self.limits.mass - mass) < 1e-6, timeout_s)
+        ok = wait_for(lambda: self.limits is not None and abs(self.limits.mass - mass) < 1e-6, timeout_s)
         self.assertTrue(ok, 'Limits mass %r, expected %g' % (self.limits and self.limits.mass, mass))
         return self.latest_after(self.limits_count)
 
@@ -139,7 +135,7 @@ class LiveMass(unittest.TestCase):
             return self.stale_model()
         if mode == 'arm':
             return self.arm_joints()
-        self.assertTrue(self.wait(lambda: self.limits is not None and self.payload.get_num_connections() > 0,
+        self.assertTrue(wait_for(lambda: self.limits is not None and self.payload.get_num_connections() > 0,
                                   READY_TIMEOUT_S), 'no Limits / payload subscriber')
         start = self.latest_after(self.limits_count)
         self.assert_model(start, ETHON_MASS, ETHON_COG, ETHON_IZ, exact=False)
@@ -156,9 +152,9 @@ class LiveMass(unittest.TestCase):
 
         # Bad input: a warning naming the field, the model holds.
         self.send(float('nan'), (0.0, 0.0, 0.8))
-        self.assertTrue(self.wait(lambda: any('inertia.m' in w for w in self.warnings), 3.0), self.warnings)
+        self.assertTrue(wait_for(lambda: any('inertia.m' in w for w in self.warnings), 3.0), self.warnings)
         self.send(5.0, (0.0, 0.0, 0.0), frame='no_such_frame')
-        self.assertTrue(self.wait(lambda: any("header.frame_id: 'no_such_frame'" in w for w in self.warnings), 3.0),
+        self.assertTrue(wait_for(lambda: any("header.frame_id: 'no_such_frame'" in w for w in self.warnings), 3.0),
                         self.warnings)
         self.assert_model(self.latest_after(self.limits_count), LOADED_MASS, LOADED_COG, LOADED_IZ)
         nan_line = [w for w in self.warnings if 'inertia.m' in w][0]
@@ -172,15 +168,15 @@ class LiveMass(unittest.TestCase):
 
         # Driving; then the CoG leaves the support polygon.
         self.command = 0.3
-        self.assertTrue(self.wait(lambda: self.speed is not None and self.speed > 0.25, 10.0), 'speed %r' % self.speed)
+        self.assertTrue(wait_for(lambda: self.speed is not None and self.speed > 0.25, 10.0), 'speed %r' % self.speed)
         self.assertEqual(self.mass_status.level, DiagnosticStatus.OK, self.mass_status.message)
         sent = time.monotonic()
         self.send(200.0, (1.0, 0.0, 0.2))
-        self.assertTrue(self.wait(lambda: self.speed < 0.02, STOP_BOUND_S + 1.0), 'speed %r' % self.speed)
+        self.assertTrue(wait_for(lambda: self.speed < 0.02, STOP_BOUND_S + 1.0), 'speed %r' % self.speed)
         stopped_after = time.monotonic() - sent
         print('stopped %.3f s after the 200 kg payload' % stopped_after)
         self.assertLess(stopped_after, STOP_BOUND_S)
-        self.assertTrue(self.wait(lambda: self.mass_status.level == DiagnosticStatus.ERROR, 2.0),
+        self.assertTrue(wait_for(lambda: self.mass_status.level == DiagnosticStatus.ERROR, 2.0),
                         self.mass_status.message)
         self.assertIn('outside the support polygon', self.mass_status.message)
         self.assertIn('CoG (0.8408, 0.003122) m', self.mass_status.message)
@@ -192,13 +188,13 @@ class LiveMass(unittest.TestCase):
             time.sleep(0.02)
 
         self.send(0.0, (0.0, 0.0, 0.0))
-        self.assertTrue(self.wait(lambda: self.speed > 0.1, 5.0), 'speed %r' % self.speed)
-        self.assertTrue(self.wait(lambda: self.mass_status.level == DiagnosticStatus.OK, 2.0),
+        self.assertTrue(wait_for(lambda: self.speed > 0.1, 5.0), 'speed %r' % self.speed)
+        self.assertTrue(wait_for(lambda: self.mass_status.level == DiagnosticStatus.OK, 2.0),
                         self.mass_status.message)
 
     def stale_model(self):
         """live_mass_properties false: the start-up model throughout, whatever is loaded."""
-        self.assertTrue(self.wait(lambda: self.limits is not None and self.mass_status is not None, READY_TIMEOUT_S),
+        self.assertTrue(wait_for(lambda: self.limits is not None and self.mass_status is not None, READY_TIMEOUT_S),
                         'no Limits / diagnostics')
         self.assertEqual(self.payload.get_num_connections(), 0)  # the node does not listen
         self.assertEqual(self.mass_status.level, DiagnosticStatus.OK)
@@ -210,7 +206,7 @@ class LiveMass(unittest.TestCase):
         self.assertAlmostEqual(ray_reserve(stale.acceleration_space, (1, 0, 0)), RESERVE_X_ALONE, delta=1e-6)
         # The 200 kg that tips the robot: a stale model keeps driving.
         self.command = 0.3
-        self.assertTrue(self.wait(lambda: self.speed is not None and self.speed > 0.25, 10.0), 'speed %r' % self.speed)
+        self.assertTrue(wait_for(lambda: self.speed is not None and self.speed > 0.25, 10.0), 'speed %r' % self.speed)
         self.send(200.0, (1.0, 0.0, 0.2))
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
@@ -226,7 +222,7 @@ class LiveMass(unittest.TestCase):
         q = 0: 21.5529333 - 6.5992 / 45 = 21.40628444; yawed: 20 + 0.0633333 + 37 * 0.0008
         + 4 * 0.0325 + 4 * 0.2125 - 9.8632 / 45 = 20.85375111 (the shoulder axis is 0.1 m forward)."""
         joints = rospy.Publisher('joint_states', JointState, queue_size=10)
-        self.assertTrue(self.wait(lambda: self.limits is not None and joints.get_num_connections() >= 2,
+        self.assertTrue(wait_for(lambda: self.limits is not None and joints.get_num_connections() >= 2,
                                   READY_TIMEOUT_S), 'no Limits / joint_states subscribers')
         start = self.latest_after(self.limits_count)
         self.assert_model(start, 45.0, (2.46 / 45.0, 0.74 / 45.0, 17.75 / 45.0), start.inertia_z)
@@ -239,13 +235,13 @@ class LiveMass(unittest.TestCase):
             joints.publish(m)
 
         publish(['camera_pan', 'shoulder_yaw_joint', 'elbow_joint'], [0.3, math.pi / 2, 0.0])
-        self.assertTrue(self.wait(lambda: abs(self.limits.cog.y - 3.14 / 45.0) < 1e-9, 2.0), self.limits.cog)
+        self.assertTrue(wait_for(lambda: abs(self.limits.cog.y - 3.14 / 45.0) < 1e-9, 2.0), self.limits.cog)
         turned = self.latest_after(self.limits_count)
         yawed_iz = 20.0 + 0.0321333333333333 + 0.0312 + 37 * 0.0008 + 4 * 0.0325 + 4 * 0.2125 - 9.8632 / 45.0
         self.assertAlmostEqual(yawed_iz, 20.85375111, delta=1e-8)
         self.assert_model(turned, 45.0, (0.06 / 45.0, 3.14 / 45.0, 17.75 / 45.0), yawed_iz)
         publish(['shoulder_yaw_joint', 'elbow_joint'], [0.0, float('nan')])
-        self.assertTrue(self.wait(lambda: any('joint elbow_joint position: must be finite (got nan)' in w
+        self.assertTrue(wait_for(lambda: any('joint elbow_joint position: must be finite (got nan)' in w
                                               for w in self.warnings), 3.0), self.warnings)
         self.assert_model(self.latest_after(self.limits_count), 45.0, (0.06 / 45.0, 3.14 / 45.0, 17.75 / 45.0),
                           yawed_iz)

@@ -32,7 +32,9 @@ and the CoG at the end (the arm forward again) (2.46 + m px, 0.74 + m py, 17.75 
 the start-up one (base_link's <inertial>, 37 kg, throughout).
 """
 import math
+import os
 import random
+import sys
 import threading
 import time
 import unittest
@@ -43,6 +45,8 @@ from geometry_msgs.msg import InertiaStamped, Twist
 from kiwi_controller.msg import Limits, TipOver, WheelSlip, WheelStates
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+from ros_test_support import wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 25.0
 ARM_HOLD_S = 6.0  # test/node/mobile_manipulator_arm_trajectory.yaml: held stretched forward until then
@@ -127,14 +131,6 @@ class Scenario(unittest.TestCase):
         # CiA 402 "Operation enabled" on all three drives (statusword & 0x6F == 0x27).
         self.enabled = len(m.statusword) == 3 and all((w & 0x6F) == 0x27 for w in m.statusword)
 
-    def wait(self, condition, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if condition():
-                return True
-            time.sleep(0.01)
-        return condition()
-
     def segments(self, rng, duration_s):
         out, t = [], 0.0
         while t < duration_s:
@@ -157,23 +153,23 @@ class Scenario(unittest.TestCase):
         pc = [float(v) for v in rospy.get_param('~payload_com', [0.0, -0.15, 1.0])]
         self.assertIn(expect, ('live', 'stale'))
 
-        self.assertTrue(self.wait(lambda: self.limits is not None and self.arm_t is not None
+        self.assertTrue(wait_for(lambda: self.limits is not None and self.arm_t is not None
                                   and self.sim_payload.get_num_connections() > 0, READY_TIMEOUT_S),
                         'no Limits / arm joint_states / sim/payload subscriber')
         if expect == 'live':
-            self.assertTrue(self.wait(lambda: self.node_payload.get_num_connections() > 0, 5.0),
+            self.assertTrue(wait_for(lambda: self.node_payload.get_num_connections() > 0, 5.0),
                             'the node does not listen on kiwi_controller/payload')
         else:
             self.assertEqual(self.node_payload.get_num_connections(), 0)
         start_mass = self.limits.mass
         if expect == 'live':
             self.assertAlmostEqual(start_mass, ARM_MASS, delta=1e-9)
-        self.assertTrue(self.wait(lambda: self.enabled, 10.0), 'the drives are not Operation enabled')
+        self.assertTrue(wait_for(lambda: self.enabled, 10.0), 'the drives are not Operation enabled')
         # The drive starts as the arm starts to swing (its trajectory's 6 s hold ends), so the
         # arm's phase in the drive is the same whatever the start-up took.
         self.assertLess(abs(self.arm_q['shoulder_yaw_joint']), 1e-9,
                         'the arm moved before the stack was up: %s' % self.arm_q)
-        self.assertTrue(self.wait(lambda: abs(self.arm_q['shoulder_yaw_joint']) > 1e-3, ARM_HOLD_S + 2.0),
+        self.assertTrue(wait_for(lambda: abs(self.arm_q['shoulder_yaw_joint']) > 1e-3, ARM_HOLD_S + 2.0),
                         'the arm did not start to swing')
 
         rng = random.Random(seed)
@@ -204,7 +200,7 @@ class Scenario(unittest.TestCase):
             self.cmd.publish(c)
             rate.sleep()
         self.cmd.publish(Twist())
-        self.assertTrue(self.wait(lambda: self.limits.measured_twist.x ** 2 + self.limits.measured_twist.y ** 2 < 1e-4,
+        self.assertTrue(wait_for(lambda: self.limits.measured_twist.x ** 2 + self.limits.measured_twist.y ** 2 < 1e-4,
                                   5.0), 'did not stop')
         with self.lock:
             self.recording = False

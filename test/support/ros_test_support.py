@@ -1,0 +1,29 @@
+"""What the Python rostests share: waiting on a condition, the amplifiers' diagnostics.
+
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
+    from ros_test_support import wait_for, amplifier_statuses
+"""
+import time
+
+import rospy
+
+
+def wait_for(condition, timeout_s, poll_s=0.01):
+    """Polls condition() (set by subscriber threads) until it is true or timeout_s of wall time
+    pass; returns its last value. No fixed sleeps in the tests: they wait on what they check."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        value = condition()
+        if value:
+            return value
+        time.sleep(poll_s)
+    return condition()
+
+
+def amplifier_statuses(diagnostics):
+    """(status name, node id, {key: value}) of each "wheel N amplifier (node M)" status in a
+    diagnostic_msgs/DiagnosticArray (docs/node.md, /diagnostics)."""
+    for s in diagnostics.status:
+        if ' amplifier (node ' in s.name:
+            node = int(s.name.split('(node ')[1].rstrip(')'))
+            yield s.name, node, dict((kv.key, kv.value) for kv in s.values)
