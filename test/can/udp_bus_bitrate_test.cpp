@@ -17,12 +17,15 @@
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/can/udp_bus_transport.h"
+#include "support/unique_bus.hpp"
 #include "kiwi_controller/can/wire_model.h"
 
 namespace kc = kiwi_controller::can;
 using std::chrono::microseconds;
 
 namespace {
+
+using kiwi_test::uniqueBusUrl;
 
 const uint8_t kBytes[8] = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
 // An 8-byte standard frame at 125 kbit/s: 135 bits (worst-case stuffing) of 8 us.
@@ -36,17 +39,6 @@ int64_t monotonicNs() {
   timespec now{};
   ::clock_gettime(CLOCK_MONOTONIC, &now);
   return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
-}
-
-std::string uniqueBusUrl(const std::string& option) {
-  uint32_t random_bits = 0;
-  if (::getrandom(&random_bits, sizeof(random_bits), 0) != sizeof(random_bits)) random_bits = ::getpid();
-  const unsigned second_octet = 200 + (random_bits & 0x1F);
-  const unsigned third_octet = (random_bits >> 5) & 0xFF;
-  const unsigned fourth_octet = 1 + ((random_bits >> 13) % 254);
-  const unsigned port = 40000 + ((random_bits >> 21) % 20000);
-  return "udp://239." + std::to_string(second_octet) + "." + std::to_string(third_octet) + "." +
-         std::to_string(fourth_octet) + ":" + std::to_string(port) + option;
 }
 
 std::unique_ptr<kc::UdpBusTransport> openOrFail(const std::string& url) {

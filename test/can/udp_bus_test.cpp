@@ -19,27 +19,17 @@
 
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/can/udp_bus_transport.h"
+#include "support/unique_bus.hpp"
 
 namespace kc = kiwi_controller::can;
 using std::chrono::microseconds;
 
 namespace {
 
+using kiwi_test::uniqueBusUrl;
+
 // Bounded wait for frames that must arrive; loopback delivery takes microseconds.
 constexpr microseconds kArrivalTimeout_us{2000000};
-
-// Each test gets its own group and port so parallel test runs (and other people's
-// buses on this host) never see each other's frames.
-std::string uniqueBusUrl() {
-  uint32_t random_bits = 0;
-  if (::getrandom(&random_bits, sizeof(random_bits), 0) != sizeof(random_bits)) random_bits = ::getpid();
-  const unsigned second_octet = 200 + (random_bits & 0x1F);
-  const unsigned third_octet = (random_bits >> 5) & 0xFF;
-  const unsigned fourth_octet = 1 + ((random_bits >> 13) % 254);
-  const unsigned port = 40000 + ((random_bits >> 21) % 20000);
-  return "udp://239." + std::to_string(second_octet) + "." + std::to_string(third_octet) + "." +
-         std::to_string(fourth_octet) + ":" + std::to_string(port);
-}
 
 std::unique_ptr<kc::UdpBusTransport> openOrFail(const std::string& url) {
   std::string error;
