@@ -45,19 +45,7 @@ Limits2 coreLimits(const RobotModel& model, const Eigen::Vector3d& dir) {
   return {castRay(set, dir, rows.slip_begin, rows.slip_end).scale, castRay(set, dir, rows.tip_begin, rows.tip_end).scale};
 }
 
-// τ_i for a sticking robot accelerating its CoG at `cog_accel` (the core's D), wheel spin included.
-Eigen::Vector3d torquesFor(const RobotModel& model, double wheel_inertia, const Twist& twist, const Twist& rate) {
-  Eigen::Vector3d drive, load;
-  wheelForces(model, cogAcceleration(model, twist, rate), drive, load);
-  WheelVector rim_accel(3);
-  inverseKinematics(model, rate, rim_accel);
-  Eigen::Vector3d torque;
-  for (int i = 0; i < 3; ++i) {
-    const double r = model.params.wheels[i].radius_m;
-    torque(i) = r * drive(i) + wheel_inertia * rim_accel(i) / r;
-  }
-  return torque;
-}
+using sim_test::torquesFor;
 
 TEST(SimMassTruth, PayloadHighUpGivesTheHandComputedStaticWheelLoads) {
   // Ethon (37 kg, CoG (−0.02, 0.02, 0.35)) + 20 kg at (0.1, 0, 0.8) on base_link:

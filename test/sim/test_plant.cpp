@@ -14,21 +14,7 @@ namespace {
 
 using sim::RigidBodyPlant;
 
-// Wheel torques that make the robot (sticking) accelerate at twist rate `rate` from rest:
-// τ_i = r F_i + J_w (J_i · rate) / r with the core's F = D · a_cog.
-Eigen::Vector3d torquesFor(const RobotModel& model, double wheel_inertia, const Twist& twist,
-                           const Twist& rate) {
-  Eigen::Vector3d drive, load;
-  wheelForces(model, cogAcceleration(model, twist, rate), drive, load);
-  WheelVector rim_accel(3);
-  inverseKinematics(model, rate, rim_accel);
-  Eigen::Vector3d torque;
-  for (int i = 0; i < 3; ++i) {
-    const double r = model.params.wheels[i].radius_m;
-    torque(i) = r * drive(i) + wheel_inertia * rim_accel(i) / r;
-  }
-  return torque;
-}
+using sim_test::torquesFor;
 
 double slipScale(const RobotModel& model, const Eigen::Vector3d& direction, int* wheel) {
   HalfSpaceSet set;
