@@ -29,7 +29,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import JointState
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
-from ros_test_support import wait_for  # noqa: E402
+from ros_test_support import ray_reserve, wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 ETHON_MASS, ETHON_COG, ETHON_IZ = 37.0, (-0.02, 0.02, 0.35), 20.0
@@ -39,16 +39,6 @@ LOADED_IZ = 20.0 + 740.0 / 57.0 * 0.0008
 RESERVE_X_ALONE, RESERVE_X_LOADED, RESERVE_X_RATIO = 0.8112553548, 0.6182026331, 0.7620321141
 RESERVE_Y_ALONE, RESERVE_Y_LOADED = 0.8123157882, 0.7115077094
 STOP_BOUND_S = 1.0
-
-
-def ray_reserve(halfspaces, d):
-    """Largest t with t d inside the half-spaces n.x <= b (the core's castRay)."""
-    t = math.inf
-    for h in halfspaces:
-        nd = sum(h.normal[i] * d[i] for i in range(3))
-        if nd > 1e-12:
-            t = min(t, h.offset / nd)
-    return t
 
 
 class LiveMass(unittest.TestCase):

@@ -16,7 +16,6 @@ Usage: mobile_manipulator_screenshot.py --out-dir DIR   (workspace sourced; /usr
 scripts/make_images.sh runs it for docs/images/.
 """
 import argparse
-import math
 import os
 import random
 import signal
@@ -28,6 +27,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from rviz_markers_test import free_port, require_program, saturated_pixels, start_xvfb  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'support'))
+from ros_test_support import ray_reserve  # noqa: E402
 
 SCREEN = "1280x800x24"  # config/kiwi.rviz's window
 START_TIMEOUT_S = 60.0
@@ -52,14 +53,6 @@ def wait(condition, timeout_s, what):
         time.sleep(0.1)
     raise Failure("timed out after %.0f s waiting for %s" % (timeout_s, what))
 
-
-def ray_reserve(halfspaces, d):
-    t = math.inf
-    for h in halfspaces:
-        nd = sum(h.normal[i] * d[i] for i in range(3))
-        if nd > 1e-12:
-            t = min(t, h.offset / nd)
-    return t
 
 
 def shoot(pose, png, work, log, processes):

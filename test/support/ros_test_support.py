@@ -1,8 +1,10 @@
-"""What the Python rostests share: waiting on a condition, the amplifiers' diagnostics.
+"""What the Python rostests share: waiting on a condition, the amplifiers' diagnostics, a
+reserve along a direction of a Limits message's half-spaces.
 
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
     from ros_test_support import wait_for, amplifier_statuses
 """
+import math
 import time
 
 import rospy
@@ -27,3 +29,13 @@ def amplifier_statuses(diagnostics):
         if ' amplifier (node ' in s.name:
             node = int(s.name.split('(node ')[1].rstrip(')'))
             yield s.name, node, dict((kv.key, kv.value) for kv in s.values)
+
+
+def ray_reserve(halfspaces, d):
+    """Largest t with t·d inside kiwi_controller/HalfSpace rows n·x <= b (the core's castRay)."""
+    t = math.inf
+    for h in halfspaces:
+        nd = sum(h.normal[i] * d[i] for i in range(3))
+        if nd > 1e-12:
+            t = min(t, h.offset / nd)
+    return t
