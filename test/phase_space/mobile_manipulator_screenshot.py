@@ -160,6 +160,7 @@ def main():
     for program in ("rviz", "import", "roslaunch", "Xvfb"):
         require_program(program)
     poses = args.pose or ["in", "out"]
+    os.makedirs(args.out_dir, exist_ok=True)  # the PNGs are moved there from the scratch folder
     if len(poses) > 1:  # one ROS node per process: one process per pose
         return max(subprocess.call([sys.executable, os.path.abspath(__file__), "--out-dir", args.out_dir,
                                     "--pose", pose]) for pose in poses)
