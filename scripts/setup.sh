@@ -21,6 +21,7 @@ KIWI_DEBIAN_PACKAGES=(
   libvisualization-msgs-dev libdiagnostic-msgs-dev libdiagnostic-updater-dev
   libros-rosgraph-msgs-dev libtf2-dev librostest-dev
   libactionlib-dev libactionlib-msgs-dev python3-actionlib python3-actionlib-msgs  # NavigateTo action
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure  # live friction parameters
   python3-rostest python3-rosbag python3-roslaunch rosbash
   python3-geometry-msgs python3-nav-msgs python3-std-msgs python3-sensor-msgs
   python3-visualization-msgs python3-diagnostic-msgs python3-rosgraph-msgs python3-tf2-ros
