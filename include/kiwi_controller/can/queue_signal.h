@@ -35,6 +35,9 @@ bool waitFor(std::condition_variable& condition, std::unique_lock<std::mutex>& l
     condition.wait(lock, ready);
     return true;
   }
+  // A zero timeout is a poll: wait_for would still enter the kernel (a futex wait that
+  // times out at once), which was most of the lockstep simulator's time.
+  if (timeout.count() == 0) return ready();
   return condition.wait_for(lock, timeout, ready);
 }
 
