@@ -1,6 +1,7 @@
-# The phase spaces as rviz markers (used by kiwi_controller_node) and
+# The phase spaces and the friction estimate (friction in use, slip events) as rviz markers
+# (used by kiwi_controller_node) and
 # kiwi_phase_space_demo, a publisher of them for a robot YAML without the stack.
-add_library(kiwi_phase_space_markers phase_space_markers.cpp)
+add_library(kiwi_phase_space_markers phase_space_markers.cpp friction_markers.cpp)
 target_link_libraries(kiwi_phase_space_markers PUBLIC kiwi_core ${catkin_LIBRARIES})
 
 add_executable(kiwi_phase_space_demo phase_space_demo_node.cpp)

@@ -2,6 +2,8 @@ catkin_add_gtest(phase_space_markers_test test_phase_space_markers.cpp)
 target_link_libraries(phase_space_markers_test kiwi_phase_space_markers kiwi_robot_yaml GTest::gtest_main)
 catkin_add_gtest(pose_trail_test test_pose_trail.cpp)
 target_link_libraries(pose_trail_test GTest::gtest_main)
+catkin_add_gtest(friction_markers_test test_friction_markers.cpp)
+target_link_libraries(friction_markers_test kiwi_phase_space_markers GTest::gtest_main)
 
 # rviz under Xvfb shows the markers: of the demo publisher with config/kiwi.rviz, and of the
 # live stack (simulated_robot.launch rviz:=true). Scripts that write JUnit XML; missing Xvfb/rviz fail them.
