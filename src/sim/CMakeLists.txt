@@ -10,6 +10,8 @@ target_link_libraries(kiwi_sim_bank PUBLIC kiwi_can kiwi_firmware Threads::Threa
 
 add_library(kiwi_sim_core
   plant.cpp
+  friction_map.cpp
+  imu_model.cpp
   mass_truth.cpp
   sim_params.cpp
   simulated_robot.cpp

@@ -18,7 +18,8 @@ const std::map<std::string, Kind>& kinds() {
   static const std::map<std::string, Kind> k = {
       {"silence", Kind::kSilence}, {"encoder", Kind::kEncoder}, {"overcurrent", Kind::kOvercurrent},
       {"restart", Kind::kRestart}, {"drop", Kind::kDrop},       {"duplicate", Kind::kDuplicate},
-      {"garbage", Kind::kGarbage}, {"clear", Kind::kClear}};
+      {"garbage", Kind::kGarbage}, {"clear", Kind::kClear},         {"imu_nan", Kind::kImuNan},
+      {"imu_freeze", Kind::kImuFreeze}, {"imu_silence", Kind::kImuSilence}, {"imu_saturate", Kind::kImuSaturate}};
   return k;
 }
 
@@ -43,7 +44,7 @@ std::string parseFaultCommand(const std::string& text, FaultCommand& out) {
   if (!(in >> word)) return "empty fault command";
   const auto kind = kinds().find(word);
   if (kind == kinds().end())
-    return "unknown fault '" + word + "' (silence, encoder, overcurrent, restart, drop, duplicate, garbage, clear)";
+    return "unknown fault '" + word + "' (silence, encoder, overcurrent, restart, drop, duplicate, garbage, imu_nan, imu_freeze, imu_silence, imu_saturate, clear)";
   FaultCommand c;
   c.kind = kind->second;
   std::map<std::string, double> args;
@@ -66,6 +67,10 @@ std::string parseFaultCommand(const std::string& text, FaultCommand& out) {
     case Kind::kDrop:
     case Kind::kDuplicate: allowed = {{"probability", true}, {"duration", true}}; break;
     case Kind::kGarbage: allowed = {{"rate", true}, {"duration", true}}; break;
+    case Kind::kImuNan:
+    case Kind::kImuFreeze:
+    case Kind::kImuSilence:
+    case Kind::kImuSaturate: allowed = {{"duration", true}}; break;
     case Kind::kClear: break;
   }
   for (const auto& kv : args)
@@ -112,6 +117,10 @@ std::string formatFaultCommand(const FaultCommand& c) {
     case Kind::kDrop:
     case Kind::kDuplicate: s << " probability=" << c.probability << " duration=" << c.duration_s; break;
     case Kind::kGarbage: s << " rate=" << c.rate_hz << " duration=" << c.duration_s; break;
+    case Kind::kImuNan:
+    case Kind::kImuFreeze:
+    case Kind::kImuSilence:
+    case Kind::kImuSaturate: s << " duration=" << c.duration_s; break;
     case Kind::kClear: break;
   }
   return s.str();

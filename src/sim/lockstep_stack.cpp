@@ -49,6 +49,7 @@ void LockstepStack::step() {
     if (on_cycle) on_cycle();
   }
   robot_->step();
+  if (on_imu && robot_->imuMessageDue()) on_imu(robot_->imuMessage());
 }
 
 }  // namespace sim

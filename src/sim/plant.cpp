@@ -25,7 +25,7 @@ constexpr int kMaxActiveSetIterations = 3 * kSimWheels * kMaxSwitchesPerWheel + 
 }  // namespace
 
 RigidBodyPlant::RigidBodyPlant(const RobotModel& model, const PlantParams& params)
-    : model_(model), params_(params) {
+    : model_(model), params_(params), wheel_mu_(Eigen::Vector3d::Constant(model.params.friction_coefficient)) {
   updateLoadGeometry();
   setState(PlantState{});
 }
@@ -60,6 +60,15 @@ std::string RigidBodyPlant::setMassProperties(double mass_kg, const Eigen::Vecto
   p.cog_m = cog_m;
   p.inertia_z_kgm2 = inertia_z_kgm2;
   updateLoadGeometry();
+  return std::string();
+}
+
+std::string RigidBodyPlant::setWheelFriction(const Eigen::Vector3d& mu) {
+  for (int i = 0; i < kSimWheels; ++i)
+    if (!(std::isfinite(mu(i)) && mu(i) > 0.0))
+      return "plant wheel " + std::to_string(i + 1) + " friction: must be a finite number > 0 (got " +
+             std::to_string(mu(i)) + ")";
+  wheel_mu_ = mu;
   return std::string();
 }
 
@@ -104,7 +113,7 @@ void RigidBodyPlant::step(double dt_s, const Eigen::Vector3d& wheel_torque_Nm) {
   const RobotParams& p = model_.params;
   const double m = p.mass_kg;
   const double inertia = p.inertia_z_kgm2;
-  const double mu = p.friction_coefficient;  // the true μ, not the limiter's
+  const Eigen::Vector3d& mu = wheel_mu_;  // the true μ per wheel, not the limiter's
   const double jw = params_.wheel_inertia_kgm2;
   const Eigen::Vector2d c = p.cog_m.head<2>();
 
@@ -162,9 +171,9 @@ void RigidBodyPlant::step(double dt_s, const Eigen::Vector3d& wheel_torque_Nm) {
           // F_i − σ μ N_i(F) = 0, N_i = N0_i + n_x,i (Σ F e)_x + n_y,i (Σ F e)_y
           a(row, 3 + i) += 1.0;
           for (int j = 0; j < kSimWheels; ++j)
-            a(row, 3 + j) -= slip_sign[i] * mu *
+            a(row, 3 + j) -= slip_sign[i] * mu(i) *
                              (load_per_force_x_(i) * e_[j].x() + load_per_force_y_(i) * e_[j].y());
-          b(row) = slip_sign[i] * mu * load_static_N_(i);
+          b(row) = slip_sign[i] * mu(i) * load_static_N_(i);
           break;
         case WheelContact::kLifted:
           a(row, 3 + i) = 1.0;  // no contact force
@@ -199,7 +208,7 @@ void RigidBodyPlant::step(double dt_s, const Eigen::Vector3d& wheel_torque_Nm) {
           lift_wheel = i;
           lift_cog_acceleration << (u_next - u_pred) / dt_s, (omega_next - omega) / dt_s;
         }
-      } else if (mode[i] == WheelContact::kSticking && std::abs(force(i)) > mu * load(i)) {
+      } else if (mode[i] == WheelContact::kSticking && std::abs(force(i)) > mu(i) * load(i)) {
         wanted = WheelContact::kSlipping;
         slip_sign[i] = force(i) > 0.0 ? 1.0 : -1.0;  // the wheel breaks loose ahead of the floor
       } else if (mode[i] == WheelContact::kSlipping && slip_sign[i] * slip_next(i) <= 0.0) {
@@ -242,6 +251,7 @@ void RigidBodyPlant::step(double dt_s, const Eigen::Vector3d& wheel_torque_Nm) {
   report_.slip_speed_mps = slip_next;
   for (int i = 0; i < kSimWheels; ++i) report_.slipping[i] = mode[i] == WheelContact::kSlipping;
   report_.cog_acceleration << (u_next - u_pred) / dt_s, (omega_next - omega) / dt_s;
+  report_.friction_coefficient = mu;
   report_.active_set_iterations = iteration;
 
   if (!tipped_over_ && lift_wheel >= 0) {

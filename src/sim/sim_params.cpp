@@ -19,6 +19,72 @@ bool parseDouble(const std::string& text, double& out) {
   return end != text.c_str() && *end == '\0' && errno == 0 && std::isfinite(out);
 }
 
+bool parseInteger(const std::string& text, long long& out) {
+  double x = 0.0;
+  if (!parseDouble(text, x) || x != std::floor(x) || std::abs(x) > 1e15) return false;
+  out = static_cast<long long>(x);
+  return true;
+}
+
+const char* const kRegionShape = "must be a list of {polygon: [[x, y], ...], mu: M}";
+
+// One key under sim.friction_regions (flattened: "sim.friction_regions.K.mu",
+// "sim.friction_regions.K.polygon.J" = [x, y]).
+std::string parseRegionKey(const std::string& key, const ConfigValue& value,
+                           std::map<long long, FrictionRegion>& regions,
+                           std::map<long long, std::map<long long, Eigen::Vector2d>>& points,
+                           std::map<long long, int>& seen) {
+  const std::string root = "sim.friction_regions";
+  if (key == root) {
+    if (value.kind == ConfigValue::Kind::kList && value.items.empty()) return {};
+    return root + ": " + kRegionShape;
+  }
+  const std::string rest = key.substr(root.size() + 1);
+  const std::size_t dot = rest.find('.');
+  long long k = -1;
+  if (!parseInteger(rest.substr(0, dot), k) || k < 0) return root + ": " + kRegionShape;
+  const std::string where = root + "[" + std::to_string(k) + "]";
+  if (dot == std::string::npos) return where + ": must be {polygon: [[x, y], ...], mu: M}";
+  const std::string field = rest.substr(dot + 1);
+  regions[k];
+  if (field == "mu") {
+    double mu = 0.0;
+    if (value.kind != ConfigValue::Kind::kScalar || !parseDouble(value.text, mu))
+      return where + ".mu: must be a number (got '" + value.text + "')";
+    regions[k].mu = mu;
+    seen[k] |= 1;
+    return {};
+  }
+  if (field == "polygon") {  // a list of scalars, or empty
+    if (!value.items.empty() || value.kind != ConfigValue::Kind::kList)
+      return where + ".polygon: must be a list of [x, y] points";
+    seen[k] |= 2;
+    return {};
+  }
+  if (field.rfind("polygon.", 0) == 0) {
+    long long j = -1;
+    if (!parseInteger(field.substr(8), j) || j < 0) return where + ": unknown key '" + field + "'";
+    const std::string at = where + ".polygon[" + std::to_string(j) + "]";
+    Eigen::Vector2d point;
+    if (value.kind != ConfigValue::Kind::kList || value.items.size() != 2 || !parseDouble(value.items[0], point.x()) ||
+        !parseDouble(value.items[1], point.y()))
+      return at + ": must be [x, y], two numbers in metres";
+    points[k][j] = point;
+    seen[k] |= 2;
+    return {};
+  }
+  return where + ": unknown key '" + field.substr(0, field.find('.')) + "'";
+}
+
+std::string parseVector3(const std::string& key, const ConfigValue& value, Eigen::Vector3d& out, const char* shape) {
+  if (value.kind != ConfigValue::Kind::kList || value.items.size() != 3)
+    return key + ": must be a list " + shape;
+  for (int i = 0; i < 3; ++i)
+    if (!parseDouble(value.items[i], out(i)))
+      return key + ": must be a list of three numbers (got '" + value.items[i] + "')";
+  return {};
+}
+
 }  // namespace
 
 std::string validate(const SimParams& p) {
@@ -57,7 +123,8 @@ std::string validate(const SimParams& p) {
   if (p.first_node_id < 1 || p.first_node_id > 125)
     return "sim.first_node_id: must be in 1..125 (got " + formatNumber(p.first_node_id) + ")";
   if (!p.initial_pose.allFinite()) return "sim.initial_pose: must be finite";
-  return "";
+  if (!(e = validateFrictionRegions(p.friction_regions)).empty()) return e;
+  return validate(p.imu, p.physics_rate_hz);
 }
 
 SimParamsResult parseSimParams(const FlatConfig& config) {
@@ -83,7 +150,36 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
       return "";
     };
   };
+  auto boolean = [](bool& target) -> Setter {
+    return [&target](const std::string& key, const ConfigValue& v) -> std::string {
+      if (v.kind == ConfigValue::Kind::kScalar && (v.text == "true" || v.text == "True")) target = true;
+      else if (v.kind == ConfigValue::Kind::kScalar && (v.text == "false" || v.text == "False")) target = false;
+      else return key + ": must be true or false (got '" + v.text + "')";
+      return "";
+    };
+  };
+  auto text = [](std::string& target) -> Setter {
+    return [&target](const std::string& key, const ConfigValue& v) -> std::string {
+      if (v.kind != ConfigValue::Kind::kScalar) return key + ": must be a string";
+      target = v.text;
+      return "";
+    };
+  };
+  ImuNoiseParams& n = p.imu.noise;
   const std::map<std::string, Setter> setters = {
+      {"sim.imu.enabled", boolean(p.imu.enabled)},
+      {"sim.imu.rate_hz", integer(p.imu.rate_hz, 1e6)},
+      {"sim.imu.frame_id", text(p.imu.frame_id)},
+      {"sim.imu.publish_tf", boolean(p.imu.publish_tf)},
+      {"sim.imu.seed", integer(p.imu.seed, 1e15)},
+      {"sim.imu.gyro_noise_density_rad_s_sqrt_hz", number(n.gyro_noise_density_rad_s_sqrt_hz)},
+      {"sim.imu.gyro_bias_initial_rad_s", number(n.gyro_bias_initial_rad_s)},
+      {"sim.imu.gyro_bias_random_walk_rad_s2_sqrt_hz", number(n.gyro_bias_random_walk_rad_s2_sqrt_hz)},
+      {"sim.imu.gyro_full_scale_rad_s", number(n.gyro_full_scale_rad_s)},
+      {"sim.imu.accel_noise_density_mps2_sqrt_hz", number(n.accel_noise_density_mps2_sqrt_hz)},
+      {"sim.imu.accel_bias_initial_mps2", number(n.accel_bias_initial_mps2)},
+      {"sim.imu.accel_bias_random_walk_mps3_sqrt_hz", number(n.accel_bias_random_walk_mps3_sqrt_hz)},
+      {"sim.imu.accel_full_scale_mps2", number(n.accel_full_scale_mps2)},
       {"sim.wheel_inertia_kgm2", number(p.plant.wheel_inertia_kgm2)},
       {"sim.physics_rate_hz", integer(p.physics_rate_hz, 1e6)},
       {"sim.pwm_rate_hz", integer(p.pwm_rate_hz, 1e7)},
@@ -99,19 +195,24 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
       {"sim.amplifier.rpdo_timeout_ms", integer(p.rpdo_timeout_ms, 1e6)},
       {"sim.first_node_id", integer(p.first_node_id, 255)},
   };
+  std::map<long long, FrictionRegion> regions;
+  std::map<long long, std::map<long long, Eigen::Vector2d>> region_points;
+  std::map<long long, int> region_seen;  // bit 0: mu, bit 1: polygon
   for (const auto& [key, value] : config) {
     if (key.rfind("sim.", 0) != 0) continue;
-    if (key == "sim.initial_pose") {
-      if (value.kind != ConfigValue::Kind::kList || value.items.size() != 3) {
-        result.error = key + ": must be a list [x, y, theta]";
-        return result;
-      }
-      for (int i = 0; i < 3; ++i) {
-        if (!parseDouble(value.items[i], p.initial_pose(i))) {
-          result.error = key + ": must be a list of three numbers (got '" + value.items[i] + "')";
-          return result;
-        }
-      }
+    const std::map<std::string, std::pair<Eigen::Vector3d*, const char*>> vectors = {
+        {"sim.initial_pose", {&p.initial_pose, "[x, y, theta]"}},
+        {"sim.imu.mount_xyz", {&p.imu.mount_xyz_m, "[x, y, z] in metres"}},
+        {"sim.imu.mount_rpy", {&p.imu.mount_rpy_rad, "[roll, pitch, yaw] in radians"}}};
+    const auto vector = vectors.find(key);
+    if (vector != vectors.end()) {
+      result.error = parseVector3(key, value, *vector->second.first, vector->second.second);
+      if (!result.ok()) return result;
+      continue;
+    }
+    if (key == "sim.friction_regions" || key.rfind("sim.friction_regions.", 0) == 0) {
+      result.error = parseRegionKey(key, value, regions, region_points, region_seen);
+      if (!result.ok()) return result;
       continue;
     }
     const auto it = setters.find(key);
@@ -126,6 +227,20 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
     }
     result.error = it->second(key, value);
     if (!result.ok()) return result;
+  }
+  for (const auto& [k, region] : regions) {
+    const std::string where = "sim.friction_regions[" + std::to_string(k) + "]";
+    if (!(region_seen[k] & 1)) {
+      result.error = where + ".mu: missing";
+      return result;
+    }
+    if (!(region_seen[k] & 2)) {
+      result.error = where + ".polygon: missing";
+      return result;
+    }
+    FrictionRegion r = region;
+    for (const auto& point : region_points[k]) r.polygon.push_back(point.second);
+    p.friction_regions.push_back(r);
   }
   result.error = validate(p);
   return result;

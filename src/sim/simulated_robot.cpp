@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace kiwi_controller {
 namespace sim {
@@ -104,10 +105,13 @@ std::unique_ptr<SimulatedRobot> SimulatedRobot::create(const RobotModel& model,
 }
 
 SimulatedRobot::SimulatedRobot(const RobotModel& model, const SimParams& params)
-    : params_(params), plant_(model, params.plant) {
+    : params_(params), plant_(model, params.plant),
+      friction_map_(params.friction_regions, model.params.friction_coefficient) {
   PlantState start;
   start.pose = params.initial_pose;
   plant_.setState(start);
+  if (params.imu.enabled)
+    imu_ = std::make_unique<ImuModel>(params.imu, params.physics_rate_hz, model.params.gravity_mps2);
 }
 
 std::uint32_t SimulatedRobot::encoderCounts(int wheel) const {
@@ -115,9 +119,12 @@ std::uint32_t SimulatedRobot::encoderCounts(int wheel) const {
   return sim::encoderCounts(gear * plant_.state().wheel_angle_rad(wheel), params_.encoder_counts_per_rev);
 }
 
-void SimulatedRobot::injectFault(const FaultCommand& c) {
+std::string SimulatedRobot::injectFault(const FaultCommand& c) {
   const std::int64_t until = bank_->timeNs() + static_cast<std::int64_t>(c.duration_s * 1e9);
   using Kind = FaultCommand::Kind;
+  const bool imu_kind = c.kind == Kind::kImuNan || c.kind == Kind::kImuFreeze || c.kind == Kind::kImuSilence ||
+                        c.kind == Kind::kImuSaturate;
+  if (imu_kind && !imu_) return "the simulator has no IMU (sim.imu.enabled: false)";
   switch (c.kind) {
     case Kind::kSilence: bank_->silence(c.wheel, until); break;
     case Kind::kEncoder: bank_->breakEncoder(c.wheel, until); break;
@@ -126,7 +133,35 @@ void SimulatedRobot::injectFault(const FaultCommand& c) {
     case Kind::kDrop: bank_->dropFrames(c.probability, until); break;
     case Kind::kDuplicate: bank_->duplicateFrames(c.probability, until); break;
     case Kind::kGarbage: bank_->sendGarbage(c.rate_hz, until); break;
-    case Kind::kClear: bank_->clearFaults(); break;
+    case Kind::kImuNan: imu_fault_until_ns_[0] = until; break;
+    case Kind::kImuFreeze: imu_fault_until_ns_[1] = until; break;
+    case Kind::kImuSilence: imu_fault_until_ns_[2] = until; break;
+    case Kind::kImuSaturate: imu_fault_until_ns_[3] = until; break;
+    case Kind::kClear:
+      bank_->clearFaults();
+      for (std::int64_t& t : imu_fault_until_ns_) t = 0;
+      break;
+  }
+  return {};
+}
+
+void SimulatedRobot::emitImu() {
+  const std::int64_t now = bank_->timeNs();
+  auto active = [&](int k) { return now <= imu_fault_until_ns_[k]; };
+  if (active(2)) return;  // imu_silence
+  imu_message_due_ = true;
+  if (active(1) && imu_emitted_any_) return;  // imu_freeze: the last message again
+  imu_message_ = imu_->reading();
+  imu_emitted_any_ = true;
+  if (active(1)) return;  // frozen from the first message on
+  if (active(0)) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    imu_message_.angular_velocity_rad_s.setConstant(nan);
+    imu_message_.linear_acceleration_mps2.setConstant(nan);
+  } else if (active(3)) {
+    imu_message_.angular_velocity_rad_s.setConstant(params_.imu.noise.gyro_full_scale_rad_s);
+    imu_message_.linear_acceleration_mps2.setConstant(params_.imu.noise.accel_full_scale_mps2);
+    imu_message_.saturated = true;
   }
 }
 
@@ -138,7 +173,16 @@ void SimulatedRobot::step() {
   bank_->step();
   Eigen::Vector3d torque_Nm;
   for (int i = 0; i < kSimWheels; ++i) torque_Nm(i) = bank_->wheelTorque_Nm(i);
+  if (!friction_map_.empty()) {  // no regions: the plant keeps the YAML's μ, untouched
+    friction_map_.wheelFriction(plant_.model(), plant_.state().pose, wheel_mu_);
+    plant_.setWheelFriction(wheel_mu_);
+  }
+  const double omega_start = plant_.state().twist.z();
   plant_.step(step_s, torque_Nm);
+  imu_message_due_ = false;
+  if (imu_ && imu_->addStep(omega_start, plant_.state().twist.z(), plant_.contacts().cog_acceleration,
+                            plant_.model().params.cog_m.head<2>(), bank_->timeNs()))
+    emitImu();
 }
 
 }  // namespace sim

@@ -15,7 +15,15 @@
 //   duplicate   probability=P duration=S   each frame, in either direction, delivered twice with P
 //   garbage     rate=HZ duration=S     HZ junk frames per second from the simulator's endpoint:
 //                                      unknown ids, known ids with a wrong DLC, RTR/extended frames
+//   imu_nan      duration=S            the IMU's messages carry NaN in every axis for S s
+//   imu_freeze   duration=S            the IMU repeats its last message (same header stamp,
+//                                      same values) at its rate for S s
+//   imu_silence  duration=S            the IMU publishes nothing for S s
+//   imu_saturate duration=S            every gyro and accelerometer axis reads + its full
+//                                      scale for S s
 //   clear                              ends every active injection now
+// The imu_* kinds need sim.imu.enabled (SimulatedRobot::injectFault refuses them otherwise);
+// several at once: silence > freeze > nan > saturate.
 // Wheels are 1-based as on the robot; probabilities in [0, 1]; durations in (0, 3600].
 #pragma once
 
@@ -25,10 +33,13 @@ namespace kiwi_controller {
 namespace sim {
 
 struct FaultCommand {
-  enum class Kind { kSilence, kEncoder, kOvercurrent, kRestart, kDrop, kDuplicate, kGarbage, kClear };
+  enum class Kind {
+    kSilence, kEncoder, kOvercurrent, kRestart, kDrop, kDuplicate, kGarbage, kClear,
+    kImuNan, kImuFreeze, kImuSilence, kImuSaturate
+  };
   Kind kind = Kind::kClear;
   int wheel = -1;            ///< 0-based; −1 for the bus-wide kinds
-  double duration_s = 0.0;   ///< silence/encoder/overcurrent/drop/duplicate/garbage; restart: power-off time
+  double duration_s = 0.0;   ///< silence/encoder/overcurrent/drop/duplicate/garbage/imu_*; restart: power-off time
   double probability = 0.0;  ///< drop, duplicate
   double rate_hz = 0.0;      ///< garbage
 };

@@ -39,7 +39,7 @@ class LockstepStack {
   static master::MasterConfig masterConfig(const RobotModel& model, const SimParams& sim, double control_rate_hz);
 
   /// One physics step; when a control cycle is due, first the cycle on the slot's latest
-  /// command (then on_cycle, when set).
+  /// command (then on_cycle, when set); after it on_imu when the IMU emitted.
   void step();
   /// True when the next step() starts with a control cycle.
   bool cycleDue() const { return robot_->timeNs() % cycle_period_ns_ == 0; }
@@ -55,6 +55,9 @@ class LockstepStack {
   master::CommandSlot& slot() { return slot_; }
 
   std::function<void()> on_cycle;
+  /// After a physics step in which the simulated IMU (sim.imu.enabled) emitted a message:
+  /// that message (IMU frame, faults applied), as kiwi_sim publishes it on imu/data.
+  std::function<void(const ImuReading&)> on_imu;
 
  private:
   explicit LockstepStack(const RobotModel& model);

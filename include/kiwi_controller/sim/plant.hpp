@@ -1,5 +1,6 @@
 // Rigid-body plant of a three-wheel omni robot on a flat floor, with per-wheel Coulomb
-// friction, load transfer (CoG height and offset) and wheel spin inertia. ROS-free.
+// friction (one true μ per wheel, setWheelFriction), load transfer (CoG height and offset)
+// and wheel spin inertia. ROS-free.
 //
 // Frames: pose (x, y, θ) of base_link in odom; twist (v_x, v_y, ω) of base_link in
 // base_link (REP-103). Wheel i: contact p_i, drive direction e_i, radius r (RobotModel).
@@ -13,7 +14,7 @@
 //                                                 turning terms ω ẑ × v and −ω² c)
 //   I_z (ω⁺ − ω)          = dt Σ (d_i × e_i) F_i  (about the CoG, d_i = p_i − c)
 //   sticking wheel:  J_w ω_i⁺ = J_w ω_i + dt (τ_i − r F_i),  r ω_i⁺ = J_i · twist⁺
-//   slipping wheel:  F_i = μ N_i sgn(s_i),  s_i = r ω_i − J_i · twist (slip speed)
+//   slipping wheel:  F_i = μ_i N_i sgn(s_i),  s_i = r ω_i − J_i · twist (slip speed)
 // The loads N_i follow from the vertical force and the roll/pitch moment balance about
 // the CoG (the same six-equation balance as the core, thesis §4.4, derived here again
 // from the contact forces): Σ N = m g, Σ d_i,x N_i = −h Σ F_i e_i,x, Σ d_i,y N_i = −h Σ F_i e_i,y.
@@ -57,6 +58,8 @@ struct ContactReport {
   /// Inertial CoG acceleration (a_x, a_y [m/s²] in base_link, ξ [rad/s²]) over the step;
   /// the argument of the core's wheelForces().
   Eigen::Vector3d cog_acceleration = Eigen::Vector3d::Zero();
+  /// The true μ each wheel had in the step (setWheelFriction; the robot YAML's by default).
+  Eigen::Vector3d friction_coefficient = Eigen::Vector3d::Zero();
   int active_set_iterations = 0;
 };
 
@@ -93,6 +96,12 @@ class RigidBodyPlant {
   /// modelled: the mass distribution is quasi-static). No allocation when valid; otherwise a
   /// one-line reason and nothing changes.
   std::string setMassProperties(double mass_kg, const Eigen::Vector3d& cog_m, double inertia_z_kgm2);
+  /// Sets each wheel's true friction coefficient for the following steps (a floor whose μ
+  /// varies: FrictionMap); until called, every wheel has the model's μ. No allocation; a
+  /// value that is not finite and > 0 is refused with a one-line reason, nothing changes.
+  std::string setWheelFriction(const Eigen::Vector3d& mu);
+  const Eigen::Vector3d& wheelFriction() const { return wheel_mu_; }
+
   /// The wheel loads N_i at rest [N] for the present mass properties.
   Eigen::Vector3d staticLoads_N() const;
 
@@ -110,6 +119,7 @@ class RigidBodyPlant {
   PlantParams params_;
   PlantState state_;
   ContactReport report_;
+  Eigen::Vector3d wheel_mu_;  // the true μ per wheel
   bool tipped_over_ = false;
   int tip_wheel_ = -1;
   Eigen::Vector3d tip_cog_acceleration_ = Eigen::Vector3d::Zero();

@@ -4,6 +4,8 @@
 #pragma once
 
 #include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/sim/friction_map.hpp"
+#include "kiwi_controller/sim/imu_model.hpp"
 #include "kiwi_controller/sim/plant.hpp"
 
 #include <Eigen/Core>
@@ -35,6 +37,10 @@ struct SimParams {
   std::uint32_t rpdo_timeout_ms = 100;     ///< amplifier watchdog
   std::uint8_t first_node_id = 1;          ///< wheel i has node id first_node_id + i
   Eigen::Vector3d initial_pose = Eigen::Vector3d::Zero();  ///< x, y [m], θ [rad] in odom
+  /// sim.friction_regions: the floor's μ by region (friction_map.hpp); empty = the robot
+  /// YAML's μ everywhere.
+  std::vector<FrictionRegion> friction_regions;
+  ImuParams imu;                           ///< sim.imu (imu_model.hpp); disabled by default
 };
 
 struct SimParamsResult {
