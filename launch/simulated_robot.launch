@@ -2,7 +2,7 @@
      kiwi_controller_node on the userspace CAN bus, robot_state_publisher (Debian:
      ros-robot-state-publisher) for the wheels' TF, and with rviz:=true rviz on config/kiwi.rviz
      (robot, odom, ground truth, phase spaces). docs/node.md.
-     roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000]
+     roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [sim_config:=SIM.yaml] [can_interface:=udp://239.255.0.1:30000]
                                                       [rviz:=false] [control_rate_hz:=100]
                                                       [publish_clock:=false] [real_time_factor:=1.0] [force_limits:=true]
                                                       [drive_profile:=kiwi]
@@ -11,6 +11,8 @@
      simulator uses `config` (the same robot).
      Args:
        config            the simulator's robot YAML, default config/ethon.yaml
+       sim_config        the simulator's parameters (~sim: friction regions, IMU, ...),
+                         default config/sim.yaml (simulator.launch's sim_config)
        node_config       the node's parameters, default config/controller.yaml
        urdf              robot_description, default config/ethon.urdf
        can_interface     the bus both use, default udp://239.255.0.1:30000; append ?bitrate=N to
@@ -29,6 +31,7 @@
        arm_config        the simulated arm's trajectory (simulator.launch); default none -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
+  <arg name="sim_config" default="$(find kiwi_controller)/config/sim.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
   <arg name="urdf" default="$(find kiwi_controller)/config/ethon.urdf"/>
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
@@ -45,6 +48,7 @@
 
   <include file="$(find kiwi_controller)/launch/simulator.launch">
     <arg name="config" value="$(arg config)"/>
+    <arg name="sim_config" value="$(arg sim_config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
     <arg name="publish_clock" value="$(arg publish_clock)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>

@@ -1,11 +1,11 @@
 <!-- The simulator alone: kiwi_sim, the simulated robot with its three firmware amplifiers on
      the CAN bus, waiting for a master (docs/simulator.md). simulated_robot.launch adds the
      controller node.
-     roslaunch kiwi_controller simulator.launch [config:=ROBOT.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
+     roslaunch kiwi_controller simulator.launch [config:=ROBOT.yaml] [sim_config:=SIM.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
                                                 [publish_clock:=true] [real_time_factor:=1.0]
      Args:
        config            robot YAML (~robot), default config/ethon.yaml
-       sim_config        simulator YAML (~sim), default config/sim.yaml
+       sim_config        simulator YAML (~sim: its `sim:` section), default config/sim.yaml
        can_interface     the bus: udp://239.X.Y.Z:PORT[?bitrate=N] (userspace) or a SocketCAN name; default udp://239.255.0.1:30000
        publish_clock     true: simulated time on /clock and /use_sim_time set; default false (wall clock)
        real_time_factor  with publish_clock: simulated s per wall s, <= 0 as fast as possible; default 1.0

@@ -16,6 +16,9 @@
 //                       (default [wheel_1_joint, wheel_2_joint, wheel_3_joint])
 //   ~arm_trajectory     with mass_from_urdf: [{t: s, positions: {joint: value}}, ...], linear
 //                       in simulated time from the start, held before the first and after the last
+// With sim.imu.enabled: imu/data (sensor_msgs/Imu at sim.imu.rate_hz, stamped with the sample's
+// simulated time, frame sim.imu.frame_id, no orientation) and, unless sim.imu.publish_tf is
+// false, the static tf base_link → frame_id of the mount.
 // Publishes sim/ground_truth (nav_msgs/Odometry, odom → base_link; NOT on tf),
 // sim/wheel_slip (kiwi_controller/WheelSlip), sim/tip_over (kiwi_controller/TipOver, latched),
 // /clock (rosgraph_msgs/Clock) when publish_clock is true.
@@ -41,8 +44,13 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <chrono>
@@ -66,7 +74,8 @@ const char* const kUsage = R"(usage: kiwi_sim [ROS remappings]
   in:  CAN frames; sim/inject_fault (std_msgs/String, docs/faults.md);
        sim/payload (geometry_msgs/InertiaStamped)
   out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,
-       /clock (with ~publish_clock), joint_states (the arm's, with ~mass_from_urdf)
+       /clock (with ~publish_clock), joint_states (the arm's, with ~mass_from_urdf),
+       imu/data (sensor_msgs/Imu) and tf_static base_link -> imu frame (with sim.imu.enabled)
   Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,
   ~publish_rate_hz, ~mass_from_urdf, ~wheel_joints, ~arm_trajectory: docs/simulator.md
   "ROS node kiwi_sim". With the controller:
@@ -216,7 +225,11 @@ int main(int argc, char** argv) {
           ROS_ERROR_STREAM("kiwi_sim: sim/inject_fault '" << msg->data << "' refused: " << error);
           return;
         }
-        robot_ptr->injectFault(command);
+        const std::string refused = robot_ptr->injectFault(command);
+        if (!refused.empty()) {
+          ROS_ERROR_STREAM("kiwi_sim: sim/inject_fault '" << msg->data << "' refused: " << refused);
+          return;
+        }
         std_msgs::String applied;
         applied.data = sim::formatFaultCommand(command);
         fault_applied_pub.publish(applied);
@@ -258,6 +271,45 @@ int main(int argc, char** argv) {
                   << ", node ids " << int(sim_params.params.first_node_id) << ".."
                   << int(sim_params.params.first_node_id) + 2);
 
+  // The IMU: imu/data and the mount's static tf.
+  ros::Publisher imu_pub;
+  sensor_msgs::Imu imu_msg;
+  std::unique_ptr<tf2_ros::StaticTransformBroadcaster> imu_tf;
+  const sim::ImuParams& imu_params = sim_params.params.imu;
+  if (imu_params.enabled) {
+    imu_pub = nh.advertise<sensor_msgs::Imu>("imu/data", 50);
+    imu_msg.header.frame_id = imu_params.frame_id;
+    imu_msg.orientation_covariance[0] = -1.0;  // no orientation estimate
+    for (int k = 0; k < 3; ++k) {
+      imu_msg.angular_velocity_covariance[4 * k] = robot_sim->imu()->gyroVariance();
+      imu_msg.linear_acceleration_covariance[4 * k] = robot_sim->imu()->accelVariance();
+    }
+    if (imu_params.publish_tf) {
+      geometry_msgs::TransformStamped mount;
+      mount.header.stamp = publish_clock ? ros::Time(0, 0) : ros::Time::now();
+      mount.header.frame_id = "base_link";
+      mount.child_frame_id = imu_params.frame_id;
+      mount.transform.translation.x = imu_params.mount_xyz_m.x();
+      mount.transform.translation.y = imu_params.mount_xyz_m.y();
+      mount.transform.translation.z = imu_params.mount_xyz_m.z();
+      const Eigen::Quaterniond q(robot_sim->imu()->rotation());
+      mount.transform.rotation.x = q.x();
+      mount.transform.rotation.y = q.y();
+      mount.transform.rotation.z = q.z();
+      mount.transform.rotation.w = q.w();
+      imu_tf = std::make_unique<tf2_ros::StaticTransformBroadcaster>();
+      imu_tf->sendTransform(mount);
+    }
+    ROS_INFO_STREAM("kiwi_sim: IMU (ICM-42688-P model) on imu/data at " << imu_params.rate_hz << " Hz, frame "
+                    << imu_params.frame_id << " at (" << imu_params.mount_xyz_m.transpose() << ") m, rpy ("
+                    << imu_params.mount_rpy_rad.transpose() << ") rad, seed " << imu_params.seed
+                    << (imu_params.publish_tf ? ", static tf base_link -> " + imu_params.frame_id : std::string()));
+  }
+  if (!sim_params.params.friction_regions.empty())
+    ROS_INFO_STREAM("kiwi_sim: " << sim_params.params.friction_regions.size()
+                    << " friction regions on the floor (the last listed wins where they overlap), outside mu = "
+                    << model.params.friction_coefficient);
+
   // Preallocated messages.
   nav_msgs::Odometry odom;
   odom.header.frame_id = "odom";
@@ -288,6 +340,17 @@ int main(int argc, char** argv) {
     if (publish_clock) {
       clock.clock = stamp;
       clock_pub.publish(clock);
+    }
+    if (robot_sim->imuMessageDue()) {
+      const sim::ImuReading& r = robot_sim->imuMessage();
+      imu_msg.header.stamp = ros_start + ros::Duration().fromNSec(r.stamp_ns);
+      imu_msg.angular_velocity.x = r.angular_velocity_rad_s.x();
+      imu_msg.angular_velocity.y = r.angular_velocity_rad_s.y();
+      imu_msg.angular_velocity.z = r.angular_velocity_rad_s.z();
+      imu_msg.linear_acceleration.x = r.linear_acceleration_mps2.x();
+      imu_msg.linear_acceleration.y = r.linear_acceleration_mps2.y();
+      imu_msg.linear_acceleration.z = r.linear_acceleration_mps2.z();
+      imu_pub.publish(imu_msg);
     }
     const sim::RigidBodyPlant& plant = robot_sim->plant();
     if (plant.tippedOver() && !tip_published) {
