@@ -38,7 +38,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
 
 catkin_package(
   INCLUDE_DIRS include firmware/include
-  LIBRARIES kiwi_core kiwi_can
+  LIBRARIES kiwi_core kiwi_estimation kiwi_can
   CATKIN_DEPENDS ${KIWI_ROS_COMPONENTS} message_runtime
   DEPENDS EIGEN3
 )
@@ -55,6 +55,7 @@ execute_process(COMMAND ${CMAKE_COMMAND} -E create_symlink ${PROJECT_SOURCE_DIR}
 add_subdirectory(firmware/src)    # servo-amplifier firmware (C99); its host tests: test/firmware
 add_subdirectory(python)          # Python modules' devel-space entry points (python-can interface)
 add_subdirectory(src/core)        # limits core: model, half-spaces, reserves, limiter (Eigen only)
+add_subdirectory(src/estimation)  # IMU slip detector, friction estimate, IMU-aided odometry (Eigen only)
 add_subdirectory(src/robot_yaml)  # robot YAML files → the core's flat config (yaml-cpp)
 add_subdirectory(src/urdf_model)  # URDF → the core's kinematic tree for mass properties (urdfdom)
 add_subdirectory(src/can)         # CAN transports: SocketCAN, userspace UDP bus, in-process bus

@@ -34,3 +34,9 @@ bool projected            # the command was projected onto the limits, not scale
 float64 mass              # [kg]
 geometry_msgs/Vector3 cog # [m] base_link: x, y from the geometric centre, z above the floor
 float64 inertia_z         # [kg m^2] about the vertical through the CoG
+
+# Friction (docs/estimation.md): the mu the limits above use, before friction_safety:
+# min(configured mu, the estimate mu_hat learnt at a slip), the configured mu without an IMU
+# or with friction_estimation off.
+float64 friction_coefficient_in_use
+bool slip_detected        # the IMU slip detector judges a wheel slipping this cycle

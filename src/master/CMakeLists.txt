@@ -7,7 +7,7 @@ add_library(kiwi_master
   can_master.cpp
   drive_controller.cpp
 )
-target_link_libraries(kiwi_master PUBLIC kiwi_core kiwi_can Threads::Threads)
+target_link_libraries(kiwi_master PUBLIC kiwi_core kiwi_estimation kiwi_can Threads::Threads)
 
 install(TARGETS kiwi_master
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

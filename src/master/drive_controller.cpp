@@ -74,7 +74,14 @@ CommandSlot::Command CommandSlot::read() const {
 }
 
 DriveController::DriveController(const RobotModel& model, const DriveControllerConfig& config, CanMaster& master)
-    : model_(&model), config_(config), master_(master), period_s_(1.0 / config.control_rate_hz), workspace_(model) {
+    : model_(&model),
+      limit_model_(&model),
+      friction_model_(model),
+      friction_source_(&model),
+      config_(config),
+      master_(master),
+      period_s_(1.0 / config.control_rate_hz),
+      workspace_(model) {
   // The robot's own top speeds, for the absurd-command bound: ray casts through φ_v.
   for (int deg = 0; deg < 360; ++deg) {
     const double a = deg * M_PI / 180.0;
@@ -133,6 +140,42 @@ void DriveController::setModel(const RobotModel& model) {
   model_ = &model;
 }
 
+void DriveController::setFriction(double friction_coefficient, double friction_safety) {
+  set_friction_ = friction_coefficient;
+  set_safety_ = friction_safety;
+}
+
+// The model the limiter uses this cycle: model_ itself while the friction in use is its own
+// (today's numbers exactly), else the owned copy with μ and the safety factor replaced.
+void DriveController::selectFriction(DriveMode mode) {
+  double mu = model_->params.friction_coefficient, safety = model_->params.friction_safety;
+  if (estimator_) {
+    mu = estimator_->frictionInUse();
+    safety = estimator_->settings().friction_safety;
+  } else if (set_friction_ > 0.0) {
+    mu = set_friction_;
+    safety = set_safety_;
+  }
+  if (mu == model_->params.friction_coefficient && safety == model_->params.friction_safety) {
+    limit_model_ = model_;
+  } else {
+    if (friction_source_ != model_) {
+      friction_model_ = *model_;  // same wheel count: the vectors keep their storage
+      friction_source_ = model_;
+    }
+    friction_model_.params.friction_coefficient = mu;
+    friction_model_.params.friction_safety = safety;
+    limit_model_ = &friction_model_;
+  }
+  const double usable = limit_model_->params.usableFriction();
+  // Less friction while driving: the twist may no longer be holdable (as after setModel).
+  if (last_usable_friction_ >= 0.0 && usable < last_usable_friction_ && mode == DriveMode::kDriving)
+    brake_to_holdable_ = true;
+  last_usable_friction_ = usable;
+  result_.friction_in_use = mu;
+  result_.friction_safety = safety;
+}
+
 void DriveController::setSupportStop(bool stop, double now_s) {
   if (support_stop_ && !stop) support_clear_since_s_ = now_s;
   support_stop_ = stop;
@@ -183,6 +226,9 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     closed_loop = deviation.cwiseAbs().maxCoeff() > config_.tracking_tolerance_mps;
   }
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
+  // The estimator sees this cycle's wheels; its μ in use limits this cycle's step.
+  if (estimator_) estimator_->update(now_s, result_.feedback_twist, fresh);
+  selectFriction(mode);
   // After a model switch: while the new model cannot hold the twist (0 outside its
   // acceleration space), the request is a stop, so the limiter brakes with the largest safe
   // deceleration of the new space; the command resumes once the twist is holdable.
@@ -190,7 +236,7 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   if (brake_to_holdable_) {
     if (mode != DriveMode::kDriving ||
         // (a twist the limiter scaled onto the turning boundary has a reserve of 1 within rounding)
-        turningReserve(*model_, input_.measured_twist, model_->params.usableFriction()) >= 1.0 - 1e-9) {
+        turningReserve(*limit_model_, input_.measured_twist, limit_model_->params.usableFriction()) >= 1.0 - 1e-9) {
       brake_to_holdable_ = false;
     } else {
       input_.requested_twist = Twist::Zero();
@@ -202,13 +248,13 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     addFaultedWheelRows();
     if (faulted_wheel_rows_.size > 0) input_.extra_rows = &faulted_wheel_rows_;
   }
-  limiterStep(*model_, input_, workspace_, result_.limiter);
+  limiterStep(*limit_model_, input_, workspace_, result_.limiter);
   last_limited_twist_ = result_.limiter.limited_twist;
   for (int i = 0; i < model_->wheel_count; ++i) refs_mps_[i] = result_.limiter.wheel_speeds_mps[i];
   result_.force_budget_sent = config_.force_limits;
   if (config_.force_limits) {
-    wheelForceBudget(*model_, input_.measured_twist, result_.limiter.limited_accel,
-                     config_.force_limit_friction_fraction * model_->params.friction_coefficient,
+    wheelForceBudget(*limit_model_, input_.measured_twist, result_.limiter.limited_accel,
+                     config_.force_limit_friction_fraction * limit_model_->params.friction_coefficient,
                      result_.force_budget);
     for (int i = 0; i < model_->wheel_count; ++i)
       forces_[i] = {result_.force_budget.planned_force_N[i], result_.force_budget.min_force_N[i],
@@ -232,11 +278,12 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   result_.command_sequence = latest.sequence;
   result_.command_age_s = latest.sequence ? now_s - latest.receipt_time_s : -1.0;
 
-  integrateOdometry();
+  integrateOdometry(now_s);
   odom_last_time_s_ = now_s;
 }
 
-void DriveController::integrateOdometry() {
+void DriveController::integrateOdometry(double now_s) {
+  result_.odometry_aided = false;
   const int n = model_->wheel_count;
   for (int i = 0; i < n; ++i)
     if (!master_.wheel(i).has_tpdo1 || master_.wheel(i).position_count == 0) return;
@@ -246,6 +293,7 @@ void DriveController::integrateOdometry() {
       odom_position_rad_[i] = master_.wheel(i).position_rad;
     }
     odom_initialised_ = true;
+    odom_last_integration_s_ = now_s;
     return;
   }
   // Integrate only when every wheel has a new position (kiwi: each TPDO1; cia402: each TPDO2,
@@ -261,7 +309,14 @@ void DriveController::integrateOdometry() {
     odom_position_rad_[i] = w.position_rad;
     odom_position_count_[i] = w.position_count;
   }
-  const Twist dq = forwardKinematics(*model_, ds);  // body displacement of this step
+  Twist dq = forwardKinematics(*model_, ds);  // body displacement of this step
+  const double step_s = now_s - odom_last_integration_s_;
+  odom_last_integration_s_ = now_s;
+  // A wheel slips: its increments are not the body's motion; the IMU's twist (gyro yaw rate,
+  // filtered velocity) over the step replaces them (docs/estimation.md, "Odometry").
+  const bool aided = estimator_ && estimator_->odometryAided() && step_s > 0.0;
+  if (aided) dq = estimator_->imuTwist() * step_s;
+  result_.odometry_aided = aided;
   const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();
   const double c = std::cos(mid_yaw), s = std::sin(mid_yaw);
   odom_.x_m += c * dq.x() - s * dq.y();
@@ -270,7 +325,7 @@ void DriveController::integrateOdometry() {
   odom_.distance_m += std::hypot(dq.x(), dq.y());
   // The twist from the amplifiers' velocity estimate: one increment per period would be
   // tens of mm/s of quantisation noise at 1 kHz.
-  odom_.twist = forwardKinematics(*model_, rim);
+  odom_.twist = aided ? estimator_->imuTwist() : forwardKinematics(*model_, rim);
   ++odom_.updates;
 }
 

@@ -167,6 +167,8 @@ void fillLimits(const NodeSnapshot& s, const ros::Time& stamp, kiwi_controller::
   m.mass = s.mass_kg;
   fillVector(m.cog, s.cog_m);
   m.inertia_z = s.inertia_z_kgm2;
+  m.friction_coefficient_in_use = s.result.friction_in_use;
+  m.slip_detected = s.estimator.slip_detected;
 }
 
 }  // namespace node

@@ -7,6 +7,7 @@
 #include "kiwi_controller/core/force_budget.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/core/robot_model.hpp"
+#include "kiwi_controller/estimation/slip_estimator.hpp"
 #include "kiwi_controller/master/can_master.hpp"
 
 #include <atomic>
@@ -104,6 +105,12 @@ struct CycleResult {
   /// A model switch left the twist unholdable: this cycle requested a stop instead of the
   /// command (DriveController::setModel).
   bool braking_to_holdable = false;
+  /// The μ the limiter and the force budget used this cycle (before friction_safety) and the
+  /// safety factor: the model's, or min(configured, μ̂) of the estimator (setEstimator).
+  double friction_in_use = 0.0;
+  double friction_safety = 1.0;
+  /// The odometry integrated the IMU's twist instead of the encoders' this cycle (slip).
+  bool odometry_aided = false;
   std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
   double command_age_s = -1.0;
   /// Steady-clock durations of the cycle's parts: reading the bus (CanMaster::poll), the
@@ -130,6 +137,19 @@ class DriveController {
   /// stop (the largest safe deceleration of the new space) until it can, then the command.
   void setModel(const RobotModel& model);
   const RobotModel& model() const { return *model_; }
+  /// The model the limiter used in the last cycle: model() with the friction in use (an
+  /// owned copy when that differs from model()'s).
+  const RobotModel& limitModel() const { return *limit_model_; }
+
+  /// The friction the next cycles use (before `friction_safety`), instead of the model's:
+  /// μ may change between two cycles (a friction estimate, a live setting). A decrease that
+  /// leaves the twist unholdable brakes to holdable, as setModel does. No allocation.
+  /// Ignored while an estimator is set (it decides). friction_coefficient <= 0 = the model's.
+  void setFriction(double friction_coefficient, double friction_safety);
+  /// The slip estimator run each cycle after the wheels' feedback (nullptr: none): its μ in
+  /// use and safety drive the limits of the same cycle, its IMU twist the odometry while a
+  /// wheel slips. Must outlive its use; the caller feeds it samples (addSample) before cycle().
+  void setEstimator(estimation::SlipEstimator* estimator) { estimator_ = estimator; }
   /// true: the support stop (DriveMode::kSupportStop) from the next cycle on; false ends it,
   /// and only commands received after `now_s` drive again.
   void setSupportStop(bool stop, double now_s);
@@ -143,9 +163,17 @@ class DriveController {
   double period_s() const { return period_s_; }
 
  private:
-  void integrateOdometry();
+  void integrateOdometry(double now_s);
+  void selectFriction(DriveMode mode);
 
   const RobotModel* model_;
+  const RobotModel* limit_model_;
+  RobotModel friction_model_;              ///< model_ with the friction in use; same size, no allocation
+  const RobotModel* friction_source_ = nullptr;  ///< the model friction_model_ was copied from
+  double set_friction_ = 0.0, set_safety_ = 1.0;  ///< setFriction (0: the model's)
+  double last_usable_friction_ = -1.0;
+  estimation::SlipEstimator* estimator_ = nullptr;
+  double odom_last_integration_s_ = 0.0;
   DriveControllerConfig config_;
   bool support_stop_ = false;
   bool brake_to_holdable_ = false;

@@ -3,6 +3,7 @@
 // transport's system calls), then the results copied into the snapshot other threads read.
 #pragma once
 
+#include "kiwi_controller/estimation/slip_estimator.hpp"
 #include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/loop/snapshot_exchange.hpp"
 #include "kiwi_controller/loop/timed_transport.hpp"
@@ -15,6 +16,10 @@
 
 namespace kiwi_controller {
 namespace node {
+
+/// The node's default friction_recovery_rate_per_s (docs/estimation.md: slow enough that a
+/// robot that learnt μ̂ on a patch cannot exceed the patch's μ within about 4 s of leaving it).
+constexpr double kDefaultRecoveryRate_per_s = 0.02;
 
 /// What the loop hands to the publisher, diagnostics and phase-space threads; fixed size,
 /// copied by value.
@@ -35,15 +40,37 @@ struct NodeSnapshot {
   double inertia_z_kgm2 = 0.0;
   std::uint64_t model_version = 0;
   bool support_stop = false;
+  /// The slip detector and friction estimate after this cycle (kNone without an IMU).
+  estimation::EstimatorStatus estimator;
   bool valid = false;                 ///< false until the first cycle
 };
 
+/// The friction settings the robot YAML gives (its μ and safety factor), with the node's
+/// defaults for the rest (docs/estimation.md).
+estimation::FrictionSettings frictionSettingsFrom(const RobotParams& robot, bool estimation_enabled = true,
+                                                  double recovery_rate_per_s = kDefaultRecoveryRate_per_s);
+
 class DriveCycle final : public loop::CycleWork {
  public:
+  /// IMU samples the queue holds between two cycles (200 Hz IMU, 100 Hz loop: 2 a cycle).
+  static constexpr std::size_t kImuQueueSize = 64;
+
   /// `config` must pass master::validate, `drive` master::validate; the model and the
-  /// transport must outlive this.
+  /// transport must outlive this. The friction settings are the model's (frictionSettingsFrom).
   DriveCycle(const RobotModel& model, const master::MasterConfig& config, const master::DriveControllerConfig& drive,
              can::Transport& transport);
+  /// With the estimator's tuning and the start-up friction settings (both validated by the
+  /// caller: estimation::validate, validateFrictionSettings).
+  DriveCycle(const RobotModel& model, const master::MasterConfig& config, const master::DriveControllerConfig& drive,
+             can::Transport& transport, const estimation::EstimatorConfig& estimator,
+             const estimation::FrictionSettings& friction);
+
+  /// Any one thread (the imu/data callback): queues a sample for the next cycle; false when
+  /// the queue is full (dropped, counted in EstimatorStatus::samples_refused). Lock-free.
+  bool pushImuSample(const estimation::ImuSample& sample) { return imu_queue_.push(sample); }
+  /// Any one thread (a dynamic_reconfigure callback): new friction settings, applied before
+  /// the next cycle. False (nothing changes) when validateFrictionSettings refuses them.
+  bool setFrictionSettings(const estimation::FrictionSettings& settings);
 
   void cycle(double start_s, loop::CycleTiming& timing) override;
   void afterCycle(std::uint64_t cycles) override;
@@ -66,8 +93,24 @@ class DriveCycle final : public loop::CycleWork {
   const loop::SnapshotExchange<NodeSnapshot>& snapshots() const { return snapshots_; }
   const master::DriveController& controller() const { return controller_; }
   const master::CanMaster& master() const { return master_; }
+  /// The loop's thread only (or after the loop).
+  const estimation::SlipEstimator& estimator() const { return estimator_; }
 
  private:
+  /// Settings written by one thread, read by the loop without a lock (a sequence lock).
+  class SettingsSlot {
+   public:
+    void write(const estimation::FrictionSettings& s);
+    /// True with the settings when a write happened since the last successful take.
+    bool take(estimation::FrictionSettings& out);
+
+   private:
+    std::atomic<std::uint64_t> version_{0};
+    std::atomic<double> mu_{0}, safety_{1}, rate_{0};
+    std::atomic<bool> enabled_{true};
+    std::uint64_t taken_ = 0;  ///< the reader's
+  };
+
   loop::TimedTransport transport_;
   master::CanMaster master_;
   master::DriveController controller_;
@@ -76,6 +119,10 @@ class DriveCycle final : public loop::CycleWork {
   std::uint64_t last_sequence_ = 0;
   ModelHandoff* handoff_ = nullptr;
   std::uint64_t model_version_ = 0;
+  estimation::SlipEstimator estimator_;
+  estimation::ImuRing<kImuQueueSize> imu_queue_;
+  std::uint64_t imu_overflows_seen_ = 0;
+  SettingsSlot settings_slot_;
 };
 
 }  // namespace node

@@ -1,0 +1,230 @@
+#include "kiwi_controller/estimation/slip_estimator.hpp"
+
+#include "kiwi_controller/common/format_number.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace kiwi_controller {
+namespace estimation {
+
+namespace {
+std::string positive(const char* name, double v, const char* unit) {
+  if (std::isfinite(v) && v > 0.0) return {};
+  return std::string(name) + ": must be > 0" + unit + gotValue(v);
+}
+}  // namespace
+
+std::string validate(const EstimatorConfig& c) {
+  std::string e;
+  if (!(e = positive("imu_timeout_s", c.imu_timeout_s, " s")).empty()) return e;
+  if (!(e = positive("slip_speed_threshold_mps", c.slip_speed_threshold_mps, " m/s")).empty()) return e;
+  if (!std::isfinite(c.slip_persistence_s) || c.slip_persistence_s < 0.0)
+    return "slip_persistence_s: must be >= 0 s" + gotValue(c.slip_persistence_s);
+  if (!(e = positive("slip_release_s", c.slip_release_s, " s")).empty()) return e;
+  if (!(e = positive("slip_max_duration_s", c.slip_max_duration_s, " s")).empty()) return e;
+  if (!(e = positive("min_friction", c.min_friction, "")).empty()) return e;
+  if (!(e = positive("velocity_gain_per_s", c.velocity_gain_per_s, " 1/s")).empty()) return e;
+  if (!std::isfinite(c.accel_bias_gain_per_s2) || c.accel_bias_gain_per_s2 < 0.0)
+    return "accel_bias_gain_per_s2: must be >= 0 1/s^2" + gotValue(c.accel_bias_gain_per_s2);
+  if (!(e = positive("gyro_bias_time_constant_s", c.gyro_bias_time_constant_s, " s")).empty()) return e;
+  if (!(e = positive("still_speed_mps", c.still_speed_mps, " m/s")).empty()) return e;
+  if (!(e = positive("angular_accel_filter_s", c.angular_accel_filter_s, " s")).empty()) return e;
+  if (!(e = positive("gravity_mps2", c.gravity_mps2, " m/s^2")).empty()) return e;
+  if (!(e = positive("max_angular_velocity_radps", c.max_angular_velocity_radps, " rad/s")).empty()) return e;
+  if (!(e = positive("max_specific_force_mps2", c.max_specific_force_mps2, " m/s^2")).empty()) return e;
+  return {};
+}
+
+std::string validateFrictionSettings(const FrictionSettings& s) {
+  if (!(std::isfinite(s.friction_coefficient) && s.friction_coefficient > 0.0 && s.friction_coefficient <= 2.0))
+    return "friction_coefficient: must be within (0, 2]" + gotValue(s.friction_coefficient);
+  if (!(std::isfinite(s.friction_safety) && s.friction_safety > 0.0 && s.friction_safety <= 1.0))
+    return "friction_safety: must be within (0, 1], the fraction of mu the limiter may use" +
+           gotValue(s.friction_safety);
+  if (!(std::isfinite(s.recovery_rate_per_s) && s.recovery_rate_per_s >= 0.0 && s.recovery_rate_per_s <= 10.0))
+    return "friction_recovery_rate_per_s: must be within [0, 10] 1/s" + gotValue(s.recovery_rate_per_s);
+  return {};
+}
+
+SlipEstimator::SlipEstimator(const RobotModel& model, const EstimatorConfig& config, const FrictionSettings& settings)
+    : model_(&model), config_(config), settings_(settings), estimate_(settings.friction_coefficient) {
+  status_.friction_configured = settings.friction_coefficient;
+  status_.friction_estimate = estimate_;
+  status_.friction_in_use = settings.friction_coefficient;
+}
+
+void SlipEstimator::setSettings(const FrictionSettings& settings) {
+  settings_ = settings;
+  if (status_.imu == ImuState::kNone) estimate_ = settings.friction_coefficient;
+  estimate_ = std::min(estimate_, settings.friction_coefficient);
+  status_.friction_configured = settings.friction_coefficient;
+  status_.friction_estimate = estimate_;
+  status_.friction_in_use = settings.estimation_enabled
+                                ? std::min(settings.friction_coefficient, std::max(config_.min_friction, estimate_))
+                                : settings.friction_coefficient;
+}
+
+void SlipEstimator::resetFilter(const Twist& twist) {
+  velocity_ = twist.head<2>();
+  imu_twist_.head<2>() = velocity_;
+  filter_initialised_ = true;
+}
+
+SampleVerdict SlipEstimator::addSample(const ImuSample& s, double now_s) {
+  if (!std::isfinite(s.stamp_s) || !s.angular_velocity_radps.allFinite() || !s.specific_force_mps2.allFinite() ||
+      !s.sensor_position_m.allFinite()) {
+    ++status_.samples_refused;
+    return SampleVerdict::kNotFinite;
+  }
+  if (s.angular_velocity_radps.cwiseAbs().maxCoeff() >= config_.max_angular_velocity_radps ||
+      s.specific_force_mps2.cwiseAbs().maxCoeff() >= config_.max_specific_force_mps2) {
+    ++status_.samples_refused;
+    return SampleVerdict::kSaturated;
+  }
+  if (have_sample_ && s.stamp_s <= last_stamp_s_) {
+    ++status_.samples_refused;
+    return SampleVerdict::kTimeNotIncreasing;
+  }
+  const double dt = have_sample_ ? s.stamp_s - last_stamp_s_ : 0.0;
+  // A gap longer than the timeout: nothing is integrated across it.
+  const bool continuous = have_sample_ && dt <= config_.imu_timeout_s;
+  if (!continuous) filter_initialised_ = false;
+
+  // Gyro bias while the encoders say the robot is still (and nothing slips).
+  if (continuous && still_ && !slip_active_) {
+    const double k = dt / (config_.gyro_bias_time_constant_s + dt);
+    gyro_bias_ += k * (s.angular_velocity_radps - gyro_bias_);
+  }
+  const Eigen::Vector3d w = s.angular_velocity_radps - gyro_bias_;
+  if (continuous) {
+    const double raw = (w.z() - last_gyro_.z()) / dt;
+    angular_accel_ += dt / (config_.angular_accel_filter_s + dt) * (raw - angular_accel_);
+  } else {
+    angular_accel_ = 0.0;
+  }
+  last_gyro_ = w;
+
+  // Acceleration of base_link's origin: a_o = f + g − α × r − ω × (ω × r) (level floor).
+  const Eigen::Vector3d& r = s.sensor_position_m;
+  const Eigen::Vector3d alpha(0.0, 0.0, angular_accel_);
+  Eigen::Vector3d a = s.specific_force_mps2;
+  a.z() -= config_.gravity_mps2;
+  a -= alpha.cross(r) + w.cross(w.cross(r));
+  body_accel_ = {a.x(), a.y(), angular_accel_};
+
+  // Body velocity: v̇ = a − ω ẑ × v − b_a, pulled towards the encoders' twist while no slip
+  // is seen (the pull's integral b_a is the accelerometer's bias).
+  if (continuous && filter_initialised_) {
+    Eigen::Vector2d vdot(a.x() + w.z() * velocity_.y(), a.y() - w.z() * velocity_.x());
+    vdot -= accel_bias_;
+    if (encoder_valid_ && !slip_active_) {
+      const Eigen::Vector2d e = encoder_twist_.head<2>() - velocity_;
+      vdot += config_.velocity_gain_per_s * e;
+      accel_bias_ -= config_.accel_bias_gain_per_s2 * dt * e;
+    }
+    velocity_ += dt * vdot;
+  }
+  imu_twist_ = {velocity_.x(), velocity_.y(), w.z()};
+
+  have_sample_ = true;
+  last_stamp_s_ = s.stamp_s;
+  last_accept_now_s_ = now_s;
+  ++status_.samples_used;
+  return SampleVerdict::kUsed;
+}
+
+void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encoder_valid) {
+  const double dt = have_update_ ? std::max(0.0, now_s - last_update_s_) : 0.0;
+  have_update_ = true;
+  last_update_s_ = now_s;
+  encoder_twist_ = encoder_twist;
+  encoder_valid_ = encoder_valid && encoder_twist.allFinite();
+
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1> rim = model_->inverse_jacobian * encoder_twist;
+  still_ = encoder_valid_ && rim.cwiseAbs().maxCoeff() < config_.still_speed_mps;
+
+  if (!have_sample_) {
+    status_.imu = ImuState::kNone;
+  } else if (now_s - last_accept_now_s_ > config_.imu_timeout_s) {
+    status_.imu = ImuState::kStale;
+  } else {
+    status_.imu = ImuState::kOk;
+  }
+
+  odometry_aided_ = false;
+  std::uint8_t mask = 0;
+  if (status_.imu != ImuState::kOk || !encoder_valid_) {
+    // Encoder-only: nothing is detected; the filter restarts from the encoders later.
+    filter_initialised_ = filter_initialised_ && status_.imu == ImuState::kOk;
+    slip_active_ = false;
+    candidate_s_ = clear_s_ = 0.0;
+    slip_speed_.setZero();
+  } else {
+    if (!filter_initialised_) resetFilter(encoder_twist_);
+    const Twist diff = encoder_twist_ - imu_twist_;
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1> s = model_->inverse_jacobian * diff;
+    for (int i = 0; i < 3; ++i) slip_speed_(i) = s(i);
+    for (int i = 0; i < 3; ++i)
+      if (std::abs(slip_speed_(i)) > config_.slip_speed_threshold_mps) mask |= std::uint8_t(1u << i);
+    const bool candidate = mask != 0;
+    odometry_aided_ = candidate || slip_active_;
+    if (candidate) {
+      candidate_s_ += dt;
+      clear_s_ = 0.0;
+    } else {
+      candidate_s_ = 0.0;
+      clear_s_ += dt;
+    }
+    if (!slip_active_ && candidate && candidate_s_ >= config_.slip_persistence_s - 1e-9) {
+      slip_active_ = true;
+      ++status_.detections;
+      episode_mu_sum_ = 0.0;
+      episode_mu_count_ = 0;
+      episode_s_ = 0.0;
+    }
+    if (slip_active_) {
+      episode_s_ += dt;
+      if (candidate) {
+        // The forces the floor transmitted (IMU acceleration → CoG acceleration → wheel
+        // forces, with load transfer); a slipping wheel transmits μ N_i.
+        const RobotParams& p = model_->params;
+        const double wz = imu_twist_.z(), xi = body_accel_.z();
+        const Eigen::Vector3d a_cog(body_accel_.x() - xi * p.cog_m.y() - wz * wz * p.cog_m.x(),
+                                    body_accel_.y() + xi * p.cog_m.x() - wz * wz * p.cog_m.y(), xi);
+        Eigen::Vector3d drive, load;
+        wheelForces(*model_, a_cog, drive, load);
+        for (int i = 0; i < 3; ++i)
+          if ((mask >> i) & 1u && load(i) > 0.0) {
+            episode_mu_sum_ += std::abs(drive(i)) / load(i);
+            ++episode_mu_count_;
+          }
+        if (episode_mu_count_ > 0) {
+          last_episode_mu_ = episode_mu_sum_ / episode_mu_count_;
+          estimate_ = std::min(settings_.friction_coefficient, std::max(config_.min_friction, last_episode_mu_));
+        }
+      }
+      if (clear_s_ >= config_.slip_release_s - 1e-9) {
+        slip_active_ = false;
+      } else if (episode_s_ > config_.slip_max_duration_s) {
+        slip_active_ = false;
+        resetFilter(encoder_twist_);
+      }
+    }
+    if (!slip_active_)
+      estimate_ = std::min(settings_.friction_coefficient, estimate_ + settings_.recovery_rate_per_s * dt);
+  }
+  if (status_.imu == ImuState::kNone) estimate_ = settings_.friction_coefficient;
+  // kStale: μ̂ is kept (no recovery): with no IMU nothing says the floor got better.
+
+  status_.friction_configured = settings_.friction_coefficient;
+  status_.friction_estimate = estimate_;
+  status_.friction_in_use = settings_.estimation_enabled
+                                ? std::min(settings_.friction_coefficient, std::max(config_.min_friction, estimate_))
+                                : settings_.friction_coefficient;
+  status_.slip_detected = slip_active_;
+  status_.slipping_wheels = slip_active_ ? mask : 0;
+}
+
+}  // namespace estimation
+}  // namespace kiwi_controller
