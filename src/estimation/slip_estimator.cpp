@@ -2,6 +2,8 @@
 
 #include "kiwi_controller/common/format_number.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 

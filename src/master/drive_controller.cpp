@@ -285,6 +285,21 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
 void DriveController::integrateOdometry(double now_s) {
   result_.odometry_aided = false;
   const int n = model_->wheel_count;
+  // A wheel's feedback stopped (its amplifier lost power, its encoder with it: docs/faults.md,
+  // the unpowered wheel) while the IMU works: the IMU's twist carries the pose, and the
+  // wheels' positions are taken afresh once every wheel reports again (the gap's increments
+  // are the IMU's; a rebooted amplifier counts anew).
+  const bool imu_ok = estimator_ && estimator_->status().imu == estimation::ImuState::kOk;
+  if ((odom_initialised_ || odom_bridging_) && !result_.feedback_fresh && imu_ok) {
+    const double step_s = now_s - odom_last_integration_s_;
+    odom_last_integration_s_ = now_s;
+    odom_initialised_ = false;
+    odom_bridging_ = true;
+    if (step_s > 0.0) addOdometryStep(estimator_->imuTwist() * step_s, estimator_->imuTwist());
+    result_.odometry_aided = true;
+    return;
+  }
+  odom_bridging_ = false;
   for (int i = 0; i < n; ++i)
     if (!master_.wheel(i).has_tpdo1 || master_.wheel(i).position_count == 0) return;
   if (!odom_initialised_) {
@@ -317,15 +332,19 @@ void DriveController::integrateOdometry(double now_s) {
   const bool aided = estimator_ && estimator_->odometryAided() && step_s > 0.0;
   if (aided) dq = estimator_->imuTwist() * step_s;
   result_.odometry_aided = aided;
+  // The twist from the amplifiers' velocity estimate: one increment per period would be
+  // tens of mm/s of quantisation noise at 1 kHz.
+  addOdometryStep(dq, aided ? estimator_->imuTwist() : forwardKinematics(*model_, rim));
+}
+
+void DriveController::addOdometryStep(const Twist& dq, const Twist& twist) {
   const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();
   const double c = std::cos(mid_yaw), s = std::sin(mid_yaw);
   odom_.x_m += c * dq.x() - s * dq.y();
   odom_.y_m += s * dq.x() + c * dq.y();
   odom_.yaw_rad = std::remainder(odom_.yaw_rad + dq.z(), 2.0 * M_PI);
   odom_.distance_m += std::hypot(dq.x(), dq.y());
-  // The twist from the amplifiers' velocity estimate: one increment per period would be
-  // tens of mm/s of quantisation noise at 1 kHz.
-  odom_.twist = aided ? estimator_->imuTwist() : forwardKinematics(*model_, rim);
+  odom_.twist = twist;
   ++odom_.updates;
 }
 

@@ -16,6 +16,7 @@ add_library(kiwi_sim_core
   sim_params.cpp
   simulated_robot.cpp
   lockstep_stack.cpp
+  slip_route.cpp
   slip_test.cpp
   fault_injection.cpp
 )
@@ -24,6 +25,10 @@ target_link_libraries(kiwi_sim_core PUBLIC kiwi_core kiwi_sim_bank kiwi_master)
 add_executable(kiwi_slip_test kiwi_slip_test.cpp)
 target_link_libraries(kiwi_slip_test kiwi_sim_core kiwi_robot_yaml)
 
+# The slip detector's measurements: the patch route, an hour on a dry floor, an unpowered wheel.
+add_executable(kiwi_slip_route kiwi_slip_route.cpp)
+target_link_libraries(kiwi_slip_route kiwi_sim_core kiwi_robot_yaml)
+
 add_executable(kiwi_sim kiwi_sim_node.cpp)
 target_link_libraries(kiwi_sim kiwi_sim_core kiwi_urdf_model kiwi_ros_common ${catkin_LIBRARIES})
 add_dependencies(kiwi_sim ${PROJECT_NAME}_generate_messages_cpp)
@@ -31,7 +36,7 @@ add_dependencies(kiwi_sim ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(kiwi_amplifier_stack kiwi_amplifier_stack.cpp)
 target_link_libraries(kiwi_amplifier_stack kiwi_sim_bank)
 
-install(TARGETS kiwi_sim_bank kiwi_sim_core kiwi_slip_test kiwi_sim kiwi_amplifier_stack
+install(TARGETS kiwi_sim_bank kiwi_sim_core kiwi_slip_test kiwi_slip_route kiwi_sim kiwi_amplifier_stack
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

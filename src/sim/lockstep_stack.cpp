@@ -43,13 +43,45 @@ std::unique_ptr<LockstepStack> LockstepStack::create(const RobotModel& model, co
   return s;
 }
 
+std::string LockstepStack::enableEstimator(const estimation::EstimatorConfig& config,
+                                           const estimation::FrictionSettings& settings) {
+  std::string e = estimation::validate(config);
+  if (e.empty()) e = estimation::validateFrictionSettings(settings);
+  if (!e.empty()) return e;
+  estimator_ = std::make_unique<estimation::SlipEstimator>(model_, config, settings);
+  imu_queue_ = std::make_unique<estimation::ImuRing<64>>();
+  imu_overflows_seen_ = 0;
+  controller_->setEstimator(estimator_.get());
+  return {};
+}
+
 void LockstepStack::step() {
   if (cycleDue()) {
+    if (estimator_) {  // as DriveCycle::cycle: the samples that arrived, then the cycle
+      estimation::ImuSample sample;
+      while (imu_queue_->pop(sample)) estimator_->addSample(sample, now());
+      const std::uint64_t overflows = imu_queue_->overflows();
+      if (overflows != imu_overflows_seen_) estimator_->countRefused(overflows - imu_overflows_seen_);
+      imu_overflows_seen_ = overflows;
+    }
     controller_->cycle(now(), slot_.read());
     if (on_cycle) on_cycle();
   }
   robot_->step();
-  if (on_imu && robot_->imuMessageDue()) on_imu(robot_->imuMessage());
+  if (!robot_->imuMessageDue()) return;
+  const ImuReading& m = robot_->imuMessage();
+  if (estimator_) {
+    // What the node's imu/data callback hands the loop: the IMU frame's vectors in base_link
+    // axes (the mount's rotation, tf's base_link ← imu_link) and where the sensor sits.
+    const ImuModel& imu = *robot_->imu();
+    estimation::ImuSample sample;
+    sample.stamp_s = 1e-9 * static_cast<double>(m.stamp_ns);
+    sample.angular_velocity_radps = imu.rotation() * m.angular_velocity_rad_s;
+    sample.specific_force_mps2 = imu.rotation() * m.linear_acceleration_mps2;
+    sample.sensor_position_m = imu.params().mount_xyz_m;
+    imu_queue_->push(sample);
+  }
+  if (on_imu) on_imu(m);
 }
 
 }  // namespace sim

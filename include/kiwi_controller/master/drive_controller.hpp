@@ -109,7 +109,8 @@ struct CycleResult {
   /// safety factor: the model's, or min(configured, μ̂) of the estimator (setEstimator).
   double friction_in_use = 0.0;
   double friction_safety = 1.0;
-  /// The odometry integrated the IMU's twist instead of the encoders' this cycle (slip).
+  /// The odometry integrated the IMU's twist instead of the encoders' this cycle (slip, or a
+  /// wheel whose feedback stopped).
   bool odometry_aided = false;
   std::uint64_t command_sequence = 0;     ///< the command this cycle acted on
   double command_age_s = -1.0;
@@ -164,6 +165,7 @@ class DriveController {
 
  private:
   void integrateOdometry(double now_s);
+  void addOdometryStep(const Twist& body_displacement, const Twist& twist);
   void selectFriction(DriveMode mode);
 
   const RobotModel* model_;
@@ -191,6 +193,7 @@ class DriveController {
   std::array<std::uint32_t, kMaxDrives> odom_position_count_{};
   std::array<double, kMaxDrives> odom_position_rad_{};
   bool odom_initialised_ = false;
+  bool odom_bridging_ = false;  ///< a wheel's feedback stopped: the IMU carries the pose
   double odom_last_time_s_ = 0.0;
   std::array<double, kMaxDrives> refs_mps_{};
   std::array<WheelForceCommand, kMaxDrives> forces_{};

@@ -3,10 +3,12 @@
 // on the simulator's clock: one physics step per call, a control cycle first whenever the
 // simulated time is a multiple of the control period. What the node does on a real bus,
 // without threads or sockets — the fault tests and the planner benchmark's physics episodes
-// run on it.
+// run on it. With enableEstimator the loop also has the node's slip estimator, fed with the
+// simulated IMU as the node feeds it with imu/data.
 #pragma once
 
 #include "kiwi_controller/can/in_process_bus.h"
+#include "kiwi_controller/estimation/slip_estimator.hpp"
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
@@ -54,6 +56,17 @@ class LockstepStack {
   const master::DriveController& controller() const { return *controller_; }
   master::CommandSlot& slot() { return slot_; }
 
+  /// The node's slip estimator in the loop (DriveCycle's wiring without ROS): from the next
+  /// cycle on the controller runs it (DriveController::setEstimator), and every message of
+  /// the simulated IMU (sim.imu.enabled; imu_* faults applied), rotated into base_link's
+  /// axes with the mount the node would get from tf, is queued as the node queues imu/data
+  /// and taken at the start of the next cycle. Without sim.imu the estimator gets no samples
+  /// (encoder-only, as the node without imu/data). Empty, or a one-line reason.
+  std::string enableEstimator(const estimation::EstimatorConfig& config, const estimation::FrictionSettings& settings);
+  /// Null until enableEstimator.
+  estimation::SlipEstimator* estimator() { return estimator_.get(); }
+  const estimation::SlipEstimator* estimator() const { return estimator_.get(); }
+
   std::function<void()> on_cycle;
   /// After a physics step in which the simulated IMU (sim.imu.enabled) emitted a message:
   /// that message (IMU frame, faults applied), as kiwi_sim publishes it on imu/data.
@@ -70,6 +83,9 @@ class LockstepStack {
   std::unique_ptr<master::DriveController> controller_;
   master::CommandSlot slot_;
   std::int64_t cycle_period_ns_ = 10000000;
+  std::unique_ptr<estimation::SlipEstimator> estimator_;
+  std::unique_ptr<estimation::ImuRing<64>> imu_queue_;  // the node's queue size (DriveCycle)
+  std::uint64_t imu_overflows_seen_ = 0;
 };
 
 }  // namespace sim
