@@ -64,3 +64,8 @@ add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # (mobile_manipulator_scenario_test.py): live mass properties 0 slip, the stale model slips.
 add_rostest(mobile_manipulator_live.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 add_rostest(mobile_manipulator_stale.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The full stack across a mu 0.12 patch (slip_patch_test.py): with the friction estimate the slip
+# time stays within its bound and the limits recover on the dry floor; without it the route
+# slips longer (docs/estimation.md, *Measured*).
+add_rostest(slip_patch.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+add_rostest(slip_patch_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)
