@@ -1,7 +1,9 @@
 catkin_add_gtest(kiwi_sim_plant_test test_plant.cpp)
 catkin_add_gtest(kiwi_sim_firmware_test test_firmware_in_loop.cpp)
 catkin_add_gtest(kiwi_sim_slip_test test_slip_protocol.cpp TIMEOUT 300)
-foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test)
+# The floor's friction by region and the simulated IMU (model, params, faults).
+catkin_add_gtest(kiwi_sim_floor_imu_test test_floor_imu.cpp)
+foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test kiwi_sim_floor_imu_test)
   target_link_libraries(${_t} kiwi_sim_core kiwi_robot_yaml GTest::gtest_main)
   target_compile_definitions(${_t} PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
