@@ -21,6 +21,8 @@ add_rostest(kiwi_sim.test DEPENDENCIES kiwi_sim_rostest_master kiwi_sim)
 # The simulated arm (joint_states along ~arm_trajectory) and sim/payload (wheel loads).
 add_rostest(kiwi_sim_arm.test DEPENDENCIES kiwi_sim)
 add_rostest(kiwi_sim_bad_params.test DEPENDENCIES kiwi_sim)
+# The simulated IMU on imu/data (rate, frame, covariances, static tf, imu_* faults) with friction regions.
+add_rostest(kiwi_sim_imu.test DEPENDENCIES kiwi_sim)
 
 # The amplifier bank alone (ROS- and Eigen-free): its lock-step and real-time drivers.
 catkin_add_gtest(kiwi_sim_bank_test test_amplifier_bank.cpp)

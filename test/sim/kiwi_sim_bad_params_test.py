@@ -30,6 +30,17 @@ CASES = [
      "kiwi_sim: ~arm_trajectory: must be a list of {t: seconds, positions: {joint: value}}"),
     ("wheel_joints_wrong", {"mass_from_urdf": True, "wheel_joints": ["w1", "w2", "w3"]},
      "kiwi_sim: ~wheel_joints: 'w1' is not a moving joint of robot_description"),
+    # sim.friction_regions and sim.imu through rosparam (docs/simulator.md)
+    ("region_two_points", {"sim": {"friction_regions": [
+        {"polygon": [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], "mu": 0.12},
+        {"polygon": [[0.0, 0.0], [1.0, 0.0]], "mu": 0.3}]}},
+     "kiwi_sim: ~sim.friction_regions[1].polygon: needs >= 3 points (got 2)"),
+    ("region_mu_zero", {"sim": {"friction_regions": [{"polygon": [[0, 0], [1, 0], [1, 1]], "mu": 0}]}},
+     "kiwi_sim: ~sim.friction_regions[0].mu: must be a finite number > 0 (got 0)"),
+    ("region_bow_tie", {"sim": {"friction_regions": [{"polygon": [[0, 0], [2, 2], [2, 0], [0, 1]], "mu": 0.2}]}},
+     "kiwi_sim: ~sim.friction_regions[0].polygon: edges 0 and 2 cross (self-intersecting)"),
+    ("imu_rate", {"sim": {"imu": {"enabled": True, "rate_hz": 300}}},
+     "kiwi_sim: ~sim.imu.rate_hz: must divide sim.physics_rate_hz (1000; got 300)"),
 ]
 
 
