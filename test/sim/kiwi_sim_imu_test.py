@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """kiwi_sim's IMU (test/sim/kiwi_sim_imu.test, test/sim/sim_imu_test.yaml). The robot stands.
 
-  01 rate and frame  imu/data: 2 s of simulated time hold 400 +- 10 messages (200 +- 5 Hz),
+  01 rate and frame  imu/data: 2 s of simulated time (after the first message seen) hold 400 +- 10 messages (200 +- 5 Hz),
                      stamps 5 ms apart, frame_id imu_link
   02 covariances     orientation_covariance[0] = -1; angular velocity / linear acceleration
                      covariances diagonal (density * sqrt(200))^2 of the ICM-42688-P defaults
@@ -68,8 +68,11 @@ class KiwiSimImu(unittest.TestCase):
             return self.imu[-1].header.stamp.to_sec() if self.imu else -1.0
 
     def test_01_rate_frame_covariance_and_rest(self):
-        self.assertTrue(wait_for(lambda: self.latest_stamp() > 3.0, 30.0), "no imu/data past t = 3 s")
-        msgs = [m for m in self.messages() if 0.5 < m.header.stamp.to_sec() <= 2.5]
+        self.assertTrue(wait_for(lambda: self.messages(), 30.0), "no imu/data")
+        # From the first message the subscription saw (the ones before it connected are lost).
+        t0 = self.messages()[0].header.stamp.to_sec() + 0.1
+        self.assertTrue(wait_for(lambda: self.latest_stamp() > t0 + 2.1, 30.0), "no imu/data 2 s after the first")
+        msgs = [m for m in self.messages() if t0 < m.header.stamp.to_sec() <= t0 + 2.0]
         rospy.loginfo("imu/data: %d messages in 2 s of simulated time", len(msgs))
         self.assertTrue(390 <= len(msgs) <= 410, "%d messages in 2 s" % len(msgs))
         for a, b in zip(msgs, msgs[1:]):
