@@ -401,6 +401,59 @@ TEST(ImuModel, ConstantTurnAtAnOffsetMountReadsTheCentripetalTerm) {
   EXPECT_NEAR(flipped.idealReading().angular_velocity_rad_s.z(), -w, 1e-12);
 }
 
+TEST(ImuModel, OnThePlantTheMountReadsTheVelocityChangeOfItsPoint) {
+  // The plant driven along x from a turning start (wheels may slip: the check is kinematic): the mount's mean
+  // acceleration over a sample = the change of the mount point's world velocity
+  // R(θ)(v + ω ẑ × r) between the period's ends over T, taken from the plant's states (1e-3:
+  // mean in the turning body frame vs in odom); a mount yawed 90° reads it as (a_y, −a_x).
+  sim::ImuParams p = imuParams();
+  p.noise.gyro_bias_initial_rad_s = p.noise.accel_bias_initial_mps2 = 0.0;
+  p.mount_xyz_m << 0.2, 0.1, 0.15;
+  const RobotModel model = sim_test::buildModel(sim_test::ethonParams());
+  const sim::PlantParams pp;
+  const Eigen::Vector2d c = model.params.cog_m.head<2>();
+  auto mount_velocity = [&](const sim::PlantState& s) {
+    const Eigen::Vector2d body(s.twist.x() - s.twist.z() * 0.1, s.twist.y() + s.twist.z() * 0.2);
+    const double ct = std::cos(s.pose.z()), st = std::sin(s.pose.z());
+    return Eigen::Vector2d(ct * body.x() - st * body.y(), st * body.x() + ct * body.y());
+  };
+  for (double xi : {0.0, 0.5}) {
+    SCOPED_TRACE(xi);
+    sim::RigidBodyPlant plant(model, pp);
+    sim::PlantState start;
+    start.twist << 0.3, 0.1, 0.8;
+    plant.setState(start);
+    sim::ImuModel straight(p, 1000, kG);
+    sim::ImuParams yawed_params = p;
+    yawed_params.mount_rpy_rad << 0.0, 0.0, M_PI / 2;
+    sim::ImuModel yawed(yawed_params, 1000, kG);
+    const Twist rate(1.0, 0.0, xi);
+    const Eigen::Vector2d v0 = mount_velocity(plant.state());
+    double theta_sum = 0.0;
+    for (int k = 1; k <= 5; ++k) {
+      const double w0 = plant.state().twist.z();
+      theta_sum += w0;
+      plant.step(1e-3, sim_test::torquesFor(model, pp.wheel_inertia_kgm2, plant.state().twist, rate));
+      straight.addStep(w0, plant.state().twist.z(), plant.contacts().cog_acceleration, c, k * 1000000LL);
+      yawed.addStep(w0, plant.state().twist.z(), plant.contacts().cog_acceleration, c, k * 1000000LL);
+    }
+    const Eigen::Vector2d world = (mount_velocity(plant.state()) - v0) / 5e-3;
+    const double th = plant.state().pose.z() - 0.5 * 5e-3 * plant.state().twist.z();  // mid-period heading
+    const Eigen::Vector2d body(std::cos(th) * world.x() + std::sin(th) * world.y(),
+                               -std::sin(th) * world.x() + std::cos(th) * world.y());
+    const Eigen::Vector3d& a = straight.idealReading().linear_acceleration_mps2;
+    std::printf("xi %.1f: mount reads (%.5f, %.5f, %.3f), velocity change (%.5f, %.5f)\n", xi, a.x(), a.y(), a.z(),
+                body.x(), body.y());
+    EXPECT_GT(body.norm(), 0.5);  // centripetal ω² r + the drive: a real signal
+    EXPECT_NEAR(a.x(), body.x(), 1e-3);
+    EXPECT_NEAR(a.y(), body.y(), 1e-3);
+    EXPECT_DOUBLE_EQ(a.z(), kG);
+    EXPECT_NEAR(yawed.idealReading().linear_acceleration_mps2.x(), body.y(), 1e-3);
+    EXPECT_NEAR(yawed.idealReading().linear_acceleration_mps2.y(), -body.x(), 1e-3);
+    EXPECT_NEAR(straight.idealReading().angular_velocity_rad_s.z(), theta_sum / 5.0, 1e-15);  // = Δθ / T
+  }
+}
+
 TEST(ImuModel, BiasRandomWalkGrowsAsTheSquareRootOfTime) {
   sim::ImuParams p = imuParams();
   p.noise.gyro_bias_initial_rad_s = p.noise.accel_bias_initial_mps2 = 0.0;
