@@ -1,7 +1,9 @@
 catkin_add_gtest(kiwi_sim_plant_test test_plant.cpp)
 catkin_add_gtest(kiwi_sim_firmware_test test_firmware_in_loop.cpp)
 catkin_add_gtest(kiwi_sim_slip_test test_slip_protocol.cpp TIMEOUT 300)
-foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test)
+# The floor's friction by region and the simulated IMU (model, params, faults).
+catkin_add_gtest(kiwi_sim_floor_imu_test test_floor_imu.cpp)
+foreach(_t kiwi_sim_plant_test kiwi_sim_firmware_test kiwi_sim_slip_test kiwi_sim_floor_imu_test)
   target_link_libraries(${_t} kiwi_sim_core kiwi_robot_yaml GTest::gtest_main)
   target_compile_definitions(${_t} PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
@@ -19,6 +21,8 @@ add_rostest(kiwi_sim.test DEPENDENCIES kiwi_sim_rostest_master kiwi_sim)
 # The simulated arm (joint_states along ~arm_trajectory) and sim/payload (wheel loads).
 add_rostest(kiwi_sim_arm.test DEPENDENCIES kiwi_sim)
 add_rostest(kiwi_sim_bad_params.test DEPENDENCIES kiwi_sim)
+# The simulated IMU on imu/data (rate, frame, covariances, static tf, imu_* faults) with friction regions.
+add_rostest(kiwi_sim_imu.test DEPENDENCIES kiwi_sim)
 
 # The amplifier bank alone (ROS- and Eigen-free): its lock-step and real-time drivers.
 catkin_add_gtest(kiwi_sim_bank_test test_amplifier_bank.cpp)
