@@ -10,6 +10,7 @@ file(MAKE_DIRECTORY ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME})
 
 add_subdirectory(firmware)
 add_subdirectory(core)
+add_subdirectory(estimation)
 add_subdirectory(urdf_model)
 add_subdirectory(can)
 add_subdirectory(master)

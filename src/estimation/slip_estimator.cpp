@@ -2,6 +2,8 @@
 
 #include "kiwi_controller/common/format_number.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 
@@ -23,8 +25,15 @@ std::string validate(const EstimatorConfig& c) {
     return "slip_persistence_s: must be >= 0 s" + gotValue(c.slip_persistence_s);
   if (!(e = positive("slip_release_s", c.slip_release_s, " s")).empty()) return e;
   if (!(e = positive("slip_max_duration_s", c.slip_max_duration_s, " s")).empty()) return e;
+  if (!std::isfinite(c.still_warmup_s) || c.still_warmup_s < 0.0)
+    return "still_warmup_s: must be >= 0 s" + gotValue(c.still_warmup_s);
+  if (!std::isfinite(c.moving_warmup_s) || c.moving_warmup_s < 0.0)
+    return "moving_warmup_s: must be >= 0 s" + gotValue(c.moving_warmup_s);
   if (!(e = positive("min_friction", c.min_friction, "")).empty()) return e;
   if (!(e = positive("velocity_gain_per_s", c.velocity_gain_per_s, " 1/s")).empty()) return e;
+  if (!(e = positive("still_velocity_gain_per_s", c.still_velocity_gain_per_s, " 1/s")).empty()) return e;
+  if (!std::isfinite(c.still_accel_bias_gain_per_s2) || c.still_accel_bias_gain_per_s2 < 0.0)
+    return "still_accel_bias_gain_per_s2: must be >= 0 1/s^2" + gotValue(c.still_accel_bias_gain_per_s2);
   if (!std::isfinite(c.accel_bias_gain_per_s2) || c.accel_bias_gain_per_s2 < 0.0)
     return "accel_bias_gain_per_s2: must be >= 0 1/s^2" + gotValue(c.accel_bias_gain_per_s2);
   if (!(e = positive("gyro_bias_time_constant_s", c.gyro_bias_time_constant_s, " s")).empty()) return e;
@@ -94,7 +103,9 @@ SampleVerdict SlipEstimator::addSample(const ImuSample& s, double now_s) {
   // Gyro bias while the encoders say the robot is still (and nothing slips).
   if (continuous && still_ && !slip_active_) {
     const double k = dt / (config_.gyro_bias_time_constant_s + dt);
-    gyro_bias_ += k * (s.angular_velocity_radps - gyro_bias_);
+    // (less the yaw rate the encoders see: a creep below still_speed_mps is not bias)
+    const Eigen::Vector3d turning(0.0, 0.0, encoder_twist_.z());
+    gyro_bias_ += k * (s.angular_velocity_radps - turning - gyro_bias_);
   }
   const Eigen::Vector3d w = s.angular_velocity_radps - gyro_bias_;
   if (continuous) {
@@ -118,10 +129,13 @@ SampleVerdict SlipEstimator::addSample(const ImuSample& s, double now_s) {
   if (continuous && filter_initialised_) {
     Eigen::Vector2d vdot(a.x() + w.z() * velocity_.y(), a.y() - w.z() * velocity_.x());
     vdot -= accel_bias_;
+    // Paused while a slip is confirmed (it must not be learnt as bias). Not while only a
+    // candidate: the pull is slow (k1 · persistence ≈ 1 % of the slip absorbed), and a filter
+    // that stopped learning at every candidate could not recover from its own error.
     if (encoder_valid_ && !slip_active_) {
       const Eigen::Vector2d e = encoder_twist_.head<2>() - velocity_;
-      vdot += config_.velocity_gain_per_s * e;
-      accel_bias_ -= config_.accel_bias_gain_per_s2 * dt * e;
+      vdot += (still_ ? config_.still_velocity_gain_per_s : config_.velocity_gain_per_s) * e;
+      accel_bias_ -= (still_ ? config_.still_accel_bias_gain_per_s2 : config_.accel_bias_gain_per_s2) * dt * e;
     }
     velocity_ += dt * vdot;
   }
@@ -159,15 +173,26 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
     filter_initialised_ = filter_initialised_ && status_.imu == ImuState::kOk;
     slip_active_ = false;
     candidate_s_ = clear_s_ = 0.0;
+    candidate_ = false;
     slip_speed_.setZero();
   } else {
-    if (!filter_initialised_) resetFilter(encoder_twist_);
+    if (!filter_initialised_) {
+      resetFilter(encoder_twist_);
+      still_learnt_s_ = moving_learnt_s_ = 0.0;
+    }
+    // Armed once the accelerometer's bias is learnt: after still_warmup_s standing still or
+    // moving_warmup_s of driving (3 / k1, the filter's settling time) since it (re)started.
+    if (still_) still_learnt_s_ += dt; else moving_learnt_s_ += dt;
+    const bool armed = still_learnt_s_ >= config_.still_warmup_s ||
+                       moving_learnt_s_ >= config_.moving_warmup_s;
     const Twist diff = encoder_twist_ - imu_twist_;
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1> s = model_->inverse_jacobian * diff;
     for (int i = 0; i < 3; ++i) slip_speed_(i) = s(i);
     for (int i = 0; i < 3; ++i)
       if (std::abs(slip_speed_(i)) > config_.slip_speed_threshold_mps) mask |= std::uint8_t(1u << i);
+    if (!armed) mask = 0;
     const bool candidate = mask != 0;
+    candidate_ = candidate;
     odometry_aided_ = candidate || slip_active_;
     if (candidate) {
       candidate_s_ += dt;
@@ -209,6 +234,7 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
       } else if (episode_s_ > config_.slip_max_duration_s) {
         slip_active_ = false;
         resetFilter(encoder_twist_);
+        candidate_ = false;
       }
     }
     if (!slip_active_)

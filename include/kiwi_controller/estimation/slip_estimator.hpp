@@ -26,19 +26,30 @@ namespace estimation {
 /// The detector's tuning (docs/estimation.md, "Parameters").
 struct EstimatorConfig {
   double imu_timeout_s = 0.05;             ///< no accepted sample for longer → kStale
-  double slip_speed_threshold_mps = 0.05;  ///< |s_i| above this is a slip candidate
+  double slip_speed_threshold_mps = 0.03;  ///< |s_i| above this is a slip candidate
   double slip_persistence_s = 0.02;        ///< candidate this long → slip_detected
   double slip_release_s = 0.1;             ///< below threshold this long → slip over
   /// An episode longer than this ends and the filter restarts from the encoders (a diverged
   /// filter must not hold the limits down for ever).
   double slip_max_duration_s = 3.0;
+  /// Detection starts once the filter has learnt the accelerometer's bias: after this long
+  /// standing still, or moving_warmup_s of driving, since the filter (re)started.
+  double still_warmup_s = 0.5;
+  double moving_warmup_s = 6.0;  ///< 3 / velocity_gain_per_s: the filter's settling time
   double min_friction = 0.02;              ///< μ̂ never below (a bad estimate cannot freeze the robot)
   /// Complementary filter: velocity pull k1 [1/s] and accelerometer-bias gain k2 [1/s²]
   /// towards the encoder twist while no slip is seen (critically damped for k1² = 4 k2).
-  double velocity_gain_per_s = 4.0;
-  double accel_bias_gain_per_s2 = 4.0;
+  /// Low: a slip speed must not be absorbed before the threshold sees it (a slip that grows
+  /// at 0.1 m/s² is followed at 0.1/k1 = 0.2 m/s... of which the threshold sees it early).
+  double velocity_gain_per_s = 0.5;
+  double accel_bias_gain_per_s2 = 0.0625;
+  /// While the encoders say the robot is still (it is: a kiwi cannot slide with its wheels
+  /// stopped unless pushed) the filter converges fast: the accelerometer's bias is learnt
+  /// in the first seconds after start-up.
+  double still_velocity_gain_per_s = 5.0;
+  double still_accel_bias_gain_per_s2 = 6.25;
   double gyro_bias_time_constant_s = 2.0;  ///< gyro-bias low-pass while still
-  double still_speed_mps = 0.002;          ///< every rim speed below this: the robot is still
+  double still_speed_mps = 0.01;           ///< every rim speed below this: the robot is still
   double angular_accel_filter_s = 0.02;    ///< low-pass of the differentiated gyro
   double gravity_mps2 = 9.81;
   /// Samples beyond these are refused (a saturated or broken axis).
@@ -125,6 +136,8 @@ class SlipEstimator {
   bool encoder_valid_ = false;
   bool still_ = false;
   bool slip_active_ = false;
+  bool candidate_ = false;    ///< some |s_i| above the threshold at the last update
+  double still_learnt_s_ = 0.0, moving_learnt_s_ = 0.0;  ///< since the filter (re)started
   double last_update_s_ = 0.0;
   bool have_update_ = false;
   double candidate_s_ = 0.0;  ///< how long some wheel has been above the threshold
