@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
       if (!runs[on].error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", runs[on].error.c_str()); return 1; }
     }
     print(format("## Patch route\n\nThe route of `sim::patchRoute` (0.8 m/s along x, a turn to (0.5, 0.5) m/s at 0.6 rad/s on the "
-                 "patch, on at 0.8 m/s, stop, 8 s held) across x 1.5..3.0 m with mu 0.12; configured mu %.2f, "
+                 "patch, on at 0.8 m/s, stop, 12 s held) across x 1.5..3.0 m with mu 0.12; configured mu %.2f, "
                  "friction_safety %.2f (usable %.3f), recovery %.2f /s.\n\n",
                  mu, model.params.friction_safety, model.params.usableFriction(), 0.02));
     print("| friction estimate | slip time [s] | slip episodes | distance slipping [m] | detection delays [s] | "

@@ -124,7 +124,9 @@ SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const 
     r.error = "the drives did not become operational within 2 s";
     return r;
   }
-  const double start_s = stack->now() + 0.5;  // the route starts after 0.5 s at rest
+  // The route starts after 2 s at rest, as a robot switched on stands a while: the estimator
+  // learns its biases standing still first (EstimatorConfig::still_warmup_s and the filter's settling).
+  const double start_s = stack->now() + 2.0;
   double route_s = 0.0;
   for (const RouteSegment& s : config.route) route_s += s.duration_s;
   const double end_s = start_s + route_s;

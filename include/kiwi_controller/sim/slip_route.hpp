@@ -86,7 +86,7 @@ struct SlipRunResult {
 
 /// Runs `config.route` on a LockstepStack of `model` and `sim` (with the estimator and
 /// sim.imu when sim.imu.enabled), waiting first until the drives are operational (≤ 2 s),
-/// then 0.5 s of zero command; after the route, zero is commanded (the route should end
+/// then 2 s of zero command; after the route, zero is commanded (the route should end
 /// with a hold long enough to see the recovery).
 SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const SlipRunConfig& config);
 
@@ -99,7 +99,7 @@ std::vector<RouteSegment> randomTwists(std::uint64_t seed, double duration_s, do
 /// The route across the patch (docs/estimation.md): from rest along +x at 0.8 m/s, a turn to
 /// (0.5, 0.5) m/s and ω 0.6 rad/s while on the patch, straight on at 0.8 m/s off it, stop,
 /// then held still for hold_s. The patch: patchRegion().
-std::vector<RouteSegment> patchRoute(double hold_s = 8.0);
+std::vector<RouteSegment> patchRoute(double hold_s = 12.0);
 /// The patch of the route: x ∈ [1.5, 3.0] m, y ∈ [−2, 2] m, μ = mu.
 FrictionRegion patchRegion(double mu = 0.12);
 
