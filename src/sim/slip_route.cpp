@@ -284,6 +284,14 @@ SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const 
   return r;
 }
 
+double slipTimeBoundPerEntry(const estimation::EstimatorConfig& c, double control_period_s, double imu_period_s,
+                             double excess_accel_mps2) {
+  const double k = c.velocity_gain_per_s, v = c.slip_speed_threshold_mps;
+  if (!(excess_accel_mps2 > k * v)) return INFINITY;
+  const double fill_s = -std::log(1.0 - k * v / excess_accel_mps2) / k;
+  return c.slip_persistence_s + fill_s + control_period_s + imu_period_s + c.slip_release_s;
+}
+
 std::string samplesCsv(const std::vector<RunSample>& samples) {
   std::string out =
       "t_s,truth_x_m,truth_y_m,truth_yaw_rad,odom_x_m,odom_y_m,odom_yaw_rad,enc_x_m,enc_y_m,enc_yaw_rad,speed_mps,"

@@ -36,3 +36,8 @@ set(KIWI_PYDEPS_DIR "${_kiwi_pydeps_default}" CACHE PATH "pip --target folder wi
 set(KIWI_SERVO_EDS "${PROJECT_SOURCE_DIR}/firmware/kiwi_servo.eds")
 configure_file(canopen_conformance.test.in ${CMAKE_CURRENT_BINARY_DIR}/canopen_conformance.test @ONLY)
 add_rostest(${CMAKE_CURRENT_BINARY_DIR}/canopen_conformance.test DEPENDENCIES kiwi_sim)
+
+# The slip detector measured on the lockstep stack: the patch route with the friction estimate on
+# and off, an hour on a dry floor (false alarms), a wheel unpowered while turning (~20 s).
+catkin_add_gtest(kiwi_slip_route_test test_slip_route.cpp TIMEOUT 300)
+target_link_libraries(kiwi_slip_route_test kiwi_sim_core kiwi_robot_yaml GTest::gtest_main)

@@ -103,6 +103,17 @@ std::vector<RouteSegment> patchRoute(double hold_s = 12.0);
 /// The patch of the route: x ∈ [1.5, 3.0] m, y ∈ [−2, 2] m, μ = mu.
 FrictionRegion patchRegion(double mu = 0.12);
 
+/// The bound on the slip time of one entry into a patch (docs/estimation.md, *Measured*): the
+/// detector's delay for a slip whose speed grows at `excess_accel_mps2` (the force a wheel asks
+/// beyond μ_patch·N over the robot's mass), plus the time the limits take to act:
+///   persistence + t_fill + one control period + one IMU period + slip_release_s,
+///   t_fill = −ln(1 − k₁ v_th / a) / k₁   (the complementary filter, pull k₁, absorbs a slip
+///                                         speed growing at a: e(t) = a/k₁ (1 − e^(−k₁ t)) reaches v_th)
+/// with k₁ = velocity_gain_per_s, v_th = slip_speed_threshold_mps. Infinite when a ≤ k₁ v_th
+/// (such a slip is never seen: it creeps, a/k₁ below the threshold).
+double slipTimeBoundPerEntry(const estimation::EstimatorConfig& config, double control_period_s, double imu_period_s,
+                             double excess_accel_mps2);
+
 /// CSV of the samples: t, truth x y θ, odom x y θ, encoder odom x y θ, speed, command speed,
 /// mu in use, mu configured, slip detected, aided, slip speed 1..3, slipping 1..3, floor mu 1..3.
 std::string samplesCsv(const std::vector<RunSample>& samples);
