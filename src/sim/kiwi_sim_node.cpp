@@ -18,7 +18,8 @@
 //                       in simulated time from the start, held before the first and after the last
 // With sim.imu.enabled: imu/data (sensor_msgs/Imu at sim.imu.rate_hz, stamped with the sample's
 // simulated time, frame sim.imu.frame_id, no orientation) and, unless sim.imu.publish_tf is
-// false, the static tf base_link → frame_id of the mount.
+// false, the static tf base_link → frame_id of the mount. With sim.friction_regions:
+// sim/friction_regions (visualization_msgs/MarkerArray, latched, odom: outline + μ per region).
 // Publishes sim/ground_truth (nav_msgs/Odometry, odom → base_link; NOT on tf),
 // sim/wheel_slip (kiwi_controller/WheelSlip), sim/tip_over (kiwi_controller/TipOver, latched),
 // /clock (rosgraph_msgs/Clock) when publish_clock is true.
@@ -36,6 +37,7 @@
 #include "kiwi_controller/sim/simulated_robot.hpp"
 #include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <kiwi_controller/TipOver.h>
@@ -49,6 +51,7 @@
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
 #include <tf2_ros/static_transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <Eigen/Geometry>
 
@@ -75,7 +78,8 @@ const char* const kUsage = R"(usage: kiwi_sim [ROS remappings]
        sim/payload (geometry_msgs/InertiaStamped)
   out: sim/ground_truth (nav_msgs/Odometry), sim/wheel_slip, sim/tip_over, sim/fault_applied,
        /clock (with ~publish_clock), joint_states (the arm's, with ~mass_from_urdf),
-       imu/data (sensor_msgs/Imu) and tf_static base_link -> imu frame (with sim.imu.enabled)
+       imu/data (sensor_msgs/Imu) and tf_static base_link -> imu frame (with sim.imu.enabled),
+       sim/friction_regions (visualization_msgs/MarkerArray, with sim.friction_regions)
   Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,
   ~publish_rate_hz, ~mass_from_urdf, ~wheel_joints, ~arm_trajectory: docs/simulator.md
   "ROS node kiwi_sim". With the controller:
@@ -304,6 +308,48 @@ int main(int argc, char** argv) {
                     << imu_params.frame_id << " at (" << imu_params.mount_xyz_m.transpose() << ") m, rpy ("
                     << imu_params.mount_rpy_rad.transpose() << ") rad, seed " << imu_params.seed
                     << (imu_params.publish_tf ? ", static tf base_link -> " + imu_params.frame_id : std::string()));
+  }
+  // The floor's regions for rviz: one closed outline per region (odom), latched; its μ as text.
+  ros::Publisher regions_pub;
+  if (!sim_params.params.friction_regions.empty()) {
+    regions_pub = nh.advertise<visualization_msgs::MarkerArray>("sim/friction_regions", 1, true);
+    visualization_msgs::MarkerArray regions;
+    int id = 0;
+    for (const sim::FrictionRegion& region : sim_params.params.friction_regions) {
+      visualization_msgs::Marker outline;
+      outline.header.frame_id = "odom";
+      outline.ns = "friction_regions";
+      outline.id = id++;
+      outline.type = visualization_msgs::Marker::LINE_STRIP;
+      outline.action = visualization_msgs::Marker::ADD;
+      outline.pose.orientation.w = 1.0;
+      outline.scale.x = 0.02;
+      // Blue for a low μ, green for a high one (0.1 .. 1.0).
+      const double grip = std::min(1.0, std::max(0.0, (region.mu - 0.1) / 0.9));
+      outline.color.r = 0.1f;
+      outline.color.g = static_cast<float>(grip);
+      outline.color.b = static_cast<float>(1.0 - grip);
+      outline.color.a = 1.0f;
+      for (std::size_t k = 0; k <= region.polygon.size(); ++k) {
+        geometry_msgs::Point point;
+        point.x = region.polygon[k % region.polygon.size()].x();
+        point.y = region.polygon[k % region.polygon.size()].y();
+        outline.points.push_back(point);
+      }
+      visualization_msgs::Marker label = outline;
+      label.id = id++;
+      label.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+      label.points.clear();
+      label.scale.z = 0.15;
+      label.text = "mu " + formatNumber(region.mu, 3);
+      for (const Eigen::Vector2d& v : region.polygon) {
+        label.pose.position.x += v.x() / region.polygon.size();
+        label.pose.position.y += v.y() / region.polygon.size();
+      }
+      regions.markers.push_back(outline);
+      regions.markers.push_back(label);
+    }
+    regions_pub.publish(regions);
   }
   if (!sim_params.params.friction_regions.empty())
     ROS_INFO_STREAM("kiwi_sim: " << sim_params.params.friction_regions.size()

@@ -1,14 +1,15 @@
 #!/usr/bin/python3
 """kiwi_sim's IMU (test/sim/kiwi_sim_imu.test, test/sim/sim_imu_test.yaml). The robot stands.
 
-  01 rate and frame  imu/data: 2 s of simulated time (after the first message seen) hold 400 +- 10 messages (200 +- 5 Hz),
-                     stamps 5 ms apart, frame_id imu_link
-  02 covariances     orientation_covariance[0] = -1; angular velocity / linear acceleration
-                     covariances diagonal (density * sqrt(200))^2 of the ICM-42688-P defaults
-  03 at rest         every message |a_z - 9.81| < 0.1, |a_x|, |a_y| < 0.1, |w| < 0.02 rad/s
-  04 static tf       /tf_static base_link -> imu_link = the mount (0.1, 0.05, 0.15), yaw 0.5
-  05 faults          imu_nan: NaN in every axis, then finite again; imu_freeze: the same stamp
-                     repeated; imu_silence: a gap of >= the duration between two stamps
+  01 rate, frame,   imu/data: 2 s of simulated time (after the first message seen) hold
+     covariances,   400 +- 10 messages (200 +- 5 Hz), stamps 5 ms apart, frame_id imu_link;
+     at rest        orientation_covariance[0] = -1, angular velocity / linear acceleration
+                    covariances diagonal (density * sqrt(200))^2 of the ICM-42688-P defaults;
+                    every message |a_z - 9.81| < 0.1, |a_x|, |a_y| < 0.1, |w| < 0.02 rad/s
+  02 static tf      /tf_static base_link -> imu_link = the mount (0.1, 0.05, 0.15), yaw 0.5
+  03 faults         imu_nan: NaN in every axis, then finite again; imu_freeze: the same stamp
+                    repeated; imu_silence: a gap of >= the duration between two stamps
+  04 regions        sim/friction_regions: a closed outline in odom and a "mu M" label per region
 """
 import math
 import os
@@ -21,6 +22,7 @@ import rostest
 from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker, MarkerArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
 from ros_test_support import wait_for  # noqa: E402
@@ -42,6 +44,8 @@ class KiwiSimImu(unittest.TestCase):
         rospy.Subscriber("imu/data", Imu, cls.on_imu, queue_size=5000)
         rospy.Subscriber("/tf_static", TFMessage, cls.on_static, queue_size=10)
         rospy.Subscriber("sim/fault_applied", String, cls.on_applied, queue_size=10)
+        cls.regions = None
+        rospy.Subscriber("sim/friction_regions", MarkerArray, cls.on_regions, queue_size=1)
         cls.fault_pub = rospy.Publisher("sim/inject_fault", String, queue_size=10)
 
     @classmethod
@@ -53,6 +57,11 @@ class KiwiSimImu(unittest.TestCase):
     def on_static(cls, msg):
         with cls.lock:
             cls.static.extend(msg.transforms)
+
+    @classmethod
+    def on_regions(cls, msg):
+        with cls.lock:
+            cls.regions = msg
 
     @classmethod
     def on_applied(cls, msg):
@@ -108,6 +117,20 @@ class KiwiSimImu(unittest.TestCase):
         self.assertAlmostEqual(q.y, 0.0, delta=1e-12)
         self.assertAlmostEqual(q.z, math.sin(0.25), delta=1e-12)
         self.assertAlmostEqual(q.w, math.cos(0.25), delta=1e-12)
+
+    def test_04_friction_regions_for_rviz(self):
+        self.assertTrue(wait_for(lambda: self.regions is not None, 20.0), "no sim/friction_regions")
+        with self.lock:
+            markers = self.regions.markers
+        self.assertEqual(len(markers), 4)  # outline + label per region
+        outlines = [m for m in markers if m.type == Marker.LINE_STRIP]
+        labels = [m.text for m in markers if m.type == Marker.TEXT_VIEW_FACING]
+        self.assertEqual([m.header.frame_id for m in outlines], ["odom", "odom"])
+        self.assertEqual([len(m.points) for m in outlines], [5, 4])  # closed: the first point again
+        self.assertEqual((outlines[0].points[0].x, outlines[0].points[0].y), (-1.0, -1.0))
+        self.assertEqual((outlines[0].points[4].x, outlines[0].points[4].y), (-1.0, -1.0))
+        self.assertEqual((outlines[1].points[1].x, outlines[1].points[1].y), (2.0, 0.0))
+        self.assertEqual(labels, ["mu 0.12", "mu 0.4"])
 
     def inject(self, text):
         self.assertTrue(wait_for(lambda: self.fault_pub.get_num_connections() > 0, 10.0))
