@@ -4,6 +4,7 @@
 #include "kiwi_controller/sim/fault_injection.hpp"
 #include "kiwi_controller/sim/friction_map.hpp"
 #include "kiwi_controller/sim/imu_model.hpp"
+#include "kiwi_controller/sim/lockstep_stack.hpp"
 #include "kiwi_controller/sim/plant.hpp"
 #include "kiwi_controller/sim/sim_params.hpp"
 #include "kiwi_controller/sim/simulated_robot.hpp"
@@ -589,6 +590,26 @@ TEST(SimulatedRobot, ImuEmitsAtItsRateAndTheImuFaultsChangeItsMessages) {
   EXPECT_EQ(sim::parseFaultCommand("imu_nan", c), "imu_nan: missing duration=");
   EXPECT_EQ(sim::parseFaultCommand("imu_freeze duration=0", c), "duration=0.000000: must be in (0, 3600] s");
   EXPECT_EQ(sim::parseFaultCommand("imu_saturate duration=1 wheel=1", c), "imu_saturate: unknown key 'wheel'");
+}
+
+TEST(LockstepStack, HandsOutTheImuMessagesAndDrivesOnTheRegions) {
+  const RobotModel model = sim_test::buildModel(sim_test::ethonParams());
+  sim::SimParams params;
+  params.imu = imuParams();
+  params.friction_regions = {square(-0.1, 0.2, 0.1, 0.4, 0.12)};  // under wheel 1
+  master::DriveControllerConfig drive;
+  std::string error;
+  auto stack = sim::LockstepStack::create(model, params, drive, &error);
+  ASSERT_TRUE(stack) << error;
+  std::vector<std::int64_t> stamps;
+  stack->on_imu = [&](const sim::ImuReading& r) {
+    EXPECT_EQ(r.stamp_ns, stack->robot().timeNs());
+    stamps.push_back(r.stamp_ns);
+  };
+  for (int k = 0; k < 1000; ++k) stack->step();
+  ASSERT_EQ(stamps.size(), 200u);  // 1 s at 200 Hz
+  for (std::size_t k = 0; k < stamps.size(); ++k) EXPECT_EQ(stamps[k], 5000000LL * static_cast<std::int64_t>(k + 1));
+  EXPECT_EQ(stack->robot().plant().contacts().friction_coefficient, Eigen::Vector3d(0.12, 0.26, 0.26));
 }
 
 }  // namespace
