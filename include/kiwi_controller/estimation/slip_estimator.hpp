@@ -26,7 +26,7 @@ namespace estimation {
 /// The detector's tuning (docs/estimation.md, "Parameters").
 struct EstimatorConfig {
   double imu_timeout_s = 0.05;             ///< no accepted sample for longer → kStale
-  double slip_speed_threshold_mps = 0.03;  ///< |s_i| above this is a slip candidate
+  double slip_speed_threshold_mps = 0.05;  ///< |s_i| above this is a slip candidate
   double slip_persistence_s = 0.02;        ///< candidate this long → slip_detected
   double slip_release_s = 0.1;             ///< below threshold this long → slip over
   /// An episode longer than this ends and the filter restarts from the encoders (a diverged
@@ -35,14 +35,15 @@ struct EstimatorConfig {
   /// Detection starts once the filter has learnt the accelerometer's bias: after this long
   /// standing still, or moving_warmup_s of driving, since the filter (re)started.
   double still_warmup_s = 0.5;
-  double moving_warmup_s = 6.0;  ///< 3 / velocity_gain_per_s: the filter's settling time
+  double moving_warmup_s = 3.0;  ///< 3 / velocity_gain_per_s: the filter's settling time
   double min_friction = 0.02;              ///< μ̂ never below (a bad estimate cannot freeze the robot)
   /// Complementary filter: velocity pull k1 [1/s] and accelerometer-bias gain k2 [1/s²]
   /// towards the encoder twist while no slip is seen (critically damped for k1² = 4 k2).
-  /// Low: a slip speed must not be absorbed before the threshold sees it (a slip that grows
-  /// at 0.1 m/s² is followed at 0.1/k1 = 0.2 m/s... of which the threshold sees it early).
-  double velocity_gain_per_s = 0.5;
-  double accel_bias_gain_per_s2 = 0.0625;
+  /// Low enough that a slip is not absorbed before the persistence confirms it (k1 ·
+  /// persistence = 2 % of it), high enough that an acceleration error δ of the IMU (lever
+  /// arm, gyro bias in ω × v) shows as a velocity error of only δ / k1.
+  double velocity_gain_per_s = 1.0;
+  double accel_bias_gain_per_s2 = 0.25;
   /// While the encoders say the robot is still (it is: a kiwi cannot slide with its wheels
   /// stopped unless pushed) the filter converges fast: the accelerometer's bias is learnt
   /// in the first seconds after start-up.
