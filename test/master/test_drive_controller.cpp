@@ -395,3 +395,73 @@ TEST(DriveController, Tpdo2EveryTenthSyncIsNoMissingFeedbackAndOdometryFollowsTh
     EXPECT_NEAR(odom.twist.y(), 0.2, 0.01);
   }
 }
+
+// The friction in use changes between two cycles (a friction estimate, a live setting): the
+// next cycle's limits, force budget and holdable check use it; model() stays the caller's.
+TEST(DriveController, FrictionInUseSwitchesBetweenCyclesAndBrakesToHoldableOnADecrease) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  const Twist turn(0.8, 0.0, 1.0);
+  l.drive(turn.x(), turn.y(), turn.z(), 8.0);
+  ASSERT_NEAR((l.controller->result().limiter.limited_twist - turn).norm(), 0.0, 1e-3);
+  // Without a change: the model itself, today's numbers.
+  EXPECT_EQ(&l.controller->limitModel(), &l.model);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_safety, l.model.params.friction_safety);
+
+  const double mu = 0.85 * l.model.params.friction_coefficient;
+  const double safety = l.model.params.friction_safety;
+  EXPECT_LT(turningReserve(l.model, turn, mu * safety), 1.0);  // not holdable at the lower μ
+  l.controller->setFriction(mu, safety);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  const CycleResult& first = l.controller->result();
+  EXPECT_EQ(&l.controller->model(), &l.model);
+  EXPECT_NE(&l.controller->limitModel(), &l.model);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_coefficient, mu);
+  EXPECT_DOUBLE_EQ(first.friction_in_use, mu);
+  EXPECT_TRUE(first.braking_to_holdable);
+  EXPECT_EQ(first.requested_twist, Twist::Zero());
+  // The force budget's clamp uses fraction · μ in use.
+  WheelForceBudget expected;
+  wheelForceBudget(l.controller->limitModel(), first.measured_twist, first.limiter.limited_accel,
+                   DriveControllerConfig{}.force_limit_friction_fraction * mu, expected);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(first.force_budget.max_force_N[i], expected.max_force_N[i]);
+    EXPECT_DOUBLE_EQ(first.force_budget.min_force_N[i], expected.min_force_N[i]);
+  }
+  int braking_cycles = 1;
+  while (l.controller->result().braking_to_holdable && braking_cycles < 500) {
+    l.command(turn.x(), turn.y(), turn.z());
+    l.cycle();
+    EXPECT_LE(l.controller->workspace().acceleration_space.violation(l.controller->result().limiter.limited_accel), 1e-9);
+    if (l.controller->result().braking_to_holdable) ++braking_cycles;
+  }
+  EXPECT_GT(braking_cycles, 5);
+  EXPECT_LT(braking_cycles, 200);
+  EXPECT_GE(turningReserve(l.model, l.controller->result().measured_twist, mu * safety), 1.0 - 1e-9);
+  // Back to the model's μ: the model itself again, an increase never brakes.
+  l.controller->setFriction(0.0, 0.0);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  EXPECT_EQ(&l.controller->limitModel(), &l.model);
+  EXPECT_FALSE(l.controller->result().braking_to_holdable);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+}
+
+// A model switch while a friction is set: the copy follows the new model (mass), keeps the μ.
+TEST(DriveController, FrictionInUseFollowsAModelSwitch) {
+  Loop l;
+  const RobotModel heavy = withTopPayload(l.model.params);
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.controller->setFriction(0.2, 0.5);
+  l.cycle();
+  EXPECT_NEAR(l.controller->limitModel().params.mass_kg, l.model.params.mass_kg, 1e-12);
+  l.controller->setModel(heavy);
+  l.cycle();
+  EXPECT_EQ(&l.controller->model(), &heavy);
+  EXPECT_NEAR(l.controller->limitModel().params.mass_kg, 57.0, 1e-12);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_coefficient, 0.2);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_safety, 0.5);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.usableFriction(), 0.1);
+}

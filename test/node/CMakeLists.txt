@@ -49,6 +49,10 @@ add_rostest(${CMAKE_CURRENT_BINARY_DIR}/foreign_drive.test DEPENDENCIES kiwi_con
 
 # Live mass properties without a roscore: the support margin, the payload fields, payloads by
 # frame, joint_states, the hand-off and the loop's model switch.
+# The cycle's estimator side: IMU samples and friction settings from other threads.
+catkin_add_gtest(kiwi_node_drive_cycle_estimation_test test_drive_cycle_estimation.cpp)
+target_link_libraries(kiwi_node_drive_cycle_estimation_test kiwi_node_cycle kiwi_sim_bank GTest::gtest_main)
+
 catkin_add_gtest(kiwi_node_live_model_test test_live_model.cpp)
 target_link_libraries(kiwi_node_live_model_test kiwi_node_cycle kiwi_urdf_model kiwi_robot_yaml GTest::gtest_main)
 target_compile_definitions(kiwi_node_live_model_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
