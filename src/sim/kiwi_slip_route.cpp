@@ -136,7 +136,14 @@ int main(int argc, char** argv) {
                    r.odom_error_m, r.odom_yaw_error_rad, r.encoder_error_m, r.encoder_yaw_error_rad,
                    r.tipped_over ? "yes" : "no"));
     }
-    print("\n");
+    const double excess = sim::patchExcessAcceleration(model, 0.12);
+    const sim::SlipRunConfig defaults;
+    const double bound = sim::slipTimeBoundPerEntry(defaults.estimator, 1.0 / defaults.drive.control_rate_hz,
+                                                    1.0 / sim.imu.rate_hz, excess);
+    print(format("\nPatch entries: %d. Bound on the slip time per entry (`sim::slipTimeBoundPerEntry`: persistence + "
+                 "t_fill + one control period + one IMU period + slip_release_s, t_fill for the lightest wheel asked for "
+                 "the dry floor's usable mu on mu 0.12, %.4f m/s^2): %.3f s.\n\n",
+                 runs[1].patch_entries, excess, bound));
     if (!csv_path.empty()) {
       std::ofstream csv(csv_path);
       csv << sim::samplesCsv(runs[1].samples);

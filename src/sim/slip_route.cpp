@@ -292,6 +292,10 @@ double slipTimeBoundPerEntry(const estimation::EstimatorConfig& c, double contro
   return c.slip_persistence_s + fill_s + control_period_s + imu_period_s + c.slip_release_s;
 }
 
+double patchExcessAcceleration(const RobotModel& model, double patch_mu) {
+  return (model.params.usableFriction() - patch_mu) * model.static_load_N.minCoeff() / model.params.mass_kg;
+}
+
 std::string samplesCsv(const std::vector<RunSample>& samples) {
   std::string out =
       "t_s,truth_x_m,truth_y_m,truth_yaw_rad,odom_x_m,odom_y_m,odom_yaw_rad,enc_x_m,enc_y_m,enc_yaw_rad,speed_mps,"

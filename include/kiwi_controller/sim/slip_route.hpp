@@ -114,6 +114,11 @@ FrictionRegion patchRegion(double mu = 0.12);
 double slipTimeBoundPerEntry(const estimation::EstimatorConfig& config, double control_period_s, double imu_period_s,
                              double excess_accel_mps2);
 
+/// The excess acceleration of the patch bound: the lightest wheel (static load N_min) asked for
+/// the dry floor's usable μ (the limiter's μ·friction_safety) on a floor of patch_mu:
+/// (μ_usable − patch_mu)·N_min / m [m/s²]; ≤ 0 when the patch holds what the limiter plans.
+double patchExcessAcceleration(const RobotModel& model, double patch_mu);
+
 /// CSV of the samples: t, truth x y θ, odom x y θ, encoder odom x y θ, speed, command speed,
 /// mu in use, mu configured, slip detected, aided, slip speed 1..3, slipping 1..3, floor mu 1..3.
 std::string samplesCsv(const std::vector<RunSample>& samples);
