@@ -8,7 +8,10 @@
 #   after 25 s of the goal sequence) as docs/images/navigation_demo_rviz.png, and the mobile
 #   manipulator's pair (test/phase_space/mobile_manipulator_screenshot.py: mobile_manipulator.launch
 #   rviz:=true, the arm held folded / stretched to the right, 5 kg in the gripper, driving 0.3 m/s)
-#   as docs/images/mobile_manipulator_phase_space_{in,out}.png.
+#   as docs/images/mobile_manipulator_phase_space_{in,out}.png, and one run across the wet patch
+#   (scripts/slip_plot.py on kiwi_slip_route's lockstep route: mu in use, slip per wheel, speed) as
+#   docs/images/slip_patch.png (alone: /usr/bin/python3 scripts/slip_plot.py --run
+#   devel/lib/kiwi_controller/kiwi_slip_route docs/images/slip_patch.png).
 # Usage: bash scripts/make_images.sh
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/help.sh"
@@ -26,6 +29,7 @@ trap 'rm -rf "$work"' EXIT
 cp "$work/plots/section_all.png" "$out/ethon_section_all.png"
 cp "$work/plots/psi_vs_cog_height.png" "$out/ethon_psi_vs_cog_height.png"
 cp "$work/plots/acceleration_spaces_3d.png" "$out/ethon_acceleration_spaces_3d.png"
+/usr/bin/python3 "$KIWI_SRC_DIR/scripts/slip_plot.py" --run "$bin/kiwi_slip_route" "$out/slip_patch.png" >/dev/null
 
 set +u
 # shellcheck disable=SC1091
