@@ -10,6 +10,10 @@ add_dependencies(kiwi_node_params ${PROJECT_NAME}_generate_messages_cpp)
 add_library(kiwi_node_cycle drive_cycle.cpp live_model.cpp)
 target_link_libraries(kiwi_node_cycle PUBLIC kiwi_master kiwi_loop)
 
+# The IMU input's checks and its rotation into base_link (ROS-free, Eigen only).
+add_library(kiwi_node_imu imu_input.cpp)
+target_link_libraries(kiwi_node_imu PUBLIC Eigen3::Eigen)
+
 # Snapshot → messages and diagnostic statuses, as functions (no ROS master needed).
 add_library(kiwi_node_messages messages.cpp diagnostics.cpp)
 target_link_libraries(kiwi_node_messages PUBLIC kiwi_node_cycle ${catkin_LIBRARIES})
@@ -21,7 +25,7 @@ target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages k
   ${catkin_LIBRARIES})
 add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp)
 
-install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_messages kiwi_controller_node
+install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_imu kiwi_node_messages kiwi_controller_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

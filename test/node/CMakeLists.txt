@@ -10,6 +10,10 @@ target_compile_definitions(kiwi_node_messages_test PRIVATE KIWI_SOURCE_DIR="${PR
 catkin_add_gtest(kiwi_node_diagnostics_test test_diagnostics.cpp)
 target_link_libraries(kiwi_node_diagnostics_test kiwi_node_messages GTest::gtest_main)
 
+# The IMU input without a roscore: each bad sample refused with its reason, the mount's rotation.
+catkin_add_gtest(kiwi_node_imu_test test_imu_input.cpp)
+target_link_libraries(kiwi_node_imu_test kiwi_node_imu GTest::gtest_main)
+
 # Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
 add_rostest_gtest(kiwi_node_params_test params.test test_params.cpp)
 target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_robot_yaml)
