@@ -16,7 +16,7 @@ target_link_libraries(kiwi_node_imu PUBLIC Eigen3::Eigen)
 
 # Snapshot → messages and diagnostic statuses, as functions (no ROS master needed).
 add_library(kiwi_node_messages messages.cpp diagnostics.cpp)
-target_link_libraries(kiwi_node_messages PUBLIC kiwi_node_cycle ${catkin_LIBRARIES})
+target_link_libraries(kiwi_node_messages PUBLIC kiwi_node_cycle kiwi_node_imu ${catkin_LIBRARIES})
 add_dependencies(kiwi_node_messages ${PROJECT_NAME}_generate_messages_cpp)
 
 # The node: ROS wiring of the pieces above.

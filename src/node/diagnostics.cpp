@@ -1,5 +1,7 @@
 #include "kiwi_controller/node/diagnostics.hpp"
 
+#include "kiwi_controller/common/format_number.hpp"
+
 #include <cstdio>
 
 namespace kiwi_controller {
@@ -131,6 +133,53 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
     st.add("heartbeat period [ms]", identity->heartbeat_period_ms);
     if (identity->supported_modes != 0) st.add("supported drive modes", hex("0x%08X", identity->supported_modes));
   }
+}
+
+const char* toString(estimation::ImuState state) {
+  switch (state) {
+    case estimation::ImuState::kNone: return "none";
+    case estimation::ImuState::kOk: return "ok";
+    case estimation::ImuState::kStale: return "stale";
+  }
+  return "?";
+}
+
+void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::DiagnosticStatusWrapper& st) {
+  const estimation::EstimatorStatus& e = in.estimator;
+  const std::string in_use = "mu in use " + formatNumber(e.friction_in_use) + " (configured " +
+                             formatNumber(e.friction_configured) + ", estimate " + formatNumber(e.friction_estimate) + ")";
+  if (!in.use_imu) {
+    st.summary(DiagnosticStatus::OK, "use_imu false: encoder-only limits, " + in_use);
+  } else if (e.imu == estimation::ImuState::kOk) {
+    if (e.slip_detected) st.summary(DiagnosticStatus::WARN, "slip detected: " + in_use);
+    else if (!in.settings.estimation_enabled) st.summary(DiagnosticStatus::OK, "friction_estimation false: " + in_use);
+    else st.summary(DiagnosticStatus::OK, "IMU ok: " + in_use);
+  } else if (in.imu.last_was_refused) {
+    st.summary(DiagnosticStatus::WARN, "IMU samples refused (" + in.imu.last_refusal + "): encoder-only limits");
+  } else if (e.imu == estimation::ImuState::kStale) {
+    st.summary(DiagnosticStatus::WARN, "IMU stale: encoder-only limits");
+  } else {
+    st.summary(DiagnosticStatus::WARN, "no IMU: encoder-only limits");
+  }
+  st.add("mu configured", e.friction_configured);
+  st.add("mu estimate", e.friction_estimate);
+  st.add("mu in use (before friction_safety)", e.friction_in_use);
+  st.add("friction_safety", in.settings.friction_safety);
+  st.add("mu usable (in use x friction_safety)", e.friction_in_use * in.settings.friction_safety);
+  st.add("friction estimation", in.settings.estimation_enabled ? "on" : "off");
+  st.add("recovery rate [1/s]", in.settings.recovery_rate_per_s);
+  st.add("slip detected", e.slip_detected ? "yes" : "no");
+  std::string wheels;
+  for (int i = 0; i < 8; ++i)
+    if (e.slipping_wheels & (1u << i)) wheels += (wheels.empty() ? "" : ", ") + std::to_string(i + 1);
+  st.add("slipping wheels", !wheels.empty() ? wheels : e.slip_detected ? std::string("not attributable") : std::string("none"));
+  st.add("slip detections", e.detections);
+  st.add("IMU", in.use_imu ? toString(e.imu) : "off (use_imu false)");
+  st.add("IMU samples received", in.imu.received);
+  st.add("IMU samples used", e.samples_used);
+  st.add("IMU samples refused (node checks)", in.imu.refused);
+  st.add("IMU samples refused (estimator)", e.samples_refused);
+  st.add("IMU last refusal", in.imu.last_refusal.empty() ? std::string("none") : in.imu.last_refusal);
 }
 
 std::string wheelStatusName(int i, int node_id) {

@@ -314,3 +314,132 @@ TEST(Diagnostics, WheelShowsTheRawTargetAndTheCia402Modes) {
   diagnoseWheel(w, kiwi, &id);
   for (const auto& kv : kiwi.values) EXPECT_NE(kv.key, "supported drive modes");
 }
+
+namespace {
+
+// Ethon's friction (config/ethon.yaml) with the IMU delivering.
+FrictionDiagnostics frictionOk() {
+  FrictionDiagnostics d;
+  d.settings.friction_coefficient = 0.26;
+  d.settings.friction_safety = 0.58;
+  d.settings.recovery_rate_per_s = 0.02;
+  d.settings.estimation_enabled = true;
+  d.estimator.imu = estimation::ImuState::kOk;
+  d.estimator.friction_configured = 0.26;
+  d.estimator.friction_estimate = 0.26;
+  d.estimator.friction_in_use = 0.26;
+  d.estimator.samples_used = 4000;
+  d.estimator.samples_refused = 3;
+  d.imu.received = 4010;
+  d.imu.accepted = 4003;
+  d.imu.refused = 7;
+  d.imu.last_refusal = "angular_velocity.z is nan";
+  return d;
+}
+
+}  // namespace
+
+TEST(NodeDiagnostics, FrictionOkWithTheImuAndItsNumbers) {
+  diagnostic_updater::DiagnosticStatusWrapper st;
+  diagnoseFriction(frictionOk(), st);
+  EXPECT_EQ(st.level, DiagnosticStatus::OK);
+  EXPECT_EQ(st.message, "IMU ok: mu in use 0.26 (configured 0.26, estimate 0.26)");
+  EXPECT_EQ(value(st, "mu configured"), "0.26");
+  EXPECT_EQ(value(st, "mu estimate"), "0.26");
+  EXPECT_EQ(value(st, "mu in use (before friction_safety)"), "0.26");
+  EXPECT_EQ(value(st, "friction_safety"), "0.58");
+  EXPECT_EQ(value(st, "mu usable (in use x friction_safety)"), "0.1508");
+  EXPECT_EQ(value(st, "friction estimation"), "on");
+  EXPECT_EQ(value(st, "recovery rate [1/s]"), "0.02");
+  EXPECT_EQ(value(st, "slip detected"), "no");
+  EXPECT_EQ(value(st, "slipping wheels"), "none");
+  EXPECT_EQ(value(st, "slip detections"), "0");
+  EXPECT_EQ(value(st, "IMU"), "ok");
+  EXPECT_EQ(value(st, "IMU samples received"), "4010");
+  EXPECT_EQ(value(st, "IMU samples used"), "4000");
+  EXPECT_EQ(value(st, "IMU samples refused (node checks)"), "7");
+  EXPECT_EQ(value(st, "IMU samples refused (estimator)"), "3");
+  EXPECT_EQ(value(st, "IMU last refusal"), "angular_velocity.z is nan");
+
+  FrictionDiagnostics off = frictionOk();
+  off.settings.estimation_enabled = false;
+  diagnostic_updater::DiagnosticStatusWrapper fixed;
+  diagnoseFriction(off, fixed);
+  EXPECT_EQ(fixed.level, DiagnosticStatus::OK);
+  EXPECT_EQ(fixed.message, "friction_estimation false: mu in use 0.26 (configured 0.26, estimate 0.26)");
+  EXPECT_EQ(value(fixed, "friction estimation"), "off");
+}
+
+TEST(NodeDiagnostics, FrictionWarnsWhileSlipIsDetected) {
+  FrictionDiagnostics d = frictionOk();
+  d.estimator.slip_detected = true;
+  d.estimator.slipping_wheels = 0b101;
+  d.estimator.detections = 2;
+  d.estimator.friction_estimate = 0.12;
+  d.estimator.friction_in_use = 0.12;
+  diagnostic_updater::DiagnosticStatusWrapper st;
+  diagnoseFriction(d, st);
+  EXPECT_EQ(st.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(st.message, "slip detected: mu in use 0.12 (configured 0.26, estimate 0.12)");
+  EXPECT_EQ(value(st, "mu usable (in use x friction_safety)"), "0.0696");
+  EXPECT_EQ(value(st, "slip detected"), "yes");
+  EXPECT_EQ(value(st, "slipping wheels"), "1, 3");
+  EXPECT_EQ(value(st, "slip detections"), "2");
+
+  d.estimator.slipping_wheels = 0;  // seen by the body's motion, no wheel to blame
+  diagnostic_updater::DiagnosticStatusWrapper body;
+  diagnoseFriction(d, body);
+  EXPECT_EQ(body.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(value(body, "slipping wheels"), "not attributable");
+}
+
+TEST(NodeDiagnostics, FrictionSaysEncoderOnlyWithoutAUsableImu) {
+  // Stale: samples stopped.
+  FrictionDiagnostics stale = frictionOk();
+  stale.estimator.imu = estimation::ImuState::kStale;
+  diagnostic_updater::DiagnosticStatusWrapper st;
+  diagnoseFriction(stale, st);
+  EXPECT_EQ(st.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(st.message, "IMU stale: encoder-only limits");
+  EXPECT_EQ(value(st, "IMU"), "stale");
+
+  // Samples still arrive, the node refuses them: the reason in the summary.
+  FrictionDiagnostics refused = stale;
+  refused.imu.last_was_refused = true;
+  refused.imu.last_refusal = "linear_acceleration.z is 156.906 m/s^2, at the full scale (imu_accel_range_mps2 156.906)";
+  diagnostic_updater::DiagnosticStatusWrapper r;
+  diagnoseFriction(refused, r);
+  EXPECT_EQ(r.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(r.message,
+            "IMU samples refused (linear_acceleration.z is 156.906 m/s^2, at the full scale (imu_accel_range_mps2 "
+            "156.906)): encoder-only limits");
+
+  // Refused from the first sample: the estimator never had one.
+  FrictionDiagnostics never = refused;
+  never.estimator.imu = estimation::ImuState::kNone;
+  never.estimator.samples_used = 0;
+  diagnostic_updater::DiagnosticStatusWrapper n;
+  diagnoseFriction(never, n);
+  EXPECT_EQ(n.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(n.message.substr(0, 22), "IMU samples refused (l");
+  EXPECT_EQ(value(n, "IMU"), "none");
+
+  // Nothing on imu/data at all.
+  FrictionDiagnostics none;
+  none.settings = frictionOk().settings;
+  none.estimator.friction_configured = none.estimator.friction_estimate = none.estimator.friction_in_use = 0.26;
+  diagnostic_updater::DiagnosticStatusWrapper a;
+  diagnoseFriction(none, a);
+  EXPECT_EQ(a.level, DiagnosticStatus::WARN);
+  EXPECT_EQ(a.message, "no IMU: encoder-only limits");
+  EXPECT_EQ(value(a, "IMU samples received"), "0");
+  EXPECT_EQ(value(a, "IMU last refusal"), "none");
+
+  // use_imu false: encoder-only by choice, OK.
+  none.use_imu = false;
+  diagnostic_updater::DiagnosticStatusWrapper off;
+  diagnoseFriction(none, off);
+  EXPECT_EQ(off.level, DiagnosticStatus::OK);
+  EXPECT_EQ(off.message, "use_imu false: encoder-only limits, mu in use 0.26 (configured 0.26, estimate 0.26)");
+  EXPECT_EQ(value(off, "IMU"), "off (use_imu false)");
+}

@@ -1,12 +1,14 @@
 // The node's /diagnostics, as functions of the loop's statistics and the snapshot (no ROS
-// master, no updater): "control loop", "CAN bus", "command" and one per amplifier.
+// master, no updater): "control loop", "CAN bus", "command", "friction" and one per amplifier.
 #pragma once
 
 #include "kiwi_controller/can/transport.h"
+#include "kiwi_controller/estimation/estimation_types.hpp"
 #include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/loop/realtime.hpp"
 #include "kiwi_controller/node/drive_cycle.hpp"
+#include "kiwi_controller/node/imu_input.hpp"
 
 #include <diagnostic_updater/DiagnosticStatusWrapper.h>
 
@@ -50,6 +52,22 @@ void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands, dia
 /// With `identity` (from the start-up commissioning) also the drive's identity objects.
 void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st,
                    const master::DriveIdentity* identity = nullptr);
+/// What "friction" reports: the estimator's state from the loop, the settings in use (the
+/// YAML's or the last valid dynamic_reconfigure set) and what the node did with imu/data.
+struct FrictionDiagnostics {
+  bool use_imu = true;
+  estimation::EstimatorStatus estimator;
+  estimation::FrictionSettings settings;
+  ImuInputStats imu;
+};
+
+/// WARN while slip is detected, and whenever the limits are encoder-only although an IMU
+/// was asked for: no IMU, a stale one, or its samples refused ("IMU stale: encoder-only
+/// limits"); else OK (use_imu false: OK, encoder-only by choice).
+void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::DiagnosticStatusWrapper& st);
+/// "none", "ok", "stale".
+const char* toString(estimation::ImuState state);
+
 /// "wheel 1 amplifier (node 1)": the name of wheel i's (0-based) status.
 std::string wheelStatusName(int i, int node_id);
 
