@@ -16,7 +16,7 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
 # ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
 # ros_common); core, urdf_model, can, master, loop, firmware and the tools below are ROS-free.
 set(KIWI_ROS_COMPONENTS roscpp std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs
-  diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros actionlib actionlib_msgs)
+  diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros actionlib actionlib_msgs dynamic_reconfigure)
 find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generation)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -35,6 +35,9 @@ catkin_python_setup()
 add_message_files(FILES HalfSpace.msg Limits.msg WheelStates.msg WheelSlip.msg TipOver.msg)
 add_action_files(FILES NavigateTo.action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs actionlib_msgs)
+# The node's live friction parameters: kiwi_controller/FrictionConfig.h and
+# kiwi_controller.cfg.FrictionConfig (docs/node.md, Dynamic reconfigure).
+generate_dynamic_reconfigure_options(cfg/Friction.cfg)
 
 catkin_package(
   INCLUDE_DIRS include firmware/include

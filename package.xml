@@ -30,6 +30,9 @@
   <depend>tf2_ros</depend>
   <depend>actionlib</depend>              <!-- libactionlib-dev; the planners' NavigateTo server -->
   <depend>actionlib_msgs</depend>
+  <!-- the node's live friction parameters (cfg/Friction.cfg); Debian:
+       libdynamic-reconfigure-config-init-mutex-dev, python3-dynamic-reconfigure -->
+  <depend>dynamic_reconfigure</depend>
   <!-- urdfdom: the node parses robot_description. Debian's liburdfdom-dev installs urdfdom's
        package.xml, so rospack and catkin_lint know it by that name (the ROS 1 rosdep key,
        liburdfdom-dev, would leave find_package(urdfdom) without a build_depend). -->

@@ -21,9 +21,9 @@ add_dependencies(kiwi_node_messages ${PROJECT_NAME}_generate_messages_cpp)
 
 # The node: ROS wiring of the pieces above.
 add_executable(kiwi_controller_node kiwi_controller_node.cpp)
-target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_phase_space_markers kiwi_urdf_model
+target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_node_imu kiwi_phase_space_markers kiwi_urdf_model
   ${catkin_LIBRARIES})
-add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
 install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_imu kiwi_node_messages kiwi_controller_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
