@@ -13,7 +13,11 @@
 //  - phase space: at phase_space_rate_hz, only while kiwi_controller/phase_space has a
 //    subscriber, copies the snapshot and builds the rviz markers (meshes: milliseconds and
 //    allocations, so neither in the loop nor in the odometry publisher).
-//  - ROS spinner: the cmd_vel callback validates and writes the lock-free CommandSlot; with
+//  - ROS spinner: the cmd_vel callback validates and writes the lock-free CommandSlot; the
+//    imu/data callback checks each sample (node/imu_input.hpp), turns it into base_link's
+//    axes with the mount from tf and hands it to the loop (DriveCycle::pushImuSample); the
+//    dynamic_reconfigure callback validates a friction set and hands it to the loop
+//    (DriveCycle::setFrictionSettings, applied between two cycles); with
 //    live_mass_properties the joint_states and payload callbacks (and a timer re-reading
 //    the payloads' tf frames) compute the robot's mass properties, build the model and hand
 //    it to the loop through the ModelHandoff (node/live_model.hpp): the loop switches
@@ -24,16 +28,21 @@
 #include "kiwi_controller/node/controller_params.hpp"
 #include "kiwi_controller/node/diagnostics.hpp"
 #include "kiwi_controller/node/drive_cycle.hpp"
+#include "kiwi_controller/node/imu_input.hpp"
 #include "kiwi_controller/node/live_model.hpp"
 #include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "kiwi_controller/node/messages.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
+#include "kiwi_controller/common/format_number.hpp"
 
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
+#include <kiwi_controller/FrictionConfig.h>
 #include <geometry_msgs/InertiaStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -51,6 +60,38 @@
 using namespace kiwi_controller;
 
 namespace {
+
+// How long after start-up an IMU that never sent anything is reported as absent (once).
+constexpr double kImuAbsentAfter_s = 3.0;
+
+std::string describe(const estimation::FrictionSettings& f) {
+  return "friction_coefficient " + formatNumber(f.friction_coefficient) + ", friction_safety " +
+         formatNumber(f.friction_safety) + ", friction_recovery_rate_per_s " + formatNumber(f.recovery_rate_per_s) +
+         ", friction_estimation " + (f.estimation_enabled ? "true" : "false");
+}
+
+kiwi_controller::FrictionConfig toConfig(const estimation::FrictionSettings& f) {
+  kiwi_controller::FrictionConfig c;
+  c.friction_coefficient = f.friction_coefficient;
+  c.friction_safety = f.friction_safety;
+  c.friction_recovery_rate_per_s = f.recovery_rate_per_s;
+  c.friction_estimation = f.estimation_enabled;
+  return c;
+}
+
+estimation::FrictionSettings fromConfig(const kiwi_controller::FrictionConfig& c) {
+  estimation::FrictionSettings f;
+  f.friction_coefficient = c.friction_coefficient;
+  f.friction_safety = c.friction_safety;
+  f.recovery_rate_per_s = c.friction_recovery_rate_per_s;
+  f.estimation_enabled = c.friction_estimation;
+  return f;
+}
+
+bool sameSettings(const estimation::FrictionSettings& a, const estimation::FrictionSettings& b) {
+  return a.friction_coefficient == b.friction_coefficient && a.friction_safety == b.friction_safety &&
+         a.recovery_rate_per_s == b.recovery_rate_per_s && a.estimation_enabled == b.estimation_enabled;
+}
 
 // One warning per distinct line per second: a NaN and an unknown frame in the same second
 // both reach the log; a flood of one bad message does not.
@@ -113,6 +154,20 @@ class ControllerNode {
     updater_.add("command", [this](diagnostic_updater::DiagnosticStatusWrapper& st) {
       node::diagnoseCommand(diag_, rejected_commands_.load(), st);
     });
+    updater_.add("friction", [this](diagnostic_updater::DiagnosticStatusWrapper& st) {
+      node::FrictionDiagnostics d;
+      d.use_imu = imu_config_.use_imu;
+      d.estimator = diag_.estimator;
+      {
+        std::lock_guard<std::mutex> lock(friction_mutex_);
+        d.settings = friction_;
+      }
+      {
+        std::lock_guard<std::mutex> lock(imu_mutex_);
+        d.imu = imu_stats_;
+      }
+      node::diagnoseFriction(d, st);
+    });
     for (int i = 0; i < model_.wheel_count; ++i)
       updater_.add(node::wheelStatusName(i, master_config.node_ids[i]),
                    [this, i](diagnostic_updater::DiagnosticStatusWrapper& st) {
@@ -129,8 +184,7 @@ class ControllerNode {
   /// Returns "" or why the start-up model cannot be built.
   std::string enableLiveMassProperties(ros::NodeHandle& nh, const RobotParams& base, KinematicTree tree) {
     live_ = std::make_unique<node::LiveMassModel>(base, std::move(tree));
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+    ensureTf();
     const RigidBody whole = live_->whole(resolver());
     node::LiveModel& slot = handoff_.back();
     const std::string error = live_->fill(whole, slot);
@@ -148,6 +202,33 @@ class ControllerNode {
     std::lock_guard<std::mutex> lock(status_mutex_);
     status_.enabled = true;
     return {};
+  }
+
+  /// imu/data → the slip detector (config.use_imu), or said once that it is ignored; before start().
+  void enableImu(ros::NodeHandle& nh, const node::ImuInputConfig& config) {
+    imu_config_ = config;
+    imu_validator_ = node::ImuValidator(config);
+    if (!config.use_imu) {
+      ROS_INFO("use_imu false: imu/data ignored; encoder-only limits, slip cannot be detected");
+      return;
+    }
+    ensureTf();
+    imu_sub_ = nh.subscribe("imu/data", 50, &ControllerNode::onImu, this, ros::TransportHints().tcpNoDelay());
+    ROS_INFO("imu/data: gyro full scale %g rad/s, accelerometer %g m/s^2 (imu_gyro_range_radps, imu_accel_range_mps2)",
+             config.gyro_range_radps, config.accel_range_mps2);
+  }
+
+  /// The dynamic_reconfigure server of cfg/Friction.cfg on `pnh`, holding `in_use` (the
+  /// YAML's, which the loop starts with); before start().
+  void startReconfigure(const ros::NodeHandle& pnh, const estimation::FrictionSettings& in_use) {
+    {
+      std::lock_guard<std::mutex> lock(friction_mutex_);
+      friction_ = in_use;
+    }
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<kiwi_controller::FrictionConfig>>(reconfigure_mutex_, pnh);
+    // The values in use, not the .cfg's defaults nor stale ~ parameters: `dynparam get` shows them.
+    reconfigure_->updateConfig(toConfig(in_use));
+    reconfigure_->setCallback([this](kiwi_controller::FrictionConfig& config, std::uint32_t) { onReconfigure(config); });
   }
 
   void start() {
@@ -208,6 +289,122 @@ class ControllerNode {
         return false;
       }
     };
+  }
+
+  void ensureTf() {
+    if (tf_buffer_) return;
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+  }
+
+  // base_link ← `frame`, looked up once (an IMU is bolted on: its mount is static).
+  bool imuMount(const std::string& frame, node::ImuMount& mount, std::string& why) {
+    auto it = imu_mounts_.find(frame);
+    if (it != imu_mounts_.end()) {
+      mount = it->second;
+      return true;
+    }
+    if (frame.empty()) {
+      why = "header.frame_id is empty";
+      return false;
+    }
+    Eigen::Isometry3d pose;
+    std::string tf_error;
+    if (!resolver()(frame, pose, tf_error)) {
+      why = "no transform " + params_.base_frame + " <- '" + frame + "' (" + tf_error + ")";
+      return false;
+    }
+    mount.rotation = Eigen::Quaterniond(pose.linear());
+    mount.position_m = pose.translation();
+    const std::string bad = node::validateMount(mount);
+    if (!bad.empty()) {
+      why = "the transform " + params_.base_frame + " <- '" + frame + "': " + bad;
+      return false;
+    }
+    imu_mounts_[frame] = mount;
+    ROS_INFO("imu/data: sensor '%s' at (%g, %g, %g) m in %s", frame.c_str(), mount.position_m.x(), mount.position_m.y(),
+             mount.position_m.z(), params_.base_frame.c_str());
+    return true;
+  }
+
+  void onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+    const double loop_now = loop::monotonicNow_s();
+    const double ros_now = ros::Time::now().toSec();
+    node::ImuMessage m;
+    m.stamp_s = msg->header.stamp.toSec();
+    m.angular_velocity_radps = Eigen::Vector3d(msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z);
+    m.linear_acceleration_mps2 =
+        Eigen::Vector3d(msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z);
+    m.angular_velocity_covariance0 = msg->angular_velocity_covariance[0];
+    m.linear_acceleration_covariance0 = msg->linear_acceleration_covariance[0];
+    node::ImuVerdict verdict = imu_validator_.check(m);
+    node::ImuMount mount;
+    if (verdict.ok() && !imuMount(msg->header.frame_id, mount, verdict.reason)) verdict.key = "mount " + msg->header.frame_id;
+    if (!verdict.reason.empty()) {
+      {
+        std::lock_guard<std::mutex> lock(imu_mutex_);
+        ++imu_stats_.received;
+        ++imu_stats_.refused;
+        imu_stats_.last_refusal = verdict.reason;
+        imu_stats_.last_was_refused = true;
+      }
+      if (throttle_.allow("imu " + verdict.key, loop_now))
+        ROS_WARN("imu/data: %s: sample ignored", verdict.reason.c_str());
+      return;
+    }
+    // The loop's clock is steady; ROS time may be wall or simulated: the offset between them now.
+    drive_.pushImuSample(node::toBaseLink(m, mount, loop_now - ros_now));  // a refusal there: the estimator counts it
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    ++imu_stats_.received;
+    ++imu_stats_.accepted;
+    imu_stats_.last_was_refused = false;
+  }
+
+  void onReconfigure(kiwi_controller::FrictionConfig& config) {
+    const estimation::FrictionSettings wanted = fromConfig(config);
+    estimation::FrictionSettings current;
+    {
+      std::lock_guard<std::mutex> lock(friction_mutex_);
+      current = friction_;
+    }
+    if (sameSettings(wanted, current)) return;  // setCallback's first call, or nothing changed
+    const std::string error = validateFrictionSettings(wanted);
+    if (!error.empty()) {
+      ROS_WARN("dynamic_reconfigure: %s: refused, the friction settings in use stay (%s)", error.c_str(),
+               describe(current).c_str());
+      config = toConfig(current);  // the server answers, and publishes, the values in use
+      return;
+    }
+    drive_.setFrictionSettings(wanted);
+    {
+      std::lock_guard<std::mutex> lock(friction_mutex_);
+      friction_ = wanted;
+    }
+    ROS_INFO("dynamic_reconfigure: %s: in use from the next cycle", describe(wanted).c_str());
+  }
+
+  // One line per change of the IMU's state in the loop; "no IMU" once, a while after start-up.
+  void logImuState(const node::NodeSnapshot& s) {
+    if (!imu_config_.use_imu || !s.valid) return;
+    const estimation::ImuState state = s.estimator.imu;
+    if (state != imu_state_logged_) {
+      if (state == estimation::ImuState::kOk)
+        ROS_INFO("imu/data: samples in use: slip detection and the friction estimate on");
+      else if (state == estimation::ImuState::kStale)
+        ROS_WARN("imu/data: stale (no usable sample within imu_timeout_s): encoder-only limits until samples are back");
+      imu_state_logged_ = state;
+    }
+    if (state != estimation::ImuState::kNone) imu_absent_logged_ = true;
+    if (imu_absent_logged_) return;
+    if (imu_start_s_ < 0) imu_start_s_ = loop::monotonicNow_s();
+    if (loop::monotonicNow_s() - imu_start_s_ < kImuAbsentAfter_s) return;
+    std::uint64_t received;
+    {
+      std::lock_guard<std::mutex> lock(imu_mutex_);
+      received = imu_stats_.received;
+    }
+    if (received == 0) ROS_WARN("no IMU on imu/data: encoder-only limits; slip cannot be detected");
+    imu_absent_logged_ = true;
   }
 
   void warnRejected(const std::string& line) {
@@ -346,6 +543,7 @@ class ControllerNode {
       drive_.snapshots().read(s);
       diag_ = s;
       logRecommissioning(s);
+      logImuState(s);
       updater_.update();
       if (!s.valid) continue;
       // The cycle's steady-clock time as ROS time.
@@ -463,14 +661,26 @@ class ControllerNode {
   node::NodeSnapshot diag_;  // the publisher thread's copy its diagnostics describe
   node::CycleRateMeter rate_meter_;
   ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_;
-  ros::Subscriber cmd_sub_, joint_states_sub_, payload_sub_;
+  ros::Subscriber cmd_sub_, joint_states_sub_, payload_sub_, imu_sub_;
   ros::WallTimer payload_timer_;
   std::unique_ptr<node::LiveMassModel> live_;  // the callbacks' thread only
   node::ModelHandoff handoff_;
   RigidBody last_whole_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  LineThrottle throttle_;
+  LineThrottle throttle_;  // the spinner thread's warnings
+  node::ImuInputConfig imu_config_;  // written before the threads start
+  node::ImuValidator imu_validator_{node::ImuInputConfig()};  // the spinner thread only
+  std::map<std::string, node::ImuMount> imu_mounts_;            // the spinner thread only
+  std::mutex imu_mutex_;
+  node::ImuInputStats imu_stats_;
+  estimation::ImuState imu_state_logged_ = estimation::ImuState::kNone;  // the publisher thread only
+  bool imu_absent_logged_ = false;
+  double imu_start_s_ = -1.0;
+  std::mutex friction_mutex_;
+  estimation::FrictionSettings friction_;  // the settings in use (the YAML's, then the last valid set)
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<kiwi_controller::FrictionConfig>> reconfigure_;
   std::mutex status_mutex_;
   LiveStatus status_;
   std::mutex display_mutex_;
@@ -498,12 +708,47 @@ const char* const kUsage =
     "  The kiwi drive's controller: cmd_vel through the limiter (the robot's velocity and\n"
     "  acceleration spaces: no wheel slip, no tip-over, motor torque) to the amplifiers' wheel\n"
     "  references over CAN; their feedback to odometry, limits, wheel states, diagnostics.\n"
-    "  in:  cmd_vel (geometry_msgs/Twist); with ~live_mass_properties: joint_states,\n"
+    "  in:  cmd_vel (geometry_msgs/Twist); imu/data (sensor_msgs/Imu, unless ~use_imu false):\n"
+    "       slip detection and the friction estimate; with ~live_mass_properties: joint_states,\n"
     "       kiwi_controller/payload (geometry_msgs/InertiaStamped)\n"
     "  out: odom, tf odom -> base_link, joint_states, kiwi_controller/limits,\n"
     "       kiwi_controller/wheel_states, kiwi_controller/phase_space (rviz), /diagnostics\n"
     "  Private parameters (~can_interface, ~control_rate_hz, ~robot, ...): docs/node.md\n"
-    "  \"Parameters\". With the simulator: roslaunch kiwi_controller simulated_robot.launch\n";
+    "  \"Parameters\". While it runs, the friction (dynamic_reconfigure, cfg/Friction.cfg):\n"
+    "    rosrun dynamic_reconfigure dynparam set /kiwi_controller friction_coefficient 0.2\n"
+    "  With the simulator: roslaunch kiwi_controller simulated_robot.launch\n";
+
+// ~use_imu, ~imu_gyro_range_radps, ~imu_accel_range_mps2: the types here (one line each into
+// `errors`), the ranges in node::validate; what was read into `log_lines`.
+node::ImuInputConfig loadImuParams(const ros::NodeHandle& pnh, std::vector<std::string>& errors,
+                                   std::vector<std::string>& log_lines) {
+  node::ImuInputConfig c;
+  XmlRpc::XmlRpcValue v;
+  const std::string use = pnh.resolveName("use_imu");
+  if (!pnh.getParam("use_imu", v)) log_lines.push_back(use + " = true (default)");
+  else if (v.getType() != XmlRpc::XmlRpcValue::TypeBoolean) errors.push_back(use + ": expected true or false");
+  else {
+    c.use_imu = static_cast<bool>(v);
+    log_lines.push_back(use + " = " + (c.use_imu ? "true" : "false"));
+  }
+  for (auto field : {std::make_pair("imu_gyro_range_radps", &c.gyro_range_radps),
+                     std::make_pair("imu_accel_range_mps2", &c.accel_range_mps2)}) {
+    const std::string name = pnh.resolveName(field.first);
+    const char* unit = field.second == &c.gyro_range_radps ? " rad/s" : " m/s^2";
+    if (!pnh.getParam(field.first, v)) {
+      log_lines.push_back(name + " = " + formatNumber(*field.second) + unit + " (default)");
+      continue;
+    }
+    if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) *field.second = static_cast<int>(v);
+    else if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) *field.second = static_cast<double>(v);
+    else {
+      errors.push_back(name + ": expected a number");
+      continue;
+    }
+    log_lines.push_back(name + " = " + formatNumber(*field.second) + unit);
+  }
+  return c;
+}
 
 // Every line but the last, then the last as the refusal.
 void refuseIfAny(const std::vector<std::string>& lines) {
@@ -525,6 +770,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> range_errors = validate(node.params);
   for (std::string& line : range_errors) line = ns + line;
   refuseIfAny(range_errors);
+  std::vector<std::string> imu_errors, imu_log;
+  const node::ImuInputConfig imu = loadImuParams(pnh, imu_errors, imu_log);
+  refuseIfAny(imu_errors);
+  std::vector<std::string> imu_range_errors = node::validate(imu);
+  for (std::string& line : imu_range_errors) line = ns + line;
+  refuseIfAny(imu_range_errors);
   const RobotParamsResult robot = loadRobotParams(nh, pnh, node.params.wheel_joints, node.params.base_frame);
   if (!robot.ok()) refuse(robot.error);
   const RobotModelResult built = buildRobotModel(robot.params);
@@ -540,6 +791,7 @@ int main(int argc, char** argv) {
   if (!bus_load_error.empty()) refuse(ns + bus_load_error);
 
   for (const auto& line : node.log_lines) ROS_INFO("parameter %s", line.c_str());
+  for (const auto& line : imu_log) ROS_INFO("parameter %s", line.c_str());
   for (const auto& line : robot.log_lines) ROS_INFO("robot %s", line.c_str());
 
   std::string transport_error;
@@ -587,6 +839,14 @@ int main(int argc, char** argv) {
   } else {
     ROS_INFO("live_mass_properties: off (the start-up model throughout)");
   }
+  controller.enableImu(nh, imu);
+  // The friction the loop starts with: the robot's μ and safety, the node's estimator settings.
+  estimation::FrictionSettings friction;
+  friction.friction_coefficient = model.params.friction_coefficient;
+  friction.friction_safety = model.params.friction_safety;
+  friction.recovery_rate_per_s = node.params.friction_recovery_rate_per_s;
+  friction.estimation_enabled = node.params.friction_estimation;
+  controller.startReconfigure(pnh, friction);
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();
