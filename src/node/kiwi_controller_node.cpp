@@ -63,6 +63,8 @@ namespace {
 
 // How long after start-up an IMU that never sent anything is reported as absent (once).
 constexpr double kImuAbsentAfter_s = 3.0;
+// The friction diagnostics name the latest refusal while messages came this recently.
+constexpr double kImuRefusalRecent_s = 0.5;
 
 std::string describe(const estimation::FrictionSettings& f) {
   return "friction_coefficient " + formatNumber(f.friction_coefficient) + ", friction_safety " +
@@ -166,6 +168,8 @@ class ControllerNode {
         std::lock_guard<std::mutex> lock(imu_mutex_);
         d.imu = imu_stats_;
       }
+      // A refusal says why only while messages still come; after that the topic is stale.
+      if (loop::monotonicNow_s() - d.imu.last_message_s > kImuRefusalRecent_s) d.imu.last_was_refused = false;
       node::diagnoseFriction(d, st);
     });
     for (int i = 0; i < model_.wheel_count; ++i)
@@ -344,6 +348,7 @@ class ControllerNode {
       {
         std::lock_guard<std::mutex> lock(imu_mutex_);
         ++imu_stats_.received;
+        imu_stats_.last_message_s = loop_now;
         ++imu_stats_.refused;
         imu_stats_.last_refusal = verdict.reason;
         imu_stats_.last_was_refused = true;
@@ -356,6 +361,7 @@ class ControllerNode {
     drive_.pushImuSample(node::toBaseLink(m, mount, loop_now - ros_now));  // a refusal there: the estimator counts it
     std::lock_guard<std::mutex> lock(imu_mutex_);
     ++imu_stats_.received;
+    imu_stats_.last_message_s = loop_now;
     ++imu_stats_.accepted;
     imu_stats_.last_was_refused = false;
   }
@@ -368,14 +374,14 @@ class ControllerNode {
       current = friction_;
     }
     if (sameSettings(wanted, current)) return;  // setCallback's first call, or nothing changed
-    const std::string error = validateFrictionSettings(wanted);
+    const std::string error = estimation::validateFrictionSettings(wanted);
     if (!error.empty()) {
       ROS_WARN("dynamic_reconfigure: %s: refused, the friction settings in use stay (%s)", error.c_str(),
                describe(current).c_str());
       config = toConfig(current);  // the server answers, and publishes, the values in use
       return;
     }
-    drive_.setFrictionSettings(wanted);
+    drive_.setFrictionSettings(wanted);  // validated above: it takes them
     {
       std::lock_guard<std::mutex> lock(friction_mutex_);
       friction_ = wanted;
@@ -841,12 +847,7 @@ int main(int argc, char** argv) {
   }
   controller.enableImu(nh, imu);
   // The friction the loop starts with: the robot's μ and safety, the node's estimator settings.
-  estimation::FrictionSettings friction;
-  friction.friction_coefficient = model.params.friction_coefficient;
-  friction.friction_safety = model.params.friction_safety;
-  friction.recovery_rate_per_s = node.params.friction_recovery_rate_per_s;
-  friction.estimation_enabled = node.params.friction_estimation;
-  controller.startReconfigure(pnh, friction);
+  controller.startReconfigure(pnh, node::frictionSettingsFrom(model.params));
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();

@@ -68,3 +68,7 @@ add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # (mobile_manipulator_scenario_test.py): live mass properties 0 slip, the stale model slips.
 add_rostest(mobile_manipulator_live.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 add_rostest(mobile_manipulator_stale.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+
+# The friction changed while the node runs (dynamic_reconfigure): values in use, a valid set
+# in Limits, invalid ones refused with one line (friction_reconfigure_test.py).
+add_rostest(friction_reconfigure.test DEPENDENCIES kiwi_controller_node kiwi_sim)

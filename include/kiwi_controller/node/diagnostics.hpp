@@ -53,7 +53,8 @@ void diagnoseCommand(const NodeSnapshot& s, std::uint64_t rejected_commands, dia
 void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::DiagnosticStatusWrapper& st,
                    const master::DriveIdentity* identity = nullptr);
 /// What "friction" reports: the estimator's state from the loop, the settings in use (the
-/// YAML's or the last valid dynamic_reconfigure set) and what the node did with imu/data.
+/// YAML's or the last valid dynamic_reconfigure set) and what the node did with imu/data
+/// (`imu.last_was_refused` only while messages still arrive: a topic that stopped is stale).
 struct FrictionDiagnostics {
   bool use_imu = true;
   estimation::EstimatorStatus estimator;

@@ -98,6 +98,7 @@ struct ImuInputStats {
   std::uint64_t refused = 0;   ///< by the checks above, or for want of a mount
   std::string last_refusal;    ///< the reason of the latest refusal
   bool last_was_refused = false;  ///< the latest message was refused
+  double last_message_s = -1e300;  ///< when the latest arrived (the loop's clock)
 };
 
 }  // namespace node
