@@ -72,3 +72,6 @@ add_rostest(mobile_manipulator_stale.test DEPENDENCIES kiwi_controller_node kiwi
 # The friction changed while the node runs (dynamic_reconfigure): values in use, a valid set
 # in Limits, invalid ones refused with one line (friction_reconfigure_test.py).
 add_rostest(friction_reconfigure.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# Bad imu/data end to end: NaN, frozen stamps, a saturated axis, then none → one-line
+# throttled warnings, "friction" WARN encoder-only, no slip, the node drives on (imu_bad_input_test.py).
+add_rostest(imu_bad_input.test DEPENDENCIES kiwi_controller_node kiwi_sim)
