@@ -11,7 +11,9 @@ Asserted:
   - friction_safety 1.5, then friction_coefficient -1: each refused whole, the client gets the
     values in use back (0.26, 0.58), exactly one warning line each on /rosout naming the
     parameter, Limits stays at 0.26;
-  - a valid set after the refusals is taken (friction_safety 0.5)."""
+  - a valid set after the refusals is taken (friction_safety 0.5);
+  - without an IMU: diagnostics "friction" WARN "no IMU: encoder-only limits", and the line
+    "no IMU on imu/data: encoder-only limits; slip cannot be detected" exactly once."""
 import os
 import subprocess
 import sys
@@ -19,6 +21,7 @@ import threading
 import unittest
 
 import dynamic_reconfigure.client
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import rospy
 import rostest
 from kiwi_controller.msg import Limits
@@ -41,11 +44,18 @@ class FrictionReconfigure(unittest.TestCase):
         self.warnings = []
         rospy.Subscriber('kiwi_controller/limits', Limits, self.on_limits, queue_size=100)
         rospy.Subscriber('/rosout', Log, self.on_log, queue_size=100)
+        rospy.Subscriber('/diagnostics', DiagnosticArray, self.on_diagnostics, queue_size=50)
+        self.friction = None
 
     def on_limits(self, m):
         with self.lock:
             self.limits.append(m.friction_coefficient_in_use)
             self.last = m
+
+    def on_diagnostics(self, m):
+        for s in m.status:
+            if s.name.endswith(': friction'):
+                self.friction = (s.level, s.message)
 
     def on_log(self, m):
         if m.level == Log.WARN and m.name == NODE:
@@ -117,6 +127,14 @@ class FrictionReconfigure(unittest.TestCase):
         with self.lock:
             lines = [w for w in self.warnings if w.startswith('dynamic_reconfigure:')]
         self.assertEqual(len(lines), 2, lines)
+
+        # No IMU on this robot: said once, and in diagnostics.
+        self.assertTrue(wait_for(lambda: self.friction == (DiagnosticStatus.WARN, 'no IMU: encoder-only limits'), 5.0),
+                        self.friction)
+        absent = 'no IMU on imu/data: encoder-only limits; slip cannot be detected'
+        self.assertTrue(wait_for(lambda: absent in self.warnings, 5.0), self.warnings)
+        with self.lock:
+            self.assertEqual(self.warnings.count(absent), 1)
 
 
 if __name__ == '__main__':
