@@ -22,6 +22,7 @@ import unittest
 
 import dynamic_reconfigure.client
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import roslib.packages
 import rospy
 import rostest
 from kiwi_controller.msg import Limits
@@ -99,8 +100,13 @@ class FrictionReconfigure(unittest.TestCase):
         self.client = dynamic_reconfigure.client.Client(NODE, timeout=10.0)
         self.assert_config(self.client.get_configuration(timeout=5.0), YAML)
         dry_reserve = self.assert_in_use(0.26)
-        out = subprocess.run(['rosrun', 'dynamic_reconfigure', 'dynparam', 'get', NODE], capture_output=True,
-                             text=True, timeout=30).stdout
+        # `rosrun dynamic_reconfigure dynparam get`, with this interpreter (the first python3 on
+        # PATH need not be the one with ROS's modules).
+        dynparam = roslib.packages.find_node('dynamic_reconfigure', 'dynparam')
+        self.assertTrue(dynparam, 'dynamic_reconfigure dynparam not found')
+        run = subprocess.run([sys.executable, dynparam[0], 'get', NODE], capture_output=True, text=True, timeout=30)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        out = run.stdout
         for key, value in YAML.items():
             self.assertIn("'%s': %r" % (key, value), out)
 
