@@ -2,6 +2,8 @@
 
 #include "kiwi_controller/common/format_number.hpp"
 
+#include <cstdio>
+
 namespace kiwi_controller {
 namespace node {
 
@@ -12,6 +14,18 @@ const char* const kAxes[3] = {"x", "y", "z"};
 std::string nonFinite(double v) {
   if (std::isnan(v)) return "nan";
   return v > 0 ? "inf" : "-inf";
+}
+
+// A stamp with the nine decimals of a ROS time, without trailing zeros: "10.005".
+std::string stampText(double t) {
+  char text[48];
+  std::snprintf(text, sizeof text, "%.9f", t);
+  std::string s = text;
+  if (s.find('.') != std::string::npos) {
+    s.erase(s.find_last_not_of('0') + 1);
+    if (s.back() == '.') s.pop_back();
+  }
+  return s;
 }
 
 ImuVerdict refuse(ImuProblem problem, const std::string& reason, const std::string& key) {
@@ -76,8 +90,8 @@ ImuVerdict ImuValidator::check(const ImuMessage& m) {
   if (!(m.stamp_s > 0.0)) return refuse(ImuProblem::kStampNotSet, "header.stamp is 0 (not set)", "header.stamp not set");
   if (!(m.stamp_s > previous))
     return refuse(ImuProblem::kStampNotIncreasing,
-                  "header.stamp " + formatNumber(m.stamp_s, 15) + " s is not after the previous message's (" +
-                      formatNumber(previous, 15) + " s)",
+                  "header.stamp " + stampText(m.stamp_s) + " s is not after the previous message's (" +
+                      stampText(previous) + " s)",
                   "header.stamp not increasing");
   return {};
 }

@@ -27,8 +27,9 @@ import unittest
 
 import rospy
 import rostest
+import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import TransformStamped, Twist
 from kiwi_controller.msg import Limits
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
@@ -59,6 +60,15 @@ class ImuBadInput(unittest.TestCase):
         rospy.Subscriber('/rosout', Log, self.on_log, queue_size=500)
         rospy.Subscriber('odom', Odometry, self.on_odom, queue_size=10)
         self.imu = rospy.Publisher('imu/data', Imu, queue_size=50)
+        # The sensor's mount: base_link <- test_imu, 90 deg yaw, at (0.1, 0, 0.2) m.
+        self.tf = tf2_ros.StaticTransformBroadcaster()
+        mount = TransformStamped()
+        mount.header.stamp = rospy.Time.now()
+        mount.header.frame_id = 'base_link'
+        mount.child_frame_id = 'test_imu'
+        mount.transform.translation.x, mount.transform.translation.z = 0.1, 0.2
+        mount.transform.rotation.z = mount.transform.rotation.w = math.sqrt(0.5)
+        self.tf.sendTransform(mount)
         self.cmd = rospy.Publisher('cmd_vel', Twist, queue_size=10)
         self.running = True
         self.publisher = threading.Thread(target=self.publish_loop)

@@ -198,3 +198,10 @@ TEST(ImuInput, AMountThatIsNotARotationIsRefused) {
   mount.position_m.x() = kNan;
   EXPECT_EQ(validateMount(mount), "the transform is not finite");
 }
+
+TEST(ImuInput, AFrozenWallClockStampIsNamedWithAllItsDigits) {
+  ImuValidator v{ImuInputConfig()};
+  ASSERT_TRUE(v.check(atRest(1798130890.855110123)).ok());
+  EXPECT_EQ(v.check(atRest(1798130890.855110123)).reason,
+            "header.stamp 1798130890.855110168 s is not after the previous message's (1798130890.855110168 s)");
+}
