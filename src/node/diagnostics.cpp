@@ -179,6 +179,7 @@ void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::Diagnos
   st.add("IMU samples used", e.samples_used);
   st.add("IMU samples refused (node checks)", in.imu.refused);
   st.add("IMU samples refused (estimator)", e.samples_refused);
+  st.add("IMU mount", in.imu.mount.empty() ? std::string("none yet") : in.imu.mount);
   st.add("IMU last refusal", in.imu.last_refusal.empty() ? std::string("none") : in.imu.last_refusal);
 }
 

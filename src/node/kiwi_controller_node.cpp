@@ -326,8 +326,12 @@ class ControllerNode {
       return false;
     }
     imu_mounts_[frame] = mount;
-    ROS_INFO("imu/data: sensor '%s' at (%g, %g, %g) m in %s", frame.c_str(), mount.position_m.x(), mount.position_m.y(),
-             mount.position_m.z(), params_.base_frame.c_str());
+    char where[160];
+    std::snprintf(where, sizeof where, "'%s' at (%g, %g, %g) m", frame.c_str(), mount.position_m.x(),
+                  mount.position_m.y(), mount.position_m.z());
+    ROS_INFO("imu/data: sensor %s in %s", where, params_.base_frame.c_str());
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    imu_stats_.mount = where;
     return true;
   }
 

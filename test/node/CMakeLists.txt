@@ -75,3 +75,6 @@ add_rostest(friction_reconfigure.test DEPENDENCIES kiwi_controller_node kiwi_sim
 # Bad imu/data end to end: NaN, frozen stamps, a saturated axis, then none → one-line
 # throttled warnings, "friction" WARN encoder-only, no slip, the node drives on (imu_bad_input_test.py).
 add_rostest(imu_bad_input.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The simulator's IMU end to end: samples used, "friction" OK, no slip on a dry floor; its
+# imu_nan / imu_silence faults → WARN encoder-only and back (friction_sim_imu_test.py).
+add_rostest(friction_sim_imu.test DEPENDENCIES kiwi_controller_node kiwi_sim)

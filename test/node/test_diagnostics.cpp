@@ -334,6 +334,7 @@ FrictionDiagnostics frictionOk() {
   d.imu.accepted = 4003;
   d.imu.refused = 7;
   d.imu.last_refusal = "angular_velocity.z is nan";
+  d.imu.mount = "'imu_link' at (0.1, 0.05, 0.15) m";
   return d;
 }
 
@@ -360,6 +361,7 @@ TEST(NodeDiagnostics, FrictionOkWithTheImuAndItsNumbers) {
   EXPECT_EQ(value(st, "IMU samples refused (node checks)"), "7");
   EXPECT_EQ(value(st, "IMU samples refused (estimator)"), "3");
   EXPECT_EQ(value(st, "IMU last refusal"), "angular_velocity.z is nan");
+  EXPECT_EQ(value(st, "IMU mount"), "'imu_link' at (0.1, 0.05, 0.15) m");
 
   FrictionDiagnostics off = frictionOk();
   off.settings.estimation_enabled = false;
@@ -434,6 +436,7 @@ TEST(NodeDiagnostics, FrictionSaysEncoderOnlyWithoutAUsableImu) {
   EXPECT_EQ(a.message, "no IMU: encoder-only limits");
   EXPECT_EQ(value(a, "IMU samples received"), "0");
   EXPECT_EQ(value(a, "IMU last refusal"), "none");
+  EXPECT_EQ(value(a, "IMU mount"), "none yet");
 
   // use_imu false: encoder-only by choice, OK.
   none.use_imu = false;

@@ -99,6 +99,7 @@ struct ImuInputStats {
   std::string last_refusal;    ///< the reason of the latest refusal
   bool last_was_refused = false;  ///< the latest message was refused
   double last_message_s = -1e300;  ///< when the latest arrived (the loop's clock)
+  std::string mount;               ///< "'imu_link' at (0.1, 0.05, 0.15) m", once tf gave it
 };
 
 }  // namespace node
