@@ -253,6 +253,9 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.text("base_frame", p.base_frame);
   in.boolean("publish_tf", p.publish_tf);
   in.boolean("live_mass_properties", p.live_mass_properties);
+  in.boolean("friction_estimation", p.friction_estimation);
+  in.number("friction_recovery_rate_per_s", p.friction_recovery_rate_per_s, " 1/s");
+  in.number("imu_timeout_s", p.imu_timeout_s, " s");
   std::vector<double> pose(p.pose_covariance_diagonal.begin(), p.pose_covariance_diagonal.end());
   if (in.numbers("pose_covariance_diagonal", pose, 6)) std::copy(pose.begin(), pose.end(), p.pose_covariance_diagonal.begin());
   std::vector<double> twist(p.twist_covariance_diagonal.begin(), p.twist_covariance_diagonal.end());
@@ -311,9 +314,35 @@ std::vector<std::string> validate(const NodeParams& p) {
                      " us) (got " + formatNumber(p.busy_wait_us) + ")");
   check(within("phase_space_rate_hz", p.phase_space_rate_hz, 0.0, 100.0, " Hz"));
   check(validatePhaseSpaceMarkerOptions(p.phase_space, "phase_space_"));
+  // The same check as the robot's friction and dynamic_reconfigure (validateFrictionSettings);
+  // μ and friction_safety are the robot's, checked with the robot (validateFriction).
+  estimation::FrictionSettings friction;
+  friction.friction_coefficient = 1.0;
+  friction.recovery_rate_per_s = p.friction_recovery_rate_per_s;
+  check(estimation::validateFrictionSettings(friction));
+  check(within("imu_timeout_s", p.imu_timeout_s, 0.005, 1.0, " s"));
   if (p.wheel_joints.size() != 3)
     errors.push_back("wheel_joints: expected 3 names, a kiwi robot's (got " + std::to_string(p.wheel_joints.size()) + ")");
   return errors;
+}
+
+estimation::FrictionSettings makeFrictionSettings(const NodeParams& node, const RobotParams& robot) {
+  estimation::FrictionSettings s;
+  s.friction_coefficient = robot.friction_coefficient;
+  s.friction_safety = robot.friction_safety;
+  s.recovery_rate_per_s = node.friction_recovery_rate_per_s;
+  s.estimation_enabled = node.friction_estimation;
+  return s;
+}
+
+estimation::EstimatorConfig makeEstimatorConfig(const NodeParams& node) {
+  estimation::EstimatorConfig c;
+  c.imu_timeout_s = node.imu_timeout_s;
+  return c;
+}
+
+std::string validateFriction(const NodeParams& node, const RobotParams& robot) {
+  return estimation::validateFrictionSettings(makeFrictionSettings(node, robot));
 }
 
 std::string validateMaster(const master::MasterConfig& config) {

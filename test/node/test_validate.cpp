@@ -30,6 +30,29 @@ TEST(NodeValidate, DefaultsAreTheMastersAndPass) {
   EXPECT_EQ(p.drive.tracking_tolerance_mps, 0.05);
   EXPECT_TRUE(validate(p).empty());
   EXPECT_EQ(validateMaster(p.master), "");
+  EXPECT_TRUE(p.friction_estimation);
+  EXPECT_EQ(p.friction_recovery_rate_per_s, 0.02);
+  EXPECT_EQ(p.imu_timeout_s, 0.05);
+}
+
+TEST(NodeValidate, FrictionSettingsComeFromTheRobotAndTheNodeWithOneCheck) {
+  NodeParams node;
+  node.friction_recovery_rate_per_s = 0.05;
+  node.friction_estimation = false;
+  node.imu_timeout_s = 0.08;
+  RobotParams robot;
+  robot.friction_coefficient = 0.26;
+  robot.friction_safety = 0.58;
+  const estimation::FrictionSettings s = makeFrictionSettings(node, robot);
+  EXPECT_EQ(s.friction_coefficient, 0.26);
+  EXPECT_EQ(s.friction_safety, 0.58);
+  EXPECT_EQ(s.recovery_rate_per_s, 0.05);
+  EXPECT_FALSE(s.estimation_enabled);
+  EXPECT_EQ(makeEstimatorConfig(node).imu_timeout_s, 0.08);
+  EXPECT_EQ(validateFriction(node, robot), "");
+  robot.friction_safety = 1.2;
+  EXPECT_EQ(validateFriction(node, robot),
+            "friction_safety: must be within (0, 1], the fraction of mu the limiter may use (got 1.2)");
 }
 
 TEST(NodeValidate, EachBadValueGivesOneLineNamingItsParameter) {
@@ -60,6 +83,9 @@ TEST(NodeValidate, EachBadValueGivesOneLineNamingItsParameter) {
        "busy_wait_us: must be shorter than one control period (500 us) (got 600)"},
       {[](NodeParams& p) { p.pose_covariance_diagonal[5] = -1; }, "pose_covariance_diagonal[5]: must be >= 0 (got -1)"},
       {[](NodeParams& p) { p.wheel_joints.pop_back(); }, "wheel_joints: expected 3 names, a kiwi robot's (got 2)"},
+      {[](NodeParams& p) { p.friction_recovery_rate_per_s = -0.1; },
+       "friction_recovery_rate_per_s: must be within [0, 10] 1/s (got -0.1)"},
+      {[](NodeParams& p) { p.imu_timeout_s = 0.0; }, "imu_timeout_s: must be within 0.005..1 s (got 0)"},
       {[](NodeParams& p) {
          p.master.profile = master::DriveProfile::kCia402;
          p.drive_commissioning = false;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "kiwi_controller/core/robot_config.hpp"
+#include "kiwi_controller/estimation/slip_estimator.hpp"
 #include "kiwi_controller/master/bus_load.hpp"
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/master/drive_commissioning.hpp"
@@ -47,6 +48,12 @@ struct NodeParams {
   /// The limiter's mass, CoG and I_z follow the URDF's moving joints (joint_states) and the
   /// payloads (kiwi_controller/payload); false = the start-up model throughout.
   bool live_mass_properties = true;
+  /// The IMU slip detector's friction estimate lowers the limiter's μ (docs/estimation.md);
+  /// false = the configured μ throughout (the detector still runs and reports).
+  bool friction_estimation = true;
+  /// μ̂'s climb back towards the configured μ while no slip is seen [1/s].
+  double friction_recovery_rate_per_s = 0.02;
+  double imu_timeout_s = 0.05;                 ///< no IMU sample for longer: stale, encoder-only
   std::array<double, 6> pose_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   std::array<double, 6> twist_covariance_diagonal{{1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-2}};
   int realtime_priority = 0;                   ///< SCHED_FIFO priority of the loop; 0 = none
@@ -83,6 +90,15 @@ std::string bitrateFromInterface(const std::string& can_interface, bool can_bitr
 /// node's own fields. One line per bad parameter, "control_rate_hz: must be …" (the
 /// parameter's name without the node's namespace); empty when all are usable.
 std::vector<std::string> validate(const NodeParams& params);
+
+/// The start-up friction settings: the robot's μ and friction_safety, the node's
+/// friction_estimation and friction_recovery_rate_per_s.
+estimation::FrictionSettings makeFrictionSettings(const NodeParams& node, const RobotParams& robot);
+/// The estimator's tuning: its defaults with the node's imu_timeout_s.
+estimation::EstimatorConfig makeEstimatorConfig(const NodeParams& node);
+/// estimation::validateFrictionSettings of makeFrictionSettings (the check dynamic_reconfigure
+/// uses too); empty when usable.
+std::string validateFriction(const NodeParams& node, const RobotParams& robot);
 
 /// master::validate of the master's whole configuration (makeMasterConfig), its field named
 /// as the node's parameter ("scaling[1].direction: …" → "motor_direction[1]: …"); empty
