@@ -1,6 +1,9 @@
 // No heap allocation per IMU sample or per estimator update, nor per DriveCycle cycle with
 // samples queued and friction settings changing.
+#include "kiwi_controller/can/in_process_bus.h"
 #include "kiwi_controller/estimation/slip_estimator.hpp"
+#include "kiwi_controller/node/drive_cycle.hpp"
+#include "support/amplifier_rig.hpp"
 #include "estimation/imu_synth.hpp"
 #include "support/count_allocations.hpp"
 #include "support/ethon.hpp"
@@ -41,6 +44,48 @@ TEST(EstimationNoAllocation, PerSampleAndPerUpdate) {
   EXPECT_EQ(n, 0);
   EXPECT_GE(est.status().detections, 1u);
   EXPECT_EQ(est.status().samples_used, 2000u);
+}
+
+// The loop's side: DriveCycle::cycle draining two IMU samples a cycle, with a friction
+// setting taken every 50th, and the controller limiting with the changed friction.
+TEST(EstimationNoAllocation, DriveCyclePerCycle) {
+  can::InProcessBus bus;
+  std::unique_ptr<can::Transport> master_end = bus.connect();
+  std::unique_ptr<can::Transport> amplifiers_end = bus.connect();
+  std::unique_ptr<sim::AmplifierBank> rig = rigAmplifiers(*amplifiers_end);
+  const RobotModel model = buildOrDie(rigRobotParams());
+  master::DriveControllerConfig drive;
+  node::DriveCycle cycle(model, rigMasterConfig(), drive, *master_end);
+  ImuSample s;
+  s.specific_force_mps2 = {0.0, 0.0, 9.81};
+  FrictionSettings fs = node::frictionSettingsFrom(model.params);
+  long allocations = 0;
+  double now_s = 0.0;
+  for (int k = 0; k < 1000; ++k, now_s += 0.01) {
+    for (int j = 0; j < 2; ++j) {
+      s.stamp_s = now_s + 0.005 * j;
+      cycle.pushImuSample(s);
+    }
+    if (k % 50 == 0) {
+      fs.friction_coefficient = 0.2 + 0.001 * (k / 50);
+      cycle.setFrictionSettings(fs);
+    }
+    if (k % 100 == 0) cycle.commands().write(Twist(0.3, 0.0, 0.2), now_s);
+    loop::CycleTiming timing;
+    const long n = allocationsDuring([&] {
+      cycle.cycle(now_s, timing);
+      cycle.afterCycle(static_cast<std::uint64_t>(k + 1));
+    });
+    if (k >= 10) allocations += n;  // (the master's first cycles set up its bookkeeping)
+    rig->step(10);
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_EQ(cycle.estimator().status().samples_used, 2000u);
+  EXPECT_EQ(cycle.estimator().status().imu, ImuState::kOk);
+  EXPECT_DOUBLE_EQ(cycle.estimator().settings().friction_coefficient, 0.2 + 0.001 * 19);
+  // The IMU reads standing still while the wheels turn: they all slip, μ̂ at its floor.
+  EXPECT_GE(cycle.estimator().status().detections, 1u);
+  EXPECT_DOUBLE_EQ(cycle.controller().result().friction_in_use, EstimatorConfig{}.min_friction);
 }
 
 }  // namespace

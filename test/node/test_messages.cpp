@@ -216,3 +216,24 @@ TEST(NodeMessages, LimitsCarryTheLimitersOutputAndBothSpaces) {
     EXPECT_EQ(m.acceleration_space[k].wheel, tag.wheel + 1);
   }
 }
+
+// The friction the limits used and the slip detector's verdict: the configured μ and false
+// without an IMU (today's messages), μ in use and true at a slip.
+TEST(NodeMessages, LimitsCarryTheFrictionInUseAndTheSlipVerdict) {
+  const RobotModel model = kiwi_test::ethonModel();
+  LimiterWorkspace ws(model);
+  NodeParams p;
+  kiwi_controller::Limits m = limitsTemplate(p, ws.velocity_space);
+  NodeSnapshot s;
+  s.result.friction_in_use = model.params.friction_coefficient;  // what a cycle without an IMU reports
+  s.result.limiter.wheel_speeds_mps = WheelVector::Zero(3);
+  fillLimits(s, ros::Time(1, 0), m);
+  EXPECT_EQ(m.friction_coefficient_in_use, 0.26);
+  EXPECT_FALSE(m.slip_detected);
+  s.result.friction_in_use = 0.12;
+  s.estimator.slip_detected = true;
+  s.estimator.friction_in_use = 0.12;
+  fillLimits(s, ros::Time(2, 0), m);
+  EXPECT_EQ(m.friction_coefficient_in_use, 0.12);
+  EXPECT_TRUE(m.slip_detected);
+}
