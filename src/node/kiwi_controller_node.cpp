@@ -32,6 +32,7 @@
 #include "kiwi_controller/node/live_model.hpp"
 #include "kiwi_controller/urdf_model/urdf_tree.hpp"
 #include "kiwi_controller/node/messages.hpp"
+#include "kiwi_controller/phase_space/friction_markers.hpp"
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/common/format_number.hpp"
@@ -142,8 +143,10 @@ class ControllerNode {
     limits_pub_ = nh.advertise<kiwi_controller::Limits>("kiwi_controller/limits", 10);
     wheels_pub_ = nh.advertise<kiwi_controller::WheelStates>("kiwi_controller/wheel_states", 10);
     joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
-    if (params_.phase_space_rate_hz > 0)
+    if (params_.phase_space_rate_hz > 0) {
       phase_space_pub_ = nh.advertise<visualization_msgs::MarkerArray>("kiwi_controller/phase_space", 1);
+      friction_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("kiwi_controller/friction_markers", 1);
+    }
     cmd_sub_ = nh.subscribe("cmd_vel", 1, &ControllerNode::onCommand, this, ros::TransportHints().tcpNoDelay());
     updater_.add("mass properties", [this](diagnostic_updater::DiagnosticStatusWrapper& st) { diagnoseMass(st); });
     updater_.setHardwareID(transport_->describe());
@@ -592,12 +595,24 @@ class ControllerNode {
     visualization_msgs::MarkerArray markers;
     node::NodeSnapshot s;
     std::uint64_t last_cycles = 0;
+    // The friction in use above the robot and the slip events on the path (odom), kept
+    // whether or not anyone subscribes: the detector's count catches a slip between two looks.
+    SlipEventTrail slip_events(kSlipEventCapacity);
+    FrictionMarkerOptions friction_options;
+    friction_options.text_frame_id = params_.base_frame;
+    friction_options.path_frame_id = params_.odom_frame;
+    visualization_msgs::MarkerArray friction_markers;
     while (running_ && ros::ok()) {
       schedule.waitNext();
-      if (phase_space_pub_.getNumSubscribers() == 0) continue;
       drive_.snapshots().read(s);
       if (!s.valid || s.cycles == last_cycles) continue;  // nothing new since the last build
       last_cycles = s.cycles;
+      slip_events.update(s.estimator, s.odom.x_m, s.odom.y_m, s.result.time_s);
+      if (friction_markers_pub_.getNumSubscribers() > 0) {
+        buildFrictionMarkers(s.estimator, slip_events, friction_options, ros::Time(0, 0), friction_markers);
+        friction_markers_pub_.publish(friction_markers);
+      }
+      if (phase_space_pub_.getNumSubscribers() == 0) continue;
       {
         // The spaces of the model in use: rebuilt when a new one arrived.
         std::lock_guard<std::mutex> lock(display_mutex_);
@@ -670,7 +685,8 @@ class ControllerNode {
   std::array<std::uint32_t, master::kMaxDrives> recommissionings_logged_{}, failures_logged_{};
   node::NodeSnapshot diag_;  // the publisher thread's copy its diagnostics describe
   node::CycleRateMeter rate_meter_;
-  ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_;
+  ros::Publisher odom_pub_, limits_pub_, wheels_pub_, joints_pub_, phase_space_pub_, friction_markers_pub_;
+  static constexpr std::size_t kSlipEventCapacity = 512;  ///< slip events drawn on the path
   ros::Subscriber cmd_sub_, joint_states_sub_, payload_sub_, imu_sub_;
   ros::WallTimer payload_timer_;
   std::unique_ptr<node::LiveMassModel> live_;  // the callbacks' thread only
