@@ -32,6 +32,7 @@ import rostest
 from geometry_msgs.msg import Twist
 from kiwi_controller.msg import Limits, TipOver, WheelSlip, WheelStates
 from nav_msgs.msg import Odometry
+from visualization_msgs.msg import Marker, MarkerArray
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
 from ros_test_support import wait_for  # noqa: E402
 
@@ -64,6 +65,8 @@ class SlipPatch(unittest.TestCase):
         rospy.Subscriber('odom', Odometry, self.on_odom, queue_size=50)
         rospy.Subscriber('kiwi_controller/limits', Limits, self.on_limits, queue_size=500)
         rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=10)
+        self.friction_markers = None
+        rospy.Subscriber('kiwi_controller/friction_markers', MarkerArray, self.on_friction_markers, queue_size=5)
         self.cmd = rospy.Publisher('cmd_vel', Twist, queue_size=10)
 
     def on_slip(self, m):
@@ -119,6 +122,9 @@ class SlipPatch(unittest.TestCase):
             if self.exit_t is not None and self.recovered_t is None and \
                     m.friction_coefficient_in_use >= 0.95 * self.configured:
                 self.recovered_t = t
+
+    def on_friction_markers(self, m):
+        self.friction_markers = m
 
     def on_wheels(self, m):
         self.enabled = len(m.statusword) == 3 and all((w & 0x6F) == 0x27 for w in m.statusword)
@@ -184,6 +190,19 @@ class SlipPatch(unittest.TestCase):
                     for r in self.rows:
                         f.write(','.join('%.4f' % v if isinstance(v, float) else str(v) for v in r) + '\n')
         self.assertGreater(self.samples, 100, 'too few sim/wheel_slip samples')
+        # rviz: the friction text above the robot, the slip event on the path where it rose (the
+        # detector runs with the estimate off too: only the limits ignore it).
+        self.assertTrue(wait_for(lambda: self.friction_markers is not None, 2.0), 'no kiwi_controller/friction_markers')
+        text, events = self.friction_markers.markers
+        self.assertEqual((text.ns, text.header.frame_id, text.type), ('friction', 'base_link', Marker.TEXT_VIEW_FACING))
+        self.assertTrue(text.text.startswith('mu ') and text.text.split('\n')[0].endswith(' / 0.260'), text.text)
+        self.assertEqual((events.ns, events.header.frame_id, events.type, events.action),
+                         ('slip_events', 'odom', Marker.SPHERE_LIST, Marker.ADD))
+        self.assertGreaterEqual(len(events.points), 1)
+        self.assertTrue(1.2 <= events.points[0].x <= 3.5, 'the first slip event at x %.2f, not on the patch'
+                        % events.points[0].x)
+        print('SLIP PATCH: %d slip events drawn, the first at (%.2f, %.2f)'
+              % (len(events.points), events.points[0].x, events.points[0].y))
         self.assertEqual(self.tipped, 0, 'tipped over')
         self.assertGreater(self.truth_distance_m, 4.0)
         if expect == 'on':
