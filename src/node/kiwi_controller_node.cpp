@@ -50,6 +50,7 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -126,11 +127,12 @@ class ControllerNode {
  public:
   ControllerNode(ros::NodeHandle& nh, const NodeParams& params, const master::MasterConfig& master_config,
                  const RobotModel& model, std::unique_ptr<can::Transport> transport,
-                 std::vector<master::DriveIdentity> identities)
+                 std::vector<master::DriveIdentity> identities, const estimation::EstimatorConfig& estimator,
+                 const estimation::FrictionSettings& friction)
       : params_(params),
         model_(model),
         transport_(std::move(transport)),
-        drive_(model_, master_config, params.drive, *transport_),
+        drive_(model_, master_config, params.drive, *transport_, estimator, friction),
         loop_({params.drive.control_rate_hz, params.busy_wait_us * 1e-6}),
         identities_(std::move(identities)),
         odom_msg_(node::odometryTemplate(params)),
@@ -792,6 +794,8 @@ int main(int argc, char** argv) {
   if (!built.ok()) refuse(built.error);
   if (!built.model.has_dynamics) refuse(pnh.resolveName("robot") + ": the node needs exactly three wheels");
   const RobotModel model = built.model;
+  const std::string friction_error = validateFriction(node.params, model.params);
+  if (!friction_error.empty()) refuse(ns + friction_error);
   const master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
   const std::string master_error = validateMaster(master_config);
   if (!master_error.empty()) refuse(ns + master_error);
@@ -831,7 +835,18 @@ int main(int argc, char** argv) {
     ROS_INFO("drive_commissioning false: the drives are not identified (no SDO)");
   }
 
-  ControllerNode controller(nh, node.params, master_config, model, std::move(transport), identities);
+  // The friction the loop starts with: the robot's μ and safety, the node's estimator settings.
+  const estimation::FrictionSettings friction = makeFrictionSettings(node.params, model.params);
+  estimation::EstimatorConfig estimator = makeEstimatorConfig(node.params);
+  // The node checks the full scales in the sensor's axes (where a part clips); the estimator
+  // checks again in base_link's, where one axis can reach √3 × the range: it refuses none
+  // the node accepted.
+  estimator.max_angular_velocity_radps = std::sqrt(3.0) * imu.gyro_range_radps;
+  estimator.max_specific_force_mps2 = std::sqrt(3.0) * imu.accel_range_mps2;
+  const std::string estimator_error = estimation::validate(estimator);
+  if (!estimator_error.empty()) refuse(ns + estimator_error);
+  ControllerNode controller(nh, node.params, master_config, model, std::move(transport), identities, estimator,
+                            friction);
   // A drive that boots again while the loop runs gets the same commissioning, in the loop.
   if (node.params.drive_commissioning) controller.enableRecommissioning(commissioning, identities);
   if (node.params.live_mass_properties) {
@@ -850,8 +865,7 @@ int main(int argc, char** argv) {
     ROS_INFO("live_mass_properties: off (the start-up model throughout)");
   }
   controller.enableImu(nh, imu);
-  // The friction the loop starts with: the robot's μ and safety, the node's estimator settings.
-  controller.startReconfigure(pnh, node::frictionSettingsFrom(model.params));
+  controller.startReconfigure(pnh, friction);
   ros::AsyncSpinner spinner(1);
   spinner.start();
   controller.start();

@@ -16,7 +16,7 @@ Asserted, phase by phase:
   - no samples: WARN "IMU stale: encoder-only limits", "IMU" stale;
   - throughout: Limits.slip_detected false and friction_coefficient_in_use 0.26 (the
     configured mu: nothing was learnt); the node keeps running, it still drives on encoders
-    (odom > 0.1 m/s for a 0.2 m/s command after the bad input), and the samples refused by
+    (odom > 0.15 m/s within 5 s for a 0.2 m/s command after the bad input), and the samples refused by
     the node's checks are counted (>= 3 x 150)."""
 import math
 import os
@@ -195,10 +195,10 @@ class ImuBadInput(unittest.TestCase):
         end = time.monotonic() + 5.0
         t = Twist()
         t.linear.x = 0.2
-        while time.monotonic() < end and self.speed < 0.1:
+        while time.monotonic() < end and self.speed <= 0.15:
             self.cmd.publish(t)
             time.sleep(0.05)
-        self.assertGreater(self.speed, 0.1)
+        self.assertGreater(self.speed, 0.15)
         self.assertGreater(self.limits_count, count)
         with self.lock:
             self.assertFalse(self.slip_seen)
