@@ -14,7 +14,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/..;$ORIGIN")
 
 # ROS is used by the folders that hold nodes (node, sim, world, planners, phase_space,
-# ros_common); core, urdf_model, can, master, loop, firmware and the tools below are ROS-free.
+# ros_common); core, estimation, urdf_model, can, master, loop, firmware and the tools below are ROS-free.
 set(KIWI_ROS_COMPONENTS roscpp std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs
   diagnostic_msgs diagnostic_updater rosgraph_msgs tf2 tf2_ros actionlib actionlib_msgs)
 find_package(catkin REQUIRED COMPONENTS ${KIWI_ROS_COMPONENTS} message_generation)
