@@ -40,3 +40,6 @@ install(TARGETS kiwi_sim_bank kiwi_sim_core kiwi_slip_test kiwi_slip_route kiwi_
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# The plot of one run across the patch (docs/estimation.md), from kiwi_slip_route's CSV.
+catkin_install_python(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/slip_plot.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
