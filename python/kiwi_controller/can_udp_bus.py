@@ -19,6 +19,10 @@ channel = the bus URL the ROS nodes take as ``can_interface``::
 
     python3 -m can.viewer -i kiwi_udp -c udp://239.255.0.1:30000
     bus = can.Bus(interface="kiwi_udp", channel="udp://239.255.0.1:30000")
+
+With ``?bitrate=N`` the endpoint runs the same wire model as the C++ one (can_wire_model.py):
+a frame is received when it has finished on a CAN wire of N bit/s, frames of all senders
+(this endpoint's own included) contending by identifier; its timestamp is that end time.
 """
 
 import errno
@@ -33,6 +37,8 @@ from typing import Dict, Optional, Tuple
 
 import can
 
+from kiwi_controller.can_wire_model import WireBus
+
 DATAGRAM_SIZE = 32
 MAGIC = b"KCAN"
 VERSION = 1
@@ -46,23 +52,25 @@ TRACKED_SENDERS = 32  # like UdpBusTransport: a fixed table of senders' last seq
 
 # Linux's IP_MULTICAST_ALL (not exported by the socket module of every Python).
 _IP_MULTICAST_ALL = getattr(socket, "IP_MULTICAST_ALL", 49)
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
+_TIMESPEC = struct.Struct("@qq")
 # <magic 4s> <version B> <flags B> <dlc B> <reserved B> <sender Q> <sequence I> <id I> <data 8s>
 _LAYOUT = struct.Struct("<4sBBBBQII8s")
 
 
-def parse_bus_url(url: str) -> Tuple[str, int]:
-    """'udp://239.X.Y.Z:PORT' -> (group, port); ValueError with the C++ factory's message."""
+MIN_BITRATE_BPS, MAX_BITRATE_BPS = 10000, 1000000  # as kUdpBusMin/MaxBitrateBps
+
+
+def parse_bus_address(url: str) -> Tuple[str, int, int]:
+    """'udp://239.X.Y.Z:PORT[?bitrate=N]' -> (group, port, bitrate_bps; 0 = no wire model);
+    ValueError with the C++ factory's message (parseUdpBusUrl), checked in the same order."""
     def fail(reason: str) -> ValueError:
         return ValueError(f"can_interface '{url}': {reason}")
 
     scheme = "udp://"
     if not isinstance(url, str) or not url.startswith(scheme):
         raise fail("expected udp://239.X.Y.Z:PORT")
-    rest = url[len(scheme):]
-    if "?" in rest:
-        # The C++ bus's wire model (docs/can_transport.md, "Bitrate") is not here; the
-        # same bus without the option shows every frame as sent.
-        raise fail("the kiwi_udp interface does not model ?bitrate= (open the same bus without the option)")
+    rest, question, options = url[len(scheme):].partition("?")
     host, colon, port_text = rest.rpartition(":")
     if not colon:
         raise fail("missing :PORT (expected udp://239.X.Y.Z:PORT)")
@@ -74,7 +82,26 @@ def parse_bus_url(url: str) -> Tuple[str, int]:
         raise fail("not a multicast group in 239.0.0.0/8")
     if not port_text.isdigit() or len(port_text) > 5 or not 1 <= int(port_text) <= 65535:
         raise fail(f"port '{port_text}' is not a number in 1..65535")
-    return str(group), int(port_text)
+    bitrate = 0
+    if question:
+        span = f"{MIN_BITRATE_BPS}..{MAX_BITRATE_BPS}"
+        for option in options.split("&"):
+            key, equals, value = option.partition("=")
+            if key != "bitrate" or not equals:
+                raise fail(f"unknown option '{option}' (expected ?bitrate=N with N in {span} bit/s)")
+            if bitrate:
+                raise fail("bitrate given twice")
+            digits = 0 < len(value) <= 7 and all(c in "0123456789" for c in value)
+            if not digits or not MIN_BITRATE_BPS <= int(value) <= MAX_BITRATE_BPS:
+                raise fail(f"bitrate '{value}' is not a whole number of bit/s in {span}")
+            bitrate = int(value)
+    return str(group), int(port_text), bitrate
+
+
+def parse_bus_url(url: str) -> Tuple[str, int]:
+    """'udp://239.X.Y.Z:PORT[?bitrate=N]' -> (group, port); ValueError as parse_bus_address."""
+    group, port, _ = parse_bus_address(url)
+    return group, port
 
 
 def frame_is_valid(can_id: int, flags: int, dlc: int) -> bool:
@@ -129,12 +156,16 @@ class KiwiUdpBus(can.BusABC):
     frames; ``receive_own_messages=True`` hands them back (``is_rx`` False), as python-can's
     socketcan interface does. Counters: ``frames_sent``, ``frames_received``,
     ``own_frames_dropped``, ``malformed_dropped``, ``sequence_gaps`` (datagrams missing in a
-    sender's sequence, ``TRACKED_SENDERS`` senders tracked).
+    sender's sequence, ``TRACKED_SENDERS`` senders tracked), ``wire_overflow_dropped`` (with
+    ``?bitrate=``: frames the full wire-model queue refused).
     """
 
     def __init__(self, channel: str, can_filters=None, receive_own_messages: bool = False, **kwargs):
-        group, port = parse_bus_url(channel)
+        group, port, bitrate = parse_bus_address(channel)
         self.channel = channel
+        self.bitrate_bps = bitrate
+        # With a bitrate every datagram, our own too, enters the wire model (kCapacity frames).
+        self._wire = WireBus(bitrate) if bitrate else None
         self._group_port = (group, port)
         self._receive_own = bool(receive_own_messages)
         # 0 marks an unused sender slot in UdpBusTransport: never use it as our id.
@@ -151,12 +182,12 @@ class KiwiUdpBus(can.BusABC):
         self.own_frames_dropped = 0
         self.malformed_dropped = 0
         self.sequence_gaps = 0
-        self._socket = self._open_socket(channel, group, port)
+        self._socket = self._open_socket(channel, group, port, timestamps=bool(bitrate))
         self.channel_info = f"{channel} (kiwi userspace CAN bus on lo, sender {self.sender_id:016x})"
         super().__init__(channel=channel, can_filters=can_filters, **kwargs)
 
     @staticmethod
-    def _open_socket(url: str, group: str, port: int) -> socket.socket:
+    def _open_socket(url: str, group: str, port: int, timestamps: bool = False) -> socket.socket:
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         step = "socket options"
         try:
@@ -178,11 +209,20 @@ class KiwiUdpBus(can.BusABC):
             sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
             sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
             sock.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
+            if timestamps:
+                step = "SO_TIMESTAMPNS"
+                # The kernel's arrival stamp: a frame read late still entered the bus when sent.
+                sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
             sock.setblocking(False)
         except OSError as error:
             sock.close()
             raise can.CanInitializationError(f"can_interface '{url}': {step}: {error.strerror}") from None
         return sock
+
+    @property
+    def wire_overflow_dropped(self) -> int:
+        """Frames the wire model refused because its queue was full (0 without ?bitrate=)."""
+        return self._wire.overflow_dropped if self._wire is not None else 0
 
     def fileno(self) -> int:
         return self._socket.fileno()
@@ -218,7 +258,68 @@ class KiwiUdpBus(can.BusABC):
             self.sequence_gaps += missing
         self._last_sequence[sender] = sequence
 
+    def _make_message(self, stamp: float, can_id: int, flags: int, dlc: int, data: bytes, own: bool) -> can.Message:
+        # channel None: log writers put their default interface name (python-can's
+        # .log writer: vcan0), which canplayer and log2asc take; the URL is too long
+        # for their 21-character device field.
+        return can.Message(timestamp=stamp, arbitration_id=can_id,
+                           is_extended_id=bool(flags & FLAG_EXTENDED),
+                           is_remote_frame=bool(flags & FLAG_RTR),
+                           is_error_frame=bool(flags & FLAG_ERROR),
+                           dlc=dlc, data=data, is_rx=not own, channel=None)
+
+    def _drain_into_wire(self) -> None:
+        """Every datagram waiting in the socket, offered to the wire model at its arrival."""
+        wall_minus_mono = time.time_ns() - time.monotonic_ns()
+        while True:
+            try:
+                datagram, ancillary, _, _ = self._socket.recvmsg(DATAGRAM_SIZE + 1, socket.CMSG_SPACE(_TIMESPEC.size))
+            except BlockingIOError:
+                return
+            except OSError as error:
+                raise can.CanOperationError(f"kiwi_udp: recv: {error.strerror}", error.errno) from None
+            arrival_ns = time.monotonic_ns()
+            for level, kind, payload in ancillary:
+                if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(payload) >= _TIMESPEC.size:
+                    seconds, nanoseconds = _TIMESPEC.unpack(payload[:_TIMESPEC.size])
+                    arrival_ns = min(arrival_ns, seconds * 1000000000 + nanoseconds - wall_minus_mono)
+            decoded = decode_datagram(datagram)
+            if decoded is None:
+                self.malformed_dropped += 1
+                continue
+            sender, sequence, can_id, flags, dlc, data = decoded
+            own = sender == self.sender_id
+            if not own:
+                self._track_sequence(sender, sequence)
+            self._wire.offer((can_id, flags, dlc, data), can_id, flags, dlc, arrival_ns, sender, own)
+
+    def _recv_on_wire(self, timeout: Optional[float]) -> Tuple[Optional[can.Message], bool]:
+        deadline_ns = None if timeout is None else time.monotonic_ns() + int(timeout * 1e9)
+        while True:
+            self._drain_into_wire()
+            now_ns = time.monotonic_ns()
+            self._wire.advance(now_ns)
+            entry = self._wire.pop_due(now_ns)
+            while entry is not None:
+                if entry.own and not self._receive_own:
+                    self.own_frames_dropped += 1
+                    entry = self._wire.pop_due(now_ns)
+                    continue
+                if not entry.own:
+                    self.frames_received += 1
+                can_id, flags, dlc, data = entry.frame
+                stamp = (entry.end_ns + time.time_ns() - time.monotonic_ns()) / 1e9
+                return self._make_message(stamp, can_id, flags, dlc, data, entry.own), False
+            wait_ns = self._wire.next_event_ns() - now_ns
+            if deadline_ns is not None:
+                if now_ns >= deadline_ns:
+                    return None, False
+                wait_ns = min(wait_ns, deadline_ns - now_ns)
+            select.select([self._socket], [], [], None if wait_ns > 10**15 else max(wait_ns, 0) / 1e9)
+
     def _recv_internal(self, timeout: Optional[float]) -> Tuple[Optional[can.Message], bool]:
+        if self._wire is not None:
+            return self._recv_on_wire(timeout)
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             try:
@@ -247,15 +348,7 @@ class KiwiUdpBus(can.BusABC):
             if not own:
                 self._track_sequence(sender, sequence)
                 self.frames_received += 1
-            # channel None: log writers put their default interface name (python-can's
-            # .log writer: vcan0), which canplayer and log2asc take; the URL is too long
-            # for their 21-character device field.
-            msg = can.Message(timestamp=stamp, arbitration_id=can_id,
-                              is_extended_id=bool(flags & FLAG_EXTENDED),
-                              is_remote_frame=bool(flags & FLAG_RTR),
-                              is_error_frame=bool(flags & FLAG_ERROR),
-                              dlc=dlc, data=data, is_rx=not own, channel=None)
-            return msg, False
+            return self._make_message(stamp, can_id, flags, dlc, data, own), False
 
     def shutdown(self) -> None:
         super().shutdown()

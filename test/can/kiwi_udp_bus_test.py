@@ -36,7 +36,7 @@ import can
 import rospy
 import rostest
 
-from kiwi_controller import can_udp_bus
+from kiwi_controller import can_udp_bus, can_wire_model
 from kiwi_controller.can_udp_bus import KiwiUdpBus, encode_datagram, parse_bus_url
 
 PKG = "kiwi_controller"
@@ -254,13 +254,76 @@ class KiwiUdpBusTest(unittest.TestCase):
             ("udp://239.1.2.3:0", "can_interface 'udp://239.1.2.3:0': port '0' is not a number in 1..65535"),
             ("udp://239.1.2:7", "can_interface 'udp://239.1.2:7': '239.1.2' is not a dotted IPv4 address"),
             ("can0", "can_interface 'can0': expected udp://239.X.Y.Z:PORT"),
-            ("udp://239.1.2.3:30000?bitrate=125000",
-             "can_interface 'udp://239.1.2.3:30000?bitrate=125000': the kiwi_udp interface does not model ?bitrate= "
-             "(open the same bus without the option)"),
+            ("udp://239.1.2.3:30000?bitrate=abc",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=abc': bitrate 'abc' is not a whole number of bit/s in "
+             "10000..1000000"),
+            ("udp://239.1.2.3:30000?bitrate=9999",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=9999': bitrate '9999' is not a whole number of bit/s in "
+             "10000..1000000"),
+            ("udp://239.1.2.3:30000?rate=125000",
+             "can_interface 'udp://239.1.2.3:30000?rate=125000': unknown option 'rate=125000' (expected ?bitrate=N "
+             "with N in 10000..1000000 bit/s)"),
+            ("udp://239.1.2.3:30000?bitrate=125000&bitrate=250000",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=125000&bitrate=250000': bitrate given twice"),
         ]:
             with self.assertRaises(ValueError) as caught:
                 can.Bus(interface="kiwi_udp", channel=url)
             self.assertEqual(str(caught.exception), text)
+
+    def test_bitrate_wire_model(self):
+        """?bitrate=125000: frames arrive when a 125 kbit/s wire would deliver them. A burst
+        of 8-byte standard frames from one sender comes 135 bits = 1080 us apart; a frame
+        offered while the bus is busy loses to a lower id from another sender, even if that
+        sender's frame came later; the sender's own frames contend and are dropped."""
+        self.assertEqual(can_wire_model.classic_frame_bits(8, False), 135)
+        self.assertEqual(can_wire_model.classic_frame_bits(8, True), 160)
+        self.assertEqual(can_wire_model.classic_frame_bits(0, False), 55)
+        self.assertLess(can_wire_model.arbitration_key(0x123, 0),
+                        can_wire_model.arbitration_key(0x123 << 18, can_wire_model.FLAG_EXTENDED))
+        self.assertLess(can_wire_model.arbitration_key(0x123, 0),
+                        can_wire_model.arbitration_key(0x123, can_wire_model.FLAG_RTR))
+        wired = can.Bus(interface="kiwi_udp", channel=self.url + "?bitrate=125000")
+        try:
+            self.assertEqual(wired.bitrate_bps, 125000)
+            self.drain(wired, 0.2)
+            burst = [can.Message(arbitration_id=0x200 + k, is_extended_id=False, data=bytes([k] * 8))
+                     for k in range(20)]
+            for msg in burst:
+                self.bus.send(msg)
+            got = self.receive_except_beacons(wired, 40)  # the burst and the echo's copy of it
+            got = [m for m in got if 0x200 <= m.arbitration_id < 0x214]
+            self.assertEqual(len(got), 40, [describe(m) for m in got])
+            # The echo sends each frame back when it has read it, so the copies interleave;
+            # every gap between two deliveries is at least one 8-byte frame's wire time.
+            gaps_us = [(b.timestamp - a.timestamp) * 1e6 for a, b in zip(got, got[1:])]
+            self.assertGreaterEqual(min(gaps_us), 1080.0 - 2.0, gaps_us)
+            self.assertGreaterEqual((got[-1].timestamp - got[0].timestamp) * 1e6, 39 * 1080.0 - 40.0)
+            self.assertEqual(got[0].arbitration_id, 0x200)
+            self.assertEqual(sorted(m.arbitration_id for m in got), sorted(2 * [0x200 + k for k in range(20)]))
+
+            # Arbitration: sender A's 0x500 occupies the wire, then A's 0x300 and B's 0x100
+            # wait: B wins although A offered first.
+            self.drain(wired, 0.2)
+            group, port = parse_bus_url(self.url)
+            for sender, seq, can_id in ((0xA1, 0, 0x500), (0xA1, 1, 0x300), (0xB2, 0, 0x100)):
+                self.raw.sendto(encode_datagram(sender, seq, can_id, 0, 8, bytes(8)), (group, port))
+            order = [m for m in self.receive_except_beacons(wired, 6) if m.arbitration_id in (0x500, 0x300, 0x100)]
+            self.assertEqual([m.arbitration_id for m in order[:3]], [0x500, 0x100, 0x300])
+            spacing_us = [round((b.timestamp - a.timestamp) * 1e6) for a, b in zip(order[:3], order[1:3])]
+            self.assertEqual(spacing_us, [1080, 1080])
+
+            # Own frames: on the wire, not delivered (counted), the others see them.
+            self.drain(wired, 0.2)
+            self.drain(self.bus, 0.2)
+            own0 = wired.own_frames_dropped
+            wired.send(can.Message(arbitration_id=0x321, is_extended_id=False, data=b"\x01"))
+            seen = self.receive_except_beacons(self.bus, 1)
+            self.assertEqual([m.arbitration_id for m in seen], [0x321])
+            self.drain(wired, 0.1)
+            self.assertEqual(wired.own_frames_dropped - own0, 1)
+            self.assertEqual(wired.wire_overflow_dropped, 0)
+        finally:
+            wired.shutdown()
 
     def test_can_logger_file_read_by_log2asc_and_canplayer(self):
         with tempfile.TemporaryDirectory() as folder:
