@@ -195,10 +195,15 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   in.text("can_interface", p.can_interface);
   in.number("can_bitrate_bps", p.can_bitrate_bps, " bit/s");
   in.number("can_bus_load_limit", p.can_bus_load_limit, "");
-  const double bitrate_before = p.can_bitrate_bps;
-  const std::string bitrate_error = bitrateFromInterface(p.can_interface, pnh.hasParam("can_bitrate_bps"), p.can_bitrate_bps);
+  const bool bitrate_set = pnh.hasParam("can_bitrate_bps");
+  const std::string bitrate_error = bitrateFromInterface(p.can_interface, bitrate_set, p.can_bitrate_bps);
+  can::UdpBusAddress bus_address;
+  std::string bus_error;
+  const bool interface_bitrate = p.can_interface.rfind("udp://", 0) == 0 &&
+                                 can::parseUdpBusUrl(p.can_interface, &bus_address, &bus_error) &&
+                                 bus_address.bitrate_bps != 0;
   if (!bitrate_error.empty()) in.fail("can_bitrate_bps", bitrate_error);
-  else if (p.can_bitrate_bps != bitrate_before)
+  else if (!bitrate_set && interface_bitrate)  // also when it equals the default
     result.log_lines.push_back(in.name("can_bitrate_bps") + " = " + bitsPerSecond(p.can_bitrate_bps) + " bit/s (from can_interface)");
   in.boolean("drive_commissioning", p.drive_commissioning);
   std::string profile = master::toString(p.master.profile);

@@ -309,6 +309,22 @@ TEST(NodeStartup, TheInterfacesBitrateIsTheBusLoadChecksOrMustAgreeWithIt) {
             "'udp://239.255.0.1:30977?bitrate=500000' (500000 bit/s): set one of them, or both the same");
 }
 
+TEST(NodeStartup, ABitrateTakenFromTheInterfaceIsLoggedSoEvenWhenItIsTheDefault) {
+  loadEthon("/interface_rate");
+  ros::param::set("/interface_rate/can_interface", std::string("udp://239.255.0.1:30977?bitrate=1000000"));
+  const NodeParamsResult r = loadNodeParams(ros::NodeHandle("/interface_rate"));
+  ASSERT_TRUE(r.ok()) << r.errors.front();
+  EXPECT_DOUBLE_EQ(r.params.can_bitrate_bps, 1e6);
+  int from_interface = 0;
+  for (const auto& l : r.log_lines) from_interface += l == "/interface_rate/can_bitrate_bps = 1000000 bit/s (from can_interface)";
+  EXPECT_EQ(from_interface, 1);
+  // Without the option nothing is said to come from the interface.
+  ros::param::set("/interface_rate/can_interface", std::string("udp://239.255.0.1:30977"));
+  const NodeParamsResult plain = loadNodeParams(ros::NodeHandle("/interface_rate"));
+  ASSERT_TRUE(plain.ok());
+  for (const auto& l : plain.log_lines) EXPECT_EQ(l.find("(from can_interface)"), std::string::npos) << l;
+}
+
 TEST(NodeStartup, AParameterUnderItsOldNameIsRefusedWithTheNewName) {
   ros::param::del("/robot_description");
   // An old launch file must not run on the default in silence: each old name, set to a
