@@ -97,6 +97,7 @@ void CanMaster::enableRecommissioning(const CommissioningConfig& config, const s
     if (i < static_cast<int>(start_up.size()) && start_up[i].identified) {
       if (e.vendor_id < 0) e = {start_up[i].vendor_id, e.product_code, true};
       if (e.product_code < 0) e = {e.vendor_id, start_up[i].product_code, true};
+      if (start_up[i].rated_torque_mNm > 0) e.rated_torque_mNm = start_up[i].rated_torque_mNm;
     }
     c.expected = {e};
     recommissioners_[i].reset(new DriveCommissioner(one, c));

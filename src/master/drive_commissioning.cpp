@@ -2,6 +2,7 @@
 #include "kiwi_controller/common/format_number.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 namespace kiwi_controller {
@@ -58,10 +59,12 @@ void DriveCommissioner::buildSteps(std::uint8_t node) {
       {Op::kUpload, 0x1018, 3, true},   // revision
       {Op::kUpload, 0x1018, 4, true},   // serial
       {Op::kUpload, 0x1008, 0, true},   // device name
-      {Op::kDownload, 0x1017, 0, false, config_.heartbeat_period_ms, 2},  // heartbeat period
   };
   auto add = [this](Op op, std::uint16_t index, std::uint8_t sub, std::uint32_t value, std::uint8_t size,
                     bool optional = false) { steps_.push_back({op, index, sub, optional, value, size}); };
+  // The force budget's torques are per mille of the drive's rated torque (CiA 402).
+  if (config_.force_budget) add(Op::kUpload, 0x6076, 0, 0, 4);
+  add(Op::kDownload, 0x1017, 0, config_.heartbeat_period_ms, 2);  // heartbeat period
   const std::uint32_t divider = static_cast<std::uint32_t>(master_.tpdo2_sync_divider);
   if (master_.profile == DriveProfile::kKiwi) {
     // TPDO2's transmission type is written in Pre-operational (CiA 301), then the PDO
@@ -231,6 +234,19 @@ void DriveCommissioner::finishStep(double now_s) {
   } else if (s.index == 0x1008) {
     id.device_name.assign(sdo_.data().begin(), sdo_.data().end());
     while (!id.device_name.empty() && id.device_name.back() == '\0') id.device_name.pop_back();
+  } else if (s.index == 0x6076) {
+    id.rated_torque_mNm = v;
+    const ExpectedIdentity* e = config_.expected.empty() ? nullptr : &config_.expected[wheel_];
+    if (v == 0) {
+      fail(nodeName(node) + ": rated torque 0x6076 = 0: the force budget's torques are per mille of it "
+                            "(set the drive's rated torque, or force_limits false)");
+      return;
+    }
+    if (e && e->rated_torque_mNm >= 0 && std::uint32_t(e->rated_torque_mNm) != v) {
+      fail(nodeName(node) + ": rated torque 0x6076 = " + std::to_string(v) + " mN m, at start-up " +
+           std::to_string(e->rated_torque_mNm) + " mN m (the master's torque scaling was made with it)");
+      return;
+    }
   } else if (s.index == 0x1017) {
     id.heartbeat_period_ms = config_.heartbeat_period_ms;
     id.identified = true;
@@ -271,6 +287,21 @@ std::string describeIdentity(std::uint8_t node_id, const DriveIdentity& id) {
          hex32(id.device_type) + ", vendor " + hex32(id.vendor_id) + " product " + hex32(id.product_code) +
          " revision " + hex32(id.revision) + " serial " + hex32(id.serial) + ", heartbeat " +
          std::to_string(id.heartbeat_period_ms) + " ms" + (id.supported_modes ? ", modes 0x6502 " + hex32(id.supported_modes) : "");
+}
+
+std::vector<std::string> adoptRatedTorques(const std::vector<DriveIdentity>& identities, MasterConfig& master) {
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < identities.size() && i < master.scaling.size(); ++i) {
+    if (identities[i].rated_torque_mNm == 0) continue;
+    const double drive_Nm = identities[i].rated_torque_mNm * 1e-3;
+    double& configured_Nm = master.scaling[i].rated_torque_Nm;
+    if (std::fabs(drive_Nm - configured_Nm) > 1e-3 * configured_Nm)
+      lines.push_back("wheel " + std::to_string(i + 1) + " (" + nodeName(master.node_ids[i]) + "): rated torque 0x6076 = " +
+                      formatNumber(drive_Nm) + " N m, the robot's motor gives " + formatNumber(configured_Nm) +
+                      " N m: the force budget is scaled with the drive's");
+    configured_Nm = drive_Nm;
+  }
+  return lines;
 }
 
 }  // namespace master

@@ -531,7 +531,7 @@ int main(int argc, char** argv) {
   if (!built.ok()) refuse(built.error);
   if (!built.model.has_dynamics) refuse(pnh.resolveName("robot") + ": the node needs exactly three wheels");
   const RobotModel model = built.model;
-  const master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
+  master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
   const std::string master_error = validateMaster(master_config);
   if (!master_error.empty()) refuse(ns + master_error);
   const master::BusTrafficConfig traffic = makeBusTraffic(node.params, master_config);
@@ -565,6 +565,7 @@ int main(int argc, char** argv) {
       identities.push_back(commissioner.identity(i));
       ROS_INFO("drive %s", master::describeIdentity(master_config.node_ids[i], identities.back()).c_str());
     }
+    for (const std::string& line : master::adoptRatedTorques(identities, master_config)) ROS_INFO("%s", line.c_str());
   } else {
     ROS_INFO("drive_commissioning false: the drives are not identified (no SDO)");
   }

@@ -231,10 +231,12 @@ class BagReplay(unittest.TestCase):
         cls.control_rate_hz = float(rospy.get_param(NODE + '/control_rate_hz'))
         # A restarted drive is commissioned again before it is enabled (docs/can_protocol.md,
         # Commissioning): in the kiwi profile the start-up's 27 SDO transfers
-        # (test_recommissioning.cpp, kKiwiTransfers), 0x1008's 3 segments and the NMT start, one
-        # per control period.
+        # (test_recommissioning.cpp, kKiwiTransfers), with the force budget 7 more (0x6076, RPDO3's
+        # 0x1402:01/02 and 0x1602's count + 3 entries), 0x1008's 3 segments and the NMT start,
+        # one per control period.
         recommissioning = rospy.get_param(NODE + '/drive_commissioning', True)
-        cls.recommissioning_periods = 27 + 3 + 1 if recommissioning else 0
+        force_budget = rospy.get_param(NODE + '/force_limits', True)
+        cls.recommissioning_periods = (27 + (7 if force_budget else 0) + 3 + 1) if recommissioning else 0
         report = json.loads(subprocess.check_output([kiwi_design(), 'report', '--config', cls.robot_yaml]))
         cls.a_min = report['accel_min']
         cls.v_max = rospy.get_param(NODE + '/robot/max_wheel_speed')

@@ -25,11 +25,13 @@ MasterConfig cia402Config() {
 }
 
 struct Bench {
+  explicit Bench(const std::function<void(sim::AmplifierBankConfig&)>& edit = nullptr)
+      : rig(kiwi_test::rigAmplifiers(*amplifiers_end, edit)) {}
   can::InProcessBus bus;
   std::unique_ptr<can::Transport> master_end = bus.connect();
   std::unique_ptr<can::Transport> spy_end = bus.connect();
   std::unique_ptr<can::Transport> amplifiers_end = bus.connect();
-  std::unique_ptr<sim::AmplifierBank> rig = kiwi_test::rigAmplifiers(*amplifiers_end);
+  std::unique_ptr<sim::AmplifierBank> rig;
   std::vector<kiwi_can_frame_t> spied;
   double now_s = 0.0;
 
@@ -188,6 +190,64 @@ TEST(Cia402Profile, ForceBudgetGoesToRpdo2) {
   EXPECT_EQ(kiwi_co_get_u16(&budget->data[0]), 17u);
   EXPECT_EQ(kiwi_co_get_u16(&budget->data[2]), 333u);
   EXPECT_EQ(kiwi_co_get_u16(&budget->data[4]), 333u);
+}
+
+// The torques are per mille of each drive's own 0x6076: commissioning reads it (force budget
+// on), the master scales with it, a drive reporting 0 is refused, and a restarted drive whose
+// rated torque changed is refused against the start-up value.
+TEST(Cia402Profile, RatedTorqueIsReadFromTheDriveAndScalesTheBudget) {
+  for (DriveProfile profile : {DriveProfile::kKiwi, DriveProfile::kCia402}) {
+    Bench b([](sim::AmplifierBankConfig& c) { c.amplifiers[1].rated_torque_mNm = 300u; });
+    MasterConfig config = cia402Config();
+    config.profile = profile;
+    for (auto& s : config.scaling) s.rated_torque_Nm = 0.15;
+    CommissioningConfig cc;
+    cc.force_budget = true;
+    DriveCommissioner commissioner(config, cc);
+    b.commission(commissioner, 5.0);
+    ASSERT_TRUE(commissioner.ok()) << commissioner.error();
+    std::vector<DriveIdentity> ids;
+    for (int i = 0; i < 3; ++i) ids.push_back(commissioner.identity(i));
+    EXPECT_EQ(ids[0].rated_torque_mNm, 150u);
+    EXPECT_EQ(ids[1].rated_torque_mNm, 300u);
+    EXPECT_EQ(ids[2].rated_torque_mNm, 150u);
+    const std::vector<std::string> lines = adoptRatedTorques(ids, config);
+    ASSERT_EQ(lines.size(), 1u);
+    EXPECT_EQ(lines[0], "wheel 2 (node 2): rated torque 0x6076 = 0.3 N m, the robot's motor gives 0.15 N m: "
+                        "the force budget is scaled with the drive's");
+    EXPECT_DOUBLE_EQ(config.scaling[0].rated_torque_Nm, 0.15);
+    EXPECT_DOUBLE_EQ(config.scaling[1].rated_torque_Nm, 0.3);
+    // 20 N · 0.05 m / 20 = 0.05 N m: 333 ‰ of 0.15 N m, 167 ‰ of the second drive's 0.3 N m.
+    EXPECT_NEAR(config.scaling[0].rimForceToPermille(20.0), 333.3, 0.1);
+    EXPECT_NEAR(config.scaling[1].rimForceToPermille(20.0), 166.7, 0.1);
+
+    // Re-commissioning expects the start-up value.
+    CommissioningConfig again = cc;
+    ExpectedIdentity e;
+    e.rated_torque_mNm = 150;
+    e.from_start_up = true;
+    again.expected = {ExpectedIdentity{}, e, ExpectedIdentity{}};
+    Bench b2([](sim::AmplifierBankConfig& c) { c.amplifiers[1].rated_torque_mNm = 300u; });
+    DriveCommissioner recommissioner(cia402Config(), again);
+    b2.commission(recommissioner, 5.0);
+    ASSERT_TRUE(recommissioner.finished());
+    EXPECT_EQ(recommissioner.error(),
+              "node 2: rated torque 0x6076 = 300 mN m, at start-up 150 mN m (the master's torque scaling was made with it)");
+  }
+  Bench zero([](sim::AmplifierBankConfig& c) { c.amplifiers[2].rated_torque_mNm = 0u; });
+  CommissioningConfig cc;
+  cc.force_budget = true;
+  DriveCommissioner commissioner(cia402Config(), cc);
+  zero.commission(commissioner, 5.0);
+  ASSERT_TRUE(commissioner.finished());
+  EXPECT_EQ(commissioner.error(), "node 3: rated torque 0x6076 = 0: the force budget's torques are per mille of it "
+                                  "(set the drive's rated torque, or force_limits false)");
+  // Without the force budget 0x6076 is not read.
+  Bench off;
+  DriveCommissioner plain(cia402Config(), CommissioningConfig{});
+  off.commission(plain, 5.0);
+  ASSERT_TRUE(plain.ok()) << plain.error();
+  EXPECT_EQ(plain.identity(0).rated_torque_mNm, 0u);
 }
 
 TEST(Cia402Profile, VelocityUnitOfAForeignDriveOnTheWire) {

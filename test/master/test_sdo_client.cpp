@@ -96,6 +96,7 @@ TestServer driveServer(std::uint8_t node_id) {
   s.setU32(0x1018, 4, 1000 + node_id);
   s.setText(0x1008, 0, "kiwi_servo test drive");
   s.setU32(0x1017, 0, 100, 2);
+  s.setU32(0x6076, 0, 150);  // rated torque [mN m], read when the force budget is on
   s.writable[{0x1017, 0}] = true;
   // the kiwi default mapping the kiwi profile checks (kiwi_canopen.h KIWI_CO_MAP_*)
   const std::vector<std::pair<int, std::vector<std::uint32_t>>> maps = {

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -52,9 +53,14 @@ inline kiwi_controller::RobotParams rigRobotParams() {
 
 /// The three amplifiers on `bus` (booted: their boot-up heartbeats are on the bus), for
 /// lock-step use (step() once per millisecond of simulated time).
-inline std::unique_ptr<kiwi_controller::sim::AmplifierBank> rigAmplifiers(kiwi_controller::can::Transport& bus) {
+/// `edit` may change the firmware configuration first (e.g. one amplifier's rated torque).
+inline std::unique_ptr<kiwi_controller::sim::AmplifierBank> rigAmplifiers(
+    kiwi_controller::can::Transport& bus,
+    const std::function<void(kiwi_controller::sim::AmplifierBankConfig&)>& edit = nullptr) {
   std::string error;
-  auto bank = kiwi_controller::sim::AmplifierBank::create(kiwi_controller::sim::firmwareReferenceBank(3), &bus, &error);
+  kiwi_controller::sim::AmplifierBankConfig config = kiwi_controller::sim::firmwareReferenceBank(3);
+  if (edit) edit(config);
+  auto bank = kiwi_controller::sim::AmplifierBank::create(config, &bus, &error);
   EXPECT_TRUE(bank) << error;
   return bank;
 }

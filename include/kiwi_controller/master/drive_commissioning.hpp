@@ -1,7 +1,8 @@
 // Start-up identification and configuration of the drives by SDO (ROS-free, non-blocking;
 // docs/can_protocol.md, "Commissioning"). Before the control loop starts, for each node id:
 // 0x1000 must be a CiA 402 device type, 0x1018 the identity configured (when one is), 0x1008
-// the device name (optional object), then 0x1017 (heartbeat period) is written, then the PDO
+// the device name (optional object), 0x6076 (rated torque, when the force budget is on: must
+// be > 0), then 0x1017 (heartbeat period) is written, then the PDO
 // mapping of MasterConfig::profile: kiwi puts the drive in NMT Pre-operational, reads the
 // PDO COB-IDs and transmission types (0x1400/0x1402/0x1800 sub 1, 2; 0x1801 sub 1), writes
 // 0x1801:02 = tpdo2_sync_divider and reads it back, reads the mapping objects the master uses
@@ -32,6 +33,9 @@ struct DriveIdentity {
   std::string device_name;        ///< 0x1008, empty when the drive has none
   std::uint16_t heartbeat_period_ms = 0;  ///< written to 0x1017
   std::uint32_t supported_modes = 0;      ///< 0x6502 (cia402 profile; 0 = not read)
+  /// 0x6076 [mN m at the motor], read when the force budget is on (0 = not read): the unit of
+  /// the torques the master sends (per mille of it), so the master scales with the drive's.
+  std::uint32_t rated_torque_mNm = 0;
   bool pdos_configured = false;           ///< the profile's mapping was checked (kiwi) or written (cia402)
 };
 
@@ -42,6 +46,9 @@ struct ExpectedIdentity {
   /// The values are what the drive reported at start-up (re-commissioning after a restart),
   /// not parameters: the error line says "at start-up" instead of "configured".
   bool from_start_up = false;
+  /// 0x6076 as read at start-up (re-commissioning: the master's scaling was made with it);
+  /// < 0 = not checked.
+  std::int64_t rated_torque_mNm = -1;
 };
 
 struct CommissioningConfig {
@@ -125,6 +132,11 @@ class DriveCommissioner {
 /// are not SDO responses are dropped: the master sees the next heartbeats. Returns error().
 std::string runCommissioning(DriveCommissioner& commissioner, can::Transport& transport,
                              const std::function<double()>& now_s);
+
+/// The force budget's torque unit of each drive becomes the drive's own 0x6076 (when it was
+/// read): `master.scaling[i].rated_torque_Nm`. Returns one line per wheel whose value differs
+/// from the configured one by more than 0.1 % (for the log), else nothing.
+std::vector<std::string> adoptRatedTorques(const std::vector<DriveIdentity>& identities, MasterConfig& master);
 
 /// "node 1: kiwi_servo, vendor 0x00000000 product 0x… revision … serial …" for logs and diagnostics.
 std::string describeIdentity(std::uint8_t node_id, const DriveIdentity& identity);
