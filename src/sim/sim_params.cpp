@@ -198,12 +198,12 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
   std::map<long long, FrictionRegion> regions;
   std::map<long long, std::map<long long, Eigen::Vector2d>> region_points;
   std::map<long long, int> region_seen;  // bit 0: mu, bit 1: polygon
+  const std::map<std::string, std::pair<Eigen::Vector3d*, const char*>> vectors = {
+      {"sim.initial_pose", {&p.initial_pose, "[x, y, theta]"}},
+      {"sim.imu.mount_xyz", {&p.imu.mount_xyz_m, "[x, y, z] in metres"}},
+      {"sim.imu.mount_rpy", {&p.imu.mount_rpy_rad, "[roll, pitch, yaw] in radians"}}};
   for (const auto& [key, value] : config) {
     if (key.rfind("sim.", 0) != 0) continue;
-    const std::map<std::string, std::pair<Eigen::Vector3d*, const char*>> vectors = {
-        {"sim.initial_pose", {&p.initial_pose, "[x, y, theta]"}},
-        {"sim.imu.mount_xyz", {&p.imu.mount_xyz_m, "[x, y, z] in metres"}},
-        {"sim.imu.mount_rpy", {&p.imu.mount_rpy_rad, "[roll, pitch, yaw] in radians"}}};
     const auto vector = vectors.find(key);
     if (vector != vectors.end()) {
       result.error = parseVector3(key, value, *vector->second.first, vector->second.second);
