@@ -48,6 +48,7 @@ struct ImuParams {
 };
 
 /// Empty when valid, else one line naming the key ("sim.imu.rate_hz: must divide ...").
+/// Only checked when enabled (a physics rate the disabled IMU's 200 Hz does not divide stays valid).
 std::string validate(const ImuParams& imu, std::uint32_t physics_rate_hz);
 
 /// One output sample, in the IMU frame.
