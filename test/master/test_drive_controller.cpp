@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::master;
@@ -465,4 +466,54 @@ TEST(DriveController, FrictionInUseFollowsAModelSwitch) {
   EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_coefficient, 0.2);
   EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_safety, 0.5);
   EXPECT_DOUBLE_EQ(l.controller->limitModel().params.usableFriction(), 0.1);
+}
+
+// With an estimator: where the IMU contradicts the wheels (here: the IMU says the body stands
+// still while the wheels turn it at up to 1 rad/s, every wheel slipping), the odometry
+// integrates the IMU's twist instead of the encoders', so the pose does not turn with them.
+TEST(DriveController, OdometryIntegratesTheImuTwistWhereTheWheelsSlip) {
+  Loop l;
+  estimation::FrictionSettings fs;
+  fs.friction_coefficient = l.model.params.friction_coefficient;
+  fs.friction_safety = l.model.params.friction_safety;
+  fs.recovery_rate_per_s = 0.02;
+  fs.estimation_enabled = false;  // the limits keep the configured μ: only the odometry is under test
+  estimation::SlipEstimator est(l.model, estimation::EstimatorConfig{}, fs);
+  l.controller->setEstimator(&est);
+  estimation::ImuSample still;
+  still.specific_force_mps2 = {0.0, 0.0, 9.81};
+  auto cycleWithImu = [&](int k) {
+    if (k % 5 == 0) {
+      still.stamp_s = l.now_s;
+      est.addSample(still, l.now_s);
+    }
+    l.cycle();
+  };
+  int k = 0;
+  for (; k < 1000; ++k) cycleWithImu(k);  // 1 s still: armed
+  ASSERT_TRUE(l.master->allOperational());
+  EXPECT_EQ(est.status().imu, estimation::ImuState::kOk);
+  EXPECT_FALSE(est.status().slip_detected);
+  const double yaw0 = l.controller->odometry().yaw_rad;
+  const double wheel0 = l.master->wheel(0).position_rad;
+  int aided = 0;
+  for (int end = k + 1500; k < end; ++k) {
+    l.command(0.0, 0.0, 1.0);
+    cycleWithImu(k);
+    aided += l.controller->result().odometry_aided ? 1 : 0;
+  }
+  // The wheels turned the encoders' robot by 0.78 rad (wheel 1's rim travelled R·θ).
+  const double encoder_yaw = (l.master->wheel(0).position_rad - wheel0) * l.model.params.wheels[0].radius_m /
+                             l.model.base_radius_m;
+  EXPECT_GT(std::abs(encoder_yaw), 0.7);
+  EXPECT_TRUE(est.status().slip_detected);
+  EXPECT_EQ(est.status().slipping_wheels, 0x7u);  // a pure turn: every wheel
+  EXPECT_GT(aided, 1200);  // 1257: all but the ramp up to the threshold's 0.05 m/s of rim speed
+  // Only the steps before the first candidate entered the pose: 0.0207 rad of the 0.78.
+  EXPECT_LT(std::abs(l.controller->odometry().yaw_rad - yaw0), 0.03);
+  // A turning body that does not accelerate says μ̂ ≈ 0 (at its floor); not used (estimation off).
+  EXPECT_DOUBLE_EQ(est.status().friction_estimate, 0.02);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+  std::printf("[ measured ] encoder yaw %.3f rad, odometry yaw %.4f rad, %d of 1500 cycles aided\n", encoder_yaw,
+              l.controller->odometry().yaw_rad - yaw0, aided);
 }
