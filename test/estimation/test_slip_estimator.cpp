@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <functional>
+#include <thread>
 
 namespace kiwi_test {
 namespace {
@@ -331,6 +332,48 @@ TEST(ImuRing, FixedSizeCountsOverflowKeepsOrder) {
     EXPECT_EQ(out.stamp_s, k);
   }
   EXPECT_FALSE(ring.pop(out));
+}
+
+}  // namespace
+}  // namespace kiwi_test
+
+namespace kiwi_test {
+namespace {
+
+// One producer thread, one consumer: every sample arrives once, in order, or is counted as
+// an overflow.
+TEST(ImuRing, ConcurrentProducerAndConsumerLoseNothingUncounted) {
+  static ImuRing<64> ring;
+  constexpr int kSamples = 200000;
+  int accepted = 0;
+  std::thread producer([&] {
+    ImuSample s;
+    for (int k = 0; k < kSamples; ++k) {
+      s.stamp_s = k;
+      s.angular_velocity_radps.z() = -k;
+      accepted += ring.push(s) ? 1 : 0;
+    }
+  });
+  int received = 0;
+  double last = -1.0;
+  bool ordered = true, intact = true;
+  ImuSample out;
+  for (;;) {
+    if (ring.pop(out)) {
+      ordered = ordered && out.stamp_s > last;
+      intact = intact && out.angular_velocity_radps.z() == -out.stamp_s;
+      last = out.stamp_s;
+      ++received;
+      continue;
+    }
+    if (received + static_cast<long>(ring.overflows()) >= kSamples) break;
+    std::this_thread::yield();
+  }
+  producer.join();
+  EXPECT_TRUE(ordered);
+  EXPECT_TRUE(intact);
+  EXPECT_EQ(received, accepted);
+  EXPECT_EQ(static_cast<std::uint64_t>(received) + ring.overflows(), static_cast<std::uint64_t>(kSamples));
 }
 
 }  // namespace
