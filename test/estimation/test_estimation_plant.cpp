@@ -11,7 +11,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <memory>
 
 namespace kiwi_test {
@@ -121,9 +120,6 @@ class PlantLoop {
     for (int i = 0; i < 3; ++i) rim(i) = ctrl_.params.wheels[i].radius_m * s.wheel_speed_rad_s(i);
     const Twist enc = forwardKinematics(ctrl_, rim);
     est.update(t, enc, true);
-    if (est.status().slip_detected && !was_detected_ && std::getenv("KIWI_TRACE"))
-      std::printf("detection at %.3f\n", t);
-    was_detected_ = est.status().slip_detected;
     if (est.status().slip_detected && st.first_detection_s < 0.0) {
       st.first_detection_s = t;
       st.first_wheels = est.status().slipping_wheels;
@@ -131,15 +127,6 @@ class PlantLoop {
     if (st.first_detection_s >= 0.0 && !est.status().slip_detected && st.mu_after_first == 0.0)
       st.mu_after_first = est.status().friction_estimate;
     if (est.frictionInUse() < est.settings().friction_coefficient) lowered_s += 0.01;
-    if (std::getenv("KIWI_TRACE") && t > std::atof(std::getenv("KIWI_TRACE")) &&
-        t < std::atof(std::getenv("KIWI_TRACE")) + 1.0) {
-      const sim::ContactReport& c = plant_->contacts();
-      std::printf("t %.3f plant slip %d%d%d s_plant %+.3f %+.3f %+.3f s_est %+.3f %+.3f %+.3f vx %.3f imu %.3f enc %.3f ax_imu %.3f mu %.3f det %d\n",
-                  t, c.slipping[0], c.slipping[1], c.slipping[2], c.slip_speed_mps(0), c.slip_speed_mps(1),
-                  c.slip_speed_mps(2), est.slipSpeeds_mps()(0), est.slipSpeeds_mps()(1), est.slipSpeeds_mps()(2),
-                  s.twist.x(), est.imuTwist().x(), enc.x(), est.bodyAcceleration().x(), est.frictionInUse(),
-                  int(est.status().slip_detected));
-    }
     limit_.params.friction_coefficient = est.frictionInUse();
     // Odometry both ways (the pose's yaw).
     if (have_enc_) {
@@ -170,7 +157,6 @@ class PlantLoop {
   long step_ = 0;
   double true_yaw_ = 0.0, yaw_encoder_ = 0.0, yaw_aided_ = 0.0;
   bool have_enc_ = false;
-  bool was_detected_ = false;
 };
 
 Twist forward(double t) { return t < 1.0 ? Twist::Zero() : Twist(0.8, 0.0, 0.0); }
