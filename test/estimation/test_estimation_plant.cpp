@@ -108,6 +108,12 @@ class PlantLoop {
   }
 
   const sim::RigidBodyPlant& plant() const { return *plant_; }
+
+ private:
+  RobotModel ctrl_, limit_;
+  std::unique_ptr<sim::RigidBodyPlant> plant_;
+
+ public:
   SlipEstimator est;
   double lowered_s = 0.0;  ///< time the friction in use was below the configured μ
 
@@ -116,7 +122,7 @@ class PlantLoop {
 
   void control(double t, const Twist& cmd, LoopStats& st) {
     const sim::PlantState& s = plant_->state();
-    WheelVector rim(3);
+    WheelVector rim = WheelVector::Zero(3);
     for (int i = 0; i < 3; ++i) rim(i) = ctrl_.params.wheels[i].radius_m * s.wheel_speed_rad_s(i);
     const Twist enc = forwardKinematics(ctrl_, rim);
     est.update(t, enc, true);
@@ -134,7 +140,7 @@ class PlantLoop {
       yaw_aided_ += 0.01 * (est.odometryAided() ? est.imuTwist().z() : enc.z());
     }
     have_enc_ = true;
-    WheelVector dev(3);
+    WheelVector dev = WheelVector::Zero(3);
     inverseKinematics(ctrl_, enc - last_limited_, dev);
     input_.measured_twist = dev.cwiseAbs().maxCoeff() > 0.05 ? enc : last_limited_;
     input_.requested_twist = cmd;
@@ -145,8 +151,6 @@ class PlantLoop {
     for (int i = 0; i < 3; ++i) refs_(i) = output_.wheel_speeds_mps(i);
   }
 
-  RobotModel ctrl_, limit_;
-  std::unique_ptr<sim::RigidBodyPlant> plant_;
   LimiterWorkspace workspace_;
   LimiterInput input_;
   LimiterOutput output_;
