@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::master;
@@ -394,4 +395,125 @@ TEST(DriveController, Tpdo2EveryTenthSyncIsNoMissingFeedbackAndOdometryFollowsTh
     EXPECT_NEAR(odom.twist.x(), 0.3, 0.01);
     EXPECT_NEAR(odom.twist.y(), 0.2, 0.01);
   }
+}
+
+// The friction in use changes between two cycles (a friction estimate, a live setting): the
+// next cycle's limits, force budget and holdable check use it; model() stays the caller's.
+TEST(DriveController, FrictionInUseSwitchesBetweenCyclesAndBrakesToHoldableOnADecrease) {
+  Loop l;
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  const Twist turn(0.8, 0.0, 1.0);
+  l.drive(turn.x(), turn.y(), turn.z(), 8.0);
+  ASSERT_NEAR((l.controller->result().limiter.limited_twist - turn).norm(), 0.0, 1e-3);
+  // Without a change: the model itself, today's numbers.
+  EXPECT_EQ(&l.controller->limitModel(), &l.model);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_safety, l.model.params.friction_safety);
+
+  const double mu = 0.85 * l.model.params.friction_coefficient;
+  const double safety = l.model.params.friction_safety;
+  EXPECT_LT(turningReserve(l.model, turn, mu * safety), 1.0);  // not holdable at the lower μ
+  l.controller->setFriction(mu, safety);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  const CycleResult& first = l.controller->result();
+  EXPECT_EQ(&l.controller->model(), &l.model);
+  EXPECT_NE(&l.controller->limitModel(), &l.model);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_coefficient, mu);
+  EXPECT_DOUBLE_EQ(first.friction_in_use, mu);
+  EXPECT_TRUE(first.braking_to_holdable);
+  EXPECT_EQ(first.requested_twist, Twist::Zero());
+  // The force budget's clamp uses fraction · μ in use.
+  WheelForceBudget expected;
+  wheelForceBudget(l.controller->limitModel(), first.measured_twist, first.limiter.limited_accel,
+                   DriveControllerConfig{}.force_limit_friction_fraction * mu, expected);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(first.force_budget.max_force_N[i], expected.max_force_N[i]);
+    EXPECT_DOUBLE_EQ(first.force_budget.min_force_N[i], expected.min_force_N[i]);
+  }
+  int braking_cycles = 1;
+  while (l.controller->result().braking_to_holdable && braking_cycles < 500) {
+    l.command(turn.x(), turn.y(), turn.z());
+    l.cycle();
+    EXPECT_LE(l.controller->workspace().acceleration_space.violation(l.controller->result().limiter.limited_accel), 1e-9);
+    if (l.controller->result().braking_to_holdable) ++braking_cycles;
+  }
+  // 215 cycles here (deterministic lockstep, 1 kHz): a real braking phase, within 0.5 s.
+  EXPECT_GT(braking_cycles, 50);
+  EXPECT_LT(braking_cycles, 500);
+  EXPECT_GE(turningReserve(l.model, l.controller->result().measured_twist, mu * safety), 1.0 - 1e-9);
+  // Back to the model's μ: the model itself again, an increase never brakes.
+  l.controller->setFriction(0.0, 0.0);
+  l.command(turn.x(), turn.y(), turn.z());
+  l.cycle();
+  EXPECT_EQ(&l.controller->limitModel(), &l.model);
+  EXPECT_FALSE(l.controller->result().braking_to_holdable);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+}
+
+// A model switch while a friction is set: the copy follows the new model (mass), keeps the μ.
+TEST(DriveController, FrictionInUseFollowsAModelSwitch) {
+  Loop l;
+  const RobotModel heavy = withTopPayload(l.model.params);
+  ASSERT_TRUE(l.runUntil(0.1, [&] { return l.master->allOperational(); }));
+  l.controller->setFriction(0.2, 0.5);
+  l.cycle();
+  EXPECT_NEAR(l.controller->limitModel().params.mass_kg, l.model.params.mass_kg, 1e-12);
+  l.controller->setModel(heavy);
+  l.cycle();
+  EXPECT_EQ(&l.controller->model(), &heavy);
+  EXPECT_NEAR(l.controller->limitModel().params.mass_kg, 57.0, 1e-12);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_coefficient, 0.2);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.friction_safety, 0.5);
+  EXPECT_DOUBLE_EQ(l.controller->limitModel().params.usableFriction(), 0.1);
+}
+
+// With an estimator: where the IMU contradicts the wheels (here: the IMU says the body stands
+// still while the wheels turn it at up to 1 rad/s, every wheel slipping), the odometry
+// integrates the IMU's twist instead of the encoders', so the pose does not turn with them.
+TEST(DriveController, OdometryIntegratesTheImuTwistWhereTheWheelsSlip) {
+  Loop l;
+  estimation::FrictionSettings fs;
+  fs.friction_coefficient = l.model.params.friction_coefficient;
+  fs.friction_safety = l.model.params.friction_safety;
+  fs.recovery_rate_per_s = 0.02;
+  fs.estimation_enabled = false;  // the limits keep the configured μ: only the odometry is under test
+  estimation::SlipEstimator est(l.model, estimation::EstimatorConfig{}, fs);
+  l.controller->setEstimator(&est);
+  estimation::ImuSample still;
+  still.specific_force_mps2 = {0.0, 0.0, 9.81};
+  auto cycleWithImu = [&](int k) {
+    if (k % 5 == 0) {
+      still.stamp_s = l.now_s;
+      est.addSample(still, l.now_s);
+    }
+    l.cycle();
+  };
+  int k = 0;
+  for (; k < 1000; ++k) cycleWithImu(k);  // 1 s still: armed
+  ASSERT_TRUE(l.master->allOperational());
+  EXPECT_EQ(est.status().imu, estimation::ImuState::kOk);
+  EXPECT_FALSE(est.status().slip_detected);
+  const double yaw0 = l.controller->odometry().yaw_rad;
+  const double wheel0 = l.master->wheel(0).position_rad;
+  int aided = 0;
+  for (int end = k + 1500; k < end; ++k) {
+    l.command(0.0, 0.0, 1.0);
+    cycleWithImu(k);
+    aided += l.controller->result().odometry_aided ? 1 : 0;
+  }
+  // The wheels turned the encoders' robot by 0.78 rad (wheel 1's rim travelled R·θ).
+  const double encoder_yaw = (l.master->wheel(0).position_rad - wheel0) * l.model.params.wheels[0].radius_m /
+                             l.model.base_radius_m;
+  EXPECT_GT(std::abs(encoder_yaw), 0.7);
+  EXPECT_TRUE(est.status().slip_detected);
+  EXPECT_EQ(est.status().slipping_wheels, 0x7u);  // a pure turn: every wheel
+  EXPECT_GT(aided, 1200);  // 1257: all but the ramp up to the threshold's 0.05 m/s of rim speed
+  // Only the steps before the first candidate entered the pose: 0.0207 rad of the 0.78.
+  EXPECT_LT(std::abs(l.controller->odometry().yaw_rad - yaw0), 0.03);
+  // A turning body that does not accelerate says μ̂ ≈ 0 (at its floor); not used (estimation off).
+  EXPECT_DOUBLE_EQ(est.status().friction_estimate, 0.02);
+  EXPECT_DOUBLE_EQ(l.controller->result().friction_in_use, l.model.params.friction_coefficient);
+  std::printf("[ measured ] encoder yaw %.3f rad, odometry yaw %.4f rad, %d of 1500 cycles aided\n", encoder_yaw,
+              l.controller->odometry().yaw_rad - yaw0, aided);
 }
