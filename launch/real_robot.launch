@@ -13,7 +13,9 @@
        control_rate_hz  the control loop [Hz], default 100
        drive_profile  kiwi (the in-tree amplifiers' default PDOs) or cia402 (any CiA 402 drive with
                       csv: standard objects mapped by SDO; set drive_velocity_unit_rad_s in
-                      node_config for its velocity unit), default kiwi (docs/can_protocol.md) -->
+                      node_config for its velocity unit), default kiwi (docs/can_protocol.md)
+       use_imu        false: the node ignores imu/data (encoder-only limits, no slip detection);
+                      default true (the robot's IMU driver publishes imu/data, its tf the mount) -->
 <launch>
   <arg name="config" default="$(find kiwi_controller)/config/ethon.yaml"/>
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
@@ -21,6 +23,7 @@
   <arg name="urdf" default=""/>
   <arg name="control_rate_hz" default="100.0"/>
   <arg name="drive_profile" default="kiwi"/>
+  <arg name="use_imu" default="true"/>
 
   <param if="$(eval urdf != '')" name="robot_description" textfile="$(arg urdf)"/>
 
@@ -30,6 +33,7 @@
     <param name="can_interface" value="$(arg can_interface)"/>
     <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
     <param name="drive_profile" value="$(arg drive_profile)"/>
+    <param name="use_imu" value="$(arg use_imu)"/>
   </node>
   <!-- With a URDF: the wheels' frames from the node's joint_states (Debian: ros-robot-state-publisher). -->
   <node if="$(eval urdf != '')" pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>

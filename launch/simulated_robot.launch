@@ -26,6 +26,8 @@
        drive_profile     the PDO layout (docs/can_protocol.md, Drive profiles): kiwi, the in-tree
                          amplifier's default mapping, or cia402, the standard objects mapped by
                          SDO at start-up; default kiwi
+       use_imu           false: the node ignores imu/data (encoder-only limits, no slip
+                         detection) even with the simulator's IMU on; default true
        sim_mass_from_urdf  true: the simulator's true mass, CoG and I_z from `urdf` and its arm
                          (simulator.launch's mass_from_urdf); default false
        arm_config        the simulated arm's trajectory (simulator.launch); default none -->
@@ -41,6 +43,7 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="force_limits" default="true"/>
   <arg name="drive_profile" default="kiwi"/>
+  <arg name="use_imu" default="true"/>
   <arg name="sim_mass_from_urdf" default="false"/>
   <arg name="arm_config" default=""/>
 
@@ -62,6 +65,7 @@
     <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
     <param name="force_limits" value="$(arg force_limits)"/>
     <param name="drive_profile" value="$(arg drive_profile)"/>
+    <param name="use_imu" value="$(arg use_imu)"/>
   </node>
 
   <!-- The wheels' frames (base_link → wheel_i) from the node's joint_states (encoder angles). -->
