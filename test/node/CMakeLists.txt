@@ -10,6 +10,10 @@ target_compile_definitions(kiwi_node_messages_test PRIVATE KIWI_SOURCE_DIR="${PR
 catkin_add_gtest(kiwi_node_diagnostics_test test_diagnostics.cpp)
 target_link_libraries(kiwi_node_diagnostics_test kiwi_node_messages GTest::gtest_main)
 
+# The IMU input without a roscore: each bad sample refused with its reason, the mount's rotation.
+catkin_add_gtest(kiwi_node_imu_test test_imu_input.cpp)
+target_link_libraries(kiwi_node_imu_test kiwi_node_imu GTest::gtest_main)
+
 # Parameter loading (URDF + YAML precedence, one-line errors) against a roscore.
 add_rostest_gtest(kiwi_node_params_test params.test test_params.cpp)
 target_link_libraries(kiwi_node_params_test kiwi_node_params kiwi_robot_yaml)
@@ -68,3 +72,13 @@ add_rostest(live_mass_arm.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # (mobile_manipulator_scenario_test.py): live mass properties 0 slip, the stale model slips.
 add_rostest(mobile_manipulator_live.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 add_rostest(mobile_manipulator_stale.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+
+# The friction changed while the node runs (dynamic_reconfigure): values in use, a valid set
+# in Limits, invalid ones refused with one line (friction_reconfigure_test.py).
+add_rostest(friction_reconfigure.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# Bad imu/data end to end: NaN, frozen stamps, a saturated axis, then none → one-line
+# throttled warnings, "friction" WARN encoder-only, no slip, the node drives on (imu_bad_input_test.py).
+add_rostest(imu_bad_input.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+# The simulator's IMU end to end: samples used, "friction" OK, no slip on a dry floor; its
+# imu_nan / imu_silence faults → WARN encoder-only and back (friction_sim_imu_test.py).
+add_rostest(friction_sim_imu.test DEPENDENCIES kiwi_controller_node kiwi_sim)
