@@ -812,7 +812,7 @@ int main(int argc, char** argv) {
   const RobotModel model = built.model;
   const std::string friction_error = validateFriction(node.params, model.params);
   if (!friction_error.empty()) refuse(ns + friction_error);
-  const master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
+  master::MasterConfig master_config = makeMasterConfig(node.params, model.params);
   const std::string master_error = validateMaster(master_config);
   if (!master_error.empty()) refuse(ns + master_error);
   const master::BusTrafficConfig traffic = makeBusTraffic(node.params, master_config);
@@ -847,6 +847,7 @@ int main(int argc, char** argv) {
       identities.push_back(commissioner.identity(i));
       ROS_INFO("drive %s", master::describeIdentity(master_config.node_ids[i], identities.back()).c_str());
     }
+    for (const std::string& line : master::adoptRatedTorques(identities, master_config)) ROS_INFO("%s", line.c_str());
   } else {
     ROS_INFO("drive_commissioning false: the drives are not identified (no SDO)");
   }
