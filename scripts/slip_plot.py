@@ -50,8 +50,7 @@ def shade(ax, t, flags, colour, label):
 
 
 def plot(c, out):
-    t = c["t_s"]
-    # From 1 s before the first slip (or the patch) to the end.
+    t = [v - c["t_s"][0] for v in c["t_s"]] if c["t_s"][0] > 1e6 else c["t_s"]  # a rostest CSV: ROS stamps
     fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True, dpi=100)
     ax = axes[0]
     if "mu_configured" in c:
@@ -76,7 +75,10 @@ def plot(c, out):
     shade(ax, t, any_slip, "tab:red", "a wheel slipping (plant)")
     detected = [int(v) for v in c["slip_detected"]]
     lo = min(min(c["slip_speed_%d_mps" % i]) for i in (1, 2, 3))
-    ax.fill_between(t, lo * 1.1 - 0.01, [lo * 1.1 - 0.01 + 0.01 * d for d in detected], step="post",
+    hi = max(max(c["slip_speed_%d_mps" % i]) for i in (1, 2, 3))
+    band = 0.08 * max(hi - lo, 0.05)  # a strip below the curves where the detector says slip
+    base = lo - 1.5 * band
+    ax.fill_between(t, base, [base + band * d for d in detected], step="post",
                     color="black", lw=0, label="slip detected (IMU vs encoders)")
     ax.set_ylabel("slip speed [m/s]")
     ax.legend(loc="lower right", fontsize=8)
