@@ -25,6 +25,8 @@ std::string validate(const EstimatorConfig& c) {
     return "slip_persistence_s: must be >= 0 s" + gotValue(c.slip_persistence_s);
   if (!(e = positive("slip_release_s", c.slip_release_s, " s")).empty()) return e;
   if (!(e = positive("slip_max_duration_s", c.slip_max_duration_s, " s")).empty()) return e;
+  if (!std::isfinite(c.consistent_arm_s) || c.consistent_arm_s < 0.0)
+    return "consistent_arm_s: must be >= 0 s" + gotValue(c.consistent_arm_s);
   if (!std::isfinite(c.still_warmup_s) || c.still_warmup_s < 0.0)
     return "still_warmup_s: must be >= 0 s" + gotValue(c.still_warmup_s);
   if (!std::isfinite(c.moving_warmup_s) || c.moving_warmup_s < 0.0)
@@ -178,22 +180,29 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
   } else {
     if (!filter_initialised_) {
       resetFilter(encoder_twist_);
-      still_learnt_s_ = moving_learnt_s_ = 0.0;
+      still_learnt_s_ = moving_learnt_s_ = consistent_s_ = 0.0;
+      armed_ = false;
     }
     // Armed once the accelerometer's bias is learnt: after still_warmup_s standing still or
     // moving_warmup_s of driving (3 / k1, the filter's settling time) since it (re)started.
     if (still_) still_learnt_s_ += dt; else moving_learnt_s_ += dt;
-    const bool armed = still_learnt_s_ >= config_.still_warmup_s ||
-                       moving_learnt_s_ >= config_.moving_warmup_s;
     const Twist diff = encoder_twist_ - imu_twist_;
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxWheels, 1> s = model_->inverse_jacobian * diff;
     for (int i = 0; i < 3; ++i) slip_speed_(i) = s(i);
+    // Armed (latched until the filter restarts) once warmed up and consistent for a while.
+    if (!armed_) {
+      if (slip_speed_.cwiseAbs().maxCoeff() < 0.5 * config_.slip_speed_threshold_mps) consistent_s_ += dt;
+      else consistent_s_ = 0.0;
+      armed_ = (still_learnt_s_ >= config_.still_warmup_s || moving_learnt_s_ >= config_.moving_warmup_s) &&
+               consistent_s_ >= config_.consistent_arm_s;
+    }
+    const bool armed = armed_;
     for (int i = 0; i < 3; ++i)
       if (std::abs(slip_speed_(i)) > config_.slip_speed_threshold_mps) mask |= std::uint8_t(1u << i);
     if (!armed) mask = 0;
     const bool candidate = mask != 0;
     candidate_ = candidate;
-    odometry_aided_ = candidate || slip_active_;
+    odometry_aided_ = slip_active_;
     if (candidate) {
       candidate_s_ += dt;
       clear_s_ = 0.0;
@@ -203,7 +212,9 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
     }
     if (!slip_active_ && candidate && candidate_s_ >= config_.slip_persistence_s - 1e-9) {
       slip_active_ = true;
+      odometry_aided_ = true;
       ++status_.detections;
+      estimate_before_episode_ = estimate_;
       episode_mu_sum_ = 0.0;
       episode_mu_count_ = 0;
       episode_s_ = 0.0;
@@ -232,9 +243,15 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
       if (clear_s_ >= config_.slip_release_s - 1e-9) {
         slip_active_ = false;
       } else if (episode_s_ > config_.slip_max_duration_s) {
+        // Never released: the filter's error, not the floor's. Forget what it taught.
         slip_active_ = false;
+        estimate_ = estimate_before_episode_;
+        ++status_.episodes_discarded;
         resetFilter(encoder_twist_);
+        still_learnt_s_ = moving_learnt_s_ = consistent_s_ = 0.0;
+        armed_ = false;
         candidate_ = false;
+        candidate_s_ = 0.0;
       }
     }
     if (!slip_active_)

@@ -70,7 +70,9 @@ TEST(EstimationNoAllocation, DriveCyclePerCycle) {
       fs.friction_coefficient = 0.2 + 0.001 * (k / 50);
       cycle.setFrictionSettings(fs);
     }
-    if (k % 100 == 0) cycle.commands().write(Twist(0.3, 0.0, 0.2), now_s);
+    // 8.5 s standing first (the estimator arms: still_warmup_s, consistent_arm_s), then the
+    // last 1.5 s driving: shorter than slip_max_duration_s, so the episode is not discarded.
+    if (k >= 850 && k % 50 == 0) cycle.commands().write(Twist(0.3, 0.0, 0.2), now_s);
     loop::CycleTiming timing;
     const long n = allocationsDuring([&] {
       cycle.cycle(now_s, timing);

@@ -163,7 +163,8 @@ class PlantLoop {
   bool have_enc_ = false;
 };
 
-Twist forward(double t) { return t < 1.0 ? Twist::Zero() : Twist(0.8, 0.0, 0.0); }
+// Still 2 s at boot (the estimator arms: still_warmup_s 1.5 s), then forward.
+Twist forward(double t) { return t < 2.0 ? Twist::Zero() : Twist(0.8, 0.0, 0.0); }
 
 // Configured μ 0.26 (usable 0.15), the floor's 0.12: the first acceleration slips the wheel
 // that drives along x; the detector names it, μ̂ lands near 0.12, the limits follow and the
@@ -172,7 +173,7 @@ TEST(EstimationPlant, SlipOnAWorseFloorIsDetectedAndTheLimitsFollow) {
   const RobotParams robot = sim_test::ethonParams();
   PlantLoop on(robot, 0.12, true);
   LoopStats st;
-  on.run(4.0, forward, st);
+  on.run(5.0, forward, st);
   const double delay = st.first_detection_s - st.first_plant_slip_s;
   std::printf("[ measured ] mu 0.12 floor, estimate on: first slip %.3f s (wheels 0x%x), detected %.3f s later "
               "(wheels 0x%x), slip time %.3f s, slipping distance %.3f m, mu_hat %.4f, yaw error "
@@ -180,7 +181,7 @@ TEST(EstimationPlant, SlipOnAWorseFloorIsDetectedAndTheLimitsFollow) {
               st.first_plant_slip_s, st.first_plant_wheels, delay, st.first_wheels, st.slip_time_s,
               st.slip_distance_m, on.est.status().friction_estimate, st.yaw_error_encoder, st.yaw_error_aided,
               st.mu_after_first);
-  ASSERT_GE(st.first_plant_slip_s, 1.0);
+  ASSERT_GE(st.first_plant_slip_s, 2.0);
   ASSERT_GT(st.first_detection_s, 0.0);
   EXPECT_TRUE(st.first_plant_wheels & 1u);  // the wheel along x carries twice the others' force
   EXPECT_EQ(st.first_wheels, 1u);
@@ -193,12 +194,12 @@ TEST(EstimationPlant, SlipOnAWorseFloorIsDetectedAndTheLimitsFollow) {
   EXPECT_LT(st.yaw_error_aided, st.yaw_error_encoder);
   EXPECT_NEAR(on.plant().state().twist.x(), 0.8, 0.02);  // it got there, without slipping on
   // Recovery at 0.02/s from the end of the episode (released 0.1 s after the slip ended).
-  EXPECT_NEAR(on.est.status().friction_estimate, st.mu_after_first + 0.02 * (4.0 - st.first_detection_s), 0.01);
+  EXPECT_NEAR(on.est.status().friction_estimate, st.mu_after_first + 0.02 * (5.0 - st.first_detection_s), 0.01);
 
   // The same floor with the estimate off: slips for the whole acceleration.
   PlantLoop off(robot, 0.12, false);
   LoopStats so;
-  off.run(4.0, forward, so);
+  off.run(5.0, forward, so);
   std::printf("[ measured ] mu 0.12 floor, estimate off: slip time %.3f s, slipping distance %.3f m, yaw error "
               "encoder-only %.4f rad, IMU-aided %.4f rad (the detector runs, the limits do not follow)\n",
               so.slip_time_s, so.slip_distance_m, so.yaw_error_encoder, so.yaw_error_aided);

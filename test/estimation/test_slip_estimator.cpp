@@ -24,6 +24,7 @@ const Eigen::Vector3d kImuPosition(0.12, -0.05, 0.25);
 EstimatorConfig quickArm() {
   EstimatorConfig c;
   c.moving_warmup_s = 0.5;
+  c.consistent_arm_s = 0.5;
   return c;
 }
 

@@ -490,7 +490,7 @@ TEST(DriveController, OdometryIntegratesTheImuTwistWhereTheWheelsSlip) {
     l.cycle();
   };
   int k = 0;
-  for (; k < 1000; ++k) cycleWithImu(k);  // 1 s still: armed
+  for (; k < 2000; ++k) cycleWithImu(k);  // 2 s still: armed (still_warmup_s 1.5 s)
   ASSERT_TRUE(l.master->allOperational());
   EXPECT_EQ(est.status().imu, estimation::ImuState::kOk);
   EXPECT_FALSE(est.status().slip_detected);

@@ -47,6 +47,9 @@ struct EstimatorStatus {
   bool slip_detected = false;         ///< this cycle
   std::uint8_t slipping_wheels = 0;   ///< bit i: wheel i judged slipping (0 when not attributable)
   std::uint64_t detections = 0;       ///< rising edges of slip_detected so far
+  /// Episodes that did not release within slip_max_duration_s: judged the filter's error,
+  /// μ̂ restored to its value before them.
+  std::uint64_t episodes_discarded = 0;
   std::uint64_t samples_used = 0;
   std::uint64_t samples_refused = 0;  ///< by the core (time going backwards, queue full ...)
 };

@@ -30,13 +30,20 @@ struct EstimatorConfig {
   double slip_speed_threshold_mps = 0.05;  ///< |s_i| above this is a slip candidate
   double slip_persistence_s = 0.02;        ///< candidate this long → slip_detected
   double slip_release_s = 0.1;             ///< below threshold this long → slip over
-  /// An episode longer than this ends and the filter restarts from the encoders (a diverged
-  /// filter must not hold the limits down for ever).
-  double slip_max_duration_s = 3.0;
+  /// An episode that has not released after this long is the filter's error, not a slip (a
+  /// real slip ends once the limits follow μ̂, and the wheels grip again): it is discarded —
+  /// μ̂ back to its value before the episode, the filter restarted from the encoders and
+  /// armed again only after consistent_arm_s. Without this a false alarm feeds on itself: μ̂
+  /// = the utilisation at that moment, the limits drop to safety × it, the next "slip" lowers
+  /// μ̂ again.
+  double slip_max_duration_s = 2.0;
   /// Detection starts once the filter has learnt the accelerometer's bias: after this long
-  /// standing still, or moving_warmup_s of driving, since the filter (re)started.
-  double still_warmup_s = 0.5;
+  /// standing still, or moving_warmup_s of driving, since the filter (re)started, and after
+  /// every wheel's slip speed has stayed below half the threshold for consistent_arm_s (a
+  /// bias not yet learnt shows as a steady velocity error δ / k1).
+  double still_warmup_s = 1.5;   ///< ≈ 5 time constants of the still gains (k1 = 5 /s)
   double moving_warmup_s = 3.0;  ///< 3 / velocity_gain_per_s: the filter's settling time
+  double consistent_arm_s = 1.0;
   double min_friction = 0.02;              ///< μ̂ never below (a bad estimate cannot freeze the robot)
   /// Complementary filter: velocity pull k1 [1/s] and accelerometer-bias gain k2 [1/s²]
   /// towards the encoder twist while no slip is seen (critically damped for k1² = 4 k2).
@@ -140,6 +147,9 @@ class SlipEstimator {
   bool slip_active_ = false;
   bool candidate_ = false;    ///< some |s_i| above the threshold at the last update
   double still_learnt_s_ = 0.0, moving_learnt_s_ = 0.0;  ///< since the filter (re)started
+  double consistent_s_ = 0.0;  ///< every slip speed below half the threshold this long
+  bool armed_ = false;
+  double estimate_before_episode_ = 0.0;
   double last_update_s_ = 0.0;
   bool have_update_ = false;
   double candidate_s_ = 0.0;  ///< how long some wheel has been above the threshold
