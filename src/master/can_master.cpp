@@ -123,6 +123,11 @@ void CanMaster::stepRecommissioning(double now_s) {
     w.recommissioning = false;
     if (c.ok()) {
       ++w.recommissionings;
+      const DriveIdentity& id = c.identity(0);
+      w.recommissioned_vendor_id = id.vendor_id;
+      w.recommissioned_product_code = id.product_code;
+      w.recommissioned_revision = id.revision;
+      w.recommissioned_serial = id.serial;
       last_nmt_start_s_[i] = -1e9;  // NMT start in this cycle's sendCycle
     } else {
       recommission_failed_[i] = true;

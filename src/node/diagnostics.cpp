@@ -124,12 +124,15 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
   st.add("re-commissioning failures", w.recommission_failures);
   if (w.recommission_failures != 0) st.add("re-commissioning error", std::string(w.recommission_error));
   if (identity != nullptr && identity->identified) {
+    // After a re-commissioning the numbers it read (the device name stays the start-up's).
+    const bool again = w.recommissionings > 0;
+    st.add("identity read at", again ? "re-commissioning " + std::to_string(w.recommissionings) : std::string("start-up"));
     st.add("device name", identity->device_name);
     st.add("device type", hex("0x%08X", identity->device_type));
-    st.add("vendor id", hex("0x%08X", identity->vendor_id));
-    st.add("product code", hex("0x%08X", identity->product_code));
-    st.add("revision", hex("0x%08X", identity->revision));
-    st.add("serial number", hex("0x%08X", identity->serial));
+    st.add("vendor id", hex("0x%08X", again ? w.recommissioned_vendor_id : identity->vendor_id));
+    st.add("product code", hex("0x%08X", again ? w.recommissioned_product_code : identity->product_code));
+    st.add("revision", hex("0x%08X", again ? w.recommissioned_revision : identity->revision));
+    st.add("serial number", hex("0x%08X", again ? w.recommissioned_serial : identity->serial));
     st.add("heartbeat period [ms]", identity->heartbeat_period_ms);
     if (identity->supported_modes != 0) st.add("supported drive modes", hex("0x%08X", identity->supported_modes));
   }

@@ -198,6 +198,10 @@ TEST_P(Recommissioning, RestartedDriveIsCommissionedAgainAndTheRobotFollowsAFres
   EXPECT_EQ(r.amps->amplifier(1).config.heartbeat_period_ms, kCommissionedHeartbeat_ms);
   EXPECT_EQ(r.amps->faultCounters().restarts, 1u);
   EXPECT_EQ(r.master->wheel(1).recommissionings, 1u);
+  // What the re-commissioning read of 0x1018 (the firmware's "KIWI" vendor id and revision).
+  EXPECT_EQ(r.master->wheel(1).recommissioned_vendor_id, 0x4B495749u);
+  EXPECT_EQ(r.master->wheel(1).recommissioned_revision, 0x00010001u);
+  EXPECT_EQ(r.master->wheel(0).recommissioned_revision, 0u);
   EXPECT_EQ(r.master->wheel(0).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(2).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(1).recommission_failures, 0u);

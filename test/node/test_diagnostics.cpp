@@ -284,6 +284,37 @@ TEST(NodeDiagnostics, WheelCountsReCommissioningsAndNamesTheRefusal) {
             "node 2: identity 0x1018:01 (vendor id) = 0x4B495749, at start-up 0x12345678");
 }
 
+// The identity shown is the start-up's until a re-commissioning read it again: then its
+// numbers (a swapped drive of the same vendor and product has its own serial).
+TEST(NodeDiagnostics, WheelIdentityFollowsTheLastReCommissioning) {
+  master::DriveIdentity start_up;
+  start_up.identified = true;
+  start_up.device_name = "kiwi_servo";
+  start_up.vendor_id = 0x4B495749;
+  start_up.product_code = 0x1;
+  start_up.revision = 0x00010001;
+  start_up.serial = 17;
+  master::WheelFeedback w;
+  w.node_id = 2;
+  diagnostic_updater::DiagnosticStatusWrapper before;
+  diagnoseWheel(w, before, &start_up);
+  EXPECT_EQ(value(before, "identity read at"), "start-up");
+  EXPECT_EQ(value(before, "serial number"), "0x00000011");
+  EXPECT_EQ(value(before, "revision"), "0x00010001");
+  w.recommissionings = 1;
+  w.recommissioned_vendor_id = 0x4B495749;
+  w.recommissioned_product_code = 0x1;
+  w.recommissioned_revision = 0x00010002;
+  w.recommissioned_serial = 42;
+  diagnostic_updater::DiagnosticStatusWrapper after;
+  diagnoseWheel(w, after, &start_up);
+  EXPECT_EQ(value(after, "identity read at"), "re-commissioning 1");
+  EXPECT_EQ(value(after, "vendor id"), "0x4B495749");
+  EXPECT_EQ(value(after, "revision"), "0x00010002");
+  EXPECT_EQ(value(after, "serial number"), "0x0000002A");
+  EXPECT_EQ(value(after, "device name"), "kiwi_servo");
+}
+
 TEST(NodeDiagnostics, StatusNamesAndTheMeasuredRate) {
   EXPECT_EQ(wheelStatusName(0, 1), "wheel 1 amplifier (node 1)");
   EXPECT_EQ(wheelStatusName(2, 17), "wheel 3 amplifier (node 17)");

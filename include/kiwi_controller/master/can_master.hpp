@@ -184,6 +184,10 @@ struct WheelFeedback {
   bool recommissioning = false;          ///< SDO transfers to this drive in progress
   std::uint32_t recommissionings = 0;    ///< completed: identity matched, mapping and 0x1017 written
   std::uint32_t recommission_failures = 0;
+  /// What the last successful re-commissioning read of 0x1018:01..04 (all 0 before one): a
+  /// drive swapped for another of the same vendor and product shows its own revision and serial.
+  std::uint32_t recommissioned_vendor_id = 0, recommissioned_product_code = 0, recommissioned_revision = 0,
+                recommissioned_serial = 0;
   /// The last failure's line ("node 2: identity 0x1018:01 (vendor id) = …"), NUL-terminated;
   /// a fixed array so the feedback stays plain data copied without allocation.
   char recommission_error[200] = {};
