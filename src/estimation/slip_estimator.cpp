@@ -266,6 +266,7 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
                                 ? std::min(settings_.friction_coefficient, std::max(config_.min_friction, estimate_))
                                 : settings_.friction_coefficient;
   status_.slip_detected = slip_active_;
+  status_.armed = armed_;
   status_.slipping_wheels = slip_active_ ? mask : 0;
 }
 

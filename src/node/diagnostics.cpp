@@ -177,6 +177,7 @@ void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::Diagnos
     if (e.slipping_wheels & (1u << i)) wheels += (wheels.empty() ? "" : ", ") + std::to_string(i + 1);
   st.add("slipping wheels", !wheels.empty() ? wheels : e.slip_detected ? std::string("not attributable") : std::string("none"));
   st.add("slip detections", e.detections);
+  st.add("detector armed", e.armed ? "yes" : "no");  // warmed up and consistent: it may flag slips
   st.add("IMU", in.use_imu ? toString(e.imu) : "off (use_imu false)");
   st.add("IMU samples received", in.imu.received);
   st.add("IMU samples used", e.samples_used);

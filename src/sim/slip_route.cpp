@@ -124,9 +124,25 @@ SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const 
     r.error = "the drives did not become operational within 2 s";
     return r;
   }
-  // The route starts after 2 s at rest, as a robot switched on stands a while: the estimator
-  // learns its biases standing still first (EstimatorConfig::still_warmup_s and the filter's settling).
-  const double start_s = stack->now() + 2.0;
+  // The route starts after 2 s at rest and once the detector is armed (with an IMU), as a
+  // robot switched on stands a while: the estimator learns its biases standing still first.
+  {
+    const double rest_until_s = stack->now() + 2.0, give_up_s = stack->now() + 12.0;
+    auto ready = [&] { return stack->now() >= rest_until_s && (!robot.imu() || stack->estimator()->status().armed); };
+    double next_s = stack->now();
+    while (!ready() && stack->now() < give_up_s) {
+      if (stack->cycleDue() && stack->now() >= next_s - 1e-9) {
+        stack->slot().write(Twist::Zero(), stack->now());
+        next_s += 0.02;
+      }
+      stack->step();
+    }
+    if (!ready()) {
+      r.error = "the slip detector did not arm within 12 s at rest";
+      return r;
+    }
+  }
+  const double start_s = stack->now();
   double route_s = 0.0;
   for (const RouteSegment& s : config.route) route_s += s.duration_s;
   const double end_s = start_s + route_s;

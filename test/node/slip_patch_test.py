@@ -29,6 +29,7 @@ import unittest
 
 import rospy
 import rostest
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist
 from kiwi_controller.msg import Limits, TipOver, WheelSlip, WheelStates
 from nav_msgs.msg import Odometry
@@ -66,6 +67,8 @@ class SlipPatch(unittest.TestCase):
         rospy.Subscriber('kiwi_controller/limits', Limits, self.on_limits, queue_size=500)
         rospy.Subscriber('kiwi_controller/wheel_states', WheelStates, self.on_wheels, queue_size=10)
         self.friction_markers = None
+        self.armed = False
+        rospy.Subscriber('/diagnostics', DiagnosticArray, self.on_diagnostics, queue_size=10)
         rospy.Subscriber('kiwi_controller/friction_markers', MarkerArray, self.on_friction_markers, queue_size=5)
         self.cmd = rospy.Publisher('cmd_vel', Twist, queue_size=10)
 
@@ -123,6 +126,11 @@ class SlipPatch(unittest.TestCase):
                     m.friction_coefficient_in_use >= 0.95 * self.configured:
                 self.recovered_t = t
 
+    def on_diagnostics(self, m):
+        for s in m.status:
+            if s.name.endswith('friction'):
+                self.armed = any(kv.key == 'detector armed' and kv.value == 'yes' for kv in s.values)
+
     def on_friction_markers(self, m):
         self.friction_markers = m
 
@@ -141,6 +149,8 @@ class SlipPatch(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.limits is not None and self.truth is not None, READY_TIMEOUT_S),
                         'no Limits / ground truth')
         self.assertTrue(wait_for(lambda: self.enabled, 10.0), 'the drives are not Operation enabled')
+        # The detector arms once it has learnt the IMU's biases standing still (docs/estimation.md).
+        self.assertTrue(wait_for(lambda: self.armed, 10.0), 'the slip detector did not arm ("friction" diagnostics)')
         self.assertAlmostEqual(self.limits.friction_coefficient_in_use, self.configured, delta=1e-9)
 
         rate = rospy.Rate(50.0)

@@ -45,6 +45,8 @@ struct EstimatorStatus {
   double friction_estimate = 0.0;     ///< μ̂ (= configured when nothing was learnt)
   double friction_in_use = 0.0;       ///< min(configured, μ̂) before the safety factor
   bool slip_detected = false;         ///< this cycle
+  /// The detector may flag slips: warmed up and consistent since the filter (re)started.
+  bool armed = false;
   std::uint8_t slipping_wheels = 0;   ///< bit i: wheel i judged slipping (0 when not attributable)
   std::uint64_t detections = 0;       ///< rising edges of slip_detected so far
   /// Episodes that did not release within slip_max_duration_s: judged the filter's error,

@@ -86,7 +86,7 @@ struct SlipRunResult {
 
 /// Runs `config.route` on a LockstepStack of `model` and `sim` (with the estimator and
 /// sim.imu when sim.imu.enabled), waiting first until the drives are operational (≤ 2 s),
-/// then 2 s of zero command; after the route, zero is commanded (the route should end
+/// then zero commanded for 2 s and until the detector is armed (with sim.imu); after the route, zero is commanded (the route should end
 /// with a hold long enough to see the recovery).
 SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const SlipRunConfig& config);
 
