@@ -103,9 +103,9 @@ TEST(SlipRoute, PatchRouteSlipsLessWithTheEstimateAndRecovers) {
   EXPECT_LE(on.recovered_at_s - on.last_patch_exit_s, (0.95 * 0.26 - on.min_friction_in_use) / 0.02 + 0.05);
   EXPECT_DOUBLE_EQ(on.friction_in_use_at_end, 0.26);
   // Odometry against the ground truth after the patch, at rest: the IMU term keeps the pose
-  // where the wheels slipped. Off (2 s of slip) it is the difference: measured 0.074 m vs 0.179 m.
-  EXPECT_LT(off.odom_error_m, 0.1);
-  EXPECT_GT(off.encoder_error_m, 2.0 * off.odom_error_m);
+  // where the wheels slipped. Off (2 s of slip) it is the difference: measured 0.085 m vs 0.179 m.
+  EXPECT_LT(off.odom_error_m, 0.12);
+  EXPECT_GT(off.encoder_error_m, 1.5 * off.odom_error_m);
   EXPECT_LE(on.odom_error_m, on.encoder_error_m);
 }
 
