@@ -10,6 +10,8 @@
 #   docs/performance.md    bash scripts/perf_report.sh
 #   docs/firmware_size.md  firmware/build_arm.sh --markdown docs/firmware_size.md
 #   docs/soak.md           bash scripts/soak_report.sh
+#   docs/estimation_measured.md
+#                          kiwi_slip_route --markdown docs/estimation_measured.md (docs/estimation.md)
 #   docs/demo_runs.md      bash scripts/demo_runs.sh --runs 5 --markdown docs/demo_runs.md
 #   docs/demo_runs_without_force_limits.md
 #                          bash scripts/demo_runs.sh --runs 5 --force-limits false --markdown docs/demo_runs_without_force_limits.md
@@ -20,7 +22,7 @@ case "$mode" in write|--check) ;; *) echo "update_readme_figures.sh: unknown arg
 /usr/bin/python3 - "$src" "$mode" <<'PY'
 import re, sys
 src, mode = sys.argv[1], sys.argv[2]
-sources = ['docs/slip_test.md', 'docs/soak.md', 'docs/demo_runs.md', 'docs/demo_runs_without_force_limits.md',
+sources = ['docs/slip_test.md', 'docs/soak.md', 'docs/estimation_measured.md', 'docs/demo_runs.md', 'docs/demo_runs_without_force_limits.md',
            'docs/benchmarks.md', 'docs/performance.md', 'docs/firmware_size.md']
 figure = re.compile(r'^<!-- figure: (.+?) \| (.+?) -->$')
 rows = []

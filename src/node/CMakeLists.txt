@@ -24,6 +24,9 @@ add_executable(kiwi_controller_node kiwi_controller_node.cpp)
 target_link_libraries(kiwi_controller_node kiwi_node_params kiwi_node_messages kiwi_node_imu kiwi_phase_space_markers kiwi_urdf_model
   ${catkin_LIBRARIES})
 add_dependencies(kiwi_controller_node ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+# The generated FrictionConfig.h logs with __FILE__: its devel-space path would be compiled into
+# the installed binary (the install space must not point into the build trees).
+target_compile_options(kiwi_controller_node PRIVATE "-fmacro-prefix-map=${CATKIN_DEVEL_PREFIX}/=")
 
 install(TARGETS kiwi_node_params kiwi_node_cycle kiwi_node_imu kiwi_node_messages kiwi_controller_node
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
