@@ -155,9 +155,11 @@ TEST(SlipEstimator, DetectsASpinningWheelAndNamesIt) {
     std::printf("[ measured ] wheel %d spinning up at 3 m/s^2: detected after %.3f s, wheels 0x%x\n", wheel, delay,
                 wheels);
     ASSERT_GT(detected_at, 0.0);
-    // 0.05 m/s / 3 m/s² = 17 ms to the threshold, + 5 ms encoder lag, + 20 ms persistence, + one cycle.
-    EXPECT_LE(delay, 0.017 + 0.005 + 0.02 + 0.011);
-    EXPECT_GE(delay, 0.017 + 0.02 - 0.011);
+    // threshold / 3 m/s² to the threshold (0.03 m/s: 10 ms), + 5 ms encoder lag, + 20 ms
+    // persistence, + one cycle.
+    const double to_threshold_s = r.est.config().slip_speed_threshold_mps / 3.0;
+    EXPECT_LE(delay, to_threshold_s + 0.005 + 0.02 + 0.011);
+    EXPECT_GE(delay, to_threshold_s + 0.02 - 0.011);
     EXPECT_EQ(wheels, 1u << wheel);
     EXPECT_EQ(r.est.status().detections, 1u);
     EXPECT_TRUE(r.est.odometryAided());

@@ -27,7 +27,7 @@ namespace estimation {
 /// The detector's tuning (docs/estimation.md, "Parameters").
 struct EstimatorConfig {
   double imu_timeout_s = 0.05;             ///< no accepted sample for longer → kStale
-  double slip_speed_threshold_mps = 0.05;  ///< |s_i| above this is a slip candidate
+  double slip_speed_threshold_mps = 0.03;  ///< |s_i| above this is a slip candidate
   double slip_persistence_s = 0.02;        ///< candidate this long → slip_detected
   double slip_release_s = 0.1;             ///< below threshold this long → slip over
   /// An episode that has not released after this long is the filter's error, not a slip (a
