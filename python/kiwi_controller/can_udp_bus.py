@@ -268,6 +268,13 @@ class KiwiUdpBus(can.BusABC):
                            is_error_frame=bool(flags & FLAG_ERROR),
                            dlc=dlc, data=data, is_rx=not own, channel=None)
 
+    def _decode_counted(self, datagram: bytes):
+        """decode_datagram, counting a malformed datagram."""
+        decoded = decode_datagram(datagram)
+        if decoded is None:
+            self.malformed_dropped += 1
+        return decoded
+
     def _drain_into_wire(self) -> None:
         """Every datagram waiting in the socket, offered to the wire model at its arrival."""
         wall_minus_mono = time.time_ns() - time.monotonic_ns()
@@ -283,9 +290,8 @@ class KiwiUdpBus(can.BusABC):
                 if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(payload) >= _TIMESPEC.size:
                     seconds, nanoseconds = _TIMESPEC.unpack(payload[:_TIMESPEC.size])
                     arrival_ns = min(arrival_ns, seconds * 1000000000 + nanoseconds - wall_minus_mono)
-            decoded = decode_datagram(datagram)
+            decoded = self._decode_counted(datagram)
             if decoded is None:
-                self.malformed_dropped += 1
                 continue
             sender, sequence, can_id, flags, dlc, data = decoded
             own = sender == self.sender_id
@@ -336,9 +342,8 @@ class KiwiUdpBus(can.BusABC):
             except OSError as error:
                 raise can.CanOperationError(f"kiwi_udp: recv: {error.strerror}", error.errno) from None
             stamp = time.time()
-            decoded = decode_datagram(datagram)
+            decoded = self._decode_counted(datagram)
             if decoded is None:
-                self.malformed_dropped += 1
                 continue
             sender, sequence, can_id, flags, dlc, data = decoded
             own = sender == self.sender_id

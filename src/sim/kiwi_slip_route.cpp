@@ -9,6 +9,7 @@
 //
 //   kiwi_slip_route [--config ROBOT.yaml] [--sim SIM.yaml] [--csv FILE] [--markdown FILE]
 //                   [--duration S] [--only route|hour|wheel]
+#include "kiwi_controller/common/string_printf.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/robot_yaml/yaml_config.hpp"
@@ -16,7 +17,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -41,17 +41,6 @@ int usage(const std::string& why) {
   return 2;
 }
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
-  va_list args, copy;
-  va_start(args, fmt);
-  va_copy(copy, args);
-  std::string out(static_cast<std::size_t>(std::vsnprintf(nullptr, 0, fmt, copy)), '\0');
-  va_end(copy);
-  std::vsnprintf(&out[0], out.size() + 1, fmt, args);
-  va_end(args);
-  return out;
-}
 
 double wallNow() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -59,7 +48,7 @@ double wallNow() {
 
 std::string delays(const sim::SlipRunResult& r) {
   std::string s;
-  for (double d : r.detection_delays_s) s += (s.empty() ? "" : ", ") + format("%.3f", d);
+  for (double d : r.detection_delays_s) s += (s.empty() ? "" : ", ") + stringPrintf("%.3f", d);
   return s.empty() ? "none" : s;
 }
 
@@ -120,7 +109,7 @@ int main(int argc, char** argv) {
       runs[on] = sim::runSlipRoute(model, patch, c);
       if (!runs[on].error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", runs[on].error.c_str()); return 1; }
     }
-    print(format("## Patch route\n\nThe route of `sim::patchRoute` (0.8 m/s along x, a turn to (0.5, 0.5) m/s at 0.6 rad/s on the "
+    print(stringPrintf("## Patch route\n\nThe route of `sim::patchRoute` (0.8 m/s along x, a turn to (0.5, 0.5) m/s at 0.6 rad/s on the "
                  "patch, on at 0.8 m/s, stop, 12 s held) across x 1.5..3.0 m with mu 0.12; configured mu %.2f, "
                  "friction_safety %.2f (usable %.3f), recovery %.2f /s.\n\n",
                  mu, model.params.friction_safety, model.params.usableFriction(), 0.02));
@@ -129,10 +118,10 @@ int main(int argc, char** argv) {
           "encoder-only [m] / [rad] | tip-over |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int on = 1; on >= 0; --on) {
       const sim::SlipRunResult& r = runs[on];
-      print(format("| %s | %.3f | %d | %.3f | %s | %.3f | %.3f | %s | %.3f / %.4f | %.3f / %.4f | %s |\n",
+      print(stringPrintf("| %s | %.3f | %d | %.3f | %s | %.3f | %.3f | %s | %.3f / %.4f | %.3f / %.4f | %s |\n",
                    on ? "on" : "off", r.slip_time_s, r.slip_episodes, r.slip_distance_m, delays(r).c_str(),
                    r.min_friction_in_use, r.friction_in_use_at_end,
-                   r.recovered_at_s >= 0 ? format("%.2f", r.recovered_at_s - r.last_patch_exit_s).c_str() : "not",
+                   r.recovered_at_s >= 0 ? stringPrintf("%.2f", r.recovered_at_s - r.last_patch_exit_s).c_str() : "not",
                    r.odom_error_m, r.odom_yaw_error_rad, r.encoder_error_m, r.encoder_yaw_error_rad,
                    r.tipped_over ? "yes" : "no"));
     }
@@ -140,7 +129,7 @@ int main(int argc, char** argv) {
     const sim::SlipRunConfig defaults;
     const double bound = sim::slipTimeBoundPerEntry(defaults.estimator, 1.0 / defaults.drive.control_rate_hz,
                                                     1.0 / sim.imu.rate_hz, excess);
-    print(format("\nPatch entries: %d. Bound on the slip time per entry (`sim::slipTimeBoundPerEntry`: persistence + "
+    print(stringPrintf("\nPatch entries: %d. Bound on the slip time per entry (`sim::slipTimeBoundPerEntry`: persistence + "
                  "t_fill + one control period + one IMU period + slip_release_s, t_fill for the lightest wheel asked for "
                  "the dry floor's usable mu on mu 0.12, %.4f m/s^2): %.3f s.\n\n",
                  runs[1].patch_entries, excess, bound));
@@ -150,9 +139,9 @@ int main(int argc, char** argv) {
       if (!csv) { std::fprintf(stderr, "kiwi_slip_route: %s: cannot write\n", csv_path.c_str()); return 1; }
       std::printf("CSV (estimate on): %s\n\n", csv_path.c_str());
     }
-    report += format("<!-- figure: Slip on the mu 0.12 patch route, friction estimate on / off | %.3f s / %.3f s -->\n",
+    report += stringPrintf("<!-- figure: Slip on the mu 0.12 patch route, friction estimate on / off | %.3f s / %.3f s -->\n",
                      runs[1].slip_time_s, runs[0].slip_time_s);
-    report += format("<!-- figure: Slip detection delay on the patch route (worst) | %.3f s -->\n\n",
+    report += stringPrintf("<!-- figure: Slip detection delay on the patch route (worst) | %.3f s -->\n\n",
                      runs[1].max_detection_delay_s);
   }
 
@@ -164,15 +153,15 @@ int main(int argc, char** argv) {
     const sim::SlipRunResult r = sim::runSlipRoute(model, sim, c);
     const double wall = wallNow() - wall0;
     if (!r.error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", r.error.c_str()); return 1; }
-    print(format("## False alarms\n\n%.0f s of random driving (`sim::randomTwists` seed 1: |v| <= 1 m/s, |omega| <= 2 rad/s, "
+    print(stringPrintf("## False alarms\n\n%.0f s of random driving (`sim::randomTwists` seed 1: |v| <= 1 m/s, |omega| <= 2 rad/s, "
                  "held 0.5-3 s, every fifth a stop) on a uniform floor of mu %.2f, the IMU's noise and bias (seed %llu): "
                  "%.0f m driven, wall time %.1f s.\n\n",
                  r.duration_s, mu, static_cast<unsigned long long>(sim.imu.seed), r.distance_m, wall));
     print("| detections | false detections | true slip time [s] | limits lowered [s] | lowered without cause [s] | IMU samples used / refused |\n|---|---|---|---|---|---|\n");
-    print(format("| %d | %d | %.3f | %.2f | %.2f | %llu / %llu |\n\n", r.detections, r.false_detections, r.slip_time_s,
+    print(stringPrintf("| %d | %d | %.3f | %.2f | %.2f | %llu / %llu |\n\n", r.detections, r.false_detections, r.slip_time_s,
                  r.lowered_time_s, r.lowered_without_cause_s, static_cast<unsigned long long>(r.imu_samples_used),
                  static_cast<unsigned long long>(r.imu_samples_refused)));
-    report += format("<!-- figure: Slip detector false alarms in %.0f s of random driving on a dry floor | %d (limits lowered "
+    report += stringPrintf("<!-- figure: Slip detector false alarms in %.0f s of random driving on a dry floor | %d (limits lowered "
                      "without cause %.2f s) -->\n\n",
                      r.duration_s, r.false_detections, r.lowered_without_cause_s);
   }
@@ -193,7 +182,7 @@ int main(int argc, char** argv) {
       c.record = false;
       const sim::SlipRunResult r = sim::runSlipRoute(model, sim, c);
       if (!r.error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", r.error.c_str()); return 1; }
-      print(format("| `%s` | %.3f / %.4f | %.3f / %.4f | %.2f |\n", fault, r.odom_error_m, r.odom_yaw_error_rad,
+      print(stringPrintf("| `%s` | %.3f / %.4f | %.3f / %.4f | %.2f |\n", fault, r.odom_error_m, r.odom_yaw_error_rad,
                    r.encoder_error_m, r.encoder_yaw_error_rad, r.distance_m));
     }
     print("\n");
