@@ -28,7 +28,7 @@ import rostest
 from kiwi_controller.msg import Limits
 from rosgraph_msgs.msg import Log
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
-from ros_test_support import ray_reserve, wait_for  # noqa: E402
+from ros_test_support import friction_status, ray_reserve, wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 NODE = '/kiwi_controller'
@@ -54,9 +54,9 @@ class FrictionReconfigure(unittest.TestCase):
             self.last = m
 
     def on_diagnostics(self, m):
-        for s in m.status:
-            if s.name.endswith(': friction'):
-                self.friction = (s.level, s.message)
+        status = friction_status(m)
+        if status is not None:
+            self.friction = status[:2]
 
     def on_log(self, m):
         if m.level == Log.WARN and m.name == NODE:

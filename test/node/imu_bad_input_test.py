@@ -35,7 +35,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import Imu
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', 'support'))
-from ros_test_support import wait_for  # noqa: E402
+from ros_test_support import friction_status, wait_for  # noqa: E402
 
 READY_TIMEOUT_S = 20.0
 NODE = '/kiwi_controller'
@@ -85,11 +85,11 @@ class ImuBadInput(unittest.TestCase):
             self.mu_in_use.add(m.friction_coefficient_in_use)
 
     def on_diagnostics(self, m):
-        for s in m.status:
-            if s.name.endswith(': friction'):
-                with self.lock:
-                    self.friction = (s.level, s.message, dict((kv.key, kv.value) for kv in s.values))
-                    self.friction_count += 1
+        status = friction_status(m)
+        if status is not None:
+            with self.lock:
+                self.friction = status
+                self.friction_count += 1
 
     def on_log(self, m):
         if m.name == NODE:

@@ -31,6 +31,15 @@ def amplifier_statuses(diagnostics):
             yield s.name, node, dict((kv.key, kv.value) for kv in s.values)
 
 
+def friction_status(diagnostics):
+    """(level, message, {key: value}) of the node's "friction" status in a
+    diagnostic_msgs/DiagnosticArray, or None when the array has none (docs/node.md)."""
+    for s in diagnostics.status:
+        if s.name.endswith(': friction'):
+            return s.level, s.message, dict((kv.key, kv.value) for kv in s.values)
+    return None
+
+
 def ray_reserve(halfspaces, d):
     """Largest t with t·d inside kiwi_controller/HalfSpace rows n·x <= b (the core's castRay)."""
     t = math.inf
