@@ -12,7 +12,7 @@
 #include "kiwi_controller/common/string_printf.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 #include "kiwi_controller/common/package_paths.hpp"
-#include "kiwi_controller/robot_yaml/yaml_config.hpp"
+#include "kiwi_controller/sim/tool_config.hpp"
 #include "kiwi_controller/sim/slip_route.hpp"
 
 #include <chrono>
@@ -78,18 +78,10 @@ int main(int argc, char** argv) {
       if (*end || !(duration_s >= 10.0 && duration_s <= 86400.0)) return usage("--duration: must be within 10..86400 s");
     } else return usage("unknown option " + arg);
   }
-  FlatConfig robot_flat, sim_flat;
-  std::string error = loadYamlFlatConfig(config_path, robot_flat);
-  if (error.empty()) error = loadYamlFlatConfig(sim_path, sim_flat);
+  RobotModel model;
+  sim::SimParams sim;
+  const std::string error = sim::loadRobotAndSim(config_path, sim_path, model, sim);
   if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", error.c_str()); return 1; }
-  const RobotConfigResult robot = parseRobotConfig(robot_flat);
-  if (!robot.ok()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", robot.error.c_str()); return 1; }
-  const RobotModelResult built = buildRobotModel(robot.params);
-  if (!built.ok()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", built.error.c_str()); return 1; }
-  const sim::SimParamsResult parsed = sim::parseSimParams(sim_flat);
-  if (!parsed.ok()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", parsed.error.c_str()); return 1; }
-  const RobotModel& model = built.model;
-  sim::SimParams sim = parsed.params;
   sim.imu.enabled = true;  // the measurements are of the IMU-based detector
   const double mu = model.params.friction_coefficient;
   std::string report;

@@ -10,7 +10,7 @@
 #include "kiwi_controller/common/string_printf.hpp"
 #include "kiwi_controller/common/package_paths.hpp"
 #include "kiwi_controller/sim/slip_test.hpp"
-#include "kiwi_controller/robot_yaml/yaml_config.hpp"
+#include "kiwi_controller/sim/tool_config.hpp"
 #include "kiwi_controller/common/cli_help.hpp"
 
 #include <atomic>
@@ -72,21 +72,11 @@ int main(int argc, char** argv) {
     else if (arg == "--threads") { threads = std::atoi(value.c_str()); if (threads < 1 || threads > 64) return usage("--threads: must be in 1..64"); }
     else return usage(("unknown option " + arg).c_str());
   }
-  FlatConfig robot_only, sim_only;
-  std::string error = loadYamlFlatConfig(config_path, robot_only);
+  RobotModel model;
+  sim::SimParams loaded;
+  const std::string error = sim::loadRobotAndSim(config_path, sim_path, model, loaded);
   if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
-  if (!sim_path.empty()) {
-    error = loadYamlFlatConfig(sim_path, sim_only);
-    if (!error.empty()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", error.c_str()); return 1; }
-  }
-  const RobotConfigResult robot = parseRobotConfig(robot_only);
-  if (!robot.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", robot.error.c_str()); return 1; }
-  const RobotModelResult built = buildRobotModel(robot.params);
-  if (!built.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", built.error.c_str()); return 1; }
-  const sim::SimParamsResult sim_result = sim::parseSimParams(sim_only);
-  if (!sim_result.ok()) { std::fprintf(stderr, "kiwi_slip_test: %s\n", sim_result.error.c_str()); return 1; }
-  const RobotModel& model = built.model;
-  const sim::SimParams sim = sim::slipTestSimParams(model, sim_result.params);
+  const sim::SimParams sim = sim::slipTestSimParams(model, loaded);
   const sim::SlipProtocol protocol;
 
   const int directions = static_cast<int>(std::lround(360.0 / step_deg));
