@@ -32,3 +32,6 @@ add_rostest(kiwi_udp_bus.test DEPENDENCIES kiwi_test_udp_bus_echo)
 set(KIWI_TRACE_CHECK_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/canopen-trace_check_mutations.xml)
 catkin_run_tests_target("canopen" "trace_check_mutations" "canopen-trace_check_mutations.xml"
   COMMAND "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/canopen_trace_check_test.py --junit ${KIWI_TRACE_CHECK_XML}")
+
+# No two rostests share a fixed udp:// bus port (they run side by side under run_tests -jN).
+catkin_add_gtest(kiwi_can_rostest_buses_test rostest_buses_test.cpp test_main.cpp)
