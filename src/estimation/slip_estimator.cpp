@@ -124,7 +124,9 @@ SampleVerdict SlipEstimator::addSample(const ImuSample& s, double now_s) {
   Eigen::Vector3d a = s.specific_force_mps2;
   a.z() -= config_.gravity_mps2;
   a -= alpha.cross(r) + w.cross(w.cross(r));
-  body_accel_ = {a.x(), a.y(), angular_accel_};
+  // Less the accelerometer bias the filter has learnt: the forces of μ̂ follow from it (a
+  // turn-on offset of 0.2 m/s² is 0.02 of μ·g, as much as the error μ̂ may have).
+  body_accel_ = {a.x() - accel_bias_.x(), a.y() - accel_bias_.y(), angular_accel_};
 
   // Body velocity: v̇ = a − ω ẑ × v − b_a, pulled towards the encoders' twist while no slip
   // is seen (the pull's integral b_a is the accelerometer's bias).

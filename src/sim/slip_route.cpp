@@ -83,6 +83,11 @@ std::vector<RouteSegment> patchRoute(double hold_s) {
           {Twist(0.0, 0.0, 0.0), hold_s}};
 }
 
+double patchRouteHoldS(double configured_mu, double patch_mu, double recovery_rate_per_s) {
+  if (!(recovery_rate_per_s > 0.0)) return 12.0;
+  return std::max(12.0, (configured_mu - patch_mu) / recovery_rate_per_s + 4.0);
+}
+
 FrictionRegion patchRegion(double mu) {
   FrictionRegion r;
   r.polygon = {{1.5, -2.0}, {3.0, -2.0}, {3.0, 2.0}, {1.5, 2.0}};

@@ -212,6 +212,43 @@ TEST(SlipEstimator, FrictionFromTheTransmittedForceThenRecovery) {
   EXPECT_DOUBLE_EQ(r.est.frictionInUse(), 0.26);
 }
 
+// The same slip after a start-up with an accelerometer turn-on offset of 20 mg class (the
+// filter learns it while the robot stands still): μ̂ comes from the acceleration less that
+// bias. Taken with the bias, 0.2 m/s² on 0.6 m/s² put μ̂ a third off.
+TEST(SlipEstimator, FrictionFromTheTransmittedForceLessTheLearntAccelerometerBias) {
+  const RobotModel model = ethonModel();
+  const Twist a(0.6, 0.0, 0.0);
+  Eigen::Vector3d drive, load;
+  wheelForces(model, cogAcceleration(model, Twist(0.3, 0.0, 0.0), a), drive, load);
+  const double expected = std::abs(drive(0)) / load(0);
+  ImuNoise noise;
+  noise.accel_bias_mps2 = {0.2, -0.15, 0.1};
+  SynthRun r(model, noise, ethonFriction(0.02), EstimatorConfig{});
+  // Still 3 s (learns the bias), up to 0.3 m/s in 1 s, cruise, accelerate at 0.6 m/s² from
+  // 7 s with wheel 0 slipping.
+  Motion m;
+  m.body = [&](double t, Twist& tw, Twist& rate) {
+    const double ramp = std::min(std::max(t - 3.0, 0.0), 1.0);
+    const double ta = std::min(std::max(t - 7.0, 0.0), 0.5);
+    tw = {0.3 * ramp + a.x() * ta, 0.0, 0.0};
+    rate = (t > 3.0 && t < 4.0) ? Twist(0.3, 0.0, 0.0) : (t > 7.0 && t < 7.5) ? a : Twist::Zero();
+  };
+  m.slip = [&](double t) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    if (t > 7.0 && t < 7.5) s(0) = std::min(0.3, 3.0 * (t - 7.0));
+    return s;
+  };
+  double mu_during = 0.0;
+  r.run(m, 0.0, 7.45, [&](double) { mu_during = r.est.status().friction_estimate; });
+  std::printf("[ measured ] learnt accelerometer bias (%.4f, %.4f) m/s^2; mu_hat during the slip %.4f, |F|/N %.4f\n",
+              r.est.accelBias_mps2().x(), r.est.accelBias_mps2().y(), mu_during, expected);
+  EXPECT_NEAR(r.est.accelBias_mps2().x(), 0.2, 0.01);
+  EXPECT_NEAR(r.est.accelBias_mps2().y(), -0.15, 0.01);
+  EXPECT_TRUE(r.est.status().slip_detected);
+  EXPECT_EQ(r.est.status().slipping_wheels, 1u);
+  EXPECT_NEAR(mu_during, expected, 0.05 * expected);
+}
+
 TEST(SlipEstimator, EstimationOffUsesTheConfiguredFrictionAndFloorHolds) {
   const RobotModel model = ethonModel();
   FrictionSettings off = ethonFriction();

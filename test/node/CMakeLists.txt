@@ -87,3 +87,4 @@ add_rostest(friction_sim_imu.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 # slips longer (docs/estimation.md, *Measured*).
 add_rostest(slip_patch.test DEPENDENCIES kiwi_controller_node kiwi_sim)
 add_rostest(slip_patch_off.test DEPENDENCIES kiwi_controller_node kiwi_sim)
+add_rostest(slip_patch_tall.test DEPENDENCIES kiwi_controller_node kiwi_sim)

@@ -20,6 +20,7 @@ lowered below the configured and back within 95 % after ~recovery_bound_s from t
 ~expect off (friction_estimation false): mu in use stays the configured, and the route slips
 longer than ~slip_bound_s (what the estimate buys).
 ~csv (optional): the Limits samples and the slip per wheel, for scripts/slip_plot.py.
+~min_friction_at_most (optional, with on): the lowest mu in use is at most this.
 """
 import math
 import os
@@ -205,7 +206,7 @@ class SlipPatch(unittest.TestCase):
         self.assertTrue(wait_for(lambda: self.friction_markers is not None, 2.0), 'no kiwi_controller/friction_markers')
         text, events = self.friction_markers.markers
         self.assertEqual((text.ns, text.header.frame_id, text.type), ('friction', 'base_link', Marker.TEXT_VIEW_FACING))
-        self.assertTrue(text.text.startswith('mu ') and text.text.split('\n')[0].endswith(' / 0.260'), text.text)
+        self.assertTrue(text.text.startswith('mu ') and text.text.split('\n')[0].endswith(' / %.3f' % self.configured), text.text)
         self.assertEqual((events.ns, events.header.frame_id, events.type, events.action),
                          ('slip_events', 'odom', Marker.SPHERE_LIST, Marker.ADD))
         self.assertGreaterEqual(len(events.points), 1)
@@ -218,6 +219,11 @@ class SlipPatch(unittest.TestCase):
         if expect == 'on':
             self.assertIsNotNone(delay, 'the slip was not detected')
             self.assertLess(self.min_mu, 0.9 * self.configured, 'the limits were not lowered')
+            # Where the .test asks: mu in use came down to about the patch's (the estimate is the
+            # force transmitted while slipping, not a lower figure of a biased accelerometer).
+            min_mu_at_most = rospy.get_param('~min_friction_at_most', None)
+            if min_mu_at_most is not None:
+                self.assertLessEqual(self.min_mu, float(min_mu_at_most))
             self.assertLessEqual(self.slip_time_s, slip_bound_s)
             self.assertIsNotNone(recovered, 'mu in use did not recover to 95 % of the configured')
             self.assertLessEqual(recovered, recovery_bound_s)

@@ -4,10 +4,12 @@
 // floor, one wheel's amplifier losing power while turning (docs/estimation.md, *Measured*;
 // docs/faults.md). Each prints what it measured.
 #include "kiwi_controller/sim/slip_route.hpp"
+#include "kiwi_controller/sim/tool_config.hpp"
 #include "sim_test_util.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -59,25 +61,35 @@ TEST(SlipRoute, TheBoundFollowsFromTheDetectorsTuning) {
   EXPECT_LT(kc::sim::slipTimeBoundPerEntry(c, 0.01, 0.005, 1.0), kc::sim::slipTimeBoundPerEntry(c, 0.01, 0.005, 0.1));
 }
 
-// The route across x 1.5..3.0 m at μ 0.12 (configured 0.26, safety 0.58: usable 0.151 > 0.12,
-// so the turn on the patch asks more than the floor gives).
-TEST(SlipRoute, PatchRouteSlipsLessWithTheEstimateAndRecovers) {
+// The route across x 1.5..3.0 m at μ 0.12 on `model`: its configured μ and friction_safety
+// plan more than the patch gives (Ethon: 0.26 · 0.58 = 0.151; the tall robot with its CoG
+// 0.55 m high and off-centre: 0.45 · 0.6 = 0.27), so the turn on the patch asks more than the
+// floor gives. Asserted for each robot alike.
+void checkPatchRoute(const kc::RobotModel& model, const char* name) {
+  const double configured_mu = model.params.friction_coefficient;
+  const double usable_mu = configured_mu * model.params.friction_safety;
+  ASSERT_GT(usable_mu, 0.12) << name << ": the patch must be worse than what the limiter plans";
   kc::sim::SimParams sim = simParams();
   sim.friction_regions = {kc::sim::patchRegion(0.12)};
   kc::sim::SlipRunConfig config;
-  config.route = kc::sim::patchRoute();
-  const kc::sim::SlipRunResult on = kc::sim::runSlipRoute(ethon(), sim, config);
+  // Held still after the route long enough to recover from the patch's μ at 0.02 /s (12 s on
+  // Ethon; 0.33 / 0.02 + 4 = 20.5 s on the tall robot).
+  const double hold_s = kc::sim::patchRouteHoldS(configured_mu, 0.12, config.recovery_rate_per_s);
+  EXPECT_DOUBLE_EQ(hold_s, std::max(12.0, (configured_mu - 0.12) / 0.02 + 4.0));
+  config.route = kc::sim::patchRoute(hold_s);
+  const kc::sim::SlipRunResult on = kc::sim::runSlipRoute(model, sim, config);
   ASSERT_EQ(on.error, "");
   config.estimation_enabled = false;
-  const kc::sim::SlipRunResult off = kc::sim::runSlipRoute(ethon(), sim, config);
+  const kc::sim::SlipRunResult off = kc::sim::runSlipRoute(model, sim, config);
   ASSERT_EQ(off.error, "");
+  std::printf("%s:\n", name);
   print("estimate on ", on);
   print("estimate off", off);
 
   // The bound: the detector's delay for the lightest wheel asked for the dry floor's usable μ
   // on μ 0.12 (Ethon: (0.1508 − 0.12) · 98.95 N / 37 kg = 0.082 m/s²), then the limits act.
-  const double excess_mps2 = kc::sim::patchExcessAcceleration(ethon(), 0.12);
-  EXPECT_NEAR(excess_mps2, (0.26 * 0.58 - 0.12) * ethon().static_load_N.minCoeff() / 37.0, 1e-12);
+  const double excess_mps2 = kc::sim::patchExcessAcceleration(model, 0.12);
+  EXPECT_NEAR(excess_mps2, (usable_mu - 0.12) * model.static_load_N.minCoeff() / model.params.mass_kg, 1e-12);
   const double bound_s = kc::sim::slipTimeBoundPerEntry(config.estimator, 1.0 / config.drive.control_rate_hz,
                                                         1.0 / sim.imu.rate_hz, excess_mps2);
   std::printf("bound: %.3f s per entry (excess acceleration %.4f m/s^2)\n", bound_s, excess_mps2);
@@ -90,33 +102,50 @@ TEST(SlipRoute, PatchRouteSlipsLessWithTheEstimateAndRecovers) {
   EXPECT_LE(on.max_detection_delay_s, bound_s);
   EXPECT_FALSE(on.tipped_over);
   EXPECT_FALSE(off.tipped_over);
-  // μ̂ is a lower bound of the patch's μ (the force the wheels transmitted as they slipped).
+  // μ̂ is a lower bound of the patch's μ (the force the wheels transmitted as they slipped),
+  // and not far below it: the accelerometer's learnt bias is out of the forces (a turn-on
+  // offset of 0.2 m/s² once put μ̂ at 0.174 on the tall robot and 0.075 on Ethon).
   EXPECT_LE(on.min_friction_in_use, 0.12 + 0.01);
+  EXPECT_GE(on.min_friction_in_use, 0.12 - 0.03);
   // Without the estimate the same route slips through the patch: more than twice as long.
-  EXPECT_DOUBLE_EQ(off.min_friction_in_use, 0.26);
+  EXPECT_DOUBLE_EQ(off.min_friction_in_use, configured_mu);
   EXPECT_GT(off.slip_time_s, 2.0 * on.slip_time_s);
   EXPECT_GT(off.slip_time_s, on.patch_entries * bound_s);
   EXPECT_GT(off.slip_distance_m, 2.0 * on.slip_distance_m);
   // Recovery on the dry floor at 0.02 /s: back to 95 % of the configured μ no later than the
   // recovery from the lowest μ̂ takes (it starts when the slip ends, before the exit).
   ASSERT_GE(on.recovered_at_s, 0.0);
-  EXPECT_LE(on.recovered_at_s - on.last_patch_exit_s, (0.95 * 0.26 - on.min_friction_in_use) / 0.02 + 0.05);
-  EXPECT_DOUBLE_EQ(on.friction_in_use_at_end, 0.26);
+  EXPECT_LE(on.recovered_at_s - on.last_patch_exit_s, (0.95 * configured_mu - on.min_friction_in_use) / 0.02 + 0.05);
+  EXPECT_DOUBLE_EQ(on.friction_in_use_at_end, configured_mu);
   // Odometry against the ground truth after the patch, at rest: the IMU term keeps the pose
-  // where the wheels slipped. Off (2 s of slip) it is the difference: measured 0.085 m vs 0.179 m.
+  // where the wheels slipped. Off (2 s of slip on Ethon) it is the difference: measured 0.018
+  // m vs 0.179 m.
   EXPECT_LT(off.odom_error_m, 0.12);
   EXPECT_GT(off.encoder_error_m, 1.5 * off.odom_error_m);
   EXPECT_LE(on.odom_error_m, on.encoder_error_m);
 }
 
-TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarm) {
+TEST(SlipRoute, PatchRouteSlipsLessWithTheEstimateAndRecovers) { checkPatchRoute(ethon(), "Ethon"); }
+
+// The same on config/tall_offset_robot.yaml: 55 kg, CoG 0.55 m high and 6 cm off-centre, μ 0.45.
+TEST(SlipRoute, PatchRouteOnATallRobotWithItsCogOffCentre) {
+  kc::RobotModel model;
+  kc::sim::SimParams unused;
+  ASSERT_EQ(kc::sim::loadRobotAndSim(std::string(KIWI_SOURCE_DIR) + "/config/tall_offset_robot.yaml", "", model,
+                                     unused),
+            "");
+  checkPatchRoute(model, "tall_offset_robot");
+}
+
+void checkHourOnADryFloor(const kc::RobotModel& model, const char* name) {
   kc::sim::SlipRunConfig config;
   config.route = kc::sim::randomTwists(1, 3600.0, 1.0, 2.0);
   config.record = false;
   const auto wall0 = std::chrono::steady_clock::now();
-  const kc::sim::SlipRunResult r = kc::sim::runSlipRoute(ethon(), simParams(), config);
+  const kc::sim::SlipRunResult r = kc::sim::runSlipRoute(model, simParams(), config);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   ASSERT_EQ(r.error, "");
+  std::printf("%s: ", name);
   print("an hour on the dry floor", r);
   std::printf("%.0f s simulated in %.1f s wall, %llu IMU samples used, %llu refused\n", r.duration_s, wall_s,
               static_cast<unsigned long long>(r.imu_samples_used), static_cast<unsigned long long>(r.imu_samples_refused));
@@ -128,6 +157,17 @@ TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarm) {
   EXPECT_LE(r.lowered_without_cause_s, 5.0);
   EXPECT_EQ(r.imu_samples_refused, 0u);
   EXPECT_GE(r.imu_samples_used, static_cast<std::uint64_t>(200 * 3600));
+}
+
+TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarm) { checkHourOnADryFloor(ethon(), "Ethon"); }
+
+TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarmOnATallRobot) {
+  kc::RobotModel model;
+  kc::sim::SimParams unused;
+  ASSERT_EQ(kc::sim::loadRobotAndSim(std::string(KIWI_SOURCE_DIR) + "/config/tall_offset_robot.yaml", "", model,
+                                     unused),
+            "");
+  checkHourOnADryFloor(model, "tall_offset_robot");
 }
 
 // docs/faults.md, the unpowered wheel: while wheel 1's amplifier is off its encoder is gone and

@@ -112,7 +112,8 @@ class SlipEstimator {
   bool odometryAided() const { return odometry_aided_; }
   /// s_i = J_i (twist_encoders − twist_imu) of the last update [m/s].
   const Eigen::Vector3d& slipSpeeds_mps() const { return slip_speed_; }
-  /// Body acceleration at base_link's origin (a_x, a_y, α) of the last sample.
+  /// Body acceleration at base_link's origin (a_x, a_y, α) of the last sample, less the learnt
+  /// accelerometer bias.
   const Eigen::Vector3d& bodyAcceleration() const { return body_accel_; }
   const Eigen::Vector3d& gyroBias_radps() const { return gyro_bias_; }
   const Eigen::Vector2d& accelBias_mps2() const { return accel_bias_; }

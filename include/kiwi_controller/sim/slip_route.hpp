@@ -100,6 +100,9 @@ std::vector<RouteSegment> randomTwists(std::uint64_t seed, double duration_s, do
 /// (0.5, 0.5) m/s and ω 0.6 rad/s while on the patch, straight on at 0.8 m/s off it, stop,
 /// then held still for hold_s. The patch: patchRegion().
 std::vector<RouteSegment> patchRoute(double hold_s = 12.0);
+/// The hold after the patch route that lets μ in use recover from the patch's μ to the robot's
+/// configured one at `recovery_rate_per_s`, and 4 s more; at least 12 s.
+double patchRouteHoldS(double configured_mu, double patch_mu, double recovery_rate_per_s);
 /// The patch of the route: x ∈ [1.5, 3.0] m, y ∈ [−2, 2] m, μ = mu.
 FrictionRegion patchRegion(double mu = 0.12);
 
