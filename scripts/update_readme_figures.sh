@@ -11,7 +11,8 @@
 #   docs/firmware_size.md  firmware/build_arm.sh --markdown docs/firmware_size.md
 #   docs/soak.md           bash scripts/soak_report.sh
 #   docs/estimation_measured.md
-#                          kiwi_slip_route --markdown docs/estimation_measured.md (docs/estimation.md)
+#                          kiwi_slip_route --config config/ethon.yaml --config config/tall_offset_robot.yaml
+#                            --markdown docs/estimation_measured.md (docs/estimation.md)
 #   docs/demo_runs.md      bash scripts/demo_runs.sh --runs 5 --markdown docs/demo_runs.md
 #   docs/demo_runs_without_force_limits.md
 #                          bash scripts/demo_runs.sh --runs 5 --force-limits false --markdown docs/demo_runs_without_force_limits.md
