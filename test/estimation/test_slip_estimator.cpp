@@ -168,25 +168,41 @@ TEST(SlipEstimator, DetectsASpinningWheelAndNamesIt) {
 
 // At a slip, μ̂ = |F_i| / N_i of the slipping wheel from the IMU's acceleration; afterwards μ̂
 // climbs back at the configured rate, capped at the configured μ.
-TEST(SlipEstimator, FrictionFromTheTransmittedForceThenRecovery) {
-  const RobotModel model = ethonModel();
-  // The body accelerates along +x at 0.6 m/s² while wheel 0 (the one along x) slips.
-  const Twist a(0.6, 0.0, 0.0);
-  Eigen::Vector3d drive, load;
-  wheelForces(model, cogAcceleration(model, Twist(0.3, 0.0, 0.0), a), drive, load);
-  const double expected = std::abs(drive(0)) / load(0);
-  SynthRun r(model, ImuNoise{}, ethonFriction(0.02));
+/// The friction slips are measured on: cruising at 0.3 m/s (from rest with a 1 s ramp at
+/// ramp_from_s when ≥ 0), then +x at 0.6 m/s² for 0.5 s from slip_from_s while wheel 0 (the
+/// one along x) slips, its slip speed growing at 3 m/s² up to 0.3 m/s.
+constexpr double kSlipAccel = 0.6;
+Motion accelerateWithWheel0Slipping(double slip_from_s, double ramp_from_s = -1.0) {
   Motion m;
-  m.body = [&](double t, Twist& tw, Twist& rate) {
-    const double ta = std::min(std::max(t - 1.0, 0.0), 0.5);
-    tw = {0.3 + a.x() * ta, 0.0, 0.0};
-    rate = (t > 1.0 && t < 1.5) ? a : Twist::Zero();
+  m.body = [=](double t, Twist& tw, Twist& rate) {
+    const double cruise = ramp_from_s < 0.0 ? 0.3 : 0.3 * std::min(std::max(t - ramp_from_s, 0.0), 1.0);
+    const double ta = std::min(std::max(t - slip_from_s, 0.0), 0.5);
+    tw = {cruise + kSlipAccel * ta, 0.0, 0.0};
+    const bool ramping = ramp_from_s >= 0.0 && t > ramp_from_s && t < ramp_from_s + 1.0;
+    const bool slipping = t > slip_from_s && t < slip_from_s + 0.5;
+    rate = ramping ? Twist(0.3, 0.0, 0.0) : slipping ? Twist(kSlipAccel, 0.0, 0.0) : Twist::Zero();
   };
-  m.slip = [&](double t) {
+  m.slip = [=](double t) {
     Eigen::Vector3d s = Eigen::Vector3d::Zero();
-    if (t > 1.0 && t < 1.5) s(0) = std::min(0.3, 3.0 * (t - 1.0));
+    if (t > slip_from_s && t < slip_from_s + 0.5) s(0) = std::min(0.3, 3.0 * (t - slip_from_s));
     return s;
   };
+  return m;
+}
+
+/// |F|/N of wheel 0 in that slip: what μ̂ should be.
+double slippingWheelFriction(const RobotModel& model) {
+  Eigen::Vector3d drive, load;
+  wheelForces(model, cogAcceleration(model, Twist(0.3, 0.0, 0.0), Twist(kSlipAccel, 0.0, 0.0)), drive, load);
+  return std::abs(drive(0)) / load(0);
+}
+
+TEST(SlipEstimator, FrictionFromTheTransmittedForceThenRecovery) {
+  const RobotModel model = ethonModel();
+  // The body accelerates along +x at 0.6 m/s² from 1 s while wheel 0 (the one along x) slips.
+  const double expected = slippingWheelFriction(model);
+  SynthRun r(model, ImuNoise{}, ethonFriction(0.02));
+  const Motion m = accelerateWithWheel0Slipping(1.0);
   double mu_during = 0.0;
   r.run(m, 0.0, 1.45, [&](double) { mu_during = r.est.status().friction_estimate; });
   std::printf("[ measured ] mu_hat during the slip %.4f, |F|/N of the slipping wheel %.4f\n", mu_during, expected);
@@ -217,27 +233,13 @@ TEST(SlipEstimator, FrictionFromTheTransmittedForceThenRecovery) {
 // bias. Taken with the bias, 0.2 m/s² on 0.6 m/s² put μ̂ a third off.
 TEST(SlipEstimator, FrictionFromTheTransmittedForceLessTheLearntAccelerometerBias) {
   const RobotModel model = ethonModel();
-  const Twist a(0.6, 0.0, 0.0);
-  Eigen::Vector3d drive, load;
-  wheelForces(model, cogAcceleration(model, Twist(0.3, 0.0, 0.0), a), drive, load);
-  const double expected = std::abs(drive(0)) / load(0);
+  const double expected = slippingWheelFriction(model);
   ImuNoise noise;
   noise.accel_bias_mps2 = {0.2, -0.15, 0.1};
   SynthRun r(model, noise, ethonFriction(0.02), EstimatorConfig{});
   // Still 3 s (learns the bias), up to 0.3 m/s in 1 s, cruise, accelerate at 0.6 m/s² from
   // 7 s with wheel 0 slipping.
-  Motion m;
-  m.body = [&](double t, Twist& tw, Twist& rate) {
-    const double ramp = std::min(std::max(t - 3.0, 0.0), 1.0);
-    const double ta = std::min(std::max(t - 7.0, 0.0), 0.5);
-    tw = {0.3 * ramp + a.x() * ta, 0.0, 0.0};
-    rate = (t > 3.0 && t < 4.0) ? Twist(0.3, 0.0, 0.0) : (t > 7.0 && t < 7.5) ? a : Twist::Zero();
-  };
-  m.slip = [&](double t) {
-    Eigen::Vector3d s = Eigen::Vector3d::Zero();
-    if (t > 7.0 && t < 7.5) s(0) = std::min(0.3, 3.0 * (t - 7.0));
-    return s;
-  };
+  const Motion m = accelerateWithWheel0Slipping(7.0, 3.0);
   double mu_during = 0.0;
   r.run(m, 0.0, 7.45, [&](double) { mu_during = r.est.status().friction_estimate; });
   std::printf("[ measured ] learnt accelerometer bias (%.4f, %.4f) m/s^2; mu_hat during the slip %.4f, |F|/N %.4f\n",

@@ -34,6 +34,18 @@ const kc::RobotModel& ethon() {
   return model;
 }
 
+/// config/tall_offset_robot.yaml: 55 kg, CoG 0.55 m high and 6 cm off-centre, μ 0.45.
+const kc::RobotModel& tallRobot() {
+  static const kc::RobotModel model = [] {
+    kc::RobotModel m;
+    kc::sim::SimParams unused;
+    EXPECT_EQ(kc::sim::loadRobotAndSim(std::string(KIWI_SOURCE_DIR) + "/config/tall_offset_robot.yaml", "", m, unused),
+              "");
+    return m;
+  }();
+  return model;
+}
+
 void print(const char* what, const kc::sim::SlipRunResult& r) {
   std::string delays;
   for (double d : r.detection_delays_s) delays += (delays.empty() ? "" : ", ") + std::to_string(d);
@@ -129,12 +141,7 @@ TEST(SlipRoute, PatchRouteSlipsLessWithTheEstimateAndRecovers) { checkPatchRoute
 
 // The same on config/tall_offset_robot.yaml: 55 kg, CoG 0.55 m high and 6 cm off-centre, μ 0.45.
 TEST(SlipRoute, PatchRouteOnATallRobotWithItsCogOffCentre) {
-  kc::RobotModel model;
-  kc::sim::SimParams unused;
-  ASSERT_EQ(kc::sim::loadRobotAndSim(std::string(KIWI_SOURCE_DIR) + "/config/tall_offset_robot.yaml", "", model,
-                                     unused),
-            "");
-  checkPatchRoute(model, "tall_offset_robot");
+  checkPatchRoute(tallRobot(), "tall_offset_robot");
 }
 
 void checkHourOnADryFloor(const kc::RobotModel& model, const char* name) {
@@ -162,12 +169,7 @@ void checkHourOnADryFloor(const kc::RobotModel& model, const char* name) {
 TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarm) { checkHourOnADryFloor(ethon(), "Ethon"); }
 
 TEST(SlipRoute, AnHourOnADryFloorRaisesNoFalseAlarmOnATallRobot) {
-  kc::RobotModel model;
-  kc::sim::SimParams unused;
-  ASSERT_EQ(kc::sim::loadRobotAndSim(std::string(KIWI_SOURCE_DIR) + "/config/tall_offset_robot.yaml", "", model,
-                                     unused),
-            "");
-  checkHourOnADryFloor(model, "tall_offset_robot");
+  checkHourOnADryFloor(tallRobot(), "tall_offset_robot");
 }
 
 // docs/faults.md, the unpowered wheel: while wheel 1's amplifier is off its encoder is gone and
