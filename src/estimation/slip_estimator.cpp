@@ -53,8 +53,8 @@ std::string validateFrictionSettings(const FrictionSettings& s) {
   if (!(std::isfinite(s.friction_safety) && s.friction_safety > 0.0 && s.friction_safety <= 1.0))
     return "friction_safety: must be within (0, 1], the fraction of mu the limiter may use" +
            gotValue(s.friction_safety);
-  if (!(std::isfinite(s.recovery_rate_per_s) && s.recovery_rate_per_s >= 0.0 && s.recovery_rate_per_s <= 10.0))
-    return "friction_recovery_rate_per_s: must be within [0, 10] 1/s" + gotValue(s.recovery_rate_per_s);
+  if (!(std::isfinite(s.friction_recovery_rate_per_s) && s.friction_recovery_rate_per_s >= 0.0 && s.friction_recovery_rate_per_s <= 10.0))
+    return "friction_recovery_rate_per_s: must be within [0, 10] 1/s" + gotValue(s.friction_recovery_rate_per_s);
   return {};
 }
 
@@ -71,7 +71,7 @@ void SlipEstimator::setSettings(const FrictionSettings& settings) {
   estimate_ = std::min(estimate_, settings.friction_coefficient);
   status_.friction_configured = settings.friction_coefficient;
   status_.friction_estimate = estimate_;
-  status_.friction_in_use = settings.estimation_enabled
+  status_.friction_in_use = settings.friction_estimation
                                 ? std::min(settings.friction_coefficient, std::max(config_.min_friction, estimate_))
                                 : settings.friction_coefficient;
 }
@@ -257,14 +257,14 @@ void SlipEstimator::update(double now_s, const Twist& encoder_twist, bool encode
       }
     }
     if (!slip_active_)
-      estimate_ = std::min(settings_.friction_coefficient, estimate_ + settings_.recovery_rate_per_s * dt);
+      estimate_ = std::min(settings_.friction_coefficient, estimate_ + settings_.friction_recovery_rate_per_s * dt);
   }
   if (status_.imu == ImuState::kNone) estimate_ = settings_.friction_coefficient;
   // kStale: μ̂ is kept (no recovery): with no IMU nothing says the floor got better.
 
   status_.friction_configured = settings_.friction_coefficient;
   status_.friction_estimate = estimate_;
-  status_.friction_in_use = settings_.estimation_enabled
+  status_.friction_in_use = settings_.friction_estimation
                                 ? std::min(settings_.friction_coefficient, std::max(config_.min_friction, estimate_))
                                 : settings_.friction_coefficient;
   status_.slip_detected = slip_active_;

@@ -323,7 +323,7 @@ std::vector<std::string> validate(const NodeParams& p) {
   // μ and friction_safety are the robot's, checked with the robot (validateFriction).
   estimation::FrictionSettings friction;
   friction.friction_coefficient = 1.0;
-  friction.recovery_rate_per_s = p.friction_recovery_rate_per_s;
+  friction.friction_recovery_rate_per_s = p.friction_recovery_rate_per_s;
   check(estimation::validateFrictionSettings(friction));
   check(within("imu_timeout_s", p.imu_timeout_s, 0.005, 1.0, " s"));
   if (p.wheel_joints.size() != 3)
@@ -332,12 +332,7 @@ std::vector<std::string> validate(const NodeParams& p) {
 }
 
 estimation::FrictionSettings makeFrictionSettings(const NodeParams& node, const RobotParams& robot) {
-  estimation::FrictionSettings s;
-  s.friction_coefficient = robot.friction_coefficient;
-  s.friction_safety = robot.friction_safety;
-  s.recovery_rate_per_s = node.friction_recovery_rate_per_s;
-  s.estimation_enabled = node.friction_estimation;
-  return s;
+  return estimation::frictionSettingsFrom(robot, node.friction_estimation, node.friction_recovery_rate_per_s);
 }
 
 estimation::EstimatorConfig makeEstimatorConfig(const NodeParams& node) {

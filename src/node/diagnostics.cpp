@@ -155,7 +155,7 @@ void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::Diagnos
     st.summary(DiagnosticStatus::OK, "use_imu false: encoder-only limits, " + in_use);
   } else if (e.imu == estimation::ImuState::kOk) {
     if (e.slip_detected) st.summary(DiagnosticStatus::WARN, "slip detected: " + in_use);
-    else if (!in.settings.estimation_enabled) st.summary(DiagnosticStatus::OK, "friction_estimation false: " + in_use);
+    else if (!in.settings.friction_estimation) st.summary(DiagnosticStatus::OK, "friction_estimation false: " + in_use);
     else st.summary(DiagnosticStatus::OK, "IMU ok: " + in_use);
   } else if (in.imu.last_was_refused) {
     st.summary(DiagnosticStatus::WARN, "IMU samples refused (" + in.imu.last_refusal + "): encoder-only limits");
@@ -169,8 +169,8 @@ void diagnoseFriction(const FrictionDiagnostics& in, diagnostic_updater::Diagnos
   st.add("mu in use (before friction_safety)", e.friction_in_use);
   st.add("friction_safety", in.settings.friction_safety);
   st.add("mu usable (in use x friction_safety)", e.friction_in_use * in.settings.friction_safety);
-  st.add("friction estimation", in.settings.estimation_enabled ? "on" : "off");
-  st.add("recovery rate [1/s]", in.settings.recovery_rate_per_s);
+  st.add("friction estimation", in.settings.friction_estimation ? "on" : "off");
+  st.add("recovery rate [1/s]", in.settings.friction_recovery_rate_per_s);
   st.add("slip detected", e.slip_detected ? "yes" : "no");
   std::string wheels;
   for (int i = 0; i < 8; ++i)

@@ -6,19 +6,9 @@
 namespace kiwi_controller {
 namespace node {
 
-estimation::FrictionSettings frictionSettingsFrom(const RobotParams& robot, bool estimation_enabled,
-                                                  double recovery_rate_per_s) {
-  estimation::FrictionSettings s;
-  s.friction_coefficient = robot.friction_coefficient;
-  s.friction_safety = robot.friction_safety;
-  s.recovery_rate_per_s = recovery_rate_per_s;
-  s.estimation_enabled = estimation_enabled;
-  return s;
-}
-
 DriveCycle::DriveCycle(const RobotModel& model, const master::MasterConfig& config,
                        const master::DriveControllerConfig& drive, can::Transport& transport)
-    : DriveCycle(model, config, drive, transport, estimation::EstimatorConfig{}, frictionSettingsFrom(model.params)) {}
+    : DriveCycle(model, config, drive, transport, estimation::EstimatorConfig{}, estimation::frictionSettingsFrom(model.params)) {}
 
 DriveCycle::DriveCycle(const RobotModel& model, const master::MasterConfig& config,
                        const master::DriveControllerConfig& drive, can::Transport& transport,
@@ -36,8 +26,8 @@ void DriveCycle::SettingsSlot::write(const estimation::FrictionSettings& s) {
   std::atomic_thread_fence(std::memory_order_release);
   mu_.store(s.friction_coefficient, std::memory_order_relaxed);
   safety_.store(s.friction_safety, std::memory_order_relaxed);
-  rate_.store(s.recovery_rate_per_s, std::memory_order_relaxed);
-  enabled_.store(s.estimation_enabled, std::memory_order_relaxed);
+  rate_.store(s.friction_recovery_rate_per_s, std::memory_order_relaxed);
+  enabled_.store(s.friction_estimation, std::memory_order_relaxed);
   version_.store(v + 2, std::memory_order_release);
 }
 
@@ -47,8 +37,8 @@ bool DriveCycle::SettingsSlot::take(estimation::FrictionSettings& out) {
   estimation::FrictionSettings s;
   s.friction_coefficient = mu_.load(std::memory_order_relaxed);
   s.friction_safety = safety_.load(std::memory_order_relaxed);
-  s.recovery_rate_per_s = rate_.load(std::memory_order_relaxed);
-  s.estimation_enabled = enabled_.load(std::memory_order_relaxed);
+  s.friction_recovery_rate_per_s = rate_.load(std::memory_order_relaxed);
+  s.friction_estimation = enabled_.load(std::memory_order_relaxed);
   std::atomic_thread_fence(std::memory_order_acquire);
   if (version_.load(std::memory_order_relaxed) != v1) return false;  // torn: next cycle
   taken_ = v1;

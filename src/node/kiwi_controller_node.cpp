@@ -70,31 +70,24 @@ constexpr double kImuRefusalRecent_s = 0.5;
 
 std::string describe(const estimation::FrictionSettings& f) {
   return "friction_coefficient " + formatNumber(f.friction_coefficient) + ", friction_safety " +
-         formatNumber(f.friction_safety) + ", friction_recovery_rate_per_s " + formatNumber(f.recovery_rate_per_s) +
-         ", friction_estimation " + (f.estimation_enabled ? "true" : "false");
+         formatNumber(f.friction_safety) + ", friction_recovery_rate_per_s " + formatNumber(f.friction_recovery_rate_per_s) +
+         ", friction_estimation " + (f.friction_estimation ? "true" : "false");
 }
 
-kiwi_controller::FrictionConfig toConfig(const estimation::FrictionSettings& f) {
-  kiwi_controller::FrictionConfig c;
-  c.friction_coefficient = f.friction_coefficient;
-  c.friction_safety = f.friction_safety;
-  c.friction_recovery_rate_per_s = f.recovery_rate_per_s;
-  c.friction_estimation = f.estimation_enabled;
-  return c;
-}
-
-estimation::FrictionSettings fromConfig(const kiwi_controller::FrictionConfig& c) {
-  estimation::FrictionSettings f;
-  f.friction_coefficient = c.friction_coefficient;
-  f.friction_safety = c.friction_safety;
-  f.recovery_rate_per_s = c.friction_recovery_rate_per_s;
-  f.estimation_enabled = c.friction_estimation;
-  return f;
+/// FrictionSettings ↔ the generated FrictionConfig (cfg/Friction.cfg): the same field names.
+template <class To, class From>
+To copyFrictionFields(const From& from) {
+  To to;
+  to.friction_coefficient = from.friction_coefficient;
+  to.friction_safety = from.friction_safety;
+  to.friction_recovery_rate_per_s = from.friction_recovery_rate_per_s;
+  to.friction_estimation = from.friction_estimation;
+  return to;
 }
 
 bool sameSettings(const estimation::FrictionSettings& a, const estimation::FrictionSettings& b) {
   return a.friction_coefficient == b.friction_coefficient && a.friction_safety == b.friction_safety &&
-         a.recovery_rate_per_s == b.recovery_rate_per_s && a.estimation_enabled == b.estimation_enabled;
+         a.friction_recovery_rate_per_s == b.friction_recovery_rate_per_s && a.friction_estimation == b.friction_estimation;
 }
 
 // One warning per distinct line per second: a NaN and an unknown frame in the same second
@@ -236,7 +229,7 @@ class ControllerNode {
     }
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<kiwi_controller::FrictionConfig>>(reconfigure_mutex_, pnh);
     // The values in use, not the .cfg's defaults nor stale ~ parameters: `dynparam get` shows them.
-    reconfigure_->updateConfig(toConfig(in_use));
+    reconfigure_->updateConfig(copyFrictionFields<kiwi_controller::FrictionConfig>(in_use));
     reconfigure_->setCallback([this](kiwi_controller::FrictionConfig& config, std::uint32_t) { onReconfigure(config); });
   }
 
@@ -376,7 +369,7 @@ class ControllerNode {
   }
 
   void onReconfigure(kiwi_controller::FrictionConfig& config) {
-    const estimation::FrictionSettings wanted = fromConfig(config);
+    const estimation::FrictionSettings wanted = copyFrictionFields<estimation::FrictionSettings>(config);
     estimation::FrictionSettings current;
     {
       std::lock_guard<std::mutex> lock(friction_mutex_);
@@ -387,7 +380,7 @@ class ControllerNode {
     if (!error.empty()) {
       ROS_WARN("dynamic_reconfigure: %s: refused, the friction settings in use stay (%s)", error.c_str(),
                describe(current).c_str());
-      config = toConfig(current);  // the server answers, and publishes, the values in use
+      config = copyFrictionFields<kiwi_controller::FrictionConfig>(current);  // the server answers, and publishes, the values in use
       return;
     }
     drive_.setFrictionSettings(wanted);  // validated above: it takes them

@@ -1,4 +1,5 @@
 #include "kiwi_controller/phase_space/friction_markers.hpp"
+#include "kiwi_controller/phase_space/marker_color.hpp"
 
 #include <geometry_msgs/Point.h>
 
@@ -11,15 +12,6 @@ const char* const kFrictionTextNamespace = "friction";
 const char* const kSlipEventNamespace = "slip_events";
 
 namespace {
-
-std_msgs::ColorRGBA rgba(float r, float g, float b, float a) {
-  std_msgs::ColorRGBA c;
-  c.r = r;
-  c.g = g;
-  c.b = b;
-  c.a = a;
-  return c;
-}
 
 void header(const std::string& frame_id, const char* ns, int type, const ros::Time& stamp,
             visualization_msgs::Marker& m) {

@@ -1,4 +1,5 @@
 #include "kiwi_controller/phase_space/phase_space_markers.hpp"
+#include "kiwi_controller/phase_space/marker_color.hpp"
 
 #include "kiwi_controller/core/design_metrics.hpp"
 #include "kiwi_controller/core/limits.hpp"
@@ -45,15 +46,6 @@ constexpr int kGlyphAdvance_px[95] = {
     8,  13, 13, 12, 13, 13, 7,  13, 13, 5,  5,  12, 5,  20, 13, 13,  // `a-o
     13, 13, 8,  12, 7,  13, 12, 17, 12, 12, 12, 8,  6,  8,  14};     // p-z {|}~
 constexpr double kGlyphBoxHeight_px = 28.0;
-
-std_msgs::ColorRGBA rgba(float r, float g, float b, float a) {
-  std_msgs::ColorRGBA c;
-  c.r = r;
-  c.g = g;
-  c.b = b;
-  c.a = a;
-  return c;
-}
 
 // Viridis at t ∈ [0, 1] (five control points, linear in between): dark = close to the
 // origin, bright = far, like the grey shading of Figs. 13 and 19.

@@ -109,8 +109,8 @@ int main(int argc, char** argv) {
       sim::SlipRunResult runs[2];
       for (int on = 1; on >= 0; --on) {
         sim::SlipRunConfig c;
-        c.route = sim::patchRoute(sim::patchRouteHoldS(mu, 0.12, c.recovery_rate_per_s));
-        c.estimation_enabled = on == 1;
+        c.route = sim::patchRoute(sim::patchRouteHoldS(mu, 0.12, c.friction_recovery_rate_per_s));
+        c.friction_estimation = on == 1;
         runs[on] = sim::runSlipRoute(model, patch, c);
         if (!runs[on].error.empty()) { std::fprintf(stderr, "kiwi_slip_route: %s\n", runs[on].error.c_str()); return 1; }
       }

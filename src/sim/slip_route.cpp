@@ -83,9 +83,9 @@ std::vector<RouteSegment> patchRoute(double hold_s) {
           {Twist(0.0, 0.0, 0.0), hold_s}};
 }
 
-double patchRouteHoldS(double configured_mu, double patch_mu, double recovery_rate_per_s) {
-  if (!(recovery_rate_per_s > 0.0)) return 12.0;
-  return std::max(12.0, (configured_mu - patch_mu) / recovery_rate_per_s + 4.0);
+double patchRouteHoldS(double configured_mu, double patch_mu, double friction_recovery_rate_per_s) {
+  if (!(friction_recovery_rate_per_s > 0.0)) return 12.0;
+  return std::max(12.0, (configured_mu - patch_mu) / friction_recovery_rate_per_s + 4.0);
 }
 
 FrictionRegion patchRegion(double mu) {
@@ -106,8 +106,8 @@ SlipRunResult runSlipRoute(const RobotModel& model, const SimParams& sim, const 
   estimation::FrictionSettings settings;
   settings.friction_coefficient = model.params.friction_coefficient;
   settings.friction_safety = model.params.friction_safety;
-  settings.recovery_rate_per_s = config.recovery_rate_per_s;
-  settings.estimation_enabled = config.estimation_enabled;
+  settings.friction_recovery_rate_per_s = config.friction_recovery_rate_per_s;
+  settings.friction_estimation = config.friction_estimation;
   error = stack->enableEstimator(config.estimator, settings);
   if (!error.empty()) {
     r.error = error;

@@ -21,7 +21,7 @@ TEST(EstimationNoAllocation, PerSampleAndPerUpdate) {
   FrictionSettings fs;
   fs.friction_coefficient = 0.26;
   fs.friction_safety = 0.58;
-  fs.recovery_rate_per_s = 0.02;
+  fs.friction_recovery_rate_per_s = 0.02;
   SlipEstimator est(model, EstimatorConfig{}, fs);
   ImuRing<64> ring;
   std::mt19937_64 rng(1);
@@ -58,7 +58,7 @@ TEST(EstimationNoAllocation, DriveCyclePerCycle) {
   node::DriveCycle cycle(model, rigMasterConfig(), drive, *master_end);
   ImuSample s;
   s.specific_force_mps2 = {0.0, 0.0, 9.81};
-  FrictionSettings fs = node::frictionSettingsFrom(model.params);
+  FrictionSettings fs = estimation::frictionSettingsFrom(model.params);
   long allocations = 0;
   double now_s = 0.0;
   for (int k = 0; k < 1000; ++k, now_s += 0.01) {

@@ -58,8 +58,8 @@ class PlantLoop {
     FrictionSettings s;
     s.friction_coefficient = robot.friction_coefficient;
     s.friction_safety = robot.friction_safety;
-    s.recovery_rate_per_s = 0.02;
-    s.estimation_enabled = estimate;
+    s.friction_recovery_rate_per_s = 0.02;
+    s.friction_estimation = estimate;
     return s;
   }
   /// The floor under the robot changes (the plant keeps its state).

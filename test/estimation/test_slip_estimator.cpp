@@ -32,7 +32,7 @@ FrictionSettings ethonFriction(double recovery = 0.02) {
   FrictionSettings s;
   s.friction_coefficient = 0.26;
   s.friction_safety = 0.58;
-  s.recovery_rate_per_s = recovery;
+  s.friction_recovery_rate_per_s = recovery;
   return s;
 }
 
@@ -254,7 +254,7 @@ TEST(SlipEstimator, FrictionFromTheTransmittedForceLessTheLearntAccelerometerBia
 TEST(SlipEstimator, EstimationOffUsesTheConfiguredFrictionAndFloorHolds) {
   const RobotModel model = ethonModel();
   FrictionSettings off = ethonFriction();
-  off.estimation_enabled = false;
+  off.friction_estimation = false;
   SynthRun r(model, ImuNoise{}, off);
   Motion m{cruise};
   m.slip = [](double t) { return Eigen::Vector3d(t > 1.0 ? 0.5 : 0.0, 0.0, 0.0); };
@@ -264,7 +264,7 @@ TEST(SlipEstimator, EstimationOffUsesTheConfiguredFrictionAndFloorHolds) {
   // The body does not accelerate: |F|/N = 0, but μ̂ stops at the floor.
   EXPECT_DOUBLE_EQ(r.est.status().friction_estimate, r.est.config().min_friction);
   FrictionSettings on = off;
-  on.estimation_enabled = true;
+  on.friction_estimation = true;
   r.est.setSettings(on);
   EXPECT_DOUBLE_EQ(r.est.frictionInUse(), 0.02);
 }
@@ -352,7 +352,7 @@ TEST(SlipEstimator, Validation) {
   EXPECT_EQ(validateFrictionSettings(s),
             "friction_safety: must be within (0, 1], the fraction of mu the limiter may use (got 1.5)");
   s = ethonFriction();
-  s.recovery_rate_per_s = std::nan("");
+  s.friction_recovery_rate_per_s = std::nan("");
   EXPECT_EQ(validateFrictionSettings(s), "friction_recovery_rate_per_s: must be within [0, 10] 1/s (got nan)");
   EstimatorConfig c;
   EXPECT_EQ(validate(c), "");

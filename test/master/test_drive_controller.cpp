@@ -476,8 +476,8 @@ TEST(DriveController, OdometryIntegratesTheImuTwistWhereTheWheelsSlip) {
   estimation::FrictionSettings fs;
   fs.friction_coefficient = l.model.params.friction_coefficient;
   fs.friction_safety = l.model.params.friction_safety;
-  fs.recovery_rate_per_s = 0.02;
-  fs.estimation_enabled = false;  // the limits keep the configured μ: only the odometry is under test
+  fs.friction_recovery_rate_per_s = 0.02;
+  fs.friction_estimation = false;  // the limits keep the configured μ: only the odometry is under test
   estimation::SlipEstimator est(l.model, estimation::EstimatorConfig{}, fs);
   l.controller->setEstimator(&est);
   estimation::ImuSample still;

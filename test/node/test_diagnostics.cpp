@@ -353,8 +353,8 @@ FrictionDiagnostics frictionOk() {
   FrictionDiagnostics d;
   d.settings.friction_coefficient = 0.26;
   d.settings.friction_safety = 0.58;
-  d.settings.recovery_rate_per_s = 0.02;
-  d.settings.estimation_enabled = true;
+  d.settings.friction_recovery_rate_per_s = 0.02;
+  d.settings.friction_estimation = true;
   d.estimator.imu = estimation::ImuState::kOk;
   d.estimator.friction_configured = 0.26;
   d.estimator.friction_estimate = 0.26;
@@ -395,7 +395,7 @@ TEST(NodeDiagnostics, FrictionOkWithTheImuAndItsNumbers) {
   EXPECT_EQ(value(st, "IMU mount"), "'imu_link' at (0.1, 0.05, 0.15) m");
 
   FrictionDiagnostics off = frictionOk();
-  off.settings.estimation_enabled = false;
+  off.settings.friction_estimation = false;
   diagnostic_updater::DiagnosticStatusWrapper fixed;
   diagnoseFriction(off, fixed);
   EXPECT_EQ(fixed.level, DiagnosticStatus::OK);

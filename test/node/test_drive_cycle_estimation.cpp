@@ -66,10 +66,10 @@ TEST(DriveCycleEstimation, WithoutAnImuTheLimitsUseTheConfiguredFriction) {
 TEST(DriveCycleEstimation, SettingsFromAnotherThreadApplyBetweenTwoCycles) {
   CycleRig r;
   r.step();
-  estimation::FrictionSettings bad = node::frictionSettingsFrom(r.model.params);
+  estimation::FrictionSettings bad = estimation::frictionSettingsFrom(r.model.params);
   bad.friction_safety = 0.0;
   EXPECT_FALSE(r.cycle->setFrictionSettings(bad));
-  estimation::FrictionSettings next = node::frictionSettingsFrom(r.model.params, true, 0.05);
+  estimation::FrictionSettings next = estimation::frictionSettingsFrom(r.model.params, true, 0.05);
   next.friction_coefficient = 0.2;
   next.friction_safety = 0.5;
   bool accepted = false;
@@ -82,13 +82,13 @@ TEST(DriveCycleEstimation, SettingsFromAnotherThreadApplyBetweenTwoCycles) {
   EXPECT_DOUBLE_EQ(r.cycle->controller().result().friction_in_use, 0.2);
   EXPECT_DOUBLE_EQ(r.cycle->controller().result().friction_safety, 0.5);
   EXPECT_DOUBLE_EQ(r.cycle->controller().limitModel().params.usableFriction(), 0.1);
-  EXPECT_DOUBLE_EQ(r.cycle->estimator().settings().recovery_rate_per_s, 0.05);
+  EXPECT_DOUBLE_EQ(r.cycle->estimator().settings().friction_recovery_rate_per_s, 0.05);
   EXPECT_DOUBLE_EQ(r.snapshot().estimator.friction_configured, 0.2);
   // Estimation off keeps the configured μ.
-  next.estimation_enabled = false;
+  next.friction_estimation = false;
   EXPECT_TRUE(r.cycle->setFrictionSettings(next));
   r.step();
-  EXPECT_FALSE(r.cycle->estimator().settings().estimation_enabled);
+  EXPECT_FALSE(r.cycle->estimator().settings().friction_estimation);
   EXPECT_DOUBLE_EQ(r.cycle->controller().result().friction_in_use, 0.2);
 }
 

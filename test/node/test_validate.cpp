@@ -46,8 +46,8 @@ TEST(NodeValidate, FrictionSettingsComeFromTheRobotAndTheNodeWithOneCheck) {
   const estimation::FrictionSettings s = makeFrictionSettings(node, robot);
   EXPECT_EQ(s.friction_coefficient, 0.26);
   EXPECT_EQ(s.friction_safety, 0.58);
-  EXPECT_EQ(s.recovery_rate_per_s, 0.05);
-  EXPECT_FALSE(s.estimation_enabled);
+  EXPECT_EQ(s.friction_recovery_rate_per_s, 0.05);
+  EXPECT_FALSE(s.friction_estimation);
   EXPECT_EQ(makeEstimatorConfig(node).imu_timeout_s, 0.08);
   EXPECT_EQ(validateFriction(node, robot), "");
   robot.friction_safety = 1.2;

@@ -86,12 +86,12 @@ void checkPatchRoute(const kc::RobotModel& model, const char* name) {
   kc::sim::SlipRunConfig config;
   // Held still after the route long enough to recover from the patch's μ at 0.02 /s (12 s on
   // Ethon; 0.33 / 0.02 + 4 = 20.5 s on the tall robot).
-  const double hold_s = kc::sim::patchRouteHoldS(configured_mu, 0.12, config.recovery_rate_per_s);
+  const double hold_s = kc::sim::patchRouteHoldS(configured_mu, 0.12, config.friction_recovery_rate_per_s);
   EXPECT_DOUBLE_EQ(hold_s, std::max(12.0, (configured_mu - 0.12) / 0.02 + 4.0));
   config.route = kc::sim::patchRoute(hold_s);
   const kc::sim::SlipRunResult on = kc::sim::runSlipRoute(model, sim, config);
   ASSERT_EQ(on.error, "");
-  config.estimation_enabled = false;
+  config.friction_estimation = false;
   const kc::sim::SlipRunResult off = kc::sim::runSlipRoute(model, sim, config);
   ASSERT_EQ(off.error, "");
   std::printf("%s:\n", name);

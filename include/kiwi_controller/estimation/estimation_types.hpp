@@ -28,8 +28,8 @@ struct FrictionSettings {
   double friction_coefficient = 0.0;  ///< configured μ (the robot YAML's, or set live)
   double friction_safety = 1.0;       ///< fraction of μ the limiter may use, (0, 1]
   /// How fast μ̂ climbs back towards the configured μ while no slip is seen [1/s of μ].
-  double recovery_rate_per_s = 0.0;
-  bool estimation_enabled = true;     ///< false: the limiter uses the configured μ only
+  double friction_recovery_rate_per_s = 0.0;
+  bool friction_estimation = true;     ///< false: the limiter uses the configured μ only
 };
 
 enum class ImuState : unsigned char {

@@ -69,8 +69,24 @@ struct EstimatorConfig {
 /// Empty, or one line naming the first bad field: "imu_timeout_s: must be > 0 s (got 0)".
 std::string validate(const EstimatorConfig& config);
 /// The checks the robot YAML and dynamic_reconfigure share: "friction_coefficient: must be
-/// > 0 (got -1)", "friction_safety: must be within (0, 1] ...", "recovery_rate_per_s: ...".
+/// > 0 (got -1)", "friction_safety: must be within (0, 1] ...", "friction_recovery_rate_per_s: ...".
 std::string validateFrictionSettings(const FrictionSettings& settings);
+
+/// The node's default friction_recovery_rate_per_s (docs/estimation.md: slow enough that a
+/// robot that learnt μ̂ on a patch cannot exceed the patch's μ within about 4 s of leaving it).
+constexpr double kDefaultRecoveryRate_per_s = 0.02;
+
+/// The friction settings the robot YAML gives (its μ and safety factor), with the node's
+/// defaults for the rest (docs/estimation.md).
+inline FrictionSettings frictionSettingsFrom(const RobotParams& robot, bool friction_estimation = true,
+                                             double friction_recovery_rate_per_s = kDefaultRecoveryRate_per_s) {
+  FrictionSettings s;
+  s.friction_coefficient = robot.friction_coefficient;
+  s.friction_safety = robot.friction_safety;
+  s.friction_recovery_rate_per_s = friction_recovery_rate_per_s;
+  s.friction_estimation = friction_estimation;
+  return s;
+}
 
 /// Why a sample was refused (EstimatorStatus::samples_refused counts them all).
 enum class SampleVerdict : unsigned char { kUsed, kNotFinite, kTimeNotIncreasing, kSaturated };

@@ -17,9 +17,6 @@
 namespace kiwi_controller {
 namespace node {
 
-/// The node's default friction_recovery_rate_per_s (docs/estimation.md: slow enough that a
-/// robot that learnt μ̂ on a patch cannot exceed the patch's μ within about 4 s of leaving it).
-constexpr double kDefaultRecoveryRate_per_s = 0.02;
 
 /// What the loop hands to the publisher, diagnostics and phase-space threads; fixed size,
 /// copied by value.
@@ -45,10 +42,6 @@ struct NodeSnapshot {
   bool valid = false;                 ///< false until the first cycle
 };
 
-/// The friction settings the robot YAML gives (its μ and safety factor), with the node's
-/// defaults for the rest (docs/estimation.md).
-estimation::FrictionSettings frictionSettingsFrom(const RobotParams& robot, bool estimation_enabled = true,
-                                                  double recovery_rate_per_s = kDefaultRecoveryRate_per_s);
 
 class DriveCycle final : public loop::CycleWork {
  public:
@@ -56,7 +49,7 @@ class DriveCycle final : public loop::CycleWork {
   static constexpr std::size_t kImuQueueSize = 64;
 
   /// `config` must pass master::validate, `drive` master::validate; the model and the
-  /// transport must outlive this. The friction settings are the model's (frictionSettingsFrom).
+  /// transport must outlive this. The friction settings are the model's (estimation::frictionSettingsFrom).
   DriveCycle(const RobotModel& model, const master::MasterConfig& config, const master::DriveControllerConfig& drive,
              can::Transport& transport);
   /// With the estimator's tuning and the start-up friction settings (both validated by the

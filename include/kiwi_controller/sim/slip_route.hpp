@@ -25,8 +25,8 @@ struct RouteSegment {
 
 struct SlipRunConfig {
   std::vector<RouteSegment> route;
-  bool estimation_enabled = true;                  ///< the node's friction_estimation
-  double recovery_rate_per_s = 0.02;               ///< friction_recovery_rate_per_s
+  bool friction_estimation = true;                  ///< the node's friction_estimation
+  double friction_recovery_rate_per_s = 0.02;               ///< friction_recovery_rate_per_s
   estimation::EstimatorConfig estimator;           ///< the node's defaults
   master::DriveControllerConfig drive;             ///< the node's defaults (100 Hz)
   /// The fault injected fault_at_s after the route's start (empty: none), as on sim/inject_fault.
@@ -101,8 +101,8 @@ std::vector<RouteSegment> randomTwists(std::uint64_t seed, double duration_s, do
 /// then held still for hold_s. The patch: patchRegion().
 std::vector<RouteSegment> patchRoute(double hold_s = 12.0);
 /// The hold after the patch route that lets μ in use recover from the patch's μ to the robot's
-/// configured one at `recovery_rate_per_s`, and 4 s more; at least 12 s.
-double patchRouteHoldS(double configured_mu, double patch_mu, double recovery_rate_per_s);
+/// configured one at `friction_recovery_rate_per_s`, and 4 s more; at least 12 s.
+double patchRouteHoldS(double configured_mu, double patch_mu, double friction_recovery_rate_per_s);
 /// The patch of the route: x ∈ [1.5, 3.0] m, y ∈ [−2, 2] m, μ = mu.
 FrictionRegion patchRegion(double mu = 0.12);
 
