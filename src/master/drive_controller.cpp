@@ -290,40 +290,29 @@ void DriveController::integrateOdometry(double now_s) {
   // wheels' positions are taken afresh once every wheel reports again (the gap's increments
   // are the IMU's; a rebooted amplifier counts anew).
   const bool imu_ok = estimator_ && estimator_->status().imu == estimation::ImuState::kOk;
-  if ((odom_initialised_ || odom_bridging_) && !result_.feedback_fresh && imu_ok) {
+  if ((wheel_increments_.started() || odom_bridging_) && !result_.feedback_fresh && imu_ok) {
     const double step_s = now_s - odom_last_integration_s_;
     odom_last_integration_s_ = now_s;
-    odom_initialised_ = false;
+    wheel_increments_.restart();
     odom_bridging_ = true;
     if (step_s > 0.0) addOdometryStep(estimator_->imuTwist() * step_s, estimator_->imuTwist());
     result_.odometry_aided = true;
     return;
   }
   odom_bridging_ = false;
-  for (int i = 0; i < n; ++i)
-    if (!master_.wheel(i).has_tpdo1 || master_.wheel(i).position_count == 0) return;
-  if (!odom_initialised_) {
-    for (int i = 0; i < n; ++i) {
-      odom_position_count_[i] = master_.wheel(i).position_count;
-      odom_position_rad_[i] = master_.wheel(i).position_rad;
-    }
-    odom_initialised_ = true;
-    odom_last_integration_s_ = now_s;
-    return;
+  WheelVector ds = WheelVector::Zero(n);
+  switch (wheel_increments_.update(*model_, master_, ds)) {
+    case WheelIncrements::Step::kNoFeedback:
+    case WheelIncrements::Step::kWaiting:
+      return;
+    case WheelIncrements::Step::kStarted:
+      odom_last_integration_s_ = now_s;
+      return;
+    case WheelIncrements::Step::kIncrements:
+      break;
   }
-  // Integrate only when every wheel has a new position (kiwi: each TPDO1; cia402: each TPDO2,
-  // every tpdo2_sync_divider-th cycle): the positions are absolute, so a wheel whose sample
-  // was late is caught up on the next step without losing motion.
-  for (int i = 0; i < n; ++i)
-    if (master_.wheel(i).position_count == odom_position_count_[i]) return;
-  WheelVector ds = WheelVector::Zero(n), rim = WheelVector::Zero(n);
-  for (int i = 0; i < n; ++i) {
-    const WheelFeedback& w = master_.wheel(i);
-    ds[i] = (w.position_rad - odom_position_rad_[i]) * model_->params.wheels[i].radius_m;
-    rim[i] = w.rim_speed_mps;
-    odom_position_rad_[i] = w.position_rad;
-    odom_position_count_[i] = w.position_count;
-  }
+  WheelVector rim = WheelVector::Zero(n);
+  for (int i = 0; i < n; ++i) rim[i] = master_.wheel(i).rim_speed_mps;
   Twist dq = forwardKinematics(*model_, ds);  // body displacement of this step
   const double step_s = now_s - odom_last_integration_s_;
   odom_last_integration_s_ = now_s;
@@ -338,11 +327,7 @@ void DriveController::integrateOdometry(double now_s) {
 }
 
 void DriveController::addOdometryStep(const Twist& dq, const Twist& twist) {
-  const double mid_yaw = odom_.yaw_rad + 0.5 * dq.z();
-  const double c = std::cos(mid_yaw), s = std::sin(mid_yaw);
-  odom_.x_m += c * dq.x() - s * dq.y();
-  odom_.y_m += s * dq.x() + c * dq.y();
-  odom_.yaw_rad = std::remainder(odom_.yaw_rad + dq.z(), 2.0 * M_PI);
+  addBodyDisplacement(odom_.x_m, odom_.y_m, odom_.yaw_rad, dq);
   odom_.distance_m += std::hypot(dq.x(), dq.y());
   odom_.twist = twist;
   ++odom_.updates;

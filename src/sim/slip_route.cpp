@@ -20,37 +20,14 @@ double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) *
 class EncoderOdometry {
  public:
   void update(const RobotModel& model, const master::CanMaster& master) {
-    const int n = model.wheel_count;
-    for (int i = 0; i < n; ++i)
-      if (!master.wheel(i).has_tpdo1 || master.wheel(i).position_count == 0) return;
-    if (!initialised_) {
-      for (int i = 0; i < n; ++i) {
-        count_[i] = master.wheel(i).position_count;
-        angle_[i] = master.wheel(i).position_rad;
-      }
-      initialised_ = true;
-      return;
-    }
-    for (int i = 0; i < n; ++i)
-      if (master.wheel(i).position_count == count_[i]) return;
-    WheelVector ds = WheelVector::Zero(n);
-    for (int i = 0; i < n; ++i) {
-      ds[i] = (master.wheel(i).position_rad - angle_[i]) * model.params.wheels[i].radius_m;
-      angle_[i] = master.wheel(i).position_rad;
-      count_[i] = master.wheel(i).position_count;
-    }
-    const Twist dq = forwardKinematics(model, ds);
-    const double mid = pose_.z() + 0.5 * dq.z();
-    pose_.x() += std::cos(mid) * dq.x() - std::sin(mid) * dq.y();
-    pose_.y() += std::sin(mid) * dq.x() + std::cos(mid) * dq.y();
-    pose_.z() = std::remainder(pose_.z() + dq.z(), 2.0 * M_PI);
+    WheelVector ds = WheelVector::Zero(model.wheel_count);
+    if (increments_.update(model, master, ds) != master::WheelIncrements::Step::kIncrements) return;
+    master::addBodyDisplacement(pose_.x(), pose_.y(), pose_.z(), forwardKinematics(model, ds));
   }
   const Eigen::Vector3d& pose() const { return pose_; }
 
  private:
-  bool initialised_ = false;
-  std::array<std::uint32_t, master::kMaxDrives> count_{};
-  std::array<double, master::kMaxDrives> angle_{};
+  master::WheelIncrements increments_;
   Eigen::Vector3d pose_ = Eigen::Vector3d::Zero();
 };
 

@@ -9,6 +9,7 @@
 #include "kiwi_controller/core/robot_model.hpp"
 #include "kiwi_controller/estimation/slip_estimator.hpp"
 #include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/master/wheel_increments.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -190,9 +191,7 @@ class DriveController {
   Odometry odom_;
   Twist last_limited_twist_ = Twist::Zero();
   bool fault_latched_ = false;
-  std::array<std::uint32_t, kMaxDrives> odom_position_count_{};
-  std::array<double, kMaxDrives> odom_position_rad_{};
-  bool odom_initialised_ = false;
+  WheelIncrements wheel_increments_;
   bool odom_bridging_ = false;  ///< a wheel's feedback stopped: the IMU carries the pose
   double odom_last_time_s_ = 0.0;
   std::array<double, kMaxDrives> refs_mps_{};
