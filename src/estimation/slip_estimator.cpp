@@ -1,5 +1,6 @@
 #include "kiwi_controller/estimation/slip_estimator.hpp"
 
+#include "kiwi_controller/common/field_check.hpp"
 #include "kiwi_controller/common/format_number.hpp"
 
 #include <Eigen/Geometry>
@@ -10,41 +11,28 @@
 namespace kiwi_controller {
 namespace estimation {
 
-namespace {
-std::string positive(const char* name, double v, const char* unit) {
-  if (std::isfinite(v) && v > 0.0) return {};
-  return std::string(name) + ": must be > 0" + unit + gotValue(v);
-}
-}  // namespace
-
 std::string validate(const EstimatorConfig& c) {
-  std::string e;
-  if (!(e = positive("imu_timeout_s", c.imu_timeout_s, " s")).empty()) return e;
-  if (!(e = positive("slip_speed_threshold_mps", c.slip_speed_threshold_mps, " m/s")).empty()) return e;
-  if (!std::isfinite(c.slip_persistence_s) || c.slip_persistence_s < 0.0)
-    return "slip_persistence_s: must be >= 0 s" + gotValue(c.slip_persistence_s);
-  if (!(e = positive("slip_release_s", c.slip_release_s, " s")).empty()) return e;
-  if (!(e = positive("slip_max_duration_s", c.slip_max_duration_s, " s")).empty()) return e;
-  if (!std::isfinite(c.consistent_arm_s) || c.consistent_arm_s < 0.0)
-    return "consistent_arm_s: must be >= 0 s" + gotValue(c.consistent_arm_s);
-  if (!std::isfinite(c.still_warmup_s) || c.still_warmup_s < 0.0)
-    return "still_warmup_s: must be >= 0 s" + gotValue(c.still_warmup_s);
-  if (!std::isfinite(c.moving_warmup_s) || c.moving_warmup_s < 0.0)
-    return "moving_warmup_s: must be >= 0 s" + gotValue(c.moving_warmup_s);
-  if (!(e = positive("min_friction", c.min_friction, "")).empty()) return e;
-  if (!(e = positive("velocity_gain_per_s", c.velocity_gain_per_s, " 1/s")).empty()) return e;
-  if (!(e = positive("still_velocity_gain_per_s", c.still_velocity_gain_per_s, " 1/s")).empty()) return e;
-  if (!std::isfinite(c.still_accel_bias_gain_per_s2) || c.still_accel_bias_gain_per_s2 < 0.0)
-    return "still_accel_bias_gain_per_s2: must be >= 0 1/s^2" + gotValue(c.still_accel_bias_gain_per_s2);
-  if (!std::isfinite(c.accel_bias_gain_per_s2) || c.accel_bias_gain_per_s2 < 0.0)
-    return "accel_bias_gain_per_s2: must be >= 0 1/s^2" + gotValue(c.accel_bias_gain_per_s2);
-  if (!(e = positive("gyro_bias_time_constant_s", c.gyro_bias_time_constant_s, " s")).empty()) return e;
-  if (!(e = positive("still_speed_mps", c.still_speed_mps, " m/s")).empty()) return e;
-  if (!(e = positive("angular_accel_filter_s", c.angular_accel_filter_s, " s")).empty()) return e;
-  if (!(e = positive("gravity_mps2", c.gravity_mps2, " m/s^2")).empty()) return e;
-  if (!(e = positive("max_angular_velocity_radps", c.max_angular_velocity_radps, " rad/s")).empty()) return e;
-  if (!(e = positive("max_specific_force_mps2", c.max_specific_force_mps2, " m/s^2")).empty()) return e;
-  return {};
+  return checkFields("", {
+      positive("imu_timeout_s", c.imu_timeout_s, " s"),
+      positive("slip_speed_threshold_mps", c.slip_speed_threshold_mps, " m/s"),
+      nonNegative("slip_persistence_s", c.slip_persistence_s, " s"),
+      positive("slip_release_s", c.slip_release_s, " s"),
+      positive("slip_max_duration_s", c.slip_max_duration_s, " s"),
+      nonNegative("consistent_arm_s", c.consistent_arm_s, " s"),
+      nonNegative("still_warmup_s", c.still_warmup_s, " s"),
+      nonNegative("moving_warmup_s", c.moving_warmup_s, " s"),
+      positive("min_friction", c.min_friction),
+      positive("velocity_gain_per_s", c.velocity_gain_per_s, " 1/s"),
+      positive("still_velocity_gain_per_s", c.still_velocity_gain_per_s, " 1/s"),
+      nonNegative("still_accel_bias_gain_per_s2", c.still_accel_bias_gain_per_s2, " 1/s^2"),
+      nonNegative("accel_bias_gain_per_s2", c.accel_bias_gain_per_s2, " 1/s^2"),
+      positive("gyro_bias_time_constant_s", c.gyro_bias_time_constant_s, " s"),
+      positive("still_speed_mps", c.still_speed_mps, " m/s"),
+      positive("angular_accel_filter_s", c.angular_accel_filter_s, " s"),
+      positive("gravity_mps2", c.gravity_mps2, " m/s^2"),
+      positive("max_angular_velocity_radps", c.max_angular_velocity_radps, " rad/s"),
+      positive("max_specific_force_mps2", c.max_specific_force_mps2, " m/s^2"),
+  });
 }
 
 std::string validateFrictionSettings(const FrictionSettings& s) {

@@ -18,7 +18,9 @@ struct FieldRule {
   const char* note = "";         ///< appended to the rule, e.g. ", 0 = off"
 };
 
-inline FieldRule positive(const char* name, double value) { return {name, value, FieldRule::Kind::kPositive}; }
+inline FieldRule positive(const char* name, double value, const char* note = "") {
+  return {name, value, FieldRule::Kind::kPositive, 0.0, 0.0, note};
+}
 inline FieldRule nonNegative(const char* name, double value, const char* note = "") {
   return {name, value, FieldRule::Kind::kNonNegative, 0.0, 0.0, note};
 }
