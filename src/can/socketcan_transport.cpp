@@ -23,7 +23,7 @@ std::string interfaceError(const std::string& name, const std::string& reason) {
   return "can_interface '" + name + "': " + reason;
 }
 
-canid_t toLinuxId(const kiwi_can_frame_t& frame) {
+canid_t toLinuxId(const CanFdFrame& frame) {
   if (frame.flags & KIWI_CAN_FLAG_ERROR) return CAN_ERR_FLAG | (frame.id & CAN_ERR_MASK);
   canid_t id = frame.id;
   if (frame.flags & KIWI_CAN_FLAG_EXTENDED) id |= CAN_EFF_FLAG;
@@ -32,6 +32,12 @@ canid_t toLinuxId(const kiwi_can_frame_t& frame) {
 }
 
 }  // namespace
+
+std::string socketCanNoFdReason(const std::string& interface_name, int mtu) {
+  return interfaceError(interface_name, "no CAN FD (MTU " + std::to_string(mtu) + ", classical CAN only; FD needs MTU " +
+                                            std::to_string(CANFD_MTU) + ": ip link set " + interface_name + " mtu " +
+                                            std::to_string(CANFD_MTU) + ")");
+}
 
 bool socketCanAvailable(std::string* reason) {
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
@@ -43,7 +49,8 @@ bool socketCanAvailable(std::string* reason) {
   return true;
 }
 
-std::unique_ptr<SocketCanTransport> SocketCanTransport::open(const std::string& interface_name, std::string* error) {
+std::unique_ptr<SocketCanTransport> SocketCanTransport::open(const std::string& interface_name, std::string* error,
+                                                             bool require_fd) {
   if (interface_name.empty() || interface_name.size() >= IFNAMSIZ ||
       interface_name.find_first_of("/: \t") != std::string::npos) {
     *error = interfaceError(interface_name, "not a valid interface name (expected e.g. can0, vcan0, or udp://239.X.Y.Z:PORT)");
@@ -79,6 +86,22 @@ std::unique_ptr<SocketCanTransport> SocketCanTransport::open(const std::string& 
     return fail("not a CAN interface (link type " + std::to_string(request.ifr_hwaddr.sa_family) + ", CAN is " +
                 std::to_string(ARPHRD_CAN) + ")");
   }
+  if (::ioctl(fd, SIOCGIFMTU, &request) != 0) {
+    return fail(std::string("cannot read the MTU (") + std::strerror(errno) + ")");
+  }
+  const int mtu = request.ifr_mtu;
+  bool fd_frames = false;
+  if (mtu == static_cast<int>(CANFD_MTU)) {
+    const int on = 1;
+    if (::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof(on)) != 0) {
+      return fail(std::string("CAN_RAW_FD_FRAMES (") + std::strerror(errno) + ")");
+    }
+    fd_frames = true;
+  } else if (require_fd) {
+    ::close(fd);
+    *error = socketCanNoFdReason(interface_name, mtu);
+    return nullptr;
+  }
   // Every error class: bus-off, controller state, ACK, protocol errors... arrive
   // as frames with KIWI_CAN_FLAG_ERROR, and bus-off is also tracked in stats.
   const can_err_mask_t error_mask = CAN_ERR_MASK;
@@ -91,11 +114,15 @@ std::unique_ptr<SocketCanTransport> SocketCanTransport::open(const std::string& 
   if (::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) {
     return fail(std::string("bind (") + std::strerror(errno) + ")");
   }
-  return std::unique_ptr<SocketCanTransport>(new SocketCanTransport(fd, interface_name));
+  return std::unique_ptr<SocketCanTransport>(new SocketCanTransport(fd, interface_name, mtu, fd_frames));
 }
 
-SocketCanTransport::SocketCanTransport(int socket_fd, std::string interface_name)
-    : socket_fd_(socket_fd), interface_name_(std::move(interface_name)) {}
+SocketCanTransport::SocketCanTransport(int socket_fd, std::string interface_name, int mtu, bool fd_frames)
+    : socket_fd_(socket_fd), interface_name_(std::move(interface_name)), mtu_(mtu), fd_frames_(fd_frames) {}
+
+std::string SocketCanTransport::fdUnavailableReason() const {
+  return fd_frames_ ? std::string() : socketCanNoFdReason(interface_name_, mtu_);
+}
 
 SocketCanTransport::~SocketCanTransport() { ::close(socket_fd_); }
 
@@ -105,7 +132,7 @@ Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
     return Status::kInvalidFrame;
   }
   can_frame linux_frame{};
-  linux_frame.can_id = toLinuxId(frame);
+  linux_frame.can_id = toLinuxId(toFdFrame(frame));
   linux_frame.len = frame.dlc;
   if ((frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(linux_frame.data, frame.data, frame.dlc);
   for (;;) {
@@ -119,10 +146,53 @@ Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
   }
 }
 
+Status SocketCanTransport::sendFd(const CanFdFrame& frame) {
+  kiwi_can_frame_t classic{};
+  if (toClassicFrame(frame, &classic)) return send(classic);
+  if (!isValidFdFrame(frame)) {
+    bump(counters_.invalid_frames_rejected);
+    return Status::kInvalidFrame;
+  }
+  if (!fd_frames_) {
+    bump(counters_.send_errors);
+    return Status::kNotSupported;
+  }
+  canfd_frame linux_frame{};
+  linux_frame.can_id = toLinuxId(frame);
+  linux_frame.len = frame.length;
+  linux_frame.flags = ((frame.flags & kFdFlagBrs) ? CANFD_BRS : 0) | ((frame.flags & kFdFlagEsi) ? CANFD_ESI : 0);
+#ifdef CANFD_FDF
+  linux_frame.flags |= CANFD_FDF;
+#endif
+  std::memcpy(linux_frame.data, frame.data, frame.length);
+  for (;;) {
+    const ssize_t written = ::write(socket_fd_, &linux_frame, sizeof(linux_frame));
+    if (written == static_cast<ssize_t>(sizeof(linux_frame))) {
+      bump(counters_.frames_sent);
+      return Status::kOk;
+    }
+    if (written < 0 && errno == EINTR) continue;
+    return countSendErrno(written < 0 ? errno : EIO);
+  }
+}
+
 Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  CanFdFrame frame;
+  const Status status = receiveAny(frame, timeout, false);
+  if (status == Status::kOk) toClassicFrame(frame, &out);
+  return status;
+}
+
+Status SocketCanTransport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
+  return receiveAny(out, timeout, true);
+}
+
+Status SocketCanTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {
   const detail::Deadline deadline = detail::Deadline::after(timeout);
   for (;;) {
-    can_frame linux_frame{};
+    // A socket with CAN_RAW_FD_FRAMES reads CAN_MTU bytes for a classical frame and
+    // CANFD_MTU for an FD one; a classical socket only ever reads CAN_MTU.
+    canfd_frame linux_frame{};
     const ssize_t got = ::recv(socket_fd_, &linux_frame, sizeof(linux_frame), MSG_DONTWAIT);
     if (got < 0) {
       int error_errno = 0;
@@ -130,12 +200,14 @@ Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseco
       if (status == Status::kOk) continue;
       return status == Status::kError ? countReceiveErrno(error_errno) : status;
     }
-    if (got != static_cast<ssize_t>(sizeof(linux_frame)) || linux_frame.len > CAN_MAX_DLEN) {
+    const bool fd = got == static_cast<ssize_t>(CANFD_MTU);
+    if ((got != static_cast<ssize_t>(CAN_MTU) && !fd) || linux_frame.len > (fd ? CANFD_MAX_DLEN : CAN_MAX_DLEN) ||
+        (fd && (!isValidFdLength(linux_frame.len) || (linux_frame.can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG))))) {
       bump(counters_.malformed_dropped);
       continue;
     }
-    kiwi_can_frame_t frame{};
-    frame.dlc = linux_frame.len;
+    CanFdFrame frame;
+    frame.length = linux_frame.len;
     if (linux_frame.can_id & CAN_ERR_FLAG) {
       frame.flags = KIWI_CAN_FLAG_ERROR;
       frame.id = linux_frame.can_id & CAN_ERR_MASK;
@@ -151,10 +223,18 @@ Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseco
     } else {
       frame.id = linux_frame.can_id & CAN_SFF_MASK;
     }
-    if (linux_frame.can_id & CAN_RTR_FLAG && !(linux_frame.can_id & CAN_ERR_FLAG)) {
+    if (fd) {
+      frame.flags |= kFdFlagFd | ((linux_frame.flags & CANFD_BRS) ? kFdFlagBrs : 0) |
+                     ((linux_frame.flags & CANFD_ESI) ? kFdFlagEsi : 0);
+      std::memcpy(frame.data, linux_frame.data, frame.length);
+      if (!accept_fd) {
+        bump(counters_.fd_frames_skipped);
+        continue;
+      }
+    } else if (linux_frame.can_id & CAN_RTR_FLAG && !(linux_frame.can_id & CAN_ERR_FLAG)) {
       frame.flags |= KIWI_CAN_FLAG_RTR;
     } else {
-      std::memcpy(frame.data, linux_frame.data, frame.dlc);
+      std::memcpy(frame.data, linux_frame.data, frame.length);
     }
     bump(counters_.frames_received);
     out = frame;

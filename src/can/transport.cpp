@@ -23,6 +23,7 @@ const char* toString(Status status) {
     case Status::kBusOff: return "bus off";
     case Status::kError: return "error";
     case Status::kInvalidFrame: return "invalid frame";
+    case Status::kNotSupported: return "not supported (no CAN FD)";
   }
   return "unknown status";
 }
@@ -74,6 +75,28 @@ Transport::~Transport() = default;
 
 TransportStats Transport::stats() const { return snapshotCounters(); }
 
+Status Transport::sendFd(const CanFdFrame& frame) {
+  kiwi_can_frame_t classic{};
+  if (toClassicFrame(frame, &classic)) return send(classic);
+  if (!isValidFdFrame(frame)) {
+    bump(counters_.invalid_frames_rejected);
+    return Status::kInvalidFrame;
+  }
+  bump(counters_.send_errors);
+  return Status::kNotSupported;
+}
+
+Status Transport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
+  kiwi_can_frame_t classic{};
+  const Status status = receive(classic, timeout);
+  if (status == Status::kOk) out = toFdFrame(classic);
+  return status;
+}
+
+std::string Transport::fdUnavailableReason() const {
+  return carriesFd() ? std::string() : describe() + ": does not carry CAN FD frames (classical CAN only)";
+}
+
 Status Transport::countReceiveErrno(int errno_value) {
   bump(counters_.receive_errors);
   counters_.last_errno.store(errno_value, std::memory_order_relaxed);
@@ -108,22 +131,23 @@ TransportStats Transport::snapshotCounters() const {
   out.receive_overflow_dropped = get(counters_.receive_overflow_dropped);
   out.error_frames_received = get(counters_.error_frames_received);
   out.bus_off_events = get(counters_.bus_off_events);
+  out.fd_frames_skipped = get(counters_.fd_frames_skipped);
   out.bus_off = counters_.bus_off.load(std::memory_order_relaxed);
   out.last_errno = counters_.last_errno.load(std::memory_order_relaxed);
   return out;
 }
 
-std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error) {
+std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error, bool require_fd) {
   std::string local_error;
   std::string* error_out = error != nullptr ? error : &local_error;
   if (can_interface.rfind("udp://", 0) == 0) {
-    return UdpBusTransport::open(can_interface, error_out);
+    return UdpBusTransport::open(can_interface, error_out);  // carries FD frames always
   }
   if (can_interface.find("://") != std::string::npos) {
     *error_out = "can_interface '" + can_interface + "': unknown scheme (expected udp://239.X.Y.Z:PORT or a CAN interface name)";
     return nullptr;
   }
-  return SocketCanTransport::open(can_interface, error_out);
+  return SocketCanTransport::open(can_interface, error_out, require_fd);
 }
 
 namespace detail {

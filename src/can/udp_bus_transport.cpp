@@ -70,38 +70,65 @@ int64_t realtimeNs() {
   return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
 }
 
-// "bitrate=N&..." after the '?': only bitrate is known, once, N digits in range.
+// "bitrate=N&dbitrate=D" after the '?': each once, digits in range; dbitrate needs bitrate.
 bool parseUdpBusOptions(const std::string& url, const std::string& options, UdpBusAddress* address,
                         std::string* error) {
   const std::string range = std::to_string(kUdpBusMinBitrateBps) + ".." + std::to_string(kUdpBusMaxBitrateBps);
-  bool have_bitrate = false;
+  const std::string data_range = "bitrate.." + std::to_string(kUdpBusMaxDataBitrateBps);
+  bool have_bitrate = false, have_data_bitrate = false;
+  unsigned long data_bitrate = 0;
+  std::string data_text;
   std::size_t begin = 0;
   for (;;) {
     const std::size_t end = options.find('&', begin);
     const std::string option = options.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
     const std::size_t equals = option.find('=');
     const std::string key = option.substr(0, equals);
-    if (key != "bitrate" || equals == std::string::npos) {
+    if ((key != "bitrate" && key != "dbitrate") || equals == std::string::npos) {
       *error = urlError(url, "unknown option '" + option + "' (expected ?bitrate=N with N in " + range + " bit/s)");
       return false;
     }
-    if (have_bitrate) {
-      *error = urlError(url, "bitrate given twice");
+    const bool data = key == "dbitrate";
+    if (data ? have_data_bitrate : have_bitrate) {
+      *error = urlError(url, key + " given twice");
       return false;
     }
     const std::string value = option.substr(equals + 1);
     unsigned long bitrate = 0;
     const bool digits = !value.empty() && value.size() <= 7 && value.find_first_not_of("0123456789") == std::string::npos;
     if (digits) bitrate = std::stoul(value);
-    if (!digits || bitrate < kUdpBusMinBitrateBps || bitrate > kUdpBusMaxBitrateBps) {
-      *error = urlError(url, "bitrate '" + value + "' is not a whole number of bit/s in " + range);
-      return false;
+    if (data) {
+      if (!digits || bitrate > kUdpBusMaxDataBitrateBps) {
+        *error = urlError(url, "dbitrate '" + value + "' is not a whole number of bit/s in " + data_range);
+        return false;
+      }
+      data_bitrate = bitrate;
+      data_text = value;
+      have_data_bitrate = true;
+    } else {
+      if (!digits || bitrate < kUdpBusMinBitrateBps || bitrate > kUdpBusMaxBitrateBps) {
+        *error = urlError(url, "bitrate '" + value + "' is not a whole number of bit/s in " + range);
+        return false;
+      }
+      address->bitrate_bps = static_cast<uint32_t>(bitrate);
+      have_bitrate = true;
     }
-    address->bitrate_bps = static_cast<uint32_t>(bitrate);
-    have_bitrate = true;
-    if (end == std::string::npos) return true;
+    if (end == std::string::npos) break;
     begin = end + 1;
   }
+  if (have_data_bitrate) {
+    if (!have_bitrate) {
+      *error = urlError(url, "dbitrate needs a bitrate (?bitrate=N&dbitrate=D)");
+      return false;
+    }
+    if (data_bitrate < address->bitrate_bps) {
+      *error = urlError(url, "dbitrate '" + data_text + "' is below the bitrate " + std::to_string(address->bitrate_bps) +
+                                 " (expected D in " + data_range + ")");
+      return false;
+    }
+    address->data_bitrate_bps = static_cast<uint32_t>(data_bitrate);
+  }
+  return true;
 }
 
 }  // namespace
@@ -146,6 +173,7 @@ bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string*
     return false;
   }
   address->bitrate_bps = 0;
+  address->data_bitrate_bps = 0;
   if (question != std::string::npos && !parseUdpBusOptions(url, options, address, error)) return false;
   address->group_host_order = group_host_order;
   address->port = static_cast<uint16_t>(port);
@@ -184,6 +212,57 @@ DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out) {
   datagram.frame.id = getLe32(bytes + 20);
   if (validateFrame(datagram.frame) != Status::kOk) return DecodeResult::kInvalidFrame;
   if ((datagram.frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(datagram.frame.data, bytes + 24, datagram.frame.dlc);
+  *out = datagram;
+  return DecodeResult::kOk;
+}
+
+std::size_t encodeFd(const FdDatagram& datagram, uint8_t (&out)[kFdDatagramSize]) {
+  kiwi_can_frame_t classic{};
+  if (toClassicFrame(datagram.frame, &classic)) {
+    Datagram classic_datagram;
+    classic_datagram.sender_id = datagram.sender_id;
+    classic_datagram.sequence = datagram.sequence;
+    classic_datagram.frame = classic;
+    uint8_t bytes[kDatagramSize];
+    encode(classic_datagram, bytes);
+    std::memset(out, 0, kFdDatagramSize);
+    std::memcpy(out, bytes, kDatagramSize);
+    return kDatagramSize;
+  }
+  std::memset(out, 0, kFdDatagramSize);
+  std::memcpy(out, kMagic, sizeof(kMagic));
+  out[4] = kFdVersion;
+  out[5] = datagram.frame.flags;
+  out[6] = datagram.frame.length;
+  putLe64(out + 8, datagram.sender_id);
+  putLe32(out + 16, datagram.sequence);
+  putLe32(out + 20, datagram.frame.id);
+  std::memcpy(out + 24, datagram.frame.data, std::min<std::size_t>(datagram.frame.length, kCanFdMaxLength));
+  return kFdDatagramSize;
+}
+
+DecodeResult decodeFd(const uint8_t* bytes, std::size_t size, FdDatagram* out) {
+  if (size == kDatagramSize) {
+    Datagram classic;
+    const DecodeResult result = decode(bytes, size, &classic);
+    if (result != DecodeResult::kOk) return result;
+    out->sender_id = classic.sender_id;
+    out->sequence = classic.sequence;
+    out->frame = toFdFrame(classic.frame);
+    return DecodeResult::kOk;
+  }
+  if (size != kFdDatagramSize) return DecodeResult::kWrongSize;
+  if (std::memcmp(bytes, kMagic, sizeof(kMagic)) != 0) return DecodeResult::kBadMagic;
+  if (bytes[4] != kFdVersion) return DecodeResult::kBadVersion;
+  if (bytes[7] != 0) return DecodeResult::kBadReserved;
+  FdDatagram datagram;
+  datagram.frame.flags = bytes[5];
+  datagram.frame.length = bytes[6];
+  datagram.sender_id = getLe64(bytes + 8);
+  datagram.sequence = getLe32(bytes + 16);
+  datagram.frame.id = getLe32(bytes + 20);
+  if ((datagram.frame.flags & kFdFlagFd) == 0 || !isValidFdFrame(datagram.frame)) return DecodeResult::kInvalidFrame;
+  std::memcpy(datagram.frame.data, bytes + 24, datagram.frame.length);
   *out = datagram;
   return DecodeResult::kOk;
 }
@@ -269,7 +348,7 @@ std::unique_ptr<UdpBusTransport> UdpBusTransport::open(const std::string& url, s
     return fail(fd, "epoll_ctl");
   }
   std::unique_ptr<UdpBusTransport> transport(new UdpBusTransport(fd, address, sender_id, url));
-  transport->wire_ = std::make_unique<WireBus>(makeWireBus(address.bitrate_bps, true));
+  transport->wire_ = std::make_unique<WireBus>(makeWireBus(address.bitrate_bps, true, address.data_bitrate_bps));
   transport->timer_fd_ = timer_fd;
   transport->epoll_fd_ = epoll_fd;
   return transport;
@@ -321,21 +400,29 @@ Status UdpBusTransport::send(const kiwi_can_frame_t& frame) {
     bump(counters_.invalid_frames_rejected);
     return Status::kInvalidFrame;
   }
-  udp_wire::Datagram datagram;
+  return sendFd(toFdFrame(frame));
+}
+
+Status UdpBusTransport::sendFd(const CanFdFrame& frame) {
+  if (!isValidFdFrame(frame)) {
+    bump(counters_.invalid_frames_rejected);
+    return Status::kInvalidFrame;
+  }
+  udp_wire::FdDatagram datagram;
   datagram.sender_id = sender_id_;
   datagram.sequence = next_sequence_.fetch_add(1, std::memory_order_relaxed);
   datagram.frame = frame;
-  uint8_t bytes[udp_wire::kDatagramSize];
-  udp_wire::encode(datagram, bytes);
+  uint8_t bytes[udp_wire::kFdDatagramSize];
+  const std::size_t size = udp_wire::encodeFd(datagram, bytes);
 
   sockaddr_in destination{};
   destination.sin_family = AF_INET;
   destination.sin_port = htons(address_.port);
   destination.sin_addr.s_addr = htonl(address_.group_host_order);
   for (;;) {
-    const ssize_t sent = ::sendto(socket_fd_, bytes, sizeof(bytes), MSG_DONTWAIT | MSG_NOSIGNAL,
+    const ssize_t sent = ::sendto(socket_fd_, bytes, size, MSG_DONTWAIT | MSG_NOSIGNAL,
                                   reinterpret_cast<sockaddr*>(&destination), sizeof(destination));
-    if (sent == static_cast<ssize_t>(sizeof(bytes))) {
+    if (sent == static_cast<ssize_t>(size)) {
       bump(counters_.frames_sent);
       return Status::kOk;
     }
@@ -364,7 +451,18 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
 }
 
 Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
-  if (wire_) return receiveOnWire(out, timeout);
+  CanFdFrame frame;
+  const Status status = receiveAny(frame, timeout, false);
+  if (status == Status::kOk) toClassicFrame(frame, &out);
+  return status;
+}
+
+Status UdpBusTransport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
+  return receiveAny(out, timeout, true);
+}
+
+Status UdpBusTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {
+  if (wire_) return receiveOnWire(out, timeout, accept_fd);
   const detail::Deadline deadline = detail::Deadline::after(timeout);
   for (;;) {
     if (rx_next_ == rx_count_) {
@@ -381,8 +479,8 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
       rx_next_ = 0;
     }
     const std::size_t k = rx_next_++;
-    udp_wire::Datagram datagram;
-    if (udp_wire::decode(rx_buffers_[k].data(), rx_sizes_[k], &datagram) != udp_wire::DecodeResult::kOk) {
+    udp_wire::FdDatagram datagram;
+    if (udp_wire::decodeFd(rx_buffers_[k].data(), rx_sizes_[k], &datagram) != udp_wire::DecodeResult::kOk) {
       bump(counters_.malformed_dropped);
       continue;
     }
@@ -391,6 +489,10 @@ Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds
       continue;
     }
     trackSequence(datagram.sender_id, datagram.sequence);
+    if (!accept_fd && (datagram.frame.flags & kFdFlagFd)) {
+      bump(counters_.fd_frames_skipped);
+      continue;
+    }
     if (datagram.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
     bump(counters_.frames_received);
     out = datagram.frame;
@@ -415,8 +517,8 @@ int UdpBusTransport::drainIntoWire() {
     for (int k = 0; k < got; ++k) {
       const msghdr& header = rx_messages_[k].msg_hdr;
       const std::size_t size = (header.msg_flags & MSG_TRUNC) ? rx_buffers_[k].size() + 1 : rx_messages_[k].msg_len;
-      udp_wire::Datagram datagram;
-      if (udp_wire::decode(rx_buffers_[k].data(), size, &datagram) != udp_wire::DecodeResult::kOk) {
+      udp_wire::FdDatagram datagram;
+      if (udp_wire::decodeFd(rx_buffers_[k].data(), size, &datagram) != udp_wire::DecodeResult::kOk) {
         bump(counters_.malformed_dropped);
         continue;
       }
@@ -452,7 +554,7 @@ void UdpBusTransport::armTimer() {
   ::timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &setting, nullptr);
 }
 
-Status UdpBusTransport::receiveOnWire(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+Status UdpBusTransport::receiveOnWire(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {
   const bool unbounded = timeout.count() < 0;
   const int64_t deadline_ns = monotonicNs() + std::max<int64_t>(timeout.count(), 0) * 1000;
   uint64_t expirations = 0;
@@ -470,6 +572,10 @@ Status UdpBusTransport::receiveOnWire(kiwi_can_frame_t& out, std::chrono::micros
     while (wirePopDue(*wire_, now_ns, &entry)) {
       if (entry.own) {
         bump(own_frames_dropped_);
+        continue;
+      }
+      if (!accept_fd && (entry.frame.flags & kFdFlagFd)) {
+        bump(counters_.fd_frames_skipped);
         continue;
       }
       if (entry.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
@@ -501,6 +607,7 @@ UdpBusStats UdpBusTransport::udpStats() const {
   out.own_frames_dropped = own_frames_dropped_.load(std::memory_order_relaxed);
   out.sequence_gaps = sequence_gaps_.load(std::memory_order_relaxed);
   out.bitrate_bps = address_.bitrate_bps;
+  out.data_bitrate_bps = address_.data_bitrate_bps;
   out.wire_overflow_dropped = wire_overflow_dropped_.load(std::memory_order_relaxed);
   out.wire_frames_offered = wire_frames_offered_.load(std::memory_order_relaxed);
   return out;

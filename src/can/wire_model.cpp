@@ -20,6 +20,49 @@ int frameWireBits(const kiwi_can_frame_t& frame, bool worst_case_stuffing) {
   return classicFrameBits(data_bytes, extended, worst_case_stuffing);
 }
 
+FrameBits fdFrameBits(int data_bytes, bool extended, bool brs, bool worst_case_stuffing) {
+  int n = data_bytes < 0 ? 0 : (data_bytes > kCanFdMaxLength ? kCanFdMaxLength : data_bytes);
+  while (!isValidFdLength(n)) ++n;
+  const int arbitration = extended ? 36 : 17;  // SOF .. BRS
+  constexpr int kTail = 13;                     // CRC delimiter, ACK, ACK delimiter, EOF, IFS
+  const int data = n <= 16 ? 32 + 8 * n : 37 + 8 * n;  // ESI .. CRC with its fixed stuff bits
+  int nominal_stuff = 0, data_stuff = 0;
+  if (worst_case_stuffing) {
+    const int stuffed = arbitration + 5 + 8 * n;  // SOF .. end of data
+    const int all = (stuffed - 1) / 4;
+    nominal_stuff = brs ? (arbitration - 2) / 4 : all;
+    data_stuff = all - nominal_stuff;
+  }
+  FrameBits bits;
+  if (brs) {
+    bits.nominal = arbitration + kTail + nominal_stuff;
+    bits.data = data + data_stuff;
+  } else {
+    bits.nominal = arbitration + kTail + data + nominal_stuff + data_stuff;
+  }
+  return bits;
+}
+
+FrameBits frameBits(const CanFdFrame& frame, bool worst_case_stuffing) {
+  if (frame.flags & kFdFlagFd) {
+    return fdFrameBits(frame.length, (frame.flags & KIWI_CAN_FLAG_EXTENDED) != 0, (frame.flags & kFdFlagBrs) != 0,
+                       worst_case_stuffing);
+  }
+  kiwi_can_frame_t classic{};
+  classic.id = frame.id;
+  classic.flags = frame.flags;
+  classic.dlc = frame.length;
+  FrameBits bits;
+  bits.nominal = frameWireBits(classic, worst_case_stuffing);
+  return bits;
+}
+
+int64_t frameTimeNs(const FrameBits& bits, double bitrate_bps, double data_bitrate_bps) {
+  const double data_rate = data_bitrate_bps > 0.0 ? data_bitrate_bps : bitrate_bps;
+  return static_cast<int64_t>(std::llround(static_cast<double>(bits.nominal) * 1e9 / bitrate_bps +
+                                           static_cast<double>(bits.data) * 1e9 / data_rate));
+}
+
 uint32_t arbitrationKey(const kiwi_can_frame_t& frame) {
   const uint32_t rtr = (frame.flags & KIWI_CAN_FLAG_RTR) ? 1u : 0u;
   if ((frame.flags & KIWI_CAN_FLAG_EXTENDED) && !(frame.flags & KIWI_CAN_FLAG_ERROR)) {
@@ -34,14 +77,19 @@ int64_t wireTimeNs(int bits, double bitrate_bps) {
   return static_cast<int64_t>(std::llround(static_cast<double>(bits) * 1e9 / bitrate_bps));
 }
 
-WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing) {
+WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing, double data_bitrate_bps) {
   WireBus bus;
   bus.bitrate_bps = bitrate_bps;
+  bus.data_bitrate_bps = data_bitrate_bps;
   bus.worst_case_stuffing = worst_case_stuffing;
   return bus;
 }
 
 bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, uint64_t sender, bool own) {
+  return wireOffer(bus, toFdFrame(frame), offered_ns, sender, own);
+}
+
+bool wireOffer(WireBus& bus, const CanFdFrame& frame, int64_t offered_ns, uint64_t sender, bool own) {
   ++bus.frames_offered;
   if (wireQueued(bus) >= WireBus::kCapacity) {
     ++bus.overflow_dropped;
@@ -53,8 +101,15 @@ bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, 
   entry.offered_ns = offered_ns;
   entry.sequence = bus.next_sequence++;
   entry.sender = sender;
-  entry.key = arbitrationKey(frame);
-  entry.bits = frameWireBits(frame, bus.worst_case_stuffing);
+  // FD frames arbitrate like classical data frames: RRS (dominant) sits where RTR does,
+  // FDF comes after the arbitration field.
+  kiwi_can_frame_t head{};
+  head.id = frame.id;
+  head.flags = frame.flags & (KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_RTR | KIWI_CAN_FLAG_ERROR);
+  entry.key = arbitrationKey(head);
+  const FrameBits bits = frameBits(frame, bus.worst_case_stuffing);
+  entry.bits = bits.total();
+  entry.data_bits = bits.data;
   entry.own = own;
   return true;
 }
@@ -93,7 +148,8 @@ void wireAdvance(WireBus& bus, int64_t now_ns) {
     WireEntry entry = bus.waiting[winner];
     bus.waiting[winner] = bus.waiting[--bus.waiting_count];
     entry.start_ns = arbitration_ns;
-    entry.end_ns = arbitration_ns + wireTimeNs(entry.bits, bus.bitrate_bps);
+    entry.end_ns = arbitration_ns + frameTimeNs(FrameBits{entry.bits - entry.data_bits, entry.data_bits},
+                                                bus.bitrate_bps, bus.data_bitrate_bps);
     bus.idle_at_ns = entry.end_ns;
     bus.scheduled[(bus.scheduled_head + bus.scheduled_count) % WireBus::kCapacity] = entry;
     ++bus.scheduled_count;

@@ -15,7 +15,10 @@ class SocketCanTransport : public Transport {
   // Opens a raw socket bound to `interface_name` with all error classes enabled
   // (CAN_RAW_ERR_FILTER = CAN_ERR_MASK) and own frames not looped back (the
   // CAN_RAW_RECV_OWN_MSGS default). nullptr and a one-line *error on failure.
-  static std::unique_ptr<SocketCanTransport> open(const std::string& interface_name, std::string* error);
+  // An interface whose MTU is CANFD_MTU (72) gets CAN_RAW_FD_FRAMES and carries FD frames;
+  // with require_fd one that cannot (MTU 16, classical CAN) is refused with one line naming it.
+  static std::unique_ptr<SocketCanTransport> open(const std::string& interface_name, std::string* error,
+                                                  bool require_fd = false);
   ~SocketCanTransport() override;
 
   SocketCanTransport(const SocketCanTransport&) = delete;
@@ -23,6 +26,12 @@ class SocketCanTransport : public Transport {
 
   Status send(const kiwi_can_frame_t& frame) override;
   Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
+  // FD frames as canfd_frame (CANFD_MTU writes); kNotSupported on an interface without FD.
+  Status sendFd(const CanFdFrame& frame) override;
+  Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
+  bool carriesFd() const override { return fd_frames_; }
+  std::string fdUnavailableReason() const override;
+  int mtu() const { return mtu_; }
   int pollFd() const override { return socket_fd_; }
   std::string describe() const override;
 
@@ -30,11 +39,17 @@ class SocketCanTransport : public Transport {
   uint32_t errorFilterMask() const;
 
  private:
-  SocketCanTransport(int socket_fd, std::string interface_name);
+  SocketCanTransport(int socket_fd, std::string interface_name, int mtu, bool fd_frames);
+  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
 
   int socket_fd_;
   std::string interface_name_;
+  int mtu_;
+  bool fd_frames_;
 };
+
+// "can_interface 'vcan0': no CAN FD (MTU 16, ...)": why an interface of this MTU carries no FD.
+std::string socketCanNoFdReason(const std::string& interface_name, int mtu);
 
 // True if this kernel can open an AF_CAN raw socket; *reason gets strerror otherwise.
 bool socketCanAvailable(std::string* reason);

@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "kiwi_controller/can/can_fd_frame.h"
 #include "kiwi_protocol/can_frame.h"
 
 namespace kiwi_controller {
@@ -29,6 +30,7 @@ enum class Status {
   kBusOff,        // send() failed while the controller reports bus-off
   kError,         // any other OS / transport error (errno kept in stats().last_errno)
   kInvalidFrame,  // send(): the frame fails validateFrame(); nothing was sent
+  kNotSupported,  // sendFd(): an FD frame on a transport (or interface) without CAN FD
 };
 
 const char* toString(Status status);
@@ -48,6 +50,7 @@ struct TransportStats {
   uint64_t receive_overflow_dropped = 0;  // frames lost because our receive queue was full
   uint64_t error_frames_received = 0;     // frames with KIWI_CAN_FLAG_ERROR
   uint64_t bus_off_events = 0;            // entries into bus-off (CAN_ERR_BUSOFF error frames)
+  uint64_t fd_frames_skipped = 0;         // FD frames that arrived at receive() (classical): not handed out
   bool bus_off = false;                   // bus-off seen and no CAN_ERR_RESTARTED since
   int last_errno = 0;                     // errno of the most recent kError
 };
@@ -87,6 +90,21 @@ class Transport {
 
   virtual TransportStats stats() const;
 
+  // CAN FD. A transport that carries FD frames overrides all four; the defaults are a
+  // classical transport's. On an FD transport receive() hands out classical frames only
+  // (an FD frame is counted in stats().fd_frames_skipped), as a SocketCAN socket without
+  // CAN_RAW_FD_FRAMES; receiveFd() hands out both kinds.
+  //
+  // sendFd(): a classical frame (no kFdFlagFd) goes out as send() would send it; an FD frame
+  // that fails fdFrameProblem() is kInvalidFrame; a valid one on a transport without FD is
+  // kNotSupported (fdUnavailableReason() says why in one line). Non-blocking like send().
+  virtual Status sendFd(const CanFdFrame& frame);
+  // Like receive(), for either kind of frame.
+  virtual Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout);
+  virtual bool carriesFd() const { return false; }
+  // Empty when carriesFd(); else "<describe()>: <why no CAN FD>".
+  virtual std::string fdUnavailableReason() const;
+
  protected:
   // Lock-free counters updated from send/receive; stats() snapshots them.
   struct Counters {
@@ -101,6 +119,7 @@ class Transport {
     std::atomic<uint64_t> receive_overflow_dropped{0};
     std::atomic<uint64_t> error_frames_received{0};
     std::atomic<uint64_t> bus_off_events{0};
+    std::atomic<uint64_t> fd_frames_skipped{0};
     std::atomic<bool> bus_off{false};
     std::atomic<int> last_errno{0};
   };
@@ -118,9 +137,12 @@ class Transport {
 // Opens the transport named by the `can_interface` parameter:
 //   "udp://239.X.Y.Z:PORT"  userspace bus over loopback multicast (UdpBusTransport);
 //                           "...?bitrate=N" gives it a wire of N bit/s (can/wire_model.h)
+//                           "...?bitrate=N&dbitrate=D" and a CAN FD data phase of D bit/s
 //   anything else           a SocketCAN interface name such as "can0" or "vcan0"
 // Returns nullptr and a one-line reason in *error (if error is not null) on failure.
-std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error);
+// require_fd: an interface that cannot carry CAN FD frames is refused (one line naming it).
+std::unique_ptr<Transport> openTransport(const std::string& can_interface, std::string* error,
+                                         bool require_fd = false);
 
 }  // namespace can
 }  // namespace kiwi_controller

@@ -24,14 +24,19 @@ struct UdpBusAddress {
   uint32_t group_host_order = 0;  // 239.0.0.0/8
   uint16_t port = 0;              // 1..65535
   uint32_t bitrate_bps = 0;       // ?bitrate=N (10000..1000000); 0 = no wire model
+  uint32_t data_bitrate_bps = 0;  // &dbitrate=D (bitrate..8000000): CAN FD data phase; 0 = bitrate
 };
 
 // The lowest and highest ?bitrate= accepted (CiA 301's range of classical CAN bitrates).
 constexpr uint32_t kUdpBusMinBitrateBps = 10000;
 constexpr uint32_t kUdpBusMaxBitrateBps = 1000000;
+// The highest &dbitrate= (CAN FD transceivers' common limit); the lowest is the bitrate.
+constexpr uint32_t kUdpBusMaxDataBitrateBps = 8000000;
 
-// Parses "udp://239.X.Y.Z:PORT" or "udp://239.X.Y.Z:PORT?bitrate=N" (N bit/s, digits
-// only). On failure returns false and sets *error to "can_interface '<url>': <reason>".
+// Parses "udp://239.X.Y.Z:PORT", "udp://239.X.Y.Z:PORT?bitrate=N" (N bit/s, digits
+// only) or "...?bitrate=N&dbitrate=D" (the CAN FD data phase of BRS frames at D bit/s,
+// N <= D <= 8000000; dbitrate needs bitrate). On failure returns false and sets *error
+// to "can_interface '<url>': <reason>".
 bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string* error);
 
 // Fixed 32-byte datagram, all integers little-endian:
@@ -45,6 +50,11 @@ bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string*
 //    16   4  sequence number (per sender, +1 per datagram, wraps)
 //    20   4  CAN id (without flag bits)
 //    24   8  data; bytes past dlc, and all 8 of an RTR frame, are 0
+// A CAN FD frame (kFdFlagFd) goes in the 88-byte FD datagram: the same header with version
+// kFdVersion, flags with kFdFlagFd (and kFdFlagBrs / kFdFlagEsi), byte 6 the length (a valid
+// FD length 0..64), and 64 data bytes at 24; bytes past the length are 0. A classical
+// frame always goes in the 32-byte datagram, so classical-only readers see classical
+// traffic unchanged.
 namespace udp_wire {
 constexpr std::size_t kDatagramSize = 32;
 constexpr uint8_t kMagic[4] = {0x4B, 0x43, 0x41, 0x4E};
@@ -60,6 +70,21 @@ void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]);
 
 enum class DecodeResult { kOk, kWrongSize, kBadMagic, kBadVersion, kBadReserved, kInvalidFrame };
 DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out);
+
+constexpr std::size_t kFdDatagramSize = 88;
+constexpr uint8_t kFdVersion = 2;
+
+struct FdDatagram {
+  uint64_t sender_id = 0;
+  uint32_t sequence = 0;
+  CanFdFrame frame{};  // classical or FD
+};
+
+// A classical frame as the 32-byte datagram, an FD frame as the 88-byte one; returns the
+// size written to out.
+std::size_t encodeFd(const FdDatagram& datagram, uint8_t (&out)[kFdDatagramSize]);
+// Either datagram. Version 1 must be 32 bytes, version 2 88 bytes and an FD frame.
+DecodeResult decodeFd(const uint8_t* bytes, std::size_t size, FdDatagram* out);
 }  // namespace udp_wire
 
 // What only the UDP bus counts (its general counters are in stats()).
@@ -71,6 +96,7 @@ struct UdpBusStats {
   uint64_t wire_overflow_dropped = 0;
   uint64_t wire_frames_offered = 0;  // frames (own looped-back copies included) offered to it
   uint32_t bitrate_bps = 0;          // 0: no wire model
+  uint32_t data_bitrate_bps = 0;     // the FD data phase's; 0: bitrate_bps
 };
 
 class UdpBusTransport : public Transport {
@@ -86,6 +112,11 @@ class UdpBusTransport : public Transport {
   // One thread receives: the datagrams of one recvmmsg are handed out one per call.
   // With ?bitrate=, a frame is handed out at its wire end time (wire_model.h), not before.
   Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
+  // CAN FD: both kinds of frame; with ?bitrate= an FD frame occupies the wire for its
+  // arbitration phase at the bitrate and, with BRS, its data phase at the dbitrate.
+  Status sendFd(const CanFdFrame& frame) override;
+  Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
+  bool carriesFd() const override { return true; }
   // Without a bitrate the socket; with one an epoll descriptor over the socket and a
   // timer armed at the next wire event, so it is readable when a datagram arrived or a
   // held frame became due, and not while a held frame waits for its time.
@@ -100,8 +131,10 @@ class UdpBusTransport : public Transport {
 
  private:
   UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
+  // Both receive paths; accept_fd false: FD frames are counted (fd_frames_skipped), not handed out.
+  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
   // The wire model's receive path (bitrate set).
-  Status receiveOnWire(kiwi_can_frame_t& out, std::chrono::microseconds timeout);
+  Status receiveOnWire(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
   // Reads every queued datagram into the wire model at its kernel arrival time; 0 or errno.
   int drainIntoWire();
   void armTimer();
@@ -121,7 +154,7 @@ class UdpBusTransport : public Transport {
   static constexpr std::size_t kBatch = 16;
   // Receive buffers one byte longer than a datagram, so an oversized one shows as the
   // wrong size rather than a truncated valid one.
-  using RxBuffer = std::array<uint8_t, udp_wire::kDatagramSize + 1>;
+  using RxBuffer = std::array<uint8_t, udp_wire::kFdDatagramSize + 1>;
 
   int socket_fd_;
   UdpBusAddress address_;

@@ -1,4 +1,4 @@
-// The bus's own physics, ROS-free: how long a classical CAN frame occupies the wire, and
+// The bus's own physics, ROS-free: how long a classical or CAN FD frame occupies the wire, and
 // when each of a set of offered frames finishes on a bus of a given bitrate (one frame on
 // the wire at a time; when the bus becomes idle, the lowest arbitration field among the
 // senders' next frames wins; each sender transmits its own frames in the order offered, as
@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "kiwi_controller/can/can_fd_frame.h"
 #include "kiwi_protocol/can_frame.h"
 
 namespace kiwi_controller {
@@ -38,15 +39,50 @@ uint32_t arbitrationKey(const kiwi_can_frame_t& frame);
 /// Wire time in ns at `bitrate_bps`, rounded to the nearest ns.
 int64_t wireTimeNs(int bits, double bitrate_bps);
 
+/// A frame's bits in its two phases: `nominal` at the (arbitration) bitrate, `data` at the
+/// CAN FD data bitrate. Classical frames and FD frames without BRS have data = 0.
+struct FrameBits {
+  int nominal = 0;
+  int data = 0;
+  int total() const { return nominal + data; }
+};
+
+/// A CAN FD data frame (ISO 11898-1:2015), n data bytes (a valid FD length; others are
+/// rounded up to the next one, above 64 clamped), 3-bit interframe space included.
+///   Arbitration phase: SOF, 11-bit id, RRS, IDE, FDF, res, BRS = 17 bits (extended: SOF,
+///     11 bits, SRR, IDE, 18 bits, RRS, FDF, res, BRS = 36); after the data phase CRC
+///     delimiter, ACK slot, ACK delimiter, 7 EOF, 3 IFS = 13 bits. The rate switches at the
+///     sample points of BRS and of the CRC delimiter; both bits are counted whole here, at
+///     the nominal rate (an upper bound of under one data bit each way).
+///   Data phase: ESI, 4 DLC, 8n data, 4-bit stuff count (3 bits Gray-coded + parity), the
+///     CRC: 17 bits for n <= 16, 21 above, with the fixed stuff bits of the CRC field (one
+///     before the stuff count and one after every 4 bits: 6 for CRC-17, 7 for CRC-21):
+///     5 + 8n + 4 + 17 + 6 = 32 + 8n (n <= 16), 37 + 8n (n > 16).
+///   Dynamic stuffing covers SOF to the end of the data field, g = 22 + 8n bits (41 + 8n
+///     extended); at worst one stuff bit after the 5th bit and every 4 bits thereafter:
+///     ⌊(g − 1) / 4⌋ in all, of which those after bits 5, 9, … before the last arbitration
+///     bit (⌊(a − 2) / 4⌋, a = 17 or 36) are at the nominal rate, the rest at the data rate.
+/// Without BRS (or brs = false) everything is nominal.
+FrameBits fdFrameBits(int data_bytes, bool extended, bool brs, bool worst_case_stuffing);
+
+/// The frame's bits: an FD frame (kFdFlagFd) as fdFrameBits, with its BRS; any other as
+/// frameWireBits, all nominal.
+FrameBits frameBits(const CanFdFrame& frame, bool worst_case_stuffing);
+
+/// Wire time in ns of `bits`: nominal bits at `bitrate_bps`, data bits at
+/// `data_bitrate_bps` (0: the nominal rate), rounded to the nearest ns.
+int64_t frameTimeNs(const FrameBits& bits, double bitrate_bps, double data_bitrate_bps);
+
 struct WireEntry {
-  kiwi_can_frame_t frame{};
+  CanFdFrame frame{};  ///< classical or FD
   int64_t offered_ns = 0;  ///< when the frame was offered to the bus
   int64_t start_ns = 0;    ///< when it won arbitration (valid once scheduled)
   int64_t end_ns = 0;      ///< when its last bit (interframe space included) left the wire
   uint64_t sequence = 0;   ///< order of offer: a sender's frames go in it; breaks ties
   uint64_t sender = 0;     ///< who offered it (the UDP bus: the datagram's sender id)
   uint32_t key = 0;        ///< arbitrationKey(frame)
-  int bits = 0;            ///< frameWireBits(frame)
+  int bits = 0;            ///< frameBits(frame).total()
+  int data_bits = 0;       ///< frameBits(frame).data: the FD data phase's share of bits
   bool own = false;        ///< caller's tag (the UDP bus: our own looped-back frame)
 };
 
@@ -57,6 +93,7 @@ struct WireBus {
   static constexpr std::size_t kCapacity = 256;  ///< frames waiting + scheduled, together
 
   double bitrate_bps = 0.0;
+  double data_bitrate_bps = 0.0;  ///< CAN FD data phase (BRS frames); 0: bitrate_bps
   bool worst_case_stuffing = true;
   int64_t idle_at_ns = INT64_MIN;  ///< end of the last scheduled frame
   uint64_t next_sequence = 0;
@@ -68,12 +105,14 @@ struct WireBus {
   uint64_t overflow_dropped = 0;  ///< offers refused because kCapacity frames were queued
 };
 
-WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing = true);
+WireBus makeWireBus(double bitrate_bps, bool worst_case_stuffing = true, double data_bitrate_bps = 0.0);
 
 /// Offers `sender`'s frame at `offered_ns` (a sender's offers in time order). False (and overflow_dropped + 1) when the queue is full.
 /// Offers need not come in time order, but an offer older than an arbitration already
 /// committed by wireAdvance only takes part in the following ones.
 bool wireOffer(WireBus& bus, const kiwi_can_frame_t& frame, int64_t offered_ns, uint64_t sender, bool own = false);
+/// The same for a classical or FD frame.
+bool wireOffer(WireBus& bus, const CanFdFrame& frame, int64_t offered_ns, uint64_t sender, bool own = false);
 
 /// Commits every arbitration that happens at or before `now_ns`: while frames wait, the
 /// bus's next arbitration is at max(idle_at, earliest offer); each sender's oldest frame
