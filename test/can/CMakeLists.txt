@@ -9,6 +9,10 @@ catkin_add_gtest(kiwi_can_wire_model_test wire_model_test.cpp test_main.cpp)
 target_link_libraries(kiwi_can_wire_model_test kiwi_can)
 catkin_add_gtest(kiwi_can_udp_bus_bitrate_test udp_bus_bitrate_test.cpp test_main.cpp)
 target_link_libraries(kiwi_can_udp_bus_bitrate_test kiwi_can)
+# CAN FD: frame type, FD frame times, the UDP bus's FD datagram and dbitrate, the in-process
+# bus's FD frames and its wire model on simulated time.
+catkin_add_gtest(kiwi_can_fd_test can_fd_test.cpp test_main.cpp)
+target_link_libraries(kiwi_can_fd_test kiwi_can)
 
 # The SocketCAN test needs a real vcan0, so it is not a plain catkin_add_gtest: the runner
 # decides between host and VM (tools/vcan_vm/), and the XML goes to the usual place.
