@@ -32,6 +32,12 @@ std::string testInterface() {
   return name != nullptr && *name != '\0' ? name : "vcan0";
 }
 
+// A vcan with MTU 72 (CANFD_MTU), set up by run_socketcan_test.sh next to the classical one.
+std::string fdTestInterface() {
+  const char* name = std::getenv("KIWI_CAN_TEST_FD_IFACE");
+  return name != nullptr && *name != '\0' ? name : "vcan1";
+}
+
 class SocketCanTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -219,4 +225,90 @@ TEST_F(SocketCanTest, RoundTripLatency) {
   std::printf("socketcan %s round trip over %d frames: median %ld us, p99 %ld us\n", testInterface().c_str(),
               kRoundTrips, round_trip_us[kRoundTrips / 2], round_trip_us[kRoundTrips * 99 / 100]);
   RecordProperty("round_trip_median_us", std::to_string(round_trip_us[kRoundTrips / 2]));
+}
+
+// CAN FD on an interface with MTU 72: every FD length both ways, BRS / ESI onto canfd_frame's
+// flags, classical frames alongside, a classical receive() skipping the FD ones.
+TEST(SocketCanFd, FdInterfaceCarriesEveryFdLength) {
+  std::string error;
+  auto a = kc::SocketCanTransport::open(fdTestInterface(), &error, true);
+  ASSERT_NE(a, nullptr) << error;
+  auto b = kc::SocketCanTransport::open(fdTestInterface(), &error, true);
+  ASSERT_NE(b, nullptr) << error;
+  EXPECT_EQ(a->mtu(), static_cast<int>(CANFD_MTU));
+  EXPECT_TRUE(a->carriesFd());
+  EXPECT_EQ(a->fdUnavailableReason(), "");
+  uint8_t bytes[64];
+  for (int i = 0; i < 64; ++i) bytes[i] = static_cast<uint8_t>(0xA0 + i);
+  const int lengths[16] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64};
+  int sent = 0;
+  for (int length : lengths) {
+    for (uint8_t flags : {uint8_t(kc::kFdFlagFd | kc::kFdFlagBrs), uint8_t(kc::kFdFlagFd | KIWI_CAN_FLAG_EXTENDED),
+                          uint8_t(kc::kFdFlagFd | kc::kFdFlagBrs | kc::kFdFlagEsi)}) {
+      const uint32_t id = (flags & KIWI_CAN_FLAG_EXTENDED) ? 0x18DA0000u + length : 0x100u + length;
+      const kc::CanFdFrame frame = kc::makeFdFrame(id, flags, static_cast<uint8_t>(length), bytes);
+      ASSERT_EQ(a->sendFd(frame), kc::Status::kOk) << kc::formatFdFrame(frame) << " errno " << a->stats().last_errno;
+      ++sent;
+      kc::CanFdFrame got;
+      ASSERT_EQ(b->receiveFd(got, kArrivalTimeout_us), kc::Status::kOk);
+      EXPECT_TRUE(kc::fdFramesEqual(got, frame)) << kc::formatFdFrame(got) << " vs " << kc::formatFdFrame(frame);
+    }
+  }
+  EXPECT_EQ(a->sendFd(kc::makeFdFrame(0x100, kc::kFdFlagFd, 9, bytes)), kc::Status::kInvalidFrame);
+  EXPECT_EQ(a->stats().frames_sent, static_cast<uint64_t>(sent));
+
+  // On the wire: a raw FD socket sees canfd_frame with CANFD_BRS | CANFD_ESI and len 12.
+  const int raw = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  ASSERT_GE(raw, 0);
+  const int on = 1;
+  ASSERT_EQ(::setsockopt(raw, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof(on)), 0);
+  timeval receive_timeout{2, 0};
+  ASSERT_EQ(::setsockopt(raw, SOL_SOCKET, SO_RCVTIMEO, &receive_timeout, sizeof(receive_timeout)), 0);
+  sockaddr_can address{};
+  address.can_family = AF_CAN;
+  address.can_ifindex = static_cast<int>(::if_nametoindex(fdTestInterface().c_str()));
+  ASSERT_EQ(::bind(raw, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0);
+  ASSERT_EQ(a->sendFd(kc::makeFdFrame(0x321, kc::kFdFlagFd | kc::kFdFlagBrs | kc::kFdFlagEsi, 12, bytes)), kc::Status::kOk);
+  canfd_frame on_wire{};
+  ASSERT_EQ(::read(raw, &on_wire, sizeof(on_wire)), static_cast<ssize_t>(CANFD_MTU));
+  EXPECT_EQ(on_wire.can_id, 0x321u);
+  EXPECT_EQ(on_wire.len, 12);
+  EXPECT_EQ(on_wire.flags & (CANFD_BRS | CANFD_ESI), CANFD_BRS | CANFD_ESI);
+  EXPECT_EQ(on_wire.data[11], 0xAB);
+  ::close(raw);
+
+  // Mixed: classical, FD, classical; b's receive() gets the classical two, skips the FD one.
+  kc::CanFdFrame drained;
+  ASSERT_EQ(b->receiveFd(drained, kArrivalTimeout_us), kc::Status::kOk);  // the 0x321 above
+  ASSERT_EQ(a->send(kc::makeFrame(0x181, 0, 8, bytes)), kc::Status::kOk);
+  ASSERT_EQ(a->sendFd(kc::makeFdFrame(0x182, kc::kFdFlagFd, 64, bytes)), kc::Status::kOk);
+  ASSERT_EQ(a->send(kc::makeFrame(0x183, 0, 2, bytes)), kc::Status::kOk);
+  kiwi_can_frame_t got{};
+  ASSERT_EQ(b->receive(got, kArrivalTimeout_us), kc::Status::kOk);
+  EXPECT_EQ(got.id, 0x181u);
+  ASSERT_EQ(b->receive(got, kArrivalTimeout_us), kc::Status::kOk);
+  EXPECT_EQ(got.id, 0x183u);
+  EXPECT_EQ(b->stats().fd_frames_skipped, 1u);
+}
+
+// An interface with the classical MTU (16): FD frames refused, with one line naming it.
+TEST(SocketCanFd, ClassicalInterfaceRefusesFdFrames) {
+  const std::string name = testInterface();
+  const std::string expected = "can_interface '" + name + "': no CAN FD (MTU 16, classical CAN only; FD needs MTU 72: "
+                               "ip link set " + name + " mtu 72)";
+  std::string error;
+  EXPECT_EQ(kc::SocketCanTransport::open(name, &error, true), nullptr);
+  EXPECT_EQ(error, expected);
+  error.clear();
+  EXPECT_EQ(kc::openTransport(name, &error, true), nullptr);
+  EXPECT_EQ(error, expected);
+  auto classic = kc::SocketCanTransport::open(name, &error);
+  ASSERT_NE(classic, nullptr) << error;
+  EXPECT_EQ(classic->mtu(), static_cast<int>(CAN_MTU));
+  EXPECT_FALSE(classic->carriesFd());
+  EXPECT_EQ(classic->fdUnavailableReason(), expected);
+  uint8_t bytes[12] = {};
+  EXPECT_EQ(classic->sendFd(kc::makeFdFrame(0x100, kc::kFdFlagFd, 12, bytes)), kc::Status::kNotSupported);
+  EXPECT_EQ(classic->sendFd(kc::makeFdFrame(0x100, 0, 8, bytes)), kc::Status::kOk) << "a classical frame still goes";
+  EXPECT_EQ(classic->stats().frames_sent, 1u);
 }
