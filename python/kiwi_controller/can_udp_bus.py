@@ -14,6 +14,11 @@ as the C++ `UdpBusTransport` (src/can/udp_bus_transport.cpp) sends and reads it:
      20   4  CAN id, without flag bits
      24   8  data; bytes past dlc (all of them for RTR) are 0
 
+A CAN FD frame (python-can's ``Message.is_fd``) travels in the 88-byte FD datagram: the same
+header with version 2, flags with bit 3 FD (bit 4 BRS = ``bitrate_switch``, bit 5 ESI =
+``error_state_indicator``), byte 6 the length (0..8, 12, 16, 20, 24, 32, 48, 64) and 64 data
+bytes at 24. Classical frames always use the 32-byte datagram.
+
 Registered for python-can as interface ``kiwi_udp`` (entry point group ``can.interface``),
 channel = the bus URL the ROS nodes take as ``can_interface``::
 
@@ -23,6 +28,7 @@ channel = the bus URL the ROS nodes take as ``can_interface``::
 With ``?bitrate=N`` the endpoint runs the same wire model as the C++ one (can_wire_model.py):
 a frame is received when it has finished on a CAN wire of N bit/s, frames of all senders
 (this endpoint's own included) contending by identifier; its timestamp is that end time.
+``&dbitrate=D``: the data phase of FD frames with BRS at D bit/s.
 """
 
 import errno
@@ -40,12 +46,18 @@ import can
 from kiwi_controller.can_wire_model import WireBus
 
 DATAGRAM_SIZE = 32
+FD_DATAGRAM_SIZE = 88
 MAGIC = b"KCAN"
 VERSION = 1
+FD_VERSION = 2
 FLAG_EXTENDED = 0x01
 FLAG_RTR = 0x02
 FLAG_ERROR = 0x04
+FLAG_FD = 0x08
+FLAG_BRS = 0x10
+FLAG_ESI = 0x20
 KNOWN_FLAGS = FLAG_EXTENDED | FLAG_RTR | FLAG_ERROR
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 SFF_MASK = 0x7FF
 EFF_MASK = 0x1FFFFFFF
 TRACKED_SENDERS = 32  # like UdpBusTransport: a fixed table of senders' last sequence numbers
@@ -56,14 +68,24 @@ _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
 # <magic 4s> <version B> <flags B> <dlc B> <reserved B> <sender Q> <sequence I> <id I> <data 8s>
 _LAYOUT = struct.Struct("<4sBBBBQII8s")
+_FD_LAYOUT = struct.Struct("<4sBBBBQII64s")
 
 
 MIN_BITRATE_BPS, MAX_BITRATE_BPS = 10000, 1000000  # as kUdpBusMin/MaxBitrateBps
+MAX_DATA_BITRATE_BPS = 8000000  # as kUdpBusMaxDataBitrateBps
 
 
 def parse_bus_address(url: str) -> Tuple[str, int, int]:
     """'udp://239.X.Y.Z:PORT[?bitrate=N]' -> (group, port, bitrate_bps; 0 = no wire model);
-    ValueError with the C++ factory's message (parseUdpBusUrl), checked in the same order."""
+    ValueError as parse_bus_address_fd."""
+    group, port, bitrate, _ = parse_bus_address_fd(url)
+    return group, port, bitrate
+
+
+def parse_bus_address_fd(url: str) -> Tuple[str, int, int, int]:
+    """'udp://239.X.Y.Z:PORT[?bitrate=N[&dbitrate=D]]' -> (group, port, bitrate_bps,
+    data_bitrate_bps; 0 = none); ValueError with the C++ factory's message (parseUdpBusUrl),
+    checked in the same order."""
     def fail(reason: str) -> ValueError:
         return ValueError(f"can_interface '{url}': {reason}")
 
@@ -82,20 +104,33 @@ def parse_bus_address(url: str) -> Tuple[str, int, int]:
         raise fail("not a multicast group in 239.0.0.0/8")
     if not port_text.isdigit() or len(port_text) > 5 or not 1 <= int(port_text) <= 65535:
         raise fail(f"port '{port_text}' is not a number in 1..65535")
-    bitrate = 0
+    bitrate = data_bitrate = 0
+    have_bitrate = have_data_bitrate = False
+    data_text = ""
     if question:
         span = f"{MIN_BITRATE_BPS}..{MAX_BITRATE_BPS}"
+        data_span = f"bitrate..{MAX_DATA_BITRATE_BPS}"
         for option in options.split("&"):
             key, equals, value = option.partition("=")
-            if key != "bitrate" or not equals:
+            if key not in ("bitrate", "dbitrate") or not equals:
                 raise fail(f"unknown option '{option}' (expected ?bitrate=N with N in {span} bit/s)")
-            if bitrate:
-                raise fail("bitrate given twice")
+            if have_data_bitrate if key == "dbitrate" else have_bitrate:
+                raise fail(f"{key} given twice")
             digits = 0 < len(value) <= 7 and all(c in "0123456789" for c in value)
-            if not digits or not MIN_BITRATE_BPS <= int(value) <= MAX_BITRATE_BPS:
-                raise fail(f"bitrate '{value}' is not a whole number of bit/s in {span}")
-            bitrate = int(value)
-    return str(group), int(port_text), bitrate
+            if key == "dbitrate":
+                if not digits or int(value) > MAX_DATA_BITRATE_BPS:
+                    raise fail(f"dbitrate '{value}' is not a whole number of bit/s in {data_span}")
+                data_bitrate, data_text, have_data_bitrate = int(value), value, True
+            else:
+                if not digits or not MIN_BITRATE_BPS <= int(value) <= MAX_BITRATE_BPS:
+                    raise fail(f"bitrate '{value}' is not a whole number of bit/s in {span}")
+                bitrate, have_bitrate = int(value), True
+        if have_data_bitrate:
+            if not have_bitrate:
+                raise fail("dbitrate needs a bitrate (?bitrate=N&dbitrate=D)")
+            if data_bitrate < bitrate:
+                raise fail(f"dbitrate '{data_text}' is below the bitrate {bitrate} (expected D in {data_span})")
+    return str(group), int(port_text), bitrate, data_bitrate
 
 
 def parse_bus_url(url: str) -> Tuple[str, int]:
@@ -114,14 +149,34 @@ def frame_is_valid(can_id: int, flags: int, dlc: int) -> bool:
     return can_id & ~mask == 0
 
 
+def fd_frame_is_valid(can_id: int, flags: int, length: int) -> bool:
+    """The C++ isValidFdFrame() of an FD frame (FLAG_FD set): an FD length, no RTR, no error
+    flag, id within 11 / 29 bits."""
+    if not flags & FLAG_FD or flags & ~(FLAG_EXTENDED | FLAG_FD | FLAG_BRS | FLAG_ESI):
+        return False
+    if length not in FD_LENGTHS:
+        return False
+    return can_id & ~(EFF_MASK if flags & FLAG_EXTENDED else SFF_MASK) == 0
+
+
 def encode_datagram(sender_id: int, sequence: int, can_id: int, flags: int, dlc: int, data: bytes) -> bytes:
+    """The 32-byte datagram, or the 88-byte one for an FD frame (flags & FLAG_FD; dlc = length)."""
+    if flags & FLAG_FD:
+        return _FD_LAYOUT.pack(MAGIC, FD_VERSION, flags, dlc, 0, sender_id, sequence & 0xFFFFFFFF, can_id,
+                               bytes(data[:dlc]).ljust(64, b"\0"))
     payload = b"" if flags & FLAG_RTR else bytes(data[:dlc])
     return _LAYOUT.pack(MAGIC, VERSION, flags, dlc, 0, sender_id, sequence & 0xFFFFFFFF, can_id,
                         payload.ljust(8, b"\0"))
 
 
 def decode_datagram(datagram: bytes) -> Optional[Tuple[int, int, int, int, int, bytes]]:
-    """-> (sender_id, sequence, can_id, flags, dlc, data) or None for a malformed datagram."""
+    """-> (sender_id, sequence, can_id, flags, dlc, data) or None for a malformed datagram;
+    an FD datagram's dlc is its length."""
+    if len(datagram) == FD_DATAGRAM_SIZE:
+        magic, version, flags, length, reserved, sender, sequence, can_id, data = _FD_LAYOUT.unpack(datagram)
+        if magic != MAGIC or version != FD_VERSION or reserved != 0 or not fd_frame_is_valid(can_id, flags, length):
+            return None
+        return sender, sequence, can_id, flags, length, data[:length]
     if len(datagram) != DATAGRAM_SIZE:
         return None
     magic, version, flags, dlc, reserved, sender, sequence, can_id, data = _LAYOUT.unpack(datagram)
@@ -133,7 +188,9 @@ def decode_datagram(datagram: bytes) -> Optional[Tuple[int, int, int, int, int, 
 def message_to_frame(msg: can.Message) -> Tuple[int, int, int, bytes]:
     """-> (can_id, flags, dlc, data); ValueError naming what the bus cannot carry."""
     if msg.is_fd:
-        raise ValueError("kiwi_udp: CAN FD frames are not carried (classic CAN only)")
+        return _fd_message_to_frame(msg)
+    if msg.bitrate_switch or msg.error_state_indicator:
+        raise ValueError("kiwi_udp: bitrate_switch / error_state_indicator only exist on CAN FD frames (is_fd)")
     flags = (FLAG_EXTENDED if msg.is_extended_id else 0) | (FLAG_RTR if msg.is_remote_frame else 0)
     if msg.is_error_frame:
         flags = FLAG_ERROR
@@ -149,6 +206,20 @@ def message_to_frame(msg: can.Message) -> Tuple[int, int, int, bytes]:
     return msg.arbitration_id, flags, dlc, data.ljust(dlc, b"\0")[:dlc]
 
 
+def _fd_message_to_frame(msg: can.Message) -> Tuple[int, int, int, bytes]:
+    if msg.is_remote_frame or msg.is_error_frame:
+        raise ValueError("kiwi_udp: CAN FD has no remote or error frames")
+    data = bytes(msg.data or b"")
+    if len(data) not in FD_LENGTHS:
+        raise ValueError(f"kiwi_udp: length {len(data)} is not a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64)")
+    flags = (FLAG_FD | (FLAG_EXTENDED if msg.is_extended_id else 0) | (FLAG_BRS if msg.bitrate_switch else 0) |
+             (FLAG_ESI if msg.error_state_indicator else 0))
+    if not fd_frame_is_valid(msg.arbitration_id, flags, len(data)):
+        kind = "an extended" if flags & FLAG_EXTENDED else "a standard"
+        raise ValueError(f"kiwi_udp: id 0x{msg.arbitration_id:X} is not {kind} CAN id")
+    return msg.arbitration_id, flags, len(data), data
+
+
 class KiwiUdpBus(can.BusABC):
     """An endpoint on the userspace bus: every frame another endpoint sends reaches it.
 
@@ -161,11 +232,12 @@ class KiwiUdpBus(can.BusABC):
     """
 
     def __init__(self, channel: str, can_filters=None, receive_own_messages: bool = False, **kwargs):
-        group, port, bitrate = parse_bus_address(channel)
+        group, port, bitrate, data_bitrate = parse_bus_address_fd(channel)
         self.channel = channel
         self.bitrate_bps = bitrate
+        self.data_bitrate_bps = data_bitrate
         # With a bitrate every datagram, our own too, enters the wire model (kCapacity frames).
-        self._wire = WireBus(bitrate) if bitrate else None
+        self._wire = WireBus(bitrate, data_bitrate_bps=data_bitrate) if bitrate else None
         self._group_port = (group, port)
         self._receive_own = bool(receive_own_messages)
         # 0 marks an unused sender slot in UdpBusTransport: never use it as our id.
@@ -266,6 +338,8 @@ class KiwiUdpBus(can.BusABC):
                            is_extended_id=bool(flags & FLAG_EXTENDED),
                            is_remote_frame=bool(flags & FLAG_RTR),
                            is_error_frame=bool(flags & FLAG_ERROR),
+                           is_fd=bool(flags & FLAG_FD), bitrate_switch=bool(flags & FLAG_BRS),
+                           error_state_indicator=bool(flags & FLAG_ESI),
                            dlc=dlc, data=data, is_rx=not own, channel=None)
 
     def _decode_counted(self, datagram: bytes):
@@ -280,7 +354,7 @@ class KiwiUdpBus(can.BusABC):
         wall_minus_mono = time.time_ns() - time.monotonic_ns()
         while True:
             try:
-                datagram, ancillary, _, _ = self._socket.recvmsg(DATAGRAM_SIZE + 1, socket.CMSG_SPACE(_TIMESPEC.size))
+                datagram, ancillary, _, _ = self._socket.recvmsg(FD_DATAGRAM_SIZE + 1, socket.CMSG_SPACE(_TIMESPEC.size))
             except BlockingIOError:
                 return
             except OSError as error:
@@ -330,7 +404,7 @@ class KiwiUdpBus(can.BusABC):
         while True:
             try:
                 # One byte more than a datagram: a longer one shows as the wrong size.
-                datagram = self._socket.recv(DATAGRAM_SIZE + 1)
+                datagram = self._socket.recv(FD_DATAGRAM_SIZE + 1)
             except BlockingIOError:
                 remaining = None if deadline is None else deadline - time.monotonic()
                 if remaining is not None and remaining <= 0:

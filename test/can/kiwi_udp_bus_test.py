@@ -12,8 +12,11 @@ heard a frame), and python-can's own tools on the bus:
   sequence      a sender skipping 3 sequence numbers: 3 gaps counted here and in C++
   own frames    not received by the sender (counted), received by another endpoint; with
                 receive_own_messages they come back with is_rx False
-  bad input     FD, dlc 9, a standard id above 0x7FF, dlc != data length, a bad URL: one line each,
-                nothing sent
+  CAN FD        every FD length, 11/29-bit, BRS and ESI: sent here as is_fd messages, re-sent by
+                C++ (receiveFd/sendFd), equal; mixed with classical frames in order; the FD
+                frame bits and times of can_wire_model.py equal to the C++ model's hand-computed ones
+  bad input     an FD length of 9, an FD remote frame, BRS without FD, dlc 9, a standard id above
+                0x7FF, dlc != data length, a bad URL (dbitrate's too): one line each, nothing sent
   can.logger    `python3 -m can.logger -i kiwi_udp` writes a .log that log2asc converts (the
                 frames' count, ids and data) and canplayer replays onto vcan0 (in the qemu VM of
                 tools/vcan_vm when this kernel has no CAN): candump sees the same frames
@@ -61,12 +64,27 @@ def frames_under_test():
 def same_frame(a, b):
     return (a.arbitration_id == b.arbitration_id and a.is_extended_id == b.is_extended_id
             and a.is_remote_frame == b.is_remote_frame and a.is_error_frame == b.is_error_frame
+            and a.is_fd == b.is_fd and a.bitrate_switch == b.bitrate_switch
+            and a.error_state_indicator == b.error_state_indicator
             and a.dlc == b.dlc and bytes(a.data) == bytes(b.data))
 
 
+def fd_frames_under_test():
+    frames = []
+    for length in can_udp_bus.FD_LENGTHS:
+        data = bytes((0x2B * (k + 1) + length) & 0xFF for k in range(length))
+        frames.append(can.Message(arbitration_id=0x100 + length, is_extended_id=False, is_fd=True,
+                                  bitrate_switch=True, data=data))
+        frames.append(can.Message(arbitration_id=0x18DA0000 + length, is_extended_id=True, is_fd=True, data=data))
+        frames.append(can.Message(arbitration_id=0x700, is_extended_id=False, is_fd=True, bitrate_switch=True,
+                                  error_state_indicator=True, data=data))
+    return frames
+
+
 def describe(msg):
-    return "0x%X ext=%d rtr=%d err=%d dlc=%d %s" % (msg.arbitration_id, msg.is_extended_id, msg.is_remote_frame,
-                                                     msg.is_error_frame, msg.dlc, bytes(msg.data).hex())
+    return "0x%X ext=%d rtr=%d err=%d fd=%d brs=%d esi=%d dlc=%d %s" % (
+        msg.arbitration_id, msg.is_extended_id, msg.is_remote_frame, msg.is_error_frame, msg.is_fd,
+        msg.bitrate_switch, msg.error_state_indicator, msg.dlc, bytes(msg.data).hex())
 
 
 class KiwiUdpBusTest(unittest.TestCase):
@@ -156,6 +174,58 @@ class KiwiUdpBusTest(unittest.TestCase):
         self.assertEqual(self.bus.sequence_gaps - gaps_here0, 0)
         self.assertEqual(self.bus.malformed_dropped - malformed_here0, 0)
 
+    def test_fd_round_trip_with_cpp(self):
+        self.drain(self.bus)
+        malformed0, gaps0, received0 = self.cpp_stats()
+        frames = fd_frames_under_test()
+        self.assertEqual(len(frames), 48)
+        # Mixed with classical frames: one after every FD frame.
+        mixed = []
+        for k, msg in enumerate(frames):
+            mixed.append(msg)
+            mixed.append(can.Message(arbitration_id=0x600 + k, is_extended_id=False, data=bytes([k] * (k % 9))))
+        for msg in mixed:
+            self.bus.send(msg)
+        echoes = self.receive_except_beacons(self.bus, len(mixed))
+        self.assertEqual(len(echoes), len(mixed), "echoes: %s" % [describe(m) for m in echoes])
+        for sent, echo in zip(mixed, echoes):
+            self.assertTrue(same_frame(sent, echo), "sent %s, C++ echoed %s" % (describe(sent), describe(echo)))
+        malformed1, gaps1, received1 = self.cpp_stats()
+        self.assertEqual(malformed1 - malformed0, 0)
+        self.assertEqual(gaps1 - gaps0, 0)
+        self.assertEqual(received1 - received0, len(mixed) + 1)  # + the counters request
+        # The FD datagram as the C++ side defines it (udp_bus_transport.h).
+        datagram = encode_datagram(1, 2, 0x123, can_udp_bus.FLAG_FD | can_udp_bus.FLAG_BRS, 12, bytes(range(12)))
+        self.assertEqual(len(datagram), 88)
+        self.assertEqual(datagram[4:8], bytes([2, 0x18, 12, 0]))
+        self.assertEqual(datagram[24:36], bytes(range(12)))
+        self.assertEqual(datagram[36:], bytes(52))
+
+    def test_fd_wire_model(self):
+        """The FD frame bits and times of can_wire_model.py: the C++ model's hand-computed numbers
+        (test/can/can_fd_test.cpp)."""
+        bits = can_wire_model.fd_frame_bits
+        self.assertEqual([bits(n, False, True) for n in (0, 8, 12, 16, 20, 64)],
+                         [(33, 34), (33, 114), (33, 154), (33, 194), (33, 239), (33, 679)])
+        self.assertEqual(bits(64, False, False), (712, 0))
+        self.assertEqual(bits(64, True, True), (57, 679))
+        self.assertEqual(bits(0, False, True, False), (30, 32))
+        self.assertEqual(can_wire_model.frame_time_ns(bits(64, False, True), 500000, 2000000), 405500)
+        self.assertEqual(can_wire_model.frame_time_ns(bits(8, False, True), 500000, 2000000), 123000)
+        self.assertEqual(can_wire_model.frame_time_ns(bits(64, False, True), 1000000, 8000000), 117875)
+        wire = can_wire_model.WireBus(500000, data_bitrate_bps=2000000)
+        wire.offer("fd", 0x200, can_wire_model.FLAG_FD | can_wire_model.FLAG_BRS, 64, 0, 1)
+        wire.offer("classic", 0x100, 0, 8, 0, 2)
+        wire.advance(10 ** 9)
+        first, second = wire.pop_due(10 ** 9), wire.pop_due(10 ** 9)
+        self.assertEqual((first.frame, first.end_ns), ("classic", 270000))
+        self.assertEqual((second.frame, second.end_ns), ("fd", 675500))
+        fd_bus = can.Bus(interface="kiwi_udp", channel=self.url + "?bitrate=500000&dbitrate=2000000")
+        try:
+            self.assertEqual((fd_bus.bitrate_bps, fd_bus.data_bitrate_bps), (500000, 2000000))
+        finally:
+            fd_bus.shutdown()
+
     def test_malformed_datagrams_dropped(self):
         sender = 0x0123456789ABCDEF
         good = encode_datagram(sender, 7, 0x321, 0, 2, b"\xaa\xbb")
@@ -230,8 +300,14 @@ class KiwiUdpBusTest(unittest.TestCase):
         _, _, received0 = self.cpp_stats()
         sent0 = self.bus.frames_sent
         cases = [
-            (can.Message(arbitration_id=0x10, is_extended_id=False, is_fd=True, data=b"\0" * 12),
-             "kiwi_udp: CAN FD frames are not carried (classic CAN only)"),
+            (can.Message(arbitration_id=0x10, is_extended_id=False, is_fd=True, data=b"\0" * 9),
+             "kiwi_udp: length 9 is not a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64)"),
+            (can.Message(arbitration_id=0x10, is_extended_id=False, is_fd=True, is_remote_frame=True, dlc=8),
+             "kiwi_udp: CAN FD has no remote or error frames"),
+            (can.Message(arbitration_id=0x10, is_extended_id=False, bitrate_switch=True, data=b"\0" * 8),
+             "kiwi_udp: bitrate_switch / error_state_indicator only exist on CAN FD frames (is_fd)"),
+            (can.Message(arbitration_id=0x800, is_extended_id=False, is_fd=True, data=b"\0" * 12),
+             "kiwi_udp: id 0x800 is not a standard CAN id"),
             (can.Message(arbitration_id=0x10, is_extended_id=False, dlc=9, is_remote_frame=True),
              "kiwi_udp: dlc 9 is not in 0..8"),
             (can.Message(arbitration_id=0x800, is_extended_id=False, data=b""),
@@ -265,6 +341,14 @@ class KiwiUdpBusTest(unittest.TestCase):
              "with N in 10000..1000000 bit/s)"),
             ("udp://239.1.2.3:30000?bitrate=125000&bitrate=250000",
              "can_interface 'udp://239.1.2.3:30000?bitrate=125000&bitrate=250000': bitrate given twice"),
+            ("udp://239.1.2.3:30000?dbitrate=2000000",
+             "can_interface 'udp://239.1.2.3:30000?dbitrate=2000000': dbitrate needs a bitrate (?bitrate=N&dbitrate=D)"),
+            ("udp://239.1.2.3:30000?bitrate=500000&dbitrate=250000",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=500000&dbitrate=250000': dbitrate '250000' is below the "
+             "bitrate 500000 (expected D in bitrate..8000000)"),
+            ("udp://239.1.2.3:30000?bitrate=500000&dbitrate=8000001",
+             "can_interface 'udp://239.1.2.3:30000?bitrate=500000&dbitrate=8000001': dbitrate '8000001' is not a "
+             "whole number of bit/s in bitrate..8000000"),
         ]:
             with self.assertRaises(ValueError) as caught:
                 can.Bus(interface="kiwi_udp", channel=url)

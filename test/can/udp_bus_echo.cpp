@@ -4,7 +4,7 @@
 //   - sends a beacon, 0x7E5 with dlc 0, every 50 ms until it has received a frame,
 //   - answers a standard 0x7E4 (dlc 0) with 0x7E6: its counters, dlc 8, little-endian
 //     u16 malformed_dropped, u16 sequence_gaps, u32 frames_received,
-//   - sends every other frame back unchanged (id, flags, dlc, data).
+//   - sends every other frame, classical or CAN FD, back unchanged (id, flags, length, data).
 // It runs until it is killed.
 #include "kiwi_controller/can/udp_bus_transport.h"
 
@@ -33,8 +33,8 @@ int main(int argc, char** argv) {
   constexpr uint32_t kStatsRequest = 0x7E4, kBeacon = 0x7E5, kStatsReply = 0x7E6;
   bool heard = false;
   for (;;) {
-    kiwi_can_frame_t frame{};
-    const Status status = bus->receive(frame, std::chrono::milliseconds(50));
+    CanFdFrame frame;
+    const Status status = bus->receiveFd(frame, std::chrono::milliseconds(50));
     if (status == Status::kTimeout || status == Status::kWouldBlock) {
       if (!heard) bus->send(makeFrame(kBeacon, 0, 0));
       continue;
@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     heard = true;
-    if (frame.id == kStatsRequest && frame.flags == 0 && frame.dlc == 0) {
+    if (frame.id == kStatsRequest && frame.flags == 0 && frame.length == 0) {
       const TransportStats stats = bus->stats();
       const UdpBusStats udp = bus->udpStats();
       const uint16_t malformed = static_cast<uint16_t>(stats.malformed_dropped);
@@ -56,9 +56,9 @@ int main(int argc, char** argv) {
       bus->send(makeFrame(kStatsReply, 0, 8, data));
       continue;
     }
-    const Status sent = bus->send(frame);
+    const Status sent = bus->sendFd(frame);
     if (sent != Status::kOk) {
-      std::fprintf(stderr, "kiwi_test_udp_bus_echo: echo of %s: %s\n", formatFrame(frame).c_str(), toString(sent));
+      std::fprintf(stderr, "kiwi_test_udp_bus_echo: echo of %s: %s\n", formatFdFrame(frame).c_str(), toString(sent));
     }
   }
 }
