@@ -82,9 +82,11 @@ def fd_frames_under_test():
 
 
 def describe(msg):
-    return "0x%X ext=%d rtr=%d err=%d fd=%d brs=%d esi=%d dlc=%d %s" % (
-        msg.arbitration_id, msg.is_extended_id, msg.is_remote_frame, msg.is_error_frame, msg.is_fd,
-        msg.bitrate_switch, msg.error_state_indicator, msg.dlc, bytes(msg.data).hex())
+    text = "0x%X ext=%d rtr=%d err=%d dlc=%d %s" % (msg.arbitration_id, msg.is_extended_id, msg.is_remote_frame,
+                                                     msg.is_error_frame, msg.dlc, bytes(msg.data).hex())
+    if msg.is_fd or msg.bitrate_switch or msg.error_state_indicator:
+        text += " fd=%d brs=%d esi=%d" % (msg.is_fd, msg.bitrate_switch, msg.error_state_indicator)
+    return text
 
 
 class KiwiUdpBusTest(unittest.TestCase):
