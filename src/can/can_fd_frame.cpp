@@ -30,30 +30,56 @@ int fdLengthOfDlc(int dlc) { return dlc >= 0 && dlc < 16 ? kFdLengths[dlc] : -1;
 
 bool isValidFdLength(int length) { return fdDlcOfLength(length) >= 0; }
 
-std::string fdFrameProblem(const CanFdFrame& frame) {
-  const std::string name = frameName(frame);
-  if (frame.flags & ~kAllFlags) {
-    char bits[8];
-    std::snprintf(bits, sizeof(bits), "0x%02X", static_cast<unsigned>(frame.flags & ~kAllFlags));
-    return name + ": unknown flag bits " + bits;
-  }
-  const bool fd = (frame.flags & kFdFlagFd) != 0;
-  if (!fd) {
-    if (frame.flags & (kFdFlagBrs | kFdFlagEsi)) return name + ": BRS / ESI only exist on CAN FD frames";
-    if (frame.length > KIWI_CAN_MAX_DLC)
-      return name + ": length " + std::to_string(frame.length) + " is above 8 (a classical frame; set the FD flag)";
-    if ((frame.flags & KIWI_CAN_FLAG_ERROR) && (frame.flags & ~KIWI_CAN_FLAG_ERROR))
-      return name + ": an error frame carries no EXT / RTR";
+namespace {
+
+enum class Fault { kNone, kUnknownFlags, kBrsEsiOnClassical, kClassicalTooLong, kErrorWithOthers, kFdRemote,
+                   kFdError, kFdLength, kIdAbove29, kIdAbove11 };
+
+// No allocation: send() and the datagram decoder call it for every frame.
+Fault fdFrameFault(const CanFdFrame& frame) {
+  if (frame.flags & ~kAllFlags) return Fault::kUnknownFlags;
+  if (!(frame.flags & kFdFlagFd)) {
+    if (frame.flags & (kFdFlagBrs | kFdFlagEsi)) return Fault::kBrsEsiOnClassical;
+    if (frame.length > KIWI_CAN_MAX_DLC) return Fault::kClassicalTooLong;
+    if ((frame.flags & KIWI_CAN_FLAG_ERROR) && (frame.flags & ~KIWI_CAN_FLAG_ERROR)) return Fault::kErrorWithOthers;
   } else {
-    if (frame.flags & KIWI_CAN_FLAG_RTR) return name + ": CAN FD has no remote frames (RTR)";
-    if (frame.flags & KIWI_CAN_FLAG_ERROR) return name + ": an error frame is not an FD frame";
-    if (!isValidFdLength(frame.length))
-      return name + ": length " + std::to_string(frame.length) +
-             " is not a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64)";
+    if (frame.flags & KIWI_CAN_FLAG_RTR) return Fault::kFdRemote;
+    if (frame.flags & KIWI_CAN_FLAG_ERROR) return Fault::kFdError;
+    if (!isValidFdLength(frame.length)) return Fault::kFdLength;
   }
   const bool wide_id = (frame.flags & (KIWI_CAN_FLAG_EXTENDED | KIWI_CAN_FLAG_ERROR)) != 0;
   if ((frame.id & ~(wide_id ? KIWI_CAN_EFF_MASK : KIWI_CAN_SFF_MASK)) != 0)
-    return name + (wide_id ? ": id above 29 bits" : ": id above 11 bits (a standard frame)");
+    return wide_id ? Fault::kIdAbove29 : Fault::kIdAbove11;
+  return Fault::kNone;
+}
+
+}  // namespace
+
+bool isValidFdFrame(const CanFdFrame& frame) { return fdFrameFault(frame) == Fault::kNone; }
+
+std::string fdFrameProblem(const CanFdFrame& frame) {
+  const Fault fault = fdFrameFault(frame);
+  if (fault == Fault::kNone) return {};
+  const std::string name = frameName(frame);
+  switch (fault) {
+    case Fault::kUnknownFlags: {
+      char bits[8];
+      std::snprintf(bits, sizeof(bits), "0x%02X", static_cast<unsigned>(frame.flags & ~kAllFlags));
+      return name + ": unknown flag bits " + bits;
+    }
+    case Fault::kBrsEsiOnClassical: return name + ": BRS / ESI only exist on CAN FD frames";
+    case Fault::kClassicalTooLong:
+      return name + ": length " + std::to_string(frame.length) + " is above 8 (a classical frame; set the FD flag)";
+    case Fault::kErrorWithOthers: return name + ": an error frame carries no EXT / RTR";
+    case Fault::kFdRemote: return name + ": CAN FD has no remote frames (RTR)";
+    case Fault::kFdError: return name + ": an error frame is not an FD frame";
+    case Fault::kFdLength:
+      return name + ": length " + std::to_string(frame.length) +
+             " is not a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64)";
+    case Fault::kIdAbove29: return name + ": id above 29 bits";
+    case Fault::kIdAbove11: return name + ": id above 11 bits (a standard frame)";
+    case Fault::kNone: break;
+  }
   return {};
 }
 

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <cstring>
 #include <string>
 #include <time.h>
@@ -17,6 +18,7 @@
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/can/udp_bus_transport.h"
 #include "kiwi_controller/can/wire_model.h"
+#include "support/count_allocations.hpp"
 #include "support/unique_bus.hpp"
 
 namespace kc = kiwi_controller::can;
@@ -476,5 +478,56 @@ TEST(CanFdInProcessBus, BusLoadOnSimulatedTime) {
     kc::CanFdFrame got;
     while (master->receiveFd(got, microseconds(0)) == kc::Status::kOk) ++heard;
     EXPECT_EQ(heard, 60) << (fd ? "FD" : "classical");
+  }
+}
+
+// send()/receive() allocate nothing, FD frames included: the UDP bus with and without the
+// wire model, the in-process bus with and without a timing (after a warm-up round).
+TEST(CanFdTransport, FdSendAndReceiveAllocateNothing) {
+  const kc::CanFdFrame fd = fdFrame(0x123, kc::kFdFlagBrs, 64);
+  const kiwi_can_frame_t classic = kc::makeFrame(0x124, 0, 8);
+  auto exchange = [&](kc::Transport& a, kc::Transport& b, const std::function<void()>& step) {
+    int got_both = 0;
+    for (int k = 0; k < 20; ++k) {
+      kc::CanFdFrame out;
+      kiwi_can_frame_t classic_out{};
+      const bool sent = a.sendFd(fd) == kc::Status::kOk && a.send(classic) == kc::Status::kOk;
+      step();
+      // receive() skips the FD frame and hands out the classical one; then one more of each.
+      const bool received = b.receive(classic_out, kArrivalTimeout_us) == kc::Status::kOk && classic_out.id == 0x124;
+      const bool sent_again = a.sendFd(fd) == kc::Status::kOk;
+      step();
+      const bool received_fd = b.receiveFd(out, kArrivalTimeout_us) == kc::Status::kOk && out.length == 64;
+      if (sent && received && sent_again && received_fd) ++got_both;
+    }
+    return got_both;
+  };
+  const std::function<void()> nothing = [] {};
+  for (const std::string option : {std::string(), std::string("?bitrate=1000000&dbitrate=8000000")}) {
+    const std::string url = uniqueBusUrl(option);
+    auto a = openOrFail(url);
+    auto b = openOrFail(url);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(exchange(*a, *b, nothing), 20) << "warm-up " << url;
+    int exchanged = 0;
+    EXPECT_EQ(kiwi_test::allocationsDuring([&] { exchanged = exchange(*a, *b, nothing); }), 0) << url;
+    EXPECT_EQ(exchanged, 20);
+  }
+  for (const double bitrate : {0.0, 500000.0}) {
+    kc::InProcessBusTiming timing;
+    timing.bitrate_bps = bitrate;
+    timing.data_bitrate_bps = 2 * bitrate;
+    kc::InProcessBus bus(timing);
+    auto a = bus.connect();
+    auto b = bus.connect();
+    int64_t now_ns = 0;
+    const std::function<void()> step = [&] {
+      now_ns += 2000000;  // the FD and the classical frame take 1.015 ms at 500 k / 1 M
+      bus.advanceTo(now_ns);
+    };
+    EXPECT_EQ(exchange(*a, *b, step), 20) << "warm-up at " << bitrate;
+    int exchanged = 0;
+    EXPECT_EQ(kiwi_test::allocationsDuring([&] { exchanged = exchange(*a, *b, step); }), 0) << bitrate;
+    EXPECT_EQ(exchanged, 20);
   }
 }

@@ -2,6 +2,7 @@
 // 2.0A, the count for today's mapping, the refusal line and the highest rate.
 #include "kiwi_controller/master/bus_load.hpp"
 #include "kiwi_controller/master/can_master.hpp"
+#include "kiwi_controller/can/wire_model.h"
 
 #include <gtest/gtest.h>
 
@@ -130,4 +131,17 @@ TEST(BusLoad, CanFdFrameLengthAndTheDefaultAt1MbitWithA4MbitDataPhase) {
   EXPECT_DOUBLE_EQ(load.max_control_rate_hz, 1351.0);  // ⌊(800000 − 30 · 44) / 590.95⌋
   c.control_rate_hz = 1000.0;
   EXPECT_EQ(checkBusLoad(c, 1e6, 0.8), "");
+}
+
+// The planning figure and the wire model that times FD frames on the buses
+// (can::fdFrameBits) split the bits differently (the CRC delimiter, one stuff bit) but agree
+// with worst-case stuffing: 33 nominal + 34 + 10n data-phase bits for the FD lengths up to 16.
+TEST(BusLoad, CanFdPlanningFigureAgreesWithTheWireModel) {
+  for (int n : {0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16}) {
+    const kiwi_controller::can::FrameBits bits = kiwi_controller::can::fdFrameBits(n, false, true, true);
+    EXPECT_EQ(bits.nominal, 33) << n;
+    EXPECT_EQ(bits.data, 34 + 10 * n) << n;
+    for (double ratio : {1.0, 4.0, 8.0})
+      EXPECT_DOUBLE_EQ(fdFrameBits(n, ratio, true), 33 + (34 + 10 * n) / ratio) << n << " at " << ratio;
+  }
 }

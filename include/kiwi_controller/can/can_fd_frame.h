@@ -40,7 +40,8 @@ int fdLengthOfDlc(int dlc);
 // classical (no kFdFlagFd): the rules of validateFrame() and no BRS / ESI;
 // FD: a valid FD length, no RTR (FD has no remote frames), no ERROR, id within 11 / 29 bits.
 std::string fdFrameProblem(const CanFdFrame& frame);
-inline bool isValidFdFrame(const CanFdFrame& frame) { return fdFrameProblem(frame).empty(); }
+// fdFrameProblem(frame).empty(), without building the line (no allocation).
+bool isValidFdFrame(const CanFdFrame& frame);
 
 // length above 64 is kept as given (clipped data) so callers can build invalid frames on purpose.
 CanFdFrame makeFdFrame(uint32_t id, uint8_t flags, uint8_t length, const uint8_t* data = nullptr);
