@@ -503,7 +503,10 @@ TEST(CanFdTransport, FdSendAndReceiveAllocateNothing) {
     return got_both;
   };
   const std::function<void()> nothing = [] {};
-  for (const std::string option : {std::string(), std::string("?bitrate=1000000&dbitrate=8000000")}) {
+  // The counter counts: building the refusal line allocates.
+  std::string line;
+  EXPECT_GT(kiwi_test::allocationsDuring([&] { line = kc::fdFrameProblem(fdFrame(0x123, 0, 9)); }), 0);
+  for (const std::string& option : {std::string(), std::string("?bitrate=1000000&dbitrate=8000000")}) {
     const std::string url = uniqueBusUrl(option);
     auto a = openOrFail(url);
     auto b = openOrFail(url);
