@@ -5,7 +5,7 @@
      roslaunch kiwi_controller simulated_robot.launch [config:=ROBOT.yaml] [sim_config:=SIM.yaml] [can_interface:=udp://239.255.0.1:30000]
                                                       [rviz:=false] [control_rate_hz:=100]
                                                       [publish_clock:=false] [real_time_factor:=1.0] [force_limits:=true]
-                                                      [drive_profile:=kiwi]
+                                                      [drive_profile:=kiwi] [can_fd:=false]
      robot_description comes from `urdf`, so the node takes the wheel layout, wheel radius,
      mass, inertia and CoG from the URDF and the rest from node_config's `robot:` section; the
      simulator uses `config` (the same robot).
@@ -17,6 +17,9 @@
        urdf              robot_description, default config/ethon.urdf
        can_interface     the bus both use, default udp://239.255.0.1:30000; append ?bitrate=N to
                          give it a bitrate (frames take their wire time, arbitration by id)
+       can_fd            true: the node's and the simulator's frames as CAN FD frames with bit-rate
+                         switch, the node's bus-load check with FD frames (append
+                         &dbitrate=D to a ?bitrate=N for the data phase); default false
        control_rate_hz   the node's control loop [Hz], default 100
        rviz              true: also rviz on config/kiwi.rviz; default false
        publish_clock     true: simulated time (/clock from kiwi_sim); default false
@@ -37,6 +40,7 @@
   <arg name="node_config" default="$(find kiwi_controller)/config/controller.yaml"/>
   <arg name="urdf" default="$(find kiwi_controller)/config/ethon.urdf"/>
   <arg name="can_interface" default="udp://239.255.0.1:30000"/>
+  <arg name="can_fd" default="false"/>
   <arg name="control_rate_hz" default="100.0"/>
   <arg name="rviz" default="false"/>
   <arg name="publish_clock" default="false"/>   <!-- true: simulated time (/clock from kiwi_sim) -->
@@ -53,6 +57,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="sim_config" value="$(arg sim_config)"/>
     <arg name="can_interface" value="$(arg can_interface)"/>
+    <arg name="can_fd" value="$(arg can_fd)"/>
     <arg name="publish_clock" value="$(arg publish_clock)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="mass_from_urdf" value="$(arg sim_mass_from_urdf)"/>
@@ -62,6 +67,7 @@
   <node pkg="kiwi_controller" type="kiwi_controller_node" name="kiwi_controller" output="screen" required="true">
     <rosparam command="load" file="$(arg node_config)"/>
     <param name="can_interface" value="$(arg can_interface)"/>
+    <param name="can_fd" value="$(arg can_fd)"/>
     <param name="control_rate_hz" value="$(arg control_rate_hz)"/>
     <param name="force_limits" value="$(arg force_limits)"/>
     <param name="drive_profile" value="$(arg drive_profile)"/>

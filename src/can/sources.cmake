@@ -7,4 +7,5 @@ set(KIWI_CAN_SOURCES
   socketcan_transport.cpp
   in_process_bus.cpp
   wire_model.cpp
+  fd_framing_transport.cpp
 )

@@ -76,6 +76,12 @@ std::string percent(double fraction) {
 
 std::string kbits(double bitrate_bps) { return formatNumber(bitrate_bps / 1000.0) + " kbit/s"; }
 
+// "1000 kbit/s", or with FD frames "1000 kbit/s CAN FD (data phase 4000 kbit/s)".
+std::string busRate(const BusTrafficConfig& c, double bitrate_bps) {
+  if (!(c.fd_data_ratio > 0)) return kbits(bitrate_bps);
+  return kbits(bitrate_bps) + " CAN FD (data phase " + kbits(bitrate_bps * c.fd_data_ratio) + ")";
+}
+
 }  // namespace
 
 BusLoad computeBusLoad(const BusTrafficConfig& c, double bitrate_bps, double load_limit) {
@@ -111,7 +117,7 @@ std::string checkBusLoad(const BusTrafficConfig& c, double bitrate_bps, double l
   if (!(bitrate_bps > 0)) return {};
   const BusLoad load = computeBusLoad(c, bitrate_bps, load_limit);
   if (load.load_worst <= load_limit) return {};
-  return "control_rate_hz " + formatNumber(c.control_rate_hz) + " Hz on a " + kbits(bitrate_bps) +
+  return "control_rate_hz " + formatNumber(c.control_rate_hz) + " Hz on a " + busRate(c, bitrate_bps) +
          " bus: worst-case load " + percent(load.load_worst) + " exceeds can_bus_load_limit " +
          percent(load_limit) + " (at most " + formatNumber(load.max_control_rate_hz) + " Hz fit, " +
          toString(c.profile) + " profile)";
@@ -123,7 +129,7 @@ std::string describeBusLoad(const BusTrafficConfig& c, double bitrate_bps, doubl
                      formatNumber(load.bits_per_cycle_worst) + " bits per cycle worst case (" +
                      formatNumber(load.bits_per_cycle_nominal) + " without stuff bits)";
   if (!(bitrate_bps > 0)) return text + "; no bitrate (can_bitrate_bps 0): not checked";
-  return text + " at " + formatNumber(c.control_rate_hz) + " Hz on " + kbits(bitrate_bps) + ": " +
+  return text + " at " + formatNumber(c.control_rate_hz) + " Hz on " + busRate(c, bitrate_bps) + ": " +
          percent(load.load_worst) + " worst case, " + percent(load.load_nominal) + " nominal; at most " +
          formatNumber(load.max_control_rate_hz) + " Hz within " + percent(load_limit);
 }

@@ -174,6 +174,22 @@ std::string bitrateFromInterface(const std::string& can_interface, bool can_bitr
          bitsPerSecond(interface_bps) + " bit/s): set one of them, or both the same";
 }
 
+std::string dataBitrateFromInterface(const std::string& can_interface, bool can_data_bitrate_bps_set,
+                                     double& can_data_bitrate_bps) {
+  if (can_interface.rfind("udp://", 0) != 0) return "";
+  can::UdpBusAddress address;
+  std::string parse_error;
+  if (!can::parseUdpBusUrl(can_interface, &address, &parse_error) || address.bitrate_bps == 0) return "";
+  const double interface_bps = address.data_bitrate_bps != 0 ? address.data_bitrate_bps : address.bitrate_bps;
+  if (!can_data_bitrate_bps_set) {
+    can_data_bitrate_bps = interface_bps;
+    return "";
+  }
+  if (can_data_bitrate_bps == interface_bps) return "";
+  return bitsPerSecond(can_data_bitrate_bps) + " bit/s disagrees with can_interface '" + can_interface +
+         "' (data phase " + bitsPerSecond(interface_bps) + " bit/s): set one of them, or both the same";
+}
+
 NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   NodeParamsResult result;
   NodeParams& p = result.params;
@@ -205,6 +221,16 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh) {
   if (!bitrate_error.empty()) in.fail("can_bitrate_bps", bitrate_error);
   else if (!bitrate_set && interface_bitrate)  // also when it equals the default
     result.log_lines.push_back(in.name("can_bitrate_bps") + " = " + bitsPerSecond(p.can_bitrate_bps) + " bit/s (from can_interface)");
+  in.boolean("can_fd", p.can_fd);
+  in.number("can_data_bitrate_bps", p.can_data_bitrate_bps, " bit/s");
+  if (p.can_fd) {
+    const bool data_set = pnh.hasParam("can_data_bitrate_bps");
+    const std::string data_error = dataBitrateFromInterface(p.can_interface, data_set, p.can_data_bitrate_bps);
+    if (!data_error.empty()) in.fail("can_data_bitrate_bps", data_error);
+    else if (!data_set && interface_bitrate)
+      result.log_lines.push_back(in.name("can_data_bitrate_bps") + " = " + bitsPerSecond(p.can_data_bitrate_bps) +
+                                 " bit/s (from can_interface)");
+  }
   in.boolean("drive_commissioning", p.drive_commissioning);
   std::string profile = master::toString(p.master.profile);
   in.text("drive_profile", profile);
@@ -296,6 +322,10 @@ std::vector<std::string> validate(const NodeParams& p) {
     errors.push_back("can_bitrate_bps: must be 0 (not checked) or within 10000..1000000 bit/s (got " +
                      formatNumber(p.can_bitrate_bps) + ")");
   check(within("can_bus_load_limit", p.can_bus_load_limit, 0.05, 1.0, ""));
+  if (p.can_fd && p.can_bitrate_bps > 0 &&
+      !(p.can_data_bitrate_bps >= p.can_bitrate_bps && p.can_data_bitrate_bps <= 8e6))
+    errors.push_back("can_data_bitrate_bps: must be within can_bitrate_bps (" + formatNumber(p.can_bitrate_bps) +
+                     ")..8000000 bit/s with can_fd (got " + formatNumber(p.can_data_bitrate_bps) + ")");
   // a bad heartbeat_timeout_s is the master's line (validateMaster), not also the commissioning's
   const bool heartbeat_timeout_valid = p.master.heartbeat_timeout_s >= 0.01 && p.master.heartbeat_timeout_s <= 10.0;
   if (p.drive_commissioning && heartbeat_timeout_valid)
@@ -483,6 +513,8 @@ master::BusTrafficConfig makeBusTraffic(const NodeParams& node, const master::Ma
   t.sync_counter = m.sync_counter;
   // Without commissioning nothing writes 0x1801:02: the drives keep their power-on type (1).
   t.status_pdo_sync_divider = node.drive_commissioning ? m.tpdo2_sync_divider : 1;
+  // FD framing: every frame FD with BRS; the ratio only means something with a bitrate.
+  if (node.can_fd && node.can_bitrate_bps > 0) t.fd_data_ratio = node.can_data_bitrate_bps / node.can_bitrate_bps;
   return t;
 }
 

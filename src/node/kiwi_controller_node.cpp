@@ -22,6 +22,7 @@
 //    the payloads' tf frames) compute the robot's mass properties, build the model and hand
 //    it to the loop through the ModelHandoff (node/live_model.hpp): the loop switches
 //    between two cycles, without a lock or an allocation.
+#include "kiwi_controller/can/fd_framing_transport.h"
 #include "kiwi_controller/loop/control_loop.hpp"
 #include "kiwi_controller/loop/realtime.hpp"
 #include "kiwi_controller/loop/timing_report.hpp"
@@ -818,8 +819,13 @@ int main(int argc, char** argv) {
   for (const auto& line : robot.log_lines) ROS_INFO("robot %s", line.c_str());
 
   std::string transport_error;
-  std::unique_ptr<can::Transport> transport = can::openTransport(node.params.can_interface, &transport_error);
+  std::unique_ptr<can::Transport> transport =
+      can::openTransport(node.params.can_interface, &transport_error, node.params.can_fd);
   if (!transport) refuse(pnh.resolveName("can_interface") + ": " + transport_error);
+  if (node.params.can_fd) {  // the master's classical frames as CAN FD frames with BRS
+    transport = can::FdFramingTransport::wrap(std::move(transport), &transport_error);
+    if (!transport) refuse(pnh.resolveName("can_fd") + ": " + transport_error);
+  }
   ROS_INFO("CAN: %s, nodes %d/%d/%d, control %.0f Hz", transport->describe().c_str(), master_config.node_ids[0],
            master_config.node_ids[1], master_config.node_ids[2], node.params.drive.control_rate_hz);
 

@@ -5,6 +5,8 @@
 //   ~robot              robot description (as config/ethon.yaml's `robot:`); falls back to `robot`
 //   ~sim                simulator parameters (config/sim.yaml's `sim:`), all optional
 //   ~can_interface      "udp://239.255.0.1:30000" (default) or a SocketCAN name ("vcan0", "can0")
+//   ~can_fd             true: the amplifiers' classical frames go on the bus as CAN FD frames with
+//                       bit-rate switch (can/fd_framing_transport.h); default false
 //   ~publish_clock      true: simulated time, published on /clock (set /use_sim_time for the
 //                       other nodes); false: the simulation steps against the wall clock
 //   ~real_time_factor   with publish_clock: simulated seconds per wall second; <= 0 = as fast
@@ -31,6 +33,7 @@
 // ("silence wheel=2 duration=1", syntax in include/kiwi_controller/sim/fault_injection.hpp);
 // each applied command is echoed on sim/fault_applied in its canonical form, a refused one
 // is logged as an error with the reason and not echoed.
+#include "kiwi_controller/can/fd_framing_transport.h"
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/ros_common/rosparam_config.hpp"
 #include "kiwi_controller/sim/mass_truth.hpp"
@@ -80,7 +83,7 @@ const char* const kUsage = R"(usage: kiwi_sim [ROS remappings]
        /clock (with ~publish_clock), joint_states (the arm's, with ~mass_from_urdf),
        imu/data (sensor_msgs/Imu) and tf_static base_link -> imu frame (with sim.imu.enabled),
        sim/friction_regions (visualization_msgs/MarkerArray, with sim.friction_regions)
-  Parameters: ~robot, ~sim, ~can_interface, ~publish_clock, ~real_time_factor,
+  Parameters: ~robot, ~sim, ~can_interface, ~can_fd, ~publish_clock, ~real_time_factor,
   ~publish_rate_hz, ~mass_from_urdf, ~wheel_joints, ~arm_trajectory: docs/simulator.md
   "ROS node kiwi_sim". With the controller:
   roslaunch kiwi_controller simulated_robot.launch
@@ -149,6 +152,8 @@ int main(int argc, char** argv) {
 
   std::string can_interface;
   pnh.param<std::string>("can_interface", can_interface, "udp://239.255.0.1:30000");
+  bool can_fd = false;
+  pnh.param("can_fd", can_fd, false);
   bool publish_clock = false;
   pnh.param("publish_clock", publish_clock, false);
   double real_time_factor = 1.0;
@@ -206,8 +211,13 @@ int main(int argc, char** argv) {
   }
 
   std::string error;
-  std::unique_ptr<can::Transport> bus = can::openTransport(can_interface, &error);
+  std::unique_ptr<can::Transport> bus = can::openTransport(can_interface, &error, can_fd);
   if (!bus) return fail("~can_interface: " + error);
+  if (can_fd) {
+    bus = can::FdFramingTransport::wrap(std::move(bus), &error);
+    if (!bus) return fail("~can_fd: " + error);
+    ROS_INFO_STREAM("kiwi_sim: CAN " << bus->describe());
+  }
   std::unique_ptr<sim::SimulatedRobot> robot_sim =
       sim::SimulatedRobot::create(model, sim_params.params, bus.get(), &error);
   if (!robot_sim) return fail(error);

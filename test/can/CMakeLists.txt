@@ -13,6 +13,9 @@ target_link_libraries(kiwi_can_udp_bus_bitrate_test kiwi_can)
 # bus's FD frames and its wire model on simulated time.
 catkin_add_gtest(kiwi_can_fd_test can_fd_test.cpp test_main.cpp)
 target_link_libraries(kiwi_can_fd_test kiwi_can)
+# Classical frames carried as CAN FD frames with BRS (FdFramingTransport), on both buses.
+catkin_add_gtest(kiwi_can_fd_framing_test fd_framing_test.cpp test_main.cpp)
+target_link_libraries(kiwi_can_fd_framing_test kiwi_can)
 
 # The SocketCAN test needs a real vcan0, so it is not a plain catkin_add_gtest: the runner
 # decides between host and VM (tools/vcan_vm/), and the XML goes to the usual place.

@@ -39,6 +39,9 @@ add_rostest(fullstack_bitrate.test DEPENDENCIES kiwi_fullstack_test)
 add_rostest_gtest(kiwi_bus_cycle_test tpdo_divider_bitrate.test test_bus_cycle.cpp)
 target_link_libraries(kiwi_bus_cycle_test kiwi_can ${catkin_LIBRARIES})
 add_dependencies(kiwi_bus_cycle_test kiwi_controller_node kiwi_sim)
+# The same on a 1 Mbit/s bus with a 4 Mbit/s CAN FD data phase (can_fd: every frame FD with
+# BRS) at 1 kHz, a rate classical CAN cannot carry at 1 Mbit/s: every SYNC answered, only FD heard.
+add_rostest(tpdo_fd_bitrate.test DEPENDENCIES kiwi_bus_cycle_test)
 
 # The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
 # the odometry follows a twist (cia402_profile_test.py).

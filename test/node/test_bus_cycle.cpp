@@ -7,7 +7,10 @@
 // count = SYNC count per wheel, ± 3 for the window's edges), TPDO2 on every
 // `~tpdo2_divider`-th SYNC (± 3) and the median SYNC → third TPDO1 within one control period;
 // false only prints the figures (the measurement of a configuration that does not fit).
-// `~report_path` appends the figures' line to that file.
+// `~report_path` appends the figures' line to that file. `~can_fd` true: the endpoint reads
+// through FdFramingTransport, and a cycle that fits also has every frame it heard a CAN FD
+// frame (none classical).
+#include "kiwi_controller/can/fd_framing_transport.h"
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/can/udp_bus_transport.h"
 #include "kiwi_protocol/kiwi_canopen.h"
@@ -18,6 +21,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 using namespace kiwi_controller;
@@ -41,14 +45,15 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   std::string interface;
   double rate_hz = 0.0, duration_s = 3.0;
   int divider = 10;
-  bool expect_fit = true;
+  bool expect_fit = true, can_fd = false;
   ASSERT_TRUE(pnh.getParam("can_interface", interface));
   ASSERT_TRUE(pnh.getParam("control_rate_hz", rate_hz));
   pnh.getParam("duration_s", duration_s);
   pnh.getParam("tpdo2_divider", divider);
   pnh.getParam("expect_fit", expect_fit);
+  pnh.getParam("can_fd", can_fd);
   std::string error;
-  std::unique_ptr<can::Transport> bus = can::openTransport(interface, &error);
+  std::unique_ptr<can::Transport> bus = can::openFramedTransport(interface, can_fd, &error);
   ASSERT_TRUE(bus) << error;
   kiwi_can_frame_t f;
   // Wait (wall clock, 30 s) until all three statuswords say Operation enabled.
@@ -61,8 +66,10 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
         enabled[n - 1] = kiwi_co402_state_from_statusword(t.statusword) == KIWI_CO402_OPERATION_ENABLED;
   }
   ASSERT_TRUE(enabled[0] && enabled[1] && enabled[2]) << "the drives did not reach Operation enabled in 30 s";
-  const auto* udp = dynamic_cast<const can::UdpBusTransport*>(bus.get());
+  const auto* framed = dynamic_cast<const can::FdFramingTransport*>(bus.get());
+  const auto* udp = dynamic_cast<const can::UdpBusTransport*>(framed ? &framed->inner() : bus.get());
   const can::UdpBusStats before = udp ? udp->udpStats() : can::UdpBusStats{};
+  const can::FdFramingStats fd_before = framed ? framed->fdFramingStats() : can::FdFramingStats{};
   long syncs = 0, tpdo1[3] = {0, 0, 0}, tpdo2[3] = {0, 0, 0}, late = 0, missing = 0;
   std::vector<double> latency_s;
   double sync_s = -1.0;
@@ -88,16 +95,25 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   }
   const double elapsed_s = nowS() - start_s;
   const can::UdpBusStats after = udp ? udp->udpStats() : can::UdpBusStats{};
-  char summary[700];
+  const can::FdFramingStats fd_after = framed ? framed->fdFramingStats() : can::FdFramingStats{};
+  const unsigned long long fd_heard = fd_after.fd_frames_received - fd_before.fd_frames_received;
+  const unsigned long long classical_heard = fd_after.classical_frames_received - fd_before.classical_frames_received;
+  char summary[800];
   std::snprintf(summary, sizeof summary,
                 "bus cycle on %s at %g Hz for %.2f s: %ld SYNC (%.1f/s), TPDO1 %ld/%ld/%ld, TPDO2 %ld/%ld/%ld, "
                 "cycles without all 3 TPDO1 before the next SYNC %ld, SYNC -> 3rd TPDO1 p50/p99/max %.0f/%.0f/%.0f us, "
-                "later than one period %ld; wire model: %llu frames offered, %llu dropped (queue full)",
+                "later than one period %ld; wire model: %llu frames offered, %llu dropped (queue full)%s",
                 interface.c_str(), rate_hz, elapsed_s, syncs, syncs / elapsed_s, tpdo1[0], tpdo1[1], tpdo1[2], tpdo2[0],
                 tpdo2[1], tpdo2[2], missing, percentile(latency_s, 0.5) * 1e6, percentile(latency_s, 0.99) * 1e6,
                 percentile(latency_s, 1.0) * 1e6, late,
                 static_cast<unsigned long long>(after.wire_frames_offered - before.wire_frames_offered),
-                static_cast<unsigned long long>(after.wire_overflow_dropped - before.wire_overflow_dropped));
+                static_cast<unsigned long long>(after.wire_overflow_dropped - before.wire_overflow_dropped),
+                framed ? "; CAN FD framing" : "");
+  if (framed) {
+    const std::size_t used = std::strlen(summary);
+    std::snprintf(summary + used, sizeof summary - used, ": %llu FD frames, %llu classical heard", fd_heard,
+                  classical_heard);
+  }
   std::printf("%s\n", summary);
   std::fflush(stdout);
   std::string report_path;
@@ -117,6 +133,10 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   // The cycle's TPDO1s normally come within the period; the simulator answers a SYNC at its
   // next 1 ms tick, so on a loaded machine a few may come after the next SYNC.
   EXPECT_LT(percentile(latency_s, 0.5), 1.0 / rate_hz) << summary;
+  if (can_fd) {  // the whole stack framed: what the endpoint heard was FD, the cycle's frames at least
+    EXPECT_EQ(classical_heard, 0u) << summary;
+    EXPECT_GE(fd_heard, static_cast<unsigned long long>(4 * syncs)) << summary;
+  }
 }
 
 int main(int argc, char** argv) {

@@ -28,7 +28,7 @@ int classicFrameBits(int data_bytes, bool worst_case_stuffing);
 /// delimiter, EOF, 3-bit interframe space) + 33 + 8n + ⌊(4 + 8n)/4⌋ data-rate bits (ESI, DLC,
 /// data with worst-case dynamic stuffing, stuff count, 17-bit CRC, 6 fixed stuff bits, CRC
 /// delimiter); without stuffing the 4 + ⌊(4 + 8n)/4⌋ dynamic stuff bits are left out (the
-/// fixed ones stay). A planning figure: the transports carry classical frames only.
+/// fixed ones stay). For n <= 8 the worst case is can::fdFrameBits's (the wire model's).
 double fdFrameBits(int data_bytes, double data_ratio, bool worst_case_stuffing);
 
 /// Which objects the cyclic PDOs carry (docs/can_protocol.md).
@@ -52,7 +52,8 @@ struct BusTrafficConfig {
   int status_pdo_sync_divider = 1;
   double heartbeat_period_s = 0.1;  ///< each drive's heartbeat; 0 = none
   /// 0: classical CAN; > 0: every frame (heartbeats included) is a CAN FD frame with bit-rate
-  /// switch, the data phase at this multiple of the bitrate (fdFrameBits). Planning only.
+  /// switch, the data phase at this multiple of the bitrate (fdFrameBits): the node's can_fd
+  /// (the transport's FdFramingTransport), or planning.
   double fd_data_ratio = 0.0;
 };
 

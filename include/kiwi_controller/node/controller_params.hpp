@@ -35,6 +35,13 @@ struct NodeParams {
   /// A `?bitrate=` in can_interface sets it (bitrateFromInterface).
   double can_bitrate_bps = 1e6;
   double can_bus_load_limit = 0.8;             ///< refuse a worst-case load above this fraction
+  /// Every frame on the bus a CAN FD frame with bit-rate switch (can/fd_framing_transport.h);
+  /// the bus-load check then counts FD frames with the data phase at can_data_bitrate_bps.
+  bool can_fd = false;
+  /// With can_fd: the data phase's bitrate [bit/s] (can_bitrate_bps..8 M). A `?bitrate=` in
+  /// can_interface sets it when not set: `&dbitrate=`'s, else the bitrate (no data phase
+  /// of its own) (dataBitrateFromInterface).
+  double can_data_bitrate_bps = 4e6;
   /// Identify and configure the drives by SDO before the loop starts (master/drive_commissioning.hpp):
   /// drive_heartbeat_period_ms, drive_sdo_timeout_s, drive_boot_timeout_s, drive_vendor_ids,
   /// drive_product_codes. false = no SDO (drives without an SDO server).
@@ -85,6 +92,10 @@ NodeParamsResult loadNodeParams(const ros::NodeHandle& pnh);
 /// N when it was not set; set to another value (0 included) it is refused. Returns the
 /// reason (without the parameter's name), "" when they agree or the interface has no bitrate.
 std::string bitrateFromInterface(const std::string& can_interface, bool can_bitrate_bps_set, double& can_bitrate_bps);
+/// The same for can_data_bitrate_bps and the URL's data phase: `&dbitrate=D` (D), or a
+/// `?bitrate=N` without one (N: BRS frames' data at the bitrate).
+std::string dataBitrateFromInterface(const std::string& can_interface, bool can_data_bitrate_bps_set,
+                                     double& can_data_bitrate_bps);
 
 /// The range checks, each in one place: the drive controller's (master::validate), then the
 /// node's own fields. One line per bad parameter, "control_rate_hz: must be …" (the
