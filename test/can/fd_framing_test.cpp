@@ -82,6 +82,7 @@ TEST(FdFraming, RoundTripOnTheInProcessBus) {
   auto a = framed(bus.connect());
   auto b = framed(bus.connect());
   auto raw = bus.connect();
+  auto classic_reader = bus.connect();
   ASSERT_TRUE(a && b);
   expectRoundTrip(*a, *raw, *b, [] {}, microseconds(0));
   EXPECT_EQ(a->fdFramingStats().fd_frames_sent, 18u);
@@ -91,8 +92,9 @@ TEST(FdFraming, RoundTripOnTheInProcessBus) {
   EXPECT_EQ(b->stats().frames_received, 18u);
   EXPECT_TRUE(a->carriesFd());
   kiwi_can_frame_t nothing{};
-  EXPECT_EQ(raw->receive(nothing, microseconds(0)), kc::Status::kWouldBlock) << "a classical reader sees none of them";
-  EXPECT_EQ(raw->stats().fd_frames_skipped, 18u);
+  EXPECT_EQ(classic_reader->receive(nothing, microseconds(0)), kc::Status::kWouldBlock)
+      << "a classical reader sees none of them";
+  EXPECT_EQ(classic_reader->stats().fd_frames_skipped, 18u);
 }
 
 TEST(FdFraming, RoundTripOnTheUdpBus) {
