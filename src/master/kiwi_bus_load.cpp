@@ -18,7 +18,7 @@ const char kUsage[] = R"(usage: kiwi_bus_load [--rate HZ] [--bitrate BPS] [--pro
   as the node computes it at start-up. Defaults: 100 Hz, 1000000 bit/s, kiwi, force budget on,
   TPDO2 on every 10th SYNC (the node's feedback_tpdo2_divider), limit 0.8.
   --fd-data-ratio R  every frame CAN FD with bit-rate switch, the data phase at R (1..16) times
-           the bitrate: a planning figure, the transports carry classical CAN only
+           the bitrate (the node with can_fd: FdFramingTransport)
   --table  the highest control rate within the limit for 125k..1M bit/s and both drive
            profiles, as a markdown table (docs/can_protocol.md)
   Exit code 0, or 1 when the load exceeds the limit; 2 for a bad argument.

@@ -324,8 +324,8 @@ std::vector<std::string> validate(const NodeParams& p) {
   check(within("can_bus_load_limit", p.can_bus_load_limit, 0.05, 1.0, ""));
   if (p.can_fd && p.can_bitrate_bps > 0 &&
       !(p.can_data_bitrate_bps >= p.can_bitrate_bps && p.can_data_bitrate_bps <= 8e6))
-    errors.push_back("can_data_bitrate_bps: must be within can_bitrate_bps (" + formatNumber(p.can_bitrate_bps) +
-                     ")..8000000 bit/s with can_fd (got " + formatNumber(p.can_data_bitrate_bps) + ")");
+    errors.push_back("can_data_bitrate_bps: must be within can_bitrate_bps (" + bitsPerSecond(p.can_bitrate_bps) +
+                     ")..8000000 bit/s with can_fd (got " + bitsPerSecond(p.can_data_bitrate_bps) + ")");
   // a bad heartbeat_timeout_s is the master's line (validateMaster), not also the commissioning's
   const bool heartbeat_timeout_valid = p.master.heartbeat_timeout_s >= 0.01 && p.master.heartbeat_timeout_s <= 10.0;
   if (p.drive_commissioning && heartbeat_timeout_valid)

@@ -191,3 +191,63 @@ TEST(NodeValidate, BitrateComesFromTheInterfaceOrMustAgreeWithIt) {
     EXPECT_EQ(bps, 500000.0) << other;
   }
 }
+
+// can_fd: the data phase's bitrate from `&dbitrate=` (or the bitrate without one) or agreeing
+// with it; its range; the start-up check with FD frames: 1 kHz with the force budget refused
+// on classical 1 Mbit/s (122.2 %, at most 653 Hz), within 80 % as CAN FD at 1 / 4 Mbit/s
+// (59.2 %, at most 1351 Hz); the line names the FD bus.
+TEST(NodeValidate, CanFdDataBitrateAndTheFdBusLoadCheck) {
+  double dbps = 4e6;
+  EXPECT_EQ(dataBitrateFromInterface("udp://239.255.0.1:30000?bitrate=500000&dbitrate=2000000", false, dbps), "");
+  EXPECT_EQ(dbps, 2e6);
+  EXPECT_EQ(dataBitrateFromInterface("udp://239.255.0.1:30000?bitrate=500000", false, dbps), "");
+  EXPECT_EQ(dbps, 5e5) << "no data phase of its own: BRS frames' data at the bitrate";
+  dbps = 4e6;
+  EXPECT_EQ(dataBitrateFromInterface("udp://239.255.0.1:30000?bitrate=1000000&dbitrate=2000000", true, dbps),
+            "4000000 bit/s disagrees with can_interface 'udp://239.255.0.1:30000?bitrate=1000000&dbitrate=2000000' "
+            "(data phase 2000000 bit/s): set one of them, or both the same");
+  EXPECT_EQ(dataBitrateFromInterface("udp://239.255.0.1:30000?bitrate=1000000&dbitrate=4000000", true, dbps), "");
+  for (const std::string other : {"udp://239.255.0.1:30000", "can0", "udp://239.255.0.1:30000?bitrate=abc"}) {
+    dbps = 3e6;
+    EXPECT_EQ(dataBitrateFromInterface(other, false, dbps), "") << other;
+    EXPECT_EQ(dbps, 3e6) << other;
+  }
+
+  NodeParams p;
+  EXPECT_FALSE(p.can_fd);
+  EXPECT_EQ(p.can_data_bitrate_bps, 4e6);
+  p.can_fd = true;
+  EXPECT_TRUE(validate(p).empty());
+  for (const double bad : {5e5, 9e6}) {
+    p.can_data_bitrate_bps = bad;
+    const std::vector<std::string> errors = validate(p);
+    ASSERT_EQ(errors.size(), 1u) << bad;
+    EXPECT_EQ(errors[0], "can_data_bitrate_bps: must be within can_bitrate_bps (1000000)..8000000 bit/s with can_fd (got " +
+                             std::string(bad < 1e6 ? "500000" : "9000000") + ")");
+  }
+  p.can_fd = false;  // not checked without can_fd
+  EXPECT_TRUE(validate(p).empty());
+
+  const RobotModel model = kiwi_test::ethonModel();
+  p = NodeParams{};
+  p.drive.control_rate_hz = 1000;
+  const master::MasterConfig m = makeMasterConfig(p, model.params);
+  const master::BusTrafficConfig classical = makeBusTraffic(p, m);
+  EXPECT_EQ(classical.fd_data_ratio, 0.0);
+  EXPECT_EQ(master::checkBusLoad(classical, p.can_bitrate_bps, p.can_bus_load_limit),
+            "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 122.2 % exceeds can_bus_load_limit 80.0 % "
+            "(at most 653 Hz fit, kiwi profile)");
+  p.can_fd = true;
+  const master::BusTrafficConfig fd = makeBusTraffic(p, m);
+  EXPECT_EQ(fd.fd_data_ratio, 4.0);
+  EXPECT_EQ(master::checkBusLoad(fd, p.can_bitrate_bps, p.can_bus_load_limit), "");
+  const master::BusLoad load = master::computeBusLoad(fd, p.can_bitrate_bps, p.can_bus_load_limit);
+  EXPECT_NEAR(load.load_worst, 0.592, 0.0005);
+  EXPECT_EQ(load.max_control_rate_hz, 1351.0);
+  p.drive.control_rate_hz = 1400;
+  EXPECT_EQ(master::checkBusLoad(makeBusTraffic(p, m), p.can_bitrate_bps, p.can_bus_load_limit),
+            "control_rate_hz 1400 Hz on a 1000 kbit/s CAN FD (data phase 4000 kbit/s) bus: worst-case load 82.9 % "
+            "exceeds can_bus_load_limit 80.0 % (at most 1351 Hz fit, kiwi profile)");
+  p.can_bitrate_bps = 0;  // no bitrate: not checked, no ratio
+  EXPECT_EQ(makeBusTraffic(p, m).fd_data_ratio, 0.0);
+}
