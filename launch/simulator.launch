@@ -2,6 +2,7 @@
      the CAN bus, waiting for a master (docs/simulator.md). simulated_robot.launch adds the
      controller node.
      roslaunch kiwi_controller simulator.launch [config:=ROBOT.yaml] [sim_config:=SIM.yaml] [can_interface:=udp://239.255.0.1:30000|vcan0]
+                                                [can_fd:=false]
                                                 [publish_clock:=true] [real_time_factor:=1.0]
      Args:
        config            robot YAML (~robot), default config/ethon.yaml
