@@ -46,12 +46,16 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   double rate_hz = 0.0, duration_s = 3.0;
   int divider = 10;
   bool expect_fit = true, can_fd = false;
+  // The SYNCs the node must put out, a fraction of rate × duration: the node's own loop, not
+  // the bus, sets it (its cycles start late on a loaded machine); 0.9 unless the .test says.
+  double min_sync_fraction = 0.9;
   ASSERT_TRUE(pnh.getParam("can_interface", interface));
   ASSERT_TRUE(pnh.getParam("control_rate_hz", rate_hz));
   pnh.getParam("duration_s", duration_s);
   pnh.getParam("tpdo2_divider", divider);
   pnh.getParam("expect_fit", expect_fit);
   pnh.getParam("can_fd", can_fd);
+  pnh.getParam("min_sync_fraction", min_sync_fraction);
   std::string error;
   std::unique_ptr<can::Transport> bus = can::openFramedTransport(interface, can_fd, &error);
   ASSERT_TRUE(bus) << error;
@@ -124,7 +128,7 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
     }
   }
   if (!expect_fit) return;
-  EXPECT_GT(syncs, static_cast<long>(0.9 * rate_hz * duration_s)) << summary;
+  EXPECT_GT(syncs, static_cast<long>(min_sync_fraction * rate_hz * duration_s)) << summary;
   for (int i = 0; i < 3; ++i) {
     // feedback every cycle: one TPDO1 per SYNC (the window's edges cut at most a few)
     EXPECT_NEAR(tpdo1[i], syncs, 3) << "wheel " << i + 1 << ": " << summary;
