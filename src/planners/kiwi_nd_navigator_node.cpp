@@ -2,6 +2,7 @@
 // the kiwi robot, holonomic commands on cmd_vel, the PTG's limits updated every step from
 // kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
 // ND params under ~nd/, named as the fields of NdParams: robot_radius_m, safety_margin_m,
+// min_safety_margin_m, passage_slack_m,
 // ref_distance_m, num_paths, speed_cap_mps, angular_fraction, t_ramp_min_s, t_ramp_cap_s,
 // obstacle_max_age_s, nav_period_s (between MRPT navigation steps, default 0.2), and
 // mrpt_time_log (default false: MRPT's time-logger reports off).
@@ -42,6 +43,8 @@ int main(int argc, char** argv) {
   ros::NodeHandle n(pnh, "nd");
   n.param("robot_radius_m", p.robot_radius_m, p.robot_radius_m);
   n.param("safety_margin_m", p.safety_margin_m, p.safety_margin_m);
+  n.param("min_safety_margin_m", p.min_safety_margin_m, p.min_safety_margin_m);
+  n.param("passage_slack_m", p.passage_slack_m, p.passage_slack_m);
   n.param("ref_distance_m", p.ref_distance_m, p.ref_distance_m);
   n.param("num_paths", p.num_paths, p.num_paths);
   n.param("speed_cap_mps", p.speed_cap_mps, p.speed_cap_mps);

@@ -53,6 +53,8 @@ std::string validate(const NdParams& p) {
   else if (!(p.obstacle_max_age_s > 0.0)) out << "nd/obstacle_max_age_s: must be > 0";
   else if (p.sweep_samples < 1) out << "nd/sweep_samples: must be >= 1";
   else if (!(p.stop_clearance_m >= 0.0)) out << "nd/stop_clearance_m: must be >= 0";
+  else if (!(p.min_safety_margin_m >= 0.0 && p.min_safety_margin_m <= p.safety_margin_m)) out << "nd/min_safety_margin_m: must be in [0, safety_margin_m = " << p.safety_margin_m << "]";
+  else if (!(p.passage_slack_m >= 0.0)) out << "nd/passage_slack_m: must be >= 0";
   else if (!(p.waypoint_reached_m > 0.0)) out << "nd/waypoint_reached_m: must be > 0";
   else if (p.waypoint_look_ahead < 0) out << "nd/waypoint_look_ahead: must be >= 0";
   return out.str();
@@ -306,6 +308,7 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   }
   v_max_ = std::min(v_max_, params_.speed_cap_mps);
   t_ramp_max_ = params_.t_ramp_cap_s;
+  shape_radius_ = params_.robot_radius_m + params_.safety_margin_m;
 
   mrpt::config::CConfigFileMemory cfg;
   cfg.write("CAbstractNavigator", "dist_to_target_for_sending_event", 0.0);
@@ -507,7 +510,11 @@ void NdNavigator::step() {
     }
     t_ramp_max_ = std::min(t_need, params_.t_ramp_cap_s);
   }
+  const double shape = fittedShapeRadius();
+  const bool reshape = std::abs(shape - shape_radius_) > 1e-4;
+  shape_radius_ = shape;
   for (auto* p : impl_->ptgs) {
+    if (reshape) p->setRobotShapeRadius(shape_radius_);
     HoloBlendAccess::vMax(*p) = v_max_;
     HoloBlendAccess::wMax(*p) = w_max_;
     HoloBlendAccess::tRampMax(*p) = t_ramp_max_;
@@ -555,6 +562,49 @@ void NdNavigator::step() {
     // With waypoints only the final goal ends the navigation.
     if (!following_path_ || impl_->rnav.getWaypointNavStatus().final_goal_reached) state_ = State::kReached;
   }
+}
+
+double NdNavigator::fittedShapeRadius() {
+  // A fixed shape of footprint + margin sees every passage narrower than twice that as
+  // closed — though the global path leads through it (it keeps only footprint + ≤ 0.03 m):
+  // ND then circles at the passage's waypoint until MRPT's not-approaching alarm. The
+  // shape is the full margin where the way is wide, and shrinks to the narrowest clearance
+  // of the path within the PTG's range (less a slack), never below the least margin.
+  const double full = params_.robot_radius_m + params_.safety_margin_m;
+  const double least = params_.robot_radius_m + params_.min_safety_margin_m;
+  if (!following_path_ || path_.empty() || full <= least) return full;
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  if (!robot_.pose_and_twist(pose, twist, stamp) || !robot_.obstacles(shape_points_, stamp)) return full;
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  for (Eigen::Vector2d& o : shape_points_) o = pose.head<2>() + Eigen::Vector2d(c * o.x() - s * o.y(), s * o.x() + c * o.y());
+  // The path ahead from the robot's nearest segment, sampled every 5 cm up to ref_distance_m.
+  const Eigen::Vector2d robot = pose.head<2>();
+  const std::size_t first = firstWaypointAhead(robot);
+  auto vertex = [&](std::size_t i) { return i < path_.size() ? path_[i] : Eigen::Vector2d(goal_.head<2>()); };
+  Eigen::Vector2d a = robot;
+  if (first >= 1 && first <= path_.size()) {
+    const Eigen::Vector2d p0 = vertex(first - 1), p1 = vertex(first), d = p1 - p0;
+    const double len2 = d.squaredNorm();
+    a = len2 > 1e-12 ? Eigen::Vector2d(p0 + std::clamp((robot - p0).dot(d) / len2, 0.0, 1.0) * d) : p0;
+  }
+  double clearance2 = std::numeric_limits<double>::infinity();
+  auto sample = [&](const Eigen::Vector2d& q) {
+    for (const Eigen::Vector2d& o : shape_points_) clearance2 = std::min(clearance2, (o - q).squaredNorm());
+  };
+  double travelled = 0.0;
+  const double step = 0.05;
+  for (std::size_t i = first; i <= path_.size() && travelled < params_.ref_distance_m; ++i) {
+    const Eigen::Vector2d b = vertex(i);
+    const double len = (b - a).norm();
+    for (double u = 0.0; u < len && travelled + u < params_.ref_distance_m; u += step) sample(a + (u / len) * (b - a));
+    travelled += len;
+    a = b;
+  }
+  if (travelled < params_.ref_distance_m) sample(a);
+  if (!std::isfinite(clearance2)) return full;
+  return std::clamp(std::sqrt(clearance2) - params_.passage_slack_m, least, full);
 }
 
 double NdNavigator::brakingTime(const Twist& q) const {
@@ -655,7 +705,7 @@ std::string NdNavigator::status() const {
     case State::kStaleObstacles: out << "stopped: obstacle data older than " << params_.obstacle_max_age_s << " s"; break;
     case State::kError: out << "error: " << last_error_; break;
   }
-  out << " V_MAX=" << v_max_ << " W_MAX=" << w_max_ << " T_ramp_max=" << t_ramp_max_;
+  out << " V_MAX=" << v_max_ << " W_MAX=" << w_max_ << " T_ramp_max=" << t_ramp_max_ << " R=" << shape_radius_;
   return out.str();
 }
 

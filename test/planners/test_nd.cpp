@@ -2,11 +2,15 @@
 // rnav_unittest: reaches goals, and every command lies inside the velocity space.
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/nd_navigator.hpp"
+#include "kiwi_controller/planners/navigation_session.hpp"
+#include "kiwi_controller/world/world.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include "planners/planner_test_robot.hpp"
 
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
@@ -480,4 +484,83 @@ TEST(NdGrazing, ConstantLimitsBrakeBeforeTheWall) {
   EXPECT_GE(r.min_clearance_m, 0.0);
   EXPECT_GE(r.goals_reached, 1) << r.failure;
   EXPECT_GT(guard_stops, 0);
+}
+
+// ---- Along the global planner's paths ---------------------------------------------------
+
+namespace {
+// test/planners/doorway.yaml: two rooms joined by a 1.0 m door, the goal across the wall.
+const char* const kDoorway = R"(
+world:
+  obstacles:
+    - {type: polyline, name: walls, points: [[0, 0], [7, 0], [7, 4.5], [0, 4.5]], closed: true, thickness: 0.1}
+    - {type: segment, name: wall_south, from: [3.5, 0.0], to: [3.5, 2.8], thickness: 0.1}
+    - {type: segment, name: wall_north, from: [3.5, 3.8], to: [3.5, 4.5], thickness: 0.1}
+laser:
+  fov_deg: 360
+  beam_count: 360
+  range_min: 0.05
+  range_max: 8.0
+  noise_stddev: 0.005
+  seed: 3
+  mount: [0.0, 0.0, 0.0]
+robot_radius: 0.35
+)";
+
+// ND on the kinematic robot with the nodes' navigation session (global path from the world
+// rasterised as kiwi_world_sim publishes it, the planners' clearance, obstacle memory).
+EpisodeResult alongGlobalPaths(const char* world_yaml, const Pose2& start, const std::vector<Pose2>& goals,
+                               const NdParams& np, double goal_timeout_s, int* replans = nullptr) {
+  const RobotModel model = kiwi_test::ethonModel();
+  world::WorldFile wf;
+  EXPECT_EQ(world::parseWorldYaml(world_yaml, "world", wf), "");
+  world::OccupancyGrid map;
+  world::rasterize(wf.world, 0.05, 0.0, map);
+  world::LaserSimulator laser(wf.laser);
+  const LimitsProvider provider(model, phaseConfig(model));
+  NavigationParams nav_params;
+  nav_params.global.robot_radius_m = globalPathRadius(np.robot_radius_m, np.safety_margin_m);
+  nav_params.global.inflation_radius_m =
+      std::max(nav_params.global.inflation_radius_m, nav_params.global.robot_radius_m + 0.25);
+  nav_params.obstacle_range_m = wf.laser.range_max_m;
+  EXPECT_EQ(validate(nav_params), "");
+  NavigationSession session(nav_params);
+  EXPECT_EQ(session.setMap(map), "");
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = wf.robot_radius_m;
+  cfg.true_friction = model.params.friction_coefficient;
+  cfg.safe_friction = model.params.usableFriction();
+  cfg.goal_timeout_s = goal_timeout_s;
+  cfg.navigation = &session;
+  NdPlannerStep nd(model, np);
+  const EpisodeResult r = runEpisode(model, provider, wf.world, laser, cfg, start, goals, nd.step(), np.goal_tolerance_m);
+  if (replans) *replans = r.replans;
+  return r;
+}
+}  // namespace
+
+TEST(NdGlobalPath, PassesTheDoorway) {
+  // The global path leads through the 1.0 m door (the footprint is 0.70 m wide); ND follows
+  // it through, as on the full stack (planner_nd_doorway.test).
+  NdParams np;
+  const EpisodeResult r = alongGlobalPaths(kDoorway, Pose2(1.5, 1.2, 0), {Pose2(5.5, 1.2, 0)}, np, 60.0);
+  EXPECT_EQ(r.goals_reached, 1) << r.failure;
+  EXPECT_EQ(r.goals_without_path, 0);
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  EXPECT_LT(r.time_s, 30.0);
+}
+
+TEST(NdGlobalPath, DrivesTheDemosSevenGoals) {
+  // config/demo_goals.yaml in the demo room (kDemoRoom), from (1, 1).
+  NdParams np;
+  const std::vector<Pose2> goals = {Pose2(3.6, 3.4, 0), Pose2(6.6, 4.6, 0), Pose2(8.6, 4.4, 0), Pose2(6.2, 1.0, 0),
+                                    Pose2(3.8, 3.0, 0), Pose2(1.4, 4.4, 0), Pose2(4.4, 7.2, 0)};
+  const EpisodeResult r = alongGlobalPaths(kDemoRoom, Pose2(1.0, 1.0, 0), goals, np, 60.0);
+  EXPECT_EQ(r.goals_reached, 7) << r.failure;
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  for (std::size_t k = 0; k < r.goal_times_s.size(); ++k) std::printf("goal %zu: %.1f s\n", k + 1, r.goal_times_s[k]);
 }

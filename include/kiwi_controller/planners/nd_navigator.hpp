@@ -43,7 +43,17 @@ namespace planners {
 
 struct NdParams {
   double robot_radius_m = 0.35;
-  double safety_margin_m = 0.15;   ///< added to the footprint radius the PTG checks against (0.08 grazed: docs/planners.md)
+  /// Added to the footprint radius the PTG checks against, where the way is wide enough
+  /// (0.08 grazed obstacles on the full stack: the robot lags MRPT's predicted path).
+  double safety_margin_m = 0.15;
+  /// The least margin: where the way ahead is narrower (a door), the PTG's shape shrinks
+  /// to fit it, down to this. At most the global path's clearance beyond the footprint
+  /// (globalPathRadius: 0.03 m), else ND sees passages the global path leads through as
+  /// closed and stops at their waypoint (docs/planners.md, ND).
+  double min_safety_margin_m = 0.03;
+  /// The PTG's shape is never wider than the clearance of the path within ref_distance_m
+  /// ahead (scan and memory points) less this, nor narrower than footprint + min margin.
+  double passage_slack_m = 0.03;
   double ref_distance_m = 3.0;     ///< PTG range / ND's D_max [m]
   int num_paths = 61;              ///< PTG directions
   double speed_cap_mps = 1.5;      ///< V_MAX: the PTG's global linear speed cap
@@ -176,6 +186,8 @@ class NdNavigator {
   double vMax() const { return v_max_; }
   double wMax() const { return w_max_; }
   double tRampMax() const { return t_ramp_max_; }
+  /// The PTG's robot radius set at the last step (footprint + a margin fitted to the way ahead).
+  double shapeRadius() const { return shape_radius_; }
   const HoloCommandFollower& follower() const { return follower_; }
   const NdDecision& lastDecision() const { return decision_; }
   /// Commands replaced by a stop because their braking path was not clear.
@@ -206,6 +218,9 @@ class NdNavigator {
   bool following_path_ = false;
   std::size_t path_sent_ = 0;
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
+  double shape_radius_ = 0.0;
+  double fittedShapeRadius();
+  std::vector<Eigen::Vector2d> shape_points_;
   std::string last_error_;
   NdDecision decision_;
   int guard_stops_ = 0;
