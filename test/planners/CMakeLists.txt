@@ -7,6 +7,7 @@ target_link_libraries(time_optimal_path_test kiwi_planners kiwi_robot_yaml GTest
 
 catkin_add_gtest(nd_test test_nd.cpp)
 target_link_libraries(nd_test kiwi_nd_core kiwi_robot_yaml GTest::gtest_main)
+target_compile_definitions(nd_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 catkin_add_gtest(global_planner_test test_global_planner.cpp)
 target_link_libraries(global_planner_test kiwi_planners GTest::gtest_main)

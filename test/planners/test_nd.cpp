@@ -4,6 +4,7 @@
 #include "kiwi_controller/planners/nd_navigator.hpp"
 #include "kiwi_controller/planners/navigation_session.hpp"
 #include "kiwi_controller/world/world.hpp"
+#include "kiwi_controller/world/world_source.hpp"
 #include "kiwi_controller/world/world_yaml.hpp"
 
 #include "planners/planner_test_robot.hpp"
@@ -509,13 +510,10 @@ robot_radius: 0.35
 
 // ND on the kinematic robot with the nodes' navigation session (global path from the world
 // rasterised as kiwi_world_sim publishes it, the planners' clearance, obstacle memory).
-EpisodeResult alongGlobalPaths(const char* world_yaml, const Pose2& start, const std::vector<Pose2>& goals,
-                               const NdParams& np, double goal_timeout_s, int* replans = nullptr) {
+EpisodeResult alongGlobalPaths(const world::WorldFile& wf, const world::OccupancyGrid& map, const Pose2& start,
+                               const std::vector<Pose2>& goals, const NdParams& np, double goal_timeout_s,
+                               int* replans = nullptr) {
   const RobotModel model = kiwi_test::ethonModel();
-  world::WorldFile wf;
-  EXPECT_EQ(world::parseWorldYaml(world_yaml, "world", wf), "");
-  world::OccupancyGrid map;
-  world::rasterize(wf.world, 0.05, 0.0, map);
   world::LaserSimulator laser(wf.laser);
   const LimitsProvider provider(model, phaseConfig(model));
   NavigationParams nav_params;
@@ -536,6 +534,14 @@ EpisodeResult alongGlobalPaths(const char* world_yaml, const Pose2& start, const
   const EpisodeResult r = runEpisode(model, provider, wf.world, laser, cfg, start, goals, nd.step(), np.goal_tolerance_m);
   if (replans) *replans = r.replans;
   return r;
+}
+EpisodeResult alongGlobalPaths(const char* world_yaml, const Pose2& start, const std::vector<Pose2>& goals,
+                               const NdParams& np, double goal_timeout_s) {
+  world::WorldFile wf;
+  EXPECT_EQ(world::parseWorldYaml(world_yaml, "world", wf), "");
+  world::OccupancyGrid map;
+  world::rasterize(wf.world, 0.05, 0.0, map);
+  return alongGlobalPaths(wf, map, start, goals, np, goal_timeout_s);
 }
 }  // namespace
 
@@ -558,6 +564,22 @@ TEST(NdGlobalPath, DrivesTheDemosSevenGoals) {
   const std::vector<Pose2> goals = {Pose2(3.6, 3.4, 0), Pose2(6.6, 4.6, 0), Pose2(8.6, 4.4, 0), Pose2(6.2, 1.0, 0),
                                     Pose2(3.8, 3.0, 0), Pose2(1.4, 4.4, 0), Pose2(4.4, 7.2, 0)};
   const EpisodeResult r = alongGlobalPaths(kDemoRoom, Pose2(1.0, 1.0, 0), goals, np, 60.0);
+  EXPECT_EQ(r.goals_reached, 7) << r.failure;
+  EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  for (std::size_t k = 0; k < r.goal_times_s.size(); ++k) std::printf("goal %zu: %.1f s\n", k + 1, r.goal_times_s[k]);
+}
+
+TEST(NdGlobalPath, DrivesTheDemosSevenGoalsOnItsMap) {
+  // The same on worlds/demo_room.yaml, the map the demo drives on: the laser and the
+  // collisions on its cells (obstacles up to a cell larger than the shapes).
+  world::LoadedWorld loaded;
+  ASSERT_EQ(world::loadWorldOrMap(std::string(KIWI_SOURCE_DIR) + "/worlds/demo_room.yaml", loaded), "");
+  NdParams np;
+  const std::vector<Pose2> goals = {Pose2(3.6, 3.4, 0), Pose2(6.6, 4.6, 0), Pose2(8.6, 4.4, 0), Pose2(6.2, 1.0, 0),
+                                    Pose2(3.8, 3.0, 0), Pose2(1.4, 4.4, 0), Pose2(4.4, 7.2, 0)};
+  const EpisodeResult r = alongGlobalPaths(loaded.file, loaded.map, Pose2(1.0, 1.0, 0), goals, np, 60.0);
   EXPECT_EQ(r.goals_reached, 7) << r.failure;
   EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
   EXPECT_GE(r.min_clearance_m, 0.0);
