@@ -42,12 +42,9 @@ add_rostest(navigate_to_action.test ARGS planner:=nd port:=32112 DEPENDENCIES ki
 
 # Each planner through a doorway (global path) and to a goal behind a 270° laser's blind sector
 # (global path + obstacle memory), on the real stack.
-# ND's doorway run (planner_nd_doorway.test) fails today — ND stays at the doorway's waypoint
-# (docs/planners.md, Not done) — and is not registered until it passes:
-# `rostest kiwi_controller planner_nd_doorway.test` runs it.
 foreach(_scenario doorway blind_sector)
   add_rostest(planner_dwa_${_scenario}.test DEPENDENCIES kiwi_planner_stack_test kiwi_dwa_planner
     kiwi_world_sim kiwi_sim kiwi_controller_node)
+  add_rostest(planner_nd_${_scenario}.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
+    kiwi_world_sim kiwi_sim kiwi_controller_node)
 endforeach()
-add_rostest(planner_nd_blind_sector.test DEPENDENCIES kiwi_planner_stack_test kiwi_nd_navigator
-  kiwi_world_sim kiwi_sim kiwi_controller_node)
