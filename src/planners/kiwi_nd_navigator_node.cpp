@@ -7,6 +7,7 @@
 // obstacle_max_age_s, nav_period_s (between MRPT navigation steps, default 0.2), and
 // mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
+#include "kiwi_controller/planners/navigation_session.hpp"
 #include "kiwi_controller/planners/nd_navigator.hpp"
 #include "planner_ros_common.hpp"
 
@@ -60,6 +61,13 @@ int main(int argc, char** argv) {
     ROS_FATAL("kiwi_nd_navigator: ~%s", error.c_str());
     return 1;
   }
+  // The PTG's least shape must fit where the global path leads, or ND stops at narrow passages.
+  double global_radius_m = globalPathRadius(p.robot_radius_m, p.safety_margin_m);
+  pnh.param("global/robot_radius_m", global_radius_m, global_radius_m);
+  if (p.robot_radius_m + p.min_safety_margin_m > global_radius_m + 1e-9)
+    ROS_WARN("kiwi_nd_navigator: ~nd/robot_radius_m + ~nd/min_safety_margin_m = %.3f m exceeds ~global/robot_radius_m = "
+             "%.3f m: ND will see passages the global path leads through as closed",
+             p.robot_radius_m + p.min_safety_margin_m, global_radius_m);
 
   // The callbacks read the inputs of the current control period.
   double now_s = 0.0, scan_stamp_s = -1e9, last_nav_s = -1e9;
