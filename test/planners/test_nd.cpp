@@ -512,7 +512,7 @@ robot_radius: 0.35
 // rasterised as kiwi_world_sim publishes it, the planners' clearance, obstacle memory).
 EpisodeResult alongGlobalPaths(const world::WorldFile& wf, const world::OccupancyGrid& map, const Pose2& start,
                                const std::vector<Pose2>& goals, const NdParams& np, double goal_timeout_s,
-                               int* replans = nullptr) {
+                               double* min_shape_m = nullptr) {
   const RobotModel model = kiwi_test::ethonModel();
   world::LaserSimulator laser(wf.laser);
   const LimitsProvider provider(model, phaseConfig(model));
@@ -531,25 +531,36 @@ EpisodeResult alongGlobalPaths(const world::WorldFile& wf, const world::Occupanc
   cfg.goal_timeout_s = goal_timeout_s;
   cfg.navigation = &session;
   NdPlannerStep nd(model, np);
-  const EpisodeResult r = runEpisode(model, provider, wf.world, laser, cfg, start, goals, nd.step(), np.goal_tolerance_m);
-  if (replans) *replans = r.replans;
+  PlannerStep inner = nd.step();
+  double min_shape = 1e9;
+  PlannerStep step = [&](const PlannerStepInput& in, PlannerStepOutput& out) {
+    inner(in, out);
+    min_shape = std::min(min_shape, nd.navigator().shapeRadius());
+  };
+  const EpisodeResult r = runEpisode(model, provider, wf.world, laser, cfg, start, goals, step, np.goal_tolerance_m);
+  if (min_shape_m) *min_shape_m = min_shape;
   return r;
 }
 EpisodeResult alongGlobalPaths(const char* world_yaml, const Pose2& start, const std::vector<Pose2>& goals,
-                               const NdParams& np, double goal_timeout_s) {
+                               const NdParams& np, double goal_timeout_s, double* min_shape_m = nullptr) {
   world::WorldFile wf;
   EXPECT_EQ(world::parseWorldYaml(world_yaml, "world", wf), "");
   world::OccupancyGrid map;
   world::rasterize(wf.world, 0.05, 0.0, map);
-  return alongGlobalPaths(wf, map, start, goals, np, goal_timeout_s);
+  return alongGlobalPaths(wf, map, start, goals, np, goal_timeout_s, min_shape_m);
 }
 }  // namespace
 
 TEST(NdGlobalPath, PassesTheDoorway) {
   // The global path leads through the 1.0 m door (the footprint is 0.70 m wide); ND follows
-  // it through, as on the full stack (planner_nd_doorway.test).
+  // it through, as on the full stack (planner_nd_doorway.test): the PTG's shape, 0.50 m in
+  // the rooms, is fitted to the door (0.9 m between the wall strips' ends), never below
+  // footprint + least margin. (With a fixed 0.50 m shape the goal is not reached in 60 s.)
   NdParams np;
-  const EpisodeResult r = alongGlobalPaths(kDoorway, Pose2(1.5, 1.2, 0), {Pose2(5.5, 1.2, 0)}, np, 60.0);
+  double min_shape = 0.0;
+  const EpisodeResult r = alongGlobalPaths(kDoorway, Pose2(1.5, 1.2, 0), {Pose2(5.5, 1.2, 0)}, np, 60.0, &min_shape);
+  EXPECT_LT(min_shape, 0.45);
+  EXPECT_GE(min_shape, np.robot_radius_m + np.min_safety_margin_m - 1e-9);
   EXPECT_EQ(r.goals_reached, 1) << r.failure;
   EXPECT_EQ(r.goals_without_path, 0);
   EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
