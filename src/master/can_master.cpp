@@ -445,8 +445,13 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     // A drive in Fault reaction active ramps itself to standstill, and takes the target
     // when it is nearer standstill (firmware): the limiter's braking reference keeps the
     // faulted wheel on the same braking path as the others.
+    // The frame that enables a drive (Switched on → Operation enabled) carries the plan's
+    // target and, after it, the budget: the amplifier enables on this RPDO1 and runs its loop
+    // from the next tick, so a target of 0 would brake a wheel that still rolls (a recovery
+    // mid-stop) at its full current limit, unclamped, until the next cycle.
+    const bool enabling = w.drive_state == KIWI_CO402_SWITCHED_ON && controlword == KIWI_CW_CMD_ENABLE_OPERATION;
     const bool driving = (w.drive_state == KIWI_CO402_OPERATION_ENABLED ||
-                          w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) && drive_enabled;
+                          w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE || enabling) && drive_enabled;
     const double target = driving && std::isfinite(targets[i]) ? targets[i] : 0.0;
     const WheelScaling& s = config_.scaling[i];
     const double target_mrad_s = motor_units ? target * 1000.0 : s.rimSpeedToMotorMradPerS(target);
@@ -476,9 +481,9 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     w.reference_rim_speed_mps = ref;
     // Only a drive that follows the node's plan gets its budget (in Fault reaction active
     // the amplifier ramps on its own, at its own current limit), after its RPDO1: an
-    // amplifier keeps a budget only while Operation enabled.
+    // amplifier keeps a budget only while Operation enabled, which the enabling RPDO1 starts.
     if (forces != nullptr && s.rated_torque_Nm > 0.0 && drive_enabled &&
-        w.drive_state == KIWI_CO402_OPERATION_ENABLED)
+        (w.drive_state == KIWI_CO402_OPERATION_ENABLED || enabling))
       sendForceBudget(w, s, forces[i]);
   }
   if (config_.sync_counter) sync_counter_ = sync_counter_ >= 240 ? 1 : sync_counter_ + 1;

@@ -238,12 +238,13 @@ class CanMaster {
   int poll(double now_s);
 
   /// Sends the cycle's frames: NMT when needed, RPDO1 for every wheel, then SYNC.
-  /// `rim_speed_refs_mps[i]` is wheel i's reference; it is sent only while that drive is
-  /// Operation enabled (0 otherwise). `drive_enabled` false parks every drive in Switched
-  /// on (motors unpowered) instead of Operation enabled.
+  /// `rim_speed_refs_mps[i]` is wheel i's reference; it is sent while that drive is
+  /// Operation enabled or in Fault reaction active, and in the frame that enables it (0
+  /// otherwise). `drive_enabled` false parks every drive in Switched on (motors unpowered)
+  /// instead of Operation enabled.
   /// With `forces` (one per wheel), each Operation-enabled wheel whose scaling has a rated
-  /// torque also gets an RPDO3 with its force budget, before its RPDO1; without, none is
-  /// sent and the amplifiers clamp at their own current limit only.
+  /// torque, and the one being enabled, also gets an RPDO3 with its force budget, after its
+  /// RPDO1; without, none is sent and the amplifiers clamp at their own current limit only.
   void sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled = true,
                  const WheelForceCommand* forces = nullptr);
   /// sendCycle() with wheel i's target given as it goes on the wire: the motor-shaft
