@@ -39,3 +39,7 @@ target_link_libraries(kiwi_bad_params_test kiwi_node_params kiwi_robot_yaml)
 target_compile_definitions(kiwi_bad_params_test PRIVATE
   KIWI_NODE_BIN="$<TARGET_FILE:kiwi_controller_node>")
 add_dependencies(kiwi_bad_params_test kiwi_controller_node)
+
+# The servo-fault bag's scenario in lockstep with fault_aware_braking (docs/faults.md).
+catkin_add_gtest(kiwi_fault_aware_braking_test test_fault_aware_braking.cpp TIMEOUT 600)
+target_link_libraries(kiwi_fault_aware_braking_test kiwi_master kiwi_sim_core kiwi_testing kiwi_robot_yaml GTest::gtest_main)

@@ -384,6 +384,49 @@ TEST(CanMaster, SendsMotorShaftTargetsUnscaledAndDecodesTheRawFeedback) {
   }
 }
 
+// The frame that enables a drive (Switched on → Operation enabled) carries the plan's target
+// and, after it, the budget: a drive recovering while its wheel still rolls follows the plan
+// from its first tick in Operation enabled, clamped, instead of braking towards a target of 0
+// at its full current limit until the next cycle.
+TEST(CanMaster, TheFrameThatEnablesADriveCarriesItsTargetAndItsBudget) {
+  MasterConfig config = kiwi_test::rigMasterConfig();
+  for (auto& s : config.scaling) s.rated_torque_Nm = 0.15;
+  Bench b(config);
+  b.refs[0] = 0.2;
+  b.refs[1] = -0.1;
+  b.refs[2] = 0.05;
+  const WheelForceCommand forces[3] = {{1.0, -2.0, 3.0}, {1.0, -2.0, 3.0}, {1.0, -2.0, 3.0}};
+  b.forces = forces;
+  bool enabled_seen[3] = {false, false, false};
+  for (int k = 0; k < 200 && !b.master->allOperational(); ++k) {
+    const std::size_t from = b.spied.size();
+    b.cycle();
+    for (std::size_t f = from; f < b.spied.size(); ++f) {
+      for (std::uint8_t node = 1; node <= 3; ++node) {
+        kiwi_co_rpdo1_t r;
+        if (kiwi_co_rpdo1_decode(&b.spied[f].frame, node, &r) != KIWI_CO_OK) continue;
+        const int i = node - 1;
+        if (r.controlword != KIWI_CW_CMD_ENABLE_OPERATION || enabled_seen[i]) {
+          if (!enabled_seen[i]) EXPECT_EQ(r.target_velocity_mrad_s, 0) << "node " << int(node) << " before its enabling frame";
+          continue;
+        }
+        enabled_seen[i] = true;
+        // 0.2 m/s at the rim → 0.2 / 0.05 · 20 = 80 rad/s at the motor (the rig's scaling).
+        EXPECT_NEAR(r.target_velocity_mrad_s, config.scaling[i].rimSpeedToMotorMradPerS(b.refs[i]), 1.0) << "node " << int(node);
+        EXPECT_NE(r.target_velocity_mrad_s, 0);
+        kiwi_co_rpdo3_t p;
+        ASSERT_LT(f + 1, b.spied.size());
+        EXPECT_EQ(kiwi_co_rpdo3_decode(&b.spied[f + 1].frame, node, &p), KIWI_CO_OK) << "node " << int(node);
+        // The amplifier enabled on the RPDO1 and kept the budget that followed it.
+        EXPECT_EQ(b.rig->amplifier(i).drive_state, KIWI_CO402_OPERATION_ENABLED) << "node " << int(node);
+        EXPECT_TRUE(b.rig->amplifier(i).torque_budget_held) << "node " << int(node);
+      }
+    }
+  }
+  ASSERT_TRUE(b.master->allOperational());
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(enabled_seen[i]) << "wheel " << i + 1;
+}
+
 TEST(CanMaster, SendsEachWheelsForceBudgetAsRpdo3AfterItsRpdo1) {
   MasterConfig config = kiwi_test::rigMasterConfig();
   for (auto& s : config.scaling) s.rated_torque_Nm = 0.15;  // the reference amplifier's 0x6076
@@ -391,17 +434,29 @@ TEST(CanMaster, SendsEachWheelsForceBudgetAsRpdo3AfterItsRpdo1) {
   Bench b(config);
   const WheelForceCommand forces[3] = {{10.0, -5.0, 20.0}, {10.0, -5.0, 20.0}, {0.0, -1.0, 1.0}};
   b.forces = forces;
-  // Nothing before a drive is Operation enabled: the amplifier would not keep it.
+  // Nothing before the frame that enables a drive: an amplifier not Operation enabled would
+  // not keep it. From that frame on (its RPDO1 enables the drive, the RPDO3 follows it).
   b.runUntil(0.1, [&] { return b.master->allOperational(); });
   ASSERT_TRUE(b.master->allOperational());
   const std::uint64_t before = b.master->txCounters().rpdo3;
-  int early = 0;
-  for (const auto& s : b.spied) {
+  int early = 0, first_after_enabling_rpdo1 = 0;
+  int per_node[4] = {0, 0, 0, 0};
+  for (std::size_t k = 0; k < b.spied.size(); ++k) {
     kiwi_co_rpdo3_t p;
-    for (std::uint8_t node = 1; node <= 3; ++node) early += kiwi_co_rpdo3_decode(&s.frame, node, &p) == KIWI_CO_OK;
+    kiwi_co_rpdo1_t r;
+    for (std::uint8_t node = 1; node <= 3; ++node) {
+      if (kiwi_co_rpdo3_decode(&b.spied[k].frame, node, &p) != KIWI_CO_OK) continue;
+      if (per_node[node]++ == 0 && k > 0 && kiwi_co_rpdo1_decode(&b.spied[k - 1].frame, node, &r) == KIWI_CO_OK &&
+          r.controlword == KIWI_CW_CMD_ENABLE_OPERATION)
+        ++first_after_enabling_rpdo1;
+      ++early;
+    }
   }
-  EXPECT_EQ(early, static_cast<int>(before));  // the cycles after the status said so
-  EXPECT_LE(before, 3u);
+  EXPECT_EQ(early, static_cast<int>(before));
+  EXPECT_EQ(first_after_enabling_rpdo1, 3);  // each wheel's first one in its enabling cycle
+  // The enabling cycle and the cycle after it (the statusword lags by one SYNC), per wheel.
+  EXPECT_GE(before, 3u);
+  EXPECT_LE(before, 6u);
   b.spied.clear();
   b.run(0.01);
   EXPECT_EQ(b.master->txCounters().rpdo3 - before, 30u);  // 3 wheels x 10 cycles

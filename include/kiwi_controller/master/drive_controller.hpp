@@ -39,10 +39,9 @@ struct DriveControllerConfig {
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
-  /// (Fault, restarting, disabled) and brakes with the others. false (default) = the plan
-  /// assumes three wheels that follow it: with it on, the servo-fault bag slipped a wheel
-  /// for one sample in one CI run, not yet explained (docs/node.md, Force limits).
-  bool fault_aware_braking = false;
+  /// (Fault, restarting, disabled) and brakes with the others (docs/node.md, Force limits).
+  /// false = the plan assumes three wheels that follow it (the old behaviour, for comparison).
+  bool fault_aware_braking = true;
 };
 
 std::string validate(const DriveControllerConfig& config);
