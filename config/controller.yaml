@@ -6,7 +6,7 @@ absurd_command_factor: 10.0  # cmd_vel beyond this x the robot's top speed is re
 tracking_tolerance_mps: 0.05 # [m/s rim] measured twist used by the limiter beyond this deviation
 force_limits: true           # each wheel's force budget to its amplifier (RPDO3); false = speeds only
 force_limit_friction_fraction: 0.9 # clamp at 0.9 mu x load for every force combination (docs/node.md)
-fault_aware_braking: true    # a fault stop asks no force of an unpowered wheel, brakes with the others; false = the old plan (docs/node.md)
+fault_aware_braking: false   # true: a fault stop asks no force of an unpowered wheel (docs/node.md: off, a drive that stays off stops slowly)
 node_ids: [1, 2, 3]          # CANopen node id of wheel 1, 2, 3
 heartbeat_timeout_s: 0.3     # [s] no heartbeat for longer -> fault (3 x the 100 ms period)
 fault_reset_retry_s: 0.2     # [s] fault reset edge retried at this period while in Fault

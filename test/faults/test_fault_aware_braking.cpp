@@ -144,11 +144,10 @@ TEST(FaultAwareBraking, RecoveriesMidStopWhileTurningFastSlipNoWheel) {
 }
 
 // The servo-fault bag's scenario (encoder fault, heartbeat loss, amplifier restart,
-// over-current, a lossy noisy bus) with the default fault-aware braking, each injection at
-// every millisecond phase within the control period: no wheel slips, the robot drives on
-// after each recovery.
+// over-current, a lossy noisy bus) with fault-aware braking, each injection at every
+// millisecond phase within the control period: no wheel slips, the robot drives on after
+// each recovery.
 TEST(FaultAwareBraking, TheServoFaultBagInLockstepSlipsNoWheelAtAnyPhase) {
-  ASSERT_TRUE(FaultRig::driveConfig().fault_aware_braking);  // the node's default
   for (int phase = 0; phase < 10; ++phase) {
     const RunResult r = run(true, Twist(0.5, 0.0, 0.2), kServoFaultBag, 21.0, 23.0, phase);
     std::printf("servo-fault bag, injections +%d ms: slip %ld %ld %ld ms, %ld fault-stop cycles, path %.3f m\n", phase,

@@ -40,8 +40,10 @@ struct DriveControllerConfig {
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
   /// (Fault, restarting, disabled) and brakes with the others (docs/node.md, Force limits).
-  /// false = the plan assumes three wheels that follow it (the old behaviour, for comparison).
-  bool fault_aware_braking = true;
+  /// false (default) = the plan assumes three wheels that follow it: with it on, a drive that
+  /// stays off after a restart (no feedback: the plan runs open loop) is stopped by a plan
+  /// that spins the robot up and rests only after seconds (kiwi_master_test Recommissioning).
+  bool fault_aware_braking = false;
 };
 
 std::string validate(const DriveControllerConfig& config);
