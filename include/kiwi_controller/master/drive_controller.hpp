@@ -40,9 +40,10 @@ struct DriveControllerConfig {
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
-  /// (Fault, restarting, disabled) and brakes with the others. false (default) = the plan
-  /// assumes three wheels that follow it: with it on, the servo-fault bag slipped a wheel
-  /// for one sample in one CI run, not yet explained (docs/node.md, Force limits).
+  /// (Fault, restarting, disabled) and brakes with the others (docs/node.md, Force limits).
+  /// false (default) = the plan assumes three wheels that follow it: with it on, a drive that
+  /// stays off after a restart (no feedback: the plan runs open loop) is stopped by a plan
+  /// that spins the robot up and rests only after seconds (kiwi_master_test Recommissioning).
   bool fault_aware_braking = false;
 };
 
