@@ -407,7 +407,9 @@ TEST(CanMaster, TheFrameThatEnablesADriveCarriesItsTargetAndItsBudget) {
         if (kiwi_co_rpdo1_decode(&b.spied[f].frame, node, &r) != KIWI_CO_OK) continue;
         const int i = node - 1;
         if (r.controlword != KIWI_CW_CMD_ENABLE_OPERATION || enabled_seen[i]) {
-          if (!enabled_seen[i]) EXPECT_EQ(r.target_velocity_mrad_s, 0) << "node " << int(node) << " before its enabling frame";
+          if (!enabled_seen[i]) {
+            EXPECT_EQ(r.target_velocity_mrad_s, 0) << "node " << int(node) << " before its enabling frame";
+          }
           continue;
         }
         enabled_seen[i] = true;

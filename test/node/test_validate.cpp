@@ -229,25 +229,25 @@ TEST(NodeValidate, CanFdDataBitrateAndTheFdBusLoadCheck) {
   EXPECT_TRUE(validate(p).empty());
 
   const RobotModel model = kiwi_test::ethonModel();
-  p = NodeParams{};
-  p.drive.control_rate_hz = 1000;
-  const master::MasterConfig m = makeMasterConfig(p, model.params);
-  const master::BusTrafficConfig classical = makeBusTraffic(p, m);
+  NodeParams q;  // the defaults again
+  q.drive.control_rate_hz = 1000;
+  const master::MasterConfig m = makeMasterConfig(q, model.params);
+  const master::BusTrafficConfig classical = makeBusTraffic(q, m);
   EXPECT_EQ(classical.fd_data_ratio, 0.0);
-  EXPECT_EQ(master::checkBusLoad(classical, p.can_bitrate_bps, p.can_bus_load_limit),
+  EXPECT_EQ(master::checkBusLoad(classical, q.can_bitrate_bps, q.can_bus_load_limit),
             "control_rate_hz 1000 Hz on a 1000 kbit/s bus: worst-case load 122.2 % exceeds can_bus_load_limit 80.0 % "
             "(at most 653 Hz fit, kiwi profile)");
-  p.can_fd = true;
-  const master::BusTrafficConfig fd = makeBusTraffic(p, m);
+  q.can_fd = true;
+  const master::BusTrafficConfig fd = makeBusTraffic(q, m);
   EXPECT_EQ(fd.fd_data_ratio, 4.0);
-  EXPECT_EQ(master::checkBusLoad(fd, p.can_bitrate_bps, p.can_bus_load_limit), "");
-  const master::BusLoad load = master::computeBusLoad(fd, p.can_bitrate_bps, p.can_bus_load_limit);
+  EXPECT_EQ(master::checkBusLoad(fd, q.can_bitrate_bps, q.can_bus_load_limit), "");
+  const master::BusLoad load = master::computeBusLoad(fd, q.can_bitrate_bps, q.can_bus_load_limit);
   EXPECT_NEAR(load.load_worst, 0.592, 0.0005);
   EXPECT_EQ(load.max_control_rate_hz, 1351.0);
-  p.drive.control_rate_hz = 1400;
-  EXPECT_EQ(master::checkBusLoad(makeBusTraffic(p, m), p.can_bitrate_bps, p.can_bus_load_limit),
+  q.drive.control_rate_hz = 1400;
+  EXPECT_EQ(master::checkBusLoad(makeBusTraffic(q, m), q.can_bitrate_bps, q.can_bus_load_limit),
             "control_rate_hz 1400 Hz on a 1000 kbit/s CAN FD (data phase 4000 kbit/s) bus: worst-case load 82.9 % "
             "exceeds can_bus_load_limit 80.0 % (at most 1351 Hz fit, kiwi profile)");
-  p.can_bitrate_bps = 0;  // no bitrate: not checked, no ratio
-  EXPECT_EQ(makeBusTraffic(p, m).fd_data_ratio, 0.0);
+  q.can_bitrate_bps = 0;  // no bitrate: not checked, no ratio
+  EXPECT_EQ(makeBusTraffic(q, m).fd_data_ratio, 0.0);
 }
