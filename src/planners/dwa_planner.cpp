@@ -41,9 +41,18 @@ void DwaPlanner::buildWindow(const PlannerLimits& limits, double dt_s, HalfSpace
     window.add(v.normal[i], v.offset[i], v.tag[i].kind, v.tag[i].wheel);
 }
 
+Twist DwaPlanner::brakingTwist(const PlannerLimits& limits, double dt_s) {
+  const Twist& qm = limits.measured_twist;
+  if (qm.norm() < 1e-9) return Twist::Zero();
+  // The largest s ≤ 1 with −s·q_m/dt ∈ φ_a(q_m): q_m scaled down, so the arc stays the same.
+  const RayResult r = castRay(limits.acceleration_space, -qm / dt_s);
+  const double s = r.entered ? std::min(1.0, std::max(0.0, r.scale)) : 0.0;
+  return (1.0 - s) * qm;
+}
+
 void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const Eigen::Vector2d& goal_base,
                              double goal_distance_m, double current_clearance_m, double stop_speed_mps,
-                             DwaSample& out) const {
+                             DwaSample& out, bool braking_only) const {
   out.twist = q;
   const double radius = params_.robot_radius_m;
   // A sample may not go below the margin — or, when the robot is already inside it, below
@@ -51,7 +60,10 @@ void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const 
   const double required = std::min(params_.safety_margin_m, current_clearance_m - 1e-3);
   // Proportional braking from q: rate −s·q with the largest s inside φ_a takes 1/s seconds
   // and follows the same arc, covering the path of the constant twist for half that time.
-  double check_time = params_.horizon_s;
+  // The braking candidate is judged by its stop alone: the horizon is for choosing where to
+  // go, and a stop that is clear must stay available (else the admissible set can empty at
+  // speed, one period after a sample that was clear for exactly the horizon).
+  double check_time = braking_only ? params_.control_period_s : params_.horizon_s;
   if (q.norm() > 1e-9) {
     const RayResult brake = castRay(limits.acceleration_space, -q);
     const double stop_time = brake.entered && brake.scale > 0.0 ? 1.0 / brake.scale : params_.max_check_time_s;
@@ -177,7 +189,10 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   Eigen::Vector3d slowest;
   const bool have_slowest = projectOntoPolytope(window, Eigen::Vector3d::Zero(), Eigen::Vector3d(1.0, 1.0, 0.3), slowest);
   if (have_slowest && window.contains(slowest, 1e-9)) candidates_.push_back(slowest);
-  result.samples_inside = static_cast<int>(candidates_.size());
+  // The proportional brake of q_m: on the arc the last command's stop was checked along.
+  const Twist brake = brakingTwist(limits, params_.control_period_s);
+  const bool brake_inside = window.contains(brake, 1e-6);
+  result.samples_inside = static_cast<int>(candidates_.size()) + (brake_inside ? 1 : 0);
 
   if (input.final_goal && goal_distance < params_.goal_tolerance_m && qm.head<2>().norm() < params_.stopped_speed_mps) {
     result.goal_reached = true;
@@ -214,8 +229,11 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   DwaSample best;
   best.score = -std::numeric_limits<double>::infinity();
   DwaSample sample;
-  for (const Twist& q : candidates_) {
-    scoreSample(q, limits, goal_base, goal_distance, current_clearance, stop_speed, sample);
+  for (std::size_t i = 0; i <= candidates_.size(); ++i) {
+    const bool braking = i == candidates_.size();
+    if (braking && !brake_inside) break;
+    scoreSample(braking ? brake : candidates_[i], limits, goal_base, goal_distance, current_clearance, stop_speed,
+                sample, braking);
     if (samples) samples->push_back(sample);
     if (!sample.admissible) continue;
     ++result.samples_admissible;
@@ -223,9 +241,12 @@ void DwaPlanner::plan(const DwaInput& input, DwaResult& result, std::vector<DwaS
   }
 
   if (result.samples_admissible == 0) {
-    // Every motion runs into the margin: brake as hard as the window allows.
+    // Every motion runs into the margin: brake along the current arc as hard as φ_a allows
+    // (the path the previous command's stop was checked on; the window's slowest twist
+    // turns the velocity and can sweep the footprint into what the stop avoided).
     result.found = false;
-    result.command = have_slowest ? Twist(slowest) : qm;
+    result.braking = true;
+    result.command = brake_inside ? brake : (have_slowest ? Twist(slowest) : qm);
     return;
   }
   result.found = true;

@@ -9,7 +9,8 @@
 // fastest with ω ≠ 0 — Thesis 1). Each sample is held constant over the horizon (body
 // frame → odom, exact arcs) and scored by goal progress, clearance to the latest scan
 // points and speed; samples whose footprint would come within the safety margin of a
-// point are rejected.
+// point are rejected. The proportional brake of the measured twist (same arc, slower) is
+// always a candidate, judged by its stop alone, and the command when nothing is admissible.
 #pragma once
 
 #include "kiwi_controller/planners/planner_limits.hpp"
@@ -81,6 +82,7 @@ struct DwaResult {
   Twist command = Twist::Zero();
   bool found = false;         ///< an admissible sample was chosen
   bool goal_reached = false;  ///< within tolerance and (nearly) stopped: command = slowest
+  bool braking = false;       ///< no sample admissible: command = brakingTwist (same arc)
   /// No twist satisfies both sets (the measured twist is far outside, e.g. turning faster
   /// than the friction allows at that speed): the command is the twist whose rate violates
   /// φ_a's rows least (all rows relaxed by the same smallest amount), closest to q_m.
@@ -101,11 +103,16 @@ class DwaPlanner {
   const DwaParams& params() const { return params_; }
   /// The window as a half-space set in twist coordinates (for tests and display).
   static void buildWindow(const PlannerLimits& limits, double dt_s, HalfSpaceSet& window);
+  /// The measured twist scaled down by the largest rate along −q_m that φ_a(q_m) allows over
+  /// dt (the same arc, slower): a candidate judged by its stop alone, and the command when
+  /// no sample is admissible.
+  static Twist brakingTwist(const PlannerLimits& limits, double dt_s);
 
  private:
+  /// `braking_only`: admissible when the stop from q is clear (not the whole horizon).
   void scoreSample(const Twist& q, const PlannerLimits& limits, const Eigen::Vector2d& goal_base,
                    double goal_distance_m, double current_clearance_m, double stop_speed_mps,
-                   DwaSample& out) const;
+                   DwaSample& out, bool braking_only = false) const;
 
   DwaParams params_;
   std::vector<Eigen::Vector2d> near_points_;
