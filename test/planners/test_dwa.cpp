@@ -3,10 +3,13 @@
 // kinematic simulation (free world, around an obstacle) without slip or collision.
 #include "kiwi_controller/planners/dwa_planner.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
+#include "kiwi_controller/planners/navigation_session.hpp"
 #include "kiwi_controller/core/polytope.hpp"
+#include "kiwi_controller/world/world_source.hpp"
 
 #include "planners/planner_test_robot.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <random>
@@ -143,4 +146,85 @@ TEST(DwaEpisode, GoesAroundAnObstacle) {
   // The detour around a 1 m pillar is longer than the 4 m straight line.
   EXPECT_GT(r.distance_m, 4.0);
   EXPECT_LT(r.time_s, 15.0);
+}
+
+TEST(DwaBraking, NothingAdmissibleBrakesAlongTheArc) {
+  // Driving at 1 m/s, turning, with a wall 0.3 m ahead of the footprint: no sample keeps the
+  // margin, and the command is the measured twist scaled down (same arc), its rate on φ_a's
+  // boundary — not the window's slowest twist, which turns the velocity.
+  const RobotModel model = kiwi_test::buildOrDie([] {
+    FlatConfig flat;
+    EXPECT_EQ(loadYamlFlatConfig(kiwi_test::sourcePath("config/tall_offset_robot.yaml"), flat), "");
+    return parseRobotConfig(flat).params;
+  }());
+  const LimitsProvider provider(model, phaseConfig(model));
+  const Twist qm(-1.0, -0.2, -0.5);
+  PlannerLimits limits;
+  provider.update(qm, limits);
+  std::vector<Eigen::Vector2d> wall;
+  for (int k = -40; k <= 40; ++k) wall.emplace_back(-0.65, 0.02 * k);
+  DwaParams params;
+  params.robot_radius_m = 0.35;
+  DwaPlanner dwa(params);
+  DwaInput in;
+  in.goal_xy = Eigen::Vector2d(-5.0, 0.0);
+  in.limits = &limits;
+  in.obstacles_base = &wall;
+  in.final_goal = false;
+  DwaResult result;
+  dwa.plan(in, result);
+  ASSERT_FALSE(result.window_empty);
+  EXPECT_EQ(result.samples_admissible, 0);
+  EXPECT_TRUE(result.braking);
+  const Twist expected = DwaPlanner::brakingTwist(limits, params.control_period_s);
+  EXPECT_LT((result.command - expected).norm(), 1e-12);
+  // Parallel to q_m and slower.
+  EXPECT_LT(result.command.cross(qm).norm(), 1e-9);
+  EXPECT_LT(result.command.norm(), qm.norm() - 1e-3);
+  // Its rate lies on φ_a's boundary (the hardest brake along −q_m).
+  const Twist rate = (result.command - qm) / params.control_period_s;
+  EXPECT_LE(limits.acceleration_space.violation(rate), 1e-9);
+  EXPECT_GT(limits.acceleration_space.violation(1.01 * rate), 0.0);
+}
+
+TEST(DwaEpisode, TallRobotBacksIntoTheWarehouseBlindSectorWithoutCollision) {
+  // A case of kiwi_planner_bench (warehouse map, taller robot, 270° laser, seed 3, sequence
+  // 14): after the first goal the path turns back west and the robot reverses at 1.3 m/s,
+  // its blind sector ahead, past a shelving row's corner. With the window's slowest twist as
+  // the emergency command it hit the corner (clearance −0.014 m); braking along the arc
+  // keeps it clear.
+  FlatConfig flat;
+  ASSERT_EQ(loadYamlFlatConfig(kiwi_test::sourcePath("config/tall_offset_robot.yaml"), flat), "");
+  const RobotModel model = kiwi_test::buildOrDie(parseRobotConfig(flat).params);
+  world::LoadedWorld loaded;
+  ASSERT_EQ(world::loadWorldOrMap(kiwi_test::sourcePath("worlds/warehouse.yaml"), loaded), "");
+  const double radius = loaded.file.robot_radius_m;
+  world::LaserParams lp = loaded.file.laser;
+  ASSERT_EQ(world::setLaserFieldOfView(lp, 270.0, world::kMapLaserIncrementDeg), "");
+  lp.seed = 17;  // the bench's seed + sequence
+  world::LaserSimulator laser(lp);
+  NavigationParams nav_params;  // as kiwi_planner_bench sets them
+  nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
+  nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
+  nav_params.obstacle_range_m = lp.range_max_m;
+  NavigationSession nav(nav_params);
+  ASSERT_EQ(nav.setMap(loaded.map), "");
+  const LimitsProvider provider(model, phaseConfig(model));
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = radius;
+  cfg.true_friction = model.params.friction_coefficient;
+  cfg.safe_friction = model.params.usableFriction();
+  cfg.goal_timeout_s = 60.0;
+  cfg.navigation = &nav;
+  DwaParams params;
+  params.robot_radius_m = radius;
+  DwaPlanner dwa(params);
+  const EpisodeResult r = runEpisode(model, provider, loaded.file.world, laser, cfg, Pose2(6.8424461483603594, 5.1722021010495922, 0.0),
+                                     {Pose2(12.781586447852394, 5.842573799632989, 0.0),
+                                      Pose2(5.4648704639298327, -5.951166517138879, 0.0)}, dwaPlannerStep(dwa),
+                                     params.goal_tolerance_m);
+  EXPECT_EQ(r.goals_reached, 2) << r.failure;
+  EXPECT_EQ(r.collisions, 0) << "first at (" << r.first_collision_pose.x() << ", " << r.first_collision_pose.y() << ")";
+  EXPECT_GT(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
 }
