@@ -43,6 +43,7 @@ struct Options {
   unsigned seed = 1;
   std::string planner = "all";
   std::string plant = "kinematic";
+  std::string limits = "all";    // or one mode: phase, worst, average
   double nd_margin = -1.0;       // < 0: NdParams' default
   double laser_fov_deg = -1.0;   // < 0: the world's laser
   double robot_radius_m = -1.0;  // < 0: the world's (a map: 0.35 m)
@@ -58,7 +59,7 @@ struct Options {
 
 const char* const kUsage =
     "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] [--seed S]\n"
-    "                          [--planner dwa|nd|all] [--plant kinematic|physics] [--laser-fov-deg D]\n"
+    "                          [--planner dwa|nd|all] [--limits phase|worst|average|all] [--plant kinematic|physics] [--laser-fov-deg D]\n"
     "                          [--robot-radius R] [--goal-timeout S] [--json FILE] [--no-global-path]\n"
     "                          [--no-memory] [--no-yardstick] [--yardstick-smoothing M] [--nd-margin M] [--sim F] [--mrpt-time-log]\n"
     "  DWA and ND (MRPT) x three kinds of limits (phase spaces, constant worst, constant average)\n"
@@ -66,6 +67,7 @@ const char* const kUsage =
     "  along the global path with obstacle memory, as the planner nodes do. Prints a markdown table\n"
     "  per planner; --json writes {\"planners\": {\"dwa\": {\"phase\": M, ...}, ...}}.\n"
     "  --world: a world YAML or a map_server YAML (default config/demo_world.yaml).\n"
+    "  --limits M: only that kind of limits (a spot check; \"vs worst\" needs all).\n"
     "  --laser-fov-deg D: a laser of 0.5 deg beams over D deg centred forward (else the world's,\n"
     "    thinned to 180 beams; a map's: 0.5 deg over 360, 8 m, at the centre).\n"
     "  --robot-radius R: the footprint (else the world's robot_radius, a map's 0.35 m).\n"
@@ -105,6 +107,7 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     else if (a == "--seed" && number(x)) o.seed = static_cast<unsigned>(x);
     else if (a == "--planner" && next(v)) o.planner = v;
     else if (a == "--plant" && next(v)) o.plant = v;
+    else if (a == "--limits" && next(v)) o.limits = v;
     else if (a == "--nd-margin" && number(x)) o.nd_margin = x;
     else if (a == "--laser-fov-deg" && number(x)) o.laser_fov_deg = x;
     else if (a == "--robot-radius" && number(x)) o.robot_radius_m = x;
@@ -126,6 +129,8 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
   if (o.sequences <= 0 || o.goals <= 0) error = "--sequences and --goals must be > 0";
   else if (o.planner != "all" && o.planner != "dwa" && o.planner != "nd") error = "--planner: dwa, nd or all";
   else if (o.plant != "kinematic" && o.plant != "physics") error = "--plant: kinematic or physics";
+  else if (o.limits != "all" && o.limits != "phase" && o.limits != "worst" && o.limits != "average")
+    error = "--limits: phase, worst, average or all";
   else if (o.laser_fov_deg >= 0.0 && !(o.laser_fov_deg > 0.0 && o.laser_fov_deg <= 360.0))
     error = "--laser-fov-deg: must be in (0, 360]";
   else if (o.robot_radius_m >= 0.0 && !(o.robot_radius_m > 0.0)) error = "--robot-radius: must be > 0";
@@ -280,6 +285,8 @@ int main(int argc, char** argv) {
   if (opt.planner == "all" || opt.planner == "dwa") planners.push_back("dwa");
   if (opt.planner == "all" || opt.planner == "nd") planners.push_back("nd");
   const LimitMode modes[3] = {LimitMode::kPhaseSpace, LimitMode::kConstantWorst, LimitMode::kConstantAverage};
+  bool run_mode[3];
+  for (int m = 0; m < 3; ++m) run_mode[m] = opt.limits == "all" || opt.limits == limitModeName(modes[m]);
 
   EpisodeConfig ecfg;
   ecfg.robot_radius_m = radius;
@@ -299,6 +306,7 @@ int main(int argc, char** argv) {
     std::map<int, std::vector<EpisodeResult>> results;
     std::map<int, std::vector<double>> optimal_leg_s;  // per mode, flattened reached legs (NaN: infeasible)
     for (int m = 0; m < 3; ++m) {
+      if (!run_mode[m]) continue;
       LimitsConfig lc;
       lc.mode = modes[m];
       lc.friction = model.params.usableFriction();
@@ -356,7 +364,7 @@ int main(int argc, char** argv) {
     // Times are compared over the sequences that every mode completed.
     std::vector<bool> all_done(sequences.size(), true);
     for (int m = 0; m < 3; ++m)
-      for (std::size_t s = 0; s < sequences.size(); ++s)
+      for (std::size_t s = 0; s < sequences.size() && run_mode[m]; ++s)
         all_done[s] = all_done[s] && results[m][s].failure.empty() && results[m][s].goals_without_path == 0;
     int common = 0;
     for (bool b : all_done) common += b ? 1 : 0;
@@ -364,7 +372,7 @@ int main(int argc, char** argv) {
     for (int m = 0; m < 3; ++m) {
       Totals& t = totals[m];
       std::size_t leg_index = 0;
-      for (std::size_t s = 0; s < sequences.size(); ++s) {
+      for (std::size_t s = 0; s < sequences.size() && run_mode[m]; ++s) {
         const EpisodeResult& r = results[m][s];
         ++t.sequences;
         t.sequences_done += r.failure.empty() && r.goals_without_path == 0 ? 1 : 0;
@@ -390,11 +398,12 @@ int main(int argc, char** argv) {
         }
       }
     }
-    std::printf("\nplanner %s (times over the %d sequences all three modes completed)\n", planner.c_str(), common);
+    std::printf("\nplanner %s (times over the %d sequences every mode run completed)\n", planner.c_str(), common);
     std::printf("| limits  | sequences done | goals reached / with path | time to goals [s] | vs worst | vs optimal | slip time [s] | outside safe-mu [s] | outside phi_v [s] | collisions | min clearance [m] | peak rim speed [m/s] |\n");
     std::printf("|---------|----------------|---------------------------|-------------------|----------|------------|---------------|---------------------|-------------------|------------|-------------------|----------------------|\n");
     JsonObject json_modes;
     for (int m = 0; m < 3; ++m) {
+      if (!run_mode[m]) continue;
       const Totals& t = totals[m];
       const double ratio = totals[1].time_s > 0.0 ? t.time_s / totals[1].time_s : NAN;
       const double vs_optimal = t.leg_optimal_s > 0.0 ? t.leg_time_s / t.leg_optimal_s : NAN;
@@ -406,7 +415,7 @@ int main(int argc, char** argv) {
     }
     json_planners.object(planner, json_modes);
     for (int m = 0; m < 3; ++m)
-      for (std::size_t s = 0; s < sequences.size(); ++s) {
+      for (std::size_t s = 0; s < sequences.size() && run_mode[m]; ++s) {
         const EpisodeResult& r = results[m][s];
         if (!r.failure.empty())
           std::printf("  %s/%s sequence %zu: %s\n", planner.c_str(), limitModeName(modes[m]), s, r.failure.c_str());
