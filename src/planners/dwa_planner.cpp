@@ -19,6 +19,8 @@ std::string validate(const DwaParams& p) {
   else if (p.samples_vx < 2 || p.samples_vy < 2 || p.samples_w < 1) out << "dwa/samples_vx, samples_vy, samples_w: need vx, vy >= 2 and w >= 1";
   else if (!(p.robot_radius_m > 0.0)) out << "dwa/robot_radius_m: must be > 0";
   else if (!(p.safety_margin_m >= 0.0)) out << "dwa/safety_margin_m: must be >= 0";
+  else if (!(p.crawl_margin_m >= 0.0 && p.crawl_margin_m <= p.safety_margin_m)) out << "dwa/crawl_margin_m: must be in [0, safety_margin_m]";
+  else if (!(p.margin_speed_mps > 0.0)) out << "dwa/margin_speed_mps: must be > 0";
   else if (!(p.clearance_cap_m > 0.0)) out << "dwa/clearance_cap_m: must be > 0";
   else if (!(p.braking_fraction > 0.0 && p.braking_fraction <= 1.0)) out << "dwa/braking_fraction: must be in (0, 1]";
   else if (!(p.braking_margin >= 1.0)) out << "dwa/braking_margin: must be >= 1";
@@ -57,7 +59,9 @@ void DwaPlanner::scoreSample(const Twist& q, const PlannerLimits& limits, const 
   const double radius = params_.robot_radius_m;
   // A sample may not go below the margin — or, when the robot is already inside it, below
   // where it is now (so it can back out).
-  const double required = std::min(params_.safety_margin_m, current_clearance_m - 1e-3);
+  const double margin = params_.crawl_margin_m + (params_.safety_margin_m - params_.crawl_margin_m) *
+                                                    std::min(1.0, q.head<2>().norm() / params_.margin_speed_mps);
+  const double required = std::min(margin, current_clearance_m - 1e-3);
   // Proportional braking from q: rate −s·q with the largest s inside φ_a takes 1/s seconds
   // and follows the same arc, covering the path of the constant twist for half that time.
   // The braking candidate is judged by its stop alone: the horizon is for choosing where to

@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   d.param("samples_w", p.samples_w, p.samples_w);
   d.param("robot_radius_m", p.robot_radius_m, p.robot_radius_m);
   d.param("safety_margin_m", p.safety_margin_m, p.safety_margin_m);
+  d.param("crawl_margin_m", p.crawl_margin_m, p.crawl_margin_m);
+  d.param("margin_speed_mps", p.margin_speed_mps, p.margin_speed_mps);
   d.param("clearance_cap_m", p.clearance_cap_m, p.clearance_cap_m);
   d.param("weight_progress", p.weight_progress, p.weight_progress);
   d.param("weight_clearance", p.weight_clearance, p.weight_clearance);

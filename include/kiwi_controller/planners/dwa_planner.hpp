@@ -28,7 +28,12 @@ struct DwaParams {
   double sim_step_s = 0.1;         ///< collision-check step along a sample [s]
   int samples_vx = 11, samples_vy = 11, samples_w = 7;  ///< grid over the window's box
   double robot_radius_m = 0.40;    ///< footprint circle
-  double safety_margin_m = 0.08;   ///< extra clearance every sample must keep [m]
+  double safety_margin_m = 0.08;   ///< extra clearance every sample must keep at speed [m]
+  /// The margin at a crawl: it grows linearly from this at rest to safety_margin_m at
+  /// margin_speed_mps. Not above the global path's slack (globalPathRadius: 0.03 m), so the
+  /// DWA can follow the global path through every gap the path takes [m].
+  double crawl_margin_m = 0.03;
+  double margin_speed_mps = 0.5;   ///< linear speed at which the full margin applies [m/s]
   double clearance_cap_m = 0.60;   ///< clearances beyond this score the same [m]
   double weight_progress = 1.0;    ///< per m/s of approach speed to the goal
   double weight_clearance = 0.3;   ///< per (clearance / cap)
