@@ -228,3 +228,37 @@ TEST(DwaEpisode, TallRobotBacksIntoTheWarehouseBlindSectorWithoutCollision) {
   EXPECT_GT(r.min_clearance_m, 0.0);
   EXPECT_EQ(r.slip_time_s, 0.0);
 }
+
+TEST(DwaEpisode, CrawlsThroughAGapNarrowerThanTheFullMargin) {
+  // A 0.85 m gap between two boxes, the 0.35 m footprint: 0.075 m each side, less than the
+  // 0.08 m margin at speed but more than the global path's 0.03 m slack (the warehouse's gap
+  // between the office wall and the first shelving row). The margin that grows with speed
+  // lets the robot through slowly; the fixed full margin stops it at the gap's mouth.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  world::World w;
+  w.addBox({1.0, 0.425 + 0.5}, {1.0, 1.0}, 0.0, "north");
+  w.addBox({1.0, -0.425 - 0.5}, {1.0, 1.0}, 0.0, "south");
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  cfg.goal_timeout_s = 30.0;
+  for (const bool crawl : {true, false}) {
+    SCOPED_TRACE(crawl ? "crawl margin 0.03 m" : "fixed margin 0.08 m");
+    world::LaserSimulator laser(exactLaser());
+    DwaParams params;
+    params.robot_radius_m = 0.35;
+    if (!crawl) params.crawl_margin_m = params.safety_margin_m;
+    DwaPlanner dwa(params);
+    const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, Pose2(-1.0, 0.0, 0.0), {Pose2(3.0, 0.0, 0.0)},
+                                       dwaPlannerStep(dwa), params.goal_tolerance_m);
+    EXPECT_EQ(r.collisions, 0);
+    if (crawl) {
+      EXPECT_EQ(r.goals_reached, 1) << r.failure;
+      EXPECT_GT(r.min_clearance_m, 0.0);
+      EXPECT_LT(r.min_clearance_m, 0.08);  // it did go through the narrow part
+    } else {
+      EXPECT_EQ(r.goals_reached, 0);
+      EXPECT_GE(r.min_clearance_m, 0.075);  // it never entered the gap
+    }
+  }
+}
