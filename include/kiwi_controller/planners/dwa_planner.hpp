@@ -9,7 +9,8 @@
 // fastest with ω ≠ 0 — Thesis 1). Each sample is held constant over the horizon (body
 // frame → odom, exact arcs) and scored by goal progress, clearance to the latest scan
 // points and speed; samples whose footprint would come within the safety margin of a
-// point are rejected.
+// point are rejected. The proportional brake of the measured twist (same arc, slower) is
+// always a candidate, judged by its stop alone, and the command when nothing is admissible.
 #pragma once
 
 #include "kiwi_controller/planners/planner_limits.hpp"
@@ -27,7 +28,12 @@ struct DwaParams {
   double sim_step_s = 0.1;         ///< collision-check step along a sample [s]
   int samples_vx = 11, samples_vy = 11, samples_w = 7;  ///< grid over the window's box
   double robot_radius_m = 0.40;    ///< footprint circle
-  double safety_margin_m = 0.08;   ///< extra clearance every sample must keep [m]
+  double safety_margin_m = 0.08;   ///< extra clearance every sample must keep at speed [m]
+  /// The margin at a crawl: it grows linearly from this at rest to safety_margin_m at
+  /// margin_speed_mps. Not above the global path's slack (globalPathRadius: 0.03 m), so the
+  /// DWA can follow the global path through every gap the path takes [m].
+  double crawl_margin_m = 0.03;
+  double margin_speed_mps = 0.5;   ///< linear speed at which the full margin applies [m/s]
   double clearance_cap_m = 0.60;   ///< clearances beyond this score the same [m]
   double weight_progress = 1.0;    ///< per m/s of approach speed to the goal
   double weight_clearance = 0.3;   ///< per (clearance / cap)
@@ -81,6 +87,7 @@ struct DwaResult {
   Twist command = Twist::Zero();
   bool found = false;         ///< an admissible sample was chosen
   bool goal_reached = false;  ///< within tolerance and (nearly) stopped: command = slowest
+  bool braking = false;       ///< no sample admissible: command = brakingTwist (same arc)
   /// No twist satisfies both sets (the measured twist is far outside, e.g. turning faster
   /// than the friction allows at that speed): the command is the twist whose rate violates
   /// φ_a's rows least (all rows relaxed by the same smallest amount), closest to q_m.
@@ -101,11 +108,16 @@ class DwaPlanner {
   const DwaParams& params() const { return params_; }
   /// The window as a half-space set in twist coordinates (for tests and display).
   static void buildWindow(const PlannerLimits& limits, double dt_s, HalfSpaceSet& window);
+  /// The measured twist scaled down by the largest rate along −q_m that φ_a(q_m) allows over
+  /// dt (the same arc, slower): a candidate judged by its stop alone, and the command when
+  /// no sample is admissible.
+  static Twist brakingTwist(const PlannerLimits& limits, double dt_s);
 
  private:
+  /// `braking_only`: admissible when the stop from q is clear (not the whole horizon).
   void scoreSample(const Twist& q, const PlannerLimits& limits, const Eigen::Vector2d& goal_base,
                    double goal_distance_m, double current_clearance_m, double stop_speed_mps,
-                   DwaSample& out) const;
+                   DwaSample& out, bool braking_only = false) const;
 
   DwaParams params_;
   std::vector<Eigen::Vector2d> near_points_;
