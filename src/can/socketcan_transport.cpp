@@ -126,6 +126,19 @@ std::string SocketCanTransport::fdUnavailableReason() const {
 
 SocketCanTransport::~SocketCanTransport() { ::close(socket_fd_); }
 
+// One frame (can_frame or canfd_frame) written whole; retried on EINTR.
+Status SocketCanTransport::writeWhole(const void* linux_frame, std::size_t size) {
+  for (;;) {
+    const ssize_t written = ::write(socket_fd_, linux_frame, size);
+    if (written == static_cast<ssize_t>(size)) {
+      bump(counters_.frames_sent);
+      return Status::kOk;
+    }
+    if (written < 0 && errno == EINTR) continue;
+    return countSendErrno(written < 0 ? errno : EIO);
+  }
+}
+
 Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
   if (validateFrame(frame) != Status::kOk) {
     bump(counters_.invalid_frames_rejected);
@@ -135,15 +148,7 @@ Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
   linux_frame.can_id = toLinuxId(toFdFrame(frame));
   linux_frame.len = frame.dlc;
   if ((frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(linux_frame.data, frame.data, frame.dlc);
-  for (;;) {
-    const ssize_t written = ::write(socket_fd_, &linux_frame, sizeof(linux_frame));
-    if (written == static_cast<ssize_t>(sizeof(linux_frame))) {
-      bump(counters_.frames_sent);
-      return Status::kOk;
-    }
-    if (written < 0 && errno == EINTR) continue;
-    return countSendErrno(written < 0 ? errno : EIO);
-  }
+  return writeWhole(&linux_frame, sizeof(linux_frame));
 }
 
 Status SocketCanTransport::sendFd(const CanFdFrame& frame) {
@@ -165,15 +170,7 @@ Status SocketCanTransport::sendFd(const CanFdFrame& frame) {
   linux_frame.flags |= CANFD_FDF;
 #endif
   std::memcpy(linux_frame.data, frame.data, frame.length);
-  for (;;) {
-    const ssize_t written = ::write(socket_fd_, &linux_frame, sizeof(linux_frame));
-    if (written == static_cast<ssize_t>(sizeof(linux_frame))) {
-      bump(counters_.frames_sent);
-      return Status::kOk;
-    }
-    if (written < 0 && errno == EINTR) continue;
-    return countSendErrno(written < 0 ? errno : EIO);
-  }
+  return writeWhole(&linux_frame, sizeof(linux_frame));
 }
 
 Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {

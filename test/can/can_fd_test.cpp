@@ -53,19 +53,6 @@ std::vector<kc::CanFdFrame> everyFdFrame() {
   return frames;
 }
 
-int64_t monotonicNs() {
-  timespec now{};
-  ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
-}
-
-std::unique_ptr<kc::UdpBusTransport> openOrFail(const std::string& url) {
-  std::string error;
-  auto transport = kc::UdpBusTransport::open(url, &error);
-  EXPECT_NE(transport, nullptr) << error;
-  return transport;
-}
-
 std::string openError(const std::string& url) {
   std::string error;
   auto transport = kc::openTransport(url, &error);
@@ -260,8 +247,8 @@ TEST(CanFdUdpBus, DataBitrateOptionIsParsedStrictly) {
 
 TEST(CanFdUdpBus, EveryFdLengthRoundTripsAndInvalidOnesAreRefused) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   EXPECT_TRUE(a->carriesFd());
   EXPECT_EQ(a->fdUnavailableReason(), "");
@@ -286,9 +273,9 @@ TEST(CanFdUdpBus, EveryFdLengthRoundTripsAndInvalidOnesAreRefused) {
 // classical frames only and counts the FD ones it skipped.
 TEST(CanFdUdpBus, MixedTrafficAndClassicalReceivers) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto fd_reader = openOrFail(url);
-  auto classic_reader = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto fd_reader = kiwi_test::openUdpBusOrFail(url);
+  auto classic_reader = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && fd_reader && classic_reader);
   const uint8_t bytes[8] = {9, 8, 7, 6, 5, 4, 3, 2};
   ASSERT_EQ(a->send(kc::makeFrame(0x181, 0, 8, bytes)), kc::Status::kOk);
@@ -316,18 +303,18 @@ TEST(CanFdUdpBus, MixedTrafficAndClassicalReceivers) {
 // 679 of 1 us (943 us); without BRS 712 bits of 8 us (5696 us).
 TEST(CanFdUdpBus, FdFramesTakeTheirWireTime) {
   const std::string url = uniqueBusUrl("?bitrate=125000&dbitrate=1000000");
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   EXPECT_EQ(b->udpStats().data_bitrate_bps, 1000000u);
   constexpr int64_t kSlackNs = 200000000;
   for (const auto& [flags, wire_ns] : {std::pair<uint8_t, int64_t>{kc::kFdFlagBrs, 943000},
                                        std::pair<uint8_t, int64_t>{0, 5696000}}) {
-    const int64_t sent_ns = monotonicNs();
+    const int64_t sent_ns = kiwi_test::monotonicNs();
     ASSERT_EQ(a->sendFd(fdFrame(0x123, flags, 64)), kc::Status::kOk);
     kc::CanFdFrame got;
     ASSERT_EQ(b->receiveFd(got, kArrivalTimeout_us), kc::Status::kOk);
-    const int64_t took_ns = monotonicNs() - sent_ns;
+    const int64_t took_ns = kiwi_test::monotonicNs() - sent_ns;
     EXPECT_EQ(got.length, 64);
     EXPECT_EQ(got.flags, kc::kFdFlagFd | flags);
     EXPECT_GE(took_ns, wire_ns) << "flags " << int(flags);
@@ -508,8 +495,8 @@ TEST(CanFdTransport, FdSendAndReceiveAllocateNothing) {
   EXPECT_GT(kiwi_test::allocationsDuring([&] { line = kc::fdFrameProblem(fdFrame(0x123, 0, 9)); }), 0);
   for (const std::string& option : {std::string(), std::string("?bitrate=1000000&dbitrate=8000000")}) {
     const std::string url = uniqueBusUrl(option);
-    auto a = openOrFail(url);
-    auto b = openOrFail(url);
+    auto a = kiwi_test::openUdpBusOrFail(url);
+    auto b = kiwi_test::openUdpBusOrFail(url);
     ASSERT_TRUE(a && b);
     EXPECT_EQ(exchange(*a, *b, nothing), 20) << "warm-up " << url;
     int exchanged = 0;

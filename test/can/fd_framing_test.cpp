@@ -48,12 +48,6 @@ kiwi_can_frame_t classic(uint32_t id, uint8_t flags, uint8_t dlc, uint8_t seed =
   return kc::makeFrame(id, flags, dlc, bytes);
 }
 
-int64_t monotonicNs() {
-  timespec now{};
-  ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
-}
-
 // Lengths 0..8, standard and extended: out as FD + BRS (seen raw), back as the same classical frame.
 void expectRoundTrip(kc::Transport& sender, kc::Transport& raw, kc::Transport& receiver,
                      const std::function<void()>& step, microseconds timeout) {
@@ -162,9 +156,9 @@ TEST(FdFraming, SkippingKeepsWaitingUntilTheTimeout) {
   uint8_t bytes[64] = {};
   ASSERT_EQ(raw->sendFd(kc::makeFdFrame(0x281, kc::kFdFlagFd, 64, bytes)), kc::Status::kOk);
   kiwi_can_frame_t got{};
-  const int64_t start_ns = monotonicNs();
+  const int64_t start_ns = kiwi_test::monotonicNs();
   EXPECT_EQ(a->receive(got, microseconds(50000)), kc::Status::kTimeout);
-  EXPECT_GE(monotonicNs() - start_ns, 50000000);
+  EXPECT_GE(kiwi_test::monotonicNs() - start_ns, 50000000);
   EXPECT_EQ(a->fdFramingStats().fd_frames_too_long, 1u);
   ASSERT_EQ(raw->sendFd(kc::makeFdFrame(0x282, kc::kFdFlagFd, 64, bytes)), kc::Status::kOk);
   ASSERT_EQ(raw->send(classic(0x183, 0, 2)), kc::Status::kOk);
@@ -237,14 +231,14 @@ TEST(FdFraming, UdpBusFramesTakeTheFdWireTime) {
   auto a = framed(udpOrFail(url));
   auto b = framed(udpOrFail(url));
   ASSERT_TRUE(a && b);
-  const int64_t start_ns = monotonicNs();
+  const int64_t start_ns = kiwi_test::monotonicNs();
   for (int k = 0; k < 100; ++k) ASSERT_EQ(a->send(classic(0x181, 0, 8, static_cast<uint8_t>(k))), kc::Status::kOk);
   kiwi_can_frame_t got{};
   for (int k = 0; k < 100; ++k) {
     ASSERT_EQ(b->receive(got, kArrivalTimeout_us), kc::Status::kOk) << k;
     EXPECT_EQ(got.data[0], static_cast<uint8_t>(k));
   }
-  const int64_t took_ns = monotonicNs() - start_ns;
+  const int64_t took_ns = kiwi_test::monotonicNs() - start_ns;
   EXPECT_GE(took_ns, 6150000);
   EXPECT_LT(took_ns, 13500000) << "as long as classical frames: the FD data phase is not used";
   EXPECT_EQ(b->fdFramingStats().fd_frames_received, 100u);

@@ -35,19 +35,6 @@ constexpr int64_t kSlackNs = 200000000;  // 200 ms
 constexpr microseconds kArrivalTimeout_us{2000000};
 constexpr int kAttempts = 10;
 
-int64_t monotonicNs() {
-  timespec now{};
-  ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
-}
-
-std::unique_ptr<kc::UdpBusTransport> openOrFail(const std::string& url) {
-  std::string error;
-  auto transport = kc::UdpBusTransport::open(url, &error);
-  EXPECT_NE(transport, nullptr) << error;
-  return transport;
-}
-
 struct Delivered {
   uint32_t id;
   int64_t at_ns;
@@ -66,16 +53,16 @@ TEST(UdpBusBitrate, BurstFromTwoEndpointsArrivesInArbitrationOrderAtWireTime) {
   bool valid_attempt = false;
   for (int attempt = 0; attempt < kAttempts && !valid_attempt; ++attempt) {
     const std::string url = uniqueBusUrl("?bitrate=125000");
-    auto a = openOrFail(url);
-    auto b = openOrFail(url);
-    auto c = openOrFail(url);
+    auto a = kiwi_test::openUdpBusOrFail(url);
+    auto b = kiwi_test::openUdpBusOrFail(url);
+    auto c = kiwi_test::openUdpBusOrFail(url);
     ASSERT_TRUE(a && b && c);
 
-    const int64_t blocker_sent_ns = monotonicNs();
+    const int64_t blocker_sent_ns = kiwi_test::monotonicNs();
     ASSERT_EQ(a->send(kc::makeFrame(0x7F0, 0, 8, kBytes)), kc::Status::kOk);
     for (uint32_t id : {0x110u, 0x330u, 0x050u}) ASSERT_EQ(a->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
     for (uint32_t id : {0x120u, 0x130u, 0x310u}) ASSERT_EQ(b->send(kc::makeFrame(id, 0, 8, kBytes)), kc::Status::kOk);
-    const int64_t burst_sent_ns = monotonicNs();
+    const int64_t burst_sent_ns = kiwi_test::monotonicNs();
     if (burst_sent_ns - blocker_sent_ns > kFrameAt125kNs / 2) continue;  // not the premise: try again
     valid_attempt = true;
 
@@ -83,7 +70,7 @@ TEST(UdpBusBitrate, BurstFromTwoEndpointsArrivesInArbitrationOrderAtWireTime) {
     kiwi_can_frame_t frame{};
     while (delivered.size() < expected.size()) {
       ASSERT_EQ(c->receive(frame, kArrivalTimeout_us), kc::Status::kOk) << "after " << delivered.size() << " frames";
-      delivered.push_back({frame.id, monotonicNs()});
+      delivered.push_back({frame.id, kiwi_test::monotonicNs()});
     }
     EXPECT_EQ(c->receive(frame, microseconds(20000)), kc::Status::kTimeout) << "exactly seven frames";
     for (std::size_t k = 0; k < expected.size(); ++k) {
@@ -112,25 +99,25 @@ TEST(UdpBusBitrate, PollFdIsReadableOnlyWhenAHeldFrameIsDue) {
   bool valid_attempt = false;
   for (int attempt = 0; attempt < kAttempts && !valid_attempt; ++attempt) {
     const std::string url = uniqueBusUrl("?bitrate=10000");
-    auto a = openOrFail(url);
-    auto b = openOrFail(url);
+    auto a = kiwi_test::openUdpBusOrFail(url);
+    auto b = kiwi_test::openUdpBusOrFail(url);
     ASSERT_TRUE(a && b);
     pollfd descriptor{b->pollFd(), POLLIN, 0};
     EXPECT_NE(b->pollFd(), -1);
     EXPECT_EQ(::poll(&descriptor, 1, 0), 0);
-    const int64_t sent_ns = monotonicNs();
+    const int64_t sent_ns = kiwi_test::monotonicNs();
     ASSERT_EQ(a->send(kc::makeFrame(0x42, 0, 8, kBytes)), kc::Status::kOk);
     // Wait for the datagram itself to reach B (the socket makes the fd readable).
     ASSERT_EQ(::poll(&descriptor, 1, 2000), 1);
     kiwi_can_frame_t frame{};
     const kc::Status early = b->receive(frame, microseconds(0));
     const bool still_held = ::poll(&descriptor, 1, 0) == 0;
-    if (monotonicNs() - sent_ns > kFrameAt10kNs / 2) continue;  // a stall: the premise does not hold
+    if (kiwi_test::monotonicNs() - sent_ns > kFrameAt10kNs / 2) continue;  // a stall: the premise does not hold
     valid_attempt = true;
     EXPECT_EQ(early, kc::Status::kWouldBlock) << "held for its wire time";
     EXPECT_TRUE(still_held) << "pollFd must not report readable for a held frame";
     ASSERT_EQ(::poll(&descriptor, 1, 2000), 1) << "readable once due";
-    EXPECT_GE(monotonicNs() - sent_ns, kFrameAt10kNs);
+    EXPECT_GE(kiwi_test::monotonicNs() - sent_ns, kFrameAt10kNs);
     ASSERT_EQ(b->receive(frame, microseconds(0)), kc::Status::kOk);
     EXPECT_EQ(frame.id, 0x42u);
     EXPECT_EQ(::poll(&descriptor, 1, 0), 0) << "nothing left";
@@ -147,8 +134,8 @@ TEST(UdpBusBitrate, PollFdIsReadableOnlyWhenAHeldFrameIsDue) {
 TEST(UdpBusBitrate, OverloadedBusDelaysGrowAndOverflowIsCounted) {
   constexpr int kFrames = 400;
   const std::string url = uniqueBusUrl("?bitrate=125000");
-  auto a = openOrFail(url);
-  auto c = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto c = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && c);
   std::vector<Delivered> delivered;
   delivered.reserve(kFrames);
@@ -156,19 +143,19 @@ TEST(UdpBusBitrate, OverloadedBusDelaysGrowAndOverflowIsCounted) {
   std::thread receiver([&] {
     kiwi_can_frame_t frame{};
     ready = true;
-    while (c->receive(frame, kArrivalTimeout_us) == kc::Status::kOk) delivered.push_back({frame.id, monotonicNs()});
+    while (c->receive(frame, kArrivalTimeout_us) == kc::Status::kOk) delivered.push_back({frame.id, kiwi_test::monotonicNs()});
   });
   while (!ready) std::this_thread::yield();
-  const int64_t burst_start_ns = monotonicNs();
+  const int64_t burst_start_ns = kiwi_test::monotonicNs();
   int sent = 0;
   for (int k = 0; k < kFrames; ++k) {
     if (a->send(kc::makeFrame(0x100 + (k % 0x600), 0, 8, kBytes)) == kc::Status::kOk) ++sent;
     if ((k + 1) % 40 != 0) continue;
-    const int64_t give_up_ns = monotonicNs() + kSlackNs * 10;
-    while (c->udpStats().wire_frames_offered < static_cast<uint64_t>(sent) && monotonicNs() < give_up_ns)
+    const int64_t give_up_ns = kiwi_test::monotonicNs() + kSlackNs * 10;
+    while (c->udpStats().wire_frames_offered < static_cast<uint64_t>(sent) && kiwi_test::monotonicNs() < give_up_ns)
       std::this_thread::yield();
   }
-  const int64_t burst_end_ns = monotonicNs();
+  const int64_t burst_end_ns = kiwi_test::monotonicNs();
   receiver.join();
   EXPECT_EQ(sent, kFrames);
   const kc::UdpBusStats udp = c->udpStats();

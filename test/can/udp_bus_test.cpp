@@ -31,13 +31,6 @@ using kiwi_test::uniqueBusUrl;
 // Bounded wait for frames that must arrive; loopback delivery takes microseconds.
 constexpr microseconds kArrivalTimeout_us{2000000};
 
-std::unique_ptr<kc::UdpBusTransport> openOrFail(const std::string& url) {
-  std::string error;
-  auto transport = kc::UdpBusTransport::open(url, &error);
-  EXPECT_NE(transport, nullptr) << error;
-  return transport;
-}
-
 std::vector<kiwi_can_frame_t> everyFrameKind() {
   const uint8_t bytes[8] = {0x01, 0x23, 0x45, 0x67, 0x89, 0xAB, 0xCD, 0xEF};
   std::vector<kiwi_can_frame_t> frames = {
@@ -156,8 +149,8 @@ TEST(UdpWire, RejectsEachKindOfMalformedDatagram) {
 
 TEST(UdpBus, TwoEndpointsCarryEveryFrameKindAndDoNotEchoOwnFrames) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   ASSERT_NE(a->senderId(), b->senderId());
 
@@ -196,9 +189,9 @@ TEST(UdpBus, TwoEndpointsCarryEveryFrameKindAndDoNotEchoOwnFrames) {
 
 TEST(UdpBus, ThreeEndpointsEachFrameReachesBothOthersOnce) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
-  auto c = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
+  auto c = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b && c);
   kc::Transport* endpoints[3] = {a.get(), b.get(), c.get()};
   for (int sender = 0; sender < 3; ++sender) {
@@ -236,8 +229,8 @@ TEST(UdpBus, ThreeEndpointsEachFrameReachesBothOthersOnce) {
 TEST(UdpBus, OneReceiveCallPerDatagramFromBatchedReads) {
   // More datagrams than one recvmmsg batch (16) are waiting: each comes out once, in order.
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   constexpr int kFrames = 40;
   for (int k = 0; k < kFrames; ++k) {
@@ -255,8 +248,8 @@ TEST(UdpBus, OneReceiveCallPerDatagramFromBatchedReads) {
 
 TEST(UdpBus, InvalidFramesAreRejectedOnSendAndNeverReachTheBus) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   const std::vector<kiwi_can_frame_t> invalid = {
       kc::makeFrame(0x100, 0, 9),                                        // dlc 9
@@ -279,7 +272,7 @@ TEST(UdpBus, InvalidFramesAreRejectedOnSendAndNeverReachTheBus) {
 
 TEST(UdpBus, MalformedDatagramsAreCountedAndDropped) {
   const std::string url = uniqueBusUrl();
-  auto b = openOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(b);
   RawBusWriter writer(url);
 
@@ -320,7 +313,7 @@ TEST(UdpBus, MalformedDatagramsAreCountedAndDropped) {
 
 TEST(UdpBus, SequenceGapsFromOneSenderAreCounted) {
   const std::string url = uniqueBusUrl();
-  auto b = openOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(b);
   RawBusWriter writer(url);
   const auto frame = kc::makeFrame(0x10, 0, 0);
@@ -331,7 +324,7 @@ TEST(UdpBus, SequenceGapsFromOneSenderAreCounted) {
 }
 
 TEST(UdpBus, ReceiveTimesOutWithinBounds) {
-  auto a = openOrFail(uniqueBusUrl());
+  auto a = kiwi_test::openUdpBusOrFail(uniqueBusUrl());
   ASSERT_TRUE(a);
   kiwi_can_frame_t frame{};
   EXPECT_EQ(a->receive(frame, microseconds(0)), kc::Status::kWouldBlock);
@@ -344,8 +337,8 @@ TEST(UdpBus, ReceiveTimesOutWithinBounds) {
 
 TEST(UdpBus, PollFdBecomesReadableWhenAFrameArrives) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   pollfd descriptor{b->pollFd(), POLLIN, 0};
   EXPECT_EQ(::poll(&descriptor, 1, 0), 0);
@@ -356,7 +349,7 @@ TEST(UdpBus, PollFdBecomesReadableWhenAFrameArrives) {
 
 TEST(UdpBus, FramesCrossProcesses) {
   const std::string url = uniqueBusUrl();
-  auto parent = openOrFail(url);
+  auto parent = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(parent);
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
@@ -388,8 +381,8 @@ TEST(UdpBus, FramesCrossProcesses) {
 
 TEST(UdpBus, RoundTripLatency) {
   const std::string url = uniqueBusUrl();
-  auto a = openOrFail(url);
-  auto b = openOrFail(url);
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
   ASSERT_TRUE(a && b);
   constexpr int kRoundTrips = 2000;
   std::vector<long> round_trip_us;

@@ -1,12 +1,19 @@
 // A userspace-bus URL of its own for each test (test/can): a random multicast group and port,
-// so parallel test runs (and other buses on this host) never see each other's frames.
+// so parallel test runs (and other buses on this host) never see each other's frames; and
+// the helpers the bus tests share.
 #pragma once
 
 #include <sys/random.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
+
+#include <gtest/gtest.h>
+
+#include "kiwi_controller/can/udp_bus_transport.h"
 
 namespace kiwi_test {
 
@@ -20,6 +27,21 @@ inline std::string uniqueBusUrl(const std::string& option = "") {
   const unsigned port = 40000 + ((random_bits >> 21) % 20000);
   return "udp://239." + std::to_string(second_octet) + "." + std::to_string(third_octet) + "." +
          std::to_string(fourth_octet) + ":" + std::to_string(port) + option;
+}
+
+/// The monotonic clock [ns], as the userspace bus's wire model times frames.
+inline int64_t monotonicNs() {
+  timespec now{};
+  ::clock_gettime(CLOCK_MONOTONIC, &now);
+  return static_cast<int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+}
+
+/// The bus at `url`; a test failure naming the open error when it cannot be opened.
+inline std::unique_ptr<kiwi_controller::can::UdpBusTransport> openUdpBusOrFail(const std::string& url) {
+  std::string error;
+  auto transport = kiwi_controller::can::UdpBusTransport::open(url, &error);
+  EXPECT_NE(transport, nullptr) << error;
+  return transport;
 }
 
 }  // namespace kiwi_test

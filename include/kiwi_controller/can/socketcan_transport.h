@@ -3,6 +3,7 @@
 #define KIWI_CONTROLLER_CAN_SOCKETCAN_TRANSPORT_H
 
 #include <memory>
+#include <cstddef>
 #include <string>
 
 #include "kiwi_controller/can/transport.h"
@@ -41,6 +42,7 @@ class SocketCanTransport : public Transport {
  private:
   SocketCanTransport(int socket_fd, std::string interface_name, int mtu, bool fd_frames);
   Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
+  Status writeWhole(const void* linux_frame, std::size_t size);
 
   int socket_fd_;
   std::string interface_name_;
