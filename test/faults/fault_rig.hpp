@@ -7,6 +7,7 @@
 
 #include "kiwi_controller/testing/fault_injecting_transport.h"
 #include "kiwi_controller/core/design_metrics.hpp"
+#include "kiwi_controller/core/limits.hpp"
 #include "kiwi_controller/core/limiter.hpp"
 #include "kiwi_controller/master/drive_controller.hpp"
 #include "kiwi_controller/sim/lockstep_stack.hpp"
@@ -171,6 +172,15 @@ inline sim::FaultCommand fault(const std::string& text) {
   const std::string error = sim::parseFaultCommand(text, c);
   EXPECT_EQ(error, "") << text;
   return c;
+}
+
+/// The fastest holdable twist along `direction`: λ and the turning reserve, 2 % inside.
+inline Twist fastestHoldable(const RobotModel& model, const Twist& direction) {
+  HalfSpaceSet velocity;
+  buildVelocitySpace(model, velocity);
+  const double lambda = castRay(velocity, direction).scale;
+  const double turn = turningReserve(model, direction, model.params.usableFriction());
+  return 0.98 * std::min(lambda, turn) * direction;
 }
 
 }  // namespace kiwi_faults

@@ -82,16 +82,6 @@ RunResult run(bool aware, const Twist& cruise, const Faults& faults, double stop
 
 long totalSlip(const RunResult& r) { return r.slip_steps[0] + r.slip_steps[1] + r.slip_steps[2]; }
 
-// The fastest holdable twist along `direction`: λ and the turning reserve, 2 % inside (as
-// test_fault_stops_turning.cpp).
-Twist fastestHoldable(const RobotModel& model, const Twist& direction) {
-  HalfSpaceSet velocity;
-  buildVelocitySpace(model, velocity);
-  const double lambda = castRay(velocity, direction).scale;
-  const double turn = turningReserve(model, direction, model.params.usableFriction());
-  return 0.98 * std::min(lambda, turn) * direction;
-}
-
 }  // namespace
 
 // The case that slipped: over-current on wheel 3 for 50 ms at (−0.6, 0.3, −1.8), the teleop

@@ -15,15 +15,6 @@ namespace {
 
 constexpr double kStopMargin_m = 0.03;
 
-// The fastest holdable twist along `direction`: λ and the turning reserve, 2 % inside.
-Twist fastestHoldable(const RobotModel& model, const Twist& direction) {
-  HalfSpaceSet velocity;
-  buildVelocitySpace(model, velocity);
-  const double lambda = castRay(velocity, direction).scale;
-  const double turn = turningReserve(model, direction, model.params.usableFriction());
-  return 0.98 * std::min(lambda, turn) * direction;
-}
-
 struct StopResult {
   long healthy_slip_steps = 0;
   double distance_m = 0.0, braking_m = 0.0, v0 = 0.0;
