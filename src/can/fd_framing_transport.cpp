@@ -1,6 +1,8 @@
 #include "kiwi_controller/can/fd_framing_transport.h"
 
-#include <cstring>
+#include "fd_wait.h"
+
+#include <algorithm>
 
 namespace kiwi_controller {
 namespace can {
@@ -30,19 +32,15 @@ Status FdFramingTransport::send(const kiwi_can_frame_t& frame) {
     remote_frames_skipped_.fetch_add(1, std::memory_order_relaxed);
     return Status::kNotSupported;
   }
-  CanFdFrame fd;
-  fd.id = frame.id;
-  fd.length = frame.dlc;
+  CanFdFrame fd = toFdFrame(frame);
   fd.flags = static_cast<uint8_t>((frame.flags & KIWI_CAN_FLAG_EXTENDED) | kFdFlagFd | kFdFlagBrs);
-  std::memcpy(fd.data, frame.data, frame.dlc);
   const Status status = inner_->sendFd(fd);
   if (status == Status::kOk) fd_frames_sent_.fetch_add(1, std::memory_order_relaxed);
   return status;
 }
 
 Status FdFramingTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
-  const bool bounded = timeout.count() > 0;
-  const auto deadline = bounded ? std::chrono::steady_clock::now() + timeout : std::chrono::steady_clock::time_point{};
+  const detail::Deadline deadline = detail::Deadline::after(timeout);
   std::chrono::microseconds wait = timeout;
   for (;;) {
     CanFdFrame fd;
@@ -54,18 +52,15 @@ Status FdFramingTransport::receive(kiwi_can_frame_t& out, std::chrono::microseco
       return Status::kOk;
     }
     if (fd.length <= KIWI_CAN_MAX_DLC) {
-      out = kiwi_can_frame_t{};
-      out.id = fd.id;
-      out.dlc = fd.length;
-      out.flags = static_cast<uint8_t>(fd.flags & KIWI_CAN_FLAG_EXTENDED);
-      std::memcpy(out.data, fd.data, fd.length);
+      fd.flags = static_cast<uint8_t>(fd.flags & KIWI_CAN_FLAG_EXTENDED);  // BRS, ESI dropped
+      toClassicFrame(fd, &out);
       fd_frames_received_.fetch_add(1, std::memory_order_relaxed);
       return Status::kOk;
     }
     fd_frames_too_long_.fetch_add(1, std::memory_order_relaxed);
-    if (bounded) {
-      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline - std::chrono::steady_clock::now());
-      wait = left.count() > 0 ? left : std::chrono::microseconds(0);
+    if (!deadline.unbounded) {
+      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(deadline.at - std::chrono::steady_clock::now());
+      wait = std::max(left, std::chrono::microseconds(0));
     }
   }
 }
