@@ -12,6 +12,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include "batch_send.h"
 #include "fd_wait.h"
 
 namespace kiwi_controller {
@@ -29,6 +30,15 @@ canid_t toLinuxId(const CanFdFrame& frame) {
   if (frame.flags & KIWI_CAN_FLAG_EXTENDED) id |= CAN_EFF_FLAG;
   if (frame.flags & KIWI_CAN_FLAG_RTR) id |= CAN_RTR_FLAG;
   return id;
+}
+
+// A valid classical frame as Linux's struct can_frame (RTR frames carry no data bytes).
+can_frame toLinuxFrame(const kiwi_can_frame_t& frame) {
+  can_frame linux_frame{};
+  linux_frame.can_id = toLinuxId(toFdFrame(frame));
+  linux_frame.len = frame.dlc;
+  if ((frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(linux_frame.data, frame.data, frame.dlc);
+  return linux_frame;
 }
 
 }  // namespace
@@ -144,11 +154,46 @@ Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
     bump(counters_.invalid_frames_rejected);
     return Status::kInvalidFrame;
   }
-  can_frame linux_frame{};
-  linux_frame.can_id = toLinuxId(toFdFrame(frame));
-  linux_frame.len = frame.dlc;
-  if ((frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(linux_frame.data, frame.data, frame.dlc);
+  const can_frame linux_frame = toLinuxFrame(frame);
   return writeWhole(&linux_frame, sizeof(linux_frame));
+}
+
+int SocketCanTransport::sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) {
+  // Up to kSendBatch frames per sendmmsg; invalid frames refused and skipped, order kept.
+  constexpr int kSendBatch = 32;
+  can_frame linux_frames[kSendBatch];
+  iovec iov[kSendBatch];
+  mmsghdr messages[kSendBatch];
+  int index_of[kSendBatch];
+  int sent_total = 0;
+  for (int next = 0; next < count;) {
+    int n = 0;
+    for (; next < count && n < kSendBatch; ++next) {
+      const kiwi_can_frame_t& frame = frames[next];
+      if (validateFrame(frame) != Status::kOk) {
+        bump(counters_.invalid_frames_rejected);
+        statuses[next] = Status::kInvalidFrame;
+        continue;
+      }
+      linux_frames[n] = toLinuxFrame(frame);
+      iov[n] = iovec{&linux_frames[n], sizeof(can_frame)};
+      messages[n] = mmsghdr{};
+      messages[n].msg_hdr.msg_iov = &iov[n];
+      messages[n].msg_hdr.msg_iovlen = 1;
+      index_of[n++] = next;
+    }
+    detail::sendEachMessage(socket_fd_, messages, n, [&](int k, unsigned sent_bytes, int errno_value) {
+      Status& status = statuses[index_of[k]];
+      if (errno_value == 0 && sent_bytes == sizeof(can_frame)) {
+        bump(counters_.frames_sent);
+        ++sent_total;
+        status = Status::kOk;
+      } else {
+        status = countSendErrno(errno_value != 0 ? errno_value : EIO);
+      }
+    });
+  }
+  return sent_total;
 }
 
 Status SocketCanTransport::sendFd(const CanFdFrame& frame) {

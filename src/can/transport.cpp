@@ -75,6 +75,21 @@ Transport::~Transport() = default;
 
 TransportStats Transport::stats() const { return snapshotCounters(); }
 
+int Transport::sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) {
+  int sent = 0;
+  for (int i = 0; i < count; ++i) {
+    statuses[i] = send(frames[i]);
+    if (statuses[i] == Status::kOk) ++sent;
+  }
+  return sent;
+}
+
+int Transport::receiveBatch(kiwi_can_frame_t* out, int capacity) {
+  int count = 0;
+  while (count < capacity && receive(out[count], std::chrono::microseconds(0)) == Status::kOk) ++count;
+  return count;
+}
+
 Status Transport::sendFd(const CanFdFrame& frame) {
   kiwi_can_frame_t classic{};
   if (toClassicFrame(frame, &classic)) return send(classic);

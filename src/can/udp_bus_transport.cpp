@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "batch_send.h"
 #include "fd_wait.h"
 
 namespace kiwi_controller {
@@ -403,22 +404,30 @@ Status UdpBusTransport::send(const kiwi_can_frame_t& frame) {
   return sendFd(toFdFrame(frame));
 }
 
+std::size_t UdpBusTransport::encodeNext(const CanFdFrame& frame, uint8_t (&bytes)[udp_wire::kFdDatagramSize]) {
+  udp_wire::FdDatagram datagram;
+  datagram.sender_id = sender_id_;
+  datagram.sequence = next_sequence_.fetch_add(1, std::memory_order_relaxed);
+  datagram.frame = frame;
+  return udp_wire::encodeFd(datagram, bytes);
+}
+
+sockaddr_in UdpBusTransport::groupAddress() const {
+  sockaddr_in destination{};
+  destination.sin_family = AF_INET;
+  destination.sin_port = htons(address_.port);
+  destination.sin_addr.s_addr = htonl(address_.group_host_order);
+  return destination;
+}
+
 Status UdpBusTransport::sendFd(const CanFdFrame& frame) {
   if (!isValidFdFrame(frame)) {
     bump(counters_.invalid_frames_rejected);
     return Status::kInvalidFrame;
   }
-  udp_wire::FdDatagram datagram;
-  datagram.sender_id = sender_id_;
-  datagram.sequence = next_sequence_.fetch_add(1, std::memory_order_relaxed);
-  datagram.frame = frame;
   uint8_t bytes[udp_wire::kFdDatagramSize];
-  const std::size_t size = udp_wire::encodeFd(datagram, bytes);
-
-  sockaddr_in destination{};
-  destination.sin_family = AF_INET;
-  destination.sin_port = htons(address_.port);
-  destination.sin_addr.s_addr = htonl(address_.group_host_order);
+  const std::size_t size = encodeNext(frame, bytes);
+  sockaddr_in destination = groupAddress();
   for (;;) {
     const ssize_t sent = ::sendto(socket_fd_, bytes, size, MSG_DONTWAIT | MSG_NOSIGNAL,
                                   reinterpret_cast<sockaddr*>(&destination), sizeof(destination));
@@ -429,6 +438,46 @@ Status UdpBusTransport::sendFd(const CanFdFrame& frame) {
     if (sent < 0 && errno == EINTR) continue;
     return countSendErrno(sent < 0 ? errno : EMSGSIZE);
   }
+}
+
+int UdpBusTransport::sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) {
+  // Up to kSendBatch datagrams per sendmmsg: a control cycle's frames in one system call.
+  // Invalid frames are refused and skipped; the others keep their order.
+  constexpr int kSendBatch = 32;
+  uint8_t bytes[kSendBatch][udp_wire::kFdDatagramSize];
+  iovec iov[kSendBatch];
+  mmsghdr messages[kSendBatch];
+  int index_of[kSendBatch];
+  sockaddr_in destination = groupAddress();
+  int sent_total = 0;
+  for (int next = 0; next < count;) {
+    int n = 0;
+    for (; next < count && n < kSendBatch; ++next) {
+      if (validateFrame(frames[next]) != Status::kOk) {
+        bump(counters_.invalid_frames_rejected);
+        statuses[next] = Status::kInvalidFrame;
+        continue;
+      }
+      iov[n] = iovec{bytes[n], encodeNext(toFdFrame(frames[next]), bytes[n])};
+      messages[n] = mmsghdr{};
+      messages[n].msg_hdr.msg_name = &destination;
+      messages[n].msg_hdr.msg_namelen = sizeof(destination);
+      messages[n].msg_hdr.msg_iov = &iov[n];
+      messages[n].msg_hdr.msg_iovlen = 1;
+      index_of[n++] = next;
+    }
+    detail::sendEachMessage(socket_fd_, messages, n, [&](int k, unsigned sent_bytes, int errno_value) {
+      Status& status = statuses[index_of[k]];
+      if (errno_value == 0 && sent_bytes == iov[k].iov_len) {
+        bump(counters_.frames_sent);
+        ++sent_total;
+        status = Status::kOk;
+      } else {
+        status = countSendErrno(errno_value != 0 ? errno_value : EMSGSIZE);
+      }
+    });
+  }
+  return sent_total;
 }
 
 void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {

@@ -143,11 +143,15 @@ int CanMaster::wheelIndexOfNode(std::uint8_t node_id) const {
 
 int CanMaster::poll(double now_s) {
   if (start_time_s_ < 0) start_time_s_ = now_s;
+  // What is there, in batches (one timed transport call per batch, not per frame).
+  constexpr int kBatch = 16;
+  kiwi_can_frame_t frames[kBatch];
   int count = 0;
-  kiwi_can_frame_t frame;
-  while (transport_.receive(frame, std::chrono::microseconds(0)) == can::Status::kOk) {
-    handleFrame(frame, now_s);
-    ++count;
+  for (;;) {
+    const int n = transport_.receiveBatch(frames, kBatch);
+    for (int i = 0; i < n; ++i) handleFrame(frames[i], now_s);
+    count += n;
+    if (n < kBatch) break;
   }
   stepRecommissioning(now_s);
   updateSupervision(now_s);
@@ -364,10 +368,20 @@ std::uint16_t CanMaster::nextControlword(WheelFeedback& w, int i, double now_s, 
 }
 
 void CanMaster::send(const kiwi_can_frame_t& frame) {
-  if (transport_.send(frame) != can::Status::kOk) {
-    ++tx_.send_errors;
-    cycle_send_failed_ = true;
+  if (queued_count_ == kMaxQueuedFrames) flushSent();
+  queued_[queued_count_++] = frame;
+}
+
+void CanMaster::flushSent() {
+  if (queued_count_ == 0) return;
+  if (transport_.sendBatch(queued_.data(), queued_count_, queued_status_.data()) != queued_count_) {
+    for (int i = 0; i < queued_count_; ++i) {
+      if (queued_status_[i] == can::Status::kOk) continue;
+      ++tx_.send_errors;
+      cycle_send_failed_ = true;
+    }
   }
+  queued_count_ = 0;
 }
 
 void CanMaster::sendCycle(double now_s, const double* rim_speed_refs_mps, bool drive_enabled,
@@ -490,6 +504,7 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
   kiwi_co_sync_encode(&frame, config_.sync_counter ? sync_counter_ : 0);
   send(frame);
   ++tx_.sync;
+  flushSent();
   tx_.consecutive_error_cycles = cycle_send_failed_ ? tx_.consecutive_error_cycles + 1 : 0;
 }
 

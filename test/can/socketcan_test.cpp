@@ -189,6 +189,36 @@ TEST_F(SocketCanTest, InvalidFramesAreRejectedOnSend) {
   EXPECT_EQ(a_->stats().frames_sent, 1u);
 }
 
+TEST_F(SocketCanTest, SendBatchPutsEveryValidFrameOnTheBusInOrder) {
+  // 40 frames (more than one sendmmsg of 32) with RTR and extended ones, every 7th invalid:
+  // the others arrive in order, each with its own status. vcan's default txqueuelen (0)
+  // never refuses a frame.
+  const uint8_t payload[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  constexpr int kFrames = 40;
+  std::vector<kiwi_can_frame_t> frames;
+  for (int k = 0; k < kFrames; ++k) {
+    if (k % 7 == 3) {
+      frames.push_back(kc::makeFrame(0x100 + k, 0, 9));
+    } else if (k % 5 == 1) {
+      frames.push_back(kc::makeFrame(0x18DA0000 + k, KIWI_CAN_FLAG_EXTENDED, static_cast<uint8_t>(k % 9), payload));
+    } else {
+      // (an RTR frame carries no data bytes: dlc 0 keeps the comparison exact)
+      const bool rtr = k % 4 == 0;
+      frames.push_back(kc::makeFrame(0x100 + k, rtr ? KIWI_CAN_FLAG_RTR : 0, rtr ? 0 : static_cast<uint8_t>(k % 9), payload));
+    }
+  }
+  std::vector<kc::Status> statuses(kFrames, kc::Status::kError);
+  EXPECT_EQ(a_->sendBatch(frames.data(), kFrames, statuses.data()), kFrames - 6);
+  for (int k = 0; k < kFrames; ++k) {
+    EXPECT_EQ(statuses[k], k % 7 == 3 ? kc::Status::kInvalidFrame : kc::Status::kOk) << k;
+    if (k % 7 != 3) expectReceives(*b_, frames[k]);
+  }
+  expectNothingPending(*b_);
+  EXPECT_EQ(a_->stats().frames_sent, static_cast<uint64_t>(kFrames - 6));
+  EXPECT_EQ(a_->stats().invalid_frames_rejected, 6u);
+  EXPECT_EQ(a_->stats().send_errors, 0u);
+}
+
 TEST_F(SocketCanTest, FactoryOpensSocketCanByName) {
   std::string error;
   auto transport = kc::openTransport(testInterface(), &error);

@@ -270,6 +270,60 @@ TEST(UdpBus, InvalidFramesAreRejectedOnSendAndNeverReachTheBus) {
   EXPECT_EQ(a->stats().send_errors, 0u);
 }
 
+TEST(UdpBus, SendBatchPutsEveryValidFrameOnTheBusInOrderAndRefusesTheInvalidOnes) {
+  // 40 frames (more than one sendmmsg of 32), every 7th invalid: the others arrive in
+  // order and each carries its own status, as 40 send() calls would.
+  const std::string url = uniqueBusUrl();
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
+  ASSERT_TRUE(a && b);
+  constexpr int kFrames = 40;
+  std::vector<kiwi_can_frame_t> frames;
+  for (int k = 0; k < kFrames; ++k) {
+    const uint8_t payload[2] = {static_cast<uint8_t>(k), 0xA5};
+    frames.push_back(k % 7 == 3 ? kc::makeFrame(0x100 + k, 0, 9) : kc::makeFrame(0x100 + k, 0, 2, payload));
+  }
+  std::vector<kc::Status> statuses(kFrames, kc::Status::kError);
+  const int invalid = 6;  // k = 3, 10, 17, 24, 31, 38
+  EXPECT_EQ(a->sendBatch(frames.data(), kFrames, statuses.data()), kFrames - invalid);
+  for (int k = 0; k < kFrames; ++k) {
+    EXPECT_EQ(statuses[k], k % 7 == 3 ? kc::Status::kInvalidFrame : kc::Status::kOk) << k;
+    if (k % 7 != 3) expectReceives(*b, frames[k]);
+  }
+  expectNothingPending(*b);
+  EXPECT_EQ(a->stats().frames_sent, static_cast<uint64_t>(kFrames - invalid));
+  EXPECT_EQ(a->stats().invalid_frames_rejected, static_cast<uint64_t>(invalid));
+  EXPECT_EQ(a->stats().send_errors, 0u);
+  EXPECT_EQ(b->udpStats().sequence_gaps, 0u);  // one sequence number per frame sent, none skipped
+  EXPECT_EQ(b->stats().frames_received, static_cast<uint64_t>(kFrames - invalid));
+  // An empty batch sends nothing.
+  EXPECT_EQ(a->sendBatch(frames.data(), 0, statuses.data()), 0);
+  EXPECT_EQ(a->stats().frames_sent, static_cast<uint64_t>(kFrames - invalid));
+}
+
+TEST(UdpBus, ReceiveBatchHandsOutWhatIsThereInOrder) {
+  const std::string url = uniqueBusUrl();
+  auto a = kiwi_test::openUdpBusOrFail(url);
+  auto b = kiwi_test::openUdpBusOrFail(url);
+  ASSERT_TRUE(a && b);
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(a->send(kc::makeFrame(0x180 + k, 0, 0)), kc::Status::kOk);
+  const auto sentinel = kc::makeFrame(0x7AB, 0, 0);
+  ASSERT_EQ(a->send(sentinel), kc::Status::kOk);
+  expectReceives(*b, kc::makeFrame(0x180, 0, 0));  // waits until the datagrams are there
+  kiwi_can_frame_t got[8];
+  const int n = b->receiveBatch(got, 3);
+  ASSERT_EQ(n, 3);  // capped at the capacity
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(got[k].id, 0x181u + k);
+  // The rest: 0x184 and the sentinel. (They are queued on the socket by now: the first
+  // batch came after the first frame, and all six were sent before it.)
+  int rest = 0;
+  for (int tries = 0; tries < 1000 && rest < 2; ++tries) rest += b->receiveBatch(got + rest, 8 - rest);
+  ASSERT_EQ(rest, 2);
+  EXPECT_EQ(got[0].id, 0x184u);
+  EXPECT_EQ(got[1].id, sentinel.id);
+  EXPECT_EQ(b->receiveBatch(got, 8), 0);  // nothing left: no wait
+}
+
 TEST(UdpBus, MalformedDatagramsAreCountedAndDropped) {
   const std::string url = uniqueBusUrl();
   auto b = kiwi_test::openUdpBusOrFail(url);

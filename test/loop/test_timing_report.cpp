@@ -151,3 +151,21 @@ TEST(TimedTransport, ForwardsEverythingAndAddsUpTheTimeInside) {
   EXPECT_NEAR(timed.takeSpent_s(), 10e-6, 1e-12);
   EXPECT_EQ(timed.takeSpent_s(), 0.0);  // taken: counted afresh
 }
+
+TEST(TimedTransport, TimesABatchAsOneCallAndForwardsEachStatus) {
+  kiwi_loop_test::FakeClock clock;
+  SlowTransport inner(clock);
+  loop::TimedTransport timed(inner, clock);
+  const kiwi_can_frame_t frames[3] = {can::makeFrame(0x201, 0, 0), can::makeFrame(0x202, 0, 0), can::makeFrame(0x80, 0, 0)};
+  can::Status statuses[3] = {can::Status::kOk, can::Status::kOk, can::Status::kOk};
+  // The default batch sends frame by frame through the inner transport's send().
+  EXPECT_EQ(timed.sendBatch(frames, 3, statuses), 0);
+  for (const can::Status status : statuses) EXPECT_EQ(status, can::Status::kNoBufferSpace);
+  EXPECT_EQ(inner.last_sent.id, 0x80u);
+  kiwi_can_frame_t got[4]{};
+  EXPECT_EQ(timed.receiveBatch(got, 1), 1);  // capped at the capacity
+  EXPECT_EQ(got[0].id, 0x181u);
+  clock.advance_ns(50000);
+  // Three sends (7 us each) and one receive (3 us), all inside the two timed calls.
+  EXPECT_NEAR(timed.takeSpent_s(), 3 * 7e-6 + 3e-6, 1e-12);
+}

@@ -162,6 +162,88 @@ TEST(CanMaster, SendsOneSyncPerCycleAfterTheWheelReferences) {
   for (std::size_t k = 1; k < sync_times.size(); ++k) EXPECT_NEAR(sync_times[k] - sync_times[k - 1], 0.001, 1e-9);
 }
 
+namespace {
+
+// Forwards to the bus and counts how the master calls it; refuses every frame while `refuse`.
+class CountingTransport final : public can::Transport {
+ public:
+  explicit CountingTransport(can::Transport& inner) : inner_(inner) {}
+  can::Status send(const kiwi_can_frame_t& frame) override {
+    ++single_sends;
+    return refuse ? can::Status::kNoBufferSpace : inner_.send(frame);
+  }
+  can::Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override {
+    ++single_receives;
+    return inner_.receive(out, timeout);
+  }
+  int sendBatch(const kiwi_can_frame_t* frames, int count, can::Status* statuses) override {
+    ++batches;
+    last_batch.assign(frames, frames + count);
+    if (!refuse) return inner_.sendBatch(frames, count, statuses);
+    for (int i = 0; i < count; ++i) statuses[i] = i == 0 ? can::Status::kOk : can::Status::kNoBufferSpace;
+    return 1;
+  }
+  int receiveBatch(kiwi_can_frame_t* out, int capacity) override {
+    ++receive_batches;
+    return inner_.receiveBatch(out, capacity);
+  }
+  int pollFd() const override { return -1; }
+  std::string describe() const override { return "counting"; }
+
+  int single_sends = 0, single_receives = 0, batches = 0, receive_batches = 0;
+  bool refuse = false;
+  std::vector<kiwi_can_frame_t> last_batch;
+
+ private:
+  can::Transport& inner_;
+};
+
+}  // namespace
+
+TEST(CanMaster, SendsEachCyclesFramesAsOneBatchEndingWithTheSync) {
+  can::InProcessBus bus;
+  auto master_end = bus.connect();
+  auto amplifiers_end = bus.connect();
+  auto rig = kiwi_test::rigAmplifiers(*amplifiers_end);
+  CountingTransport counting(*master_end);
+  CanMaster master(kiwi_test::rigMasterConfig(), counting);
+  const double refs[3] = {0.1, -0.2, 0.1};
+  double now_s = 0.0;
+  auto cycle = [&] {
+    master.poll(now_s);
+    master.sendCycle(now_s, refs, true);
+    rig->step();
+    now_s += 0.001;
+  };
+  for (int k = 0; k < 300 && !master.allOperational(); ++k) cycle();
+  ASSERT_TRUE(master.allOperational());
+  const int batches_before = counting.batches, receive_batches_before = counting.receive_batches;
+  for (int k = 0; k < 100; ++k) {
+    cycle();
+    // Driving: the three RPDO1s, then the SYNC, in one call.
+    ASSERT_EQ(counting.last_batch.size(), 4u);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(counting.last_batch[i].id, KIWI_CO_COB_RPDO1 + 1u + i);
+    EXPECT_EQ(counting.last_batch[3].id, KIWI_CO_COB_SYNC);
+  }
+  EXPECT_EQ(counting.batches - batches_before, 100);
+  // One receive batch per poll: a cycle's feedback (6 frames and heartbeats) fits one.
+  EXPECT_EQ(counting.receive_batches - receive_batches_before, 100);
+  EXPECT_EQ(counting.single_sends, 0);
+  EXPECT_EQ(counting.single_receives, 0);
+  EXPECT_EQ(master.txCounters().send_errors, 0u);
+  // Refused frames of a batch are counted one by one, and the cycle counts as failed.
+  counting.refuse = true;
+  cycle();
+  EXPECT_EQ(master.txCounters().send_errors, 3u);  // all but the first of the four
+  EXPECT_EQ(master.txCounters().consecutive_error_cycles, 1);
+  cycle();
+  EXPECT_EQ(master.txCounters().send_errors, 6u);
+  EXPECT_EQ(master.txCounters().consecutive_error_cycles, 2);
+  counting.refuse = false;
+  cycle();
+  EXPECT_EQ(master.txCounters().consecutive_error_cycles, 0);
+}
+
 TEST(CanMaster, SyncPeriodOnTheWallClockMatchesTheControlRate) {
   // The master alone on a bus, paced by PeriodicSchedule at 100 Hz for 0.5 s; a
   // listener thread timestamps the SYNC frames.

@@ -26,6 +26,8 @@ class SocketCanTransport : public Transport {
   SocketCanTransport& operator=(const SocketCanTransport&) = delete;
 
   Status send(const kiwi_can_frame_t& frame) override;
+  // One sendmmsg per batch (up to 32 frames): a control cycle's frames in one system call.
+  int sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) override;
   Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
   // FD frames as canfd_frame (CANFD_MTU writes); kNotSupported on an interface without FD.
   Status sendFd(const CanFdFrame& frame) override;

@@ -81,6 +81,14 @@ class Transport {
   // nothing is there); a negative timeout waits without limit.
   virtual Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) = 0;
 
+  // Batches, for a control cycle's frames: sendBatch() sends frames[0..count) in order as
+  // that many send() calls would, each frame's status in statuses[i], and returns how many
+  // went out (kOk); a transport may put them on the wire with one system call.
+  // receiveBatch() hands out up to `capacity` frames that are already there (timeout 0) and
+  // stops at the first receive() that is not kOk; it returns how many. The defaults call
+  // send() / receive() frame by frame.
+  virtual int sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses);
+  virtual int receiveBatch(kiwi_can_frame_t* out, int capacity);
   // A file descriptor that polls readable (POLLIN) while receive() may have a frame;
   // for callers that multiplex several sources. -1 if there is none.
   virtual int pollFd() const = 0;

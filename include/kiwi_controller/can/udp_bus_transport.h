@@ -4,6 +4,7 @@
 #ifndef KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
 #define KIWI_CONTROLLER_CAN_UDP_BUS_TRANSPORT_H
 
+#include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/uio.h>
 #include <time.h>
@@ -115,6 +116,8 @@ class UdpBusTransport : public Transport {
   // CAN FD: both kinds of frame; with ?bitrate= an FD frame occupies the wire for its
   // arbitration phase at the bitrate and, with BRS, its data phase at the dbitrate.
   Status sendFd(const CanFdFrame& frame) override;
+  // One sendmmsg per batch (up to 32 frames): a control cycle's frames in one system call.
+  int sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) override;
   Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
   bool carriesFd() const override { return true; }
   // Without a bitrate the socket; with one an epoll descriptor over the socket and a
@@ -142,6 +145,9 @@ class UdpBusTransport : public Transport {
   // table keeps receive() allocation-free (peers beyond it are simply not tracked).
   void trackSequence(uint64_t sender_id, uint32_t sequence);
   static bool attachOwnSenderFilter(int fd, uint64_t sender_id);
+  // The next datagram (sequence number taken) of `frame` into bytes; its size.
+  std::size_t encodeNext(const CanFdFrame& frame, uint8_t (&bytes)[udp_wire::kFdDatagramSize]);
+  sockaddr_in groupAddress() const;
 
   struct PeerSequence {
     uint64_t sender_id = 0;

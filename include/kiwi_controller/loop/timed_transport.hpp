@@ -26,6 +26,19 @@ class TimedTransport final : public can::Transport {
     spent_ns_ += clock_.now_ns() - start;
     return status;
   }
+  // A batch is timed as one call: two clock reads per cycle's frames, not per frame.
+  int sendBatch(const kiwi_can_frame_t* frames, int count, can::Status* statuses) override {
+    const std::int64_t start = clock_.now_ns();
+    const int sent = inner_.sendBatch(frames, count, statuses);
+    spent_ns_ += clock_.now_ns() - start;
+    return sent;
+  }
+  int receiveBatch(kiwi_can_frame_t* out, int capacity) override {
+    const std::int64_t start = clock_.now_ns();
+    const int count = inner_.receiveBatch(out, capacity);
+    spent_ns_ += clock_.now_ns() - start;
+    return count;
+  }
   int pollFd() const override { return inner_.pollFd(); }
   std::string describe() const override { return inner_.describe(); }
   can::TransportStats stats() const override { return inner_.stats(); }

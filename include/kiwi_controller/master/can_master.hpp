@@ -283,7 +283,10 @@ class CanMaster {
   int wheelIndexOfNode(std::uint8_t node_id) const;
   std::uint16_t nextControlword(WheelFeedback& w, int index, double now_s, bool drive_enabled);
   void updateSupervision(double now_s);
+  /// Queues a frame of this cycle; flushSent() sends the queue in one batch (one system call
+  /// where the transport can) and counts what failed.
   void send(const kiwi_can_frame_t& frame);
+  void flushSent();
   void sendCycleFrames(double now_s, const double* targets, bool motor_units, bool drive_enabled,
                        const WheelForceCommand* forces);
   void sendForceBudget(WheelFeedback& w, const WheelScaling& s, const WheelForceCommand& force);
@@ -308,6 +311,11 @@ class CanMaster {
   std::array<std::unique_ptr<DriveCommissioner>, kMaxDrives> recommissioners_;
   std::uint32_t transport_fault_ = kTransportOk;
   bool cycle_send_failed_ = false;
+  /// A cycle's frames: NMT, SDO and RPDOs per drive, then the SYNC (flushed early when full).
+  static constexpr int kMaxQueuedFrames = 6 * kMaxDrives + 1;
+  std::array<kiwi_can_frame_t, kMaxQueuedFrames> queued_{};
+  std::array<can::Status, kMaxQueuedFrames> queued_status_{};
+  int queued_count_ = 0;
   double start_time_s_ = -1.0;
   double operational_since_s_ = -1.0;
   std::uint8_t sync_counter_ = 0;
