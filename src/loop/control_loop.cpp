@@ -68,7 +68,7 @@ void ControlLoop::run(CycleWork& work, const std::atomic<bool>& keep_running, do
   const double period_s = 1.0 / config_.rate_hz;
   while (keep_running.load(std::memory_order_relaxed)) {
     const std::uint64_t skipped_before = schedule.overruns();
-    const double deadline_s = schedule.waitNext();
+    const double deadline_s = schedule.waitNext([&work] { work.prepare(); });
     const double start_s = clock_.now_s();
     if (start_s > stop_at_s) {
       // A stall carried the wait past the stop: the deadlines up to the stop that no cycle

@@ -81,7 +81,8 @@ DriveController::DriveController(const RobotModel& model, const DriveControllerC
       config_(config),
       master_(master),
       period_s_(1.0 / config.control_rate_hz),
-      workspace_(model) {
+      workspace_(model),
+      warm_workspace_(model) {
   // The robot's own top speeds, for the absurd-command bound: ray casts through φ_v.
   for (int deg = 0; deg < 360; ++deg) {
     const double a = deg * M_PI / 180.0;
@@ -94,6 +95,13 @@ DriveController::DriveController(const RobotModel& model, const DriveControllerC
   }
   input_.dt_s = period_s_;
   result_.limiter.wheel_speeds_mps = WheelVector::Zero(model.wheel_count);
+}
+
+void DriveController::warmUp() {
+  limiterStep(*limit_model_, input_, warm_workspace_, warm_limiter_);
+  if (config_.force_limits)
+    wheelForceBudget(*limit_model_, input_.measured_twist, warm_limiter_.limited_accel,
+                     config_.force_limit_friction_fraction * limit_model_->params.friction_coefficient, warm_budget_);
 }
 
 // Rows for the faulted wheels of a fault stop (LimiterInput::extra_rows), in rate coordinates

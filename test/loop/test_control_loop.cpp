@@ -12,6 +12,8 @@
 #include <atomic>
 #include <cmath>
 #include <functional>
+#include <string>
+#include <vector>
 
 using namespace kiwi_controller::loop;
 using kiwi_loop_test::FakeClock;
@@ -170,6 +172,62 @@ TEST(ControlLoop, TheBusyWaitAbsorbsAWakeUpShorterThanItself) {
   EXPECT_EQ(s.lateness.percentile_us(0.5), 2);
   EXPECT_EQ(s.lateness.max_us(), 52);  // woken 150 − 100 = 50 µs after the deadline, plus the reads
   EXPECT_EQ(s.late250us(), 0u);
+}
+
+namespace {
+
+// Counts prepare() calls and the clock at each, and the order of prepare and cycle.
+class PreparingWork final : public CycleWork {
+ public:
+  PreparingWork(FakeClock& clock, int cycles) : clock_(clock), cycles_(cycles) {}
+  void cycle(double, CycleTiming&) override {
+    order.push_back('c');
+    clock_.advance_ns(20 * kUs);
+    if (++done_ == cycles_) running = false;
+  }
+  void prepare() override {
+    order.push_back('p');
+    prepare_at_ns.push_back(clock_.peek_ns());
+  }
+  std::string order;
+  std::vector<std::int64_t> prepare_at_ns;
+  std::atomic<bool> running{true};
+
+ private:
+  FakeClock& clock_;
+  int cycles_;
+  int done_ = 0;
+};
+
+}  // namespace
+
+TEST(ControlLoop, PrepareRunsOnceInEachBusyWaitThatHasTimeForIt) {
+  FakeClock clock(0);
+  clock.read_step_ns = 1 * kUs;
+  // Woken on time on even sleeps; on odd ones 90 µs late, 10 µs before the deadline: too
+  // little of the busy-wait left, no prepare.
+  clock.wake_latency_ns = [](int sleep) { return sleep % 2 ? 90 * kUs : 0; };
+  ControlLoop loop({1000.0, 100e-6}, clock);
+  PreparingWork work(clock, 6);
+  loop.run(work, work.running);
+  EXPECT_EQ(work.order, "pccpccpcc");
+  // (the loop's first cycles: prepare before cycle 1, 3, 5)
+  ASSERT_EQ(work.prepare_at_ns.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::int64_t deadline_ns = static_cast<std::int64_t>(2 * k + 1) * kMs;
+    EXPECT_LT(work.prepare_at_ns[k], deadline_ns - 20 * kUs);  // inside the spin, 20 µs or more before it
+    EXPECT_GE(work.prepare_at_ns[k], deadline_ns - 100 * kUs);
+  }
+  EXPECT_EQ(loop.stats().cycles(), 6u);
+  EXPECT_EQ(loop.stats().late250us(), 0u);
+}
+
+TEST(ControlLoop, PrepareNeverRunsWithoutABusyWait) {
+  FakeClock clock(0);
+  ControlLoop loop({1000.0, 0.0}, clock);
+  PreparingWork work(clock, 4);
+  loop.run(work, work.running);
+  EXPECT_EQ(work.order, "cccc");
 }
 
 TEST(ControlLoop, StopsAtTheGivenTimeAndCountsEveryDeadlineOnTheRealClock) {

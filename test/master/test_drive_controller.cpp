@@ -517,3 +517,35 @@ TEST(DriveController, OdometryIntegratesTheImuTwistWhereTheWheelsSlip) {
   std::printf("[ measured ] encoder yaw %.3f rad, odometry yaw %.4f rad, %d of 1500 cycles aided\n", encoder_yaw,
               l.controller->odometry().yaw_rad - yaw0, aided);
 }
+
+TEST(DriveController, WarmUpBetweenCyclesChangesNothingTheCyclesComputeOrSend) {
+  // Two identical rigs; one warms up before every cycle (as the node's loop does in its
+  // busy-wait). Through a ramp, a turn and a stop, every cycle's limited twist, wheel
+  // references, force budget and odometry are bit for bit the same.
+  Loop a, b;
+  for (Loop* l : {&a, &b}) ASSERT_TRUE(l->runUntil(0.1, [&] { return l->master->allOperational(); }));
+  const Twist phases[3] = {Twist(0.5, -0.2, 0.0), Twist(0.3, 0.3, 1.5), Twist(0.0, 0.0, 0.0)};
+  const int phase_cycles[3] = {400, 400, 2000};
+  int cycles = 0;
+  for (int phase = 0; phase < 3; ++phase) {
+    const Twist& t = phases[phase];
+    for (int k = 0; k < phase_cycles[phase]; ++k, ++cycles) {
+      a.command(t.x(), t.y(), t.z());
+      b.command(t.x(), t.y(), t.z());
+      b.controller->warmUp();
+      a.cycle();
+      b.cycle();
+      const CycleResult &ra = a.controller->result(), &rb = b.controller->result();
+      ASSERT_EQ(ra.limiter.limited_twist, rb.limiter.limited_twist) << "cycle " << cycles;
+      ASSERT_EQ(ra.limiter.wheel_speeds_mps, rb.limiter.wheel_speeds_mps) << "cycle " << cycles;
+      ASSERT_EQ(ra.force_budget.max_force_N, rb.force_budget.max_force_N) << "cycle " << cycles;
+      ASSERT_EQ(ra.force_budget.min_force_N, rb.force_budget.min_force_N) << "cycle " << cycles;
+      for (int i = 0; i < 3; ++i) ASSERT_EQ(a.master->wheel(i).target_mrad_s_sent, b.master->wheel(i).target_mrad_s_sent);
+    }
+  }
+  EXPECT_EQ(a.controller->odometry().x_m, b.controller->odometry().x_m);
+  EXPECT_EQ(a.controller->odometry().yaw_rad, b.controller->odometry().yaw_rad);
+  // The run drove: the comparison is not of two robots standing still.
+  EXPECT_GT(a.controller->odometry().distance_m, 0.2);
+  EXPECT_EQ(a.controller->result().limiter.limited_twist, Twist::Zero());
+}

@@ -36,6 +36,11 @@ class CycleWork {
   /// After the cycle's statistics, outside its measured work: hand results to other threads
   /// (e.g. SnapshotExchange::tryPublish). `cycles` counts this one.
   virtual void afterCycle(std::uint64_t cycles) { (void)cycles; }
+  /// Inside the busy-wait before a deadline (LoopConfig::busy_wait_s > 0; not when the
+  /// wake-up came less than 20 µs before the deadline): work whose only effect is to bring
+  /// the next cycle's code and data into the caches. Must not allocate, block or change
+  /// what the next cycle computes.
+  virtual void prepare() {}
 
  protected:
   ~CycleWork() = default;

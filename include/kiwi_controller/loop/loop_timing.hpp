@@ -107,10 +107,20 @@ class PeriodicSchedule {
 
   /// Waits for the next deadline; returns it in steady seconds.
   double waitNext() {
+    return waitNext([] {});
+  }
+  /// The same; with a busy-wait, `in_spin()` runs once inside it, after the sleep, when at
+  /// least kMinSpinForPrepare_ns of it remain (never when the wake-up came later).
+  template <typename InSpin>
+  double waitNext(InSpin&& in_spin) {
     if (spin_ns_ > 0) {
       clock_.sleepUntil_ns(next_ns_ - spin_ns_);
-      while (clock_.now_ns() < next_ns_) {
+      std::int64_t now_ns = clock_.now_ns();
+      if (now_ns < next_ns_ - kMinSpinForPrepare_ns) {
+        in_spin();
+        now_ns = clock_.now_ns();
       }
+      while (now_ns < next_ns_) now_ns = clock_.now_ns();
     } else {
       clock_.sleepUntil_ns(next_ns_);
     }
@@ -123,6 +133,8 @@ class PeriodicSchedule {
     }
     return deadline;
   }
+  static constexpr std::int64_t kMinSpinForPrepare_ns = 20000;
+
   /// Deadlines skipped so far (no cycle started for them).
   std::uint64_t overruns() const { return overruns_.load(std::memory_order_relaxed); }
 

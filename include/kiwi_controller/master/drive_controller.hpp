@@ -133,6 +133,12 @@ class DriveController {
   /// The whole cycle: master.poll, gating, limiter, master.sendCycle, odometry.
   void cycle(double now_s, const CommandSlot::Command& latest);
 
+  /// A dry run of the last cycle's limiter step and force budget into scratch storage:
+  /// nothing the controller keeps changes, nothing is sent. The loop calls it while it waits
+  /// for the next deadline, so that the cycle's code and data are back in the caches when the
+  /// deadline comes (on a shared CPU other threads evict them between two cycles). No allocation.
+  void warmUp();
+
   /// The model the next cycles use (a live mass-properties update): same wheels and
   /// kinematics, so the velocity space and the workspace stay; `model` must outlive its use.
   /// Call between cycles, from the loop's thread. No allocation. While driving, if the new
@@ -188,6 +194,9 @@ class DriveController {
   double max_angular_speed_radps_ = 0.0;
   LimiterWorkspace workspace_;
   LimiterInput input_;
+  LimiterWorkspace warm_workspace_;  ///< warmUp()'s scratch
+  LimiterOutput warm_limiter_;
+  WheelForceBudget warm_budget_;
   CycleResult result_;
   Odometry odom_;
   Twist last_limited_twist_ = Twist::Zero();

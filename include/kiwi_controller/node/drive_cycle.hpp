@@ -67,6 +67,8 @@ class DriveCycle final : public loop::CycleWork {
 
   void cycle(double start_s, loop::CycleTiming& timing) override;
   void afterCycle(std::uint64_t cycles) override;
+  /// In the busy-wait: the controller's dry run of its last limiter step (DriveController::warmUp).
+  void prepare() override { controller_.warmUp(); }
 
   /// Before the loop starts: a drive that boots again is commissioned again
   /// (CanMaster::enableRecommissioning; allocates).
