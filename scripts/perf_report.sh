@@ -4,13 +4,15 @@
 # Each measurement records its command, the date and the machine load.
 # Usage: source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh [SECONDS]
 # SECONDS (default 20) is the length of each node latency run (100 Hz and 1 kHz); the
-# whole report takes about 2 × (SECONDS + 6) s plus ~10 s of limiter benchmark.
+# whole report takes about 3 × (SECONDS + 6) + SECONDS s plus ~10 s of limiter benchmark.
 # Measures:
 #   limiter step [ns]          kiwi_core_bench (Google Benchmark), BM_LimiterStep_*
 #   cmd_vel → CAN latency,     FLOOR=0 test/node/benchmark.sh RATE SECONDS 80 (node + kiwi_amplifier_stack,
 #   loop lateness / work       the node's own timing report) at 100 Hz and 1 kHz
 #   node CPU [% of one core]   /proc/PID/stat utime+stime of that node over the cmd_vel phase
 #   kiwi_design report [ms]    wall time of `kiwi_design report --config config/ethon.yaml`, median of 5
+#   1 kHz timing targets       test/node/benchmark.sh 1000 SECONDS 80 with the floor beside the node
+#                              (start jitter vs the floor, own compute p99)
 #   the platform's floor       kiwi_loop_floor 1000 SECONDS 80 100 15: the node's schedule with a
 #                              fixed 15 µs of arithmetic as the work (jitter any loop gets here)
 set -euo pipefail
@@ -50,6 +52,11 @@ for rate in 100 1000; do
   echo "$t0 $c0 $t1 $c1 $(getconf CLK_TCK)" > "$work/cpu$rate"
   wait "$bench"
 done
+
+echo "perf_report: 1 kHz timing targets, the node beside the floor, $seconds s" >&2
+measured_at > "$work/targets.when"
+OUT="$work/targets.json" bash "$here/test/node/benchmark.sh" 1000 "$seconds" 80 > "$work/targets.out" 2>&1 ||
+  { echo "perf_report: the targets run failed" >&2; cat "$work/targets.out" >&2; exit 1; }
 
 echo "perf_report: platform floor (kiwi_loop_floor), $seconds s" >&2
 measured_at > "$work/floor.when"
@@ -123,6 +130,25 @@ row('SCHED_FIFO', lambda r: 'yes' if r['sched_fifo'] else 'no')
 w('')
 w('At 100 Hz the latency sits near half to one period: cmd_vel arrives at a random phase of the 10 ms loop and waits for the next cycle; the bound is one period. At 1 kHz it is a fraction of the 1 ms period plus the wake-up. The CPU includes the 100 µs busy-wait before each deadline (10 % of a core at 1 kHz, 1 % at 100 Hz).')
 w('')
+w('## 1 kHz timing targets: the node beside the platform\'s floor')
+w('')
+t = json.load(open('%s/targets.json' % work))
+tn, tf, tv = t['node'], t['floor'], t['verdicts']
+met = lambda v: '**met**' if v['met'] else '**not met**'
+w('`test/node/benchmark.sh 1000 %d 80` (FLOOR=1: `kiwi_loop_floor` with a fixed 15 µs of work runs beside the node, at the same priority, over the same time) — %s.' % (seconds, read('targets.when')))
+w('')
+w('| target | measured | verdict |')
+w('|---|---|---|')
+w('| start jitter: the node\'s fraction of deadlines started within 250 µs ≥ the floor\'s − 0.1 percentage points | node %.3f %% (%d late, %d skipped), floor %.3f %% (%d skipped): %+.3f points | %s |' % (
+    tv['start_jitter']['node_percent'], tn['late_250us'], tn['deadlines_skipped'], tv['start_jitter']['floor_percent'], tf['skipped'],
+    tv['start_jitter']['node_percent'] - tv['start_jitter']['floor_percent'], met(tv['start_jitter'])))
+w('| a cycle\'s own compute (limiter + master, without the transport\'s system calls) ≤ 10 µs at p99 | p50 %d / p99 %d / p99.9 %d / max %d µs (limiter and gating p50 %d / p99 %d, master decode/encode p50 %d / p99 %d) | %s |' % (
+    tn['own_compute_p50_us'], tn['own_compute_p99_us'], tn['own_compute_p999_us'], tn['own_compute_max_us'], tn['compute_p50_us'], tn['compute_p99_us'],
+    tn['master_p50_us'], tn['master_p99_us'], met(tv['own_compute'])))
+w('')
+w('Apart: the transport\'s system calls p50 %d / p99 %d / max %d µs; the rest of the work (odometry, command read) p50 %d / p99 %d µs; the floor\'s fixed 15 µs of work took p99 %d µs beside the node. Machine: %s.' % (
+    tn['transport_p50_us'], tn['transport_p99_us'], tn['transport_max_us'], tn['other_p50_us'], tn['other_p99_us'], tf['work_p99_us'], t['machine']))
+w('')
 w('## The platform\'s floor for the loop')
 w('')
 f = json.loads(read('floor.json'))
@@ -137,15 +163,18 @@ w('')
 med, lo, hi = read('design.ms').split()
 w('`kiwi_design report --config config/ethon.yaml`, 5 runs — %s: median **%s ms** (min %s, max %s), wall time including process start.' % (read('design.when'), med, lo, hi))
 w('')
-w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (3 * seconds + 2 * 6 + 15))
+w('Regenerate: `source $KIWI_WS/devel/setup.bash && bash scripts/perf_report.sh` (about %d s).' % (4 * seconds + 3 * 6 + 15))
 # The figures README.md quotes (scripts/update_readme_figures.sh), each with the 1-minute load
 # average its runs started at: on a shared machine it is part of the figure.
 load = lambda when: when.split('load average ')[1].split()[0]
-l100, l1k, lfloor = load(rows[100]['when']), load(rows[1000]['when']), load(read('floor.when'))
+l100, l1k, lfloor, ltargets = load(rows[100]['when']), load(rows[1000]['when']), load(read('floor.when')), load(read('targets.when'))
 w('')
 w('<!-- figure: cmd_vel → CAN frames written, p99 at 100 Hz / 1 kHz | %d µs / %d µs (load %s / %s) -->' % (rows[100]['cmd_latency_p99_us'], rows[1000]['cmd_latency_p99_us'], l100, l1k))
 w('<!-- figure: Cycles starting within 250 µs of their deadline at 1 kHz: the node / any loop here (kiwi_loop_floor) | %.3f %% / %.3f %% (load %s / %s) -->' % (100 * rows[1000]['fraction_within_250us'], 100 * f['fraction_within_250us'], l1k, lfloor))
 w('<!-- figure: A control cycle\'s own work at 1 kHz, p99 | %d µs (load %s) -->' % (rows[1000]['work_p99_us'], l1k))
+w('<!-- figure: 1 kHz targets beside the floor: start jitter node − floor (≥ −0.1 points) / own compute p99 (≤ 10 µs) | %+.3f points, %s / %d µs, %s (load %s) -->' % (
+    tv['start_jitter']['node_percent'] - tv['start_jitter']['floor_percent'], 'met' if tv['start_jitter']['met'] else 'not met',
+    tn['own_compute_p99_us'], 'met' if tv['own_compute']['met'] else 'not met', ltargets))
 w('<!-- figure: Node CPU at 100 Hz / 1 kHz (incl. the 100 µs busy-wait) | %.1f %% / %.1f %% of one core (load %s / %s) -->' % (rows[100]['cpu'], rows[1000]['cpu'], l100, l1k))
 w('<!-- figure: Node resident memory, max | %d kB -->' % max(rows[100]['max_rss_kB'], rows[1000]['max_rss_kB']))
 print('\n'.join(out))
