@@ -128,6 +128,7 @@ void CanMaster::stepRecommissioning(double now_s) {
       w.recommissioned_product_code = id.product_code;
       w.recommissioned_revision = id.revision;
       w.recommissioned_serial = id.serial;
+      std::snprintf(w.recommissioned_device_name, sizeof w.recommissioned_device_name, "%s", id.device_name.c_str());
       last_nmt_start_s_[i] = -1e9;  // NMT start in this cycle's sendCycle
     } else {
       recommission_failed_[i] = true;

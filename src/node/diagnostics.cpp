@@ -124,10 +124,10 @@ void diagnoseWheel(const master::WheelFeedback& w, diagnostic_updater::Diagnosti
   st.add("re-commissioning failures", w.recommission_failures);
   if (w.recommission_failures != 0) st.add("re-commissioning error", std::string(w.recommission_error));
   if (identity != nullptr && identity->identified) {
-    // After a re-commissioning the numbers it read (the device name stays the start-up's).
+    // After a re-commissioning what it read: 0x1018 and the device name 0x1008.
     const bool again = w.recommissionings > 0;
     st.add("identity read at", again ? "re-commissioning " + std::to_string(w.recommissionings) : std::string("start-up"));
-    st.add("device name", identity->device_name);
+    st.add("device name", again ? std::string(w.recommissioned_device_name) : identity->device_name);
     st.add("device type", hex("0x%08X", identity->device_type));
     st.add("vendor id", hex("0x%08X", again ? w.recommissioned_vendor_id : identity->vendor_id));
     st.add("product code", hex("0x%08X", again ? w.recommissioned_product_code : identity->product_code));

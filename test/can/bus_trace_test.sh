@@ -17,6 +17,13 @@ interface=vcan0
 drive_s=${KIWI_BUS_TRACE_DRIVE_S:-2}
 heartbeat_ms=50
 rate_hz=100
+# The recording's deadlines (seconds): candump listening, the three boot-ups, the master's
+# run, the Pre-operational heartbeats after it, the end marker logged. The VM's timeout is
+# their sum plus VM_BOOT_LIMIT_S for booting and powering off (measured under TCG at load 4
+# on 2 CPUs: 18 s).
+LISTEN_LIMIT_S=20 BOOTUP_LIMIT_S=30 MASTER_LIMIT_S=60 HEARTBEAT_LIMIT_S=10 END_LIMIT_S=20
+RECORD_LIMIT_S=$((LISTEN_LIMIT_S + BOOTUP_LIMIT_S + MASTER_LIMIT_S + HEARTBEAT_LIMIT_S + END_LIMIT_S))
+VM_BOOT_LIMIT_S=150
 
 # --- inside: record the bus (on the host's vcan0 or in the VM) ------------------------------
 if [ "${1:-}" = --record ]; then
@@ -46,32 +53,59 @@ if [ "${1:-}" = --record ]; then
   }
   trap cleanup EXIT
   trap 'exit 143' TERM INT
-  "${recorder[@]}" stdbuf -oL candump -d -r 8388608 -L "$interface" >"$log" 2>"$dir/candump.err" &
-  dump=$!
-  wait_for_line() {  # $1 = regex, $2 = seconds: until candump has written a matching line
-    local tries=$(($2 * 20))
-    while [ "$tries" -gt 0 ]; do
-      grep -qE "$1" "$log" && return 0
-      sleep 0.05; tries=$((tries - 1))
+  # Every wait below is on a condition with its own deadline (wall clock, not a count of
+  # polls: under TCG on a loaded host each poll's fork takes far longer than its sleep). Their
+  # sum bounds the recording: RECORD_LIMIT_S, which the VM's timeout adds its boot to.
+  now_us() { now=${EPOCHREALTIME/[.,]/}; }
+  wait_until() {  # $1 = seconds, the rest a command: polled every 50 ms until it succeeds
+    local limit_s=$1 deadline; shift
+    now_us; deadline=$((now + limit_s * 1000000))
+    until "$@"; do
+      now_us; [ "$now" -lt "$deadline" ] || return 1
+      sleep 0.05
     done
-    return 1
   }
-  sleep 0.3                                     # candump's socket is bound
+  logged() { grep -qE "$1" "$log"; }
+  receivers() {  # raw sockets on the interface that receive every frame (candump without filters)
+    grep -cE "^ +$interface +[0-9A-Fa-f]+ +0+ " /proc/net/can/rcvlist_all 2>/dev/null
+  }
+  more_receivers_than() { [ "$(receivers)" -gt "$1" ]; }
+  all_bootups_logged() {
+    local node
+    for node in 1 2 3; do logged " 70$node#00\$" || return 1; done
+  }
+  # After the master's final NMT (enter Pre-operational, all nodes): a Pre-operational
+  # heartbeat of every node, the amplifiers' answer to it.
+  preop_heartbeats_logged() {
+    awk '/ 000#8000$/ { after = 1; split("", seen); next }
+         after && / 70[1-3]#7F$/ { seen[$3] = 1 }
+         END { n = 0; for (k in seen) n++; exit !(after && n == 3) }' "$log"
+  }
+  [ -r /proc/net/can/rcvlist_all ] || echo "/proc/net/can/rcvlist_all not readable: cannot tell when candump listens" >>"$dir/candump.err"
+  before=$(receivers) || before=0
+  "${recorder[@]}" stdbuf -oL candump -d -r 8388608 -L "$interface" >"$log" 2>>"$dir/candump.err" &
+  dump=$!
+  # Nothing is sent before candump's socket receives (its boot-ups are the first frames checked).
+  wait_until "$LISTEN_LIMIT_S" more_receivers_than "$before" ||
+    echo "candump did not listen on $interface within $LISTEN_LIMIT_S s" >>"$dir/candump.err"
   "${realtime[@]}" "$stack" "$interface" >"$dir/stack.out" 2>&1 &
   stack_pid=$!
   # The master starts once the three boot-ups are on the bus (the CANopen start-up order).
-  for node in 1 2 3; do
-    wait_for_line " 70$node#00\$" 20 || echo "no boot-up of node $node within 20 s" >>"$dir/candump.err"
-  done
-  timeout 60 "${realtime[@]}" "$master" "$interface" --rate-hz "$rate_hz" --drive-s "$drive_s" --heartbeat-ms "$heartbeat_ms" \
-    >"$dir/master.out" 2>&1
+  wait_until "$BOOTUP_LIMIT_S" all_bootups_logged ||
+    echo "not every boot-up (701, 702, 703 #00) logged within $BOOTUP_LIMIT_S s" >>"$dir/candump.err"
+  timeout "$MASTER_LIMIT_S" "${realtime[@]}" "$master" "$interface" --rate-hz "$rate_hz" --drive-s "$drive_s" \
+    --heartbeat-ms "$heartbeat_ms" >"$dir/master.out" 2>&1
   echo $? >"$dir/master.rc"
-  sleep 0.2                                     # the amplifiers' last heartbeats
+  if logged " 000#8000\$"; then
+    wait_until "$HEARTBEAT_LIMIT_S" preop_heartbeats_logged ||
+      echo "not every node's Pre-operational heartbeat logged within $HEARTBEAT_LIMIT_S s of the final NMT" >>"$dir/candump.err"
+  fi
   kill "$stack_pid" 2>/dev/null; wait "$stack_pid"; echo $? >"$dir/stack.rc"; stack_pid=""
   # The end marker (0x7FF, no node's COB-ID, after both programs ended): once candump has
   # written it, it has written every frame before it.
   cansend "$interface" 7FF#
-  wait_for_line " 7FF#\$" 20 || echo "candump did not log the end marker within 20 s" >>"$dir/candump.err"
+  wait_until "$END_LIMIT_S" logged " 7FF#\$" ||
+    echo "candump did not log the end marker within $END_LIMIT_S s" >>"$dir/candump.err"
   kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null; dump=""
   cp "$log" "$dir/candump.log"
   exit 0  # the checks run outside, on what was recorded (master.rc, stack.rc, the log)
@@ -108,7 +142,7 @@ if [ "$host_vcan" != 0 ]; then
   where="on host $interface"
   emulated=()
 else
-  VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=240 \
+  VM_RW_DIRS=$dir VM_CAN_INTERFACES=$interface VM_TIMEOUT_S=$((VM_BOOT_LIMIT_S + RECORD_LIMIT_S)) \
     bash "$REPO/tools/vcan_vm/run_in_vm.sh" bash "$HERE/bus_trace_test.sh" --record "$dir" "$master" "$stack"
   rc=$?
   where="inside qemu VM (host kernel has no CAN)"

@@ -30,10 +30,11 @@ END_MARKER = 0x7FF  # not a CANopen COB-ID of nodes 1..127 (0x700 + 127 = 0x77F)
 PDO_OBJECTS = {
     0x6040: ("controlword", False), 0x6041: ("statusword", False), 0x6060: ("mode", True),
     0x6064: ("position", True), 0x606C: ("velocity", True), 0x60FF: ("target_velocity", True),
+    0x2004: ("velocity", True),  # the kiwi amplifier's 16-bit form of 0x606C, 0.1 rad/s
 }
 # The layouts the kiwi master decodes (docs/can_protocol.md): (index, subindex, bits).
 RPDO1_LAYOUT = [(0x6040, 0, 16), (0x60FF, 0, 32), (0x6060, 0, 8)]
-TPDO1_LAYOUT = [(0x6064, 0, 32), (0x606C, 0, 16), (0x6041, 0, 16)]
+TPDO1_LAYOUT = [(0x6064, 0, 32), (0x2004, 0, 16), (0x6041, 0, 16)]
 CIA402_DEVICE_PROFILE = 0x0192
 VENDOR_ID_KIWI = 0x4B495749
 DEVICE_NAME = b"kiwi_servo"

@@ -5,7 +5,8 @@ Usage: canopen_trace_check_test.py --junit FILE
 
 bus_trace_sample.log is kiwi_test_master_bus_run --drive-s 0.6 and kiwi_amplifier_stack on the
 userspace UDP bus, logged by python-can's can.logger in candump -L format (the same programs as
-the vcan test, with the host's CPU: every check passes). Each case breaks one thing the
+the vcan test, with the host's CPU: every check passes; its three 0x1A00:02 downloads carry
+0x20040010, the 16-bit velocity the firmware maps since 0x606C became INTEGER32). Each case breaks one thing the
 decoder must see (a lost SDO response, a wrong device type, a missing boot-up, half the SYNCs,
 lost TPDOs, an interrupted enable, a wrong mapping, an EMCY, a truncated log) and asserts that
 exactly the check meant for it fails, with its message. No VM, no bus: runs in a second.
@@ -91,7 +92,7 @@ CASES = [
     ("lost_tpdo1", drop_matching(r" 183#", 20, 5), ["tpdo_per_sync"], "node 3: 71 TPDO1 for 76 SYNC"),
     ("enable_interrupted", replace_nth(r" 201#0F00", 30, "201#0F00", "201#0700"), ["rpdo_enable_and_target"],
      "0x000F interrupted"),
-    ("tpdo1_mapped_32_bit_velocity", replace_first("602#23001A0210006C60", "602#23001A0220006C60"),
+    ("tpdo1_mapped_32_bit_velocity", replace_first("602#23001A0210000420", "602#23001A0220006C60"),
      ["pdo_mapping", "tpdo_per_sync", "rpdo_enable_and_target"], "node 2: TPDO1 mapped to"),
     ("emcy", insert_before_last("081#1023010000000000"), ["no_emcy"], "1 EMCY frames"),
     ("truncated_log", lambda ls: ls[:-1], ["log"], "no end marker"),

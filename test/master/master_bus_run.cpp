@@ -13,6 +13,7 @@
 #include "kiwi_controller/master/can_master.hpp"
 #include "kiwi_controller/master/drive_commissioning.hpp"
 #include "kiwi_controller/master/sdo_client.hpp"
+#include "kiwi_protocol/kiwi_canopen.h"
 
 #include <cmath>
 #include <cstdio>
@@ -134,7 +135,9 @@ int main(int argc, char** argv) {
   //    statusword on every SYNC (docs/can_protocol.md, the frames the master decodes).
   for (std::uint8_t node : config.node_ids) {
     error = mapPdo(*transport, node, 0x1400, 0x1600, {0x60400010, 0x60FF0020, 0x60600008}, -1);
-    if (error.empty()) error = mapPdo(*transport, node, 0x1800, 0x1A00, {0x60640020, 0x606C0010, 0x60410010}, 1);
+    // The velocity is the 16-bit manufacturer form 0x2004 (0.1 rad/s): 0x606C is INTEGER32.
+    if (error.empty())
+      error = mapPdo(*transport, node, 0x1800, 0x1A00, {KIWI_CO_MAP_TPDO1_1, KIWI_CO_MAP_TPDO1_2, KIWI_CO_MAP_TPDO1_3}, 1);
     if (!error.empty()) {
       std::fprintf(stderr, "kiwi_test_master_bus_run: PDO mapping: %s\n", error.c_str());
       return 1;

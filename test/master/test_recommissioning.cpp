@@ -202,6 +202,9 @@ TEST_P(Recommissioning, RestartedDriveIsCommissionedAgainAndTheRobotFollowsAFres
   EXPECT_EQ(r.master->wheel(1).recommissioned_vendor_id, 0x4B495749u);
   EXPECT_EQ(r.master->wheel(1).recommissioned_revision, 0x00010001u);
   EXPECT_EQ(r.master->wheel(0).recommissioned_revision, 0u);
+  // and of 0x1008, the firmware's name (a wheel not re-commissioned has none)
+  EXPECT_STREQ(r.master->wheel(1).recommissioned_device_name, "kiwi_servo");
+  EXPECT_STREQ(r.master->wheel(0).recommissioned_device_name, "");
   EXPECT_EQ(r.master->wheel(0).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(2).recommissionings, 0u);
   EXPECT_EQ(r.master->wheel(1).recommission_failures, 0u);

@@ -306,6 +306,7 @@ TEST(NodeDiagnostics, WheelIdentityFollowsTheLastReCommissioning) {
   w.recommissioned_product_code = 0x1;
   w.recommissioned_revision = 0x00010002;
   w.recommissioned_serial = 42;
+  std::snprintf(w.recommissioned_device_name, sizeof w.recommissioned_device_name, "%s", "kiwi_servo");
   diagnostic_updater::DiagnosticStatusWrapper after;
   diagnoseWheel(w, after, &start_up);
   EXPECT_EQ(value(after, "identity read at"), "re-commissioning 1");
@@ -313,6 +314,30 @@ TEST(NodeDiagnostics, WheelIdentityFollowsTheLastReCommissioning) {
   EXPECT_EQ(value(after, "revision"), "0x00010002");
   EXPECT_EQ(value(after, "serial number"), "0x0000002A");
   EXPECT_EQ(value(after, "device name"), "kiwi_servo");
+}
+
+// The device name 0x1008 too: the start-up's until a re-commissioning, then the one it read
+// (another drive's, or none from a drive without 0x1008).
+TEST(NodeDiagnostics, WheelDeviceNameIsTheReCommissioningsOne) {
+  master::DriveIdentity start_up;
+  start_up.identified = true;
+  start_up.device_name = "kiwi_servo";
+  master::WheelFeedback w;
+  w.node_id = 2;
+  diagnostic_updater::DiagnosticStatusWrapper before;
+  diagnoseWheel(w, before, &start_up);
+  EXPECT_EQ(value(before, "device name"), "kiwi_servo");
+  w.recommissionings = 1;
+  std::snprintf(w.recommissioned_device_name, sizeof w.recommissioned_device_name, "%s", "kiwi_servo rev B");
+  diagnostic_updater::DiagnosticStatusWrapper after;
+  diagnoseWheel(w, after, &start_up);
+  EXPECT_EQ(value(after, "identity read at"), "re-commissioning 1");
+  EXPECT_EQ(value(after, "device name"), "kiwi_servo rev B");
+  w.recommissionings = 2;
+  w.recommissioned_device_name[0] = '\0';
+  diagnostic_updater::DiagnosticStatusWrapper none;
+  diagnoseWheel(w, none, &start_up);
+  EXPECT_EQ(value(none, "device name"), "");
 }
 
 TEST(NodeDiagnostics, StatusNamesAndTheMeasuredRate) {

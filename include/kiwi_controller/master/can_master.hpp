@@ -188,6 +188,9 @@ struct WheelFeedback {
   /// drive swapped for another of the same vendor and product shows its own revision and serial.
   std::uint32_t recommissioned_vendor_id = 0, recommissioned_product_code = 0, recommissioned_revision = 0,
                 recommissioned_serial = 0;
+  /// What it read of 0x1008 (empty before one, or when the drive has none), NUL-terminated,
+  /// cut to 63 bytes: a fixed array, as recommission_error.
+  char recommissioned_device_name[64] = {};
   /// The last failure's line ("node 2: identity 0x1018:01 (vendor id) = …"), NUL-terminated;
   /// a fixed array so the feedback stays plain data copied without allocation.
   char recommission_error[200] = {};
