@@ -66,6 +66,10 @@ if [ "${1:-}" = --record ]; then
     done
   }
   logged() { grep -qE "$1" "$log"; }
+  # Each phase's wall time (and when the recording began: in the VM, the end of its boot).
+  now_us; phase_start=$now
+  echo "start_us $now" >"$dir/phases.txt"
+  phase() { now_us; echo "$1 $(( (now - phase_start) / 1000 )) ms" >>"$dir/phases.txt"; phase_start=$now; }
   receivers() {  # raw sockets on the interface that receive every frame (candump without filters)
     grep -cE "^ +$interface +[0-9A-Fa-f]+ +0+ " /proc/net/can/rcvlist_all 2>/dev/null
   }
@@ -88,24 +92,29 @@ if [ "${1:-}" = --record ]; then
   # Nothing is sent before candump's socket receives (its boot-ups are the first frames checked).
   wait_until "$LISTEN_LIMIT_S" more_receivers_than "$before" ||
     echo "candump did not listen on $interface within $LISTEN_LIMIT_S s" >>"$dir/candump.err"
+  phase listen
   "${realtime[@]}" "$stack" "$interface" >"$dir/stack.out" 2>&1 &
   stack_pid=$!
   # The master starts once the three boot-ups are on the bus (the CANopen start-up order).
   wait_until "$BOOTUP_LIMIT_S" all_bootups_logged ||
     echo "not every boot-up (701, 702, 703 #00) logged within $BOOTUP_LIMIT_S s" >>"$dir/candump.err"
+  phase bootups
   timeout "$MASTER_LIMIT_S" "${realtime[@]}" "$master" "$interface" --rate-hz "$rate_hz" --drive-s "$drive_s" \
     --heartbeat-ms "$heartbeat_ms" >"$dir/master.out" 2>&1
   echo $? >"$dir/master.rc"
+  phase master
   if logged " 000#8000\$"; then
     wait_until "$HEARTBEAT_LIMIT_S" preop_heartbeats_logged ||
       echo "not every node's Pre-operational heartbeat logged within $HEARTBEAT_LIMIT_S s of the final NMT" >>"$dir/candump.err"
   fi
+  phase preop_heartbeats
   kill "$stack_pid" 2>/dev/null; wait "$stack_pid"; echo $? >"$dir/stack.rc"; stack_pid=""
   # The end marker (0x7FF, no node's COB-ID, after both programs ended): once candump has
   # written it, it has written every frame before it.
   cansend "$interface" 7FF#
   wait_until "$END_LIMIT_S" logged " 7FF#\$" ||
     echo "candump did not log the end marker within $END_LIMIT_S s" >>"$dir/candump.err"
+  phase end_marker
   kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null; dump=""
   cp "$log" "$dir/candump.log"
   exit 0  # the checks run outside, on what was recorded (master.rc, stack.rc, the log)
@@ -128,6 +137,7 @@ command -v candump >/dev/null || fail_junit "candump not found (Debian package c
 dir=$(dirname "$junit")/bus_trace_vcan
 rm -rf "$dir" && mkdir -p "$dir"
 start_s=$SECONDS
+start_us=${EPOCHREALTIME/[.,]/}
 
 host_vcan=0
 if ip -d link show "$interface" 2>/dev/null | grep -q ' vcan '; then
@@ -153,6 +163,13 @@ if [ "$rc" -ne 0 ]; then
   fail_junit "recording the bus $where exited $rc (124/125: the VM timed out or could not run); nothing was tested"
 fi
 echo "bus trace test: recorded $where in ${record_s} s: $(wc -l <"$dir/candump.log") frames; master exit $(cat "$dir/master.rc")"
+# Where the time went: before the recording began (the VM's boot, or nothing on a host), then
+# each phase of it (the VM's clock is the host's).
+if [ -s "$dir/phases.txt" ]; then
+  began_us=$(awk '$1 == "start_us" {print $2}' "$dir/phases.txt")
+  echo "  time: $(( (began_us - start_us) / 1000 )) ms before recording (VM boot), then" \
+    "$(awk '$1 != "start_us" {printf "%s%s %s ms", sep, $1, $2; sep = ", "}' "$dir/phases.txt")"
+fi
 sed 's/^/  master: /' "$dir/master.out"
 [ -s "$dir/candump.err" ] && sed 's/^/  recording: /' "$dir/candump.err"
 # Real time in an emulated VM depends on what else the host runs: the timing checks' numbers

@@ -51,10 +51,14 @@ PDO_COUNT_TOLERANCE = 2        # TPDO1 / RPDO1 count per node vs SYNC count (iss
 TPDO_LATENCY_MEDIAN_S = 0.005  # SYNC → TPDO1, the amplifiers run at 1 kHz
 # In an emulated VM (qemu TCG, --emulated) nothing runs in real time: the master skips the
 # deadlines it cannot keep and the amplifiers answer late. There the rate checks keep what
-# holds on any clock: no SYNC faster than its rate (a loop that misses deadlines skips them,
-# it never bursts), the log's SYNC count the master's own, every TPDO1 after its SYNC, at
-# most EMULATED_LATE_FRACTION after the SYNC after next, and the median within one period.
-EMULATED_MIN_PERIOD_FRACTION = 0.3
+# holds on any clock: the log's SYNC count the master's own, the SYNCs on the master's
+# deadline grid (first to last SYNC = (SYNCs - 1 + deadlines the master skipped) periods,
+# within the first and last SYNC's lateness, at most EMULATED_GRID_TOLERANCE_PERIODS: a loop
+# that made up missed deadlines in a burst is shorter by the burst), every TPDO1 after its
+# SYNC, at most EMULATED_LATE_FRACTION after the SYNC after next, and the median within one
+# period. Single short periods are not a fault there: a cycle woken late, just before the next
+# deadline, is followed by an on-time one (0.25 ms apart under TCG at load 3).
+EMULATED_GRID_TOLERANCE_PERIODS = 20
 EMULATED_LATE_FRACTION = 0.15
 HEARTBEAT_MEAN_TOLERANCE = 0.15
 HEARTBEAT_GAP_LIMIT_S = 1.0    # the master's heartbeat timeout (kiwi_test_master_bus_run)
@@ -462,17 +466,24 @@ def _sync_rate_emulated(tr):
     require(len(tr.sync) >= 20, "%d SYNC frames (at least 20 expected)" % len(tr.sync))
     bad = [f for f in tr.sync if len(f.data) > 1]
     require(not bad, "SYNC with DLC > 1: %r" % bad[0] if bad else "")
-    p = periods([f.t for f in tr.sync])
-    shortest = min(p)
-    tr.facts.append("sync (emulated VM): %d frames, period mean %.3f ms, median %.3f ms, shortest %.3f ms" %
-                    (len(tr.sync), (tr.sync[-1].t - tr.sync[0].t) / len(p) * 1e3, statistics.median(p) * 1e3,
-                     shortest * 1e3))
-    require(shortest >= EMULATED_MIN_PERIOD_FRACTION * nominal,
-            "a SYNC period of %.3f ms, shorter than %.0f %% of %.1f ms" %
-            (shortest * 1e3, EMULATED_MIN_PERIOD_FRACTION * 100, nominal * 1e3))
+    times = [f.t for f in tr.sync]
+    p = periods(times)
+    span = times[-1] - times[0]
+    ten = [b - a for a, b in zip(times, times[10:])]
+    skipped = getattr(tr.args, "master_overruns", None)
+    tr.facts.append("sync (emulated VM): %d frames over %.3f s, period mean %.3f ms, median %.3f ms, shortest %.3f ms, "
+                    "shortest 10 periods %.1f ms; the master skipped %s deadlines" %
+                    (len(tr.sync), span, span / len(p) * 1e3, statistics.median(p) * 1e3, min(p) * 1e3,
+                     min(ten) * 1e3 if ten else float("nan"), "?" if skipped is None else skipped))
     require(tr.args.master_sync_count is not None, "the master's SYNC count is not in its output")
     require(tr.args.master_sync_count == len(tr.sync), "the master sent %d SYNC, the log has %d" %
             (tr.args.master_sync_count, len(tr.sync)))
+    require(skipped is not None, "the master's skipped deadlines (overruns) are not in its output")
+    grid_s = (len(tr.sync) - 1 + skipped) * nominal
+    require(abs(span - grid_s) <= EMULATED_GRID_TOLERANCE_PERIODS * nominal,
+            "first to last SYNC %.3f s, the master's deadlines %.3f s ((%d SYNC - 1 + %d skipped) x %.1f ms): "
+            "off the deadline grid by more than %d periods" %
+            (span, grid_s, len(tr.sync), skipped, nominal * 1e3, EMULATED_GRID_TOLERANCE_PERIODS))
 
 
 def sync_window(tr, node):

@@ -79,7 +79,9 @@ def insert_before_last(line):
     return mutate
 
 
-# (case, mutation, the checks that must fail, a text the first of their messages contains)
+SYNC_COUNT_OF_LOG = object()
+# (case, mutation, the checks that must fail, a text the first of their messages contains[,
+# the decoder's arguments that differ from run_case's])
 CASES = [
     ("recorded_trace_passes", lambda ls: ls, [], ""),
     ("lost_sdo_response", drop_first(r" 582#4300100092010200$"), ["sdo_identification", "pdo_mapping",
@@ -96,15 +98,26 @@ CASES = [
      ["pdo_mapping", "tpdo_per_sync", "rpdo_enable_and_target"], "node 2: TPDO1 mapped to"),
     ("emcy", insert_before_last("081#1023010000000000"), ["no_emcy"], "1 EMCY frames"),
     ("truncated_log", lambda ls: ls[:-1], ["log"], "no end marker"),
+    # --emulated (recorded in a TCG VM): the SYNCs on the master's deadline grid, whose count
+    # and skipped deadlines come from its output (SYNC_COUNT_OF_LOG: the log's own count).
+    ("emulated_recorded_trace_passes", lambda ls: ls, [], "",
+     {"emulated": True, "master_sync_count": SYNC_COUNT_OF_LOG, "master_overruns": 0}),
+    ("emulated_skipped_deadlines_not_in_the_log", lambda ls: ls, ["sync_rate"], "off the deadline grid",
+     {"emulated": True, "master_sync_count": SYNC_COUNT_OF_LOG, "master_overruns": 50}),
+    ("emulated_sync_count_not_the_masters", every_other(r" 080#$"), ["sync_rate", "tpdo_per_sync",
+     "rpdo_enable_and_target"], "the master sent", {"emulated": True, "master_sync_count": 76, "master_overruns": 0}),
 ]
 
 
-def run_case(mutation, folder):
+def run_case(mutation, folder, overrides=None):
     path = os.path.join(folder, "candump.log")
+    mutated = mutation(lines())
     with open(path, "w") as f:
-        f.write("\n".join(mutation(lines())) + "\n")
+        f.write("\n".join(mutated) + "\n")
     args = argparse.Namespace(log=path, nodes=[1, 2, 3], sync_period_ms=10.0, heartbeat_ms=50, drive_s=0.6,
                               master_rc=0, stack_rc=0, master_sync_count=None, master_last_line="", emulated=False)
+    for key, value in (overrides or {}).items():
+        setattr(args, key, sum(1 for l in mutated if re.search(r" 080#$", l)) if value is SYNC_COUNT_OF_LOG else value)
     results, _ = check.run(args)
     return {name: message for name, message, _ in results}
 
@@ -115,10 +128,10 @@ def main():
     args = parser.parse_args()
     results = []
     with tempfile.TemporaryDirectory() as folder:
-        for name, mutation, must_fail, text in CASES:
+        for name, mutation, must_fail, text, *overrides in CASES:
             start = time.time()
             try:
-                got = run_case(mutation, folder)
+                got = run_case(mutation, folder, *overrides)
                 failed = [c for c in CHECK_NAMES if got.get(c)]
                 message = None
                 if sorted(failed) != sorted(must_fail):

@@ -16,12 +16,9 @@ target_compile_definitions(kiwi_master_test PRIVATE KIWI_SOURCE_DIR="${PROJECT_S
 add_executable(kiwi_test_master_bus_run EXCLUDE_FROM_ALL master_bus_run.cpp)
 target_link_libraries(kiwi_test_master_bus_run kiwi_master)
 add_dependencies(tests kiwi_test_master_bus_run kiwi_amplifier_stack)
-# Opt-in (-DKIWI_BUS_TRACE_TEST=ON): in the emulated VM of a loaded 2-CPU machine the recording
-# timed out (240 s) or missed the SYNC rate, so it is not yet part of scripts/test.sh (README, Not done).
-option(KIWI_BUS_TRACE_TEST "run the candump bus-trace test over vcan0 (host or qemu VM) in run_tests" OFF)
-if(KIWI_BUS_TRACE_TEST)
-  set(KIWI_BUS_TRACE_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/canopen-bus_trace_vcan.xml)
-  catkin_run_tests_target("canopen" "bus_trace_vcan" "canopen-bus_trace_vcan.xml"
-    COMMAND "${PROJECT_SOURCE_DIR}/test/can/bus_trace_test.sh --junit ${KIWI_BUS_TRACE_XML} $<TARGET_FILE:kiwi_test_master_bus_run> $<TARGET_FILE:kiwi_amplifier_stack>"
-    DEPENDENCIES kiwi_test_master_bus_run kiwi_amplifier_stack)
-endif()
+# Runs where vcan0 is, like the SocketCAN tests: host vcan0 with the nominal-rate checks, else
+# the qemu VM (tools/vcan_vm/) with the checks that hold under emulation (--emulated).
+set(KIWI_BUS_TRACE_XML ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/canopen-bus_trace_vcan.xml)
+catkin_run_tests_target("canopen" "bus_trace_vcan" "canopen-bus_trace_vcan.xml"
+  COMMAND "${PROJECT_SOURCE_DIR}/test/can/bus_trace_test.sh --junit ${KIWI_BUS_TRACE_XML} $<TARGET_FILE:kiwi_test_master_bus_run> $<TARGET_FILE:kiwi_amplifier_stack>"
+  DEPENDENCIES kiwi_test_master_bus_run kiwi_amplifier_stack)

@@ -42,6 +42,7 @@ add_dependencies(kiwi_bus_cycle_test kiwi_controller_node kiwi_sim)
 # The same on a 1 Mbit/s bus with a 4 Mbit/s CAN FD data phase (can_fd: every frame FD with
 # BRS) at 1 kHz, a rate classical CAN cannot carry at 1 Mbit/s: every SYNC answered, only FD heard.
 add_rostest(tpdo_fd_bitrate.test DEPENDENCIES kiwi_bus_cycle_test)
+add_rostest(tpdo_fd_cia402_bitrate.test DEPENDENCIES kiwi_bus_cycle_test)
 
 # The simulated robot in the cia402 drive profile: commissioning maps the standard objects by SDO,
 # the odometry follows a twist (cia402_profile_test.py).

@@ -9,7 +9,8 @@
 // false only prints the figures (the measurement of a configuration that does not fit).
 // `~report_path` appends the figures' line to that file. `~can_fd` true: the endpoint reads
 // through FdFramingTransport, and a cycle that fits also has every frame it heard a CAN FD
-// frame (none classical).
+// frame (none classical). `~drive_profile` cia402: the drives' TPDO1 is the standard layout
+// the node maps (0x6041, 0x606C: 6 bytes, the statusword first), TPDO2 the position.
 #include "kiwi_controller/can/fd_framing_transport.h"
 #include "kiwi_controller/can/transport.h"
 #include "kiwi_controller/can/udp_bus_transport.h"
@@ -56,6 +57,10 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   pnh.getParam("expect_fit", expect_fit);
   pnh.getParam("can_fd", can_fd);
   pnh.getParam("min_sync_fraction", min_sync_fraction);
+  std::string profile = "kiwi";
+  pnh.getParam("drive_profile", profile);
+  ASSERT_TRUE(profile == "kiwi" || profile == "cia402") << "~drive_profile '" << profile << "': kiwi or cia402";
+  const bool cia402 = profile == "cia402";
   std::string error;
   std::unique_ptr<can::Transport> bus = can::openFramedTransport(interface, can_fd, &error);
   ASSERT_TRUE(bus) << error;
@@ -65,9 +70,18 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   for (const double end = nowS() + 30.0; nowS() < end && !(enabled[0] && enabled[1] && enabled[2]);) {
     if (bus->receive(f, std::chrono::milliseconds(20)) != can::Status::kOk) continue;
     kiwi_co_tpdo1_t t;
-    for (std::uint8_t n = 1; n <= 3; ++n)
-      if (kiwi_co_tpdo1_decode(&f, n, &t) == KIWI_CO_OK)
-        enabled[n - 1] = kiwi_co402_state_from_statusword(t.statusword) == KIWI_CO402_OPERATION_ENABLED;
+    for (std::uint8_t n = 1; n <= 3; ++n) {
+      std::uint16_t statusword = 0;
+      if (cia402) {
+        if (f.id != KIWI_CO_COB_TPDO1 + n || f.dlc != 6) continue;  // 0x6041 (16), 0x606C (32)
+        statusword = kiwi_co_get_u16(&f.data[0]);
+      } else if (kiwi_co_tpdo1_decode(&f, n, &t) == KIWI_CO_OK) {
+        statusword = t.statusword;
+      } else {
+        continue;
+      }
+      enabled[n - 1] = kiwi_co402_state_from_statusword(statusword) == KIWI_CO402_OPERATION_ENABLED;
+    }
   }
   ASSERT_TRUE(enabled[0] && enabled[1] && enabled[2]) << "the drives did not reach Operation enabled in 30 s";
   const auto* framed = dynamic_cast<const can::FdFramingTransport*>(bus.get());
@@ -106,13 +120,13 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   std::snprintf(summary, sizeof summary,
                 "bus cycle on %s at %g Hz for %.2f s: %ld SYNC (%.1f/s), TPDO1 %ld/%ld/%ld, TPDO2 %ld/%ld/%ld, "
                 "cycles without all 3 TPDO1 before the next SYNC %ld, SYNC -> 3rd TPDO1 p50/p99/max %.0f/%.0f/%.0f us, "
-                "later than one period %ld; wire model: %llu frames offered, %llu dropped (queue full)%s",
+                "later than one period %ld; wire model: %llu frames offered, %llu dropped (queue full)%s%s",
                 interface.c_str(), rate_hz, elapsed_s, syncs, syncs / elapsed_s, tpdo1[0], tpdo1[1], tpdo1[2], tpdo2[0],
                 tpdo2[1], tpdo2[2], missing, percentile(latency_s, 0.5) * 1e6, percentile(latency_s, 0.99) * 1e6,
                 percentile(latency_s, 1.0) * 1e6, late,
                 static_cast<unsigned long long>(after.wire_frames_offered - before.wire_frames_offered),
                 static_cast<unsigned long long>(after.wire_overflow_dropped - before.wire_overflow_dropped),
-                framed ? "; CAN FD framing" : "");
+                cia402 ? "; drive profile cia402" : "", framed ? "; CAN FD framing" : "");
   if (framed) {
     const std::size_t used = std::strlen(summary);
     std::snprintf(summary + used, sizeof summary - used, ": %llu FD frames, %llu classical heard", fd_heard,
