@@ -62,14 +62,16 @@ if [ "${1:-}" = --record ]; then
     now_us; deadline=$((now + limit_s * 1000000))
     until "$@"; do
       now_us; [ "$now" -lt "$deadline" ] || return 1
-      sleep 0.05
+      sleep 0.05; polls=$((polls + 1))
     done
   }
   logged() { grep -qE "$1" "$log"; }
   # Each phase's wall time (and when the recording began: in the VM, the end of its boot).
-  now_us; phase_start=$now
+  now_us; phase_start=$now polls=0
   echo "start_us $now" >"$dir/phases.txt"
-  phase() { now_us; echo "$1 $(( (now - phase_start) / 1000 )) ms" >>"$dir/phases.txt"; phase_start=$now; }
+  phase() {  # with the polls its wait made (a poll's cost: the phase's time / polls)
+    now_us; echo "$1 $(( (now - phase_start) / 1000 )) $polls" >>"$dir/phases.txt"; phase_start=$now polls=0
+  }
   receivers() {  # raw sockets on the interface that receive every frame (candump without filters)
     grep -cE "^ +$interface +[0-9A-Fa-f]+ +0+ " /proc/net/can/rcvlist_all 2>/dev/null
   }
@@ -168,7 +170,7 @@ echo "bus trace test: recorded $where in ${record_s} s: $(wc -l <"$dir/candump.l
 if [ -s "$dir/phases.txt" ]; then
   began_us=$(awk '$1 == "start_us" {print $2}' "$dir/phases.txt")
   echo "  time: $(( (began_us - start_us) / 1000 )) ms before recording (VM boot), then" \
-    "$(awk '$1 != "start_us" {printf "%s%s %s ms", sep, $1, $2; sep = ", "}' "$dir/phases.txt")"
+    "$(awk '$1 != "start_us" {printf "%s%s %s ms (%s polls)", sep, $1, $2, $3; sep = ", "}' "$dir/phases.txt")"
 fi
 sed 's/^/  master: /' "$dir/master.out"
 [ -s "$dir/candump.err" ] && sed 's/^/  recording: /' "$dir/candump.err"
