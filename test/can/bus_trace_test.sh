@@ -62,33 +62,55 @@ if [ "${1:-}" = --record ]; then
     now_us; deadline=$((now + limit_s * 1000000))
     until "$@"; do
       now_us; [ "$now" -lt "$deadline" ] || return 1
-      sleep 0.05; polls=$((polls + 1))
+      read -rt 0.05 -u "$pause_fd"; polls=$((polls + 1))  # a 50 ms pause without a fork
     done
   }
-  logged() { grep -qE "$1" "$log"; }
+  # The conditions and the pause between them use bash builtins only: under TCG a fork and
+  # exec (from the 9p root) takes seconds, a builtin read of the log milliseconds. The pause
+  # is a read with a timeout on a FIFO nobody writes.
+  mkfifo "$work/pause" && exec {pause_fd}<>"$work/pause"
+  lines=()
+  read_log() { mapfile -t lines <"$log"; }
+  logged() {  # $1 = the end of a line, e.g. " 701#00": a line of the log ends with it
+    local line
+    read_log
+    for line in "${lines[@]}"; do [[ $line == *"$1" ]] && return 0; done
+    return 1
+  }
   # Each phase's wall time (and when the recording began: in the VM, the end of its boot).
   now_us; phase_start=$now polls=0
   echo "start_us $now" >"$dir/phases.txt"
   phase() {  # with the polls its wait made (a poll's cost: the phase's time / polls)
     now_us; echo "$1 $(( (now - phase_start) / 1000 )) $polls" >>"$dir/phases.txt"; phase_start=$now polls=0
   }
-  receivers() {  # raw sockets on the interface that receive every frame (candump without filters)
-    grep -cE "^ +$interface +[0-9A-Fa-f]+ +0+ " /proc/net/can/rcvlist_all 2>/dev/null
+  receivers() {  # count = raw sockets on the interface receiving every frame (candump, no filter)
+    local device id mask rest
+    count=0
+    while read -r device id mask rest; do
+      [[ $device == "$interface" && $mask =~ ^0+$ ]] && count=$((count + 1))
+    done </proc/net/can/rcvlist_all
+    return 0
   }
-  more_receivers_than() { [ "$(receivers)" -gt "$1" ]; }
+  more_receivers_than() { receivers && [ "$count" -gt "$1" ]; }
   all_bootups_logged() {
     local node
-    for node in 1 2 3; do logged " 70$node#00\$" || return 1; done
+    for node in 1 2 3; do logged " 70$node#00" || return 1; done
   }
   # After the master's final NMT (enter Pre-operational, all nodes): a Pre-operational
   # heartbeat of every node, the amplifiers' answer to it.
   preop_heartbeats_logged() {
-    awk '/ 000#8000$/ { after = 1; split("", seen); next }
-         after && / 70[1-3]#7F$/ { seen[$3] = 1 }
-         END { n = 0; for (k in seen) n++; exit !(after && n == 3) }' "$log"
+    local k seen=""
+    read_log
+    for ((k = ${#lines[@]} - 1; k >= 0; k--)); do
+      case ${lines[k]} in
+        *" 000#8000") [ ${#seen} -eq 3 ]; return ;;
+        *" 70"[1-3]"#7F") [[ $seen == *"${lines[k]: -4:1}"* ]] || seen+=${lines[k]: -4:1} ;;
+      esac
+    done
+    return 1
   }
   [ -r /proc/net/can/rcvlist_all ] || echo "/proc/net/can/rcvlist_all not readable: cannot tell when candump listens" >>"$dir/candump.err"
-  before=$(receivers) || before=0
+  receivers; before=$count
   "${recorder[@]}" stdbuf -oL candump -d -r 8388608 -L "$interface" >"$log" 2>>"$dir/candump.err" &
   dump=$!
   # Nothing is sent before candump's socket receives (its boot-ups are the first frames checked).
@@ -105,7 +127,7 @@ if [ "${1:-}" = --record ]; then
     --heartbeat-ms "$heartbeat_ms" >"$dir/master.out" 2>&1
   echo $? >"$dir/master.rc"
   phase master
-  if logged " 000#8000\$"; then
+  if logged " 000#8000"; then
     wait_until "$HEARTBEAT_LIMIT_S" preop_heartbeats_logged ||
       echo "not every node's Pre-operational heartbeat logged within $HEARTBEAT_LIMIT_S s of the final NMT" >>"$dir/candump.err"
   fi
@@ -114,7 +136,7 @@ if [ "${1:-}" = --record ]; then
   # The end marker (0x7FF, no node's COB-ID, after both programs ended): once candump has
   # written it, it has written every frame before it.
   cansend "$interface" 7FF#
-  wait_until "$END_LIMIT_S" logged " 7FF#\$" ||
+  wait_until "$END_LIMIT_S" logged " 7FF#" ||
     echo "candump did not log the end marker within $END_LIMIT_S s" >>"$dir/candump.err"
   phase end_marker
   kill "$dump" 2>/dev/null; wait "$dump" 2>/dev/null; dump=""
