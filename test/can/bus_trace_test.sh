@@ -19,8 +19,8 @@ heartbeat_ms=50
 rate_hz=100
 # The recording's deadlines (seconds): candump listening, the three boot-ups, the master's
 # run, the Pre-operational heartbeats after it, the end marker logged. The VM's timeout is
-# their sum plus VM_BOOT_LIMIT_S for booting and powering off (measured under TCG at load 4
-# on 2 CPUs: 18 s).
+# their sum plus VM_BOOT_LIMIT_S for booting and powering off (measured under TCG at load 4-7
+# on 2 CPUs: 8-32 s).
 LISTEN_LIMIT_S=20 BOOTUP_LIMIT_S=30 MASTER_LIMIT_S=60 HEARTBEAT_LIMIT_S=10 END_LIMIT_S=20
 RECORD_LIMIT_S=$((LISTEN_LIMIT_S + BOOTUP_LIMIT_S + MASTER_LIMIT_S + HEARTBEAT_LIMIT_S + END_LIMIT_S))
 VM_BOOT_LIMIT_S=150
