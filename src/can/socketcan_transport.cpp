@@ -159,41 +159,18 @@ Status SocketCanTransport::send(const kiwi_can_frame_t& frame) {
 }
 
 int SocketCanTransport::sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) {
-  // Up to kSendBatch frames per sendmmsg; invalid frames refused and skipped, order kept.
-  constexpr int kSendBatch = 32;
-  can_frame linux_frames[kSendBatch];
-  iovec iov[kSendBatch];
-  mmsghdr messages[kSendBatch];
-  int index_of[kSendBatch];
-  int sent_total = 0;
-  for (int next = 0; next < count;) {
-    int n = 0;
-    for (; next < count && n < kSendBatch; ++next) {
-      const kiwi_can_frame_t& frame = frames[next];
-      if (validateFrame(frame) != Status::kOk) {
-        bump(counters_.invalid_frames_rejected);
-        statuses[next] = Status::kInvalidFrame;
-        continue;
-      }
-      linux_frames[n] = toLinuxFrame(frame);
-      iov[n] = iovec{&linux_frames[n], sizeof(can_frame)};
-      messages[n] = mmsghdr{};
-      messages[n].msg_hdr.msg_iov = &iov[n];
-      messages[n].msg_hdr.msg_iovlen = 1;
-      index_of[n++] = next;
-    }
-    detail::sendEachMessage(socket_fd_, messages, n, [&](int k, unsigned sent_bytes, int errno_value) {
-      Status& status = statuses[index_of[k]];
-      if (errno_value == 0 && sent_bytes == sizeof(can_frame)) {
-        bump(counters_.frames_sent);
-        ++sent_total;
-        status = Status::kOk;
-      } else {
-        status = countSendErrno(errno_value != 0 ? errno_value : EIO);
-      }
-    });
-  }
-  return sent_total;
+  return detail::sendFrameBatches<sizeof(can_frame)>(
+      socket_fd_, nullptr, 0, frames, count, statuses,
+      [this](const kiwi_can_frame_t& frame, uint8_t (&bytes)[sizeof(can_frame)]) -> std::size_t {
+        if (validateFrame(frame) != Status::kOk) {
+          bump(counters_.invalid_frames_rejected);
+          return 0;
+        }
+        const can_frame linux_frame = toLinuxFrame(frame);
+        std::memcpy(bytes, &linux_frame, sizeof(linux_frame));
+        return sizeof(linux_frame);
+      },
+      [this](int errno_value) { return sentOrError(errno_value); });
 }
 
 Status SocketCanTransport::sendFd(const CanFdFrame& frame) {

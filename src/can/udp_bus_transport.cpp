@@ -441,43 +441,17 @@ Status UdpBusTransport::sendFd(const CanFdFrame& frame) {
 }
 
 int UdpBusTransport::sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) {
-  // Up to kSendBatch datagrams per sendmmsg: a control cycle's frames in one system call.
-  // Invalid frames are refused and skipped; the others keep their order.
-  constexpr int kSendBatch = 32;
-  uint8_t bytes[kSendBatch][udp_wire::kFdDatagramSize];
-  iovec iov[kSendBatch];
-  mmsghdr messages[kSendBatch];
-  int index_of[kSendBatch];
   sockaddr_in destination = groupAddress();
-  int sent_total = 0;
-  for (int next = 0; next < count;) {
-    int n = 0;
-    for (; next < count && n < kSendBatch; ++next) {
-      if (validateFrame(frames[next]) != Status::kOk) {
-        bump(counters_.invalid_frames_rejected);
-        statuses[next] = Status::kInvalidFrame;
-        continue;
-      }
-      iov[n] = iovec{bytes[n], encodeNext(toFdFrame(frames[next]), bytes[n])};
-      messages[n] = mmsghdr{};
-      messages[n].msg_hdr.msg_name = &destination;
-      messages[n].msg_hdr.msg_namelen = sizeof(destination);
-      messages[n].msg_hdr.msg_iov = &iov[n];
-      messages[n].msg_hdr.msg_iovlen = 1;
-      index_of[n++] = next;
-    }
-    detail::sendEachMessage(socket_fd_, messages, n, [&](int k, unsigned sent_bytes, int errno_value) {
-      Status& status = statuses[index_of[k]];
-      if (errno_value == 0 && sent_bytes == iov[k].iov_len) {
-        bump(counters_.frames_sent);
-        ++sent_total;
-        status = Status::kOk;
-      } else {
-        status = countSendErrno(errno_value != 0 ? errno_value : EMSGSIZE);
-      }
-    });
-  }
-  return sent_total;
+  return detail::sendFrameBatches<udp_wire::kFdDatagramSize>(
+      socket_fd_, &destination, sizeof(destination), frames, count, statuses,
+      [this](const kiwi_can_frame_t& frame, uint8_t (&bytes)[udp_wire::kFdDatagramSize]) -> std::size_t {
+        if (validateFrame(frame) != Status::kOk) {
+          bump(counters_.invalid_frames_rejected);
+          return 0;
+        }
+        return encodeNext(toFdFrame(frame), bytes);
+      },
+      [this](int errno_value) { return sentOrError(errno_value); });
 }
 
 void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {

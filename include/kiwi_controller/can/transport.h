@@ -135,6 +135,12 @@ class Transport {
   static void bump(std::atomic<uint64_t>& counter) { counter.fetch_add(1, std::memory_order_relaxed); }
   // Counts a failed send and returns the status that describes `errno_value`.
   Status countSendErrno(int errno_value);
+  // errno_value 0: counts a frame sent, kOk; else countSendErrno(errno_value).
+  Status sentOrError(int errno_value) {
+    if (errno_value != 0) return countSendErrno(errno_value);
+    bump(counters_.frames_sent);
+    return Status::kOk;
+  }
   // Counts a failed receive (errno_value kept for stats()) and returns kError.
   Status countReceiveErrno(int errno_value);
   TransportStats snapshotCounters() const;
