@@ -9,6 +9,7 @@
 #   docs/benchmarks.md     bash scripts/bench.sh
 #   docs/performance.md    bash scripts/perf_report.sh
 #   docs/firmware_size.md  firmware/build_arm.sh --markdown docs/firmware_size.md
+#   docs/can_protocol.md   kiwi_bus_load --table (between its bus-load-table markers)
 #   docs/soak.md           bash scripts/soak_report.sh
 #   docs/estimation_measured.md
 #                          kiwi_slip_route --config config/ethon.yaml --config config/tall_offset_robot.yaml
@@ -24,7 +25,7 @@ case "$mode" in write|--check) ;; *) echo "update_readme_figures.sh: unknown arg
 import re, sys
 src, mode = sys.argv[1], sys.argv[2]
 sources = ['docs/slip_test.md', 'docs/soak.md', 'docs/estimation_measured.md', 'docs/demo_runs.md', 'docs/demo_runs_without_force_limits.md',
-           'docs/benchmarks.md', 'docs/performance.md', 'docs/firmware_size.md']
+           'docs/benchmarks.md', 'docs/performance.md', 'docs/firmware_size.md', 'docs/can_protocol.md']
 figure = re.compile(r'^<!-- figure: (.+?) \| (.+?) -->$')
 rows = []
 for path in sources:

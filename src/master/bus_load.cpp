@@ -170,6 +170,21 @@ std::string busLoadTableMarkdown(double load_limit) {
     }
     text += "\n";
   }
+  // README's headline row (scripts/update_readme_figures.sh): the default mapping's highest
+  // rate at 500 kbit/s and 1 Mbit/s, classical and FD, both profiles.
+  auto rate = [&](DriveProfile profile, double bitrate, double fd_data_ratio) {
+    BusTrafficConfig config;
+    config.profile = profile;
+    config.status_pdo_sync_divider = 10;
+    config.fd_data_ratio = fd_data_ratio;
+    return formatNumber(computeBusLoad(config, bitrate, load_limit).max_control_rate_hz);
+  };
+  text += "\n<!-- figure: Highest control rate within " + formatNumber(100.0 * load_limit) +
+          " % of the bus at 500 kbit/s / 1 Mbit/s, default mapping and force budget: kiwi / cia402 profile, classical CAN; CAN FD (4 x data phase) | " +
+          rate(DriveProfile::kKiwi, 500e3, 0.0) + " / " + rate(DriveProfile::kKiwi, 1e6, 0.0) + " Hz, " +
+          rate(DriveProfile::kCia402, 500e3, 0.0) + " / " + rate(DriveProfile::kCia402, 1e6, 0.0) + " Hz; FD " +
+          rate(DriveProfile::kKiwi, 500e3, 4.0) + " / " + rate(DriveProfile::kKiwi, 1e6, 4.0) + " Hz, " +
+          rate(DriveProfile::kCia402, 500e3, 4.0) + " / " + rate(DriveProfile::kCia402, 1e6, 4.0) + " Hz -->\n";
   return text;
 }
 
