@@ -6,7 +6,7 @@ absurd_command_factor: 10.0  # cmd_vel beyond this x the robot's top speed is re
 tracking_tolerance_mps: 0.05 # [m/s rim] measured twist used by the limiter beyond this deviation
 force_limits: true           # each wheel's force budget to its amplifier (RPDO3); false = speeds only
 force_limit_friction_fraction: 0.9 # clamp at 0.9 mu x load for every force combination (docs/node.md)
-fault_aware_braking: false   # true: a fault stop asks no force of an unpowered wheel (docs/node.md: off, a drive that stays off stops slowly)
+fault_aware_braking: true    # a fault stop asks no force of an unpowered wheel and stops the powered rims (docs/node.md, Force limits)
 can_fd: false                # true: every frame a CAN FD frame with bit-rate switch (docs/node.md); the bus must carry FD
 node_ids: [1, 2, 3]          # CANopen node id of wheel 1, 2, 3
 heartbeat_timeout_s: 0.3     # [s] no heartbeat for longer -> fault (3 x the 100 ms period)

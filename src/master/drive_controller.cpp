@@ -2,6 +2,9 @@
 #include "kiwi_controller/loop/loop_timing.hpp"
 #include "kiwi_controller/common/format_number.hpp"
 
+#include <Eigen/LU>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -23,6 +26,9 @@ const char* toString(DriveMode mode) {
 namespace {
 
 // " (got 0.5)": the rejected value, as the user wrote it.
+
+// A fault stop's powered rims count as at rest below this (the rest tests' 1 mm/s).
+constexpr double kPoweredRimAtRest_mps = 1e-3;
 }  // namespace
 
 // The messages name the fields, which are also the node's parameter names.
@@ -99,11 +105,9 @@ DriveController::DriveController(const RobotModel& model, const DriveControllerC
 // Rows for the faulted wheels of a fault stop (LimiterInput::extra_rows), in rate coordinates
 // at the plan's start twist. The drive force of wheel k is affine in the rate (the CoG
 // acceleration is the rate plus turning terms), so its row comes from two evaluations per axis.
-void DriveController::addFaultedWheelRows() {
-  faulted_wheel_rows_.clear();
-  const Twist& twist = input_.measured_twist;
-  Eigen::Vector3d drive0, load0;
-  wheelForces(*model_, cogAcceleration(*model_, twist, Twist::Zero()), drive0, load0);
+int DriveController::markUnpowered() {
+  unpowered_.fill(false);
+  int count = 0;
   for (int k = 0; k < model_->wheel_count; ++k) {
     const kiwi_co402_state_t state = master_.wheel(k).drive_state;
     if (state == KIWI_CO402_OPERATION_ENABLED) continue;  // follows the plan
@@ -113,7 +117,20 @@ void DriveController::addFaultedWheelRows() {
     // s·J_k·ν̇ ≤ −a_ramp) made the projection trade the robot's deceleration for that
     // wheel's and lengthened encoder-fault stops (0.30 → 0.53 m at (0.4, 0.4, 1.8)).
     if (state == KIWI_CO402_FAULT_REACTION_ACTIVE) continue;
-    // Not powered (Fault, restarting, disabled): no drive force, within 1 % of its static load.
+    unpowered_[k] = true;  // Fault, restarting, disabled
+    ++count;
+  }
+  return count;
+}
+
+void DriveController::addFaultedWheelRows() {
+  faulted_wheel_rows_.clear();
+  const Twist& twist = input_.measured_twist;
+  Eigen::Vector3d drive0, load0;
+  wheelForces(*model_, cogAcceleration(*model_, twist, Twist::Zero()), drive0, load0);
+  for (int k = 0; k < model_->wheel_count; ++k) {
+    if (!unpowered_[k]) continue;
+    // Not powered: no drive force, within 1 % of its static load.
     Eigen::Vector3d gradient;
     for (int axis = 0; axis < 3; ++axis) {
       Eigen::Vector3d drive, load;
@@ -124,6 +141,34 @@ void DriveController::addFaultedWheelRows() {
     faulted_wheel_rows_.add(gradient, tolerance_N - drive0(k), ConstraintKind::kNone, k);
     faulted_wheel_rows_.add(-gradient, tolerance_N + drive0(k), ConstraintKind::kNone, k);
   }
+}
+
+// With the drive forces F = D·a_cog and a_cog = T·ν̇ + (turning terms), T the rate's part, the
+// unpowered wheels' rows leave the rates ν̇ with (D T)_k ν̇ = 0: ν̇ = M⁻¹ J_pᵀ f_p (D T = J⁻ᵀ M).
+// Over ν + span(M⁻¹ J_pᵀ) the kinetic energy ½ νᵀ M ν is least where its gradient M ν is
+// orthogonal to that span: J_p ν* = 0, the powered rims at rest. Zero twist is in that set only
+// when the start twist does not turn an unpowered wheel's rim in the M-metric (then ν* = 0).
+// One 3×3 system: J_i ν* = 0 for a powered wheel, (D T)_k (ν* − ν) = 0 for an unpowered one.
+Twist DriveController::leastEnergyTwist(const Twist& twist) const {
+  Eigen::Matrix3d rate_part = Eigen::Matrix3d::Identity();
+  rate_part(0, 2) = -model_->params.cog_m.y();
+  rate_part(1, 2) = model_->params.cog_m.x();
+  const Eigen::Matrix3d force_per_rate = model_->drive_force_per_cog_accel * rate_part;
+  Eigen::Matrix3d a;
+  Eigen::Vector3d b;
+  for (int k = 0; k < 3; ++k) {
+    if (unpowered_[k]) {
+      a.row(k) = force_per_rate.row(k);
+      b(k) = force_per_rate.row(k).dot(twist);
+    } else {
+      a.row(k) = model_->inverse_jacobian.row(k);
+      b(k) = 0.0;
+    }
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(a);
+  if (!lu.isInvertible()) return twist;
+  const Twist target = lu.solve(b);
+  return target.allFinite() ? target : twist;
 }
 
 const char* DriveController::rejectCommand(const Twist& twist) const {
@@ -226,6 +271,32 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     closed_loop = deviation.cwiseAbs().maxCoeff() > config_.tracking_tolerance_mps;
   }
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
+  const bool aware_stop = mode == DriveMode::kFaultStop && config_.fault_aware_braking;
+  const int unpowered = aware_stop ? markUnpowered() : 0;
+  if (unpowered > 0) {
+    // The start rims of a stop with unpowered wheels. An unpowered wheel tracks no plan (its
+    // coast slows by its own drag): its start rim speed is its measured one when it reports.
+    // Once the powered rims are at rest they are held at exactly zero, and what still moves
+    // is the coast on the unpowered wheels: measured when they report, else dropped (no
+    // drive brakes it and no feedback shows it; the unpowered wheels get no reference).
+    WheelVector rim = WheelVector::Zero(kMaxWheels);
+    rim.conservativeResize(model_->wheel_count);
+    inverseKinematics(*model_, input_.measured_twist, rim);
+    double powered_rim_mps = 0.0;
+    for (int i = 0; i < model_->wheel_count; ++i)
+      if (!unpowered_[i]) powered_rim_mps = std::max(powered_rim_mps, std::abs(rim[i]));
+    const bool powered_at_rest = powered_rim_mps <= kPoweredRimAtRest_mps;
+    for (int i = 0; i < model_->wheel_count; ++i) {
+      if (!unpowered_[i]) {
+        if (powered_at_rest) rim[i] = 0.0;
+      } else if (fresh) {
+        rim[i] = master_.wheel(i).rim_speed_mps;
+      } else if (powered_at_rest) {
+        rim[i] = 0.0;
+      }
+    }
+    input_.measured_twist = forwardKinematics(*model_, rim);
+  }
   // The estimator sees this cycle's wheels; its μ in use limits this cycle's step.
   if (estimator_) estimator_->update(now_s, result_.feedback_twist, fresh);
   selectFriction(mode);
@@ -244,9 +315,13 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
     }
   }
   input_.extra_rows = nullptr;
-  if (mode == DriveMode::kFaultStop && config_.fault_aware_braking) {
+  if (unpowered > 0) {
     addFaultedWheelRows();
-    if (faulted_wheel_rows_.size > 0) input_.extra_rows = &faulted_wheel_rows_;
+    // Zero twist is generally out of the powered wheels' reach: the nearest rate to it that
+    // the rows allow brakes the translation by spinning the robot up. The request is the
+    // least-energy twist instead: the powered rims come to rest, the rest coasts.
+    input_.requested_twist = leastEnergyTwist(input_.measured_twist);
+    input_.extra_rows = &faulted_wheel_rows_;
   }
   limiterStep(*limit_model_, input_, workspace_, result_.limiter);
   last_limited_twist_ = result_.limiter.limited_twist;

@@ -10,6 +10,7 @@
 #include "support/amplifier_rig.hpp"
 #include "support/count_allocations.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,6 +39,7 @@ struct Rig {
   std::unique_ptr<sim::AmplifierBank> amps = kiwi_test::rigAmplifiers(*amplifiers_end);
   MasterConfig config = kiwi_test::rigMasterConfig();
   CommissioningConfig commissioning;
+  DriveControllerConfig drive_config;  ///< control_rate_hz is the rig's
   RobotModel model;
   std::vector<DriveIdentity> identities;
   std::unique_ptr<CanMaster> master;
@@ -75,7 +77,7 @@ struct Rig {
     spy();
     spied.clear();
     master = std::make_unique<CanMaster>(config, *master_end);
-    DriveControllerConfig dc;
+    DriveControllerConfig dc = drive_config;
     dc.control_rate_hz = 1.0 / kPeriod_s;
     controller = std::make_unique<DriveController>(model, dc, *master);
   }
@@ -335,6 +337,114 @@ TEST_P(Recommissioning, ReplacedDriveWithAnotherIdentityStaysInFault) {
   EXPECT_EQ(w.nmt_state, KIWI_CO_NMT_STATE_PRE_OPERATIONAL);
   EXPECT_EQ(r.master->wheel(0).drive_state, KIWI_CO402_OPERATION_ENABLED);
   EXPECT_EQ(r.master->wheel(2).drive_state, KIWI_CO402_OPERATION_ENABLED);
+}
+
+// The kinetic energy ½ νᵀ M ν of a body twist (v_x, v_y, ω) at base_link, the CoG at c.
+double kineticEnergy_J(const RobotParams& p, const Twist& nu) {
+  const double vx = nu.x() - nu.z() * p.cog_m.y(), vy = nu.y() + nu.z() * p.cog_m.x();
+  return 0.5 * p.mass_kg * (vx * vx + vy * vy) + 0.5 * p.inertia_z_kgm2 * nu.z() * nu.z();
+}
+
+// The twist of least kinetic energy that wheels `a` and `b` can reach from ν0, the third making
+// no force: the M-orthogonal projection of ν0 onto the twists that leave their rims at rest,
+// n = J_a × J_b (derived here independently of DriveController::leastEnergyTwist).
+Twist coastingTwist(const RobotModel& model, const Twist& nu0, int a, int b) {
+  const Eigen::Vector3d ja = model.inverse_jacobian.row(a).transpose(), jb = model.inverse_jacobian.row(b).transpose();
+  const Eigen::Vector3d n = ja.cross(jb);
+  const RobotParams& p = model.params;
+  Eigen::Matrix3d mass;
+  mass << p.mass_kg, 0.0, -p.mass_kg * p.cog_m.y(), 0.0, p.mass_kg, p.mass_kg * p.cog_m.x(), -p.mass_kg * p.cog_m.y(),
+      p.mass_kg * p.cog_m.x(), p.inertia_z_kgm2 + p.mass_kg * p.cog_m.head<2>().squaredNorm();
+  return n * (n.dot(mass * nu0) / n.dot(mass * n));
+}
+
+// A drive that stays off during a stop (restarted, its identity refused: no feedback, the plan
+// runs open loop): the two powered wheels can change the twist only within ν0 + span(M⁻¹ J_pᵀ),
+// so the plan brakes towards that set's least-energy twist ν* (their rims at rest) instead of
+// zero. Its energy never grows, |ω| stays within the start's and ν*'s, the powered references
+// reach rest within the braking time of their rims, and the plan ends at zero.
+TEST_P(Recommissioning, ADriveThatStaysOffStopsThePoweredRimsWithoutSpinningUp) {
+  for (const Twist& command : {Twist(0.0, 0.4, 0.0), Twist(-0.6, 0.3, -1.8)}) {
+    Rig r(GetParam());
+    r.drive_config.fault_aware_braking = true;  // (the default)
+    r.startUp();
+    ASSERT_TRUE(r.master);
+    std::vector<DriveIdentity> found = r.identities;
+    found[1].vendor_id = 0x12345678u;
+    r.master->enableRecommissioning(r.commissioning, found);
+    r.drive(command.x(), command.y(), command.z(), 150);
+    ASSERT_EQ(r.controller->result().mode, DriveMode::kDriving);
+    r.powerCycle(1);
+    int stop_cycle = -1, powered_rest_cycle = -1, zero_cycle = -1;
+    Twist nu0 = Twist::Zero(), target = Twist::Zero();
+    double energy0_J = 0.0, last_energy_J = 0.0, max_energy_rise_J = 0.0, max_wz = 0.0, energy_at_rest_J = -1.0;
+    double last_powered_mps = 1e9, max_powered_rise_mps = 0.0;
+    for (int k = 0; k < 300; ++k) {
+      const Twist before = r.controller->result().limiter.limited_twist;
+      r.drive(command.x(), command.y(), command.z(), 1);  // the teleop keeps publishing
+      const CycleResult& res = r.controller->result();
+      if (res.mode != DriveMode::kFaultStop) {
+        ASSERT_LT(stop_cycle, 0) << "drove again after the fault stop";
+        continue;
+      }
+      const Twist& nu = res.limiter.limited_twist;
+      if (stop_cycle < 0) {
+        stop_cycle = k;
+        nu0 = before;  // the twist the stop started from
+        target = coastingTwist(r.model, nu0, 0, 2);
+        energy0_J = last_energy_J = kineticEnergy_J(r.model.params, nu0);
+      }
+      const double energy_J = kineticEnergy_J(r.model.params, nu);
+      max_energy_rise_J = std::max(max_energy_rise_J, energy_J - last_energy_J);
+      last_energy_J = energy_J;
+      max_wz = std::max(max_wz, std::abs(nu.z()));
+      const double powered = std::max(std::abs(res.limiter.wheel_speeds_mps[0]), std::abs(res.limiter.wheel_speeds_mps[2]));
+      max_powered_rise_mps = std::max(max_powered_rise_mps, powered - last_powered_mps);
+      last_powered_mps = powered;
+      if (powered_rest_cycle < 0 && powered <= 1e-3) {
+        powered_rest_cycle = k;
+        energy_at_rest_J = energy_J;
+      }
+      if (zero_cycle < 0 && res.limiter.wheel_speeds_mps.cwiseAbs().maxCoeff() == 0.0) zero_cycle = k;
+    }
+    ASSERT_GE(stop_cycle, 0);
+    ASSERT_GT(powered_rest_cycle, 0);
+    ASSERT_GT(zero_cycle, 0);
+    // The powered rims' braking time: they slow together (J_p ν shrinks along one ray) with
+    // rim rates (J_p M⁻¹ J_pᵀ) f_p, so the wheel forces f_p = −ṡ (J_p M⁻¹ J_pᵀ)⁻¹ J_p ν0; each
+    // brakes with at most μ·safety of its static load less the force that holds the start
+    // twist's turn: T = max_i |f_i(ṡ = 1)| / (μ·safety·load_i − |F_turn,i|).
+    const RobotParams& p = r.model.params;
+    Eigen::Matrix3d mass;
+    mass << p.mass_kg, 0.0, -p.mass_kg * p.cog_m.y(), 0.0, p.mass_kg, p.mass_kg * p.cog_m.x(), -p.mass_kg * p.cog_m.y(),
+        p.mass_kg * p.cog_m.x(), p.inertia_z_kgm2 + p.mass_kg * p.cog_m.head<2>().squaredNorm();
+    Eigen::Matrix<double, 2, 3> jp;
+    jp.row(0) = r.model.inverse_jacobian.row(0);
+    jp.row(1) = r.model.inverse_jacobian.row(2);
+    const Eigen::Vector2d force_N = (jp * mass.inverse() * jp.transpose()).inverse() * (jp * nu0);
+    Eigen::Vector3d turn_N, load_N;
+    wheelForces(r.model, cogAcceleration(r.model, nu0, Twist::Zero()), turn_N, load_N);
+    double braking_s = 0.0;
+    for (int j = 0; j < 2; ++j) {
+      const int i = j == 0 ? 0 : 2;
+      const double available_N = p.usableFriction() * r.model.static_load_N(i) - std::abs(turn_N(i));
+      ASSERT_GT(available_N, 0.0);
+      braking_s = std::max(braking_s, std::abs(force_N(j)) / available_N);
+    }
+    const double rest_s = (powered_rest_cycle - stop_cycle) * kPeriod_s;
+    std::printf("%s from (%.3f, %.3f, %.3f): nu* (%.3f, %.3f, %.3f); energy %.3f J, at the powered rims' rest %.3f J "
+                "(nu*: %.3f J), largest rise %.2e J; max |w| %.3f; fault stop %d cycles after the power cut, powered "
+                "rims at rest %.2f s later (braking time %.2f s), plan zero %d cycles after the stop\n",
+                GetParam() == DriveProfile::kCia402 ? "cia402" : "kiwi", nu0.x(), nu0.y(), nu0.z(), target.x(),
+                target.y(), target.z(), energy0_J, energy_at_rest_J, kineticEnergy_J(p, target), max_energy_rise_J,
+                max_wz, stop_cycle, rest_s, braking_s, zero_cycle - stop_cycle);
+    EXPECT_LE(max_energy_rise_J, 1e-6 * energy0_J);        // braking only, never a spin-up
+    EXPECT_LE(energy_at_rest_J, kineticEnergy_J(p, target) + 0.01 * energy0_J);  // no more than ν*'s left
+    EXPECT_LE(max_wz, std::max(std::abs(nu0.z()), std::abs(target.z())) + 0.01);
+    EXPECT_LE(max_powered_rise_mps, 1e-6);  // the largest powered rim only slows
+    EXPECT_LE(rest_s, 1.1 * braking_s + 2 * kPeriod_s);  // 10 % for the load transfer T leaves out
+    EXPECT_EQ(zero_cycle, powered_rest_cycle + 1);  // open loop the plan then drops the coast
+  }
 }
 
 TEST_P(Recommissioning, ASecondRestartDuringReCommissioningStartsItOver) {

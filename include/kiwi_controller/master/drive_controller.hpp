@@ -40,11 +40,10 @@ struct DriveControllerConfig {
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
-  /// (Fault, restarting, disabled) and brakes with the others (docs/node.md, Force limits).
-  /// false (default) = the plan assumes three wheels that follow it: with it on, a drive that
-  /// stays off after a restart (no feedback: the plan runs open loop) is stopped by a plan
-  /// that spins the robot up and rests only after seconds (kiwi_master_test Recommissioning).
-  bool fault_aware_braking = false;
+  /// (Fault, restarting, disabled) and brakes with the others towards the twist of least
+  /// kinetic energy they can reach: their rims at rest, the rest coasting on the unpowered
+  /// wheels (docs/node.md, Force limits). false = the plan assumes three wheels that follow it.
+  bool fault_aware_braking = true;
 };
 
 std::string validate(const DriveControllerConfig& config);
@@ -92,7 +91,9 @@ struct CycleResult {
   double time_s = 0.0;
   DriveMode mode = DriveMode::kStarting;
   BusState bus_state = BusState::kStarting;
-  Twist requested_twist = Twist::Zero();  ///< after gating (0 while stopping)
+  /// After gating: 0 while stopping, except a fault stop with unpowered wheels and
+  /// fault_aware_braking (the least-energy twist, DriveController::leastEnergyTwist).
+  Twist requested_twist = Twist::Zero();
   Twist command_twist = Twist::Zero();    ///< the latest accepted cmd_vel
   Twist measured_twist = Twist::Zero();
   bool feedback_fresh = false;            ///< every wheel's TPDO1 is recent
@@ -197,8 +198,15 @@ class DriveController {
   double odom_last_time_s_ = 0.0;
   std::array<double, kMaxDrives> refs_mps_{};
   std::array<WheelForceCommand, kMaxDrives> forces_{};
+  /// Sets unpowered_ from the drives' states (a fault stop with fault_aware_braking): how many.
+  int markUnpowered();
   void addFaultedWheelRows();
+  /// The twist of least kinetic energy that the powered wheels can reach from `twist` while
+  /// the unpowered ones (faulted_wheel_rows_) make no force: the powered rims at rest
+  /// (docs/node.md, Force limits). `twist` itself when the system is singular.
+  Twist leastEnergyTwist(const Twist& twist) const;
   HalfSpaceSet faulted_wheel_rows_;
+  std::array<bool, kMaxWheels> unpowered_{};  ///< per wheel, set by addFaultedWheelRows
 };
 
 }  // namespace master
