@@ -273,29 +273,18 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   input_.measured_twist = closed_loop ? result_.feedback_twist : last_limited_twist_;
   const bool aware_stop = mode == DriveMode::kFaultStop && config_.fault_aware_braking;
   const int unpowered = aware_stop ? markUnpowered() : 0;
-  if (unpowered > 0) {
-    // The start rims of a stop with unpowered wheels. An unpowered wheel tracks no plan (its
-    // coast slows by its own drag): its start rim speed is its measured one when it reports.
-    // Once the powered rims are at rest they are held at exactly zero, and what still moves
-    // is the coast on the unpowered wheels: measured when they report, else dropped (no
-    // drive brakes it and no feedback shows it; the unpowered wheels get no reference).
+  if (unpowered > 0 && !fresh) {
+    // Open loop (a drive sends no feedback): once the powered rims are at rest, what still
+    // moves is the coast on the unpowered wheels, which no drive brakes and no feedback
+    // shows. The plan drops it and holds the powered rims at exactly zero (the unpowered
+    // wheels get no reference).
     WheelVector rim = WheelVector::Zero(kMaxWheels);
     rim.conservativeResize(model_->wheel_count);
     inverseKinematics(*model_, input_.measured_twist, rim);
     double powered_rim_mps = 0.0;
     for (int i = 0; i < model_->wheel_count; ++i)
       if (!unpowered_[i]) powered_rim_mps = std::max(powered_rim_mps, std::abs(rim[i]));
-    const bool powered_at_rest = powered_rim_mps <= kPoweredRimAtRest_mps;
-    for (int i = 0; i < model_->wheel_count; ++i) {
-      if (!unpowered_[i]) {
-        if (powered_at_rest) rim[i] = 0.0;
-      } else if (fresh) {
-        rim[i] = master_.wheel(i).rim_speed_mps;
-      } else if (powered_at_rest) {
-        rim[i] = 0.0;
-      }
-    }
-    input_.measured_twist = forwardKinematics(*model_, rim);
+    if (powered_rim_mps <= kPoweredRimAtRest_mps) input_.measured_twist = Twist::Zero();
   }
   // The estimator sees this cycle's wheels; its μ in use limits this cycle's step.
   if (estimator_) estimator_->update(now_s, result_.feedback_twist, fresh);
@@ -317,10 +306,12 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   input_.extra_rows = nullptr;
   if (unpowered > 0) {
     addFaultedWheelRows();
-    // Zero twist is generally out of the powered wheels' reach: the nearest rate to it that
-    // the rows allow brakes the translation by spinning the robot up. The request is the
-    // least-energy twist instead: the powered rims come to rest, the rest coasts.
-    input_.requested_twist = leastEnergyTwist(input_.measured_twist);
+    // Closed loop the request stays zero: the nearest rate to it that the rows allow brakes
+    // the translation first (turning it into spin where it must), and each cycle starts
+    // from the measured twist. Open loop that plan is never corrected and creeps towards zero
+    // for seconds on its turning terms; the request is the least-energy twist instead: the
+    // powered rims come to rest in their braking time, the rest coasts (docs/node.md).
+    if (!fresh) input_.requested_twist = leastEnergyTwist(input_.measured_twist);
     input_.extra_rows = &faulted_wheel_rows_;
   }
   limiterStep(*limit_model_, input_, workspace_, result_.limiter);
