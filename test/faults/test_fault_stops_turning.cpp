@@ -17,6 +17,7 @@ constexpr double kStopMargin_m = 0.03;
 
 struct StopResult {
   long healthy_slip_steps = 0;
+  long faulted_slip_steps = 0;  ///< the faulted wheel's own (printed: its amplifier ramps on its own)
   double distance_m = 0.0, braking_m = 0.0, v0 = 0.0;
   /// What the robot travelled while the faulted wheel's bridge was open (over-current,
   /// restart): nothing brakes the motion that turns only that wheel (as in
@@ -43,7 +44,7 @@ StopResult faultStop(bool force_limits, const Twist& twist, const std::string& f
     if (!rig.robot_->motor(faulted_wheel).bridge_enabled) r.unpowered_m += rig.speed() * rig.robot_->stepS();
     const sim::ContactReport& c = rig.robot_->plant().contacts();
     for (int i = 0; i < 3; ++i)
-      if (i != faulted_wheel && c.slipping[i]) ++r.healthy_slip_steps;
+      if (c.slipping[i]) ++(i == faulted_wheel ? r.faulted_slip_steps : r.healthy_slip_steps);
     if (rig.atRest() && rig.mode() != DriveMode::kDriving) {
       r.rested = true;
       break;
@@ -81,9 +82,9 @@ TEST_P(FaultStopWhileTurning, NoHealthyWheelSlipsAndTheStopIsWithinTheBrakingDis
   const StopResult on = faultStop(true, twist, text, wheel - 1);
   const StopResult off = faultStop(false, twist, text, wheel - 1);
   std::printf("%s at (%.2f, %.2f, %.2f): stop %.3f m of %.3f m braking + %.3f m unpowered + 0.03, healthy-wheel slip %ld ms "
-              "(old behaviour: %ld ms, %.3f m)\n",
+              "(old behaviour: %ld ms, %.3f m); faulted wheel slip %ld ms\n",
               text, twist.x(), twist.y(), twist.z(), on.distance_m, on.braking_m, on.unpowered_m, on.healthy_slip_steps,
-              off.healthy_slip_steps, off.distance_m);
+              off.healthy_slip_steps, off.distance_m, on.faulted_slip_steps);
   EXPECT_TRUE(on.rested);
   EXPECT_EQ(on.healthy_slip_steps, 0);
   EXPECT_LE(on.distance_m, on.braking_m + on.unpowered_m + kStopMargin_m);
