@@ -22,6 +22,7 @@
 static float clampf(float x, float lo, float hi) { return x < lo ? lo : (x > hi ? hi : x); }
 static float absf(float x) { return x < 0.0f ? -x : x; }
 static float minf(float a, float b) { return a < b ? a : b; }
+static float maxf(float a, float b) { return a > b ? a : b; }
 
 static uint32_t abs_i32_as_u32(int32_t x) {
   return x < 0 ? (uint32_t)0u - (uint32_t)x : (uint32_t)x;
@@ -314,6 +315,12 @@ static void latch_fault(kiwi_servo_t *ctx, uint16_t bit) {
                         (ramping || state_drives_motor(ctx->drive_state));
   if (ctx->fault_bits & bit) return;
   ctx->fault_bits = (uint16_t)(ctx->fault_bits | bit);
+  /* The ramp on the back-EMF estimate keeps the budget's magnitude: the estimate's error
+   * would otherwise drive the current to its limit and the wheel past friction. */
+  if (!ramping) ctx->reaction_current_limit_A = 0.0f;
+  if (bit == KIWI_FAULT_ENCODER && may_ramp && ctx->torque_budget_held &&
+      ctx->drive_state == KIWI_CO402_OPERATION_ENABLED)
+    ctx->reaction_current_limit_A = maxf(ctx->positive_current_limit_A, ctx->negative_current_limit_A);
   drop_torque_budget(ctx);
   ctx->hal.set_fault_line(ctx->hal.user, true);
   if (!may_ramp) {
@@ -481,6 +488,7 @@ kiwi_servo_status_t kiwi_servo_init(kiwi_servo_t *ctx, const kiwi_servo_config_t
       : (float)config->rated_torque_mNm * 1e-6f / config->motor_kphi_V_s_per_rad;
   ctx->tx_dropped = 0u;
   ctx->rpdo3_ignored = 0u;
+  ctx->reaction_current_limit_A = 0.0f;
   ctx->fault_bits = 0u;
   ctx->error_count = 0u;
   ctx->error_code = 0u;
@@ -590,6 +598,13 @@ static void apply_torque_budget(kiwi_servo_t *ctx) {
   const float k = ctx->current_per_permille_A;
   if (ctx->config.rated_torque_mNm == 0u) {
     ctx->rpdo3_ignored++;
+    return;
+  }
+  if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE && (ctx->fault_bits & KIWI_FAULT_ENCODER) &&
+      ctx->reaction_current_limit_A > 0.0f) {
+    /* the encoder-fault ramp's clamp follows the node's budget for its braking plan */
+    ctx->reaction_current_limit_A = maxf(minf((float)ctx->positive_torque_limit_permille * k, limit),
+                                         minf((float)ctx->negative_torque_limit_permille * k, limit));
     return;
   }
   if (ctx->drive_state != KIWI_CO402_OPERATION_ENABLED) return;
@@ -1300,6 +1315,10 @@ static void run_loops(kiwi_servo_t *ctx) {
     reference = ramp_to_zero(ctx->velocity_reference_rad_s, c->quick_stop_decel_rad_s2 * dt);
   } else if (ctx->drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE) {
     reference = fault_reaction_reference(ctx);
+    if ((ctx->fault_bits & KIWI_FAULT_ENCODER) && ctx->reaction_current_limit_A > 0.0f) {
+      lo = -ctx->reaction_current_limit_A;
+      hi = ctx->reaction_current_limit_A;
+    }
   } else if (ctx->mode_of_operation == KIWI_CO_MODE_CSP) {
     const int32_t error_inc = position_error_inc(ctx);
     bool pos_saturated;

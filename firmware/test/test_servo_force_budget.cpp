@@ -376,6 +376,48 @@ TEST(ForceBudget, FaultReactionBrakesDespiteZeroNegativeLimit) {
   EXPECT_NEAR(a.motor.omega_rad_s, 0.0, 0.5);
 }
 
+// An encoder fault: the ramp runs on the back-EMF estimate, whose error would drive the
+// current to its limit. Its clamp is +-the larger limit of the budget held at the fault
+// (1.5 A here, not the configured 5 A): the ramp's 2000 rad/s^2 needs 2 A, so it brakes at
+// 1.5 A. The offset is dropped, RPDO3 frames that keep coming are not taken up.
+TEST(ForceBudget, EncoderFaultRampKeepsTheBudgetsMagnitude) {
+  SimAmplifier a(1);
+  ASSERT_EQ(a.init(), KIWI_SERVO_OK);
+  a.enable();
+  stream_budget(a, 0.3, 200000, 0, 300, 200);  // 200 rad/s, +1.5 A / -1.0 A
+  ASSERT_TRUE(a.servo.torque_budget_held);
+  ASSERT_NEAR(a.motor.omega_rad_s, 200.0, 3.0);
+  a.encoder_ok = false;
+  std::vector<float> d;
+  stream_budget(a, 0.05, 200000, 0, 300, 200, &d);  // the master's frames keep coming
+  ASSERT_EQ(kiwi_servo_fault_bits(&a.servo), KIWI_FAULT_ENCODER);
+  EXPECT_EQ(kiwi_servo_drive_state(&a.servo), KIWI_CO402_FAULT_REACTION_ACTIVE);
+  EXPECT_FALSE(a.servo.torque_budget_held);
+  EXPECT_NEAR(a.servo.reaction_current_limit_A, 1.5f, 1e-5);
+  EXPECT_GE(*std::min_element(d.begin(), d.end()), -1.5f - 1e-5f);
+  EXPECT_LE(*std::max_element(d.begin(), d.end()), 1.5f + 1e-5f);
+  EXPECT_LT(*std::min_element(d.begin(), d.end()), -1.49f);  // it brakes, at the budget's magnitude
+  EXPECT_LT(a.motor.omega_rad_s, 200.0 - 1500.0 * 0.05 + 15.0);
+  // Standstill, the reaction ends, and after the reset the next reaction starts afresh.
+  stream_budget(a, 0.5, 200000, 0, 300, 200);
+  EXPECT_LT(std::fabs(a.motor.omega_rad_s), 3.0);
+  // Without a held budget (none sent) the ramp has the configured limit.
+  SimAmplifier b(1);
+  ASSERT_EQ(b.init(), KIWI_SERVO_OK);
+  b.enable();
+  b.stream(0.3, KIWI_CW_CMD_ENABLE_OPERATION, 200000);
+  b.encoder_ok = false;
+  b.run_control_ticks(1);
+  ASSERT_EQ(kiwi_servo_fault_bits(&b.servo), KIWI_FAULT_ENCODER);
+  EXPECT_EQ(b.servo.reaction_current_limit_A, 0.0f);
+  float most_negative = 0.0f;
+  for (int t = 0; t < 50; ++t) {
+    b.run_control_ticks(1);
+    most_negative = std::min(most_negative, demand(b));
+  }
+  EXPECT_LT(most_negative, -1.9f);
+}
+
 // Every way out of Operation enabled drops the budget; back in Operation enabled without a
 // new RPDO3 the loop has today's symmetric 5 A again.
 TEST(ForceBudget, ClearedWhenLeavingOperationEnabled) {

@@ -479,11 +479,13 @@ void CanMaster::sendCycleFrames(double now_s, const double* targets, bool motor_
     w.target_mrad_s_sent = pdo.target_velocity_mrad_s;
     w.target_velocity_sent = target_units;
     w.reference_rim_speed_mps = ref;
-    // Only a drive that follows the node's plan gets its budget (in Fault reaction active
-    // the amplifier ramps on its own, at its own current limit), after its RPDO1: an
-    // amplifier keeps a budget only while Operation enabled, which the enabling RPDO1 starts.
+    // A drive that follows the node's plan gets its budget after its RPDO1: an amplifier
+    // keeps a budget only while Operation enabled, which the enabling RPDO1 starts. In Fault
+    // reaction active it ramps on its own; after an encoder fault (on its back-EMF estimate)
+    // it clamps that ramp to the budget's larger limit, which follows the braking plan.
     if (forces != nullptr && s.rated_torque_Nm > 0.0 && drive_enabled &&
-        (w.drive_state == KIWI_CO402_OPERATION_ENABLED || enabling))
+        (w.drive_state == KIWI_CO402_OPERATION_ENABLED || enabling ||
+         w.drive_state == KIWI_CO402_FAULT_REACTION_ACTIVE))
       sendForceBudget(w, s, forces[i]);
   }
   if (config_.sync_counter) sync_counter_ = sync_counter_ >= 240 ? 1 : sync_counter_ + 1;

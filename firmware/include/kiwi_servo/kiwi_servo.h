@@ -224,6 +224,10 @@ typedef struct kiwi_servo {
   float positive_current_limit_A;  /* demand <= this, already <= current_limit_A */
   float negative_current_limit_A;  /* demand >= -this, already <= current_limit_A */
   float current_per_permille_A;    /* rated torque / kphi / 1000 */
+  /* The fault reaction's ramp after an encoder fault runs on the back-EMF estimate: its
+   * clamp is +-the larger limit of the budget held when the fault latched (the wheel's
+   * friction share), 0 = none held: +-current_limit_A. */
+  float reaction_current_limit_A;
   uint32_t rpdo3_ignored;          /* RPDO3 frames dropped because rated_torque_mNm = 0 */
 
   /* Faults */
