@@ -40,9 +40,10 @@ struct DriveControllerConfig {
   /// friction_safety, so the velocity loops keep room to track; (0, 1].
   double force_limit_friction_fraction = 0.9;
   /// In a fault stop the braking plan asks no drive force of a wheel that is not powered
-  /// (Fault, restarting, disabled) and brakes with the others towards the twist of least
-  /// kinetic energy they can reach: their rims at rest, the rest coasting on the unpowered
-  /// wheels (docs/node.md, Force limits). false = the plan assumes three wheels that follow it.
+  /// (Fault, restarting, disabled) and brakes with the others: towards zero twist while every
+  /// drive reports, open loop towards the twist of least kinetic energy they can reach (their
+  /// rims at rest, the rest coasting on the unpowered wheels; docs/node.md, Force limits).
+  /// false = the plan assumes three wheels that follow it.
   bool fault_aware_braking = true;
 };
 
@@ -91,7 +92,7 @@ struct CycleResult {
   double time_s = 0.0;
   DriveMode mode = DriveMode::kStarting;
   BusState bus_state = BusState::kStarting;
-  /// After gating: 0 while stopping, except a fault stop with unpowered wheels and
+  /// After gating: 0 while stopping, except an open-loop fault stop with unpowered wheels and
   /// fault_aware_braking (the least-energy twist, DriveController::leastEnergyTwist).
   Twist requested_twist = Twist::Zero();
   Twist command_twist = Twist::Zero();    ///< the latest accepted cmd_vel
@@ -206,7 +207,7 @@ class DriveController {
   /// (docs/node.md, Force limits). `twist` itself when the system is singular.
   Twist leastEnergyTwist(const Twist& twist) const;
   HalfSpaceSet faulted_wheel_rows_;
-  std::array<bool, kMaxWheels> unpowered_{};  ///< per wheel, set by addFaultedWheelRows
+  std::array<bool, kMaxWheels> unpowered_{};  ///< per wheel, set by markUnpowered
 };
 
 }  // namespace master
