@@ -276,8 +276,8 @@ void DriveController::cycle(double now_s, const CommandSlot::Command& latest) {
   if (unpowered > 0 && !fresh) {
     // Open loop (a drive sends no feedback): once the powered rims are at rest, what still
     // moves is the coast on the unpowered wheels, which no drive brakes and no feedback
-    // shows. The plan drops it and holds the powered rims at exactly zero (the unpowered
-    // wheels get no reference).
+    // shows. The plan drops it and holds the powered rims at exactly zero (an unpowered
+    // wheel follows no reference).
     WheelVector rim = WheelVector::Zero(kMaxWheels);
     rim.conservativeResize(model_->wheel_count);
     inverseKinematics(*model_, input_.measured_twist, rim);
