@@ -13,8 +13,8 @@ struct LimiterInput {
   double dt_s = 0.01;                      ///< control period [s]
   /// Further limits on this step's twist rate, n·ν̇ ≤ b in rate coordinates, owned by the
   /// caller (nullptr or empty: none). The drive controller's fault stop puts a faulted wheel
-  /// here: an unpowered one makes no drive force, one in its fault reaction brakes at least
-  /// as hard as its own ramp. Dropped (extra_relaxed) before any other limit.
+  /// here: an unpowered one makes no drive force (one in its fault reaction gets no row: it
+  /// ramps on its own). Dropped (extra_relaxed) before any other limit.
   const HalfSpaceSet* extra_rows = nullptr;
 };
 
