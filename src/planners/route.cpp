@@ -1,5 +1,6 @@
 #include "kiwi_controller/planners/route.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -14,8 +15,20 @@ std::string validate(const RouteParams& p) {
   else if (!std::isfinite(p.blocked_radius_m)) out << "blocked_radius_m: must be finite";
   else if (!(p.blocked_lookahead_m > 0.0)) out << "blocked_lookahead_m: must be > 0";
   else if (!(p.give_up_after_s > 0.0)) out << "give_up_after_s: must be > 0";
+  else if (!(p.sight_step_m > 0.0 && std::isfinite(p.sight_step_m))) out << "sight_step_m: must be > 0";
   return out.str();
 }
+
+namespace {
+
+double pointSegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+}  // namespace
 
 Route::Route(GlobalPlanner* planner, const RouteParams& params)
     : planner_(planner), params_(params), follower_(params.follower) {}
@@ -41,6 +54,7 @@ bool Route::start(double now_s, const Eigen::Vector2d& robot, const Eigen::Vecto
   goal_ = goal;
   replans_ = 0;
   next_check_s_ = now_s + params_.blocked_check_period_s;
+  next_sight_replan_s_ = now_s;
   if (planner_ && planner_->hasMap()) {
     // A plan that counts the obstacles in view first; without them when they close every
     // way (a person standing in the only door still leaves the map's way).
@@ -84,9 +98,58 @@ void Route::update(double now_s, const Eigen::Vector2d& robot, const std::vector
       blocked_since_s_ = -1.0;
     }
   }
+  if (params_.carrot_in_sight) {
+    const double radius = params_.blocked_radius_m > 0.0 ? params_.blocked_radius_m : planner_->params().robot_radius_m;
+    if (!carrotInSight(robot, obstacles, radius, carrot) && now_s >= next_sight_replan_s_) {
+      // Nothing of the path ahead in sight: the robot is off it behind an obstacle (past a
+      // turn it overshot). A path from here leads round that obstacle.
+      next_sight_replan_s_ = now_s + params_.blocked_check_period_s;
+      std::string reason;
+      if (replan(robot, &sight_near_, reason) || replan(robot, nullptr, reason)) {
+        ++replans_;
+        out.replanned = true;
+        carrot = follower_.update(robot);
+        carrotInSight(robot, obstacles, radius, carrot);
+      }
+    }
+  }
   out.local_goal = carrot.is_goal ? goal_ : carrot.point;
   out.final = carrot.is_goal;
   out.remaining_m = carrot.remaining_m + carrot.cross_track_m;
+}
+
+bool Route::carrotInSight(const Eigen::Vector2d& robot, const std::vector<Eigen::Vector2d>& obstacles,
+                          double radius, Carrot& carrot) {
+  const double lookahead = follower_.params().lookahead_m;
+  const double total = follower_.length_m();
+  const double far_s = std::min(carrot.progress_m + lookahead, total);
+  // An obstacle blocks the line when it comes closer to it than the radius — or, when the
+  // robot is already nearer than that, closer than the robot is now (so it can leave).
+  sight_near_.clear();
+  sight_required_.clear();
+  for (const Eigen::Vector2d& q : obstacles) {
+    const double d = (q - robot).norm();
+    if (d > carrot.cross_track_m + lookahead + radius) continue;  // farther than any line's end
+    sight_near_.push_back(q);
+    sight_required_.push_back(std::min(radius, d - 1e-3));
+  }
+  auto inSight = [&](const Eigen::Vector2d& p) {
+    for (std::size_t i = 0; i < sight_near_.size(); ++i)
+      if (pointSegmentDistance(sight_near_[i], robot, p) < sight_required_[i]) return false;
+    return true;
+  };
+  const int steps = static_cast<int>(std::ceil((far_s - carrot.progress_m) / params_.sight_step_m - 1e-9));
+  for (int k = 0; k <= steps; ++k) {
+    const double s = std::max(carrot.progress_m, far_s - k * params_.sight_step_m);
+    const Eigen::Vector2d p = carrot.is_goal && k == 0 ? carrot.point : follower_.pointAtArc(s);
+    if (!inSight(p)) continue;
+    if (k > 0) {
+      carrot.point = p;
+      carrot.is_goal = false;
+    }
+    return true;
+  }
+  return false;
 }
 
 }  // namespace planners

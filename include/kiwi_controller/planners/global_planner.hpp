@@ -179,6 +179,8 @@ class PathFollower {
   Carrot update(const Eigen::Vector2d& robot_map);
   double progress_m() const { return progress_m_; }
   std::size_t segment() const { return segment_; }
+  /// The path's point at arc length s (clamped to the path), searched from the current segment.
+  Eigen::Vector2d pointAtArc(double s) const { return pointAt(s, segment_); }
   double length_m() const { return cumulative_.empty() ? 0.0 : cumulative_.back(); }
   const std::vector<Eigen::Vector2d>& points() const { return points_; }
   const PathFollowerParams& params() const { return params_; }

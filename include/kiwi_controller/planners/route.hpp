@@ -1,7 +1,10 @@
 // A goal reached along the global planner's path (ROS-free; used by the planner nodes and
 // the benchmark alike). The local planner drives to a carrot on the path (PathFollower);
 // obstacles seen on the way (live scan and obstacle memory) that block the path ahead make
-// a replan around them. Without a map the carrot is the goal itself.
+// a replan around them. The carrot is kept in sight: the farthest point up to the lookahead
+// that the footprint reaches in a straight line past the obstacles in view; with none in
+// sight (the robot overshot a turn behind a wall) the path is replanned from where it is.
+// Without a map the carrot is the goal itself.
 //
 // Frames: everything here is in `map`; callers convert odom ↔ map.
 #pragma once
@@ -28,6 +31,13 @@ struct RouteParams {
   /// After a failed replan, the old path is kept and retried; the goal fails when no path
   /// is found for this long [s].
   double give_up_after_s = 10.0;
+  /// The carrot is moved back along the path to the farthest point the footprint (the
+  /// blocked radius) reaches in a straight line from the robot past the obstacles in view;
+  /// a carrot behind a wall's end pulls a local planner that scores the straight distance
+  /// into the wall (a local minimum). With no point in sight, a replan from the robot (at
+  /// most once per blocked_check_period_s).
+  bool carrot_in_sight = true;
+  double sight_step_m = 0.1;  ///< spacing of the points tried back from the lookahead [m]
 };
 
 std::string validate(const RouteParams& params);
@@ -74,8 +84,14 @@ class Route {
   bool active_ = false;
   double next_check_s_ = 0.0;
   double blocked_since_s_ = -1.0;  ///< < 0: not blocked
+  /// Moves `carrot` back to the farthest point in sight; false when none is.
+  bool carrotInSight(const Eigen::Vector2d& robot, const std::vector<Eigen::Vector2d>& obstacles, double radius,
+                     Carrot& carrot);
+
   int replans_ = 0;
-  std::vector<Eigen::Vector2d> near_;
+  double next_sight_replan_s_ = 0.0;
+  std::vector<Eigen::Vector2d> near_, sight_near_;
+  std::vector<double> sight_required_;
 };
 
 }  // namespace planners
