@@ -262,3 +262,57 @@ TEST(DwaEpisode, CrawlsThroughAGapNarrowerThanTheFullMargin) {
     }
   }
 }
+
+TEST(DwaEpisode, MazeTurnOvershotBehindAWallFindsItsWayBack) {
+  // A case of kiwi_planner_bench (maze, Ethon, 270° laser, seed 1, sequence 0): on goal 0 the
+  // robot comes south at 1 m/s where the path turns west round the end of the wall at
+  // x = 3.25, overshoots into the dead end east of that wall and, slow there, slides along it
+  // until its projection onto the path passes to the path's leg on the wall's far side: the
+  // carrot is then behind the wall, every sample that approaches it runs into the wall, and
+  // the robot stays (timeout). With the carrot kept in sight (and a replan from the robot when
+  // nothing of the path is in sight) it backs out round the wall's end and reaches every goal.
+  const RobotModel model = kiwi_test::ethonModel();
+  world::LoadedWorld loaded;
+  ASSERT_EQ(world::loadWorldOrMap(kiwi_test::sourcePath("worlds/maze.yaml"), loaded), "");
+  const double radius = loaded.file.robot_radius_m;
+  const LimitsProvider provider(model, phaseConfig(model));
+  const Pose2 start(8.9687301457849475, 0.13640385633457697, 0.0);
+  const std::vector<Pose2> goals{Pose2(0.96315641544865338, 0.86265386773148878, 0.0),
+                                 Pose2(1.3750324697801704, 9.0140159391220269, 0.0),
+                                 Pose2(1.0063101883383259, 0.18933234859499715, 0.0)};
+  for (const bool sight : {true, false}) {
+    SCOPED_TRACE(sight ? "carrot kept in sight" : "carrot 1 m ahead");
+    world::LaserParams lp = loaded.file.laser;
+    ASSERT_EQ(world::setLaserFieldOfView(lp, 270.0, world::kMapLaserIncrementDeg), "");
+    lp.seed = 1;  // the bench's seed + sequence
+    world::LaserSimulator laser(lp);
+    NavigationParams nav_params;  // as kiwi_planner_bench sets them
+    nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
+    nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
+    nav_params.obstacle_range_m = lp.range_max_m;
+    nav_params.route.carrot_in_sight = sight;
+    NavigationSession nav(nav_params);
+    ASSERT_EQ(nav.setMap(loaded.map), "");
+    EpisodeConfig cfg;
+    cfg.robot_radius_m = radius;
+    cfg.true_friction = model.params.friction_coefficient;
+    cfg.safe_friction = model.params.usableFriction();
+    cfg.goal_timeout_s = 60.0;
+    cfg.navigation = &nav;
+    DwaParams params;
+    params.robot_radius_m = radius;
+    DwaPlanner dwa(params);
+    const EpisodeResult r = runEpisode(model, provider, loaded.file.world, laser, cfg, start, goals,
+                                       dwaPlannerStep(dwa), params.goal_tolerance_m);
+    EXPECT_EQ(r.collisions, 0) << "first at (" << r.first_collision_pose.x() << ", " << r.first_collision_pose.y() << ")";
+    EXPECT_GT(r.min_clearance_m, 0.0);
+    EXPECT_EQ(r.slip_time_s, 0.0);
+    if (sight) {
+      EXPECT_EQ(r.goals_reached, 3) << r.failure;
+      EXPECT_LT(r.time_s, 120.0);
+    } else {
+      EXPECT_EQ(r.goals_reached, 0);
+      EXPECT_EQ(r.failure, "goal 0 not reached within 60.000000 s");
+    }
+  }
+}

@@ -1,11 +1,14 @@
 // Global planner: A* cost equals an independent Dijkstra over brute-force clearances on random
 // grids; every path keeps the robot radius from every obstacle square (dense brute-force
 // check); doorways, unknown space, a start inside the inflation, goals within the radius,
-// replanning around observed obstacles, blocked(), and the path follower's carrot.
+// replanning around observed obstacles, blocked(), the path follower's carrot, and the route's
+// carrot kept in sight past a wall's end.
 #include "kiwi_controller/planners/global_planner.hpp"
+#include "kiwi_controller/planners/route.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -499,6 +502,127 @@ TEST(PathFollower, CarrotAheadMonotoneAndEndsAtTheGoal) {
   }
   EXPECT_TRUE(c.is_goal);
   EXPECT_EQ(c.point, Eigen::Vector2d(4.0, 3.0));
+}
+
+namespace {
+
+/// A 6 x 4 m room with a 0.1 m wall at x = 3 from the south border up to y = 2.2, and the
+/// points a laser sees on the wall (both faces and its end, every 0.05 m).
+struct WallEndRoom {
+  OccupancyGrid grid = makeGrid(6.0, 4.0, 0.05);
+  std::vector<Eigen::Vector2d> wall;
+  WallEndRoom() {
+    addBorder(grid);
+    fillRect(grid, 2.95, 0.0, 3.05, 2.2, OccupancyGrid::kOccupied);
+    for (double y = 0.05; y <= 2.2 + 1e-9; y += 0.05) {
+      wall.emplace_back(2.95, y);
+      wall.emplace_back(3.05, y);
+    }
+    wall.emplace_back(3.0, 2.2);
+  }
+  /// The line robot → p keeps `radius` from every wall point (or, from a point the robot is
+  /// already nearer than that, does not come closer than the robot is).
+  bool inSight(const Eigen::Vector2d& robot, const Eigen::Vector2d& p, double radius) const {
+    for (const Eigen::Vector2d& q : wall) {
+      const Eigen::Vector2d ab = p - robot;
+      const double t = ab.squaredNorm() > 0.0 ? std::clamp((q - robot).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+      if ((robot + t * ab - q).norm() < std::min(radius, (q - robot).norm() - 1e-3) - 1e-9) return false;
+    }
+    return true;
+  }
+};
+
+double distanceToPath(const GlobalPath& path, const Eigen::Vector2d& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k + 1 < path.points.size(); ++k) {
+    const Eigen::Vector2d a = path.points[k], ab = path.points[k + 1] - a;
+    const double t = ab.squaredNorm() > 0.0 ? std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    best = std::min(best, (a + t * ab - p).norm());
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST(Route, CarrotRoundAWallEndStaysInSight) {
+  // Along the path from west of the wall to east of it, round its end: the 1 m carrot lies
+  // behind the wall's end at some steps (a local planner scoring the straight distance to it
+  // is pulled into the wall); the route's carrot is then moved back along the path to the
+  // farthest point the footprint reaches in a straight line.
+  const WallEndRoom room;
+  GlobalPlannerParams gp;
+  GlobalPlanner planner(gp);
+  ASSERT_EQ(planner.setMap(room.grid), "");
+  for (const bool sight : {false, true}) {
+    SCOPED_TRACE(sight ? "carrot kept in sight" : "carrot 1 m ahead");
+    RouteParams rp;
+    rp.carrot_in_sight = sight;
+    Route route(&planner, rp);
+    std::string reason;
+    ASSERT_TRUE(route.start(0.0, {2.0, 1.0}, {4.0, 1.0}, reason)) << reason;
+    const GlobalPath path = route.path();
+    ASSERT_GT(path.length_m, 4.0);  // round the wall's end, not through it
+    PathFollower walk;
+    walk.setPath(path);
+    int out_of_sight = 0, moved_back = 0, steps = 0;
+    for (double s = 0.0; s < path.length_m - rp.follower.lookahead_m; s += 0.05, ++steps) {
+      const Eigen::Vector2d robot = walk.pointAtArc(s);
+      RouteStep step;
+      route.update(0.0, robot, room.wall, step);
+      ASSERT_FALSE(step.replanned);  // on the path something of it is always in sight
+      EXPECT_LT(distanceToPath(path, step.local_goal), 1e-9);
+      const Eigen::Vector2d ahead = walk.pointAtArc(s + rp.follower.lookahead_m);
+      if (!room.inSight(robot, step.local_goal, gp.robot_radius_m)) ++out_of_sight;
+      if ((step.local_goal - ahead).norm() > 1e-6) ++moved_back;
+    }
+    EXPECT_GT(steps, 60);
+    if (sight) {
+      EXPECT_EQ(out_of_sight, 0);
+      EXPECT_GT(moved_back, 3);
+    } else {
+      EXPECT_GT(out_of_sight, 3);
+      EXPECT_EQ(moved_back, 0);
+    }
+  }
+}
+
+TEST(Route, RobotBehindAWallOffItsPathReplansFromWhereItIs) {
+  // The path runs from the north-east over the wall's end down its west side; the robot
+  // overshot the turn and stands east of the wall below its end: nothing of the path ahead
+  // is in sight. The route replans from the robot (a path that leads round the wall's end)
+  // and its carrot is in sight; without the sight rule the carrot stays behind the wall.
+  const WallEndRoom room;
+  GlobalPlannerParams gp;
+  GlobalPlanner planner(gp);
+  ASSERT_EQ(planner.setMap(room.grid), "");
+  const Eigen::Vector2d overshot(3.5, 1.2);
+  for (const bool sight : {false, true}) {
+    SCOPED_TRACE(sight ? "carrot kept in sight" : "carrot 1 m ahead");
+    RouteParams rp;
+    rp.carrot_in_sight = sight;
+    Route route(&planner, rp);
+    std::string reason;
+    ASSERT_TRUE(route.start(0.0, {4.2, 3.2}, {2.0, 0.6}, reason)) << reason;
+    RouteStep step;
+    route.update(0.0, {4.2, 3.2}, room.wall, step);
+    EXPECT_FALSE(step.replanned);
+    route.update(0.1, {3.9, 2.9}, room.wall, step);
+    EXPECT_FALSE(step.replanned);
+    route.update(0.2, overshot, room.wall, step);
+    EXPECT_EQ(step.replanned, sight);
+    EXPECT_EQ(room.inSight(overshot, step.local_goal, gp.robot_radius_m), sight);
+    EXPECT_EQ(route.replans(), sight ? 1 : 0);
+    if (sight) {
+      // The new path starts where the robot is and goes round the wall's end.
+      EXPECT_LT((route.path().points.front() - overshot).norm(), 0.05);
+      double top = 0.0;
+      for (const Eigen::Vector2d& p : route.path().points) top = std::max(top, p.y());
+      EXPECT_GE(top, 2.2 + gp.robot_radius_m - 1e-9);
+      // At most one replan per blocked_check_period_s while still out of sight.
+      route.update(0.3, overshot, room.wall, step);
+      EXPECT_FALSE(step.replanned);
+    }
+  }
 }
 
 TEST(GlobalPlanner, BenchmarkOffice20x14m) {
