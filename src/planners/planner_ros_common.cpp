@@ -163,6 +163,7 @@ std::string PlannerNodeIo::configure(const std::string& planner_ns, const Rename
   r.param("blocked_check_period_s", np.route.blocked_check_period_s, np.route.blocked_check_period_s);
   r.param("give_up_after_s", np.route.give_up_after_s, np.route.give_up_after_s);
   r.param("carrot_in_sight", np.route.carrot_in_sight, np.route.carrot_in_sight);
+  r.param("sight_radius_m", np.route.sight_radius_m, np.route.sight_radius_m);
   m.param("enabled", np.use_memory, np.use_memory);
   m.param("persistence_s", np.memory.persistence_s, np.memory.persistence_s);
   m.param("max_points", np.memory.max_points, np.memory.max_points);

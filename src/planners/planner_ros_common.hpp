@@ -83,7 +83,8 @@ inline constexpr const char* kPlannerNodeIoHelp =
 ///              default the goal file's `start:`, else 0): odom's origin in map; ~use_map
 ///              (true), ~global/{robot_radius_m, inflation_radius_m, cost_weight,
 ///              unknown_is_lethal}, ~route/{lookahead_m, blocked_check_period_s,
-///              give_up_after_s, carrot_in_sight}, ~memory/{enabled, persistence_s, max_points}.
+///              give_up_after_s, carrot_in_sight, sight_radius_m}, ~memory/{enabled, persistence_s,
+///              max_points}.
 ///              Goals (file, ~goals and a move_base_simple/goal stamped in `map`) are in map
 ///              and converted to odom.
 /// Without fresh odometry, scan and limits it commands zero and says why on ~status.

@@ -15,6 +15,7 @@ std::string validate(const RouteParams& p) {
   else if (!std::isfinite(p.blocked_radius_m)) out << "blocked_radius_m: must be finite";
   else if (!(p.blocked_lookahead_m > 0.0)) out << "blocked_lookahead_m: must be > 0";
   else if (!(p.give_up_after_s > 0.0)) out << "give_up_after_s: must be > 0";
+  else if (!(p.sight_radius_m > 0.0 && std::isfinite(p.sight_radius_m))) out << "sight_radius_m: must be > 0";
   else if (!(p.sight_step_m > 0.0 && std::isfinite(p.sight_step_m))) out << "sight_step_m: must be > 0";
   return out.str();
 }
@@ -99,7 +100,7 @@ void Route::update(double now_s, const Eigen::Vector2d& robot, const std::vector
     }
   }
   if (params_.carrot_in_sight) {
-    const double radius = params_.blocked_radius_m > 0.0 ? params_.blocked_radius_m : planner_->params().robot_radius_m;
+    const double radius = params_.sight_radius_m;
     if (!carrotInSight(robot, obstacles, radius, carrot) && now_s >= next_sight_replan_s_) {
       // Nothing of the path ahead in sight: the robot is off it behind an obstacle (past a
       // turn it overshot). A path from here leads round that obstacle.

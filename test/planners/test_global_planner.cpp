@@ -18,6 +18,7 @@
 #include <new>
 #include <queue>
 #include <random>
+#include <string>
 
 // Counts heap allocations, to check the steady state allocates nothing.
 namespace {
@@ -545,45 +546,54 @@ double distanceToPath(const GlobalPath& path, const Eigen::Vector2d& p) {
 }  // namespace
 
 TEST(Route, CarrotRoundAWallEndStaysInSight) {
-  // Along the path from west of the wall to east of it, round its end: the 1 m carrot lies
-  // behind the wall's end at some steps (a local planner scoring the straight distance to it
-  // is pulled into the wall); the route's carrot is then moved back along the path to the
-  // farthest point the footprint reaches in a straight line.
+  // A U-turn round the end of the wall, from its west side to its east side. With the 1 m
+  // lookahead the carrot stays in sight all the way: the rule leaves it where it is (it
+  // must not shorten the carrot in every turn). With a 2.5 m lookahead the carrot comes
+  // round onto the east leg while the robot is still on the west leg — behind the wall, where
+  // a local planner scoring the straight distance to it is pulled into the wall; the rule
+  // moves it back along the path to the farthest point in a straight line's sight.
   const WallEndRoom room;
   GlobalPlannerParams gp;
   GlobalPlanner planner(gp);
   ASSERT_EQ(planner.setMap(room.grid), "");
-  for (const bool sight : {false, true}) {
-    SCOPED_TRACE(sight ? "carrot kept in sight" : "carrot 1 m ahead");
-    RouteParams rp;
-    rp.carrot_in_sight = sight;
-    Route route(&planner, rp);
-    std::string reason;
-    ASSERT_TRUE(route.start(0.0, {2.0, 1.0}, {4.0, 1.0}, reason)) << reason;
-    const GlobalPath path = route.path();
-    ASSERT_GT(path.length_m, 4.0);  // round the wall's end, not through it
-    PathFollower walk;
-    walk.setPath(path);
-    int out_of_sight = 0, moved_back = 0, steps = 0;
-    for (double s = 0.0; s < path.length_m - rp.follower.lookahead_m; s += 0.05, ++steps) {
-      const Eigen::Vector2d robot = walk.pointAtArc(s);
-      RouteStep step;
-      route.update(0.0, robot, room.wall, step);
-      ASSERT_FALSE(step.replanned);  // on the path something of it is always in sight
-      EXPECT_LT(distanceToPath(path, step.local_goal), 1e-9);
-      const Eigen::Vector2d ahead = walk.pointAtArc(s + rp.follower.lookahead_m);
-      if (!room.inSight(robot, step.local_goal, gp.robot_radius_m)) ++out_of_sight;
-      if ((step.local_goal - ahead).norm() > 1e-6) ++moved_back;
+  for (const double lookahead : {1.0, 2.5})
+    for (const bool sight : {false, true}) {
+      SCOPED_TRACE(std::string(sight ? "carrot kept in sight" : "carrot on the path") + ", lookahead " +
+                   std::to_string(lookahead));
+      RouteParams rp;
+      rp.follower.lookahead_m = lookahead;
+      rp.carrot_in_sight = sight;
+      Route route(&planner, rp);
+      std::string reason;
+      ASSERT_TRUE(route.start(0.0, {2.0, 0.6}, {4.0, 0.6}, reason)) << reason;
+      const GlobalPath path = route.path();
+      ASSERT_GT(path.length_m, 4.0);  // round the wall's end, not through it
+      PathFollower walk;
+      walk.setPath(path);
+      int out_of_sight = 0, moved_back = 0, steps = 0;
+      for (double s = 0.0; s < path.length_m - lookahead; s += 0.05, ++steps) {
+        const Eigen::Vector2d robot = walk.pointAtArc(s);
+        RouteStep step;
+        route.update(0.0, robot, room.wall, step);
+        ASSERT_FALSE(step.replanned);  // on the path something of it is always in sight
+        EXPECT_LT(distanceToPath(path, step.local_goal), 1e-9);
+        const Eigen::Vector2d ahead = walk.pointAtArc(s + lookahead);
+        if (!room.inSight(robot, step.local_goal, rp.sight_radius_m)) ++out_of_sight;
+        if ((step.local_goal - ahead).norm() > 1e-6) ++moved_back;
+      }
+      EXPECT_GT(steps, 30);
+      EXPECT_EQ(route.replans(), 0);
+      if (sight) EXPECT_EQ(out_of_sight, 0);
+      if (!sight) EXPECT_EQ(moved_back, 0);
+      if (lookahead < 2.0) {
+        EXPECT_EQ(out_of_sight, 0);
+        EXPECT_EQ(moved_back, 0);
+      } else if (sight) {
+        EXPECT_GT(moved_back, 3);
+      } else {
+        EXPECT_GT(out_of_sight, 3);
+      }
     }
-    EXPECT_GT(steps, 60);
-    if (sight) {
-      EXPECT_EQ(out_of_sight, 0);
-      EXPECT_GT(moved_back, 3);
-    } else {
-      EXPECT_GT(out_of_sight, 3);
-      EXPECT_EQ(moved_back, 0);
-    }
-  }
 }
 
 TEST(Route, RobotBehindAWallOffItsPathReplansFromWhereItIs) {
@@ -610,7 +620,7 @@ TEST(Route, RobotBehindAWallOffItsPathReplansFromWhereItIs) {
     EXPECT_FALSE(step.replanned);
     route.update(0.2, overshot, room.wall, step);
     EXPECT_EQ(step.replanned, sight);
-    EXPECT_EQ(room.inSight(overshot, step.local_goal, gp.robot_radius_m), sight);
+    EXPECT_EQ(room.inSight(overshot, step.local_goal, rp.sight_radius_m), sight);
     EXPECT_EQ(route.replans(), sight ? 1 : 0);
     if (sight) {
       // The new path starts where the robot is and goes round the wall's end.

@@ -2,7 +2,7 @@
 // the benchmark alike). The local planner drives to a carrot on the path (PathFollower);
 // obstacles seen on the way (live scan and obstacle memory) that block the path ahead make
 // a replan around them. The carrot is kept in sight: the farthest point up to the lookahead
-// that the footprint reaches in a straight line past the obstacles in view; with none in
+// that a straight line from the robot reaches past the obstacles in view; with none in
 // sight (the robot overshot a turn behind a wall) the path is replanned from where it is.
 // Without a map the carrot is the goal itself.
 //
@@ -31,12 +31,17 @@ struct RouteParams {
   /// After a failed replan, the old path is kept and retried; the goal fails when no path
   /// is found for this long [s].
   double give_up_after_s = 10.0;
-  /// The carrot is moved back along the path to the farthest point the footprint (the
-  /// blocked radius) reaches in a straight line from the robot past the obstacles in view;
-  /// a carrot behind a wall's end pulls a local planner that scores the straight distance
-  /// into the wall (a local minimum). With no point in sight, a replan from the robot (at
-  /// most once per blocked_check_period_s).
+  /// The carrot is moved back along the path to the farthest point in sight: the straight
+  /// line from the robot to it passes no obstacle in view closer than sight_radius_m. A
+  /// carrot behind a wall pulls a local planner that scores the straight distance to it into
+  /// the wall (a local minimum). With no point in sight, a replan from the robot (at most
+  /// once per blocked_check_period_s).
   bool carrot_in_sight = true;
+  /// Half width of that line of sight [m]: wider than half the laser's point spacing on a
+  /// near wall (so the line does not slip between points), far below the footprint (a line
+  /// as wide as the footprint pulls the carrot back at every corner the path rounds closely,
+  /// slowing each turn: the office with the taller robot took 10–29 % longer).
+  double sight_radius_m = 0.05;
   double sight_step_m = 0.1;  ///< spacing of the points tried back from the lookahead [m]
 };
 
