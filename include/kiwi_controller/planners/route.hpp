@@ -40,7 +40,7 @@ struct RouteParams {
   /// Half width of that line of sight [m]: wider than half the laser's point spacing on a
   /// near wall (so the line does not slip between points), far below the footprint (a line
   /// as wide as the footprint pulls the carrot back at every corner the path rounds closely,
-  /// slowing each turn: the office with the taller robot took 10–29 % longer).
+  /// slowing each turn: the office with the taller robot took up to 29 % longer).
   double sight_radius_m = 0.05;
   double sight_step_m = 0.1;  ///< spacing of the points tried back from the lookahead [m]
 };
