@@ -255,6 +255,9 @@ class KiwiUdpBus(can.BusABC):
         self.malformed_dropped = 0
         self.sequence_gaps = 0
         self._socket = self._open_socket(channel, group, port, timestamps=bool(bitrate))
+        # Wall clock − monotonic clock, read once: the wire model's frame times (monotonic) become
+        # message timestamps with their exact spacing (two reads per message would add their jitter).
+        self._wall_minus_mono_ns = time.time_ns() - time.monotonic_ns()
         self.channel_info = f"{channel} (kiwi userspace CAN bus on lo, sender {self.sender_id:016x})"
         super().__init__(channel=channel, can_filters=can_filters, **kwargs)
 
@@ -351,7 +354,7 @@ class KiwiUdpBus(can.BusABC):
 
     def _drain_into_wire(self) -> None:
         """Every datagram waiting in the socket, offered to the wire model at its arrival."""
-        wall_minus_mono = time.time_ns() - time.monotonic_ns()
+        wall_minus_mono = self._wall_minus_mono_ns
         while True:
             try:
                 datagram, ancillary, _, _ = self._socket.recvmsg(FD_DATAGRAM_SIZE + 1, socket.CMSG_SPACE(_TIMESPEC.size))
@@ -388,7 +391,7 @@ class KiwiUdpBus(can.BusABC):
                 if not entry.own:
                     self.frames_received += 1
                 can_id, flags, dlc, data = entry.frame
-                stamp = (entry.end_ns + time.time_ns() - time.monotonic_ns()) / 1e9
+                stamp = (entry.end_ns + self._wall_minus_mono_ns) / 1e9
                 return self._make_message(stamp, can_id, flags, dlc, data, entry.own), False
             wait_ns = self._wire.next_event_ns() - now_ns
             if deadline_ns is not None:
