@@ -73,7 +73,7 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
     for (std::uint8_t n = 1; n <= 3; ++n) {
       std::uint16_t statusword = 0;
       if (cia402) {
-        if (f.id != KIWI_CO_COB_TPDO1 + n || f.dlc != 6) continue;  // 0x6041 (16), 0x606C (32)
+        if (f.id != static_cast<std::uint32_t>(KIWI_CO_COB_TPDO1 + n) || f.dlc != 6) continue;  // 0x6041 (16), 0x606C (32)
         statusword = kiwi_co_get_u16(&f.data[0]);
       } else if (kiwi_co_tpdo1_decode(&f, n, &t) == KIWI_CO_OK) {
         statusword = t.statusword;

@@ -583,8 +583,11 @@ TEST(Route, CarrotRoundAWallEndStaysInSight) {
       }
       EXPECT_GT(steps, 30);
       EXPECT_EQ(route.replans(), 0);
-      if (sight) EXPECT_EQ(out_of_sight, 0);
-      if (!sight) EXPECT_EQ(moved_back, 0);
+      if (sight) {
+        EXPECT_EQ(out_of_sight, 0);
+      } else {
+        EXPECT_EQ(moved_back, 0);
+      }
       if (lookahead < 2.0) {
         EXPECT_EQ(out_of_sight, 0);
         EXPECT_EQ(moved_back, 0);
