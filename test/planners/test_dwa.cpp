@@ -187,6 +187,30 @@ TEST(DwaBraking, NothingAdmissibleBrakesAlongTheArc) {
   EXPECT_GT(limits.acceleration_space.violation(1.01 * rate), 0.0);
 }
 
+namespace {
+
+// The navigation session's parameters as kiwi_planner_bench sets them for a robot of `radius`.
+NavigationParams benchNavigationParams(double radius, const world::LaserParams& lp) {
+  NavigationParams nav_params;
+  nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
+  nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
+  nav_params.obstacle_range_m = lp.range_max_m;
+  return nav_params;
+}
+
+// An episode of the bench: true friction the model's, the limits' its usable one, 60 s a goal.
+EpisodeConfig benchEpisodeConfig(const RobotModel& model, double radius, NavigationSession& nav) {
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = radius;
+  cfg.true_friction = model.params.friction_coefficient;
+  cfg.safe_friction = model.params.usableFriction();
+  cfg.goal_timeout_s = 60.0;
+  cfg.navigation = &nav;
+  return cfg;
+}
+
+}  // namespace
+
 TEST(DwaEpisode, TallRobotBacksIntoTheWarehouseBlindSectorWithoutCollision) {
   // A case of kiwi_planner_bench (warehouse map, taller robot, 270° laser, seed 3, sequence
   // 14): after the first goal the path turns back west and the robot reverses at 1.3 m/s,
@@ -203,19 +227,10 @@ TEST(DwaEpisode, TallRobotBacksIntoTheWarehouseBlindSectorWithoutCollision) {
   ASSERT_EQ(world::setLaserFieldOfView(lp, 270.0, world::kMapLaserIncrementDeg), "");
   lp.seed = 17;  // the bench's seed + sequence
   world::LaserSimulator laser(lp);
-  NavigationParams nav_params;  // as kiwi_planner_bench sets them
-  nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
-  nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
-  nav_params.obstacle_range_m = lp.range_max_m;
-  NavigationSession nav(nav_params);
+  NavigationSession nav(benchNavigationParams(radius, lp));
   ASSERT_EQ(nav.setMap(loaded.map), "");
   const LimitsProvider provider(model, phaseConfig(model));
-  EpisodeConfig cfg;
-  cfg.robot_radius_m = radius;
-  cfg.true_friction = model.params.friction_coefficient;
-  cfg.safe_friction = model.params.usableFriction();
-  cfg.goal_timeout_s = 60.0;
-  cfg.navigation = &nav;
+  const EpisodeConfig cfg = benchEpisodeConfig(model, radius, nav);
   DwaParams params;
   params.robot_radius_m = radius;
   DwaPlanner dwa(params);
@@ -286,19 +301,11 @@ TEST(DwaEpisode, MazeTurnOvershotBehindAWallFindsItsWayBack) {
     ASSERT_EQ(world::setLaserFieldOfView(lp, 270.0, world::kMapLaserIncrementDeg), "");
     lp.seed = 1;  // the bench's seed + sequence
     world::LaserSimulator laser(lp);
-    NavigationParams nav_params;  // as kiwi_planner_bench sets them
-    nav_params.global.robot_radius_m = globalPathRadius(radius, DwaParams().safety_margin_m);
-    nav_params.global.inflation_radius_m = std::max(nav_params.global.inflation_radius_m, radius + 0.25);
-    nav_params.obstacle_range_m = lp.range_max_m;
+    NavigationParams nav_params = benchNavigationParams(radius, lp);
     nav_params.route.carrot_in_sight = sight;
     NavigationSession nav(nav_params);
     ASSERT_EQ(nav.setMap(loaded.map), "");
-    EpisodeConfig cfg;
-    cfg.robot_radius_m = radius;
-    cfg.true_friction = model.params.friction_coefficient;
-    cfg.safe_friction = model.params.usableFriction();
-    cfg.goal_timeout_s = 60.0;
-    cfg.navigation = &nav;
+    const EpisodeConfig cfg = benchEpisodeConfig(model, radius, nav);
     DwaParams params;
     params.robot_radius_m = radius;
     DwaPlanner dwa(params);
