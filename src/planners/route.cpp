@@ -1,4 +1,5 @@
 #include "kiwi_controller/planners/route.hpp"
+#include "kiwi_controller/world/world.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,17 +20,6 @@ std::string validate(const RouteParams& p) {
   else if (!(p.sight_step_m > 0.0 && std::isfinite(p.sight_step_m))) out << "sight_step_m: must be > 0";
   return out.str();
 }
-
-namespace {
-
-double pointSegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
-}
-
-}  // namespace
 
 Route::Route(GlobalPlanner* planner, const RouteParams& params)
     : planner_(planner), params_(params), follower_(params.follower) {}
@@ -136,7 +126,7 @@ bool Route::carrotInSight(const Eigen::Vector2d& robot, const std::vector<Eigen:
   }
   auto inSight = [&](const Eigen::Vector2d& p) {
     for (std::size_t i = 0; i < sight_near_.size(); ++i)
-      if (pointSegmentDistance(sight_near_[i], robot, p) < sight_required_[i]) return false;
+      if (world::pointSegmentDistance(sight_near_[i], world::Segment{robot, p}) < sight_required_[i]) return false;
     return true;
   };
   const int steps = static_cast<int>(std::ceil((far_s - carrot.progress_m) / params_.sight_step_m - 1e-9));
