@@ -25,8 +25,6 @@ const char* toString(DriveMode mode) {
 
 namespace {
 
-// " (got 0.5)": the rejected value, as the user wrote it.
-
 // A fault stop's powered rims count as at rest below this (the rest tests' 1 mm/s).
 constexpr double kPoweredRimAtRest_mps = 1e-3;
 }  // namespace
