@@ -4,8 +4,8 @@
 // Operation enabled, for `~duration_s` this endpoint counts the SYNCs, each wheel's TPDO1 and
 // TPDO2, and the latency from each SYNC to the cycle's last TPDO1 (both at their wire end
 // time). With `~expect_fit` true it asserts a cycle that fits: feedback every cycle (TPDO1
-// count = SYNC count per wheel, ± 3 for the window's edges), TPDO2 on every
-// `~tpdo2_divider`-th SYNC (± 3) and the median SYNC → third TPDO1 within one control period;
+// count = SYNC count per wheel, ± 3 and the SYNCs of the window's last max-latency seconds,
+// whose answers are still in flight), TPDO2 on every `~tpdo2_divider`-th SYNC (likewise) and the median SYNC → third TPDO1 within one control period;
 // false only prints the figures (the measurement of a configuration that does not fit).
 // `~report_path` appends the figures' line to that file. `~can_fd` true: the endpoint reads
 // through FdFramingTransport, and a cycle that fits also has every frame it heard a CAN FD
@@ -37,6 +37,12 @@ double percentile(std::vector<double> v, double p) {
   if (v.empty()) return -1.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5))];
+}
+
+// The SYNCs sent within `latency_s` of the window's end: their answers may come after it.
+long syncsInFlight(const std::vector<double>& sync_times_s, double end_s, double latency_s) {
+  return std::count_if(sync_times_s.begin(), sync_times_s.end(),
+                       [&](double t) { return t > end_s - std::max(latency_s, 0.0); });
 }
 
 }  // namespace
@@ -89,7 +95,7 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   const can::UdpBusStats before = udp ? udp->udpStats() : can::UdpBusStats{};
   const can::FdFramingStats fd_before = framed ? framed->fdFramingStats() : can::FdFramingStats{};
   long syncs = 0, tpdo1[3] = {0, 0, 0}, tpdo2[3] = {0, 0, 0}, late = 0, missing = 0;
-  std::vector<double> latency_s;
+  std::vector<double> latency_s, sync_times_s;
   double sync_s = -1.0;
   int seen = 0;  // TPDO1s since the last SYNC
   const double start_s = nowS();
@@ -99,6 +105,7 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
     if (f.id == KIWI_CO_COB_SYNC) {
       if (sync_s >= 0 && seen < 3) ++missing;
       ++syncs;
+      sync_times_s.push_back(t);
       sync_s = t;
       seen = 0;
     } else if (f.id >= KIWI_CO_COB_TPDO1 + 1 && f.id <= KIWI_CO_COB_TPDO1 + 3) {
@@ -143,10 +150,14 @@ TEST(BusCycle, FeedbackEveryCycleAtTheBitrate) {
   }
   if (!expect_fit) return;
   EXPECT_GT(syncs, static_cast<long>(min_sync_fraction * rate_hz * duration_s)) << summary;
+  // The window's end cuts the answers still in flight: the SYNCs of its last max-latency
+  // seconds (a loaded machine delays a few by several periods); its start cuts one at most.
+  const long in_flight = syncsInFlight(sync_times_s, start_s + elapsed_s, percentile(latency_s, 1.0));
   for (int i = 0; i < 3; ++i) {
-    // feedback every cycle: one TPDO1 per SYNC (the window's edges cut at most a few)
-    EXPECT_NEAR(tpdo1[i], syncs, 3) << "wheel " << i + 1 << ": " << summary;
-    EXPECT_NEAR(tpdo2[i], static_cast<double>(syncs) / divider, 3) << "wheel " << i + 1 << ": " << summary;
+    // feedback every cycle: one TPDO1 per SYNC
+    EXPECT_NEAR(tpdo1[i], syncs, 3 + in_flight) << "wheel " << i + 1 << ", in flight " << in_flight << ": " << summary;
+    EXPECT_NEAR(tpdo2[i], static_cast<double>(syncs) / divider, 3 + in_flight / divider)
+        << "wheel " << i + 1 << ", in flight " << in_flight << ": " << summary;
   }
   // The cycle's TPDO1s normally come within the period; the simulator answers a SYNC at its
   // next 1 ms tick, so on a loaded machine a few may come after the next SYNC.
