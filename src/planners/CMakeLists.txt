@@ -11,6 +11,8 @@ add_library(kiwi_planners
   obstacle_memory.cpp
   route.cpp
   navigation_session.cpp
+  pose_history.cpp
+  contact_guard.cpp
   time_optimal_path.cpp
 )
 target_link_libraries(kiwi_planners PUBLIC kiwi_core kiwi_world)

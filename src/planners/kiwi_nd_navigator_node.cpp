@@ -55,6 +55,10 @@ int main(int argc, char** argv) {
   n.param("obstacle_max_age_s", p.obstacle_max_age_s, p.obstacle_max_age_s);
   n.param("nav_period_s", nav_period_s, nav_period_s);
   n.param("mrpt_time_log", p.mrpt_time_log, p.mrpt_time_log);
+  n.param("stop_clearance_m", p.stop_clearance_m, p.stop_clearance_m);
+  n.param("contact_guard", p.contact_guard, p.contact_guard);
+  n.param("guard_clearance_m", p.guard_clearance_m, p.guard_clearance_m);
+  n.param("guard_braking_fraction", p.guard_braking_fraction, p.guard_braking_fraction);
   error = validate(p);
   if (error.empty() && !(nav_period_s > 0.0)) error = "nd/nav_period_s: must be > 0";
   if (!error.empty()) {

@@ -1,5 +1,7 @@
 #include "kiwi_controller/planners/navigation_session.hpp"
 
+#include "kiwi_controller/planners/pose_history.hpp"
+
 #include <cmath>
 #include <cstdint>
 
@@ -55,6 +57,7 @@ Eigen::Vector2d NavigationSession::toOdom(const Eigen::Vector2d& p) const {
 std::string NavigationSession::addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
                                        const std::vector<float>& ranges) {
   scan_stamp_s_ = stamp_s;
+  scan_pose_odom_ = robot_odom;
   laser_ = laser;
   const double span = std::abs(laser.angle_max_rad - laser.angle_min_rad) + std::abs(laser.angleIncrement());
   full_circle_ = span >= 2.0 * M_PI - 1e-6;
@@ -92,7 +95,13 @@ void NavigationSession::update(double now_s, const Pose2& robot_odom, Navigation
   // Obstacles in base_link: the latest scan, and from the memory the points outside the
   // laser's field of view (its blind sector). Inside it the scan itself shows what is there;
   // the memory's copies of those points would only multiply the local planner's work.
-  obstacles_base_ = scan_base_;
+  // The scan from the pose it was taken at, seen from the pose of now.
+  if (robot_odom == scan_pose_odom_) {
+    obstacles_base_ = scan_base_;
+  } else {
+    obstacles_base_.clear();
+    for (const Eigen::Vector2d& p : scan_base_) obstacles_base_.push_back(reexpress(p, scan_pose_odom_, robot_odom));
+  }
   if (params_.use_memory) {
     memory_.pointsInBase(robot_odom, params_.obstacle_range_m, memory_base_);
     const double c_m = std::cos(laser_.mount_yaw_rad), s_m = std::sin(laser_.mount_yaw_rad);

@@ -57,7 +57,18 @@ std::string validate(const NdParams& p) {
   else if (!(p.passage_slack_m >= 0.0)) out << "nd/passage_slack_m: must be >= 0";
   else if (!(p.waypoint_reached_m > 0.0)) out << "nd/waypoint_reached_m: must be > 0";
   else if (p.waypoint_look_ahead < 0) out << "nd/waypoint_look_ahead: must be >= 0";
+  else if (!(p.guard_clearance_m >= 0.0)) out << "nd/guard_clearance_m: must be >= 0";
+  else if (!(p.guard_braking_fraction > 0.0 && p.guard_braking_fraction <= 1.0)) out << "nd/guard_braking_fraction: must be in (0, 1]";
   return out.str();
+}
+
+ContactGuardParams contactGuardParams(const NdParams& p) {
+  ContactGuardParams g;
+  g.footprint_radius_m = p.robot_radius_m;
+  g.clearance_m = p.guard_clearance_m;
+  g.braking_fraction = p.guard_braking_fraction;
+  g.period_s = p.control_period_s;
+  return g;
 }
 
 // ---- Command follower ------------------------------------------------------------------
@@ -111,28 +122,30 @@ Twist HoloCommandFollower::twist(double now_s, const Pose2& pose, const HalfSpac
     q *= r.scale;
     ++guard_scalings_;
   }
-  if (limits && period_s > 0.0) {
-    // The step from the measured twist, as a rate over one period, into φ_a(q_m).
-    const Twist& qm = limits->measured_twist;
-    const Eigen::Vector3d rate = (q - qm) / period_s;
-    if (rate.norm() > 1e-12) {
-      const HalfSpaceSet& a = limits->acceleration_space;
-      const RayResult ra = castRay(a, rate);
-      double lower = 0.0;  // the ray is inside φ_a for t in [lower, ra.scale]
-      for (int i = 0; i < a.size; ++i) {
-        const double nr = a.normal[i].dot(rate);
-        if (nr < 0.0) lower = std::max(lower, a.offset[i] / nr);
-      }
-      if (!ra.entered) {
-        ++rate_infeasible_;  // no scale of this step fits: leave it (the controller limits)
-      } else {
-        const double s_rate = std::clamp(1.0, lower, ra.scale);
-        if (s_rate != 1.0) {
-          q = qm + s_rate * (q - qm);
-          ++rate_scalings_;
-        }
-      }
-    }
+  return limits ? limitStep(q, *limits, period_s) : q;
+}
+
+Twist HoloCommandFollower::limitStep(Twist q, const PlannerLimits& limits, double period_s) {
+  if (!(period_s > 0.0)) return q;
+  // The step from the measured twist, as a rate over one period, into φ_a(q_m).
+  const Twist& qm = limits.measured_twist;
+  const Eigen::Vector3d rate = (q - qm) / period_s;
+  if (rate.norm() <= 1e-12) return q;
+  const HalfSpaceSet& a = limits.acceleration_space;
+  const RayResult ra = castRay(a, rate);
+  double lower = 0.0;  // the ray is inside φ_a for t in [lower, ra.scale]
+  for (int i = 0; i < a.size; ++i) {
+    const double nr = a.normal[i].dot(rate);
+    if (nr < 0.0) lower = std::max(lower, a.offset[i] / nr);
+  }
+  if (!ra.entered) {
+    ++rate_infeasible_;  // no scale of this step fits: leave it (the controller limits)
+    return q;
+  }
+  const double s_rate = std::clamp(1.0, lower, ra.scale);
+  if (s_rate != 1.0) {
+    q = qm + s_rate * (q - qm);
+    ++rate_scalings_;
   }
   return q;
 }
@@ -290,7 +303,7 @@ struct NdNavigator::Impl {
 };
 
 NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_space, const NdRobotCallbacks& robot)
-    : params_(params), velocity_space_(velocity_space), robot_(robot) {
+    : params_(params), velocity_space_(velocity_space), robot_(robot), guard_(contactGuardParams(params)) {
   impl_ = std::make_unique<Impl>(*this);
   const double omega_reserve = castRay(velocity_space_, Eigen::Vector3d(0, 0, 1)).scale;
   w_max_ = params_.angular_fraction * omega_reserve;
@@ -399,6 +412,7 @@ void NdNavigator::useRobotClock() {
 void NdNavigator::setLimits(const PlannerLimits& limits) {
   limits_ = limits;
   have_limits_ = true;
+  guard_.setLimits(limits);
 }
 
 void NdNavigator::navigate(const Pose2& goal) {
@@ -689,8 +703,11 @@ Twist NdNavigator::command() {
   Twist q;
   double t;
   if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
-  return follower_.twist(robot_.now_s(), p, velocity_space_, have_limits_ ? &limits_ : nullptr,
-                         params_.control_period_s);
+  Twist cmd = follower_.twist(robot_.now_s(), p, velocity_space_, nullptr, params_.control_period_s);
+  // The contact guard before the rate limit: a cut it asks for beyond φ_a's braking is
+  // spread over the next periods, never a rate the wheels cannot grip at.
+  if (params_.contact_guard && robot_.obstacles(guard_points_, t)) guard_.limit(guard_points_, cmd);
+  return have_limits_ ? follower_.limitStep(cmd, limits_, params_.control_period_s) : cmd;
 }
 
 std::string NdNavigator::status() const {

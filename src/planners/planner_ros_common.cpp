@@ -209,9 +209,13 @@ std::string PlannerNodeIo::configure(const std::string& planner_ns, const Rename
   path_pub_ = pnh_.advertise<nav_msgs::Path>("path", 1);
   global_path_pub_ = pnh_.advertise<nav_msgs::Path>("global_path", 1, true);
   memory_pub_ = pnh_.advertise<visualization_msgs::Marker>("obstacle_memory", 1);
-  odom_sub_ = nh_.subscribe<nav_msgs::Odometry>("odom", 5, [this](const nav_msgs::Odometry::ConstPtr& msg) {
+  odom_sub_ = nh_.subscribe<nav_msgs::Odometry>("odom", 10, [this](const nav_msgs::Odometry::ConstPtr& msg) {
     odom_ = *msg;
     have_odom_ = true;
+    planners::Pose2 pose;
+    Twist twist;
+    poseTwistFromOdometry(*msg, pose, twist);
+    odom_history_.add(msg->header.stamp.toSec(), pose);
     odom_rx_ = ros::Time::now();
   });
   scan_sub_ = nh_.subscribe<sensor_msgs::LaserScan>("scan", 2, [this](const sensor_msgs::LaserScan::ConstPtr& msg) {
@@ -443,9 +447,11 @@ void PlannerNodeIo::run(const Planner& planner, const Halt& halt) {
       last_pose_ = in.pose;
       have_last_pose_ = true;
       if (have_scan_ && scan_fresh_) {
-        // The scan's pose: odometry now (the scan is at most scan_max_age_s old).
+        // The scan's pose: odometry at the scan's stamp (the robot moves while it ages).
         ranges_.assign(scan_.ranges.begin(), scan_.ranges.end());
-        const std::string e = nav_->addScan(scan_.header.stamp.toSec(), in.pose,
+        planners::Pose2 scan_pose = in.pose;
+        odom_history_.at(scan_.header.stamp.toSec(), scan_pose);
+        const std::string e = nav_->addScan(scan_.header.stamp.toSec(), scan_pose,
                                             laserFromScan(scan_, mount_x_, mount_y_, mount_yaw_), ranges_);
         if (!e.empty()) ROS_ERROR_THROTTLE(5.0, "%s: scan refused by the obstacle memory: %s", name_.c_str(), e.c_str());
         scan_fresh_ = false;

@@ -34,6 +34,7 @@ void poseTwistFromOdometry(const nav_msgs::Odometry& odom, planners::Pose2& pose
 
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/navigation_session.hpp"
+#include "kiwi_controller/planners/pose_history.hpp"
 #include "kiwi_controller/ros_common/renamed_params.hpp"
 
 #include <actionlib/server/simple_action_server.h>
@@ -142,6 +143,7 @@ class PlannerNodeIo {
   ros::Time goal_start_time_;
   double goal_start_distance_m_ = 0.0;
   nav_msgs::Odometry odom_;
+  planners::PoseHistory odom_history_{128};  ///< ~2.5 s of odometry at 50 Hz: the scans' poses
   bool have_odom_ = false;
   ros::Time odom_rx_, scan_rx_, limits_rx_, last_memory_pub_;
   sensor_msgs::LaserScan scan_;

@@ -15,6 +15,12 @@ target_link_libraries(global_planner_test kiwi_planners GTest::gtest_main)
 catkin_add_gtest(obstacle_memory_test test_obstacle_memory.cpp)
 target_link_libraries(obstacle_memory_test kiwi_planners GTest::gtest_main)
 
+catkin_add_gtest(pose_history_test test_pose_history.cpp)
+target_link_libraries(pose_history_test kiwi_planners GTest::gtest_main)
+
+catkin_add_gtest(contact_guard_test test_contact_guard.cpp)
+target_link_libraries(contact_guard_test kiwi_planners GTest::gtest_main)
+
 # Each planner on the real stack (simulator + controller node).
 add_executable(kiwi_planner_stack_test EXCLUDE_FROM_ALL test_planner_stack.cpp)
 target_include_directories(kiwi_planner_stack_test PRIVATE ${catkin_INCLUDE_DIRS} ${GTEST_INCLUDE_DIRS})

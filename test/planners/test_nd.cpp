@@ -429,7 +429,8 @@ robot_radius: 0.35
 // One sequence of `kiwi_planner_bench --planner nd` (seed `bench_seed`, sequence
 // `sequence`): its 180-beam noisy laser, true and safe μ, footprint and ND parameters.
 EpisodeResult benchSequence(LimitMode mode, unsigned bench_seed, unsigned sequence, const Pose2& start,
-                            const std::vector<Pose2>& goals, int* guard_stops = nullptr) {
+                            const std::vector<Pose2>& goals, int* guard_stops = nullptr,
+                            bool contact_guard = true, int* guard_limits = nullptr) {
   const RobotModel model = kiwi_test::ethonModel();
   world::WorldFile wf;
   EXPECT_EQ(world::parseWorldYaml(kDemoRoom, "demo room", wf), "");
@@ -448,9 +449,11 @@ EpisodeResult benchSequence(LimitMode mode, unsigned bench_seed, unsigned sequen
   ecfg.safe_friction = model.params.usableFriction();
   NdParams np;
   np.robot_radius_m = wf.robot_radius_m;
+  np.contact_guard = contact_guard;
   NdPlannerStep nd(model, np);
   const EpisodeResult r = runEpisode(model, provider, wf.world, laser, ecfg, start, goals, nd.step(), np.goal_tolerance_m);
   if (guard_stops) *guard_stops = nd.navigator().guardStops();
+  if (guard_limits) *guard_limits = nd.navigator().contactGuardLimits();
   return r;
 }
 }  // namespace
@@ -474,17 +477,26 @@ TEST(NdGrazing, ConstantLimitsBrakeBeforeTheWall) {
   // Seed 1, sequence 13, constant worst-direction limits (0.29 m/s²: 1 m to brake from
   // 0.75 m/s): with the follower fixed, ND still drove at the east wall at 0.75 m/s on
   // paths that were free for MRPT (it checks their geometry, not the braking they need)
-  // and its stop came too late (clearance −0.34 m). The braking-path check stops it in time.
+  // and its stop came too late (clearance −0.34 m). The braking-path check stops it in time
+  // (the contact guard off here: with it on, the guard slows the approach first, below).
+  const Pose2 start(4.5815087834732324, 6.472617925193954, 0);
+  const std::vector<Pose2> goals = {Pose2(9.1749829723165313, 4.6182355734713285, 0),
+                                    Pose2(4.8006292681504918, 6.4418867153345536, 0),
+                                    Pose2(8.4141006208691671, 3.9005949826742374, 0)};
   int guard_stops = 0;
-  const EpisodeResult r = benchSequence(LimitMode::kConstantWorst, 1, 13, Pose2(4.5815087834732324, 6.472617925193954, 0),
-                                        {Pose2(9.1749829723165313, 4.6182355734713285, 0),
-                                         Pose2(4.8006292681504918, 6.4418867153345536, 0),
-                                         Pose2(8.4141006208691671, 3.9005949826742374, 0)},
-                                        &guard_stops);
+  const EpisodeResult r = benchSequence(LimitMode::kConstantWorst, 1, 13, start, goals, &guard_stops, false);
   EXPECT_EQ(r.collisions, 0) << "first at " << r.first_collision_pose.transpose();
   EXPECT_GE(r.min_clearance_m, 0.0);
   EXPECT_GE(r.goals_reached, 1) << r.failure;
   EXPECT_GT(guard_stops, 0);
+  int guarded_stops = 0, guard_limits = 0;
+  const EpisodeResult g = benchSequence(LimitMode::kConstantWorst, 1, 13, start, goals, &guarded_stops, true, &guard_limits);
+  EXPECT_EQ(g.collisions, 0) << "first at " << g.first_collision_pose.transpose();
+  EXPECT_GE(g.min_clearance_m, 0.0);
+  EXPECT_GE(g.goals_reached, 1) << g.failure;
+  EXPECT_GT(guard_limits, 0);
+  std::printf("contact guard off: %d braking-path stops, clearance %.3f m; on: %d stops, %d guard cuts, clearance %.3f m\n",
+              guard_stops, r.min_clearance_m, guarded_stops, guard_limits, g.min_clearance_m);
 }
 
 // ---- Along the global planner's paths ---------------------------------------------------

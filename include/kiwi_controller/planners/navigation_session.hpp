@@ -49,7 +49,7 @@ struct NavigationStep {
   bool failed = false;               ///< the goal cannot be reached: reason says why
   std::string reason;
   /// The latest scan, and in the laser's blind sector the memory's points and the map's
-  /// obstacle boundary, base_link.
+  /// obstacle boundary, in base_link at the pose update() was given.
   const std::vector<Eigen::Vector2d>* obstacles_base = nullptr;
 };
 
@@ -63,7 +63,8 @@ class NavigationSession {
   /// odom's origin in map (x, y, yaw).
   void setOdomInMap(const Pose2& odom_in_map) { odom_in_map_ = odom_in_map; }
 
-  /// A scan taken with the robot at `robot_odom`; `laser` gives its beams and mount. Error
+  /// A scan taken with the robot at `robot_odom` (its pose at `stamp_s`, not the latest:
+  /// update() re-expresses the scan at the pose it is given); `laser` gives its beams and mount. Error
   /// line (the memory refused the scan's geometry), or empty.
   std::string addScan(double stamp_s, const Pose2& robot_odom, const world::LaserParams& laser,
                const std::vector<float>& ranges);
@@ -98,6 +99,7 @@ class NavigationSession {
   bool full_circle_ = true;    ///< it covers 360°: the memory adds nothing the scan does not show
   std::vector<Eigen::Vector2d> map_edges_;  ///< the map's obstacle boundary cells (centres, map)
   double scan_stamp_s_ = -1e9;
+  Pose2 scan_pose_odom_ = Pose2::Zero();  ///< where the robot was when the latest scan was taken
 };
 
 }  // namespace planners

@@ -30,6 +30,7 @@
 // too fast for the friction), s is the nearest scale of that step inside φ_a, if any.
 #pragma once
 
+#include "kiwi_controller/planners/contact_guard.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/planner_limits.hpp"
 
@@ -70,6 +71,12 @@ struct NdParams {
   /// Clearance beyond the footprint that a command's braking path keeps from every scan
   /// point (else the robot stops instead): laser noise and the control period's sampling.
   double stop_clearance_m = 0.05;
+  /// Every command through a ContactGuard (contact_guard.hpp): the approach speed towards
+  /// each scan point low enough to stop short of footprint + guard_clearance_m, braking at
+  /// guard_braking_fraction of φ_a's least linear rate after one control period.
+  bool contact_guard = true;
+  double guard_clearance_m = 0.02;
+  double guard_braking_fraction = 0.5;
   /// Waypoints (navigateWaypoints): an intermediate one counts as reached when the robot
   /// passes this close; MRPT's multitarget_look_ahead (later waypoints also given to ND).
   double waypoint_reached_m = 0.4;
@@ -80,6 +87,8 @@ struct NdParams {
 };
 
 std::string validate(const NdParams& params);
+/// The contact guard's parameters from ND's (footprint, guard clearance and braking, period).
+ContactGuardParams contactGuardParams(const NdParams& params);
 
 /// The robot as the navigator sees it (all times in seconds on one clock — sim or ROS).
 struct NdRobotCallbacks {
@@ -98,10 +107,11 @@ class HoloCommandFollower {
   };
   void issue(const Command& cmd, double now_s, const Pose2& pose, const Twist& body_twist);
   /// Body twist at `now_s` with the robot at `pose`; scaled into `velocity_space` if outside,
-  /// then (when `limits` is given) its step from limits->measured_twist into
-  /// period_s·φ_a(limits->measured_twist).
+  /// then (when `limits` is given) limitStep().
   Twist twist(double now_s, const Pose2& pose, const HalfSpaceSet& velocity_space,
               const PlannerLimits* limits = nullptr, double period_s = 0.1);
+  /// `q`'s step from limits.measured_twist scaled into period_s·φ_a(limits.measured_twist).
+  Twist limitStep(Twist q, const PlannerLimits& limits, double period_s);
   bool active() const { return active_; }
   /// A stop (vel 0, rot_speed 0) is being followed: the body twist at issue scaled to zero
   /// over ramp_time (proportional braking, on the arc the robot was on).
@@ -192,6 +202,8 @@ class NdNavigator {
   const NdDecision& lastDecision() const { return decision_; }
   /// Commands replaced by a stop because their braking path was not clear.
   int guardStops() const { return guard_stops_; }
+  /// Commands the contact guard slowed towards an obstacle.
+  int contactGuardLimits() const { return guard_.limitedCount(); }
   /// Steps at which MRPT kept the previous command (PTG continuation, "NOP"); 0 by design.
   int continuations() const;
   /// Proportional braking time from `q` at the current φ_a, clamped to the ramp limits.
@@ -227,6 +239,8 @@ class NdNavigator {
   double last_step_s_ = -1e9;
   std::vector<Eigen::Vector2d> obstacles_odom_;
   std::vector<double> allowed_sq_;
+  ContactGuard guard_;
+  std::vector<Eigen::Vector2d> guard_points_;
   friend struct NdRobotInterface;
 };
 
