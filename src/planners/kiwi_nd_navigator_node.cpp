@@ -59,6 +59,12 @@ int main(int argc, char** argv) {
   n.param("contact_guard", p.contact_guard, p.contact_guard);
   n.param("guard_clearance_m", p.guard_clearance_m, p.guard_clearance_m);
   n.param("guard_braking_fraction", p.guard_braking_fraction, p.guard_braking_fraction);
+  n.param("stuck_time_s", p.stuck_time_s, p.stuck_time_s);
+  n.param("stuck_progress_m", p.stuck_progress_m, p.stuck_progress_m);
+  n.param("recovery_distance_m", p.recovery_distance_m, p.recovery_distance_m);
+  n.param("recovery_lookahead_m", p.recovery_lookahead_m, p.recovery_lookahead_m);
+  n.param("recovery_speed_mps", p.recovery_speed_mps, p.recovery_speed_mps);
+  n.param("max_recoveries", p.max_recoveries, p.max_recoveries);
   error = validate(p);
   if (error.empty() && !(nav_period_s > 0.0)) error = "nd/nav_period_s: must be > 0";
   if (!error.empty()) {

@@ -58,6 +58,12 @@ std::string validate(const NdParams& p) {
   else if (!(p.waypoint_reached_m > 0.0)) out << "nd/waypoint_reached_m: must be > 0";
   else if (p.waypoint_look_ahead < 0) out << "nd/waypoint_look_ahead: must be >= 0";
   else if (!(p.guard_clearance_m >= 0.0)) out << "nd/guard_clearance_m: must be >= 0";
+  else if (!(p.stuck_time_s > 0.0)) out << "nd/stuck_time_s: must be > 0";
+  else if (!(p.stuck_progress_m > 0.0)) out << "nd/stuck_progress_m: must be > 0";
+  else if (!(p.recovery_distance_m > 0.0)) out << "nd/recovery_distance_m: must be > 0";
+  else if (!(p.recovery_lookahead_m > 0.0)) out << "nd/recovery_lookahead_m: must be > 0";
+  else if (!(p.recovery_speed_mps > 0.0)) out << "nd/recovery_speed_mps: must be > 0";
+  else if (p.max_recoveries < 0) out << "nd/max_recoveries: must be >= 0";
   else if (!(p.guard_braking_fraction > 0.0 && p.guard_braking_fraction <= 1.0)) out << "nd/guard_braking_fraction: must be in (0, 1]";
   return out.str();
 }
@@ -420,6 +426,7 @@ void NdNavigator::navigate(const Pose2& goal) {
   have_goal_ = true;
   path_.clear();
   following_path_ = false;
+  recovering_ = false;
   if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
   mrpt::nav::CAbstractNavigator::TNavigationParams np;
   np.target.target_coords = mrpt::math::TPose2D(goal.x(), goal.y(), goal.z());
@@ -433,11 +440,128 @@ void NdNavigator::navigate(const Pose2& goal) {
 }
 
 void NdNavigator::navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoints_odom, const Pose2& final_goal_odom) {
+  const bool new_goal = !have_goal_ || (final_goal_odom.head<2>() - goal_.head<2>()).norm() > 1e-6;
   goal_ = final_goal_odom;
   have_goal_ = true;
   path_ = waypoints_odom;
   following_path_ = true;
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  const bool have_pose = robot_.pose_and_twist(pose, twist, stamp);
+  // A replan keeps the stuck clock running (a path replanned in place is no progress).
+  if (new_goal) {
+    recoveries_ = 0;
+    progress_time_s_ = robot_.now_s();
+  }
+  progress_best_m_ = have_pose ? pathPosition(pose.head<2>()) : 0.0;
+  if (recovering_) {
+    recovery_end_m_ = progress_best_m_ + params_.recovery_distance_m;  // the recovery goes on along the new path
+    state_ = State::kNavigating;
+    return;
+  }
   startWaypoints();
+}
+
+double NdNavigator::pathPosition(const Eigen::Vector2d& robot) const {
+  double best = std::numeric_limits<double>::infinity(), at = 0.0, s = 0.0;
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const Eigen::Vector2d ab = b - a;
+    const double len = ab.norm();
+    const double u = len > 1e-9 ? std::clamp((robot - a).dot(ab) / (len * len), 0.0, 1.0) : 0.0;
+    const double d = (a + u * ab - robot).norm();
+    if (d < best - 1e-9) {
+      best = d;
+      at = s + u * len;
+    }
+    s += len;
+  }
+  return at;
+}
+
+Eigen::Vector2d NdNavigator::pathPoint(double s_m) const {
+  double s = 0.0;
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const double len = (b - a).norm();
+    if (s + len >= s_m && len > 1e-9) return a + std::max(0.0, s_m - s) / len * (b - a);
+    s += len;
+  }
+  return goal_.head<2>();
+}
+
+bool NdNavigator::superviseProgress(double now_s) {
+  if (!following_path_ || path_.empty() || state_ != State::kNavigating) return false;
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  if (!robot_.pose_and_twist(pose, twist, stamp)) return recovering_;
+  const double s = pathPosition(pose.head<2>());
+  if (s > progress_best_m_ + params_.stuck_progress_m) {
+    progress_best_m_ = s;
+    progress_time_s_ = now_s;
+  }
+  const bool near_goal = (goal_.head<2>() - pose.head<2>()).norm() < params_.recovery_lookahead_m;
+  if (near_goal) progress_time_s_ = now_s;  // the last metres are MRPT's (its own alarm)
+  if (recovering_ && (s >= recovery_end_m_ || near_goal)) {
+    // Past the place MRPT could not leave: MRPT again, from here.
+    recovering_ = false;
+    progress_time_s_ = now_s;
+    startWaypoints();
+    return false;
+  }
+  if (now_s - progress_time_s_ > params_.stuck_time_s) {
+    std::ostringstream why;
+    why << "no progress along the path for " << params_.stuck_time_s << " s";
+    beginRecovery(now_s, why.str());
+  }
+  return recovering_;
+}
+
+void NdNavigator::beginRecovery(double now_s, const std::string& why) {
+  if (recoveries_ >= params_.max_recoveries) {
+    std::ostringstream out;
+    out << why << " after " << recoveries_ << " recoveries along the path";
+    recovering_ = false;
+    state_ = State::kError;
+    last_error_ = out.str();
+    impl_->robot.stop(true);
+    return;
+  }
+  ++recoveries_;
+  ++recoveries_total_;
+  recovering_ = true;
+  recovery_reason_ = why;
+  progress_time_s_ = now_s;
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  const double s = robot_.pose_and_twist(pose, twist, stamp) ? pathPosition(pose.head<2>()) : progress_best_m_;
+  progress_best_m_ = s;
+  recovery_end_m_ = s + params_.recovery_distance_m;
+  if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
+  useRobotClock();
+  impl_->rnav.cancel();
+  state_ = State::kNavigating;
+}
+
+Twist NdNavigator::recoveryTwist(const Pose2& pose) const {
+  // Towards a carrot on the path, at a speed φ_v allows twice over along that body
+  // direction, slowing to stop at the goal; the heading is kept.
+  const Eigen::Vector2d carrot = pathPoint(pathPosition(pose.head<2>()) + params_.recovery_lookahead_m);
+  const Eigen::Vector2d d = carrot - pose.head<2>();
+  const double dist = d.norm();
+  if (dist < 1e-6) return Twist::Zero();
+  const double c = std::cos(pose.z()), s = std::sin(pose.z());
+  const Eigen::Vector2d body(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  const Eigen::Vector2d dir = body / dist;
+  const RayResult r = castRay(velocity_space_, Eigen::Vector3d(dir.x(), dir.y(), 0.0));
+  const double to_goal = (goal_.head<2>() - pose.head<2>()).norm();
+  const double speed = std::min({params_.recovery_speed_mps, 0.5 * r.scale, to_goal});
+  return Twist(speed * dir.x(), speed * dir.y(), 0.0);
 }
 
 std::size_t NdNavigator::firstWaypointAhead(const Eigen::Vector2d& robot) const {
@@ -498,6 +622,7 @@ int NdNavigator::waypointCount() const { return following_path_ ? static_cast<in
 
 void NdNavigator::cancel() {
   impl_->rnav.cancel();
+  recovering_ = false;
   have_goal_ = false;
   following_path_ = false;
   path_.clear();
@@ -534,9 +659,11 @@ void NdNavigator::step() {
     HoloBlendAccess::tRampMax(*p) = t_ramp_max_;
   }
 
+  const double now = robot_.now_s();
+  if (superviseProgress(now)) return;  // the recovery drives: MRPT waits
+  if (state_ == State::kError) return;
   const auto before = impl_->rnav.getCurrentState();
   impl_->robot.issued_ = false;
-  const double now = robot_.now_s();
   // Until the next step: the measured interval between steps (2 periods before there is one).
   const double hold_s = last_step_s_ > -1e8 && now - last_step_s_ < 1.0 ? now - last_step_s_ : 2.0 * params_.control_period_s;
   last_step_s_ = now;
@@ -567,8 +694,12 @@ void NdNavigator::step() {
     return;
   }
   if (after == mrpt::nav::CAbstractNavigator::NAV_ERROR) {
-    state_ = State::kError;
     last_error_ = impl_->rnav.getErrorReason().error_msg;
+    if (following_path_ && state_ == State::kNavigating) {
+      beginRecovery(now, "MRPT: " + last_error_);  // kError once the recoveries are used up
+      return;
+    }
+    state_ = State::kError;
     impl_->robot.stop(true);
     return;
   }
@@ -703,7 +834,8 @@ Twist NdNavigator::command() {
   Twist q;
   double t;
   if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
-  Twist cmd = follower_.twist(robot_.now_s(), p, velocity_space_, nullptr, params_.control_period_s);
+  Twist cmd = recovering_ ? recoveryTwist(p)
+                          : follower_.twist(robot_.now_s(), p, velocity_space_, nullptr, params_.control_period_s);
   // The contact guard before the rate limit: a cut it asks for beyond φ_a's braking is
   // spread over the next periods, never a rate the wheels cannot grip at.
   if (params_.contact_guard && robot_.obstacles(guard_points_, t)) guard_.limit(guard_points_, cmd);
@@ -716,7 +848,10 @@ std::string NdNavigator::status() const {
     case State::kIdle: out << "idle"; break;
     case State::kNavigating:
       out << "navigating";
-      if (following_path_) out << " waypoint " << waypointIndex() + 1 << "/" << waypointCount();
+      if (recovering_)
+        out << " (recovery " << recoveries_ << "/" << params_.max_recoveries << " along the path: " << recovery_reason_ << ")";
+      else if (following_path_)
+        out << " waypoint " << waypointIndex() + 1 << "/" << waypointCount();
       break;
     case State::kReached: out << "reached"; break;
     case State::kStaleObstacles: out << "stopped: obstacle data older than " << params_.obstacle_max_age_s << " s"; break;

@@ -258,6 +258,65 @@ TEST(NdNavigatorSim, NotApproachingAlarmRunsOnTheRobotsClock) {
   EXPECT_NE(nav.status().find("Timeout approaching the target"), std::string::npos) << nav.status();
 }
 
+TEST(NdNavigatorSim, AStuckRobotRecoversAlongThePathThenGivesUpNamingWhy) {
+  // A robot that cannot move, following a path: every stuck_time_s (8 s of its own clock)
+  // a recovery along the path starts — its commands head for the path's carrot — until
+  // max_recoveries (3) are used up; then the error names the cause. MRPT's own 30 s alarm
+  // never comes first.
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  HalfSpaceSet vs;
+  buildVelocitySpace(model, vs);
+  double now = 5000.0;
+  NdRobotCallbacks cb;
+  cb.now_s = [&] { return now; };
+  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
+    p = Pose2(0.0, 0.0, M_PI / 2);  // facing +y: the path's +x is the body's −y
+    t = Twist::Zero();
+    stamp = now;
+    return true;
+  };
+  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
+    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
+    stamp = now;
+    return true;
+  };
+  NdParams p;
+  NdNavigator nav(p, vs, cb);
+  PlannerLimits lim;
+  provider.update(Twist::Zero(), lim);
+  nav.setLimits(lim);
+  std::vector<Eigen::Vector2d> path;
+  for (double x = 0.0; x <= 4.0 + 1e-9; x += 0.5) path.emplace_back(x, 0.0);
+  nav.navigateWaypoints(path, Pose2(4.5, 0.0, 0.0));
+  const double start = now;
+  std::vector<double> recovery_at_s;
+  double error_after_s = -1.0;
+  for (int k = 0; k < 300 && error_after_s < 0.0; ++k) {
+    now += 0.2;
+    nav.step();
+    if (nav.recoveries() > static_cast<int>(recovery_at_s.size())) {
+      recovery_at_s.push_back(now - start);
+      const Twist q = nav.command();  // the carrot 0.5 m ahead on the path: +x, the body's −y
+      EXPECT_NEAR(std::atan2(q.y(), q.x()), -M_PI / 2, 1e-6);
+      EXPECT_GT(std::hypot(q.x(), q.y()), 0.0);
+      EXPECT_NE(nav.status().find("recovery " + std::to_string(recovery_at_s.size()) + "/3 along the path"),
+                std::string::npos) << nav.status();
+    }
+    if (nav.state() == NdNavigator::State::kError) error_after_s = now - start;
+  }
+  ASSERT_EQ(recovery_at_s.size(), 3u) << nav.status();
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_GT(recovery_at_s[i], 8.0 * (i + 1) - 1e-9);
+    EXPECT_LE(recovery_at_s[i], 8.0 * (i + 1) + 0.2 * (i + 1) + 1e-9);
+  }
+  EXPECT_GT(error_after_s, 32.0 - 1e-9);
+  EXPECT_LE(error_after_s, 32.0 + 0.8 + 1e-9);
+  EXPECT_EQ(nav.status(), "error: no progress along the path for 8 s after 3 recoveries along the path V_MAX=" +
+                              nav.status().substr(nav.status().find("V_MAX=") + 6));
+  EXPECT_EQ(nav.recoveriesThisGoal(), 3);
+}
+
 // ---- Waypoints ---------------------------------------------------------------------------
 
 namespace {
@@ -330,6 +389,42 @@ TEST(NdWaypoints, FollowsAnLShapedPathAroundAWall) {
   EXPECT_LT(worst, 1.2);
   const Pose2& end = r.goal_paths[0].back();
   EXPECT_LE((end.head<2>() - goal.head<2>()).norm(), p.goal_tolerance_m + 1e-9);
+}
+
+TEST(NdWaypoints, RecoveriesDriveThePathAndHandBackToMrpt) {
+  // The L round the wall with the stuck rule made to fire (progress of 10 m asked for within
+  // 1 s): the navigator recovers along the path for 1.5 m, hands back to MRPT, recovers
+  // again, … and reaches the goal with MRPT, without touching the wall, every command's rate
+  // inside φ_a (the rate limit stays last).
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  world::LaserSimulator laser(exactLaser());
+  NdParams p;
+  p.robot_radius_m = 0.35;
+  p.stuck_time_s = 1.0;
+  p.stuck_progress_m = 10.0;
+  p.max_recoveries = 50;
+  NdPlannerStep nd(model, p);
+  const std::vector<Eigen::Vector2d> path = lPath(3.5);
+  nd.setPathProvider([&](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+    out = path;
+    return true;
+  });
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  const EpisodeResult r =
+      runEpisode(model, provider, w, laser, cfg, Pose2(0, 0, 0), {Pose2(4.0, 3.5, 0)}, nd.step(), p.goal_tolerance_m);
+  ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
+  EXPECT_EQ(nd.navigator().state(), NdNavigator::State::kReached);
+  EXPECT_GE(nd.navigator().recoveries(), 3);  // 7.5 m of path, 1.5 m per recovery, MRPT between
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.min_clearance_m, 0.0);
+  EXPECT_EQ(r.slip_time_s, 0.0);
+  EXPECT_EQ(nd.navigator().follower().rateInfeasible(), 0);
+  double worst = 0.0;
+  for (const Pose2& q : r.goal_paths[0]) worst = std::max(worst, distanceToPolyline(q.head<2>(), path));
+  EXPECT_LT(worst, 1.2);
 }
 
 TEST(NdWaypoints, AReplanMidwayDoesNotStopTheRobot) {

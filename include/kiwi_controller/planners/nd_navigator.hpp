@@ -81,6 +81,17 @@ struct NdParams {
   /// passes this close; MRPT's multitarget_look_ahead (later waypoints also given to ND).
   double waypoint_reached_m = 0.4;
   int waypoint_look_ahead = 0;
+  /// Recovery along the global path: when the robot has not advanced `stuck_progress_m` along
+  /// the path for `stuck_time_s`, or MRPT ends in an error, the navigator leaves MRPT and
+  /// drives the path itself (a carrot `recovery_lookahead_m` ahead, at most
+  /// `recovery_speed_mps`, under the contact guard and the rate limit) for
+  /// `recovery_distance_m`, then hands back to MRPT. After `max_recoveries` per goal: error.
+  double stuck_time_s = 8.0;
+  double stuck_progress_m = 0.25;
+  double recovery_distance_m = 1.5;
+  double recovery_lookahead_m = 0.5;
+  double recovery_speed_mps = 0.3;
+  int max_recoveries = 3;
   /// MRPT's time loggers (the navigator's profiler, its PTG/holonomic time log and its delays
   /// logger, which prints a report table whenever a navigator is destroyed): off unless asked.
   bool mrpt_time_log = false;
@@ -202,6 +213,10 @@ class NdNavigator {
   const NdDecision& lastDecision() const { return decision_; }
   /// Commands replaced by a stop because their braking path was not clear.
   int guardStops() const { return guard_stops_; }
+  /// Recoveries along the global path started for the current goal, and in all.
+  int recoveriesThisGoal() const { return recoveries_; }
+  int recoveries() const { return recoveries_total_; }
+  bool recovering() const { return recovering_; }
   /// Commands the contact guard slowed towards an obstacle.
   int contactGuardLimits() const { return guard_.limitedCount(); }
   /// Steps at which MRPT kept the previous command (PTG continuation, "NOP"); 0 by design.
@@ -214,6 +229,15 @@ class NdNavigator {
   void recordDecision();
   bool brakingPathClear(double hold_s);
   void startWaypoints();
+  /// Arc length of the robot's nearest point on the path (its points, then the goal) [m].
+  double pathPosition(const Eigen::Vector2d& robot) const;
+  /// The path's point at arc length `s_m` (the goal beyond its end).
+  Eigen::Vector2d pathPoint(double s_m) const;
+  /// Progress along the path, stuck detection and the recovery's hand-back; true while the
+  /// recovery drives (MRPT is not stepped).
+  bool superviseProgress(double now_s);
+  void beginRecovery(double now_s, const std::string& why);
+  Twist recoveryTwist(const Pose2& pose) const;
   std::size_t firstWaypointAhead(const Eigen::Vector2d& robot) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -239,6 +263,10 @@ class NdNavigator {
   double last_step_s_ = -1e9;
   std::vector<Eigen::Vector2d> obstacles_odom_;
   std::vector<double> allowed_sq_;
+  bool recovering_ = false;
+  int recoveries_ = 0, recoveries_total_ = 0;
+  double progress_best_m_ = 0.0, progress_time_s_ = 0.0, recovery_end_m_ = 0.0;
+  std::string recovery_reason_;
   ContactGuard guard_;
   std::vector<Eigen::Vector2d> guard_points_;
   friend struct NdRobotInterface;
