@@ -173,17 +173,7 @@ int SocketCanTransport::sendBatch(const kiwi_can_frame_t* frames, int count, Sta
       [this](int errno_value) { return sentOrError(errno_value); });
 }
 
-Status SocketCanTransport::sendFd(const CanFdFrame& frame) {
-  kiwi_can_frame_t classic{};
-  if (toClassicFrame(frame, &classic)) return send(classic);
-  if (!isValidFdFrame(frame)) {
-    bump(counters_.invalid_frames_rejected);
-    return Status::kInvalidFrame;
-  }
-  if (!fd_frames_) {
-    bump(counters_.send_errors);
-    return Status::kNotSupported;
-  }
+Status SocketCanTransport::sendFdFrame(const CanFdFrame& frame) {
   canfd_frame linux_frame{};
   linux_frame.can_id = toLinuxId(frame);
   linux_frame.len = frame.length;
@@ -193,17 +183,6 @@ Status SocketCanTransport::sendFd(const CanFdFrame& frame) {
 #endif
   std::memcpy(linux_frame.data, frame.data, frame.length);
   return writeWhole(&linux_frame, sizeof(linux_frame));
-}
-
-Status SocketCanTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
-  CanFdFrame frame;
-  const Status status = receiveAny(frame, timeout, false);
-  if (status == Status::kOk) toClassicFrame(frame, &out);
-  return status;
-}
-
-Status SocketCanTransport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
-  return receiveAny(out, timeout, true);
 }
 
 Status SocketCanTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {

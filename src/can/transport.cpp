@@ -97,6 +97,11 @@ Status Transport::sendFd(const CanFdFrame& frame) {
     bump(counters_.invalid_frames_rejected);
     return Status::kInvalidFrame;
   }
+  // Without FD (SocketCAN: the interface's MTU) kNotSupported, whatever the override does.
+  return carriesFd() ? sendFdFrame(frame) : Transport::sendFdFrame(frame);
+}
+
+Status Transport::sendFdFrame(const CanFdFrame&) {
   bump(counters_.send_errors);
   return Status::kNotSupported;
 }
@@ -106,6 +111,17 @@ Status Transport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) 
   const Status status = receive(classic, timeout);
   if (status == Status::kOk) out = toFdFrame(classic);
   return status;
+}
+
+Status SharedReceiveTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
+  CanFdFrame frame;
+  const Status status = receiveAny(frame, timeout, false);
+  if (status == Status::kOk) toClassicFrame(frame, &out);
+  return status;
+}
+
+Status SharedReceiveTransport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
+  return receiveAny(out, timeout, true);
 }
 
 std::string Transport::fdUnavailableReason() const {
@@ -133,20 +149,10 @@ Status Transport::countSendErrno(int errno_value) {
 }
 
 TransportStats Transport::snapshotCounters() const {
-  auto get = [](const std::atomic<uint64_t>& counter) { return counter.load(std::memory_order_relaxed); };
   TransportStats out;
-  out.frames_sent = get(counters_.frames_sent);
-  out.frames_received = get(counters_.frames_received);
-  out.invalid_frames_rejected = get(counters_.invalid_frames_rejected);
-  out.send_errors = get(counters_.send_errors);
-  out.send_no_buffer = get(counters_.send_no_buffer);
-  out.send_would_block = get(counters_.send_would_block);
-  out.receive_errors = get(counters_.receive_errors);
-  out.malformed_dropped = get(counters_.malformed_dropped);
-  out.receive_overflow_dropped = get(counters_.receive_overflow_dropped);
-  out.error_frames_received = get(counters_.error_frames_received);
-  out.bus_off_events = get(counters_.bus_off_events);
-  out.fd_frames_skipped = get(counters_.fd_frames_skipped);
+#define KIWI_CAN_SNAPSHOT(name) out.name = counters_.name.load(std::memory_order_relaxed);
+  KIWI_CAN_TRANSPORT_COUNTERS(KIWI_CAN_SNAPSHOT)
+#undef KIWI_CAN_SNAPSHOT
   out.bus_off = counters_.bus_off.load(std::memory_order_relaxed);
   out.last_errno = counters_.last_errno.load(std::memory_order_relaxed);
   return out;

@@ -473,17 +473,6 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
   }
 }
 
-Status UdpBusTransport::receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) {
-  CanFdFrame frame;
-  const Status status = receiveAny(frame, timeout, false);
-  if (status == Status::kOk) toClassicFrame(frame, &out);
-  return status;
-}
-
-Status UdpBusTransport::receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) {
-  return receiveAny(out, timeout, true);
-}
-
 Status UdpBusTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {
   if (wire_) return receiveOnWire(out, timeout, accept_fd);
   const detail::Deadline deadline = detail::Deadline::after(timeout);

@@ -11,7 +11,7 @@
 namespace kiwi_controller {
 namespace can {
 
-class SocketCanTransport : public Transport {
+class SocketCanTransport : public SharedReceiveTransport {
  public:
   // Opens a raw socket bound to `interface_name` with all error classes enabled
   // (CAN_RAW_ERR_FILTER = CAN_ERR_MASK) and own frames not looped back (the
@@ -28,10 +28,7 @@ class SocketCanTransport : public Transport {
   Status send(const kiwi_can_frame_t& frame) override;
   // One sendmmsg per batch (up to 32 frames): a control cycle's frames in one system call.
   int sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) override;
-  Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
-  // FD frames as canfd_frame (CANFD_MTU writes); kNotSupported on an interface without FD.
-  Status sendFd(const CanFdFrame& frame) override;
-  Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
+  // sendFd(): kNotSupported on an interface without FD.
   bool carriesFd() const override { return fd_frames_; }
   std::string fdUnavailableReason() const override;
   int mtu() const { return mtu_; }
@@ -43,7 +40,9 @@ class SocketCanTransport : public Transport {
 
  private:
   SocketCanTransport(int socket_fd, std::string interface_name, int mtu, bool fd_frames);
-  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
+  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) override;
+  // FD frames as canfd_frame (CANFD_MTU writes).
+  Status sendFdFrame(const CanFdFrame& frame) override;
   Status writeWhole(const void* linux_frame, std::size_t size);
 
   int socket_fd_;

@@ -35,24 +35,31 @@ enum class Status {
 
 const char* toString(Status status);
 
+// TransportStats' uint64_t counters, one X(name) each: Transport::Counters and its snapshot
+// follow from the same list.
+#define KIWI_CAN_TRANSPORT_COUNTERS(X)                                                              \
+  X(frames_sent)                                                                                    \
+  X(frames_received)                                                                                \
+  X(invalid_frames_rejected)  /* send() refused before reaching the wire */                         \
+  X(send_errors)              /* send() returned anything but kOk / kInvalidFrame */                \
+  X(send_no_buffer)           /* subset of send_errors: the transmit queue was full (ENOBUFS) */    \
+  X(send_would_block)         /* subset of send_errors: the socket buffer was full (EAGAIN) */      \
+  X(receive_errors)           /* OS errors while reading */                                         \
+  X(malformed_dropped)        /* reads that did not decode to a valid frame */                      \
+  X(receive_overflow_dropped) /* frames lost because our receive queue was full */                  \
+  X(error_frames_received)    /* frames with KIWI_CAN_FLAG_ERROR */                                 \
+  X(bus_off_events)           /* entries into bus-off (CAN_ERR_BUSOFF error frames) */              \
+  X(fd_frames_skipped)        /* FD frames that arrived at receive() (classical): not handed out */
+
 // Counters since the transport was opened, as every transport can mean them (counters
 // only one implementation has are its own: UdpBusTransport::udpStats()). Copied out by
 // value, so reading them never races with the sending / receiving threads.
 struct TransportStats {
-  uint64_t frames_sent = 0;
-  uint64_t frames_received = 0;
-  uint64_t invalid_frames_rejected = 0;   // send() refused before reaching the wire
-  uint64_t send_errors = 0;               // send() returned anything but kOk / kInvalidFrame
-  uint64_t send_no_buffer = 0;            // subset of send_errors: the transmit queue was full (ENOBUFS)
-  uint64_t send_would_block = 0;          // subset of send_errors: the socket buffer was full (EAGAIN)
-  uint64_t receive_errors = 0;            // OS errors while reading
-  uint64_t malformed_dropped = 0;         // reads that did not decode to a valid frame
-  uint64_t receive_overflow_dropped = 0;  // frames lost because our receive queue was full
-  uint64_t error_frames_received = 0;     // frames with KIWI_CAN_FLAG_ERROR
-  uint64_t bus_off_events = 0;            // entries into bus-off (CAN_ERR_BUSOFF error frames)
-  uint64_t fd_frames_skipped = 0;         // FD frames that arrived at receive() (classical): not handed out
-  bool bus_off = false;                   // bus-off seen and no CAN_ERR_RESTARTED since
-  int last_errno = 0;                     // errno of the most recent kError
+#define KIWI_CAN_STATS_FIELD(name) uint64_t name = 0;
+  KIWI_CAN_TRANSPORT_COUNTERS(KIWI_CAN_STATS_FIELD)
+#undef KIWI_CAN_STATS_FIELD
+  bool bus_off = false;  // bus-off seen and no CAN_ERR_RESTARTED since
+  int last_errno = 0;    // errno of the most recent kError
 };
 
 // Returns kOk, or kInvalidFrame when: dlc > 8; unknown flag bits; an extended
@@ -116,18 +123,9 @@ class Transport {
  protected:
   // Lock-free counters updated from send/receive; stats() snapshots them.
   struct Counters {
-    std::atomic<uint64_t> frames_sent{0};
-    std::atomic<uint64_t> frames_received{0};
-    std::atomic<uint64_t> invalid_frames_rejected{0};
-    std::atomic<uint64_t> send_errors{0};
-    std::atomic<uint64_t> send_no_buffer{0};
-    std::atomic<uint64_t> send_would_block{0};
-    std::atomic<uint64_t> receive_errors{0};
-    std::atomic<uint64_t> malformed_dropped{0};
-    std::atomic<uint64_t> receive_overflow_dropped{0};
-    std::atomic<uint64_t> error_frames_received{0};
-    std::atomic<uint64_t> bus_off_events{0};
-    std::atomic<uint64_t> fd_frames_skipped{0};
+#define KIWI_CAN_COUNTER_FIELD(name) std::atomic<uint64_t> name{0};
+    KIWI_CAN_TRANSPORT_COUNTERS(KIWI_CAN_COUNTER_FIELD)
+#undef KIWI_CAN_COUNTER_FIELD
     std::atomic<bool> bus_off{false};
     std::atomic<int> last_errno{0};
   };
@@ -144,8 +142,23 @@ class Transport {
   // Counts a failed receive (errno_value kept for stats()) and returns kError.
   Status countReceiveErrno(int errno_value);
   TransportStats snapshotCounters() const;
+  // sendFd()'s last step: puts a valid FD frame on the wire, called only while carriesFd().
+  // The default is a classical transport's: kNotSupported.
+  virtual Status sendFdFrame(const CanFdFrame& frame);
 
   Counters counters_;
+};
+
+// A transport that reads both kinds of frame on one path, receiveAny(): receive() is it with
+// accept_fd false, narrowed to the classical frame; receiveFd() with accept_fd true.
+class SharedReceiveTransport : public Transport {
+ public:
+  Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
+  Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
+
+ protected:
+  // accept_fd false: an FD frame is counted (fd_frames_skipped), not handed out.
+  virtual Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) = 0;
 };
 
 // Opens the transport named by the `can_interface` parameter:

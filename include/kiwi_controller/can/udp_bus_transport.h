@@ -100,7 +100,7 @@ struct UdpBusStats {
   uint32_t data_bitrate_bps = 0;     // the FD data phase's; 0: bitrate_bps
 };
 
-class UdpBusTransport : public Transport {
+class UdpBusTransport : public SharedReceiveTransport {
  public:
   // Opens an endpoint on the bus; nullptr and *error on failure.
   static std::unique_ptr<UdpBusTransport> open(const std::string& url, std::string* error);
@@ -110,15 +110,14 @@ class UdpBusTransport : public Transport {
   UdpBusTransport& operator=(const UdpBusTransport&) = delete;
 
   Status send(const kiwi_can_frame_t& frame) override;
-  // One thread receives: the datagrams of one recvmmsg are handed out one per call.
-  // With ?bitrate=, a frame is handed out at its wire end time (wire_model.h), not before.
-  Status receive(kiwi_can_frame_t& out, std::chrono::microseconds timeout) override;
+  // One thread receives (receive(), receiveFd()): the datagrams of one recvmmsg are handed
+  // out one per call. With ?bitrate=, a frame is handed out at its wire end time
+  // (wire_model.h), not before.
   // CAN FD: both kinds of frame; with ?bitrate= an FD frame occupies the wire for its
   // arbitration phase at the bitrate and, with BRS, its data phase at the dbitrate.
   Status sendFd(const CanFdFrame& frame) override;
   // One sendmmsg per batch (up to 32 frames): a control cycle's frames in one system call.
   int sendBatch(const kiwi_can_frame_t* frames, int count, Status* statuses) override;
-  Status receiveFd(CanFdFrame& out, std::chrono::microseconds timeout) override;
   bool carriesFd() const override { return true; }
   // Without a bitrate the socket; with one an epoll descriptor over the socket and a
   // timer armed at the next wire event, so it is readable when a datagram arrived or a
@@ -135,7 +134,7 @@ class UdpBusTransport : public Transport {
  private:
   UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
   // Both receive paths; accept_fd false: FD frames are counted (fd_frames_skipped), not handed out.
-  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
+  Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) override;
   // The wire model's receive path (bitrate set).
   Status receiveOnWire(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
   // Reads every queued datagram into the wire model at its kernel arrival time; 0 or errno.
