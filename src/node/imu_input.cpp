@@ -29,11 +29,7 @@ std::string stampText(double t) {
 }
 
 ImuVerdict refuse(ImuProblem problem, const std::string& reason, const std::string& key) {
-  ImuVerdict v;
-  v.problem = problem;
-  v.reason = reason;
-  v.key = key;
-  return v;
+  return {problem, reason, key};
 }
 
 // The first non-finite, then the first saturated axis of `value` ("angular_velocity").
