@@ -182,17 +182,41 @@ bool parseUdpBusUrl(const std::string& url, UdpBusAddress* address, std::string*
 }
 
 namespace udp_wire {
+namespace {
 
-void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]) {
-  std::memset(out, 0, kDatagramSize);
+// The head both versions share: magic, version, flags, dlc (1) or length (2), a zero byte,
+// sender id, sequence number, frame id. The data follows at byte 24.
+template <typename D>
+void putHead(const D& datagram, uint8_t version, uint8_t length, uint8_t* out) {
   std::memcpy(out, kMagic, sizeof(kMagic));
-  out[4] = kVersion;
+  out[4] = version;
   out[5] = datagram.frame.flags;
-  out[6] = datagram.frame.dlc;
+  out[6] = length;
   out[7] = 0;
   putLe64(out + 8, datagram.sender_id);
   putLe32(out + 16, datagram.sequence);
   putLe32(out + 20, datagram.frame.id);
+}
+
+// The size is the caller's to check; the frame is not validated here.
+template <typename D>
+DecodeResult getHead(const uint8_t* bytes, uint8_t version, D* datagram, uint8_t* length) {
+  if (std::memcmp(bytes, kMagic, sizeof(kMagic)) != 0) return DecodeResult::kBadMagic;
+  if (bytes[4] != version) return DecodeResult::kBadVersion;
+  if (bytes[7] != 0) return DecodeResult::kBadReserved;
+  datagram->frame.flags = bytes[5];
+  *length = bytes[6];
+  datagram->sender_id = getLe64(bytes + 8);
+  datagram->sequence = getLe32(bytes + 16);
+  datagram->frame.id = getLe32(bytes + 20);
+  return DecodeResult::kOk;
+}
+
+}  // namespace
+
+void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]) {
+  std::memset(out, 0, kDatagramSize);
+  putHead(datagram, kVersion, datagram.frame.dlc, out);
   // A remote request carries no data on a real bus either: its dlc is the length asked for.
   if ((datagram.frame.flags & KIWI_CAN_FLAG_RTR) == 0) {
     const std::size_t length = std::min<std::size_t>(datagram.frame.dlc, KIWI_CAN_MAX_DLC);
@@ -202,15 +226,9 @@ void encode(const Datagram& datagram, uint8_t (&out)[kDatagramSize]) {
 
 DecodeResult decode(const uint8_t* bytes, std::size_t size, Datagram* out) {
   if (size != kDatagramSize) return DecodeResult::kWrongSize;
-  if (std::memcmp(bytes, kMagic, sizeof(kMagic)) != 0) return DecodeResult::kBadMagic;
-  if (bytes[4] != kVersion) return DecodeResult::kBadVersion;
-  if (bytes[7] != 0) return DecodeResult::kBadReserved;
   Datagram datagram;
-  datagram.frame.flags = bytes[5];
-  datagram.frame.dlc = bytes[6];
-  datagram.sender_id = getLe64(bytes + 8);
-  datagram.sequence = getLe32(bytes + 16);
-  datagram.frame.id = getLe32(bytes + 20);
+  const DecodeResult head = getHead(bytes, kVersion, &datagram, &datagram.frame.dlc);
+  if (head != DecodeResult::kOk) return head;
   if (validateFrame(datagram.frame) != Status::kOk) return DecodeResult::kInvalidFrame;
   if ((datagram.frame.flags & KIWI_CAN_FLAG_RTR) == 0) std::memcpy(datagram.frame.data, bytes + 24, datagram.frame.dlc);
   *out = datagram;
@@ -231,13 +249,7 @@ std::size_t encodeFd(const FdDatagram& datagram, uint8_t (&out)[kFdDatagramSize]
     return kDatagramSize;
   }
   std::memset(out, 0, kFdDatagramSize);
-  std::memcpy(out, kMagic, sizeof(kMagic));
-  out[4] = kFdVersion;
-  out[5] = datagram.frame.flags;
-  out[6] = datagram.frame.length;
-  putLe64(out + 8, datagram.sender_id);
-  putLe32(out + 16, datagram.sequence);
-  putLe32(out + 20, datagram.frame.id);
+  putHead(datagram, kFdVersion, datagram.frame.length, out);
   std::memcpy(out + 24, datagram.frame.data, std::min<std::size_t>(datagram.frame.length, kCanFdMaxLength));
   return kFdDatagramSize;
 }
@@ -253,15 +265,9 @@ DecodeResult decodeFd(const uint8_t* bytes, std::size_t size, FdDatagram* out) {
     return DecodeResult::kOk;
   }
   if (size != kFdDatagramSize) return DecodeResult::kWrongSize;
-  if (std::memcmp(bytes, kMagic, sizeof(kMagic)) != 0) return DecodeResult::kBadMagic;
-  if (bytes[4] != kFdVersion) return DecodeResult::kBadVersion;
-  if (bytes[7] != 0) return DecodeResult::kBadReserved;
   FdDatagram datagram;
-  datagram.frame.flags = bytes[5];
-  datagram.frame.length = bytes[6];
-  datagram.sender_id = getLe64(bytes + 8);
-  datagram.sequence = getLe32(bytes + 16);
-  datagram.frame.id = getLe32(bytes + 20);
+  const DecodeResult head = getHead(bytes, kFdVersion, &datagram, &datagram.frame.length);
+  if (head != DecodeResult::kOk) return head;
   if ((datagram.frame.flags & kFdFlagFd) == 0 || !isValidFdFrame(datagram.frame)) return DecodeResult::kInvalidFrame;
   std::memcpy(datagram.frame.data, bytes + 24, datagram.frame.length);
   *out = datagram;
@@ -473,6 +479,17 @@ void UdpBusTransport::trackSequence(uint64_t sender_id, uint32_t sequence) {
   }
 }
 
+bool UdpBusTransport::handOut(const CanFdFrame& frame, bool accept_fd, CanFdFrame& out) {
+  if (!accept_fd && (frame.flags & kFdFlagFd)) {
+    bump(counters_.fd_frames_skipped);
+    return false;
+  }
+  if (frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
+  bump(counters_.frames_received);
+  out = frame;
+  return true;
+}
+
 Status UdpBusTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) {
   if (wire_) return receiveOnWire(out, timeout, accept_fd);
   const detail::Deadline deadline = detail::Deadline::after(timeout);
@@ -501,14 +518,7 @@ Status UdpBusTransport::receiveAny(CanFdFrame& out, std::chrono::microseconds ti
       continue;
     }
     trackSequence(datagram.sender_id, datagram.sequence);
-    if (!accept_fd && (datagram.frame.flags & kFdFlagFd)) {
-      bump(counters_.fd_frames_skipped);
-      continue;
-    }
-    if (datagram.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
-    bump(counters_.frames_received);
-    out = datagram.frame;
-    return Status::kOk;
+    if (handOut(datagram.frame, accept_fd, out)) return Status::kOk;
   }
 }
 
@@ -586,13 +596,7 @@ Status UdpBusTransport::receiveOnWire(CanFdFrame& out, std::chrono::microseconds
         bump(own_frames_dropped_);
         continue;
       }
-      if (!accept_fd && (entry.frame.flags & kFdFlagFd)) {
-        bump(counters_.fd_frames_skipped);
-        continue;
-      }
-      if (entry.frame.flags & KIWI_CAN_FLAG_ERROR) bump(counters_.error_frames_received);
-      bump(counters_.frames_received);
-      out = entry.frame;
+      if (!handOut(entry.frame, accept_fd, out)) continue;
       armTimer();
       return Status::kOk;
     }

@@ -135,6 +135,9 @@ class UdpBusTransport : public SharedReceiveTransport {
   UdpBusTransport(int socket_fd, const UdpBusAddress& address, uint64_t sender_id, std::string url);
   // Both receive paths; accept_fd false: FD frames are counted (fd_frames_skipped), not handed out.
   Status receiveAny(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd) override;
+  // Both paths' last step: false for an FD frame while !accept_fd (counted, not handed
+  // out); else counts the frame and copies it to out.
+  bool handOut(const CanFdFrame& frame, bool accept_fd, CanFdFrame& out);
   // The wire model's receive path (bitrate set).
   Status receiveOnWire(CanFdFrame& out, std::chrono::microseconds timeout, bool accept_fd);
   // Reads every queued datagram into the wire model at its kernel arrival time; 0 or errno.
