@@ -29,19 +29,13 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
   UrdfRobotKeys out;
   // urdfdom explains a value it cannot parse through console_bridge, on lines of its own;
   // parseUrdf collects them, so the refusal stays one line and names the element.
-  const UrdfParse parsed = parseUrdf(urdf_xml);
-  const urdf::ModelInterfaceSharedPtr& model = parsed.model;
-  if (!model) {
-    out.error = parsed.refusal();
+  const UrdfBaseLink parsed = parseUrdfBaseLink(urdf_xml, base_link, false);
+  if (!parsed.base) {
+    out.error = parsed.error;
     return out;
   }
-  const urdf::LinkConstSharedPtr base = model->getLink(base_link);
-  if (!base) {
-    out.error = "robot_description: no link '" + base_link + "'";
-    return out;
-  }
-  if (base->inertial) {
-    const urdf::Inertial& in = *base->inertial;
+  if (parsed.base->inertial) {
+    const urdf::Inertial& in = *parsed.base->inertial;
     const std::string where = "robot_description: link " + base_link + " <inertial>";
     setScalar(out, "robot.mass", in.mass, where + " mass");
     Eigen::Matrix3d inertia;
@@ -65,7 +59,7 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
   std::string first_link;
   for (std::size_t i = 0; i < wheel_joints.size(); ++i) {
     const std::string& name = wheel_joints[i];
-    const urdf::JointConstSharedPtr joint = model->getJoint(name);
+    const urdf::JointConstSharedPtr joint = parsed.model->getJoint(name);
     const std::string where = "robot_description: joint " + name;
     if (!joint) {
       out.error = where + ": missing (set ~wheel_joints to the URDF's wheel joint names)";
@@ -100,7 +94,7 @@ UrdfRobotKeys robotKeysFromUrdf(const std::string& urdf_xml, const std::vector<s
     // Wheel radius from the child link's cylinder. Every wheel link gives it, or none does
     // (then the YAML's wheel_radius counts): urdfdom drops a cylinder whose radius it cannot
     // parse, and a wheel without one must not pass silently.
-    const urdf::LinkConstSharedPtr child = model->getLink(joint->child_link_name);
+    const urdf::LinkConstSharedPtr child = parsed.model->getLink(joint->child_link_name);
     const urdf::Geometry* geometry = nullptr;
     if (child && child->collision && child->collision->geometry) geometry = child->collision->geometry.get();
     else if (child && child->visual && child->visual->geometry) geometry = child->visual->geometry.get();

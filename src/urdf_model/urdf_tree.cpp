@@ -69,27 +69,37 @@ UrdfParse parseUrdf(const std::string& urdf_xml) {
   return out;
 }
 
-UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::string& base_link) {
-  UrdfTreeResult out;
+UrdfBaseLink parseUrdfBaseLink(const std::string& urdf_xml, const std::string& base_link, bool refuse_dropped) {
+  UrdfBaseLink out;
   const UrdfParse parsed = parseUrdf(urdf_xml);
-  const urdf::ModelInterfaceSharedPtr& model = parsed.model;
-  if (!model) {
+  if (!parsed.model) {
     out.error = parsed.refusal();
     return out;
   }
   // E.g. a mass urdfdom cannot read: it drops that <inertial> and returns the model anyway.
-  if (parsed.errors) {
+  if (refuse_dropped && parsed.errors) {
     out.error = "robot_description: urdfdom dropped an element it could not parse (" + parsed.messages + ")";
     return out;
   }
-  const urdf::LinkConstSharedPtr base = model->getLink(base_link);
-  if (!base) {
+  out.base = parsed.model->getLink(base_link);
+  if (!out.base) {
     out.error = "robot_description: no link '" + base_link + "'";
+    return out;
+  }
+  out.model = parsed.model;
+  return out;
+}
+
+UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::string& base_link) {
+  UrdfTreeResult out;
+  const UrdfBaseLink parsed = parseUrdfBaseLink(urdf_xml, base_link, true);
+  if (!parsed.base) {
+    out.error = parsed.error;
     return out;
   }
   // base_link in the root's frame: fixed joints only, so the result's frame does not move.
   Eigen::Isometry3d base_in_root = Eigen::Isometry3d::Identity();
-  for (urdf::LinkConstSharedPtr l = base; l->parent_joint; l = l->getParent()) {
+  for (urdf::LinkConstSharedPtr l = parsed.base; l->parent_joint; l = l->getParent()) {
     const urdf::Joint& j = *l->parent_joint;
     if (j.type != urdf::Joint::FIXED) {
       out.error = "robot_description: joint " + j.name + ": between the root and " + base_link +
@@ -102,7 +112,7 @@ UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::str
   tree.root_in_base = base_in_root.inverse();
 
   // Topological order: breadth first from the root; moving joints numbered in that order.
-  std::vector<urdf::LinkConstSharedPtr> order{model->getRoot()};
+  std::vector<urdf::LinkConstSharedPtr> order{parsed.model->getRoot()};
   std::map<std::string, int> index_of_link;
   for (std::size_t k = 0; k < order.size(); ++k) {
     index_of_link[order[k]->name] = static_cast<int>(k);
@@ -156,7 +166,7 @@ UrdfTreeResult kinematicTreeFromUrdf(const std::string& urdf_xml, const std::str
         double scale = 1.0, offset = 0.0;
         for (std::size_t hops = 0; source->mimic; ++hops) {
           const urdf::JointMimic& m = *source->mimic;
-          const urdf::JointConstSharedPtr next = model->getJoint(m.joint_name);
+          const urdf::JointConstSharedPtr next = parsed.model->getJoint(m.joint_name);
           if (!next || !isMoving(next->type) || hops > order.size()) {
             out.error = where + " mimic: joint '" + m.joint_name + "' is not a moving joint (or the mimic chain loops)";
             return out;

@@ -35,6 +35,16 @@ struct UrdfParse {
 };
 UrdfParse parseUrdf(const std::string& urdf_xml);
 
+/// parseUrdf(), and the link `base_link` of its model. On refusal `base` is null and `error`
+/// one line: urdfdom refused the text; (refuse_dropped) it logged an error, e.g. dropped an
+/// element it could not read; or the model has no such link.
+struct UrdfBaseLink {
+  urdf::ModelInterfaceSharedPtr model;
+  urdf::LinkConstSharedPtr base;
+  std::string error;
+};
+UrdfBaseLink parseUrdfBaseLink(const std::string& urdf_xml, const std::string& base_link, bool refuse_dropped);
+
 struct UrdfTreeResult {
   KinematicTree tree;
   std::string error;  ///< one line, or empty
