@@ -11,29 +11,35 @@
 namespace kiwi_controller {
 namespace estimation {
 
+// One row a field: its rule, its name (the member's own, so the message cannot drift from
+// it) and the unit its message gives.
+#define KIWI_ESTIMATOR_RULES(ROW)                          \
+  ROW(positive, imu_timeout_s, " s")                       \
+  ROW(positive, slip_speed_threshold_mps, " m/s")          \
+  ROW(nonNegative, slip_persistence_s, " s")               \
+  ROW(positive, slip_release_s, " s")                      \
+  ROW(positive, slip_max_duration_s, " s")                 \
+  ROW(nonNegative, consistent_arm_s, " s")                 \
+  ROW(nonNegative, still_warmup_s, " s")                   \
+  ROW(nonNegative, moving_warmup_s, " s")                  \
+  ROW(positive, min_friction, "")                          \
+  ROW(positive, velocity_gain_per_s, " 1/s")               \
+  ROW(positive, still_velocity_gain_per_s, " 1/s")         \
+  ROW(nonNegative, still_accel_bias_gain_per_s2, " 1/s^2") \
+  ROW(nonNegative, accel_bias_gain_per_s2, " 1/s^2")       \
+  ROW(positive, gyro_bias_time_constant_s, " s")           \
+  ROW(positive, still_speed_mps, " m/s")                   \
+  ROW(positive, angular_accel_filter_s, " s")              \
+  ROW(positive, gravity_mps2, " m/s^2")                    \
+  ROW(positive, max_angular_velocity_radps, " rad/s")      \
+  ROW(positive, max_specific_force_mps2, " m/s^2")
+
 std::string validate(const EstimatorConfig& c) {
-  return checkFields("", {
-      positive("imu_timeout_s", c.imu_timeout_s, " s"),
-      positive("slip_speed_threshold_mps", c.slip_speed_threshold_mps, " m/s"),
-      nonNegative("slip_persistence_s", c.slip_persistence_s, " s"),
-      positive("slip_release_s", c.slip_release_s, " s"),
-      positive("slip_max_duration_s", c.slip_max_duration_s, " s"),
-      nonNegative("consistent_arm_s", c.consistent_arm_s, " s"),
-      nonNegative("still_warmup_s", c.still_warmup_s, " s"),
-      nonNegative("moving_warmup_s", c.moving_warmup_s, " s"),
-      positive("min_friction", c.min_friction),
-      positive("velocity_gain_per_s", c.velocity_gain_per_s, " 1/s"),
-      positive("still_velocity_gain_per_s", c.still_velocity_gain_per_s, " 1/s"),
-      nonNegative("still_accel_bias_gain_per_s2", c.still_accel_bias_gain_per_s2, " 1/s^2"),
-      nonNegative("accel_bias_gain_per_s2", c.accel_bias_gain_per_s2, " 1/s^2"),
-      positive("gyro_bias_time_constant_s", c.gyro_bias_time_constant_s, " s"),
-      positive("still_speed_mps", c.still_speed_mps, " m/s"),
-      positive("angular_accel_filter_s", c.angular_accel_filter_s, " s"),
-      positive("gravity_mps2", c.gravity_mps2, " m/s^2"),
-      positive("max_angular_velocity_radps", c.max_angular_velocity_radps, " rad/s"),
-      positive("max_specific_force_mps2", c.max_specific_force_mps2, " m/s^2"),
-  });
+#define KIWI_ESTIMATOR_RULE(rule, field, unit) rule(#field, c.field, unit),
+  return checkFields("", {KIWI_ESTIMATOR_RULES(KIWI_ESTIMATOR_RULE)});
+#undef KIWI_ESTIMATOR_RULE
 }
+#undef KIWI_ESTIMATOR_RULES
 
 std::string validateFrictionSettings(const FrictionSettings& s) {
   if (!(std::isfinite(s.friction_coefficient) && s.friction_coefficient > 0.0 && s.friction_coefficient <= 2.0))
