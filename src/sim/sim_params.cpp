@@ -166,20 +166,23 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
     };
   };
   ImuNoiseParams& n = p.imu.noise;
+  // Keys that are their member's name, written once so that the two cannot drift apart.
+#define KIWI_IMU_NOISE_KEY(member) {"sim.imu." #member, number(n.member)}
+#define KIWI_AMPLIFIER_KEY(member) {"sim.amplifier." #member, number(p.member)}
   const std::map<std::string, Setter> setters = {
       {"sim.imu.enabled", boolean(p.imu.enabled)},
       {"sim.imu.rate_hz", integer(p.imu.rate_hz, 1e6)},
       {"sim.imu.frame_id", text(p.imu.frame_id)},
       {"sim.imu.publish_tf", boolean(p.imu.publish_tf)},
       {"sim.imu.seed", integer(p.imu.seed, 1e15)},
-      {"sim.imu.gyro_noise_density_rad_s_sqrt_hz", number(n.gyro_noise_density_rad_s_sqrt_hz)},
-      {"sim.imu.gyro_bias_initial_rad_s", number(n.gyro_bias_initial_rad_s)},
-      {"sim.imu.gyro_bias_random_walk_rad_s2_sqrt_hz", number(n.gyro_bias_random_walk_rad_s2_sqrt_hz)},
-      {"sim.imu.gyro_full_scale_rad_s", number(n.gyro_full_scale_rad_s)},
-      {"sim.imu.accel_noise_density_mps2_sqrt_hz", number(n.accel_noise_density_mps2_sqrt_hz)},
-      {"sim.imu.accel_bias_initial_mps2", number(n.accel_bias_initial_mps2)},
-      {"sim.imu.accel_bias_random_walk_mps3_sqrt_hz", number(n.accel_bias_random_walk_mps3_sqrt_hz)},
-      {"sim.imu.accel_full_scale_mps2", number(n.accel_full_scale_mps2)},
+      KIWI_IMU_NOISE_KEY(gyro_noise_density_rad_s_sqrt_hz),
+      KIWI_IMU_NOISE_KEY(gyro_bias_initial_rad_s),
+      KIWI_IMU_NOISE_KEY(gyro_bias_random_walk_rad_s2_sqrt_hz),
+      KIWI_IMU_NOISE_KEY(gyro_full_scale_rad_s),
+      KIWI_IMU_NOISE_KEY(accel_noise_density_mps2_sqrt_hz),
+      KIWI_IMU_NOISE_KEY(accel_bias_initial_mps2),
+      KIWI_IMU_NOISE_KEY(accel_bias_random_walk_mps3_sqrt_hz),
+      KIWI_IMU_NOISE_KEY(accel_full_scale_mps2),
       {"sim.wheel_inertia_kgm2", number(p.plant.wheel_inertia_kgm2)},
       {"sim.physics_rate_hz", integer(p.physics_rate_hz, 1e6)},
       {"sim.pwm_rate_hz", integer(p.pwm_rate_hz, 1e7)},
@@ -187,14 +190,16 @@ SimParamsResult parseSimParams(const FlatConfig& config) {
       {"sim.encoder_counts_per_rev", integer(p.encoder_counts_per_rev, 1e9)},
       {"sim.battery.open_circuit_voltage_V", number(p.battery_open_circuit_V)},
       {"sim.battery.internal_resistance_ohm", number(p.battery_internal_resistance_ohm)},
-      {"sim.amplifier.current_loop_bandwidth_rad_s", number(p.current_loop_bandwidth_rad_s)},
-      {"sim.amplifier.velocity_kp_A_per_rad_s", number(p.velocity_kp_A_per_rad_s)},
-      {"sim.amplifier.velocity_ki_A_per_rad", number(p.velocity_ki_A_per_rad)},
-      {"sim.amplifier.current_limit_A", number(p.current_limit_A)},
-      {"sim.amplifier.overcurrent_trip_factor", number(p.overcurrent_trip_factor)},
+      KIWI_AMPLIFIER_KEY(current_loop_bandwidth_rad_s),
+      KIWI_AMPLIFIER_KEY(velocity_kp_A_per_rad_s),
+      KIWI_AMPLIFIER_KEY(velocity_ki_A_per_rad),
+      KIWI_AMPLIFIER_KEY(current_limit_A),
+      KIWI_AMPLIFIER_KEY(overcurrent_trip_factor),
       {"sim.amplifier.rpdo_timeout_ms", integer(p.rpdo_timeout_ms, 1e6)},
       {"sim.first_node_id", integer(p.first_node_id, 255)},
   };
+#undef KIWI_IMU_NOISE_KEY
+#undef KIWI_AMPLIFIER_KEY
   std::map<long long, FrictionRegion> regions;
   std::map<long long, std::map<long long, Eigen::Vector2d>> region_points;
   std::map<long long, int> region_seen;  // bit 0: mu, bit 1: polygon
