@@ -69,12 +69,7 @@ std::string validate(const NdParams& p) {
 }
 
 ContactGuardParams contactGuardParams(const NdParams& p) {
-  ContactGuardParams g;
-  g.footprint_radius_m = p.robot_radius_m;
-  g.clearance_m = p.guard_clearance_m;
-  g.braking_fraction = p.guard_braking_fraction;
-  g.period_s = p.control_period_s;
-  return g;
+  return ContactGuardParams{p.robot_radius_m, p.guard_clearance_m, p.guard_braking_fraction, p.control_period_s};
 }
 
 // ---- Command follower ------------------------------------------------------------------

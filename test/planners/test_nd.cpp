@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <memory>
 
 using namespace kiwi_controller;
 using namespace kiwi_controller::planners;
@@ -216,35 +217,46 @@ TEST(NdNavigatorSim, StopsWithinTheBrakingDistanceWhenAskedAgainEveryStep) {
   EXPECT_GT(travelled, 0.8 * t_brake / 2.0 - 0.8 * 0.05);
 }
 
+namespace {
+// A robot that cannot move: its pose fixed at `pose`, at rest, one far obstacle; the clock
+// is the caller's `now`. The navigator has the Ethon's limits at rest.
+struct ImmobileRobot {
+  ImmobileRobot(double& now, const Pose2& pose) {
+    const RobotModel model = kiwi_test::ethonModel();
+    const LimitsProvider provider(model, phaseConfig(model));
+    HalfSpaceSet vs;
+    buildVelocitySpace(model, vs);
+    NdRobotCallbacks cb;
+    cb.now_s = [&now] { return now; };
+    cb.pose_and_twist = [&now, pose](Pose2& p, Twist& t, double& stamp) {
+      p = pose;
+      t = Twist::Zero();
+      stamp = now;
+      return true;
+    };
+    cb.obstacles = [&now](std::vector<Eigen::Vector2d>& pts, double& stamp) {
+      pts.assign(1, Eigen::Vector2d(20.0, 20.0));
+      stamp = now;
+      return true;
+    };
+    nav = std::make_unique<NdNavigator>(NdParams(), vs, cb);
+    PlannerLimits lim;
+    provider.update(Twist::Zero(), lim);
+    nav->setLimits(lim);
+  }
+  std::unique_ptr<NdNavigator> nav;
+};
+}  // namespace
+
 TEST(NdNavigatorSim, NotApproachingAlarmRunsOnTheRobotsClock) {
   // A robot that cannot move (its wheels commanded, the pose never changing) and a goal in
   // free space: MRPT's "not approaching the target" alarm (30 s) must fire after 30 s of the
   // robot's clock — here a clock far from the wall's, stepped in a few milliseconds of wall
   // time. On the wall clock the alarm never fired in this test, and in a simulation slower
   // than real time it fired after less than 30 s of robot time (ND demo runs aborted).
-  const RobotModel model = kiwi_test::ethonModel();
-  const LimitsProvider provider(model, phaseConfig(model));
-  HalfSpaceSet vs;
-  buildVelocitySpace(model, vs);
   double now = 5000.0;
-  NdRobotCallbacks cb;
-  cb.now_s = [&] { return now; };
-  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
-    p = Pose2::Zero();
-    t = Twist::Zero();
-    stamp = now;
-    return true;
-  };
-  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
-    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
-    stamp = now;
-    return true;
-  };
-  NdParams p;
-  NdNavigator nav(p, vs, cb);
-  PlannerLimits lim;
-  provider.update(Twist::Zero(), lim);
-  nav.setLimits(lim);
+  ImmobileRobot robot(now, Pose2::Zero());
+  NdNavigator& nav = *robot.nav;
   nav.navigate(Pose2(5.0, 0.0, 0.0));
   const double start = now;
   double error_after_s = -1.0;
@@ -263,29 +275,9 @@ TEST(NdNavigatorSim, AStuckRobotRecoversAlongThePathThenGivesUpNamingWhy) {
   // a recovery along the path starts — its commands head for the path's carrot — until
   // max_recoveries (3) are used up; then the error names the cause. MRPT's own 30 s alarm
   // never comes first.
-  const RobotModel model = kiwi_test::ethonModel();
-  const LimitsProvider provider(model, phaseConfig(model));
-  HalfSpaceSet vs;
-  buildVelocitySpace(model, vs);
   double now = 5000.0;
-  NdRobotCallbacks cb;
-  cb.now_s = [&] { return now; };
-  cb.pose_and_twist = [&](Pose2& p, Twist& t, double& stamp) {
-    p = Pose2(0.0, 0.0, M_PI / 2);  // facing +y: the path's +x is the body's −y
-    t = Twist::Zero();
-    stamp = now;
-    return true;
-  };
-  cb.obstacles = [&](std::vector<Eigen::Vector2d>& pts, double& stamp) {
-    pts.assign(1, Eigen::Vector2d(20.0, 20.0));
-    stamp = now;
-    return true;
-  };
-  NdParams p;
-  NdNavigator nav(p, vs, cb);
-  PlannerLimits lim;
-  provider.update(Twist::Zero(), lim);
-  nav.setLimits(lim);
+  ImmobileRobot robot(now, Pose2(0.0, 0.0, M_PI / 2));  // facing +y: the path's +x is the body's −y
+  NdNavigator& nav = *robot.nav;
   std::vector<Eigen::Vector2d> path;
   for (double x = 0.0; x <= 4.0 + 1e-9; x += 0.5) path.emplace_back(x, 0.0);
   nav.navigateWaypoints(path, Pose2(4.5, 0.0, 0.0));
@@ -333,6 +325,22 @@ std::vector<Eigen::Vector2d> lPath(double leg_y) {
   for (double x = 0.0; x <= 4.0 + 1e-9; x += 0.5) path.emplace_back(x, leg_y);
   return path;
 }
+
+// `nd` along `path` (its path provider) in wallWorld(), exact 360° laser, 0.35 m footprint.
+EpisodeResult wallEpisode(const RobotModel& model, NdPlannerStep& nd, const std::vector<Eigen::Vector2d>& path,
+                          const Pose2& start, const Pose2& goal) {
+  const LimitsProvider provider(model, phaseConfig(model));
+  const world::World w = wallWorld();
+  world::LaserSimulator laser(exactLaser());
+  nd.setPathProvider([path](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
+    out = path;
+    return true;
+  });
+  EpisodeConfig cfg;
+  cfg.robot_radius_m = 0.35;
+  return runEpisode(model, provider, w, laser, cfg, start, {goal}, nd.step(), nd.navigator().params().goal_tolerance_m);
+}
+
 double distanceToPolyline(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& line) {
   double best = 1e9;
   for (std::size_t i = 0; i + 1 < line.size(); ++i) {
@@ -346,25 +354,17 @@ double distanceToPolyline(const Eigen::Vector2d& p, const std::vector<Eigen::Vec
 
 TEST(NdWaypoints, FollowsAnLShapedPathAroundAWall) {
   const RobotModel model = kiwi_test::ethonModel();
-  const LimitsProvider provider(model, phaseConfig(model));
   const world::World w = wallWorld();
   const Pose2 start(0, 0, 0), goal(4.0, 3.5, 0);
   // The straight line is blocked (the footprint touches the wall on it).
   bool blocked = false;
   for (double u = 0.0; u <= 1.0; u += 0.01) blocked = blocked || w.collides(u * goal.head<2>(), 0.35);
   ASSERT_TRUE(blocked);
-  world::LaserSimulator laser(exactLaser());
   NdParams p;
   p.robot_radius_m = 0.35;
   NdPlannerStep nd(model, p);
   const std::vector<Eigen::Vector2d> path = lPath(3.5);
-  nd.setPathProvider([&](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
-    out = path;
-    return true;
-  });
-  EpisodeConfig cfg;
-  cfg.robot_radius_m = 0.35;
-  const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, start, {goal}, nd.step(), p.goal_tolerance_m);
+  const EpisodeResult r = wallEpisode(model, nd, path, start, goal);
   ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
   EXPECT_EQ(r.collisions, 0);
   EXPECT_GE(r.min_clearance_m, 0.0);
@@ -397,9 +397,6 @@ TEST(NdWaypoints, RecoveriesDriveThePathAndHandBackToMrpt) {
   // again, … and reaches the goal with MRPT, without touching the wall, every command's rate
   // inside φ_a (the rate limit stays last).
   const RobotModel model = kiwi_test::ethonModel();
-  const LimitsProvider provider(model, phaseConfig(model));
-  const world::World w = wallWorld();
-  world::LaserSimulator laser(exactLaser());
   NdParams p;
   p.robot_radius_m = 0.35;
   p.stuck_time_s = 1.0;
@@ -407,14 +404,7 @@ TEST(NdWaypoints, RecoveriesDriveThePathAndHandBackToMrpt) {
   p.max_recoveries = 50;
   NdPlannerStep nd(model, p);
   const std::vector<Eigen::Vector2d> path = lPath(3.5);
-  nd.setPathProvider([&](const Pose2&, const Pose2&, std::vector<Eigen::Vector2d>& out) {
-    out = path;
-    return true;
-  });
-  EpisodeConfig cfg;
-  cfg.robot_radius_m = 0.35;
-  const EpisodeResult r =
-      runEpisode(model, provider, w, laser, cfg, Pose2(0, 0, 0), {Pose2(4.0, 3.5, 0)}, nd.step(), p.goal_tolerance_m);
+  const EpisodeResult r = wallEpisode(model, nd, path, Pose2(0, 0, 0), Pose2(4.0, 3.5, 0));
   ASSERT_EQ(r.goals_reached, 1) << r.failure << " status " << nd.navigator().status();
   EXPECT_EQ(nd.navigator().state(), NdNavigator::State::kReached);
   EXPECT_GE(nd.navigator().recoveries(), 3);  // 7.5 m of path, 1.5 m per recovery, MRPT between

@@ -194,6 +194,7 @@ class NdNavigator {
   int waypointIndex() const;
   int waypointCount() const;
   bool followingPath() const { return following_path_; }
+  const NdParams& params() const { return params_; }
   void cancel();
   /// One navigation step (MRPT's navigationStep) at the navigator's rate.
   void step();
