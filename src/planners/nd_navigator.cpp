@@ -304,11 +304,7 @@ struct NdNavigator::Impl {
 };
 
 NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_space, const NdRobotCallbacks& robot)
-    : params_(params),
-      velocity_space_(velocity_space),
-      robot_(robot),
-      path_progress_(PathFollowerParams{params.recovery_lookahead_m, PathFollowerParams().search_ahead_m}),
-      guard_(contactGuardParams(params)) {
+    : params_(params), velocity_space_(velocity_space), robot_(robot), guard_(contactGuardParams(params)) {
   impl_ = std::make_unique<Impl>(*this);
   const double omega_reserve = castRay(velocity_space_, Eigen::Vector3d(0, 0, 1)).scale;
   w_max_ = params_.angular_fraction * omega_reserve;
@@ -444,26 +440,52 @@ void NdNavigator::navigateWaypoints(const std::vector<Eigen::Vector2d>& waypoint
   have_goal_ = true;
   path_ = waypoints_odom;
   following_path_ = true;
-  // Progress is measured along the path and the goal (the recovery's carrot too).
-  GlobalPath along;
-  along.points = path_;
-  along.points.push_back(goal_.head<2>());
-  path_progress_.setPath(along);
   Pose2 pose;
   Twist twist;
   double stamp;
-  progress_mark_m_ = robot_.pose_and_twist(pose, twist, stamp) ? path_progress_.update(pose.head<2>()).progress_m : 0.0;
+  const bool have_pose = robot_.pose_and_twist(pose, twist, stamp);
   // A replan keeps the stuck clock running (a path replanned in place is no progress).
   if (new_goal) {
     recoveries_ = 0;
     progress_time_s_ = robot_.now_s();
   }
+  progress_best_m_ = have_pose ? pathPosition(pose.head<2>()) : 0.0;
   if (recovering_) {
-    recovery_end_m_ = progress_mark_m_ + params_.recovery_distance_m;  // the recovery goes on along the new path
+    recovery_end_m_ = progress_best_m_ + params_.recovery_distance_m;  // the recovery goes on along the new path
     state_ = State::kNavigating;
     return;
   }
   startWaypoints();
+}
+
+double NdNavigator::pathPosition(const Eigen::Vector2d& robot) const {
+  double best = std::numeric_limits<double>::infinity(), at = 0.0, s = 0.0;
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const Eigen::Vector2d ab = b - a;
+    const double len = ab.norm();
+    const double u = len > 1e-9 ? std::clamp((robot - a).dot(ab) / (len * len), 0.0, 1.0) : 0.0;
+    const double d = (a + u * ab - robot).norm();
+    if (d < best - 1e-9) {
+      best = d;
+      at = s + u * len;
+    }
+    s += len;
+  }
+  return at;
+}
+
+Eigen::Vector2d NdNavigator::pathPoint(double s_m) const {
+  double s = 0.0;
+  for (std::size_t i = 0; i < path_.size(); ++i) {
+    const Eigen::Vector2d a = path_[i];
+    const Eigen::Vector2d b = i + 1 < path_.size() ? path_[i + 1] : Eigen::Vector2d(goal_.head<2>());
+    const double len = (b - a).norm();
+    if (s + len >= s_m && len > 1e-9) return a + std::max(0.0, s_m - s) / len * (b - a);
+    s += len;
+  }
+  return goal_.head<2>();
 }
 
 bool NdNavigator::superviseProgress(double now_s) {
@@ -472,9 +494,9 @@ bool NdNavigator::superviseProgress(double now_s) {
   Twist twist;
   double stamp;
   if (!robot_.pose_and_twist(pose, twist, stamp)) return recovering_;
-  const double s = path_progress_.update(pose.head<2>()).progress_m;
-  if (s > progress_mark_m_ + params_.stuck_progress_m) {
-    progress_mark_m_ = s;
+  const double s = pathPosition(pose.head<2>());
+  if (s > progress_best_m_ + params_.stuck_progress_m) {
+    progress_best_m_ = s;
     progress_time_s_ = now_s;
   }
   const bool near_goal = (goal_.head<2>() - pose.head<2>()).norm() < params_.recovery_lookahead_m;
@@ -509,22 +531,28 @@ void NdNavigator::beginRecovery(double now_s, const std::string& why) {
   recovering_ = true;
   recovery_reason_ = why;
   progress_time_s_ = now_s;
-  progress_mark_m_ = path_progress_.progress_m();
-  recovery_end_m_ = progress_mark_m_ + params_.recovery_distance_m;
+  Pose2 pose;
+  Twist twist;
+  double stamp;
+  const double s = robot_.pose_and_twist(pose, twist, stamp) ? pathPosition(pose.head<2>()) : progress_best_m_;
+  progress_best_m_ = s;
+  recovery_end_m_ = s + params_.recovery_distance_m;
   if (impl_->rnav.getCurrentState() == mrpt::nav::CAbstractNavigator::NAV_ERROR) impl_->rnav.resetNavError();
   useRobotClock();
   impl_->rnav.cancel();
   state_ = State::kNavigating;
 }
 
-Twist NdNavigator::recoveryTwist(const Pose2& pose) {
-  // Towards the carrot on the path, at a speed φ_v allows twice over along that body
+Twist NdNavigator::recoveryTwist(const Pose2& pose) const {
+  // Towards a carrot on the path, at a speed φ_v allows twice over along that body
   // direction, slowing to stop at the goal; the heading is kept.
-  const Eigen::Vector2d d = path_progress_.update(pose.head<2>()).point - pose.head<2>();
+  const Eigen::Vector2d carrot = pathPoint(pathPosition(pose.head<2>()) + params_.recovery_lookahead_m);
+  const Eigen::Vector2d d = carrot - pose.head<2>();
   const double dist = d.norm();
   if (dist < 1e-6) return Twist::Zero();
   const double c = std::cos(pose.z()), s = std::sin(pose.z());
-  const Eigen::Vector2d dir = Eigen::Vector2d(c * d.x() + s * d.y(), -s * d.x() + c * d.y()) / dist;
+  const Eigen::Vector2d body(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  const Eigen::Vector2d dir = body / dist;
   const RayResult r = castRay(velocity_space_, Eigen::Vector3d(dir.x(), dir.y(), 0.0));
   const double to_goal = (goal_.head<2>() - pose.head<2>()).norm();
   const double speed = std::min({params_.recovery_speed_mps, 0.5 * r.scale, to_goal});
@@ -799,13 +827,13 @@ void NdNavigator::recordDecision() {
 Twist NdNavigator::command() {
   Pose2 p;
   Twist q;
-  double pose_stamp_s, points_stamp_s;
-  if (!robot_.pose_and_twist(p, q, pose_stamp_s)) return Twist::Zero();
+  double t;
+  if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
   Twist cmd = recovering_ ? recoveryTwist(p)
                           : follower_.twist(robot_.now_s(), p, velocity_space_, nullptr, params_.control_period_s);
   // The contact guard before the rate limit: a cut it asks for beyond φ_a's braking is
   // spread over the next periods, never a rate the wheels cannot grip at.
-  if (params_.contact_guard && robot_.obstacles(guard_points_, points_stamp_s)) guard_.limit(guard_points_, cmd);
+  if (params_.contact_guard && robot_.obstacles(guard_points_, t)) guard_.limit(guard_points_, cmd);
   return have_limits_ ? follower_.limitStep(cmd, limits_, params_.control_period_s) : cmd;
 }
 

@@ -31,7 +31,6 @@
 #pragma once
 
 #include "kiwi_controller/planners/contact_guard.hpp"
-#include "kiwi_controller/planners/global_planner.hpp"
 #include "kiwi_controller/planners/kinematic_robot.hpp"
 #include "kiwi_controller/planners/planner_limits.hpp"
 
@@ -218,6 +217,7 @@ class NdNavigator {
   /// Recoveries along the global path started for the current goal, and in all.
   int recoveriesThisGoal() const { return recoveries_; }
   int recoveries() const { return recoveries_total_; }
+  bool recovering() const { return recovering_; }
   /// Commands the contact guard slowed towards an obstacle.
   int contactGuardLimits() const { return guard_.limitedCount(); }
   /// Steps at which MRPT kept the previous command (PTG continuation, "NOP"); 0 by design.
@@ -230,11 +230,15 @@ class NdNavigator {
   void recordDecision();
   bool brakingPathClear(double hold_s);
   void startWaypoints();
+  /// Arc length of the robot's nearest point on the path (its points, then the goal) [m].
+  double pathPosition(const Eigen::Vector2d& robot) const;
+  /// The path's point at arc length `s_m` (the goal beyond its end).
+  Eigen::Vector2d pathPoint(double s_m) const;
   /// Progress along the path, stuck detection and the recovery's hand-back; true while the
   /// recovery drives (MRPT is not stepped).
   bool superviseProgress(double now_s);
   void beginRecovery(double now_s, const std::string& why);
-  Twist recoveryTwist(const Pose2& pose);
+  Twist recoveryTwist(const Pose2& pose) const;
   std::size_t firstWaypointAhead(const Eigen::Vector2d& robot) const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
@@ -262,8 +266,7 @@ class NdNavigator {
   std::vector<double> allowed_sq_;
   bool recovering_ = false;
   int recoveries_ = 0, recoveries_total_ = 0;
-  PathFollower path_progress_;  ///< along path_ and the goal: progress, the recovery's carrot
-  double progress_mark_m_ = 0.0, progress_time_s_ = 0.0, recovery_end_m_ = 0.0;
+  double progress_best_m_ = 0.0, progress_time_s_ = 0.0, recovery_end_m_ = 0.0;
   std::string recovery_reason_;
   ContactGuard guard_;
   std::vector<Eigen::Vector2d> guard_points_;
