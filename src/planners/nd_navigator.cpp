@@ -827,13 +827,13 @@ void NdNavigator::recordDecision() {
 Twist NdNavigator::command() {
   Pose2 p;
   Twist q;
-  double t;
-  if (!robot_.pose_and_twist(p, q, t)) return Twist::Zero();
+  double pose_stamp_s, points_stamp_s;
+  if (!robot_.pose_and_twist(p, q, pose_stamp_s)) return Twist::Zero();
   Twist cmd = recovering_ ? recoveryTwist(p)
                           : follower_.twist(robot_.now_s(), p, velocity_space_, nullptr, params_.control_period_s);
   // The contact guard before the rate limit: a cut it asks for beyond φ_a's braking is
   // spread over the next periods, never a rate the wheels cannot grip at.
-  if (params_.contact_guard && robot_.obstacles(guard_points_, t)) guard_.limit(guard_points_, cmd);
+  if (params_.contact_guard && robot_.obstacles(guard_points_, points_stamp_s)) guard_.limit(guard_points_, cmd);
   return have_limits_ ? follower_.limitStep(cmd, limits_, params_.control_period_s) : cmd;
 }
 

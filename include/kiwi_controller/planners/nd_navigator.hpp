@@ -217,7 +217,6 @@ class NdNavigator {
   /// Recoveries along the global path started for the current goal, and in all.
   int recoveriesThisGoal() const { return recoveries_; }
   int recoveries() const { return recoveries_total_; }
-  bool recovering() const { return recovering_; }
   /// Commands the contact guard slowed towards an obstacle.
   int contactGuardLimits() const { return guard_.limitedCount(); }
   /// Steps at which MRPT kept the previous command (PTG continuation, "NOP"); 0 by design.

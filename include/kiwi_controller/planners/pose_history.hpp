@@ -22,7 +22,6 @@ class PoseHistory {
   /// shorter arc), the oldest or newest pose outside their span. False when empty.
   bool at(double stamp_s, Pose2& pose) const;
   std::size_t size() const { return size_; }
-  void clear() { size_ = 0; }
 
  private:
   struct Entry {
