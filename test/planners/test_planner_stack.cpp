@@ -7,11 +7,16 @@
 //  * every cmd_vel lies inside the velocity half-spaces of the latest kiwi_controller/limits
 //    received before it: max_j (n_j·q − b_j) ≤ ~velocity_tolerance_mps (default 0.005);
 //  * its step from the measured twist q_m, as a rate over one planner period dt (~period_s),
-//    lies inside the acceleration half-spaces of at least one of the limits messages
-//    received during the last period before it (the planner planned with one of them, not
-//    necessarily the newest; the controller moves q_m at 50 Hz in between):
-//    min over those messages of max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance_mps2
-//    (default 0.15).
+//    lies inside the acceleration half-spaces of a limits message the planner could have
+//    planned with: max_j (n_j·(q − q_m)/dt − b_j) ≤ ~accel_tolerance_mps2 (default 0.15).
+//    First any message received during the last period before it (the planner planned with
+//    one of them, not necessarily the newest; the controller moves q_m at 50 Hz in between).
+//    Else, late: an older one received at most ~limits_age_window_s before it (default 0.5,
+//    the planners' limits_max_age_s, beyond which they stop) and not older than the message
+//    matched to the command before (a planner reads its limits in order). Under load a
+//    starved planner's command arrives up to ~0.2 s after the limits it used (measured
+//    with 4 busy loops on 2 cores); on a quiet machine no command is late. The late
+//    commands and the oldest match are printed.
 #include <kiwi_controller/Limits.h>
 
 #include "support/stack_probe.hpp"
@@ -37,17 +42,26 @@ double maxViolation(const std::vector<kiwi_controller::HalfSpace>& rows, double 
 
 TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
   ros::NodeHandle nh, pnh("~");
-  double timeout_s = 80.0, period_s = 0.1, vel_tol = 0.005, acc_tol = 0.15;
+  double timeout_s = 80.0, period_s = 0.1, vel_tol = 0.005, acc_tol = 0.15, age_window_s = 0.5;
   std::string status_topic = "/kiwi_planner/status";
   pnh.param("timeout_s", timeout_s, timeout_s);
   pnh.param("period_s", period_s, period_s);
   pnh.param("velocity_tolerance_mps", vel_tol, vel_tol);
   pnh.param("accel_tolerance_mps2", acc_tol, acc_tol);
+  pnh.param("limits_age_window_s", age_window_s, age_window_s);
   pnh.param("status_topic", status_topic, status_topic);
 
   kiwi_controller::Limits limits;
   bool have_limits = false;
-  std::deque<std::pair<ros::WallTime, kiwi_controller::Limits>> recent;  // the last period's
+  struct Received {
+    long index;
+    ros::WallTime at;
+    kiwi_controller::Limits limits;
+  };
+  std::deque<Received> recent;  // those of the last age window
+  long received = 0, last_matched = -1;
+  double oldest_match_age_s = 0.0;
+  int late_matches = 0;  // commands that fit only a message older than one period (+ 0.02 s)
   int commands = 0, moving_commands = 0, commands_checked = 0, vel_violations = 0, acc_violations = 0;
   double worst_vel = -1e9, worst_acc = -1e9;
   bool done = false;
@@ -58,8 +72,8 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
         limits = *m;
         have_limits = true;
         const ros::WallTime now = ros::WallTime::now();
-        recent.emplace_back(now, *m);
-        while (recent.size() > 1 && (now - recent.front().first).toSec() > period_s + 0.02) recent.pop_front();
+        recent.push_back(Received{received++, now, *m});
+        while (recent.size() > 1 && (now - recent.front().at).toSec() > age_window_s) recent.pop_front();
       });
   auto csub = nh.subscribe<geometry_msgs::Twist>("cmd_vel", 20, [&](const geometry_msgs::Twist::ConstPtr& m) {
     ++commands;
@@ -68,17 +82,37 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
     if (!have_limits) return;
     ++commands_checked;
     const double v = maxViolation(limits.velocity_space, x, y, z, 1.0);
+    // The oldest fitting message of the last period, else the oldest fitting older one in order.
+    const ros::WallTime now = ros::WallTime::now();
     double a = std::numeric_limits<double>::infinity();
     geometry_msgs::Vector3 qm;
-    for (const auto& r : recent) {
-      const auto& q0 = r.second.measured_twist;
-      const double ai = maxViolation(r.second.acceleration_space, (x - q0.x) / period_s, (y - q0.y) / period_s,
-                                     (z - q0.z) / period_s, 1.0);
-      if (ai < a) {
-        a = ai;
-        qm = q0;
+    const Received* match = nullptr;
+    for (const bool late : {false, true}) {
+      for (const auto& r : recent) {
+        const double age = (now - r.at).toSec();
+        const bool in_period = age <= period_s + 0.02 || &r == &recent.back();
+        if (late ? (in_period || r.index < last_matched || age > age_window_s) : !in_period) continue;
+        const auto& q0 = r.limits.measured_twist;
+        const double ai = maxViolation(r.limits.acceleration_space, (x - q0.x) / period_s, (y - q0.y) / period_s,
+                                       (z - q0.z) / period_s, 1.0);
+        if (ai < a) {
+          a = ai;
+          qm = q0;
+        }
+        if (ai <= acc_tol) {
+          match = &r;
+          break;
+        }
+      }
+      if (match) {
+        if (late) {
+          ++late_matches;
+          oldest_match_age_s = std::max(oldest_match_age_s, (now - match->at).toSec());
+        }
+        break;
       }
     }
+    if (match) last_matched = match->index;
     worst_vel = std::max(worst_vel, v);
     worst_acc = std::max(worst_acc, a);
     if (v > vel_tol) {
@@ -106,9 +140,11 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
     rate.sleep();
   }
   std::printf("after %.1f s wall: status \"%s\"; %d commands (%d moving, %d checked), worst phi_v excess %.4f m/s "
-              "(%d > %.3f), worst rate excess %.3f (%d > %.3f); %s\n",
+              "(%d > %.3f), worst rate excess %.3f (%d > %.3f), %d late commands (oldest "
+              "limits matched %.3f s); %s\n",
               (ros::WallTime::now() - start).toSec(), status.c_str(), commands, moving_commands, commands_checked,
-              worst_vel, vel_violations, vel_tol, worst_acc, acc_violations, acc_tol, probe.describe().c_str());
+              worst_vel, vel_violations, vel_tol, worst_acc, acc_violations, acc_tol, late_matches, oldest_match_age_s,
+              probe.describe().c_str());
   const kiwi_test::StackProbe::Counts truth = probe.counts();
   EXPECT_TRUE(done) << "status: " << status;
   EXPECT_GT(moving_commands, 50);
