@@ -2,6 +2,9 @@
 #include "kiwi_controller/common/format_number.hpp"
 
 #include <mrpt/config/CConfigFileMemory.h>
+#include <map>
+#include <mrpt/expr/CRuntimeCompiledExpression.h>
+#include <mrpt/nav/tpspace/CPTG_Holo_Blend.h>
 #include <mrpt/core/Clock.h>
 #include <mrpt/kinematics/CVehicleVelCmd_Holo.h>
 #include <mrpt/maps/CSimplePointsMap.h>
@@ -38,8 +41,35 @@ struct HoloBlendAccess : mrpt::nav::CPTG_Holo_Blend {
   static double& vMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::V_MAX); }
   static double& wMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::W_MAX); }
   static double& tRampMax(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::T_ramp_max); }
+  static mrpt::expr::CRuntimeCompiledExpression& exprTRamp(mrpt::nav::CPTG_Holo_Blend& p) {
+    return p.*(&HoloBlendAccess::m_expr_T_ramp);
+  }
+  static double& exprDir(mrpt::nav::CPTG_Holo_Blend& p) { return p.*(&HoloBlendAccess::m_expr_dir); }
 };
 
+// expr_T_ramp as a lookup of the path's own ramp: `dir` is always one of the PTG's path
+// directions (index2alpha), so a balanced tree of comparisons at the midpoints between
+// them picks T<k> exactly. Variables, not a function: MRPT only passes plain function
+// pointers to exprtk, which cannot reach a navigator's table.
+std::string rampLookupExpression(int first, int last, int num_paths) {
+  if (first == last) return "T" + std::to_string(first);
+  const int mid = (first + last) / 2;
+  // Between path mid and mid + 1: alpha(k) = π(−1 + (2k + 1)/n).
+  const double split = kPi * (-1.0 + 2.0 * (mid + 1.0) / num_paths);
+  return "if(dir < " + formatNumber(split, 12) + ", " + rampLookupExpression(first, mid, num_paths) + ", " +
+         rampLookupExpression(mid + 1, last, num_paths) + ")";
+}
+
+
+// MRPT compiles expr_T_ramp in the PTG's initialisation: (re)compile the lookup after it.
+void useRampLookup(mrpt::nav::CPTG_Holo_Blend& ptg, const std::string& text, std::vector<double>& ramps) {
+  mrpt::expr::CRuntimeCompiledExpression& expr = HoloBlendAccess::exprTRamp(ptg);
+  if (expr.is_compiled() && expr.get_original_expression() == text) return;
+  std::map<std::string, double*> symbols{{"dir", &HoloBlendAccess::exprDir(ptg)}};
+  for (std::size_t k = 0; k < ramps.size(); ++k) symbols["T" + std::to_string(k)] = &ramps[k];
+  expr.register_symbol_table(symbols);
+  expr.compile(text, {}, "expr_T_ramp (path ramps)");
+}
 }  // namespace
 
 std::string validate(const NdParams& p) {
@@ -322,6 +352,8 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   }
   v_max_ = std::min(v_max_, params_.speed_cap_mps);
   t_ramp_max_ = params_.t_ramp_cap_s;
+  path_ramp_s_.assign(params_.num_paths, t_ramp_max_);
+  ramp_expression_ = rampLookupExpression(0, params_.num_paths - 1, params_.num_paths);
   shape_radius_ = params_.robot_radius_m + params_.safety_margin_m;
 
   mrpt::config::CConfigFileMemory cfg;
@@ -394,6 +426,7 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   impl_->rnav.initialize();
   for (size_t i = 0; i < impl_->rnav.getPTG_count(); ++i)
     if (auto* p = dynamic_cast<mrpt::nav::CPTG_Holo_Blend*>(impl_->rnav.getPTG(i))) impl_->ptgs.push_back(p);
+  for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
 }
 
 NdNavigator::~NdNavigator() = default;
@@ -624,26 +657,33 @@ void NdNavigator::cancel() {
   state_ = State::kIdle;
 }
 
+double NdNavigator::rampTimeTo(const Twist& target) const {
+  // The shortest T with (target − q_m)/T inside every row of φ_a(q_m), within [min, cap].
+  const HalfSpaceSet& a = limits_.acceleration_space;
+  const Twist delta = target - limits_.measured_twist;
+  double t_need = params_.t_ramp_min_s;
+  for (int i = 0; i < a.size; ++i) {
+    const double need = a.normal[i].dot(delta);
+    if (need <= 0.0) continue;
+    // b ≤ 0: the zero rate is outside (cornering too fast) — the longest ramp.
+    t_need = std::max(t_need, a.offset[i] > 1e-9 ? need / a.offset[i] : params_.t_ramp_cap_s);
+  }
+  return std::min(t_need, params_.t_ramp_cap_s);
+}
+
 void NdNavigator::step() {
   // Live limits → PTG (before the step, which calls onNewNavDynamicState).
   if (have_limits_) {
-    const Twist& q0 = limits_.measured_twist;
-    const HalfSpaceSet& a = limits_.acceleration_space;
-    double t_need = params_.t_ramp_min_s;
+    t_ramp_max_ = params_.t_ramp_min_s;
     for (int k = 0; k < params_.num_paths; ++k) {
       const double dir = kPi * (-1.0 + 2.0 * (k + 0.5) / params_.num_paths);
       const double v = ndVelocityAlongDirection(velocity_space_, dir, w_max_, v_max_, params_);
-      const Twist target(v * std::cos(dir), v * std::sin(dir), sgn(dir) * w_max_);
-      const Twist delta = target - q0;
-      for (int i = 0; i < a.size; ++i) {
-        const double need = a.normal[i].dot(delta);
-        if (need <= 0.0) continue;
-        // b ≤ 0: the zero rate is outside (cornering too fast) — the longest ramp.
-        t_need = std::max(t_need, a.offset[i] > 1e-9 ? need / a.offset[i] : params_.t_ramp_cap_s);
-      }
+      path_ramp_s_[k] = rampTimeTo(Twist(v * std::cos(dir), v * std::sin(dir), sgn(dir) * w_max_));
+      t_ramp_max_ = std::max(t_ramp_max_, path_ramp_s_[k]);
     }
-    t_ramp_max_ = std::min(t_need, params_.t_ramp_cap_s);
+    if (!params_.direction_ramps) std::fill(path_ramp_s_.begin(), path_ramp_s_.end(), t_ramp_max_);
   }
+  for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
   const double shape = fittedShapeRadius();
   const bool reshape = std::abs(shape - shape_radius_) > 1e-4;
   shape_radius_ = shape;

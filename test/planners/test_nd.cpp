@@ -77,6 +77,74 @@ TEST(NdNavigatorSim, ReachesAGoalInAFreeWorldInsideTheVelocitySpace) {
   EXPECT_EQ(r.unsafe_time_s, 0.0);
 }
 
+// Each PTG path ramps in the time its own target needs (expr_T_ramp per direction), not the
+// slowest direction's: MRPT re-issues a command every step, and each blend restarts from the
+// measured twist, so a ramp of the worst direction (a reversal) made the robot approach every
+// command exponentially with that time constant.
+TEST(NdNavigatorSim, EachPathRampsInTheTimeItsOwnTargetNeeds) {
+  const RobotModel model = kiwi_test::ethonModel();
+  const LimitsProvider provider(model, phaseConfig(model));
+  world::World w;
+  world::LaserSimulator laser(exactLaser());
+  EpisodeConfig cfg;
+  double time_s[2] = {0.0, 0.0};
+  for (const bool direction_ramps : {false, true}) {
+    NdParams p;
+    p.direction_ramps = direction_ramps;
+    NdPlannerStep nd(model, p);
+    const PlannerStep inner = nd.step();
+    int steps_checked = 0, commands_checked = 0, on_boundary = 0;
+    const PlannerStep checked = [&](const PlannerStepInput& in, PlannerStepOutput& out) {
+      const double decided_before = nd.navigator().lastDecision().time_s;
+      inner(in, out);
+      NdNavigator& nav = nd.navigator();
+      if (!in.limits) return;
+      double longest = 0.0;
+      for (int k = 0; k < p.num_paths; ++k) longest = std::max(longest, nav.pathRamp(k));
+      if (longest <= 0.0) return;
+      ++steps_checked;
+      EXPECT_NEAR(longest, nav.tRampMax(), 1e-12);
+      const NdDecision& d = nav.lastDecision();
+      if (!d.valid || d.time_s == decided_before || d.path_index < 0) return;
+      // MRPT's command carries the table's ramp for its path.
+      ++commands_checked;
+      EXPECT_NEAR(d.t_ramp_s, nav.pathRamp(d.path_index), 1e-12);
+      const double dir = M_PI * (-1.0 + 2.0 * (d.path_index + 0.5) / p.num_paths);
+      if (!direction_ramps) {
+        EXPECT_NEAR(d.t_ramp_s, nav.tRampMax(), 1e-12);
+        return;
+      }
+      // The path's own need: its target's step from q_m over the ramp on φ_a's boundary
+      // (unless clamped to [t_ramp_min_s, t_ramp_cap_s]).
+      const double t = d.t_ramp_s;
+      const double turn = dir > 0.0 ? nav.wMax() : dir < 0.0 ? -nav.wMax() : 0.0;  // the middle path's dir is 0
+      const Twist target(d.ptg_speed_mps * std::cos(dir), d.ptg_speed_mps * std::sin(dir), turn);
+      EXPECT_NEAR(t, nav.rampTimeTo(target), 1e-9) << "path " << d.path_index;
+      if (t > p.t_ramp_min_s + 1e-9 && t < p.t_ramp_cap_s - 1e-9) {
+        const Twist rate = (target - in.limits->measured_twist) / t;
+        EXPECT_NEAR(in.limits->acceleration_space.violation(rate), 0.0, 1e-9);
+        ++on_boundary;
+      }
+    };
+    const EpisodeResult r = runEpisode(model, provider, w, laser, cfg, Pose2(0, 0, 0), {Pose2(6.0, 0.0, 0)},
+                                       checked, p.goal_tolerance_m + 0.05);
+    std::printf("direction_ramps %d: %.1f s, %d steps, %d commands (%d on phi_a's boundary), last T_ramp_max %.2f s\n",
+                direction_ramps, r.time_s, steps_checked, commands_checked, on_boundary, nd.navigator().tRampMax());
+    EXPECT_EQ(r.goals_reached, 1) << r.failure;
+    EXPECT_EQ(r.collisions, 0);
+    EXPECT_EQ(r.slip_time_s, 0.0);
+    EXPECT_EQ(r.unsafe_time_s, 0.0);
+    EXPECT_GT(steps_checked, 10);
+    EXPECT_GT(commands_checked, 10);
+    if (direction_ramps) {
+      EXPECT_GT(on_boundary, 5);
+    }
+    time_s[direction_ramps ? 1 : 0] = r.time_s;
+  }
+  // 6 m straight ahead from rest: much faster than with the slowest direction's ramp.
+  EXPECT_LT(time_s[1], 0.8 * time_s[0]);
+}
+
 TEST(NdFollower, ScalesEachPeriodsRateIntoTheAccelerationSpace) {
   const RobotModel model = kiwi_test::ethonModel();
   const LimitsProvider provider(model, phaseConfig(model));

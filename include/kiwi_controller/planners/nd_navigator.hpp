@@ -63,6 +63,9 @@ struct NdParams {
   double speed_floor_mps = 0.05;   ///< expr_V never below (limits are never zero)
   double t_ramp_min_s = 0.2;
   double t_ramp_cap_s = 4.0;
+  /// Each PTG path ramps in the time its own target needs at φ_a's rate (expr_T_ramp per
+  /// direction); false: every path takes the slowest direction's ramp (T_ramp_max).
+  bool direction_ramps = true;
   int sweep_samples = 4;           ///< body directions between dir and 0 checked by expr_V
   double goal_tolerance_m = 0.15;
   double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
@@ -223,6 +226,10 @@ class NdNavigator {
   int continuations() const;
   /// Proportional braking time from `q` at the current φ_a, clamped to the ramp limits.
   double brakingTime(const Twist& q) const;
+  /// The shortest ramp T with (target − q_m)/T inside φ_a(q_m), within [t_ramp_min_s, t_ramp_cap_s].
+  double rampTimeTo(const Twist& target) const;
+  /// The ramp MRPT uses for path k (its expr_T_ramp) at the last step.
+  double pathRamp(int k) const { return path_ramp_s_.at(k); }
 
  private:
   void useRobotClock();
@@ -254,6 +261,8 @@ class NdNavigator {
   bool following_path_ = false;
   std::size_t path_sent_ = 0;
   double v_max_ = 0.0, w_max_ = 0.0, t_ramp_max_ = 0.0;
+  std::vector<double> path_ramp_s_;  ///< per PTG path: the ramp its own target needs (expr_T_ramp)
+  std::string ramp_expression_;      ///< expr_T_ramp: a lookup of path_ramp_s_ by dir
   double shape_radius_ = 0.0;
   double fittedShapeRadius();
   std::vector<Eigen::Vector2d> shape_points_;
