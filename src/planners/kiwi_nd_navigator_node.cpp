@@ -3,7 +3,7 @@
 // kiwi_controller/limits (nd_navigator.hpp). Topics and common params: PlannerNodeIo.
 // ND params under ~nd/, named as the fields of NdParams: robot_radius_m, safety_margin_m,
 // min_safety_margin_m, passage_slack_m,
-// ref_distance_m, num_paths, speed_cap_mps, angular_fraction, t_ramp_min_s, t_ramp_cap_s,
+// ref_distance_m, num_paths, speed_cap_mps, angular_fraction, t_ramp_min_s, t_ramp_cap_s, direction_ramps,
 // obstacle_max_age_s, nav_period_s (between MRPT navigation steps, default 0.2), and
 // mrpt_time_log (default false: MRPT's time-logger reports off).
 // The velocity space compiled into expr_V is the one in the first limits message.
@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   n.param("angular_fraction", p.angular_fraction, p.angular_fraction);
   n.param("t_ramp_min_s", p.t_ramp_min_s, p.t_ramp_min_s);
   n.param("t_ramp_cap_s", p.t_ramp_cap_s, p.t_ramp_cap_s);
+  n.param("direction_ramps", p.direction_ramps, p.direction_ramps);
   n.param("obstacle_max_age_s", p.obstacle_max_age_s, p.obstacle_max_age_s);
   n.param("nav_period_s", nav_period_s, nav_period_s);
   n.param("mrpt_time_log", p.mrpt_time_log, p.mrpt_time_log);
