@@ -45,6 +45,7 @@ struct Options {
   std::string plant = "kinematic";
   std::string limits = "all";    // or one mode: phase, worst, average
   double nd_margin = -1.0;       // < 0: NdParams' default
+  bool nd_direction_ramps = NdParams().direction_ramps;
   double laser_fov_deg = -1.0;   // < 0: the world's laser
   double robot_radius_m = -1.0;  // < 0: the world's (a map: 0.35 m)
   double goal_timeout_s = 60.0;
@@ -61,7 +62,7 @@ const char* const kUsage =
     "usage: kiwi_planner_bench [--robot F] [--world F] [--sequences N] [--goals N] [--seed S]\n"
     "                          [--planner dwa|nd|all] [--limits phase|worst|average|all] [--plant kinematic|physics] [--laser-fov-deg D]\n"
     "                          [--robot-radius R] [--goal-timeout S] [--json FILE] [--no-global-path]\n"
-    "                          [--no-memory] [--no-yardstick] [--yardstick-smoothing M] [--nd-margin M] [--sim F] [--mrpt-time-log]\n"
+    "                          [--no-memory] [--no-yardstick] [--yardstick-smoothing M] [--nd-margin M] [--nd-direction-ramps] [--sim F] [--mrpt-time-log]\n"
     "  DWA and ND (MRPT) x three kinds of limits (phase spaces, constant worst, constant average)\n"
     "  over goal sequences drawn between points the global planner connects; each goal reached\n"
     "  along the global path with obstacle memory, as the planner nodes do. Prints a markdown table\n"
@@ -73,6 +74,7 @@ const char* const kUsage =
     "  --robot-radius R: the footprint (else the world's robot_radius, a map's 0.35 m).\n"
     "  --plant physics: the simulator's physics (firmware amplifiers, motors, slip, load transfer,\n"
     "    the node's controller with its limiter and force budget; --sim F its parameters).\n"
+    "  --nd-direction-ramps: ND's PTG paths each ramp in their own time (nd/direction_ramps).\n"
     "  --no-yardstick: skip the time-optimal traversal of each leg (actual / optimal). It is that\n"
     "    of the continuous schedule the leg's control periods stand for, from the twist the leg\n"
     "    starts with to at most the one it ends with: on the kinematic robot a lower bound of the\n"
@@ -109,6 +111,7 @@ bool parseArgs(int argc, char** argv, Options& o, std::string& error) {
     else if (a == "--plant" && next(v)) o.plant = v;
     else if (a == "--limits" && next(v)) o.limits = v;
     else if (a == "--nd-margin" && number(x)) o.nd_margin = x;
+    else if (a == "--nd-direction-ramps") o.nd_direction_ramps = true;
     else if (a == "--laser-fov-deg" && number(x)) o.laser_fov_deg = x;
     else if (a == "--robot-radius" && number(x)) o.robot_radius_m = x;
     else if (a == "--goal-timeout" && number(x)) o.goal_timeout_s = x;
@@ -341,6 +344,7 @@ int main(int argc, char** argv) {
           NdParams np;
           np.robot_radius_m = radius;
           if (opt.nd_margin >= 0.0) np.safety_margin_m = opt.nd_margin;
+          np.direction_ramps = opt.nd_direction_ramps;
           np.mrpt_time_log = opt.mrpt_time_log;
           NdPlannerStep nd(model, np);
           results[m].push_back(runEpisode(model, provider, world, laser, cfg, *robot, sequences[s].start,

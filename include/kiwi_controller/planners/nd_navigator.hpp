@@ -64,8 +64,10 @@ struct NdParams {
   double t_ramp_min_s = 0.2;
   double t_ramp_cap_s = 4.0;
   /// Each PTG path ramps in the time its own target needs at φ_a's rate (expr_T_ramp per
-  /// direction); false: every path takes the slowest direction's ramp (T_ramp_max).
-  bool direction_ramps = true;
+  /// direction), else every path takes the slowest direction's ramp (T_ramp_max). Off by
+  /// default: 1.15–1.37 × the time-optimal traversal instead of 1.44–1.86, but 2 contacts
+  /// in one benchmark row (docs/planners.md, ND).
+  bool direction_ramps = false;
   int sweep_samples = 4;           ///< body directions between dir and 0 checked by expr_V
   double goal_tolerance_m = 0.15;
   double control_period_s = 0.1;   ///< cmd_vel period: the rate (q − q_m)/period is kept inside φ_a
