@@ -82,7 +82,8 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
     if (!have_limits) return;
     ++commands_checked;
     const double v = maxViolation(limits.velocity_space, x, y, z, 1.0);
-    // The oldest fitting message of the last period, else the oldest fitting older one in order.
+    // The least excess over the last period's messages (the oldest fitting one is the match,
+    // for the order), else the oldest fitting older one in order.
     const ros::WallTime now = ros::WallTime::now();
     double a = std::numeric_limits<double>::infinity();
     geometry_msgs::Vector3 qm;
@@ -99,9 +100,9 @@ TEST(PlannerStack, ReachesGoalsInsideLimitsWithoutCollisionOrSlip) {
           a = ai;
           qm = q0;
         }
-        if (ai <= acc_tol) {
+        if (ai <= acc_tol && !match) {
           match = &r;
-          break;
+          if (late) break;
         }
       }
       if (match) {
