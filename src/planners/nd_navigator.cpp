@@ -2,10 +2,8 @@
 #include "kiwi_controller/common/format_number.hpp"
 
 #include <mrpt/config/CConfigFileMemory.h>
-#include <map>
-#include <mrpt/expr/CRuntimeCompiledExpression.h>
-#include <mrpt/nav/tpspace/CPTG_Holo_Blend.h>
 #include <mrpt/core/Clock.h>
+#include <mrpt/expr/CRuntimeCompiledExpression.h>
 #include <mrpt/kinematics/CVehicleVelCmd_Holo.h>
 #include <mrpt/maps/CSimplePointsMap.h>
 #include <mrpt/nav/holonomic/CHolonomicND.h>
@@ -19,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -59,7 +58,6 @@ std::string rampLookupExpression(int first, int last, int num_paths) {
   return "if(dir < " + formatNumber(split, 12) + ", " + rampLookupExpression(first, mid, num_paths) + ", " +
          rampLookupExpression(mid + 1, last, num_paths) + ")";
 }
-
 
 // MRPT compiles expr_T_ramp in the PTG's initialisation: (re)compile the lookup after it.
 void useRampLookup(mrpt::nav::CPTG_Holo_Blend& ptg, const std::string& text, std::vector<double>& ramps) {
@@ -426,7 +424,8 @@ NdNavigator::NdNavigator(const NdParams& params, const HalfSpaceSet& velocity_sp
   impl_->rnav.initialize();
   for (size_t i = 0; i < impl_->rnav.getPTG_count(); ++i)
     if (auto* p = dynamic_cast<mrpt::nav::CPTG_Holo_Blend*>(impl_->rnav.getPTG(i))) impl_->ptgs.push_back(p);
-  for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
+  if (params_.direction_ramps)
+    for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
 }
 
 NdNavigator::~NdNavigator() = default;
@@ -681,9 +680,11 @@ void NdNavigator::step() {
       path_ramp_s_[k] = rampTimeTo(Twist(v * std::cos(dir), v * std::sin(dir), sgn(dir) * w_max_));
       t_ramp_max_ = std::max(t_ramp_max_, path_ramp_s_[k]);
     }
+    // Off: MRPT's own expr_T_ramp ("T_ramp_max") stays; the table says what it uses.
     if (!params_.direction_ramps) std::fill(path_ramp_s_.begin(), path_ramp_s_.end(), t_ramp_max_);
   }
-  for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
+  if (params_.direction_ramps)
+    for (auto* p : impl_->ptgs) useRampLookup(*p, ramp_expression_, path_ramp_s_);
   const double shape = fittedShapeRadius();
   const bool reshape = std::abs(shape - shape_radius_) > 1e-4;
   shape_radius_ = shape;
